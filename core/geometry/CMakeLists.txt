@@ -1,0 +1,1 @@
+mc_add_library(mc_geometry DEPS mc_util Eigen3::Eigen)

@@ -1,0 +1,1 @@
+mc_add_library(mc_kinematics DEPS mc_geometry)

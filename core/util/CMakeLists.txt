@@ -1,0 +1,1 @@
+mc_add_library(mc_util DEPS Threads::Threads CLI11::CLI11)

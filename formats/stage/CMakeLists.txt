@@ -1,0 +1,1 @@
+mc_add_library(mc_formats_stage DEPS mc_formats_hdf5)

@@ -1,0 +1,1 @@
+mc_add_test(geometry DEPS mc_geometry)

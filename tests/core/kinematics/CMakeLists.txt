@@ -1,0 +1,1 @@
+mc_add_test(kinematics DEPS mc_kinematics)

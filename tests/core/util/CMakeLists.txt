@@ -1,0 +1,1 @@
+mc_add_test(util DEPS mc_util)

@@ -1,0 +1,1 @@
+mc_add_test(formats_calibration DEPS mc_formats_calibration)

@@ -1,0 +1,1 @@
+mc_add_test(formats_stage DEPS mc_formats_stage)

@@ -1,0 +1,1 @@
+mc_add_test(formats_subject DEPS mc_formats_subject)

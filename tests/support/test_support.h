@@ -1,0 +1,54 @@
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace mc::test {
+
+// The project's source tree (for models/ and scripts/).
+std::filesystem::path SourceDir();
+
+// ../shared/data beside the checkout, or empty when it is absent.
+std::filesystem::path SharedDataDir();
+
+// A fresh empty directory under the system temp dir, removed with the object.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Writes `text` to `path` (overwriting).
+void WriteTextFile(const std::string& path, const std::string& text);
+
+// The path of a built tool (bin/mc-synth, ...).
+std::string ToolPath(const std::string& name);
+
+// Runs a shell command; returns its exit status and fills stdout/stderr.
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+CommandResult RunCommand(const std::string& command);
+
+}  // namespace mc::test
+
+// Skips the current test with a clear message when ../shared/data is absent.
+#define MC_REQUIRE_SHARED_DATA(relative_path)                                                 \
+  std::filesystem::path shared_path = ::mc::test::SharedDataDir();                            \
+  if (shared_path.empty() || !std::filesystem::exists(shared_path / (relative_path))) {       \
+    GTEST_SKIP() << "../shared/data/" << (relative_path)                                      \
+                 << " is absent: this test needs the shared real data beside the checkout"; \
+  }                                                                                           \
+  shared_path /= (relative_path)
