@@ -49,19 +49,27 @@ struct Ray {
 Eigen::Vector2d Distort(const CameraIntrinsics& intrinsics, const Eigen::Vector2d& normalized,
                         Eigen::Matrix2d* jacobian = nullptr);
 
-// Inverts Distort by Gauss-Newton. Returns false when it does not converge
+// Whether normalized coordinates lie inside the distortion's fold: the radial
+// map rho -> rho * (1 + k1 rho^2 + k2 rho^4 + k3 rho^6) still increases up to
+// their radius, so Distort is one-to-one there. Beyond the fold a point far
+// outside the field of view would land back inside the image as a ghost.
+bool InDistortionDomain(const CameraIntrinsics& intrinsics, const Eigen::Vector2d& normalized);
+
+// Inverts Distort by Newton's method from the distorted point (residual below
+// ~1e-12). Returns false when it does not converge or converges beyond the fold
 // (a point far outside the calibrated field, where the polynomial folds over).
 bool Undistort(const CameraIntrinsics& intrinsics, const Eigen::Vector2d& distorted,
                Eigen::Vector2d* normalized);
 
 // Projects a point in the camera frame to pixels. Returns false for a point
-// at or behind the camera (z <= 1e-9 m); the outputs are then unset.
+// at or behind the camera (z <= 1e-9 m) or outside InDistortionDomain; the
+// outputs are then unset.
 // Jacobians (optional): d pixel / d point_in_camera and d pixel / d intrinsics
 // (parameter order of CameraIntrinsics::ToVector).
-bool ProjectCameraPoint(const CameraIntrinsics& intrinsics, const Eigen::Vector3d& point_in_camera,
-                        Eigen::Vector2d* pixel, Eigen::Matrix<double, 2, 3>* jacobian_point = nullptr,
-                        Eigen::Matrix<double, 2, CameraIntrinsics::kNumParams>* jacobian_intrinsics =
-                            nullptr);
+bool ProjectCameraPoint(
+    const CameraIntrinsics& intrinsics, const Eigen::Vector3d& point_in_camera,
+    Eigen::Vector2d* pixel, Eigen::Matrix<double, 2, 3>* jacobian_point = nullptr,
+    Eigen::Matrix<double, 2, CameraIntrinsics::kNumParams>* jacobian_intrinsics = nullptr);
 
 // Projects a world point; `jacobian_point` is d pixel / d point_in_world.
 bool ProjectToPixel(const Camera& camera, const Eigen::Vector3d& point_in_world,
@@ -77,5 +85,11 @@ bool ClosestPointsOfRays(const Ray& a, const Ray& b, double* s, double* t);
 
 // Distance from a point to a ray's line.
 double DistanceToRay(const Ray& ray, const Eigen::Vector3d& point);
+
+// The point with the least sum of squared perpendicular distances to the lines
+// of `count` rays (linear least squares; where a ray's half-line points is not
+// considered). Returns false for count < 2 or (near-)parallel rays, where the
+// point is not determined; `point` is then unset. Allocates nothing.
+bool IntersectRays(const Ray* rays, int count, Eigen::Vector3d* point);
 
 }  // namespace mc

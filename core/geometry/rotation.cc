@@ -46,8 +46,10 @@ Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) {
     b = 0.5 - theta2 / 24.0;
   } else {
     const double theta = std::sqrt(theta2);
+    const double half_sin = std::sin(0.5 * theta);
     a = std::sin(theta) / theta;
-    b = (1.0 - std::cos(theta)) / theta2;
+    // 1 - cos = 2 sin^2(theta/2): no cancellation at small angles.
+    b = 2.0 * half_sin * half_sin / theta2;
   }
   return Eigen::Matrix3d::Identity() + a * k + b * k * k;
 }
@@ -73,7 +75,9 @@ Eigen::Matrix3d RightJacobianSO3(const Eigen::Vector3d& w) {
     b = 1.0 / 6.0 - theta2 / 120.0;
   } else {
     const double theta = std::sqrt(theta2);
-    a = (1.0 - std::cos(theta)) / theta2;
+    const double half_sin = std::sin(0.5 * theta);
+    // 1 - cos = 2 sin^2(theta/2): the plain form loses ~1e-12 near 1e-5 rad.
+    a = 2.0 * half_sin * half_sin / theta2;
     b = (theta - std::sin(theta)) / (theta2 * theta);
   }
   return Eigen::Matrix3d::Identity() - a * k + b * k * k;
