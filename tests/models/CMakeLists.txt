@@ -1,0 +1,1 @@
+mc_add_test(models DEPS mc_formats_subject mc_formats_calibration mc_kinematics)
