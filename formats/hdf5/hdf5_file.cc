@@ -155,6 +155,10 @@ std::string OpenFailureProblem(const std::string& stack, std::string* remedy) {
         "killed writer); copy it again or rebuild it";
     return "the file is truncated";
   }
+  if (stack.find("already open") != std::string::npos) {
+    *remedy = "close the other handle of this file in this program first";
+    return "the file is already open here in another mode (" + stack + ")";
+  }
   if (stack.find("lock") != std::string::npos) {
     *remedy = "another program has the file open for writing; wait for it to finish";
     return "the file is locked (" + stack + ")";

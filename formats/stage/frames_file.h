@@ -1,0 +1,163 @@
+#pragma once
+
+// mc.frames (*.frames.h5), written by mc-record and mc-synth: every camera's
+// images, frame by frame, streamed to disk (formats/SPEC.md, "Frames file").
+//
+// Crash safety. The writer writes to the temporary of an AtomicOutputFile
+// (".<name>.tmp-<pid>" beside the target) and renames it to the target in
+// Close(), so the target name only ever holds a complete recording (what Make
+// and every later stage rely on). Flush() makes the temporary a readable HDF5
+// file as of that moment (HDF5's caches written, then fdatasync): a recorder
+// that is killed or crashes leaves the temporary behind, readable up to its
+// last Flush(). FindUnfinishedFramesFiles(target) lists such leftovers and
+// RecoverFramesFile() turns one into a normal file (FramesReader reads the
+// leftover as it is, too; complete() is false for both). A writer destroyed
+// without Close() (an exception in the caller) removes its temporary, like
+// every output; so does SIGINT/SIGTERM unless the program installed its own
+// handler first (mc-record does, to stop and Close()).
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "formats/stage/provenance.h"
+#include "formats/stage/trial_info.h"
+#include "formats/stage/truth.h"
+
+namespace mc {
+
+namespace h5 {
+class File;
+}  // namespace h5
+
+struct FrameCameraInfo {
+  std::string id;             // the calibration's camera id; also the HDF5 group name
+  int width = 0, height = 0;  // px
+  // Significant bits per pixel, 1-16: up to 8 the images are uint8, above
+  // uint16 (native byte order, the low bits significant).
+  int bit_depth = 8;
+
+  int bytes_per_pixel() const { return bit_depth <= 8 ? 1 : 2; }
+  size_t image_bytes() const {
+    return static_cast<size_t>(width) * static_cast<size_t>(height) * bytes_per_pixel();
+  }
+};
+
+enum class FrameCompression { kNone, kDeflate };
+
+struct FramesWriterOptions {
+  // kDeflate: each image is zlib-compressed in-process (compress2) and written
+  // as a deflate-filtered chunk with H5Dwrite_chunk, so any HDF5 reader reads
+  // it; images that do not shrink are stored raw (filter skipped per chunk).
+  FrameCompression compression = FrameCompression::kDeflate;
+  int deflate_level = 1;      // 1-9; 1 is fast and shrinks dark marker images ~100×
+  int num_threads = 1;        // threads compressing a frame's images (one per camera at most)
+  bool sync_on_flush = true;  // Flush() also fdatasync()s (survives a power loss)
+
+  // Empty when valid, else which field breaks which rule.
+  std::string Validate() const;
+};
+
+// One camera's part of one frame.
+struct CameraFrame {
+  // width × height pixels, row-major, uint8_t or uint16_t by bit depth;
+  // nullptr exactly when status is kMissing.
+  const void* pixels = nullptr;
+  FrameStatus status = FrameStatus::kOk;
+  int64_t device_timestamp_ns = 0;  // the camera's clock
+  int64_t host_timestamp_ns = 0;    // the recording host's clock (CLOCK_REALTIME)
+};
+
+class FramesWriter {
+ public:
+  // Creates the temporary, writes the header (trial info without frame_index:
+  // WriteFrame appends it) and flushes, so even a writer killed before its
+  // first frame leaves a readable file. Throws InputError when the file cannot
+  // be created; invalid cameras or options are a bug (MC_CHECK).
+  static FramesWriter Create(const std::string& path, std::vector<FrameCameraInfo> cameras,
+                             const TrialInfo& trial, const Provenance& provenance,
+                             const FramesWriterOptions& options = {});
+
+  FramesWriter(FramesWriter&&) noexcept;
+  FramesWriter& operator=(FramesWriter&&) noexcept;
+  ~FramesWriter();  // without Close(): the temporary is removed
+
+  // Appends one frame: `frame_index` strictly increasing, one CameraFrame per
+  // camera in the order given to Create.
+  void WriteFrame(int64_t frame_index, std::span<const CameraFrame> cameras);
+  // Everything written so far becomes readable in the temporary.
+  void Flush();
+  // Writes the rest (and `truth` into /truth, mc-synth), closes the file and
+  // renames it to the target path.
+  void Close(const TruthData* truth = nullptr);
+  // Removes the temporary without writing the target.
+  void Abandon();
+
+  int64_t num_frames() const;
+  const std::string& path() const;
+  const std::string& temp_path() const;
+  const std::vector<FrameCameraInfo>& cameras() const;
+
+ private:
+  struct Impl;
+  explicit FramesWriter(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+enum class ImageReadStatus {
+  kOk,       // the image is in `pixels`
+  kMissing,  // no image was recorded (status kMissing); `pixels` zeroed
+  kDamaged,  // the stored chunk cannot be decoded; `pixels` zeroed
+};
+
+class FramesReader {
+ public:
+  // Opens and validates a frames file (also an unfinished one, see above).
+  // Throws InputError naming the file and dataset.
+  static FramesReader Open(const std::string& path);
+  static FramesReader Open(h5::File file);
+
+  FramesReader(FramesReader&&) noexcept;
+  FramesReader& operator=(FramesReader&&) noexcept;
+  ~FramesReader();
+
+  int64_t num_frames() const;
+  int num_cameras() const;
+  const std::vector<FrameCameraInfo>& cameras() const;
+  // The camera's index, or -1.
+  int CameraIndex(const std::string& id) const;
+  // frame_index holds num_frames() entries.
+  const TrialInfo& trial() const;
+  int64_t frame_index(int64_t frame) const;
+  FrameStatus status(int64_t frame, int camera) const;
+  int64_t device_timestamp_ns(int64_t frame, int camera) const;
+  int64_t host_timestamp_ns(int64_t frame, int camera) const;
+  // False for the leftover of a writer that never closed (read up to its last
+  // flush) and for a file made from one by RecoverFramesFile.
+  bool complete() const;
+
+  // Reads one image into `pixels` (cameras()[camera].image_bytes() bytes). A
+  // damaged chunk affects only this frame and camera: kDamaged, with the
+  // reason in *problem when given.
+  ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
+                            std::string* problem = nullptr) const;
+
+ private:
+  struct Impl;
+  explicit FramesReader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// The temporaries that writers of `target_path` left behind (crashed or
+// killed recorders), oldest name first; empty when none.
+std::vector<std::string> FindUnfinishedFramesFiles(const std::string& target_path);
+
+// Makes `unfinished_path` (a leftover temporary) a regular frames file at
+// `target_path`: its datasets are cut to the last flushed frame, the root
+// attribute `recovered_from` names the leftover, and it is renamed. Throws
+// InputError when the leftover is unreadable or the target exists.
+void RecoverFramesFile(const std::string& unfinished_path, const std::string& target_path);
+
+}  // namespace mc
