@@ -1,5 +1,6 @@
 #include "core/kinematics/kinematics.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/util/error.h"
@@ -9,17 +10,39 @@ namespace {
 
 constexpr double kTwoPi = 6.28318530717958647692;
 
+// Exp(w) as a matrix: I + a K + b K^2 with K^2 = w w^T - |w|^2 I, written
+// out (the hot path of forward kinematics; ExpSO3 computes the same).
+Eigen::Matrix3d RotationMatrixFromRotationVector(const Eigen::Vector3d& w) {
+  const double theta2 = w.squaredNorm();
+  double a, b;
+  if (theta2 < 1e-10) {
+    a = 1.0 - theta2 / 6.0;
+    b = 0.5 - theta2 / 24.0;
+  } else {
+    const double theta = std::sqrt(theta2);
+    a = std::sin(theta) / theta;
+    b = (1.0 - std::cos(theta)) / theta2;
+  }
+  const double c = 1.0 - b * theta2;
+  const double x = w.x(), y = w.y(), z = w.z();
+  Eigen::Matrix3d r;
+  r << c + b * x * x, b * x * y - a * z, b * x * z + a * y,  //
+      b * x * y + a * z, c + b * y * y, b * y * z - a * x,   //
+      b * x * z - a * y, b * y * z + a * x, c + b * z * z;
+  return r;
+}
+
 // T(q) of a joint as a rotation matrix and a translation (the joint frame).
 void JointMotion(const Link& link, const double* q, Eigen::Matrix3d* rotation,
                  Eigen::Vector3d* translation) {
   switch (link.joint.type) {
     case JointType::kFree:
       *translation = Eigen::Vector3d(q[0], q[1], q[2]);
-      *rotation = ExpSO3(Eigen::Vector3d(q[3], q[4], q[5]));
+      *rotation = RotationMatrixFromRotationVector(Eigen::Vector3d(q[3], q[4], q[5]));
       return;
     case JointType::kBall:
       translation->setZero();
-      *rotation = ExpSO3(Eigen::Vector3d(q[0], q[1], q[2]));
+      *rotation = RotationMatrixFromRotationVector(Eigen::Vector3d(q[0], q[1], q[2]));
       return;
     case JointType::kUniversal:
       translation->setZero();
@@ -103,13 +126,21 @@ void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorX
   CheckDataFits(model, *data);
   for (int i = 0; i < model.num_links(); ++i) {
     const Link& link = model.link(i);
-    Eigen::Matrix3d world_from_joint_rotation = link.parent_from_joint.rotation.toRotationMatrix();
+    // Most joint frames are only offset (BVH): skip the identity product.
+    const Eigen::Quaterniond& parent_from_joint = link.parent_from_joint.rotation;
+    const bool rotated = parent_from_joint.vec() != Eigen::Vector3d::Zero();
+    Eigen::Matrix3d world_from_joint_rotation;
     Eigen::Vector3d joint_origin_in_world = link.parent_from_joint.translation;
     if (link.parent >= 0) {
       const Eigen::Matrix3d& world_from_parent = data->world_from_link_rotation[link.parent];
       joint_origin_in_world =
           world_from_parent * joint_origin_in_world + data->link_origin_in_world[link.parent];
-      world_from_joint_rotation = world_from_parent * world_from_joint_rotation;
+      world_from_joint_rotation =
+          rotated ? Eigen::Matrix3d(world_from_parent * parent_from_joint.toRotationMatrix())
+                  : world_from_parent;
+    } else {
+      world_from_joint_rotation =
+          rotated ? parent_from_joint.toRotationMatrix() : Eigen::Matrix3d::Identity();
     }
     Eigen::Matrix3d joint_rotation;
     Eigen::Vector3d joint_translation;
@@ -161,9 +192,11 @@ void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorX
   }
 }
 
-Eigen::Vector3d RotationVectorNear(const Eigen::Matrix3d& rotation,
-                                   const Eigen::Vector3d& reference) {
-  const Eigen::Vector3d principal = LogSO3(rotation);
+namespace {
+
+// Of the rotation vectors equivalent to `principal` (norm in [0, pi]), the one
+// nearest reference.
+Eigen::Vector3d EquivalentNear(const Eigen::Vector3d& principal, const Eigen::Vector3d& reference) {
   const double angle = principal.norm();
   Eigen::Vector3d direction;
   if (angle > 1e-12) {
@@ -179,6 +212,42 @@ Eigen::Vector3d RotationVectorNear(const Eigen::Matrix3d& rotation,
   const double k = std::round((reference.dot(direction) - angle) / kTwoPi);
   if (k == 0) return principal;
   return direction * (angle + kTwoPi * k);
+}
+
+}  // namespace
+
+Eigen::Vector3d RotationVectorNear(const Eigen::Matrix3d& rotation,
+                                   const Eigen::Vector3d& reference) {
+  return EquivalentNear(LogSO3(rotation), reference);
+}
+
+Eigen::Vector3d RotationVectorNear(const Eigen::Quaterniond& rotation,
+                                   const Eigen::Vector3d& reference) {
+  return EquivalentNear(RotationVectorFromQuaternion(rotation), reference);
+}
+
+Eigen::Quaterniond QuaternionFromRotationVector(const Eigen::Vector3d& w) {
+  const double theta2 = w.squaredNorm();
+  double c, s;  // cos(theta / 2), sin(theta / 2) / theta
+  if (theta2 < 1e-10) {
+    c = 1.0 - theta2 / 8.0;
+    s = 0.5 - theta2 / 48.0;
+  } else {
+    const double theta = std::sqrt(theta2);
+    c = std::cos(0.5 * theta);
+    s = std::sin(0.5 * theta) / theta;
+  }
+  return Eigen::Quaterniond(c, s * w.x(), s * w.y(), s * w.z());
+}
+
+Eigen::Vector3d RotationVectorFromQuaternion(const Eigen::Quaterniond& rotation) {
+  // q and -q are the same rotation; w >= 0 gives the angle in [0, pi].
+  const double sign = rotation.w() < 0 ? -1.0 : 1.0;
+  const Eigen::Vector3d v = sign * rotation.vec();
+  const double w = sign * rotation.w();
+  const double s = v.norm();
+  if (s < 1e-12) return 2.0 * v / std::max(w, 1e-300);  // theta ~ 2 s
+  return v * (2.0 * std::atan2(s, w) / s);
 }
 
 Eigen::VectorXd Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -204,7 +273,8 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
       const int i = link.first_dof + rotation_offset;
       const Eigen::Vector3d r = q.segment<3>(i);
       const Eigen::Vector3d w = v.segment<3>(i);
-      q_out.segment<3>(i) = RotationVectorNear(ExpSO3(r) * ExpSO3(w), r);
+      q_out.segment<3>(i) =
+          RotationVectorNear(QuaternionFromRotationVector(r) * QuaternionFromRotationVector(w), r);
     }
   }
 }
@@ -230,9 +300,9 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
     }
     if (rotation_offset >= 0) {
       const int i = link.first_dof + rotation_offset;
-      const Eigen::Matrix3d r0 = ExpSO3(q0.segment<3>(i));
-      const Eigen::Matrix3d r1 = ExpSO3(q1.segment<3>(i));
-      v.segment<3>(i) = LogSO3(r0.transpose() * r1);
+      const Eigen::Quaterniond r0 = QuaternionFromRotationVector(q0.segment<3>(i));
+      const Eigen::Quaterniond r1 = QuaternionFromRotationVector(q1.segment<3>(i));
+      v.segment<3>(i) = RotationVectorFromQuaternion(r0.conjugate() * r1);
     }
   }
 }

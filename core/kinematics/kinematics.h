@@ -33,6 +33,12 @@ struct KinematicsData {
 // Jacobians with 3 rows (a point in the world) and one column per tangent DOF.
 using Jacobian3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 
+// Measured marker positions in the world, one row (x y z, m) per model marker,
+// NaN rows for missing markers. Row-major, as files and
+// std::vector<Eigen::Vector3d> store them (Eigen::Map either without a copy);
+// functions taking an Eigen::Ref of it copy a column-major matrix.
+using MarkerPositions = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
 // The joint's motion T(q) for the link's coordinates q_link[0 .. num_dof).
 Rigid3d JointTransform(const Link& link, const double* q_link);
 
@@ -63,6 +69,14 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
 // Of the rotation vectors r with Exp(r) == rotation, the one nearest reference.
 Eigen::Vector3d RotationVectorNear(const Eigen::Matrix3d& rotation,
                                    const Eigen::Vector3d& reference);
+Eigen::Vector3d RotationVectorNear(const Eigen::Quaterniond& rotation,
+                                   const Eigen::Vector3d& reference);
+
+// Rotation vectors and unit quaternions, without the detour through matrices
+// (ExpSO3 / LogSO3 give the same): the unit quaternion of Exp(r), and the
+// rotation vector (norm in [0, pi]) of a unit quaternion.
+Eigen::Quaterniond QuaternionFromRotationVector(const Eigen::Vector3d& rotation_vector);
+Eigen::Vector3d RotationVectorFromQuaternion(const Eigen::Quaterniond& rotation);
 
 // d point_in_world / d v for a point fixed to `link`, at the pose of `data`,
 // in compact form: J has LinkSupport(link).size() columns, column a for DOF

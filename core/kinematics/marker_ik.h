@@ -1,0 +1,139 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/kinematics.h"
+#include "core/kinematics/model.h"
+#include "core/kinematics/normal_equations.h"
+
+namespace mc {
+
+// Marker inverse kinematics: the pose q that brings the model's markers onto
+// measured positions, shared by mc-solve (joint angles) and mc-label (fitting
+// the labeled markers of a frame).
+//
+// Cost, in m^2 (no factor 1/2):
+//   sum over present markers m   w_m |marker_in_world_m(q) - target_m|^2
+//   + sum over DOF               prior weight   * |q (-) prior_pose|^2
+//   + sum over unobserved DOF    default weight * |q (-) default_pose|^2
+// where (-) is Difference (rotation vectors compare as rotations), w_m the
+// model's marker weight, and a DOF is unobserved when no present marker
+// depends on it (it is in no present marker link's support). The prior pose
+// is the previous or predicted frame; the small default pull keeps DOF that
+// no marker sees (fingers with a 40-marker set) well posed and lets an
+// occluded limb relax slowly towards the default pose instead of drifting.
+//
+// Method: Levenberg-Marquardt in the tangent space (local rotation-vector
+// increments: no gimbal lock) with analytic compact Jacobians. The normal
+// equations J^T W J + priors have the tree's sparsity (DOF i and j couple only
+// when one is an ancestor of the other), so they are accumulated per marker
+// over its support only and factored as H = L^T D L without fill-in
+// (Featherstone's LTDL for branched trees): O(sum of chain depths^2) per
+// iteration instead of O(n^3). Joint limits are bounds: steps are projected,
+// and DOF with scalar coordinates (hinge, universal, slider, free
+// translation) that sit on a bound with the gradient pushing outward are held
+// there (a projected Newton active set). Rotation-vector coordinates with
+// finite limits are only projected.
+struct MarkerIkOptions {
+  // Linear solves (accepted or rejected steps) at most.
+  int max_iterations = 20;
+  // Converged when the distance still to go (rad or m, largest tangent
+  // coordinate) is below this: the step itself, or after two accepted steps
+  // the rest of the geometric series their ratio predicts (Gauss-Newton
+  // converges linearly near the optimum, by about residual / lever arm per
+  // step). 1e-5 rad moves a marker 1 m away by 10 um; the RMS residual is
+  // then within far less than 1 um of its optimum (first-order flat there).
+  double step_tolerance = 1e-5;
+  // ...or an accepted step lowers the cost by less than this fraction of it.
+  double cost_tolerance = 1e-10;
+  // The Levenberg-Marquardt damping at the start, relative to the diagonal of
+  // the normal equations (Marquardt scaling). Small: warm starts are close.
+  double initial_damping = 1e-4;
+  // Pull towards the prior pose, per DOF: m^2 of cost per rad^2 (rotations)
+  // or per m^2 (translations). 1e-7: a 1 rad deviation costs as much as a
+  // 0.3 mm marker residual. Enough to fix directions no marker constrains
+  // (the twist of a link with one marker), small against what observed DOF
+  // feel (a marker 5 cm from a joint: 2.5e-3 per rad^2): it pulls an observed
+  // DOF by ~1e-4 of its distance to the prior.
+  double prior_rotation_weight = 1e-7;
+  double prior_translation_weight = 1e-7;
+  // Pull towards the model's default pose, unobserved DOF only. With the
+  // defaults an unobserved DOF moves ~1% of the way to the default per frame.
+  double default_rotation_weight = 1e-9;
+  double default_translation_weight = 1e-9;
+  // Fewer present markers (finite target, weight > 0) than this: no solve.
+  int min_markers = 3;
+
+  // Throws std::invalid_argument naming the field and the rule it breaks.
+  void Validate() const;
+};
+
+enum class MarkerIkStatus {
+  kConverged,      // a tolerance was met
+  kHitLimit,       // converged with at least one DOF on a joint limit
+  kMaxIterations,  // stopped at max_iterations: q is the best pose found
+  kTooFewMarkers,  // fewer than min_markers present: q left as it was
+};
+const char* ToString(MarkerIkStatus status);  // "converged", "hit limit", ...
+
+struct MarkerIkSummary {
+  MarkerIkStatus status = MarkerIkStatus::kTooFewMarkers;
+  int iterations = 0;  // linear solves, accepted or rejected
+  int num_markers_used = 0;
+  int num_dof_observed = 0;
+  int num_dof_at_limit = 0;
+  double initial_cost = 0;  // m^2, see MarkerIkOptions
+  double final_cost = 0;
+  // Distances |marker_in_world - target| over the markers used (m); NaN when
+  // none was used.
+  double rms_residual_m = 0;
+  double max_residual_m = 0;
+  std::string message;  // one line for logs
+
+  // A pose worth keeping: anything but kTooFewMarkers.
+  bool IsSolutionUsable() const { return status != MarkerIkStatus::kTooFewMarkers; }
+};
+
+// Everything a solve needs, sized once for a model: no allocation per frame.
+// One per thread.
+class MarkerIkWorkspace {
+ public:
+  explicit MarkerIkWorkspace(const Model& model);
+
+  // Forward kinematics at the last pose SolveMarkerIk returned (for
+  // kTooFewMarkers: at the q it was given).
+  const KinematicsData& kinematics() const { return current_; }
+
+ private:
+  friend class MarkerIkSolver;
+
+  KinematicsData current_;
+  KinematicsData trial_;
+  Eigen::VectorXd q_, q_trial_, prior_pose_, default_pose_, lower_, upper_;
+  Eigen::VectorXd gradient_, step_, diagonal_;
+  Eigen::VectorXd prior_weight_, default_weight_;  // per DOF, this solve
+  MarkerNormalEquations normal_;                   // the marker part at q_
+  TreeSymmetricMatrix hessian_;                    // + priors
+  TreeSymmetricMatrix factor_;                     // + damping, factored
+  std::vector<int> dof_link_;
+  std::vector<char> scalar_dof_;  // not part of a rotation vector
+  std::vector<char> present_, link_observed_, observed_, fixed_;
+  int num_fixed_ = 0;
+  std::vector<int> rotation_blocks_;  // first DOF of each rotation vector
+  std::vector<Eigen::Quaterniond> prior_rotation_inverse_, default_rotation_inverse_;
+};
+
+// Solves for q, starting from *q (warm start), with the prior pose *q.
+void SolveMarkerIk(const Model& model, const MarkerIkOptions& options,
+                   const Eigen::Ref<const MarkerPositions>& targets, Eigen::VectorXd* q,
+                   MarkerIkWorkspace* workspace, MarkerIkSummary* summary);
+// The same with a separate prior pose (e.g. warm start from the prediction,
+// prior at the previous frame). prior_pose may alias *q.
+void SolveMarkerIk(const Model& model, const MarkerIkOptions& options,
+                   const Eigen::Ref<const MarkerPositions>& targets,
+                   const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Eigen::VectorXd* q,
+                   MarkerIkWorkspace* workspace, MarkerIkSummary* summary);
+
+}  // namespace mc

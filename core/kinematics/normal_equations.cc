@@ -1,0 +1,180 @@
+#include "core/kinematics/normal_equations.h"
+
+#include <cmath>
+
+#include "core/util/error.h"
+
+namespace mc {
+
+TreeSymmetricMatrix::TreeSymmetricMatrix(const Model& model) : row_offset_(model.num_dof() + 1, 0) {
+  for (int l = 0; l < model.num_links(); ++l) {
+    const Link& link = model.link(l);
+    const std::vector<int>& support = model.LinkSupport(l);
+    // The link's own DOF end its support; DOF k's chain is the prefix up to k.
+    const int own_begin = static_cast<int>(support.size()) - link.num_dof;
+    for (int k = 0; k < link.num_dof; ++k) {
+      MC_CHECK(support[own_begin + k] == link.first_dof + k)
+          << "LinkSupport must end with the link's own DOF";
+      row_offset_[link.first_dof + k + 1] = own_begin + k + 1;  // lengths, summed below
+    }
+  }
+  for (int k = 0; k < size(); ++k) row_offset_[k + 1] += row_offset_[k];
+  chain_.resize(row_offset_.back());
+  for (int k = 0; k < size(); ++k) {
+    const std::vector<int>& support = model.LinkSupport(model.dof(k).link);
+    for (int p = 0; p < row_length(k); ++p) chain_[row_offset_[k] + p] = support[p];
+  }
+  values_.setZero(row_offset_.back());
+}
+
+Eigen::MatrixXd TreeSymmetricMatrix::ToDense() const {
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(size(), size());
+  for (int k = 0; k < size(); ++k) {
+    for (int p = 0; p < row_length(k); ++p) {
+      dense(k, chain(k)[p]) = row(k)[p];
+      dense(chain(k)[p], k) = row(k)[p];
+    }
+  }
+  return dense;
+}
+
+bool TreeSymmetricMatrix::FactorLtdl() {
+  double* f = values_.data();
+  const int* offset = row_offset_.data();
+  const int* chain = chain_.data();
+  // Eliminating DOF k (leaves first) updates only its ancestors' rows, over
+  // their chains, which are prefixes of k's: no fill-in. L(k, i) replaces
+  // entry (k, i), D(k) the diagonal.
+  for (int k = size() - 1; k >= 0; --k) {
+    double* fk = f + offset[k];
+    const int length = offset[k + 1] - offset[k];
+    const double pivot = fk[length - 1];
+    if (!(pivot > 0) || !std::isfinite(pivot)) return false;
+    const double inverse_pivot = 1 / pivot;
+    for (int p = length - 2; p >= 0; --p) {
+      // Zero couplings are common (DOF that no marker sees): nothing to do.
+      if (fk[p] == 0) continue;
+      const double a = fk[p] * inverse_pivot;
+      double* fi = f + offset[chain[offset[k] + p]];
+      for (int j = 0; j <= p; ++j) fi[j] -= a * fk[j];
+      fk[p] = a;
+    }
+  }
+  return true;
+}
+
+void TreeSymmetricMatrix::SolveLtdl(Eigen::Ref<Eigen::VectorXd> x) const {
+  MC_CHECK(x.size() == size()) << "SolveLtdl: x has " << x.size() << " entries, not " << size();
+  const double* f = values_.data();
+  const int* offset = row_offset_.data();
+  const int* chain = chain_.data();
+  for (int k = size() - 1; k >= 0; --k) {  // L^T y = x, L unit lower triangular
+    const double xk = x[k];
+    if (xk == 0) continue;
+    for (int p = offset[k]; p < offset[k + 1] - 1; ++p) x[chain[p]] -= f[p] * xk;
+  }
+  for (int k = 0; k < size(); ++k) x[k] /= f[offset[k + 1] - 1];  // D
+  for (int k = 0; k < size(); ++k) {                              // L x = y
+    double sum = x[k];
+    for (int p = offset[k]; p < offset[k + 1] - 1; ++p) sum -= f[p] * x[chain[p]];
+    x[k] = sum;
+  }
+}
+
+MarkerNormalEquations::MarkerNormalEquations(const Model& model)
+    : hessian_(model),
+      gradient_(Eigen::VectorXd::Zero(model.num_dof())),
+      weight_(model.num_links(), 0),
+      first_moment_(model.num_links()),
+      second_moment_(model.num_links()),
+      residual_sum_(model.num_links()),
+      residual_moment_(model.num_links()),
+      angular_(model.num_dof()),
+      linear_(model.num_dof()),
+      dof_link_(model.num_dof()) {
+  for (int k = 0; k < model.num_dof(); ++k) dof_link_[k] = model.dof(k).link;
+}
+
+void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data,
+                                  const Eigen::Ref<const MarkerPositions>& targets,
+                                  const std::vector<char>& use) {
+  MC_CHECK(static_cast<int>(weight_.size()) == model.num_links() &&
+           hessian_.size() == model.num_dof() && targets.rows() == model.num_markers() &&
+           static_cast<int>(use.size()) == model.num_markers())
+      << "MarkerNormalEquations: model, targets and use do not match";
+  const int num_links = model.num_links();
+  const Eigen::Vector3d reference = data.link_origin_in_world[0];
+  for (int l = 0; l < num_links; ++l) {
+    weight_[l] = 0;
+    first_moment_[l].setZero();
+    second_moment_[l].setZero();
+    residual_sum_[l].setZero();
+    residual_moment_[l].setZero();
+  }
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (!use[m]) continue;
+    const Marker& marker = model.marker(m);
+    const double w = marker.weight;
+    const Eigen::Vector3d p = data.marker_in_world[m] - reference;
+    const Eigen::Vector3d residual = data.marker_in_world[m] - targets.row(m).transpose();
+    const Eigen::Vector3d wp = w * p;
+    const int l = marker.link;
+    weight_[l] += w;
+    first_moment_[l] += wp;
+    second_moment_[l].noalias() += wp * p.transpose();
+    residual_sum_[l] += w * residual;
+    residual_moment_[l] += wp.cross(residual);
+  }
+  for (int l = num_links - 1; l > 0; --l) {
+    const int parent = model.link(l).parent;
+    if (weight_[l] == 0) continue;
+    weight_[parent] += weight_[l];
+    first_moment_[parent] += first_moment_[l];
+    second_moment_[parent] += second_moment_[l];
+    residual_sum_[parent] += residual_sum_[l];
+    residual_moment_[parent] += residual_moment_[l];
+  }
+  // A unit increment of DOF k moves p by angular x p + linear: for a rotation
+  // about u through o that is u x (p - o), so angular = u, linear = o x u.
+  for (int k = 0; k < model.num_dof(); ++k) {
+    const Eigen::Vector3d& axis = data.dof_axis_in_world[k];
+    if (data.dof_rotational[k]) {
+      angular_[k] = axis;
+      linear_[k] = (data.dof_point_in_world[k] - reference).cross(axis);
+    } else {
+      angular_[k].setZero();
+      linear_[k] = axis;
+    }
+  }
+  // For DOF j on the chain of k, over the markers of k's subtree (the only
+  // ones that depend on both):
+  //   H(k, j) = sum w (wk x p + vk) . (wj x p + vj) = wj . a + vj . b,
+  //   a = I wk + c x vk,  b = wk x c + W vk,  I = tr(S) 1 - S,
+  // with W, c, S the weight, first and second moments; and
+  //   g(k) = wk . (sum w p x r) + vk . (sum w r).
+  hessian_.SetZero();
+  for (int k = 0; k < model.num_dof(); ++k) {
+    const int l = dof_link_[k];
+    const double w = weight_[l];
+    if (w == 0) {
+      gradient_[k] = 0;
+      continue;
+    }
+    const Eigen::Vector3d& c = first_moment_[l];
+    const Eigen::Matrix3d& s = second_moment_[l];
+    const Eigen::Vector3d& wk = angular_[k];
+    const Eigen::Vector3d& vk = linear_[k];
+    const Eigen::Vector3d a = s.trace() * wk - s * wk + c.cross(vk);
+    const Eigen::Vector3d b = wk.cross(c) + w * vk;
+    double* row = hessian_.row(k);
+    const int* chain = hessian_.chain(k);
+    const int length = hessian_.row_length(k);
+    for (int p = 0; p < length; ++p) {
+      const int j = chain[p];
+      row[p] = angular_[j].dot(a) + linear_[j].dot(b);
+    }
+    gradient_[k] = wk.dot(residual_moment_[l]) + vk.dot(residual_sum_[l]);
+  }
+}
+
+}  // namespace mc

@@ -1,0 +1,371 @@
+#include "core/kinematics/marker_ik.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+#include "core/kinematics/kinematics.h"
+#include "tests/core/kinematics/test_models.h"
+
+namespace mc {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegree = kPi / 180;
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+MarkerPositions MarkersAt(const Model& model, const Eigen::VectorXd& q) {
+  KinematicsData data(model);
+  ForwardKinematics(model, q, &data);
+  MarkerPositions targets(model.num_markers(), 3);
+  for (int m = 0; m < model.num_markers(); ++m)
+    targets.row(m) = data.marker_in_world[m].transpose();
+  return targets;
+}
+
+// A start near q: every rotational tangent coordinate off by up to
+// `angle`, translations by up to 5 cm.
+Eigen::VectorXd Perturbed(const Model& model, const Eigen::VectorXd& q, double angle,
+                          std::mt19937& rng) {
+  std::uniform_real_distribution<double> uniform(-1, 1);
+  Eigen::VectorXd v(model.num_dof());
+  for (int k = 0; k < model.num_dof(); ++k) {
+    v[k] = (model.dof(k).rotational ? angle : 0.05) * uniform(rng);
+  }
+  return Integrate(model, q, v);
+}
+
+// A moderate random pose of the human-like model: rotation vectors up to
+// 1.2 rad, hinge and universal angles within +-1 rad, anywhere in the room.
+Eigen::VectorXd HumanPose(const Model& model, std::mt19937& rng) {
+  Eigen::VectorXd q = 0.5 * test::RandomPose(model, rng);
+  q.head<3>() *= 2;
+  return q;
+}
+
+// Per DOF error: rotation angle of a ball/free rotation (rad) for each of its
+// three coordinates, |difference| for everything else.
+Eigen::VectorXd JointErrors(const Model& model, const Eigen::VectorXd& a,
+                            const Eigen::VectorXd& b) {
+  Eigen::VectorXd errors = Difference(model, a, b).cwiseAbs();
+  for (const Link& link : model.links()) {
+    if (link.joint.type == JointType::kBall || link.joint.type == JointType::kFree) {
+      const int i = link.first_dof + (link.joint.type == JointType::kFree ? 3 : 0);
+      errors.segment<3>(i).setConstant(Difference(model, a, b).segment<3>(i).norm());
+    }
+  }
+  return errors;
+}
+
+TEST(MarkerIkTest, NoiseFreeMarkersFromTenDegreesOff) {
+  std::mt19937 rng(21);
+  const Model model = test::HumanLikeModel(rng, 3);
+  ASSERT_EQ(model.num_dof(), 41);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd truth = HumanPose(model, rng);
+    const MarkerPositions targets = MarkersAt(model, truth);
+    Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
+    SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+    EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+    EXPECT_TRUE(summary.IsSolutionUsable());
+    EXPECT_LT(summary.rms_residual_m, 1e-5) << summary.message;
+    EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
+    EXPECT_LT(summary.final_cost, summary.initial_cost);
+    EXPECT_EQ(summary.num_markers_used, model.num_markers());
+    EXPECT_EQ(summary.num_dof_observed, model.num_dof() - 2);  // the toes carry no marker
+    const Eigen::VectorXd errors = JointErrors(model, truth, q);
+    for (int k = 0; k < model.num_dof(); ++k) {
+      if (model.link(model.dof(k).link).name.rfind("toe", 0) == 0) continue;
+      const double limit = model.dof(k).rotational ? 0.01 * kDegree : 1e-5;
+      EXPECT_LT(errors[k], limit) << model.dof(k).name << " trial " << trial;
+    }
+    // The workspace keeps the solution's forward kinematics.
+    KinematicsData data(model);
+    ForwardKinematics(model, q, &data);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      EXPECT_EQ(workspace.kinematics().marker_in_world[m], data.marker_in_world[m]);
+    }
+  }
+}
+
+TEST(MarkerIkTest, RandomTreesWithEveryJointType) {
+  std::mt19937 rng(23);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Model model = test::RandomTreeModel(rng, 20, 3);
+    MarkerIkWorkspace workspace(model);
+    MarkerIkSummary summary;
+    const Eigen::VectorXd truth = test::RandomPose(model, rng);
+    Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
+    SolveMarkerIk(model, MarkerIkOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
+    EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+    EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
+  }
+}
+
+TEST(MarkerIkTest, MissingAndZeroWeightMarkersAreIgnored) {
+  std::mt19937 rng(25);
+  Model model = test::HumanLikeModel(rng, 3);
+  model.mutable_marker(5).weight = 0;
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd truth = HumanPose(model, rng);
+  MarkerPositions targets = MarkersAt(model, truth);
+  // One of the three markers of every link missing (a NaN anywhere in the row
+  // counts), and the zero-weight marker far off.
+  int missing = 0;
+  for (int m = 0; m < model.num_markers(); m += 3) {
+    targets(m, m % 2) = kNaN;
+    ++missing;
+  }
+  targets.row(5) << 10, 10, 10;
+  Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
+  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  EXPECT_EQ(summary.num_markers_used, model.num_markers() - missing - 1);
+  EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
+  const Eigen::VectorXd errors = JointErrors(model, truth, q);
+  for (int k = 0; k < model.num_dof(); ++k) {
+    if (model.link(model.dof(k).link).name.rfind("toe", 0) == 0) continue;
+    EXPECT_LT(errors[k], model.dof(k).rotational ? 0.01 * kDegree : 1e-5) << model.dof(k).name;
+  }
+}
+
+// Drops every marker on the links named here.
+void DropMarkersOn(const Model& model, const std::vector<std::string>& links,
+                   MarkerPositions* targets) {
+  for (int m = 0; m < model.num_markers(); ++m) {
+    for (const std::string& name : links) {
+      if (model.link(model.marker(m).link).name == name) targets->row(m).setConstant(kNaN);
+    }
+  }
+}
+
+TEST(MarkerIkTest, UnobservedDofHeldAtThePrior) {
+  std::mt19937 rng(27);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd truth = HumanPose(model, rng);
+  MarkerPositions targets = MarkersAt(model, truth);
+  DropMarkersOn(model, {"elbow_l", "wrist_l", "neck"}, &targets);
+  const Eigen::VectorXd prior = Perturbed(model, truth, 20 * kDegree, rng);
+  const int elbow = model.link(model.FindLink("elbow_l")).first_dof;
+  const int wrist = model.link(model.FindLink("wrist_l")).first_dof;
+  const int neck = model.link(model.FindLink("neck")).first_dof;
+
+  MarkerIkOptions options;
+  options.default_rotation_weight = 0;
+  options.default_translation_weight = 0;
+  Eigen::VectorXd q = prior;
+  SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  EXPECT_EQ(summary.num_dof_observed, model.num_dof() - 2 - 3 - 3);
+  for (const int k : {elbow, wrist, wrist + 1, neck, neck + 1, neck + 2}) {
+    EXPECT_NEAR(q[k], prior[k], 1e-12) << model.dof(k).name;
+  }
+  // The observed rest still fits.
+  EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
+
+  // With the default pull, an unobserved DOF settles at the weighted mean of
+  // prior and default pose; a rotation vector on the geodesic between them.
+  options = MarkerIkOptions();
+  options.default_rotation_weight = 0.25 * options.prior_rotation_weight;
+  q = prior;
+  SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  const Eigen::VectorXd defaults = model.DefaultPose();
+  const double t = 0.25 / 1.25;
+  for (const int k : {elbow, wrist, wrist + 1}) {
+    EXPECT_NEAR(q[k], (1 - t) * prior[k] + t * defaults[k], 1e-9) << model.dof(k).name;
+  }
+  const Eigen::Matrix3d prior_rotation = ExpSO3(prior.segment<3>(neck));
+  const Eigen::Matrix3d expected =
+      prior_rotation *
+      ExpSO3(t * LogSO3(prior_rotation.transpose() * ExpSO3(defaults.segment<3>(neck))));
+  EXPECT_LT(LogSO3(expected.transpose() * ExpSO3(q.segment<3>(neck))).norm(), 1e-8);
+}
+
+TEST(MarkerIkTest, SeparatePriorPose) {
+  std::mt19937 rng(29);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd truth = HumanPose(model, rng);
+  MarkerPositions targets = MarkersAt(model, truth);
+  DropMarkersOn(model, {"elbow_r", "wrist_r"}, &targets);
+  const Eigen::VectorXd prior = Perturbed(model, truth, 20 * kDegree, rng);
+  const int elbow = model.link(model.FindLink("elbow_r")).first_dof;
+  MarkerIkOptions options;
+  options.default_rotation_weight = 0;
+  // Warm start elsewhere: the unobserved elbow still ends at the prior.
+  Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
+  SolveMarkerIk(model, options, targets, prior, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  EXPECT_NEAR(q[elbow], prior[elbow], 1e-10);
+  EXPECT_LT(summary.max_residual_m, 1e-5);
+}
+
+TEST(MarkerIkTest, TooFewMarkersLeavesThePose) {
+  std::mt19937 rng(31);
+  const Model model = test::HumanLikeModel(rng, 2);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd truth = HumanPose(model, rng);
+  MarkerPositions targets = MarkersAt(model, truth);
+  targets.bottomRows(model.num_markers() - 2).setConstant(kNaN);
+  const Eigen::VectorXd start = Perturbed(model, truth, 10 * kDegree, rng);
+  Eigen::VectorXd q = start;
+  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kTooFewMarkers);
+  EXPECT_FALSE(summary.IsSolutionUsable());
+  EXPECT_EQ(summary.iterations, 0);
+  EXPECT_EQ(summary.num_markers_used, 2);
+  EXPECT_EQ(q, start);
+  EXPECT_NE(summary.message.find("too few markers"), std::string::npos);
+
+  targets.setConstant(kNaN);
+  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kTooFewMarkers);
+  EXPECT_TRUE(std::isnan(summary.rms_residual_m));
+}
+
+TEST(MarkerIkTest, JointLimitsAreBounds) {
+  std::mt19937 rng(33);
+  Model model = test::HumanLikeModel(rng, 3);
+  const int knee = model.link(model.FindLink("knee_l")).first_dof;
+  const int ankle = model.link(model.FindLink("ankle_l")).first_dof;
+  model.mutable_dof(knee).lower = 0;
+  model.mutable_dof(knee).upper = 0.3;
+  model.mutable_dof(ankle).lower = -0.2;
+  Eigen::VectorXd truth = HumanPose(model, rng);
+  truth[knee] = 0.6;     // beyond the limit: the markers pull past it
+  truth[ankle] = -0.15;  // inside
+  const MarkerPositions targets = MarkersAt(model, truth);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd start = Perturbed(model, truth, 10 * kDegree, rng);
+  Eigen::VectorXd q = start;
+  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kHitLimit) << summary.message;
+  EXPECT_TRUE(summary.IsSolutionUsable());
+  EXPECT_GE(summary.num_dof_at_limit, 1);
+  EXPECT_EQ(q[knee], 0.3);
+  EXPECT_GT(summary.rms_residual_m, 1e-3);
+
+  // The bounded optimum: the same as with the knee pinned at its limit.
+  Model pinned = model;
+  pinned.mutable_dof(knee).lower = 0.3;
+  MarkerIkWorkspace pinned_workspace(pinned);
+  MarkerIkSummary pinned_summary;
+  Eigen::VectorXd pinned_q = start;
+  SolveMarkerIk(pinned, MarkerIkOptions(), targets, &pinned_q, &pinned_workspace, &pinned_summary);
+  EXPECT_EQ(pinned_summary.status, MarkerIkStatus::kHitLimit) << pinned_summary.message;
+  EXPECT_NEAR(pinned_summary.final_cost, summary.final_cost, 1e-12);
+  EXPECT_LT(JointErrors(model, pinned_q, q).maxCoeff(), 1e-5);
+}
+
+TEST(MarkerIkTest, WarmStartedTrackingWithNoise) {
+  std::mt19937 rng(35);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  std::normal_distribution<double> noise(0, 1e-3);
+  const Eigen::VectorXd a = HumanPose(model, rng);
+  const Eigen::VectorXd b = HumanPose(model, rng);
+  const Eigen::VectorXd path = Difference(model, a, b);
+  Eigen::VectorXd q = a;
+  int total_iterations = 0;
+  const int frames = 60;  // 2 s at 30 fps from pose a to pose b
+  for (int frame = 0; frame <= frames; ++frame) {
+    const Eigen::VectorXd truth = Integrate(model, a, path * (double(frame) / frames));
+    MarkerPositions targets = MarkersAt(model, truth);
+    for (int m = 0; m < targets.rows(); ++m) {
+      for (int c = 0; c < 3; ++c) targets(m, c) += noise(rng);
+    }
+    SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+    EXPECT_TRUE(summary.status == MarkerIkStatus::kConverged) << summary.message;
+    // 1 mm noise per coordinate: ~1.7 mm per marker before the fit absorbs some.
+    EXPECT_LT(summary.rms_residual_m, 2.5e-3) << summary.message;
+    EXPECT_GT(summary.rms_residual_m, 0.5e-3) << summary.message;
+    total_iterations += summary.iterations;
+  }
+  EXPECT_LT(total_iterations, 8 * (frames + 1));
+}
+
+TEST(MarkerIkTest, RootTurningPastPiStaysContinuous) {
+  std::mt19937 rng(37);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  Eigen::VectorXd truth = HumanPose(model, rng);
+  truth.segment<3>(3) = Eigen::Vector3d(0, 2.9, 0);  // yaw about y (up)
+  Eigen::VectorXd q = truth;
+  for (int frame = 0; frame < 10; ++frame) {
+    truth[4] += 0.1;
+    SolveMarkerIk(model, MarkerIkOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
+    EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+    EXPECT_NEAR(q[4], truth[4], 1e-6) << "frame " << frame;
+  }
+  EXPECT_GT(q[4], kPi + 0.5);
+}
+
+TEST(MarkerIkOptionsTest, ValidateNamesTheFieldAndTheRule) {
+  auto expect_error = [](MarkerIkOptions options, const std::string& field,
+                         const std::string& rule) {
+    try {
+      options.Validate();
+      ADD_FAILURE() << field << ": no error";
+    } catch (const std::invalid_argument& error) {
+      const std::string text = error.what();
+      EXPECT_NE(text.find("MarkerIkOptions." + field), std::string::npos) << text;
+      EXPECT_NE(text.find(rule), std::string::npos) << text;
+    }
+  };
+  EXPECT_NO_THROW(MarkerIkOptions().Validate());
+  MarkerIkOptions o;
+  o.max_iterations = 0;
+  expect_error(o, "max_iterations", "at least 1");
+  o = MarkerIkOptions();
+  o.min_markers = 0;
+  expect_error(o, "min_markers", "at least 1");
+  o = MarkerIkOptions();
+  o.step_tolerance = -1;
+  expect_error(o, "step_tolerance", "non-negative");
+  o = MarkerIkOptions();
+  o.cost_tolerance = kNaN;
+  expect_error(o, "cost_tolerance", "finite");
+  o = MarkerIkOptions();
+  o.initial_damping = 0;
+  expect_error(o, "initial_damping", "positive");
+  o = MarkerIkOptions();
+  o.prior_rotation_weight = -1e-6;
+  expect_error(o, "prior_rotation_weight", "non-negative");
+  o = MarkerIkOptions();
+  o.prior_translation_weight = std::numeric_limits<double>::infinity();
+  expect_error(o, "prior_translation_weight", "finite");
+  o = MarkerIkOptions();
+  o.default_rotation_weight = -1;
+  expect_error(o, "default_rotation_weight", "non-negative");
+  o = MarkerIkOptions();
+  o.default_translation_weight = -1;
+  expect_error(o, "default_translation_weight", "non-negative");
+
+  // A solve validates too.
+  std::mt19937 rng(39);
+  const Model model = test::HumanLikeModel(rng, 2);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  Eigen::VectorXd q = model.DefaultPose();
+  o = MarkerIkOptions();
+  o.max_iterations = -3;
+  EXPECT_THROW(SolveMarkerIk(model, o, MarkersAt(model, q), &q, &workspace, &summary),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace mc
