@@ -262,6 +262,7 @@ std::string ShapeText(const Dims& dims) {
 // Dataset
 
 Dims Dataset::dims() const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   DataspaceHandle space(H5Dget_space(id()));
   if (!space) ThrowWithStack(file_name_, path_, "cannot read the dataset's extent", kRebuildRemedy);
   int rank = H5Sget_simple_extent_ndims(space.get());
@@ -273,6 +274,7 @@ Dims Dataset::dims() const {
 }
 
 size_t Dataset::ElementCount() const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   DataspaceHandle space(H5Dget_space(id()));
   hssize_t count = space ? H5Sget_simple_extent_npoints(space.get()) : -1;
   if (count < 0)
@@ -287,6 +289,7 @@ size_t Dataset::RowElementCount() const {
 }
 
 DatatypeHandle Dataset::StoredType() const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   DatatypeHandle type(H5Dget_type(id()));
   if (!type) ThrowWithStack(file_name_, path_, "cannot read the dataset's type", kRebuildRemedy);
   return type;
@@ -325,6 +328,7 @@ void Dataset::CheckDims(const std::vector<int64_t>& expected) const {
 }
 
 void Dataset::WriteRaw(const NumberType& type, const void* values, size_t count) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(count == ElementCount())
       << path_ << ": " << count << " values for shape " << ShapeText(dims());
   if (count == 0) return;
@@ -334,6 +338,7 @@ void Dataset::WriteRaw(const NumberType& type, const void* values, size_t count)
 }
 
 void Dataset::ReadRaw(const NumberType& type, void* values, size_t count) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   CheckType(type);
   MC_CHECK(count == ElementCount())
       << path_ << ": " << count << " values for shape " << ShapeText(dims());
@@ -344,6 +349,7 @@ void Dataset::ReadRaw(const NumberType& type, void* values, size_t count) const 
 }
 
 void Dataset::ReadRowsRaw(const NumberType& type, hsize_t first, hsize_t count, void* out) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   CheckType(type);
   Dims extent = dims();
   MC_CHECK(!extent.empty() && first + count <= extent[0])
@@ -370,6 +376,7 @@ void Dataset::ReadRowsRaw(const NumberType& type, hsize_t first, hsize_t count, 
 }
 
 void Dataset::AppendRaw(const NumberType& type, const void* values, size_t count) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   size_t row_count = RowElementCount();
   MC_CHECK(row_count > 0 && count % row_count == 0)
       << path_ << ": " << count << " values are not whole rows of " << row_count;
@@ -395,6 +402,7 @@ void Dataset::AppendRaw(const NumberType& type, const void* values, size_t count
 }
 
 void Dataset::Resize(hsize_t rows) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   Dims extent = dims();
   MC_CHECK(!extent.empty()) << path_ << " is a scalar dataset";
   extent[0] = rows;
@@ -404,6 +412,7 @@ void Dataset::Resize(hsize_t rows) {
 }
 
 void Dataset::WriteChunk(const Dims& offset, const void* bytes, size_t size, uint32_t filter_mask) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(offset.size() == dims().size()) << path_ << ": chunk offset of the wrong rank";
   if (H5Dwrite_chunk(id(), H5P_DEFAULT, filter_mask, offset.data(), size, bytes) < 0) {
     ThrowWithStack(file_name_, path_, "cannot write the chunk at " + ShapeText(offset),
@@ -412,6 +421,7 @@ void Dataset::WriteChunk(const Dims& offset, const void* bytes, size_t size, uin
 }
 
 std::optional<ChunkInfo> Dataset::ChunkAt(const Dims& offset) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   ChunkInfo info;
   if (H5Dget_chunk_info_by_coord(id(), offset.data(), &info.filter_mask, &info.address,
                                  &info.size) < 0) {
@@ -521,6 +531,7 @@ File File::CreateInMemory(const std::string& name) {
 }
 
 std::vector<uint8_t> File::ToBytes() const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(is_open()) << "ToBytes of a closed file";
   if (H5Fflush(id(), H5F_SCOPE_GLOBAL) < 0) ThrowWithStack(name_, "", "cannot flush the file");
   ssize_t size = H5Fget_file_image(id(), nullptr, 0);
@@ -533,6 +544,7 @@ std::vector<uint8_t> File::ToBytes() const {
 }
 
 void File::Flush() {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(is_open()) << "Flush of a closed file";
   if (H5Fflush(id(), H5F_SCOPE_GLOBAL) < 0) {
     ThrowWithStack(name_, "", "cannot write the file", "check free disk space");
@@ -554,6 +566,7 @@ void File::Sync() {
 }
 
 void File::Close() {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   if (!is_open()) return;
   hid_t id = handle_.Release();
   if (H5Fclose(id) < 0) {
@@ -562,6 +575,7 @@ void File::Close() {
 }
 
 bool File::Exists(const std::string& path) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(!path.empty() && path[0] == '/') << "HDF5 paths here are absolute: '" << path << "'";
   if (path == "/") return true;
   size_t position = 1;
@@ -654,6 +668,7 @@ herr_t CollectAttributeName(hid_t, const char* name, const H5A_info_t*, void* da
 
 void File::CopyAttributes(const std::string& path, File& destination,
                           const std::string& destination_path) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   ObjectHandle object(H5Oopen(id(), path.c_str(), H5P_DEFAULT));
   if (!object) ThrowWithStack(name_, path, "cannot open the object", kRebuildRemedy);
   ObjectHandle target(H5Oopen(destination.id(), destination_path.c_str(), H5P_DEFAULT));
@@ -693,6 +708,7 @@ void File::CopyAttributes(const std::string& path, File& destination,
 
 Dataset File::CreateDataset(const std::string& path, const NumberType& type, const Dims& dims,
                             const DatasetOptions& options) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   MC_CHECK(dims.size() >= 1 && dims.size() <= 3)
       << path << ": rank " << dims.size() << " (1 to 3 are supported)";
   int rank = static_cast<int>(dims.size());
@@ -743,6 +759,7 @@ Dataset File::OpenDataset(const std::string& path) const {
 }
 
 void File::WriteString(const std::string& path, std::string_view text) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   std::vector<std::string> one{std::string(text)};
   std::vector<const char*> pointers = Pointers(one);
   DataspaceHandle space(H5Screate(H5S_SCALAR));
@@ -758,6 +775,7 @@ void File::WriteString(const std::string& path, std::string_view text) {
 }
 
 void File::WriteStringList(const std::string& path, const std::vector<std::string>& strings) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
   std::vector<const char*> pointers = Pointers(strings);
   hsize_t count = strings.size();
   DataspaceHandle space(H5Screate_simple(1, &count, nullptr));

@@ -11,6 +11,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/util/error.h"
@@ -353,6 +354,24 @@ TEST(Hdf5File, ErrorsAreNotPrintedByHdf5) {
   EXPECT_CONTAINS(twice.problem(), "cannot create the dataset (HDF5: ");
   EXPECT_CONTAINS(twice.problem(), "already exists");
   EXPECT_EQ(TakeErrorStack(), "");
+}
+
+TEST(Hdf5File, ErrorsOnAnotherThreadAreNotPrintedEither) {
+  File file = File::CreateInMemory("threads");
+  file.WriteDataset<double>("/x", std::vector<double>(2, 0.0), {2});
+  Dataset dataset = file.OpenDataset("/x");
+  testing::internal::CaptureStderr();
+  std::string problem;
+  std::thread thread([&] {
+    try {
+      dataset.ChunkAt({5});  // HDF5 fails inside: the dataset is not chunked
+    } catch (const InputError& error) {
+      problem = error.problem();
+    }
+  });
+  thread.join();
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_CONTAINS(problem, "cannot locate the chunk at [5]");
 }
 
 TEST(Hdf5File, MemoryFilesAreIndependentAndRoundTripThroughBytes) {
