@@ -1,0 +1,59 @@
+#pragma once
+
+// Helpers for the format tests: expect an InputError with the file, the line
+// and key words of the problem; find the line of a marked spot in a test text.
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "core/util/error.h"
+
+namespace mc::test {
+
+// The 1-based line of the only line of `text` that contains `needle`.
+inline int LineOf(const std::string& text, const std::string& needle) {
+  int found = -1;
+  int line = 1;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    if (text.substr(start, end - start).find(needle) != std::string::npos) {
+      EXPECT_EQ(found, -1) << "'" << needle << "' is on more than one line";
+      found = line;
+    }
+    start = end + 1;
+    ++line;
+  }
+  EXPECT_NE(found, -1) << "'" << needle << "' is not in the text";
+  return found;
+}
+
+// Runs `body` and checks that it throws an InputError that names `file`, whose
+// place is "line <line>" (optionally ", column M"), and whose message contains
+// every one of `words`. Any other outcome fails the test.
+template <typename F>
+void ExpectInputError(F&& body, const std::string& file, int line,
+                      const std::vector<std::string>& words) {
+  try {
+    body();
+    ADD_FAILURE() << "no InputError was thrown (expected one at line " << line << ")";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(e.file(), file) << message;
+    const std::string expected_place = "line " + std::to_string(line);
+    EXPECT_TRUE(e.place() == expected_place || e.place().rfind(expected_place + ",", 0) == 0)
+        << "place '" << e.place() << "', expected '" << expected_place << "': " << message;
+    EXPECT_NE(message.find(file + ": " + expected_place), std::string::npos) << message;
+    for (const std::string& word : words) {
+      EXPECT_NE(message.find(word), std::string::npos)
+          << "'" << word << "' missing in: " << message;
+    }
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected InputError, got another exception: " << e.what();
+  }
+}
+
+}  // namespace mc::test
