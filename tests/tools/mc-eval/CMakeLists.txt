@@ -1,0 +1,1 @@
+mc_add_test(eval DEPS mc_eval_lib)

@@ -1,0 +1,180 @@
+#include "tools/mc-eval/score_labels.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/util/error.h"
+
+namespace mc {
+namespace {
+
+bool IsLabeled(const Eigen::Vector3d& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+}
+
+// The index of `name` in `names`, or -1.
+int IndexOf(const std::vector<std::string>& names, const std::string& name) {
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace
+
+LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double gate_m) {
+  MC_CHECK(gate_m > 0) << "gate_m " << gate_m;
+  const int64_t frames = labels.num_frames;
+  if (truth.num_frames != frames) {
+    throw InputError("", "/frame_index",
+                     "the file has " + std::to_string(frames) + " frames but its truth " +
+                         std::to_string(truth.num_frames),
+                     "score a file against the truth of the same trial");
+  }
+  if (truth.marker_position.empty()) {
+    throw InputError("", "/truth/marker_position",
+                     "the truth has no marker positions, which labels are scored against",
+                     "use a truth written by mc-synth");
+  }
+  const int markers = truth.num_markers();
+  // The file's marker for each truth marker, by name (-1: absent).
+  std::vector<int> file_marker(markers, -1);
+  for (int l = 0; l < labels.num_markers(); ++l) {
+    const int t = IndexOf(truth.marker_names, labels.marker_names[l]);
+    if (t < 0) {
+      throw InputError("", "/marker_names",
+                       "marker '" + labels.marker_names[l] + "' is not among the truth's markers",
+                       "score labels of the same subject and marker set as the truth");
+    }
+    file_marker[t] = l;
+  }
+  const std::vector<uint8_t> reconstructable = ReconstructableMarkers(truth);
+
+  LabelScore score;
+  score.frames = frames;
+  score.markers = markers;
+  for (int m = 0; m < markers; ++m) score.absent_markers += file_marker[m] < 0;
+  ErrorStats errors;
+  std::vector<int64_t> run(markers, 0);  // current run of wrong frames per marker
+  int64_t run_frames_total = 0;
+  auto end_run = [&](int m) {
+    if (run[m] == 0) return;
+    ++score.swaps;
+    run_frames_total += run[m];
+    if (run[m] > score.swap_max_frames) score.swap_max_frames = run[m];
+    run[m] = 0;
+  };
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int m = 0; m < markers; ++m) {
+      const size_t slot = static_cast<size_t>(f) * markers + m;
+      const Eigen::Vector3d true_position(truth.marker_position[3 * slot],
+                                          truth.marker_position[3 * slot + 1],
+                                          truth.marker_position[3 * slot + 2]);
+      Eigen::Vector3d label = Eigen::Vector3d::Constant(kEvalNaN);
+      if (file_marker[m] >= 0) label = labels.Position(f, file_marker[m]);
+      const bool labeled = IsLabeled(label);
+      const double error = labeled ? (label - true_position).norm() : kEvalNaN;
+      const bool near = labeled && error <= gate_m;  // false when the truth is NaN
+      bool wrong = false;
+      if (reconstructable[slot]) {
+        ++score.marker_frames;
+        if (!labeled) {
+          ++score.unlabeled;
+        } else if (near) {
+          ++score.correct;
+          errors.Add(error);
+        } else {
+          ++score.wrong;
+          wrong = true;
+        }
+      } else if (labeled && !near) {
+        ++score.wrong_unseen;
+      }
+      if (wrong) {
+        ++run[m];
+      } else {
+        end_run(m);
+      }
+    }
+  }
+  for (int m = 0; m < markers; ++m) end_run(m);
+  score.swap_mean_frames =
+      Ratio(static_cast<double>(run_frames_total), static_cast<double>(score.swaps));
+  score.correct_rate =
+      Ratio(static_cast<double>(score.correct), static_cast<double>(score.marker_frames));
+  score.rms_mm = 1e3 * errors.Rms();
+  score.max_mm = 1e3 * errors.Max();
+  return score;
+}
+
+LabelAgreement CompareLabels(const LabelsData& a, const LabelsData& b, double gate_m,
+                             const std::string& a_name, const std::string& b_name) {
+  MC_CHECK(gate_m > 0) << "gate_m " << gate_m;
+  if (a.num_frames != b.num_frames) {
+    throw InputError(b_name, "/frame_index",
+                     "has " + std::to_string(b.num_frames) + " frames but " + a_name + " has " +
+                         std::to_string(a.num_frames),
+                     "compare labels files of the same frames");
+  }
+  const bool both_indexed = a.trial.frame_index.size() == static_cast<size_t>(a.num_frames) &&
+                            b.trial.frame_index.size() == static_cast<size_t>(b.num_frames);
+  if (both_indexed && a.trial.frame_index != b.trial.frame_index) {
+    size_t i = 0;
+    while (i < a.trial.frame_index.size() && a.trial.frame_index[i] == b.trial.frame_index[i]) ++i;
+    throw InputError(b_name, "/frame_index[" + std::to_string(i) + "]",
+                     "is " + std::to_string(b.trial.frame_index[i]) + " but " + a_name +
+                         " has frame " + std::to_string(a.trial.frame_index[i]) + " there",
+                     "compare labels files of the same frames");
+  }
+  std::vector<int> b_marker(a.num_markers(), -1);
+  for (int m = 0; m < a.num_markers(); ++m) {
+    b_marker[m] = IndexOf(b.marker_names, a.marker_names[m]);
+    if (b_marker[m] < 0) {
+      throw InputError(b_name, "/marker_names",
+                       "has no marker '" + a.marker_names[m] + "', which " + a_name + " labels",
+                       "compare labels files of the same marker set");
+    }
+  }
+  for (const std::string& name : b.marker_names) {
+    if (IndexOf(a.marker_names, name) < 0) {
+      throw InputError(a_name, "/marker_names",
+                       "has no marker '" + name + "', which " + b_name + " labels",
+                       "compare labels files of the same marker set");
+    }
+  }
+
+  LabelAgreement result;
+  result.frames = a.num_frames;
+  result.markers = a.num_markers();
+  ErrorStats distances;
+  for (int64_t f = 0; f < a.num_frames; ++f) {
+    for (int m = 0; m < a.num_markers(); ++m) {
+      const Eigen::Vector3d pa = a.Position(f, m);
+      const Eigen::Vector3d pb = b.Position(f, b_marker[m]);
+      const bool in_a = IsLabeled(pa), in_b = IsLabeled(pb);
+      if (!in_a && !in_b) continue;
+      ++result.marker_frames;
+      if (in_a && !in_b) {
+        ++result.only_a;
+      } else if (!in_a) {
+        ++result.only_b;
+      } else {
+        const double distance = (pa - pb).norm();
+        if (distance <= gate_m) {
+          ++result.agree;
+          distances.Add(distance);
+        } else {
+          ++result.differ;
+        }
+      }
+    }
+  }
+  result.agree_rate =
+      Ratio(static_cast<double>(result.agree), static_cast<double>(result.marker_frames));
+  result.rms_mm = 1e3 * distances.Rms();
+  result.max_mm = 1e3 * distances.Max();
+  return result;
+}
+
+}  // namespace mc
