@@ -7,7 +7,7 @@ target_compile_definitions(mc_test_support PRIVATE
   MC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 
 # Test directories mirror the source tree.
-foreach(dir core/util core/geometry core/kinematics
+foreach(dir core/util core/geometry core/kinematics models
             formats/hdf5 formats/stage formats/subject formats/calibration)
   add_subdirectory(${dir})
 endforeach()

@@ -32,7 +32,8 @@ void RemoveTemporariesAndReraise(int signal_number) {
 }
 
 void InstallHandlers() {
-  for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) {
+  // SIGABRT too: a failed MC_CHECK must not leave a half-written file either.
+  for (int signal_number : {SIGINT, SIGTERM, SIGHUP, SIGABRT}) {
     struct sigaction previous {};
     ::sigaction(signal_number, nullptr, &previous);
     // Leave alone a handler that the program set itself (e.g. mc-record's).
@@ -76,7 +77,8 @@ AtomicOutputFile::AtomicOutputFile(std::string target_path)
   std::error_code ec;
   std::filesystem::path parent = std::filesystem::path(target_path_).parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
-    throw InputError(target_path_, "", "the output directory '" + parent.string() + "' does not exist",
+    throw InputError(target_path_, "",
+                     "the output directory '" + parent.string() + "' does not exist",
                      "create it first or choose another output path");
   }
   registry_slot_ = Register(temp_path_);
@@ -91,7 +93,8 @@ void AtomicOutputFile::Commit() {
   if (std::rename(temp_path_.c_str(), target_path_.c_str()) != 0) {
     int error = errno;
     Abandon();
-    throw InputError(target_path_, "", std::string("cannot write the output: ") + std::strerror(error),
+    throw InputError(target_path_, "",
+                     std::string("cannot write the output: ") + std::strerror(error),
                      "check the directory's permissions and free space");
   }
   done_ = true;

@@ -9,7 +9,7 @@ namespace mc {
 // The writer writes to temp_path() (a hidden name beside the target, so the
 // final rename stays on one file system); Commit() renames it to the target.
 // Destroying an uncommitted AtomicOutputFile removes the temporary, and so does
-// SIGINT/SIGTERM/SIGHUP while it is alive: a failed or interrupted stage never
+// SIGINT/SIGTERM/SIGHUP/SIGABRT while it is alive: a failed or interrupted stage never
 // leaves a half-written file under the final name.
 class AtomicOutputFile {
  public:

@@ -15,8 +15,7 @@ std::string ComposeMessage(const std::string& file, const std::string& place,
 
 }  // namespace
 
-InputError::InputError(std::string file, std::string place, std::string problem,
-                       std::string remedy)
+InputError::InputError(std::string file, std::string place, std::string problem, std::string remedy)
     : std::runtime_error(ComposeMessage(file, place, problem, remedy)),
       file_(std::move(file)),
       place_(std::move(place)),

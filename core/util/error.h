@@ -67,7 +67,7 @@ struct Voidify {
 }  // namespace mc
 
 // A broken invariant is a bug: abort with the condition and a message.
-#define MC_CHECK(condition)                 \
-  (condition) ? (void)0                     \
-              : ::mc::internal::Voidify() & \
-                    ::mc::internal::CheckFailure(__FILE__, __LINE__, #condition)
+#define MC_CHECK(condition) \
+  (condition)               \
+      ? (void)0             \
+      : ::mc::internal::Voidify() & ::mc::internal::CheckFailure(__FILE__, __LINE__, #condition)

@@ -35,7 +35,7 @@ class LogLine {
 }  // namespace mc
 
 // MC_LOG(kInfo) << "wrote " << n << " frames";
-#define MC_LOG(level)                              \
+#define MC_LOG(level)                             \
   if (!::mc::LogEnabled(::mc::LogLevel::level)) { \
-  } else                                           \
+  } else                                          \
     ::mc::internal::LogLine(::mc::LogLevel::level)

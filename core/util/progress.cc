@@ -44,10 +44,10 @@ void Progress::Advance(int64_t count) {
 void Progress::Draw(int64_t done) {
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   char line[256];
-  int n = std::snprintf(line, sizeof(line), "\r\033[K%s: %lld/%lld (%.0f%%) %.1f/s", label_.c_str(),
-                        static_cast<long long>(done), static_cast<long long>(total_),
-                        total_ > 0 ? 100.0 * done / total_ : 0.0,
-                        seconds > 0 ? done / seconds : 0.0);
+  int n =
+      std::snprintf(line, sizeof(line), "\r\033[K%s: %lld/%lld (%.0f%%) %.1f/s", label_.c_str(),
+                    static_cast<long long>(done), static_cast<long long>(total_),
+                    total_ > 0 ? 100.0 * done / total_ : 0.0, seconds > 0 ? done / seconds : 0.0);
   if (n > 0) {
     ssize_t unused = ::write(STDERR_FILENO, line, std::min<size_t>(n, sizeof(line) - 1));
     (void)unused;

@@ -45,10 +45,10 @@ CommandResult RunCommand(const std::string& command);
 }  // namespace mc::test
 
 // Skips the current test with a clear message when ../shared/data is absent.
-#define MC_REQUIRE_SHARED_DATA(relative_path)                                                 \
-  std::filesystem::path shared_path = ::mc::test::SharedDataDir();                            \
-  if (shared_path.empty() || !std::filesystem::exists(shared_path / (relative_path))) {       \
-    GTEST_SKIP() << "../shared/data/" << (relative_path)                                      \
+#define MC_REQUIRE_SHARED_DATA(relative_path)                                               \
+  std::filesystem::path shared_path = ::mc::test::SharedDataDir();                          \
+  if (shared_path.empty() || !std::filesystem::exists(shared_path / (relative_path))) {     \
+    GTEST_SKIP() << "../shared/data/" << (relative_path)                                    \
                  << " is absent: this test needs the shared real data beside the checkout"; \
-  }                                                                                           \
+  }                                                                                         \
   shared_path /= (relative_path)

@@ -29,7 +29,8 @@ TEST(InputError, OmitsEmptyParts) {
 }
 
 TEST(CheckDeathTest, AbortsWithConditionAndMessage) {
-  EXPECT_DEATH(MC_CHECK(1 + 1 == 3) << "arithmetic " << 42, "check failed: 1 \\+ 1 == 3: arithmetic 42");
+  EXPECT_DEATH(MC_CHECK(1 + 1 == 3) << "arithmetic " << 42,
+               "check failed: 1 \\+ 1 == 3: arithmetic 42");
 }
 
 TEST(AtomicOutputFile, AppearsOnlyAfterCommit) {
@@ -89,10 +90,13 @@ TEST(ParallelFor, VisitsEveryIndexOnceWithValidWorkers) {
   for (int threads : {1, 2, 7}) {
     std::vector<std::atomic<int>> visits(1000);
     std::atomic<bool> bad_worker{false};
-    ParallelFor(0, 1000, threads, [&](int64_t i, int worker) {
-      visits[i]++;
-      if (worker < 0 || worker >= threads) bad_worker = true;
-    }, 13);
+    ParallelFor(
+        0, 1000, threads,
+        [&](int64_t i, int worker) {
+          visits[i]++;
+          if (worker < 0 || worker >= threads) bad_worker = true;
+        },
+        13);
     for (auto& v : visits) ASSERT_EQ(v.load(), 1);
     EXPECT_FALSE(bad_worker);
   }

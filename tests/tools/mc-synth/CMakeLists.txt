@@ -1,0 +1,1 @@
+mc_add_test(synth DEPS mc_synth_lib mc_formats_stage mc_formats_subject mc_formats_calibration)

@@ -1,0 +1,307 @@
+// mc-synth as users run it: the executable, its files and their truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+#include "formats/calibration/calibration_file.h"
+#include "formats/stage/centroids_file.h"
+#include "formats/stage/frames_file.h"
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/pose_file.h"
+#include "formats/stage/truth.h"
+#include "formats/subject/model_file.h"
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+std::string Synth(const std::string& args) { return test::ToolPath("mc-synth") + " -q " + args; }
+
+struct Trial {
+  test::TempDir dir;
+  std::string c2d = dir.File("t.c2d.h5");
+  std::string m3d = dir.File("t.m3d.h5");
+  std::string labels = dir.File("t.labels.h5");
+  std::string pose = dir.File("t.pose.h5");
+  std::string Outputs() const {
+    return " --centroids " + c2d + " --points " + m3d + " --labels " + labels + " --pose " + pose;
+  }
+};
+
+TEST(SynthTool, TruthProjectsThroughTheRigToTheTrueCentroids) {
+  Trial trial;
+  auto run = test::RunCommand(Synth("--duration 2 --seed 3 --centroid-noise 0" + trial.Outputs()));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const CentroidsData c2d = ReadCentroidsFile(trial.c2d);
+  const auto truth = ReadTruth(trial.c2d);
+  ASSERT_TRUE(truth.has_value());
+  const Calibration calibration = ParseCalibrationYaml(c2d.trial.calibration_yaml, trial.c2d);
+  ASSERT_EQ(c2d.num_frames(), 60);
+  ASSERT_EQ(c2d.num_cameras(), 10);
+  ASSERT_EQ(truth->num_markers(), 40);
+  int64_t checked = 0, visible = 0;
+  for (int64_t f = 0; f < c2d.num_frames(); ++f) {
+    for (int c = 0; c < c2d.num_cameras(); ++c) {
+      const IndexRange range = truth->Projections(f, c);
+      for (int64_t p = range.begin; p < range.end; ++p) {
+        const int m = truth->projection_marker[p];
+        const double* x = &truth->marker_position[(f * truth->num_markers() + m) * 3];
+        Eigen::Vector2d pixel;
+        if (!ProjectToPixel(calibration.cameras[c], Eigen::Vector3d(x[0], x[1], x[2]), &pixel)) {
+          continue;
+        }
+        EXPECT_NEAR(pixel.x(), truth->projection_x[p], 1e-3);
+        EXPECT_NEAR(pixel.y(), truth->projection_y[p], 1e-3);
+        ++checked;
+        visible += truth->projection_visible[p];
+      }
+      // Noise-free: every single-marker blob sits exactly on its projection.
+      const IndexRange blobs = c2d.Indices(f, c);
+      for (int64_t b = blobs.begin; b < blobs.end; ++b) {
+        const int m = truth->centroid_marker[b];
+        if (m < 0) continue;
+        for (int64_t p = range.begin; p < range.end; ++p) {
+          if (truth->projection_marker[p] != m) continue;
+          EXPECT_NEAR(c2d.centroids[b].x, truth->projection_x[p], 1e-3);
+          EXPECT_NEAR(c2d.centroids[b].y, truth->projection_y[p], 1e-3);
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 20000);
+  // Body occlusion hides a good share of the views, but most markers are seen.
+  EXPECT_GT(visible, checked / 2);
+  EXPECT_LT(visible, checked);
+}
+
+TEST(SynthTool, CentroidNoiseAndOracleTriangulationHaveTheConfiguredSize) {
+  Trial trial;
+  auto run = test::RunCommand(Synth("--duration 2 --centroid-noise 0.05" + trial.Outputs()));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const CentroidsData c2d = ReadCentroidsFile(trial.c2d);
+  const auto truth = ReadTruth(trial.c2d);
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t f = 0; f < c2d.num_frames(); ++f) {
+    for (int c = 0; c < c2d.num_cameras(); ++c) {
+      const IndexRange range = truth->Projections(f, c);
+      const IndexRange blobs = c2d.Indices(f, c);
+      for (int64_t b = blobs.begin; b < blobs.end; ++b) {
+        for (int64_t p = range.begin; p < range.end; ++p) {
+          if (truth->projection_marker[p] != truth->centroid_marker[b]) continue;
+          sum += std::pow(c2d.centroids[b].x - truth->projection_x[p], 2) +
+                 std::pow(c2d.centroids[b].y - truth->projection_y[p], 2);
+          ++n;
+        }
+      }
+    }
+  }
+  ASSERT_GT(n, 10000);
+  EXPECT_NEAR(std::sqrt(sum / n), 0.05 * std::sqrt(2.0), 0.007);
+
+  // The points are the true markers to a fraction of a millimetre.
+  const PointsData m3d = ReadPointsFile(trial.m3d);
+  const auto point_truth = ReadTruth(trial.m3d);
+  ASSERT_EQ(point_truth->point_marker.size(), static_cast<size_t>(m3d.num_points()));
+  double sum3 = 0;
+  for (int64_t f = 0; f < m3d.num_frames(); ++f) {
+    const IndexRange points = m3d.Points(f);
+    for (int64_t i = points.begin; i < points.end; ++i) {
+      const int m = point_truth->point_marker[i];
+      ASSERT_GE(m, 0);
+      const double* x = &point_truth->marker_position[(f * point_truth->num_markers() + m) * 3];
+      sum3 += (m3d.position[i] - Eigen::Vector3d(x[0], x[1], x[2])).squaredNorm();
+      EXPECT_GE(m3d.Rays(i).size(), 2);
+    }
+  }
+  const double rms_mm = 1000 * std::sqrt(sum3 / m3d.num_points());
+  EXPECT_GT(rms_mm, 0.01);
+  EXPECT_LT(rms_mm, 0.5);
+
+  // Labels: the true positions of the reconstructed markers; pose: the true q.
+  const LabelsData labels = ReadLabelsFile(trial.labels);
+  const PoseData pose = ReadPoseFile(trial.pose);
+  const auto pose_truth = ReadTruth(trial.pose);
+  EXPECT_EQ(pose.q, pose_truth->q);
+  int64_t labeled = 0;
+  for (size_t i = 0; i < labels.position.size(); ++i) {
+    if (std::isnan(labels.position[i])) continue;
+    EXPECT_DOUBLE_EQ(labels.position[i], pose_truth->marker_position[i]);
+    ++labeled;
+  }
+  EXPECT_EQ(labeled, 3 * m3d.num_points());
+}
+
+TEST(SynthTool, IsReproducibleWithItsSeed) {
+  Trial a, b, c;
+  ASSERT_EQ(
+      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01" + a.Outputs())).exit_code,
+      0);
+  ASSERT_EQ(
+      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01 --threads 1" + b.Outputs()))
+          .exit_code,
+      0);
+  ASSERT_EQ(
+      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01 --seed 9" + c.Outputs()))
+          .exit_code,
+      0);
+  const CentroidsData ca = ReadCentroidsFile(a.c2d), cb = ReadCentroidsFile(b.c2d),
+                      cc = ReadCentroidsFile(c.c2d);
+  ASSERT_EQ(ca.centroids.size(), cb.centroids.size());
+  for (size_t i = 0; i < ca.centroids.size(); ++i) {
+    ASSERT_EQ(ca.centroids[i].x, cb.centroids[i].x);
+    ASSERT_EQ(ca.centroids[i].y, cb.centroids[i].y);
+  }
+  EXPECT_EQ(ca.offsets, cb.offsets);
+  EXPECT_EQ(ReadPointsFile(a.m3d).position, ReadPointsFile(b.m3d).position);
+  EXPECT_NE(ca.offsets, cc.offsets);
+}
+
+TEST(SynthTool, RealismKnobsShowInTheOutput) {
+  Trial trial;
+  auto run =
+      test::RunCommand(Synth("--duration 2 --ghosts 0.05 --ghost-points 0.05 "
+                             "--missing-camera-frames 0.05" +
+                             trial.Outputs()));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const CentroidsData c2d = ReadCentroidsFile(trial.c2d);
+  const auto truth = ReadTruth(trial.c2d);
+  int64_t ghosts = 0, missing = 0;
+  for (int32_t m : truth->centroid_marker) ghosts += m == kTruthGhost;
+  for (uint8_t s : c2d.status) missing += s == static_cast<uint8_t>(FrameStatus::kMissing);
+  // 60 frames x 10 cameras x 40 markers x 5 %: about 1200 ghost blobs, 30 lost camera-frames.
+  EXPECT_GT(ghosts, 900);
+  EXPECT_LT(ghosts, 1500);
+  EXPECT_GT(missing, 10);
+  EXPECT_LT(missing, 60);
+  for (int64_t f = 0; f < c2d.num_frames(); ++f) {
+    for (int c = 0; c < c2d.num_cameras(); ++c) {
+      if (c2d.Status(f, c) == FrameStatus::kMissing) EXPECT_TRUE(c2d.Range(f, c).empty());
+    }
+  }
+  const auto point_truth = ReadTruth(trial.m3d);
+  int64_t ghost_points = 0;
+  for (int32_t m : point_truth->point_marker) ghost_points += m == kTruthGhost;
+  EXPECT_GT(ghost_points, 60);  // ~120 expected
+  const LabelsData labels = ReadLabelsFile(trial.labels);
+  EXPECT_EQ(static_cast<int64_t>(labels.unlabeled_position.size()), ghost_points);
+}
+
+// The intensity-weighted centres of the isolated rendered blobs of a
+// noise-free trial against the true projections: {RMS, max} error in px.
+std::pair<double, double> RenderedCentreErrors(int bit_depth) {
+  test::TempDir dir;
+  const std::string frames_path = dir.File("t.frames.h5");
+  auto run = test::RunCommand(Synth("--duration 0.2 --image-noise 0 --bit-depth " +
+                                    std::to_string(bit_depth) + " --frames " + frames_path));
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  FramesReader reader = FramesReader::Open(frames_path);
+  const auto truth = ReadTruth(frames_path);
+  EXPECT_TRUE(truth.has_value());
+  EXPECT_EQ(reader.num_frames(), 6);
+  int checked = 0;
+  double worst = 0, sum_squared = 0;
+  for (int64_t f = 0; f < reader.num_frames(); ++f) {
+    for (int c = 0; c < reader.num_cameras(); ++c) {
+      const FrameCameraInfo& info = reader.cameras()[c];
+      std::vector<uint8_t> bytes(info.image_bytes());
+      EXPECT_EQ(reader.ReadImage(f, c, bytes.data()), ImageReadStatus::kOk);
+      auto pixel = [&](int x, int y) -> double {
+        const size_t i = static_cast<size_t>(y) * info.width + x;
+        if (bit_depth == 8) return bytes[i];
+        return reinterpret_cast<const uint16_t*>(bytes.data())[i];
+      };
+      const IndexRange range = truth->Projections(f, c);
+      for (int64_t p = range.begin; p < range.end; ++p) {
+        if (!truth->projection_visible[p]) continue;
+        const Eigen::Vector2d centre(truth->projection_x[p], truth->projection_y[p]);
+        // Only isolated blobs: no other visible marker within 24 px, so no
+        // other blob reaches into the 21 x 21 window.
+        bool isolated = centre.x() > 12 && centre.y() > 12 && centre.x() < info.width - 13 &&
+                        centre.y() < info.height - 13;
+        for (int64_t o = range.begin; o < range.end && isolated; ++o) {
+          if (o != p && truth->projection_visible[o] &&
+              (Eigen::Vector2d(truth->projection_x[o], truth->projection_y[o]) - centre).norm() <
+                  24) {
+            isolated = false;
+          }
+        }
+        if (!isolated) continue;
+        double sum = 0, sx = 0, sy = 0;
+        for (int y = static_cast<int>(centre.y()) - 10; y <= static_cast<int>(centre.y()) + 10;
+             ++y) {
+          for (int x = static_cast<int>(centre.x()) - 10; x <= static_cast<int>(centre.x()) + 10;
+               ++x) {
+            sum += pixel(x, y);
+            sx += pixel(x, y) * x;
+            sy += pixel(x, y) * y;
+          }
+        }
+        EXPECT_GT(sum, 0) << "no blob rendered at a visible marker";
+        const double error = (Eigen::Vector2d(sx / sum, sy / sum) - centre).norm();
+        worst = std::max(worst, error);
+        sum_squared += error * error;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 500);
+  return {std::sqrt(sum_squared / std::max(1, checked)), worst};
+}
+
+TEST(SynthTool, RenderedBlobsCentreOnTheTruthWithoutNoise) {
+  // 16-bit images: the centre is the truth within 0.01 px (quantisation is
+  // negligible there).
+  const auto [rms16, max16] = RenderedCentreErrors(16);
+  EXPECT_LT(max16, 0.01);
+  // 8-bit images: rounding the dim tails of ~2 px blobs moves a centre by up
+  // to ~0.01 px; on average far less.
+  const auto [rms8, max8] = RenderedCentreErrors(8);
+  EXPECT_LT(rms8, 0.005);
+  EXPECT_LT(max8, 0.02);
+}
+
+TEST(SynthTool, DrivesARealBvhClip) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
+  test::TempDir dir;
+  const std::string labels_path = dir.File("t.labels.h5");
+  const std::string markers = (test::SourceDir() / "models/cmu_bvh.markers40.yaml").string();
+  auto run = test::RunCommand(Synth("--model " + shared_path.string() + " --markers " + markers +
+                                    " --duration 3 --labels " + labels_path));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const LabelsData labels = ReadLabelsFile(labels_path);
+  EXPECT_EQ(labels.num_frames, 90);  // 3 s resampled from 120 to the rig's 30 fps
+  EXPECT_EQ(labels.marker_names.size(), 40u);
+  int64_t present = 0;
+  for (double v : labels.position) present += !std::isnan(v);
+  // Most marker-frames are reconstructable in the 10-camera studio.
+  EXPECT_GT(present, 0.8 * labels.position.size());
+  const Model model = ParseModelYaml(labels.trial.model_yaml, labels_path);
+  EXPECT_EQ(model.num_dof(), 6 + 30 * 3);
+}
+
+TEST(SynthTool, BadInputIsAClearErrorAndLeavesNoOutput) {
+  test::TempDir dir;
+  const std::string out = dir.File("t.c2d.h5");
+  auto missing_model = test::RunCommand(Synth("--model /nonexistent/m.yaml --centroids " + out));
+  EXPECT_EQ(missing_model.exit_code, 1);
+  EXPECT_NE(missing_model.err.find("/nonexistent/m.yaml"), std::string::npos) << missing_model.err;
+  auto no_output = test::RunCommand(Synth("--duration 1"));
+  EXPECT_EQ(no_output.exit_code, 2);
+  EXPECT_NE(no_output.err.find("no output"), std::string::npos) << no_output.err;
+  auto bad_option = test::RunCommand(Synth("--dropout 1.5 --centroids " + out));
+  EXPECT_EQ(bad_option.exit_code, 2);
+  EXPECT_NE(bad_option.err.find("dropout_rate"), std::string::npos) << bad_option.err;
+  auto bad_motion = test::RunCommand(Synth("--motion fly --centroids " + out));
+  EXPECT_EQ(bad_motion.exit_code, 2);
+  auto bad_dir = test::RunCommand(Synth("--duration 1 --centroids /nonexistent-dir/t.c2d.h5"));
+  EXPECT_EQ(bad_dir.exit_code, 1);
+  EXPECT_NE(bad_dir.err.find("does not exist"), std::string::npos) << bad_dir.err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+}  // namespace
+}  // namespace mc

@@ -1,0 +1,82 @@
+// mc-synth: the virtual studio. Synthesizes a capture of a subject model (or a
+// BVH clip) in a camera rig and writes any stage file with its ground truth.
+#include <iostream>
+
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "core/util/tool_main.h"
+#include "tools/mc-synth/synth.h"
+
+int main(int argc, char** argv) {
+  mc::SynthOptions options;
+  mc::CommonOptions common;
+  CLI::App app(
+      "Virtual studio: synthesizes a motion capture trial with ground truth in /truth.\n"
+      "Example: mc-synth --model human41 --rig studio10 --duration 5 --centroids t.c2d.h5",
+      "mc-synth");
+  mc::AddCommonOptions(app, &common);
+  std::string motion = "mix";
+  app.add_option("--model", options.model,
+                 "Subject model YAML, a BVH file (skeleton and motion), or a name in models/")
+      ->capture_default_str();
+  app.add_option("--markers", options.markers, "Marker set YAML replacing the model's markers");
+  app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
+      ->capture_default_str();
+  app.add_option("--motion", motion, "Procedural motion: walk, turn, arms, squat, mix")
+      ->capture_default_str();
+  app.add_option("--duration", options.duration_s,
+                 "Seconds of motion (BVH: at most this much; 0 = whole clip)")
+      ->capture_default_str();
+  app.add_option("--rig", options.rig, "Camera calibration YAML or a rig name in models/")
+      ->capture_default_str();
+  app.add_option("--rate", options.frame_rate_hz, "Frame rate in Hz (default: the rig's)");
+  app.add_option("--seed", options.studio.seed, "Seed of every random choice")
+      ->capture_default_str();
+  auto& studio = options.studio;
+  app.add_option("--centroid-noise", studio.centroid_noise_px, "2D centroid noise SD (px)")
+      ->capture_default_str();
+  app.add_option("--marker-size", studio.marker_diameter_m, "Marker diameter (m)")
+      ->capture_default_str();
+  app.add_flag("!--no-occlusion", studio.body_occlusion, "Markers are never hidden by the body");
+  app.add_option("--dropout", studio.dropout_rate, "Chance a visible marker view is lost")
+      ->capture_default_str();
+  app.add_option("--ghosts", studio.ghost_rate, "Ghost blobs per camera-frame, fraction of markers")
+      ->capture_default_str();
+  app.add_option("--ghost-points", studio.ghost_point_rate,
+                 "Ghost 3D points per frame, fraction of markers")
+      ->capture_default_str();
+  app.add_option("--merge-factor", studio.merge_factor,
+                 "Blobs merge when closer than this times the sum of their radii")
+      ->capture_default_str();
+  app.add_option("--missing-camera-frames", studio.missing_camera_frame_rate,
+                 "Chance a whole camera-frame is lost")
+      ->capture_default_str();
+  app.add_option("--skin-slide", studio.skin_slide_m, "SD of per-trial marker offset changes (m)")
+      ->capture_default_str();
+  app.add_option("--label-noise", studio.label_noise_m, "SD of the noise on --labels positions (m)")
+      ->capture_default_str();
+  app.add_option("--min-cameras", studio.min_cameras, "Cameras a marker needs to become a point")
+      ->capture_default_str();
+  auto& render = options.render;
+  app.add_option("--peak", render.peak_dn, "Blob peak intensity (DN); >= 255 saturates")
+      ->capture_default_str();
+  app.add_option("--image-noise", render.noise_dn, "Sensor noise SD (DN)")->capture_default_str();
+  app.add_flag("--noise-everywhere", render.noise_everywhere,
+               "Noise on every pixel (slow), not only around blobs");
+  app.add_option("--bit-depth", render.bit_depth, "8 or 16")->capture_default_str();
+  app.add_option("--frames", options.frames_path, "Write rendered images (frames file)");
+  app.add_option("--centroids", options.centroids_path, "Write 2D centroids (centroids file)");
+  app.add_option("--points", options.points_path, "Write unlabeled 3D points (points file)");
+  app.add_option("--labels", options.labels_path, "Write labeled markers (labels file)");
+  app.add_option("--pose", options.pose_path, "Write the true pose (pose file)");
+
+  return mc::RunTool(app, argc, argv, &common, [&] {
+    if (!mc::ParseMotionKind(motion, &options.motion)) {
+      throw mc::UsageError("--motion must be walk, turn, arms, squat or mix, not '" + motion + "'");
+    }
+    options.threads = common.threads;
+    options.command_line = mc::CommandLineString(argc, argv);
+    const mc::SynthSummary summary = mc::RunSynth(options);
+    MC_LOG(kInfo) << summary.Report();
+  });
+}
