@@ -113,9 +113,11 @@ inline void ExpectEqual(const CentroidsData& a, const CentroidsData& b) {
   EXPECT_EQ(a.offsets, b.offsets);
   EXPECT_EQ(a.status, b.status);
   ASSERT_EQ(a.centroids.size(), b.centroids.size());
-  EXPECT_EQ(
-      std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * sizeof(Centroid)),
-      0);
+  if (!a.centroids.empty()) {
+    EXPECT_EQ(
+        std::memcmp(a.centroids.data(), b.centroids.data(), a.centroids.size() * sizeof(Centroid)),
+        0);
+  }
 }
 
 inline PointsData SamplePoints(int frames = 4) {
