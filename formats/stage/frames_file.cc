@@ -1,6 +1,7 @@
 #include "formats/stage/frames_file.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <filesystem>
 #include <optional>
@@ -16,6 +17,11 @@ namespace mc {
 namespace {
 
 using namespace stage_internal;  // NOLINT: the helpers of this file family
+
+// Direct chunk writes bypass HDF5's type conversion: the uint16 images go to
+// the file in memory order, which the dataset's type (native) must match, and
+// SPEC.md promises little-endian files.
+static_assert(std::endian::native == std::endian::little, "frames files are little-endian");
 
 // Per-frame values (status, timestamps, frame_index) are buffered and
 // appended in blocks of this many frames (and at every Flush).

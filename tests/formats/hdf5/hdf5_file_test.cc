@@ -1,6 +1,7 @@
 #include "formats/hdf5/hdf5_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -329,11 +330,43 @@ TEST(Hdf5File, OpenErrorsNameTheFileAndSayWhatIsWrong) {
   EXPECT_EQ(truncated.file(), cut);
   EXPECT_CONTAINS(truncated.problem(), "truncated");
 
-  if (::geteuid() != 0) {  // root reads everything
-    std::filesystem::permissions(whole, std::filesystem::perms::none);
-    InputError denied = ExpectInputError([&] { File::Open(whole); });
-    EXPECT_CONTAINS(denied.problem(), "Permission denied");
-    EXPECT_CONTAINS(denied.remedy(), "permissions");
+  // Permissions: root reads everything, so as root check them in a child
+  // that has become an ordinary user.
+  std::filesystem::permissions(whole, std::filesystem::perms::none);
+  std::string locked_directory = dir.File("locked");
+  std::filesystem::create_directory(locked_directory);
+  std::filesystem::permissions(
+      locked_directory, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  auto check_permissions = [&]() -> int {
+    try {
+      File::Open(whole);
+      return 10;
+    } catch (const InputError& error) {
+      if (error.problem().find("Permission denied") == std::string::npos) return 11;
+      if (error.remedy().find("permissions") == std::string::npos) return 12;
+    }
+    try {
+      File::Create(locked_directory + "/new.h5");
+      return 13;
+    } catch (const InputError& error) {
+      if (error.problem().find("permission denied") == std::string::npos) return 14;
+    }
+    return 0;
+  };
+  if (::geteuid() != 0) {
+    EXPECT_EQ(check_permissions(), 0);
+  } else {
+    std::filesystem::permissions(dir.path(), std::filesystem::perms::all,
+                                 std::filesystem::perm_options::add);
+    pid_t child = ::fork();
+    if (child == 0) {
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(20);  // nobody
+      ::_exit(check_permissions());
+    }
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "see check_permissions for the code";
   }
 
   InputError no_directory = ExpectInputError([&] { File::Create(dir.File("no/such/dir.h5")); });
