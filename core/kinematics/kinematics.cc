@@ -119,13 +119,19 @@ Rigid3d JointTransform(const Link& link, const double* q_link) {
   return Rigid3d(rotation, translation);
 }
 
-void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
-                       KinematicsData* data) {
+namespace {
+
+// Forward kinematics of every link, or of those with mask[l] set.
+void ForwardKinematicsOf(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                         const char* mask, KinematicsData* data) {
   MC_CHECK(q.size() == model.num_dof())
       << "q has " << q.size() << " coordinates, the model " << model.num_dof();
   CheckDataFits(model, *data);
   for (int i = 0; i < model.num_links(); ++i) {
+    if (mask != nullptr && !mask[i]) continue;
     const Link& link = model.link(i);
+    MC_CHECK(mask == nullptr || link.parent < 0 || mask[link.parent])
+        << "ForwardKinematics: link '" << link.name << "' is in the set, its parent is not";
     // Most joint frames are only offset (BVH): skip the identity product.
     const Eigen::Quaterniond& parent_from_joint = link.parent_from_joint.rotation;
     const bool rotated = parent_from_joint.vec() != Eigen::Vector3d::Zero();
@@ -187,9 +193,25 @@ void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorX
   }
   for (int m = 0; m < model.num_markers(); ++m) {
     const Marker& marker = model.marker(m);
+    if (mask != nullptr && !mask[marker.link]) continue;
     data->marker_in_world[m] = data->world_from_link_rotation[marker.link] * marker.marker_in_link +
                                data->link_origin_in_world[marker.link];
   }
+}
+
+}  // namespace
+
+void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       KinematicsData* data) {
+  ForwardKinematicsOf(model, q, nullptr, data);
+}
+
+void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const std::vector<char>& links, KinematicsData* data) {
+  MC_CHECK(static_cast<int>(links.size()) == model.num_links())
+      << "ForwardKinematics: the link set has " << links.size() << " entries, the model "
+      << model.num_links() << " links";
+  ForwardKinematicsOf(model, q, links.data(), data);
 }
 
 namespace {

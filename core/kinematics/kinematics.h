@@ -45,6 +45,11 @@ Rigid3d JointTransform(const Link& link, const double* q_link);
 // Link poses, DOF axes and marker positions in the world for the pose q.
 void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
                        KinematicsData* data);
+// The same for the links with links[l] != 0 only (and their DOF and markers);
+// every such link's parent must be in the set too. The rest of data keeps
+// what it held. Solvers skip the links no marker depends on with it.
+void ForwardKinematics(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const std::vector<char>& links, KinematicsData* data);
 
 // q' = q (+) v: translations and joint angles add; a rotation vector r moves to
 // r' with Exp(r') = Exp(r) * Exp(w) (local increment w). Of the rotation

@@ -27,6 +27,25 @@ void CheckFinite(double value, const char* field, bool positive) {
   }
 }
 
+// Jr^-1(x)^T Jr^-1(x), the Gauss-Newton block of a rotation prior with
+// residual x = Log(R_prior^T R). With K = Skew(x), K^2 = x x^T - |x|^2 I and
+// Jr^-1 = I + K / 2 + b K^2 = c I + K / 2 + b x x^T (c = 1 - b |x|^2), the
+// product is (c^2 + |x|^2 / 4) I + (2 b c + b^2 |x|^2 - 1/4) x x^T.
+void PriorBlock(const Eigen::Vector3d& x, Eigen::Matrix3d* block) {
+  const double theta2 = x.squaredNorm();
+  double b;
+  if (theta2 < 1e-4) {
+    b = 1.0 / 12.0 + theta2 / 720.0;
+  } else {
+    // 1 / theta^2 - cot(theta / 2) / (2 theta): stable up to theta = pi.
+    const double theta = std::sqrt(theta2);
+    b = 1.0 / theta2 - 1.0 / (2.0 * theta * std::tan(0.5 * theta));
+  }
+  const double c = 1.0 - b * theta2;
+  block->noalias() = (2 * b * c + b * b * theta2 - 0.25) * x * x.transpose();
+  block->diagonal().array() += c * c + 0.25 * theta2;
+}
+
 }  // namespace
 
 void MarkerIkOptions::Validate() const {
@@ -79,12 +98,17 @@ MarkerIkWorkspace::MarkerIkWorkspace(const Model& model)
       hessian_(model),
       factor_(model),
       dof_link_(model.num_dof(), -1),
+      own_joint_start_(model.num_dof(), 0),
       scalar_dof_(model.num_dof(), 1),
       present_(model.num_markers(), 0),
       link_observed_(model.num_links(), 0),
       observed_(model.num_dof(), 0),
       fixed_(model.num_dof(), 0) {
-  for (int k = 0; k < model.num_dof(); ++k) dof_link_[k] = model.dof(k).link;
+  for (int k = 0; k < model.num_dof(); ++k) {
+    dof_link_[k] = model.dof(k).link;
+    // The chain of k ends with its joint's DOF up to k.
+    own_joint_start_[k] = factor_.row_length(k) - 1 - (k - model.link(dof_link_[k]).first_dof);
+  }
   for (const Link& link : model.links()) {
     const JointType type = link.joint.type;
     if (type == JointType::kBall || type == JointType::kFree) {
@@ -181,9 +205,11 @@ void MarkerIkSolver::BuildNormalEquations() {
     for (int p = 0; p < 2; ++p) {
       if (weights[p] == 0) continue;
       const Eigen::Vector3d residual = RotationVectorFromQuaternion(*inverses[p] * rotation);
-      const Eigen::Matrix3d jr_inverse = RightJacobianInverseSO3(residual);
-      const Eigen::Matrix3d block = weights[p] * jr_inverse.transpose() * jr_inverse;
-      ws_.gradient_.segment<3>(i) += weights[p] * jr_inverse.transpose() * residual;
+      Eigen::Matrix3d block;
+      PriorBlock(residual, &block);
+      block *= weights[p];
+      // Jr^-T(x) x == x: the gradient needs no Jacobian.
+      ws_.gradient_.segment<3>(i) += weights[p] * residual;
       // Rows i, i+1, i+2 end with (.., i), (.., i, i+1), (.., i, i+1, i+2).
       for (int r = 0; r < 3; ++r) {
         double* row_end = &h.diagonal(i + r);
@@ -315,6 +341,8 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
   }
   for (int k = 0; k < n; ++k) {
     ws_.observed_[k] = ws_.link_observed_[ws_.dof_link_[k]];
+    // An unobserved DOF's row holds only priors within its own joint.
+    ws_.factor_.SetRowStart(k, ws_.observed_[k] ? 0 : ws_.own_joint_start_[k]);
     const bool rotational = ws_.current_.dof_rotational[k];
     ws_.prior_weight_[k] =
         rotational ? options_.prior_rotation_weight : options_.prior_translation_weight;
@@ -335,8 +363,12 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
     return;
   }
 
+  // Links no present marker depends on matter only through the priors: the
+  // iterations skip their forward kinematics.
+  const bool partial = std::find(ws_.link_observed_.begin(), ws_.link_observed_.end(), 0) !=
+                       ws_.link_observed_.end();
   ClampToLimits(model_, &ws_.q_);
-  ForwardKinematics(model_, ws_.q_, &ws_.current_);
+  ForwardKinematics(model_, ws_.q_, ws_.link_observed_, &ws_.current_);
   double cost = Cost(ws_.q_, ws_.current_);
   const double initial_cost = cost;
 
@@ -360,7 +392,7 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
       const double step_size = ws_.step_.cwiseAbs().maxCoeff();
       Integrate(model_, ws_.q_, ws_.step_, ws_.q_trial_);
       const bool projected = ClampToLimits(model_, &ws_.q_trial_) > 0;
-      ForwardKinematics(model_, ws_.q_trial_, &ws_.trial_);
+      ForwardKinematics(model_, ws_.q_trial_, ws_.link_observed_, &ws_.trial_);
       const double trial_cost = Cost(ws_.q_trial_, ws_.trial_);
       if (trial_cost < cost) {
         // Gain ratio against the damped quadratic model (Nielsen's update).
@@ -397,9 +429,15 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
       }
     }
   }
+  if (partial) ForwardKinematics(model_, ws_.q_, &ws_.current_);
   *q = ws_.q_;
   Finish(converged ? MarkerIkStatus::kConverged : MarkerIkStatus::kMaxIterations, iterations,
          initial_cost, cost, summary);
+}
+
+void SolveMarkerIk(const Model& model, const Eigen::Ref<const MarkerPositions>& targets,
+                   Eigen::VectorXd* q, MarkerIkWorkspace* workspace, MarkerIkSummary* summary) {
+  MarkerIkSolver(model, MarkerIkOptions(), targets, workspace).Run(*q, q, summary);
 }
 
 void SolveMarkerIk(const Model& model, const MarkerIkOptions& options,

@@ -118,14 +118,19 @@ class MarkerIkWorkspace {
   TreeSymmetricMatrix hessian_;                    // + priors
   TreeSymmetricMatrix factor_;                     // + damping, factored
   std::vector<int> dof_link_;
-  std::vector<char> scalar_dof_;  // not part of a rotation vector
+  std::vector<int> own_joint_start_;  // where the DOF's joint begins in its chain
+  std::vector<char> scalar_dof_;      // not part of a rotation vector
   std::vector<char> present_, link_observed_, observed_, fixed_;
   int num_fixed_ = 0;
   std::vector<int> rotation_blocks_;  // first DOF of each rotation vector
   std::vector<Eigen::Quaterniond> prior_rotation_inverse_, default_rotation_inverse_;
 };
 
-// Solves for q, starting from *q (warm start), with the prior pose *q.
+// Solves for q with the default options, starting from *q (warm start), with
+// the prior pose *q.
+void SolveMarkerIk(const Model& model, const Eigen::Ref<const MarkerPositions>& targets,
+                   Eigen::VectorXd* q, MarkerIkWorkspace* workspace, MarkerIkSummary* summary);
+// The same with options.
 void SolveMarkerIk(const Model& model, const MarkerIkOptions& options,
                    const Eigen::Ref<const MarkerPositions>& targets, Eigen::VectorXd* q,
                    MarkerIkWorkspace* workspace, MarkerIkSummary* summary);

@@ -1,5 +1,6 @@
 #include "core/kinematics/normal_equations.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/util/error.h"
@@ -25,6 +26,14 @@ TreeSymmetricMatrix::TreeSymmetricMatrix(const Model& model) : row_offset_(model
     for (int p = 0; p < row_length(k); ++p) chain_[row_offset_[k] + p] = support[p];
   }
   values_.setZero(row_offset_.back());
+  row_start_.assign(size(), 0);
+  factor_row_start_.assign(size(), 0);
+}
+
+void TreeSymmetricMatrix::SetRowStart(int k, int start) {
+  MC_CHECK(start >= 0 && start < row_length(k))
+      << "row " << k << " has " << row_length(k) << " entries, start " << start;
+  row_start_[k] = start;
 }
 
 Eigen::MatrixXd TreeSymmetricMatrix::ToDense() const {
@@ -42,21 +51,25 @@ bool TreeSymmetricMatrix::FactorLtdl() {
   double* f = values_.data();
   const int* offset = row_offset_.data();
   const int* chain = chain_.data();
+  factor_row_start_ = row_start_;
+  int* start = factor_row_start_.data();
   // Eliminating DOF k (leaves first) updates only its ancestors' rows, over
-  // their chains, which are prefixes of k's: no fill-in. L(k, i) replaces
-  // entry (k, i), D(k) the diagonal.
+  // their chains, which are prefixes of k's: no fill-in beyond k's own
+  // non-zeros. L(k, i) replaces entry (k, i), D(k) the diagonal.
   for (int k = size() - 1; k >= 0; --k) {
     double* fk = f + offset[k];
     const int length = offset[k + 1] - offset[k];
     const double pivot = fk[length - 1];
     if (!(pivot > 0) || !std::isfinite(pivot)) return false;
     const double inverse_pivot = 1 / pivot;
-    for (int p = length - 2; p >= 0; --p) {
-      // Zero couplings are common (DOF that no marker sees): nothing to do.
+    const int first = start[k];
+    for (int p = length - 2; p >= first; --p) {
       if (fk[p] == 0) continue;
       const double a = fk[p] * inverse_pivot;
-      double* fi = f + offset[chain[offset[k] + p]];
-      for (int j = 0; j <= p; ++j) fi[j] -= a * fk[j];
+      const int i = chain[offset[k] + p];
+      double* fi = f + offset[i];
+      for (int j = first; j <= p; ++j) fi[j] -= a * fk[j];
+      if (first < start[i]) start[i] = first;
       fk[p] = a;
     }
   }
@@ -68,15 +81,16 @@ void TreeSymmetricMatrix::SolveLtdl(Eigen::Ref<Eigen::VectorXd> x) const {
   const double* f = values_.data();
   const int* offset = row_offset_.data();
   const int* chain = chain_.data();
+  const int* start = factor_row_start_.data();
   for (int k = size() - 1; k >= 0; --k) {  // L^T y = x, L unit lower triangular
     const double xk = x[k];
     if (xk == 0) continue;
-    for (int p = offset[k]; p < offset[k + 1] - 1; ++p) x[chain[p]] -= f[p] * xk;
+    for (int p = offset[k] + start[k]; p < offset[k + 1] - 1; ++p) x[chain[p]] -= f[p] * xk;
   }
   for (int k = 0; k < size(); ++k) x[k] /= f[offset[k + 1] - 1];  // D
   for (int k = 0; k < size(); ++k) {                              // L x = y
     double sum = x[k];
-    for (int p = offset[k]; p < offset[k + 1] - 1; ++p) sum -= f[p] * x[chain[p]];
+    for (int p = offset[k] + start[k]; p < offset[k + 1] - 1; ++p) sum -= f[p] * x[chain[p]];
     x[k] = sum;
   }
 }
@@ -137,6 +151,7 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
   // A unit increment of DOF k moves p by angular x p + linear: for a rotation
   // about u through o that is u x (p - o), so angular = u, linear = o x u.
   for (int k = 0; k < model.num_dof(); ++k) {
+    if (weight_[dof_link_[k]] == 0) continue;  // in no used marker's support
     const Eigen::Vector3d& axis = data.dof_axis_in_world[k];
     if (data.dof_rotational[k]) {
       angular_[k] = axis;
@@ -152,11 +167,11 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
   //   a = I wk + c x vk,  b = wk x c + W vk,  I = tr(S) 1 - S,
   // with W, c, S the weight, first and second moments; and
   //   g(k) = wk . (sum w p x r) + vk . (sum w r).
-  hessian_.SetZero();
   for (int k = 0; k < model.num_dof(); ++k) {
     const int l = dof_link_[k];
     const double w = weight_[l];
     if (w == 0) {
+      std::fill(hessian_.row(k), hessian_.row(k) + hessian_.row_length(k), 0.0);
       gradient_[k] = 0;
       continue;
     }

@@ -37,12 +37,20 @@ class TreeSymmetricMatrix {
   const Eigen::VectorXd& values() const { return values_; }
 
   void SetZero() { values_.setZero(); }
+
+  // Declares row k zero before position `start` (0 <= start < row_length):
+  // the factorization skips those entries. A DOF that no marker sees couples
+  // only within its joint, so its row starts at the joint's first DOF. The
+  // caller keeps the promise; 0 (the default) promises nothing.
+  void SetRowStart(int k, int start);
+  int row_start(int k) const { return row_start_[k]; }
   // The full symmetric matrix (tests, debugging).
   Eigen::MatrixXd ToDense() const;
 
   // Factors in place into L^T D L (D on the diagonal, L's strict lower part
   // in the other entries). Returns false, leaving the values undefined, when
-  // a pivot is not positive (the matrix is not positive definite).
+  // a pivot is not positive (the matrix is not positive definite). Declared
+  // leading zeros (SetRowStart) are skipped.
   bool FactorLtdl();
   // With the factor: x <- H^-1 x.
   void SolveLtdl(Eigen::Ref<Eigen::VectorXd> x) const;
@@ -51,6 +59,9 @@ class TreeSymmetricMatrix {
   std::vector<int> row_offset_;  // num_dof + 1
   std::vector<int> chain_;
   Eigen::VectorXd values_;
+  std::vector<int> row_start_;  // declared leading zeros
+  // Per row, where its non-zeros begin in the factor (set by FactorLtdl).
+  std::vector<int> factor_row_start_;
 };
 
 // The Gauss-Newton normal equations of weighted marker fitting,

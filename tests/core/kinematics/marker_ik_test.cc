@@ -314,6 +314,32 @@ TEST(MarkerIkTest, RootTurningPastPiStaysContinuous) {
   EXPECT_GT(q[4], kPi + 0.5);
 }
 
+TEST(MarkerIkTest, TargetsInAnyLayout) {
+  std::mt19937 rng(41);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::VectorXd truth = HumanPose(model, rng);
+  const MarkerPositions targets = MarkersAt(model, truth);
+  const Eigen::VectorXd start = Perturbed(model, truth, 10 * kDegree, rng);
+  Eigen::VectorXd expected = start;
+  SolveMarkerIk(model, targets, &expected, &workspace, &summary);  // default options
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  // Points as std::vector<Eigen::Vector3d>, mapped without a copy.
+  std::vector<Eigen::Vector3d> points(model.num_markers());
+  for (int m = 0; m < model.num_markers(); ++m) points[m] = targets.row(m).transpose();
+  Eigen::VectorXd q = start;
+  SolveMarkerIk(model, MarkerIkOptions(),
+                Eigen::Map<const MarkerPositions>(points[0].data(), model.num_markers(), 3), &q,
+                &workspace, &summary);
+  EXPECT_EQ(q, expected);
+  // A column-major matrix (copied on the way in).
+  const Eigen::MatrixX3d column_major = targets;
+  q = start;
+  SolveMarkerIk(model, MarkerIkOptions(), column_major, &q, &workspace, &summary);
+  EXPECT_EQ(q, expected);
+}
+
 TEST(MarkerIkOptionsTest, ValidateNamesTheFieldAndTheRule) {
   auto expect_error = [](MarkerIkOptions options, const std::string& field,
                          const std::string& rule) {

@@ -90,8 +90,9 @@ TEST(TreeSymmetricMatrixTest, LtdlSolvesLikeDenseLdlt) {
     for (int m = 0; m < model.num_markers(); ++m) targets.row(m).setZero();
     // Fewer markers than DOF on some links: positive definite only with the
     // added diagonal, like the solver's priors.
+    // Later links see no marker at all.
     std::vector<char> use(model.num_markers(), 0);
-    for (int m = 0; m < model.num_markers(); m += 2) use[m] = 1;
+    for (int m = 0; m < model.num_markers(); m += 2) use[m] = model.marker(m).link < 15;
     MarkerNormalEquations normal(model);
     normal.Build(model, data, targets, use);
     TreeSymmetricMatrix matrix = normal.hessian();
@@ -100,11 +101,29 @@ TEST(TreeSymmetricMatrixTest, LtdlSolvesLikeDenseLdlt) {
     Eigen::VectorXd b(matrix.size());
     for (int k = 0; k < b.size(); ++k) b[k] = uniform(rng);
     const Eigen::VectorXd expected = dense.ldlt().solve(b);
+    // Declared leading zeros: rows of DOF that no used marker sees hold only
+    // their diagonal here.
+    TreeSymmetricMatrix declared = matrix;
+    int declared_rows = 0;
+    for (int k = 0; k < matrix.size(); ++k) {
+      const int length = matrix.row_length(k);
+      bool zero = true;
+      for (int p = 0; p + 1 < length; ++p) zero &= matrix.row(k)[p] == 0;
+      if (zero && length > 1) {
+        declared.SetRowStart(k, length - 1);
+        ++declared_rows;
+      }
+    }
     ASSERT_TRUE(matrix.FactorLtdl());
     Eigen::VectorXd x = b;
     matrix.SolveLtdl(x);
     EXPECT_LT((dense * x - b).norm(), 1e-8 * b.norm());
     EXPECT_LT((x - expected).norm(), 1e-6 * expected.norm());
+    EXPECT_GT(declared_rows, 0);
+    ASSERT_TRUE(declared.FactorLtdl());
+    Eigen::VectorXd y = b;
+    declared.SolveLtdl(y);
+    EXPECT_LT((y - x).norm(), 1e-12 * x.norm()) << declared_rows << " rows declared";
   }
 }
 
