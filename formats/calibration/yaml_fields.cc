@@ -259,13 +259,13 @@ Value Map::Get(const std::string& key) const {
   // point at the key instead.
   YAML::Mark mark = entry->value.Mark();
   if (mark.line < 0 || entry->value.IsNull()) mark = entry->key_mark;
-  return Value(&self_.source(), entry->value, mark, "'" + key + "' of " + what_);
+  return Value(&self_.source(), entry->value, mark, entry->key_mark, "'" + key + "' of " + what_);
 }
 
 Value Map::Required(const std::string& key, const std::string& remedy) const {
   if (!Has(key)) {
-    self_.Fail(what_ + " has no '" + key + "'",
-               remedy.empty() ? "add '" + key + ": ...' (see formats/SPEC.md)" : remedy);
+    throw InputError(self_.source(), Place(self_.key_mark()), what_ + " has no '" + key + "'",
+                     remedy.empty() ? "add '" + key + ": ...' (see formats/SPEC.md)" : remedy);
   }
   return Get(key);
 }
@@ -289,7 +289,11 @@ std::string NearestName(const std::string& name, const std::vector<std::string>&
   std::string best_name;
   int best = 3;  // suggest only close matches
   for (const std::string& candidate : candidates) {
-    const int distance = lower(name) == lower(candidate) ? 0 : EditDistance(name, candidate);
+    const std::string a = lower(name), b = lower(candidate);
+    // A prefix (frame_rate for frame_rate_hz) counts as one edit.
+    const bool prefix =
+        std::min(a.size(), b.size()) >= 3 && (a.rfind(b, 0) == 0 || b.rfind(a, 0) == 0);
+    const int distance = a == b ? 0 : prefix ? 1 : EditDistance(name, candidate);
     if (distance < best && distance < static_cast<int>(candidate.size())) {
       best = distance;
       best_name = candidate;

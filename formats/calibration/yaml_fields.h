@@ -32,11 +32,22 @@ class Map;
 // 'hip_l'"), so that every accessor can say precisely what broke.
 class Value {
  public:
+  // `mark`: where the value is; `key_mark`: the line that introduces it (its
+  // key, or the value itself for list items and the document), where a
+  // mapping reports a key it lacks.
   Value(const std::string* source, YAML::Node node, YAML::Mark mark, std::string what)
-      : source_(source), node_(std::move(node)), mark_(mark), what_(std::move(what)) {}
+      : Value(source, std::move(node), mark, mark, std::move(what)) {}
+  Value(const std::string* source, YAML::Node node, YAML::Mark mark, YAML::Mark key_mark,
+        std::string what)
+      : source_(source),
+        node_(std::move(node)),
+        mark_(mark),
+        key_mark_(key_mark),
+        what_(std::move(what)) {}
 
   const YAML::Node& node() const { return node_; }
   const YAML::Mark& mark() const { return mark_; }
+  const YAML::Mark& key_mark() const { return key_mark_; }
   const std::string& what() const { return what_; }
   const std::string& source() const { return *source_; }
   std::string place() const { return Place(mark_); }
@@ -67,6 +78,7 @@ class Value {
   const std::string* source_;
   YAML::Node node_;
   YAML::Mark mark_;
+  YAML::Mark key_mark_;
   std::string what_;
 };
 
@@ -120,8 +132,9 @@ void CheckFormatHeader(const Map& top, const std::string& expected_format, int m
 std::string ItemName(const Value& item, const std::string& kind, int index,
                      const std::string& name_key = "name");
 
-// The candidate closest to `name` by edit distance (at most 2 edits, or a
-// case-insensitive match), or "" when none is close: "did you mean" hints.
+// The candidate closest to `name` by edit distance (at most 2 edits, a
+// case-insensitive match, or one a prefix of the other), or "" when none is
+// close: "did you mean" hints.
 std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
 // Converts a yaml-cpp exception raised while reading into an InputError.
