@@ -58,7 +58,7 @@ BvhFile ParseBvh(const std::string& text, const std::string& source_name);
 struct BvhImportOptions {
   // Metres per BVH unit. 0.01 reads centimetre files (most exporters). CMU's
   // cgspeed conversions (cmu_*.bvh) are in their own unit of about 0.056 m
-  // (1/0.45 inch * 2.54 cm): use 0.056444 for a ~1.7 m subject.
+  // (1/0.45 inch = 5.6444 cm): use 0.056444 for them.
   double meters_per_unit = 0.01;
   // The up axis of the model's world: "y" keeps the BVH frame (Y-up); "z"
   // (the toolchain's convention, formats/SPEC.md) puts Rx(+90 deg) on the
