@@ -1,1 +1,1 @@
-mc_add_library(mc_formats_calibration DEPS mc_geometry yaml-cpp)
+mc_add_library(mc_formats_calibration DEPS mc_geometry mc_formats_yaml)

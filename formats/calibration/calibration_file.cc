@@ -5,7 +5,7 @@
 #include <map>
 
 #include "core/util/error.h"
-#include "formats/calibration/yaml_fields.h"
+#include "formats/yaml/yaml_fields.h"
 
 namespace mc {
 namespace {

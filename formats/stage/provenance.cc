@@ -26,16 +26,6 @@ bool ParseMajor(const std::string& version, int* major) {
   return true;
 }
 
-bool NeedsQuoting(const std::string& argument) {
-  if (argument.empty()) return true;
-  for (char c : argument) {
-    bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                 std::string("-_./=:,+@%").find(c) != std::string::npos;
-    if (!plain) return true;
-  }
-  return false;
-}
-
 }  // namespace
 
 FileKind ReadFileKind(const h5::File& file) {
@@ -99,28 +89,6 @@ void CarryHistory(const Provenance& input, Provenance* output) {
   output->history.insert(output->history.end(), input.history.begin(), input.history.end());
   output->history.push_back(input.creator + " " + input.creator_version + " at " +
                             input.created_utc + ": " + input.command_line);
-}
-
-std::string JoinCommandLine(int argc, const char* const* argv) {
-  std::string line;
-  for (int i = 0; i < argc; ++i) {
-    std::string argument = argv[i];
-    if (i > 0) line += ' ';
-    if (!NeedsQuoting(argument)) {
-      line += argument;
-      continue;
-    }
-    line += '\'';
-    for (char c : argument) {
-      if (c == '\'') {
-        line += "'\\''";
-      } else {
-        line += c;
-      }
-    }
-    line += '\'';
-  }
-  return line;
 }
 
 std::string UtcNowIso8601() {

@@ -19,7 +19,7 @@ inline constexpr int kStageFormatMajor = 1;
 struct Provenance {
   std::string creator;              // "mc-centroid"
   std::string creator_version;      // mc::kVersion of the writing build
-  std::string command_line;         // as typed (JoinCommandLine)
+  std::string command_line;         // as typed (mc::CommandLineString, core/util/tool_main.h)
   std::vector<std::string> inputs;  // the paths the stage read
   // The steps before this one, oldest first, one line each
   // ("mc-centroid 0.1.0 at 2024-05-01T12:00:00Z: mc-centroid in.h5 -o out.h5");
@@ -48,9 +48,6 @@ Provenance ReadProvenance(const h5::File& file);
 // Appends the steps that made `input` (its history, then `input` itself) to
 // output->history; a stage calls it once per stage file it read.
 void CarryHistory(const Provenance& input, Provenance* output);
-
-// argv as one line, each argument quoted for a POSIX shell when needed.
-std::string JoinCommandLine(int argc, const char* const* argv);
 
 // Now, as UTC ISO 8601 ("2024-05-01T12:00:00Z").
 std::string UtcNowIso8601();

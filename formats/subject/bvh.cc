@@ -10,7 +10,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
-#include "formats/calibration/yaml_fields.h"
+#include "formats/yaml/yaml_fields.h"
 
 namespace mc {
 namespace {

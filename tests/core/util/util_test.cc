@@ -113,6 +113,8 @@ TEST(ParallelFor, RethrowsTheBodysException) {
 TEST(CommandLineString, QuotesWhatTheShellWouldSplit) {
   const char* argv[] = {"mc-synth", "-o", "my trial.h5", "--name=it's"};
   EXPECT_EQ(CommandLineString(4, argv), "mc-synth -o 'my trial.h5' '--name=it'\\''s'");
+  const char* empty[] = {"mc-label", ""};
+  EXPECT_EQ(CommandLineString(2, empty), "mc-label ''");
 }
 
 int RunWith(std::vector<std::string> args, const std::function<void()>& body) {

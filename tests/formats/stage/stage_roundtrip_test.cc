@@ -134,11 +134,6 @@ TEST(StageRoundTrip, ProvenanceAndTrialInfo) {
             "mc-solve 0.1.0 at " + read.created_utc + ": " + provenance.command_line);
 }
 
-TEST(StageRoundTrip, JoinCommandLineQuotesForTheShell) {
-  const char* argv[] = {"mc-label", "in.m3d.h5", "--model", "my model.yaml", "it's", ""};
-  EXPECT_EQ(JoinCommandLine(6, argv), "mc-label in.m3d.h5 --model 'my model.yaml' 'it'\\''s' ''");
-}
-
 TEST(StageRoundTrip, ThroughMemoryForStdinAndStdout) {
   CentroidsData data = test::SampleCentroids();
   h5::File out = h5::File::CreateInMemory("-");

@@ -1,4 +1,4 @@
-#include "formats/calibration/yaml_fields.h"
+#include "formats/yaml/yaml_fields.h"
 
 #include <gtest/gtest.h>
 

@@ -5,8 +5,8 @@
 // line (and column) and what is wrong; yaml-cpp's own exceptions are converted
 // too, so no input crashes a reader.
 //
-// It lives here, in the lowest YAML-reading library (mc_formats_calibration
-// needs only mc_geometry); mc_formats_subject links it.
+// Its own library (mc_formats_yaml), shared by the subject and calibration
+// readers, which do not depend on each other.
 
 #include <yaml-cpp/yaml.h>
 
