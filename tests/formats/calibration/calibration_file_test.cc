@@ -8,7 +8,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
-#include "tests/formats/subject/error_expect.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -371,26 +371,7 @@ TEST(CalibrationFileErrors, DamagedFilesNeverCrash) {
   const std::string alphabet = "[]{}:,-#&*!|>'\"% \n\t0123456789.eE-+infa";
   int refused = 0;
   for (int trial = 0; trial < 3000; ++trial) {
-    std::string text = kCalibration;
-    const int edits = 1 + static_cast<int>(rng() % 4);
-    for (int e = 0; e < edits; ++e) {
-      const size_t pos = rng() % text.size();
-      switch (rng() % 4) {
-        case 0:
-          text.erase(pos, 1 + rng() % 8);
-          break;
-        case 1:
-          text.insert(pos, 1, alphabet[rng() % alphabet.size()]);
-          break;
-        case 2:
-          text[pos] = alphabet[rng() % alphabet.size()];
-          break;
-        default:
-          text.resize(pos);
-          break;
-      }
-      if (text.empty()) text = "x";
-    }
+    const std::string text = test::DamageText(kCalibration, alphabet, 4, rng);
     try {
       const Calibration c = ParseCalibrationYaml(text, kFile);
       for (const Camera& camera : c.cameras) {

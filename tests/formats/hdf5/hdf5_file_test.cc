@@ -18,27 +18,13 @@
 #include "core/util/error.h"
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_error.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
 namespace mc::h5 {
 namespace {
 
-// EXPECT_THAT(text, HasSubstr(part)) without gmock.
-#define EXPECT_CONTAINS(text, part)                          \
-  EXPECT_NE(std::string(text).find(part), std::string::npos) \
-      << "'" << (text) << "' does not contain '" << (part) << "'"
-
-// Runs `body`, expects an InputError, returns it.
-template <typename Body>
-InputError ExpectInputError(Body body) {
-  try {
-    body();
-  } catch (const InputError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "no InputError was thrown";
-  return InputError("", "", "");
-}
+using test::ExpectInputError;
 
 template <typename T>
 std::vector<T> Sequence(size_t count, double scale) {

@@ -19,24 +19,9 @@
 #include "formats/stage/pose_file.h"
 #include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
+#include "tests/support/expect_error.h"
 
 namespace mc::test {
-
-// EXPECT_THAT(text, HasSubstr(part)) without gmock.
-#define EXPECT_CONTAINS(text, part)                          \
-  EXPECT_NE(std::string(text).find(part), std::string::npos) \
-      << "'" << (text) << "' does not contain '" << (part) << "'"
-
-template <typename Body>
-InputError ExpectInputError(Body body) {
-  try {
-    body();
-  } catch (const InputError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "no InputError was thrown";
-  return InputError("", "", "");
-}
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 inline constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();

@@ -11,7 +11,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "formats/subject/model_file.h"
-#include "tests/formats/subject/error_expect.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -569,25 +569,7 @@ TEST(BvhErrors, DamagedFilesNeverCrash) {
   const std::string alphabet = "{}\n\r\t -.0123456789eEJOINTEndSiteCHANNELSXrotation";
   int refused = 0;
   for (int trial = 0; trial < 4000; ++trial) {
-    std::string text = kBvh;
-    const int edits = 1 + static_cast<int>(rng() % 3);
-    for (int e = 0; e < edits && !text.empty(); ++e) {
-      const size_t pos = rng() % text.size();
-      switch (rng() % 4) {
-        case 0:
-          text.erase(pos, 1 + rng() % 6);
-          break;
-        case 1:
-          text.insert(pos, 1, alphabet[rng() % alphabet.size()]);
-          break;
-        case 2:
-          text[pos] = alphabet[rng() % alphabet.size()];
-          break;
-        default:
-          text.resize(pos);
-          break;
-      }
-    }
+    const std::string text = test::DamageText(kBvh, alphabet, 3, rng);
     try {
       const BvhFile bvh = ParseBvh(text, kFile);
       const Model model = ModelFromBvh(bvh);

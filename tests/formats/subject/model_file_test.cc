@@ -8,7 +8,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
-#include "tests/formats/subject/error_expect.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -540,26 +540,7 @@ TEST(ModelFileErrors, DamagedFilesNeverCrash) {
   const std::string alphabet = "[]{}:,-#&*!|>'\"% \n\t0123456789.abcxyz";
   int parsed = 0, refused = 0;
   for (int trial = 0; trial < 3000; ++trial) {
-    std::string text = kModel;
-    const int edits = 1 + static_cast<int>(rng() % 4);
-    for (int e = 0; e < edits; ++e) {
-      const size_t pos = rng() % text.size();
-      switch (rng() % 4) {
-        case 0:
-          text.erase(pos, 1 + rng() % 8);
-          break;
-        case 1:
-          text.insert(pos, 1, alphabet[rng() % alphabet.size()]);
-          break;
-        case 2:
-          text[pos] = alphabet[rng() % alphabet.size()];
-          break;
-        default:
-          text.resize(pos);
-          break;
-      }
-      if (text.empty()) text = "x";
-    }
+    const std::string text = test::DamageText(kModel, alphabet, 4, rng);
     try {
       ParseModelYaml(text, kFile);
       ++parsed;

@@ -19,24 +19,12 @@
 #include "formats/stage/pose_file.h"
 #include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
+#include "tests/support/expect_error.h"
 #include "tools/mc-eval/eval_common.h"
 
 namespace mc::eval_test {
 
-#define EXPECT_CONTAINS(text, part)                          \
-  EXPECT_NE(std::string(text).find(part), std::string::npos) \
-      << "'" << (text) << "' does not contain '" << (part) << "'"
-
-template <typename Body>
-InputError ExpectInputError(Body body) {
-  try {
-    body();
-  } catch (const InputError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "no InputError was thrown";
-  return InputError("", "", "");
-}
+using test::ExpectInputError;
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 

@@ -1,16 +1,62 @@
 #pragma once
 
-// Helpers for the format tests: expect an InputError with the file, the line
-// and key words of the problem; find the line of a marked spot in a test text.
+// Helpers for the bad-input tests: expect an InputError (optionally with the
+// file, the line and key words of the problem), find the line of a marked spot
+// in a test text, and damage a text at random.
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <string>
 #include <vector>
 
 #include "core/util/error.h"
 
+// EXPECT_THAT(text, HasSubstr(part)) without gmock.
+#define EXPECT_CONTAINS(text, part)                          \
+  EXPECT_NE(std::string(text).find(part), std::string::npos) \
+      << "'" << (text) << "' does not contain '" << (part) << "'"
+
 namespace mc::test {
+
+// Runs `body`, expects an InputError, returns it.
+template <typename Body>
+InputError ExpectInputError(Body body) {
+  try {
+    body();
+  } catch (const InputError& error) {
+    return error;
+  }
+  ADD_FAILURE() << "no InputError was thrown";
+  return InputError("", "", "");
+}
+
+// 1 to max_edits random edits of `text` (erase a run, insert, overwrite,
+// truncate) with characters from `alphabet`; never returns an empty text.
+inline std::string DamageText(const std::string& text, const std::string& alphabet, int max_edits,
+                              std::mt19937& rng) {
+  std::string damaged = text;
+  const int edits = 1 + static_cast<int>(rng() % max_edits);
+  for (int e = 0; e < edits; ++e) {
+    const size_t pos = rng() % damaged.size();
+    switch (rng() % 4) {
+      case 0:
+        damaged.erase(pos, 1 + rng() % 8);
+        break;
+      case 1:
+        damaged.insert(pos, 1, alphabet[rng() % alphabet.size()]);
+        break;
+      case 2:
+        damaged[pos] = alphabet[rng() % alphabet.size()];
+        break;
+      default:
+        damaged.resize(pos);
+        break;
+    }
+    if (damaged.empty()) damaged = "x";
+  }
+  return damaged;
+}
 
 // The 1-based line of the only line of `text` that contains `needle`.
 inline int LineOf(const std::string& text, const std::string& needle) {
