@@ -1,0 +1,1 @@
+mc_add_test(e2e DEPS mc_formats_stage)
