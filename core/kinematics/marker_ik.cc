@@ -113,6 +113,16 @@ MarkerIkWorkspace::MarkerIkWorkspace(const Model& model)
     const JointType type = link.joint.type;
     if (type == JointType::kBall || type == JointType::kFree) {
       const int first = link.first_dof + (type == JointType::kFree ? 3 : 0);
+      bool limited = false;
+      for (int k = 0; k < 3; ++k) {
+        limited |= std::isfinite(lower_[first + k]) || std::isfinite(upper_[first + k]);
+      }
+      if (limited) {
+        // Bounds on rotation-vector coordinates: solved in coordinate steps
+        // (see MarkerIkOptions), like any scalar DOF.
+        coordinate_blocks_.push_back(first);
+        continue;
+      }
       rotation_blocks_.push_back(first);
       for (int k = 0; k < 3; ++k) scalar_dof_[first + k] = 0;
       default_rotation_inverse_.push_back(
@@ -137,12 +147,24 @@ class MarkerIkSolver {
   double Cost(const Eigen::VectorXd& q, const KinematicsData& data) const;
   // J^T W J + priors and the half gradient at ws_.q_ / ws_.current_.
   void BuildNormalEquations();
+  // Re-expresses the normal equations of limited rotation vectors in
+  // coordinate steps dr instead of local increments.
+  void ToCoordinateSteps();
   // Holds scalar DOF that sit on a bound with the gradient pushing outward;
   // returns whether that set changed.
   bool UpdateActiveSet();
   // Solves (H + mu diag(H)) step = -gradient over the free DOF; false when
   // the factorization breaks down (then more damping helps).
   bool SolveDamped(double mu);
+  // Holds the free DOF on a bound whose step points outward; returns whether
+  // there were any.
+  bool HoldOutwardSteps();
+  // The largest fraction of the step that stays within the bounds.
+  double FeasibleFraction() const;
+  // q_trial = q (+) step (coordinate steps for limited rotation vectors),
+  // clamped to the limits, and its forward kinematics; returns whether the
+  // clamp moved anything.
+  bool TrialPoint();
   void Finish(MarkerIkStatus status, int iterations, double initial_cost, double final_cost,
               MarkerIkSummary* summary) const;
 
@@ -183,11 +205,44 @@ double MarkerIkSolver::Cost(const Eigen::VectorXd& q, const KinematicsData& data
   return cost;
 }
 
+void MarkerIkSolver::ToCoordinateSteps() {
+  TreeSymmetricMatrix& h = ws_.hessian_;
+  const int n = model_.num_dof();
+  for (const int i : ws_.coordinate_blocks_) {
+    // Exp(r + dr) ~= Exp(r) Exp(Jr(r) dr): local increments w = Jr dr, so
+    // H <- B^T H B and g <- B^T g with B = Jr on the block, I elsewhere.
+    const Eigen::Matrix3d jr = RightJacobianSO3(ws_.q_.segment<3>(i));
+    const int position = h.row_length(i) - 1;  // of DOF i in every chain through it
+    for (int k = i + 3; k < n; ++k) {
+      if (h.row_length(k) <= position + 2 || h.chain(k)[position] != i) continue;
+      double* entries = h.row(k) + position;
+      const Eigen::RowVector3d row = Eigen::RowVector3d(entries[0], entries[1], entries[2]) * jr;
+      for (int c = 0; c < 3; ++c) entries[c] = row[c];
+    }
+    double* rows[3] = {h.row(i), h.row(i + 1), h.row(i + 2)};
+    for (int p = 0; p < position; ++p) {
+      const Eigen::Vector3d column =
+          jr.transpose() * Eigen::Vector3d(rows[0][p], rows[1][p], rows[2][p]);
+      for (int r = 0; r < 3; ++r) rows[r][p] = column[r];
+    }
+    Eigen::Matrix3d block;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c <= r; ++c) block(r, c) = block(c, r) = rows[r][position + c];
+    }
+    block = jr.transpose() * block * jr;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c <= r; ++c) rows[r][position + c] = block(r, c);
+    }
+    ws_.gradient_.segment<3>(i) = jr.transpose() * ws_.gradient_.segment<3>(i);
+  }
+}
+
 void MarkerIkSolver::BuildNormalEquations() {
   ws_.normal_.Build(model_, ws_.current_, targets_, ws_.present_);
   ws_.hessian_.values() = ws_.normal_.hessian().values();
   ws_.gradient_ = ws_.normal_.gradient();
   TreeSymmetricMatrix& h = ws_.hessian_;
+  ToCoordinateSteps();
   for (int k = 0; k < model_.num_dof(); ++k) {
     if (!ws_.scalar_dof_[k]) continue;
     h.diagonal(k) += ws_.prior_weight_[k] + ws_.default_weight_[k];
@@ -234,6 +289,45 @@ bool MarkerIkSolver::UpdateActiveSet() {
   return changed;
 }
 
+bool MarkerIkSolver::HoldOutwardSteps() {
+  bool added = false;
+  for (int k = 0; k < model_.num_dof(); ++k) {
+    if (!ws_.scalar_dof_[k] || ws_.fixed_[k]) continue;
+    const double q = ws_.q_[k];
+    const double step = ws_.step_[k];
+    if ((q <= ws_.lower_[k] && step < 0) || (q >= ws_.upper_[k] && step > 0)) {
+      ws_.fixed_[k] = 1;
+      ++ws_.num_fixed_;
+      added = true;
+    }
+  }
+  return added;
+}
+
+double MarkerIkSolver::FeasibleFraction() const {
+  double alpha = 1;
+  for (int k = 0; k < model_.num_dof(); ++k) {
+    if (!ws_.scalar_dof_[k] || ws_.fixed_[k]) continue;
+    const double step = ws_.step_[k];
+    if (step > 0 && ws_.q_[k] + step > ws_.upper_[k]) {
+      alpha = std::min(alpha, (ws_.upper_[k] - ws_.q_[k]) / step);
+    } else if (step < 0 && ws_.q_[k] + step < ws_.lower_[k]) {
+      alpha = std::min(alpha, (ws_.lower_[k] - ws_.q_[k]) / step);
+    }
+  }
+  return std::max(alpha, 0.0);
+}
+
+bool MarkerIkSolver::TrialPoint() {
+  Integrate(model_, ws_.q_, ws_.step_, ws_.q_trial_);
+  for (const int i : ws_.coordinate_blocks_) {
+    ws_.q_trial_.segment<3>(i) = ws_.q_.segment<3>(i) + ws_.step_.segment<3>(i);
+  }
+  const bool projected = ClampToLimits(model_, &ws_.q_trial_) > 0;
+  ForwardKinematics(model_, ws_.q_trial_, ws_.link_observed_, &ws_.trial_);
+  return projected;
+}
+
 bool MarkerIkSolver::SolveDamped(double mu) {
   const int n = model_.num_dof();
   TreeSymmetricMatrix& f = ws_.factor_;
@@ -253,9 +347,8 @@ bool MarkerIkSolver::SolveDamped(double mu) {
       ws_.step_[k] = 0;
       continue;
     }
-    const double diagonal = ws_.hessian_.diagonal(k);
-    ws_.diagonal_[k] = std::max(diagonal, kMinDiagonal);
-    f.diagonal(k) = diagonal + mu * ws_.diagonal_[k];
+    ws_.diagonal_[k] = std::max(ws_.hessian_.diagonal(k), kMinDiagonal);
+    f.diagonal(k) += mu * ws_.diagonal_[k];
     ws_.step_[k] = -ws_.gradient_[k];
   }
   if (!f.FactorLtdl()) return false;
@@ -384,25 +477,45 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
     // Retry with more damping until a step lowers the cost.
     while (iterations < options_.max_iterations) {
       ++iterations;
-      if (!SolveDamped(mu)) {
+      bool solved = SolveDamped(mu);
+      // A DOF on a bound whose step points outward (the gradient alone can
+      // miss it: coupling) is held too, else clamping it would break the
+      // compensating motion of its neighbours.
+      for (int round = 0; solved && round < 3 && HoldOutwardSteps(); ++round) {
+        previous_step = -1;
+        solved = SolveDamped(mu);
+      }
+      if (!solved) {
         mu = std::min(mu * nu, kMaxDamping);
         nu *= 2;
         continue;
       }
+      // A step that crosses bounds is projected onto them; when that fails
+      // (clamping one DOF breaks the compensating motion of others), it is
+      // cut short where the first DOF reaches its bound instead.
+      double alpha = 1;
+      bool projected = TrialPoint();
+      double trial_cost = Cost(ws_.q_trial_, ws_.trial_);
+      if (!(trial_cost < cost) && projected) {
+        alpha = FeasibleFraction();
+        if (alpha > 0) {
+          ws_.step_ *= alpha;
+          projected = TrialPoint();
+          trial_cost = Cost(ws_.q_trial_, ws_.trial_);
+        }
+      }
       const double step_size = ws_.step_.cwiseAbs().maxCoeff();
-      Integrate(model_, ws_.q_, ws_.step_, ws_.q_trial_);
-      const bool projected = ClampToLimits(model_, &ws_.q_trial_) > 0;
-      ForwardKinematics(model_, ws_.q_trial_, ws_.link_observed_, &ws_.trial_);
-      const double trial_cost = Cost(ws_.q_trial_, ws_.trial_);
       if (trial_cost < cost) {
-        // Gain ratio against the damped quadratic model (Nielsen's update).
+        // Gain ratio against the damped quadratic model (Nielsen's update),
+        // for the step shortened by alpha: (2 - alpha) (-g.s) + mu s.D s.
         double predicted = 0;
         for (int k = 0; k < n; ++k) {
-          predicted += ws_.step_[k] * (mu * ws_.diagonal_[k] * ws_.step_[k] - ws_.gradient_[k]);
+          predicted += ws_.step_[k] *
+                       (mu * ws_.diagonal_[k] * ws_.step_[k] - (2 - alpha) * ws_.gradient_[k]);
         }
         const double rho = predicted > 0 ? (cost - trial_cost) / predicted : 0;
         const double t = 2 * rho - 1;
-        mu = std::max(mu * std::max(1.0 / 3, 1 - t * t * t), kMinDamping);
+        if (alpha == 1) mu = std::max(mu * std::max(1.0 / 3, 1 - t * t * t), kMinDamping);
         nu = 2;
         const double decrease = cost - trial_cost;
         ws_.q_.swap(ws_.q_trial_);
@@ -420,7 +533,9 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
         break;
       }
       previous_step = -1;  // a rejected step breaks the ratio estimate
-      mu = std::min(mu * nu, kMaxDamping);
+      // At least the initial damping: from Gauss-Newton's tiny mu doublings
+      // would take many rejections to matter.
+      mu = std::min(std::max(mu, options_.initial_damping) * nu, kMaxDamping);
       nu *= 2;
       // No lower cost even this close: a minimum up to rounding.
       if (step_size < options_.step_tolerance) {

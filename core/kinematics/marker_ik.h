@@ -32,10 +32,12 @@ namespace mc {
 // over its support only and factored as H = L^T D L without fill-in
 // (Featherstone's LTDL for branched trees): O(sum of chain depths^2) per
 // iteration instead of O(n^3). Joint limits are bounds: steps are projected,
-// and DOF with scalar coordinates (hinge, universal, slider, free
-// translation) that sit on a bound with the gradient pushing outward are held
-// there (a projected Newton active set). Rotation-vector coordinates with
-// finite limits are only projected.
+// and coordinates that sit on a bound with the gradient pushing outward are
+// held there (a projected Newton active set). A rotation vector with finite
+// limits (a box on its coordinates) is stepped in its coordinates instead of
+// local increments, through Jr(r), so that its bounds are bounds on the
+// unknowns too; limits within +-pi keep |r| far from 2 pi, where Jr is
+// singular. Its priors then measure coordinate differences as well.
 struct MarkerIkOptions {
   // Linear solves (accepted or rejected steps) at most.
   int max_iterations = 20;
@@ -52,17 +54,23 @@ struct MarkerIkOptions {
   // the normal equations (Marquardt scaling). Small: warm starts are close.
   double initial_damping = 1e-4;
   // Pull towards the prior pose, per DOF: m^2 of cost per rad^2 (rotations)
-  // or per m^2 (translations). 1e-7: a 1 rad deviation costs as much as a
-  // 0.3 mm marker residual. Enough to fix directions no marker constrains
-  // (the twist of a link with one marker), small against what observed DOF
-  // feel (a marker 5 cm from a joint: 2.5e-3 per rad^2): it pulls an observed
-  // DOF by ~1e-4 of its distance to the prior.
-  double prior_rotation_weight = 1e-7;
-  double prior_translation_weight = 1e-7;
+  // or per m^2 (translations). As a Gaussian motion prior the weight is
+  // (marker noise / expected change per frame)^2: 1e-4 fits 1 mm noise and
+  // 0.1 rad (or 0.1 m) per frame. It keeps redundant chains (spine segments
+  // without markers, a scapula under an arm) well posed and quick to solve,
+  // and biases a DOF that markers see with curvature h (a 5 cm lever per
+  // marker: 2.5e-3 per rad^2) by weight / h of its distance to the prior:
+  // small with a good prediction as the prior. Measured on models/human41
+  // and human115 with their 40 markers, 1 mm noise: segment orientations are
+  // as good or better than with a vanishing prior (1e-7), and human115 needs
+  // 2-3x fewer iterations. Raise it for noisier markers (6 mm: ~4e-3); set it
+  // near 0 for exact synthetic data when no bias is wanted.
+  double prior_rotation_weight = 1e-4;
+  double prior_translation_weight = 1e-4;
   // Pull towards the model's default pose, unobserved DOF only. With the
   // defaults an unobserved DOF moves ~1% of the way to the default per frame.
-  double default_rotation_weight = 1e-9;
-  double default_translation_weight = 1e-9;
+  double default_rotation_weight = 1e-6;
+  double default_translation_weight = 1e-6;
   // Fewer present markers (finite target, weight > 0) than this: no solve.
   int min_markers = 3;
 
@@ -122,7 +130,8 @@ class MarkerIkWorkspace {
   std::vector<char> scalar_dof_;      // not part of a rotation vector
   std::vector<char> present_, link_observed_, observed_, fixed_;
   int num_fixed_ = 0;
-  std::vector<int> rotation_blocks_;  // first DOF of each rotation vector
+  std::vector<int> rotation_blocks_;    // first DOF of each unlimited rotation vector
+  std::vector<int> coordinate_blocks_;  // ... of each limited one
   std::vector<Eigen::Quaterniond> prior_rotation_inverse_, default_rotation_inverse_;
 };
 

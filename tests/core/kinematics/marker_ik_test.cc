@@ -46,6 +46,17 @@ Eigen::VectorXd HumanPose(const Model& model, std::mt19937& rng) {
   return q;
 }
 
+// For exact synthetic markers: a prior that only regularizes, so that the
+// solution is the exact pose rather than one pulled towards the start.
+MarkerIkOptions ExactDataOptions() {
+  MarkerIkOptions options;
+  options.prior_rotation_weight = 1e-9;
+  options.prior_translation_weight = 1e-9;
+  options.default_rotation_weight = 1e-11;
+  options.default_translation_weight = 1e-11;
+  return options;
+}
+
 // Per DOF error: rotation angle of a ball/free rotation (rad) for each of its
 // three coordinates, |difference| for everything else.
 Eigen::VectorXd JointErrors(const Model& model, const Eigen::VectorXd& a,
@@ -70,7 +81,7 @@ TEST(MarkerIkTest, NoiseFreeMarkersFromTenDegreesOff) {
     const Eigen::VectorXd truth = HumanPose(model, rng);
     const MarkerPositions targets = MarkersAt(model, truth);
     Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
-    SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+    SolveMarkerIk(model, ExactDataOptions(), targets, &q, &workspace, &summary);
     EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
     EXPECT_TRUE(summary.IsSolutionUsable());
     EXPECT_LT(summary.rms_residual_m, 1e-5) << summary.message;
@@ -93,6 +104,69 @@ TEST(MarkerIkTest, NoiseFreeMarkersFromTenDegreesOff) {
   }
 }
 
+TEST(MarkerIkTest, DefaultPriorBiasIsSmallForFrameToFrameMotion) {
+  std::mt19937 rng(43);
+  const Model model = test::HumanLikeModel(rng, 3);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  double worst = 0, worst_residual = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd truth = HumanPose(model, rng);
+    // 1 degree per frame and DOF: 30 deg/s at 30 fps, everywhere at once.
+    Eigen::VectorXd q = Perturbed(model, truth, 1 * kDegree, rng);
+    SolveMarkerIk(model, MarkersAt(model, truth), &q, &workspace, &summary);
+    EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+    worst_residual = std::max(worst_residual, summary.max_residual_m);
+    const Eigen::VectorXd errors = JointErrors(model, truth, q);
+    for (int k = 0; k < model.num_dof(); ++k) {
+      if (model.link(model.dof(k).link).name.rfind("toe", 0) == 0) continue;
+      if (model.dof(k).rotational) worst = std::max(worst, errors[k]);
+    }
+  }
+  // The pull is weight / curvature of the distance to the prior: here up to
+  // ~3% of 1 degree, with residuals of a few hundredths of a millimetre.
+  EXPECT_LT(worst, 0.05 * kDegree);
+  EXPECT_LT(worst_residual, 0.05e-3);
+}
+
+// Two hinges about one axis: only their sum is observable; the prior splits
+// the rest evenly (equal weights), in one well-posed solve.
+TEST(MarkerIkTest, DefaultPriorSplitsARedundantPair) {
+  Model model;
+  Link first;
+  first.name = "first";
+  first.joint.type = JointType::kHinge;
+  first.joint.axis = Eigen::Vector3d::UnitZ();
+  model.AddLink(first);
+  Link second = first;
+  second.name = "second";
+  second.parent = 0;
+  second.parent_from_joint.translation = Eigen::Vector3d(0, 0, 0.1);  // on the axis
+  model.AddLink(second);
+  for (const Eigen::Vector3d& offset : {Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d(0, 0.15, 0.05),
+                                        Eigen::Vector3d(-0.1, 0, 0.1)}) {
+    Marker marker;
+    marker.name = "m" + std::to_string(model.num_markers());
+    marker.link = 1;
+    marker.marker_in_link = offset;
+    model.AddMarker(marker);
+  }
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  const Eigen::Vector2d truth(0.4, 0.3);
+  const Eigen::Vector2d prior(0.1, 0.2);
+  Eigen::VectorXd q = prior;
+  SolveMarkerIk(model, MarkersAt(model, truth), &q, &workspace, &summary);
+  EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
+  EXPECT_LE(summary.iterations, 4) << summary.message;
+  // Stationarity: the markers feel only the sum, so both priors pull alike.
+  EXPECT_NEAR(q[0] - prior[0], q[1] - prior[1], 1e-9);
+  // The sum, which the markers see, is pulled by weight / curvature of its
+  // distance to the prior's sum only.
+  EXPECT_NEAR(q.sum(), truth.sum(), 2e-3);
+  EXPECT_LT(summary.max_residual_m, 0.1e-3);
+}
+
 TEST(MarkerIkTest, RandomTreesWithEveryJointType) {
   std::mt19937 rng(23);
   for (int trial = 0; trial < 5; ++trial) {
@@ -101,7 +175,7 @@ TEST(MarkerIkTest, RandomTreesWithEveryJointType) {
     MarkerIkSummary summary;
     const Eigen::VectorXd truth = test::RandomPose(model, rng);
     Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
-    SolveMarkerIk(model, MarkerIkOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
+    SolveMarkerIk(model, ExactDataOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
     EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
     EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
   }
@@ -124,7 +198,7 @@ TEST(MarkerIkTest, MissingAndZeroWeightMarkersAreIgnored) {
   }
   targets.row(5) << 10, 10, 10;
   Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
-  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  SolveMarkerIk(model, ExactDataOptions(), targets, &q, &workspace, &summary);
   EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
   EXPECT_EQ(summary.num_markers_used, model.num_markers() - missing - 1);
   EXPECT_LT(summary.max_residual_m, 1e-5) << summary.message;
@@ -158,7 +232,7 @@ TEST(MarkerIkTest, UnobservedDofHeldAtThePrior) {
   const int wrist = model.link(model.FindLink("wrist_l")).first_dof;
   const int neck = model.link(model.FindLink("neck")).first_dof;
 
-  MarkerIkOptions options;
+  MarkerIkOptions options = ExactDataOptions();
   options.default_rotation_weight = 0;
   options.default_translation_weight = 0;
   Eigen::VectorXd q = prior;
@@ -173,7 +247,7 @@ TEST(MarkerIkTest, UnobservedDofHeldAtThePrior) {
 
   // With the default pull, an unobserved DOF settles at the weighted mean of
   // prior and default pose; a rotation vector on the geodesic between them.
-  options = MarkerIkOptions();
+  options = ExactDataOptions();
   options.default_rotation_weight = 0.25 * options.prior_rotation_weight;
   q = prior;
   SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
@@ -200,7 +274,7 @@ TEST(MarkerIkTest, SeparatePriorPose) {
   DropMarkersOn(model, {"elbow_r", "wrist_r"}, &targets);
   const Eigen::VectorXd prior = Perturbed(model, truth, 20 * kDegree, rng);
   const int elbow = model.link(model.FindLink("elbow_r")).first_dof;
-  MarkerIkOptions options;
+  MarkerIkOptions options = ExactDataOptions();
   options.default_rotation_weight = 0;
   // Warm start elsewhere: the unobserved elbow still ends at the prior.
   Eigen::VectorXd q = Perturbed(model, truth, 10 * kDegree, rng);
@@ -250,7 +324,7 @@ TEST(MarkerIkTest, JointLimitsAreBounds) {
   MarkerIkSummary summary;
   const Eigen::VectorXd start = Perturbed(model, truth, 10 * kDegree, rng);
   Eigen::VectorXd q = start;
-  SolveMarkerIk(model, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  SolveMarkerIk(model, ExactDataOptions(), targets, &q, &workspace, &summary);
   EXPECT_EQ(summary.status, MarkerIkStatus::kHitLimit) << summary.message;
   EXPECT_TRUE(summary.IsSolutionUsable());
   EXPECT_GE(summary.num_dof_at_limit, 1);
@@ -263,10 +337,49 @@ TEST(MarkerIkTest, JointLimitsAreBounds) {
   MarkerIkWorkspace pinned_workspace(pinned);
   MarkerIkSummary pinned_summary;
   Eigen::VectorXd pinned_q = start;
-  SolveMarkerIk(pinned, MarkerIkOptions(), targets, &pinned_q, &pinned_workspace, &pinned_summary);
+  SolveMarkerIk(pinned, ExactDataOptions(), targets, &pinned_q, &pinned_workspace, &pinned_summary);
   EXPECT_EQ(pinned_summary.status, MarkerIkStatus::kHitLimit) << pinned_summary.message;
   EXPECT_NEAR(pinned_summary.final_cost, summary.final_cost, 1e-12);
   EXPECT_LT(JointErrors(model, pinned_q, q).maxCoeff(), 1e-5);
+}
+
+TEST(MarkerIkTest, BallJointLimitsAreBoundsOnTheRotationVector) {
+  std::mt19937 rng(49);
+  Model model = test::HumanLikeModel(rng, 3);
+  // Box limits on every ball joint but the root, as subject models have them.
+  for (const Link& link : model.links()) {
+    if (link.joint.type != JointType::kBall) continue;
+    for (int k = 0; k < 3; ++k) {
+      model.mutable_dof(link.first_dof + k).lower = -0.4;
+      model.mutable_dof(link.first_dof + k).upper = 0.4;
+    }
+  }
+  const int chest = model.link(model.FindLink("chest")).first_dof;
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd truth = HumanPose(model, rng);
+    ClampToLimits(model, &truth);
+    truth.segment<3>(chest) << 0.2, -0.1, 0.5;  // beyond the limit in z
+    const MarkerPositions targets = MarkersAt(model, truth);
+    Eigen::VectorXd start = Perturbed(model, truth, 10 * kDegree, rng);
+    ClampToLimits(model, &start);
+    Eigen::VectorXd q = start;
+    SolveMarkerIk(model, ExactDataOptions(), targets, &q, &workspace, &summary);
+    EXPECT_EQ(summary.status, MarkerIkStatus::kHitLimit) << summary.message;
+    EXPECT_LE(summary.iterations, 12) << summary.message;
+    EXPECT_EQ(q[chest + 2], 0.4);
+    // The bounded optimum: as with that coordinate pinned at its limit.
+    Model pinned = model;
+    pinned.mutable_dof(chest + 2).lower = 0.4;
+    MarkerIkWorkspace pinned_workspace(pinned);
+    MarkerIkSummary pinned_summary;
+    Eigen::VectorXd pinned_q = start;
+    SolveMarkerIk(pinned, ExactDataOptions(), targets, &pinned_q, &pinned_workspace,
+                  &pinned_summary);
+    EXPECT_NEAR(pinned_summary.final_cost, summary.final_cost, 1e-8 * summary.final_cost);
+    EXPECT_LT((pinned_q - q).cwiseAbs().maxCoeff(), 1e-4);
+  }
 }
 
 TEST(MarkerIkTest, WarmStartedTrackingWithNoise) {
@@ -307,7 +420,7 @@ TEST(MarkerIkTest, RootTurningPastPiStaysContinuous) {
   Eigen::VectorXd q = truth;
   for (int frame = 0; frame < 10; ++frame) {
     truth[4] += 0.1;
-    SolveMarkerIk(model, MarkerIkOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
+    SolveMarkerIk(model, ExactDataOptions(), MarkersAt(model, truth), &q, &workspace, &summary);
     EXPECT_EQ(summary.status, MarkerIkStatus::kConverged) << summary.message;
     EXPECT_NEAR(q[4], truth[4], 1e-6) << "frame " << frame;
   }
