@@ -8,7 +8,7 @@ target_compile_definitions(mc_test_support PRIVATE
 
 # Test directories mirror the source tree.
 foreach(dir core/util core/geometry core/kinematics models
-            formats/yaml formats/hdf5 formats/stage formats/subject formats/calibration)
+            formats/yaml formats/hdf5 formats/stage formats/subject formats/calibration formats/c3d formats/trc)
   add_subdirectory(${dir})
 endforeach()
 mc_add_subdirectories(tools)
