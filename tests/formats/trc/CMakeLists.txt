@@ -1,1 +1,1 @@
-mc_add_test(formats_trc DEPS mc_formats_trc)
+mc_add_test(formats_trc DEPS mc_formats_trc mc_formats_c3d)
