@@ -1,0 +1,1 @@
+mc_add_test(export DEPS mc_export_lib mc_synth_lib mc_kinematics mc_formats_stage mc_formats_subject)
