@@ -1,6 +1,7 @@
-// A real BVH client: headless Blender (Debian's 3.4) imports what mc-export
-// writes, and every bone head's world position in every frame matches the
-// project's forward kinematics of the model's link origins within 0.1 mm,
+// A real BVH client: mc-export (RunExport) writes synthetic trials of the
+// virtual studio as BVH, headless Blender (Debian's 3.4) imports them, and
+// every bone head's world position in every frame matches the project's
+// forward kinematics of the pose file's model at its q within 0.1 mm,
 // for every rotation order, both up axes, three length units and the 20-,
 // 41- and 115-DOF models (one Blender run imports all the files).
 //
@@ -18,20 +19,24 @@
 #include <sstream>
 
 #include "core/geometry/rotation.h"
+#include "formats/stage/pose_file.h"
+#include "formats/subject/model_file.h"
 #include "tests/tools/mc-export/export_test_util.h"
 #include "tools/mc-export/bvh_writer.h"
+#include "tools/mc-export/export.h"
+#include "tools/mc-synth/synth.h"
 
 namespace mc {
 namespace {
 
 struct Case {
-  std::string model_name;
+  std::string trial;  // <trial>.pose.h5
   EulerOrder order;
   std::string up;
-  double units_per_meter;
-  Model model;
+  std::string units;
+  Model model;  // the pose file's
   Eigen::MatrixXd q;
-  std::string bvh_path, csv_path;
+  std::string csv_path;
 };
 
 bool BlenderOnPath() { return test::RunCommand("command -v blender").exit_code == 0; }
@@ -61,35 +66,56 @@ TEST(BlenderTest, ImportedBoneHeadsMatchForwardKinematics) {
                     "client (install it with scripts/install-deps or apt-get install blender)";
   }
   test::TempDir dir;
+  // Synthetic trials (the virtual studio's pose files, 1 s at 30 Hz), and one
+  // with a parent_from_joint rotation on every link (folded into the
+  // channels), made from the human41 trial with another model in /model.
+  for (const char* name : {"human20", "human41", "human115"}) {
+    SynthOptions synth;
+    synth.model = name;
+    synth.duration_s = 1.0;
+    synth.pose_path = dir.File(std::string(name) + ".pose.h5");
+    RunSynth(synth);
+  }
+  {
+    PoseData pose = ReadPoseFile(dir.File("human41.pose.h5"));
+    pose.trial.model_yaml =
+        ModelToYaml(test::WithRandomOrientations(test::RepoModel("human41"), 11));
+    Provenance provenance;
+    provenance.creator = "export_blender_test";
+    WritePoseFile(dir.File("oriented.pose.h5"), pose, provenance);
+  }
+
   std::vector<Case> cases;
   const EulerOrder orders[] = {EulerOrder::kXYZ, EulerOrder::kXZY, EulerOrder::kYXZ,
                                EulerOrder::kYZX, EulerOrder::kZXY, EulerOrder::kZYX};
   for (EulerOrder order : orders) {
-    for (const char* up : {"z", "y"}) cases.push_back({"human41", order, up, 100.0});
+    for (const char* up : {"z", "y"}) cases.push_back({"human41", order, up, "cm"});
   }
-  cases.push_back({"human115", EulerOrder::kZXY, "z", 100.0});
-  cases.push_back({"human115", EulerOrder::kYXZ, "y", 1000.0});
-  cases.push_back({"human20", EulerOrder::kZYX, "z", 1.0});
-  // parent_from_joint rotations on every link, folded into the channels
-  cases.push_back({"human41+orientations", EulerOrder::kZXY, "z", 100.0});
+  cases.push_back({"human115", EulerOrder::kZXY, "z", "cm"});
+  cases.push_back({"human115", EulerOrder::kYXZ, "y", "mm"});
+  cases.push_back({"human20", EulerOrder::kZYX, "z", "m"});
+  cases.push_back({"oriented", EulerOrder::kZXY, "z", "cm"});
 
   std::string args;
   for (size_t i = 0; i < cases.size(); ++i) {
     Case& c = cases[i];
-    const bool oriented = c.model_name == "human41+orientations";
-    c.model = oriented ? test::WithRandomOrientations(test::RepoModel("human41"), 11)
-                       : test::RepoModel(c.model_name);
-    c.q = test::Motion(c.model, 1.0, 1 + i);  // 30 frames
-    BvhWriteOptions options;
-    options.rotation_order = c.order;
-    options.up_axis = c.up;
-    options.units_per_meter = c.units_per_meter;
-    c.bvh_path = dir.File("case" + std::to_string(i) + ".bvh");
+    const std::string pose_path = dir.File(c.trial + ".pose.h5");
+    const PoseData pose = ReadPoseFile(pose_path);
+    c.model = ParseModelYaml(pose.trial.model_yaml, pose_path);
+    c.q = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        pose.q.data(), pose.num_frames, pose.num_coordinates());
+    ExportOptions options;
+    options.input_path = pose_path;
+    options.output_path = dir.File("case" + std::to_string(i) + ".bvh");
+    options.rotation_order = ToString(c.order);
+    options.up = c.up;
+    options.units = c.units;
+    RunExport(options);
     c.csv_path = dir.File("case" + std::to_string(i) + ".csv");
-    test::WriteTextFile(c.bvh_path, BvhText(c.model, c.q, 1.0 / 30, options));
+    const double meters_per_unit = c.units == "m" ? 1.0 : c.units == "cm" ? 0.01 : 0.001;
     char scale[32];
-    std::snprintf(scale, sizeof(scale), "%.17g", 1.0 / c.units_per_meter);
-    args += " " + c.bvh_path + " " + c.csv_path + " " + scale;
+    std::snprintf(scale, sizeof(scale), "%.17g", meters_per_unit);
+    args += " " + options.output_path + " " + c.csv_path + " " + scale;
   }
   const std::string script =
       (test::SourceDir() / "tests/tools/mc-export/blender_bvh_positions.py").string();
@@ -122,10 +148,10 @@ TEST(BlenderTest, ImportedBoneHeadsMatchForwardKinematics) {
       }
     }
     EXPECT_EQ(compared, c.q.rows() * c.model.num_links());
-    EXPECT_LT(worst, 1e-4) << c.model_name << " " << ToString(c.order) << " up " << c.up
-                           << " units/m " << c.units_per_meter;
-    std::printf("blender: %-22s %s up %s units/m %-5g %3d bones x %2d frames: worst %.3g m\n",
-                c.model_name.c_str(), ToString(c.order).c_str(), c.up.c_str(), c.units_per_meter,
+    EXPECT_LT(worst, 1e-4) << c.trial << " " << ToString(c.order) << " up " << c.up << " "
+                           << c.units;
+    std::printf("blender: %-8s %s up %s %-2s %3d bones x %2d frames: worst %.3g m\n",
+                c.trial.c_str(), ToString(c.order).c_str(), c.up.c_str(), c.units.c_str(),
                 c.model.num_links(), static_cast<int>(c.q.rows()), worst);
   }
   std::printf("blender: %zu imports in %.1f s\n", cases.size(), seconds);
