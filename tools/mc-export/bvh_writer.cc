@@ -105,7 +105,12 @@ struct Writer {
 
 Eigen::Matrix3d BvhFromWorld(const std::string& up_axis) {
   if (up_axis == "y") return Eigen::Matrix3d::Identity();
-  if (up_axis == "z") return Eigen::AngleAxisd(-kPi / 2, Eigen::Vector3d::UnitX()).matrix();
+  if (up_axis == "z") {
+    // Rx(-90 deg), written out so that its zeros are exact
+    Eigen::Matrix3d rotation;
+    rotation << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+    return rotation;
+  }
   throw std::invalid_argument("up axis must be 'y' or 'z', not '" + up_axis + "'");
 }
 
