@@ -468,7 +468,8 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
   double mu = options_.initial_damping;
   double nu = 2;
   int iterations = 0;
-  double previous_step = -1;  // the last accepted step's size, -1: none
+  double previous_step = -1;     // the last accepted step's size, -1: none
+  double previous_decrease = 0;  // and the cost decrease it brought
   bool converged = false;
   while (!converged && iterations < options_.max_iterations) {
     BuildNormalEquations();
@@ -523,12 +524,17 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
         if (step_size < options_.step_tolerance || decrease <= options_.cost_tolerance * cost) {
           converged = true;
         } else if (previous_step > 0 && rho > 0.5 && !projected) {
-          // Near the optimum Gauss-Newton steps shrink by a steady ratio (about
-          // residual / lever arm): what is left is ~ step * ratio / (1 - ratio).
+          // Near the optimum Gauss-Newton steps and cost decreases shrink by a
+          // steady ratio (about residual / lever arm): what is left of a
+          // geometric series is ~ last * ratio / (1 - ratio).
           const double ratio = step_size / previous_step;
-          converged = ratio < 1 && step_size * ratio < options_.step_tolerance * (1 - ratio);
+          const double gain_ratio = decrease / previous_decrease;
+          converged = (ratio < 1 && step_size * ratio < options_.step_tolerance * (1 - ratio)) ||
+                      (gain_ratio < 1 &&
+                       decrease * gain_ratio < options_.cost_tolerance * (1 - gain_ratio) * cost);
         }
         previous_step = projected ? -1 : step_size;
+        previous_decrease = decrease;
         cost = trial_cost;
         break;
       }

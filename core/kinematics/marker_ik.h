@@ -48,8 +48,12 @@ struct MarkerIkOptions {
   // step). 1e-5 rad moves a marker 1 m away by 10 um; the RMS residual is
   // then within far less than 1 um of its optimum (first-order flat there).
   double step_tolerance = 1e-5;
-  // ...or an accepted step lowers the cost by less than this fraction of it.
-  double cost_tolerance = 1e-10;
+  // ...or when the cost still to gain, estimated the same way from the last
+  // decreases, is below this fraction of the cost. Along directions markers
+  // barely constrain (redundant chains of 115-DOF models) the steps shrink
+  // slowly while the cost is long flat: 1e-8 stops there with the RMS
+  // residual within ~1e-8 / 2 of its optimum (relative).
+  double cost_tolerance = 1e-8;
   // The Levenberg-Marquardt damping at the start, relative to the diagonal of
   // the normal equations (Marquardt scaling). Small: warm starts are close.
   double initial_damping = 1e-4;
