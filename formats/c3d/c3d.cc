@@ -109,7 +109,10 @@ class Reader {
   C3dProcessor processor_ = C3dProcessor::kIntel;
 };
 
-void ParseParameters(const Reader& in, int64_t section_begin, int64_t section_end, C3dFile* file) {
+// Returns the end of the last record read.
+int64_t ParseParameters(const Reader& in, int64_t section_begin, int64_t section_end,
+                        C3dFile* file) {
+  int64_t reached = section_begin + 4;
   std::map<int, std::string> groups;
   struct Pending {
     int group_id;
@@ -218,6 +221,7 @@ void ParseParameters(const Reader& in, int64_t section_begin, int64_t section_en
       }
       pending.push_back(std::move(item));
     }
+    reached = std::max(reached, q);
     if (offset == 0) break;
     p = next;
   }
@@ -232,6 +236,7 @@ void ParseParameters(const Reader& in, int64_t section_begin, int64_t section_en
     item.parameter.group = it->second;
     file->parameters.push_back(std::move(item.parameter));
   }
+  return reached;
 }
 
 int64_t ParamInt(const C3dParameter* p, int64_t fallback, bool unsigned16 = true) {
@@ -437,9 +442,8 @@ C3dFile ParseC3d(const std::vector<uint8_t>& bytes, const std::string& source,
   // Some writers (c3d.org sample13) put a wrong block count there while the
   // parameters run on up to the data: read up to the data's block then.
   const int64_t data_block_begin = (int64_t{file.header_data_start} - 1) * kBlock;
+  const int64_t declared_end = section_end;
   if (file.header_data_start > file.parameter_block && data_block_begin > section_end) {
-    file.warnings.push_back("the parameter section claims " + std::to_string(num_blocks) +
-                            " blocks, but the data start later; parameters are read up to them");
     section_end = std::min(data_block_begin, in.size());
   }
   if (section_end > in.size()) {
@@ -447,7 +451,10 @@ C3dFile ParseC3d(const std::vector<uint8_t>& bytes, const std::string& source,
                             " blocks, more than the file holds; read to the end of the file");
     section_end = in.size();
   }
-  ParseParameters(in, section_begin, section_end, &file);
+  if (ParseParameters(in, section_begin, section_end, &file) > declared_end) {
+    file.warnings.push_back("the parameter section claims " + std::to_string(num_blocks) +
+                            " blocks, but its parameters run on; they are read up to the data");
+  }
 
   // Points.
   file.num_points = file.header_num_points;

@@ -118,6 +118,10 @@ TEST(C3dConformance, KnownWriterDefectsUseTheFallbacks) {
   // sample13: a wrong parameter block count and POINT:DATA_START 0.
   const C3dFile dance = ReadC3dFile((shared_path / "c3dorg_sample13_Dance.c3d").string());
   EXPECT_TRUE(HasWarning(dance, "DATA_START is missing or 0"));
+  EXPECT_TRUE(HasWarning(dance, "its parameters run on"));
+  // sample08 leaves room between the parameters and the data: no defect.
+  const C3dFile moved = ReadC3dFile((shared_path / "c3dorg_sample08_TESTCPI.c3d").string());
+  EXPECT_TRUE(moved.warnings.empty()) << moved.warnings.front();
   EXPECT_EQ(dance.data_start, dance.header_data_start);
   EXPECT_EQ(dance.labels[0], "Channel101");
   // sample20: no POINT:RATE and no labels.

@@ -1,0 +1,329 @@
+// mc-import: round trips labels -> C3D / TRC -> labels, the real files of
+// ../shared/data through the tool, --as-points with its truth, BVH -> pose,
+// and the command line's exit codes.
+
+#include "tools/mc-import/import.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+
+#include "core/util/error.h"
+#include "formats/c3d/c3d.h"
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/pose_file.h"
+#include "formats/subject/bvh.h"
+#include "formats/subject/model_file.h"
+#include "formats/trc/trc.h"
+#include "tests/support/expect_error.h"
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+struct Sample {
+  std::vector<std::string> names = {"LASI", "RASI", "LPSI", "RPSI", "C7"};
+  int frames = 60;
+  std::vector<double> position_m;
+};
+
+Sample MakeSample() {
+  Sample s;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1.8, 1.8);
+  for (int k = 0; k < s.frames * 5 * 3; ++k) s.position_m.push_back(u(rng));
+  for (int t : {0, 7, 8, 59}) {
+    for (int a = 0; a < 3; ++a) s.position_m[(t * 5 + 2) * 3 + a] = std::nan("");
+  }
+  return s;
+}
+
+void ExpectSameFloats(const LabelsData& labels, const Sample& s) {
+  ASSERT_EQ(labels.marker_names, s.names);
+  ASSERT_EQ(labels.num_frames, s.frames);
+  for (size_t k = 0; k < s.position_m.size(); ++k) {
+    if (std::isnan(s.position_m[k])) {
+      ASSERT_TRUE(std::isnan(labels.position[k])) << k;
+      continue;
+    }
+    ASSERT_EQ(static_cast<float>(labels.position[k] * 1000),
+              static_cast<float>(s.position_m[k] * 1000))
+        << "the float millimetres of the files, value " << k;
+  }
+  for (int t = 0; t < s.frames; ++t) {
+    for (int m = 0; m < 5; ++m) {
+      const bool seen = !std::isnan(s.position_m[(t * 5 + m) * 3]);
+      EXPECT_EQ(labels.flags[labels.Slot(t, m)], seen ? kLabelMeasured : 0);
+      EXPECT_EQ(std::isnan(labels.confidence[labels.Slot(t, m)]), !seen);
+      EXPECT_EQ(labels.point_index[labels.Slot(t, m)], -1);
+    }
+  }
+}
+
+TEST(Import, LabelsThroughC3dComeBackAsTheSameFloats) {
+  const Sample s = MakeSample();
+  test::TempDir dir;
+  C3dWriteData c3d;
+  c3d.labels = s.names;
+  c3d.num_frames = s.frames;
+  c3d.frame_rate_hz = 120;
+  c3d.first_frame = 10;
+  c3d.position_m = s.position_m;
+  WriteC3dFile(dir.File("t.c3d"), c3d);
+  ImportOptions options;
+  options.input_path = dir.File("t.c3d");
+  options.output_path = dir.File("t.labels.h5");
+  options.command_line = "mc-import t.c3d -o t.labels.h5";
+  const ImportSummary summary = RunImport(options);
+  EXPECT_EQ(summary.output_kind, "labels");
+  EXPECT_EQ(summary.missing_samples, 4);
+  const LabelsData labels = ReadLabelsFile(options.output_path);
+  ExpectSameFloats(labels, s);
+  EXPECT_EQ(labels.trial.frame_rate_hz, 120);
+  EXPECT_EQ(labels.trial.frame_index.front(), 10);
+  EXPECT_EQ(labels.trial.frame_index.back(), 69);
+  const Provenance provenance = ReadProvenance(options.output_path);
+  EXPECT_EQ(provenance.creator, "mc-import");
+  EXPECT_EQ(provenance.inputs, std::vector<std::string>{options.input_path});
+  EXPECT_EQ(provenance.command_line, options.command_line);
+}
+
+TEST(Import, LabelsThroughTrcComeBackAsTheSameValues) {
+  const Sample s = MakeSample();
+  test::TempDir dir;
+  TrcWriteData trc;
+  trc.marker_names = s.names;
+  trc.num_frames = s.frames;
+  trc.frame_rate_hz = 60;
+  trc.first_frame = 3;
+  trc.position_m = s.position_m;
+  WriteTrcFile(dir.File("t.trc"), trc);
+  ImportOptions options;
+  options.input_path = dir.File("t.trc");
+  options.output_path = dir.File("t.labels.h5");
+  RunImport(options);
+  const LabelsData labels = ReadLabelsFile(options.output_path);
+  ExpectSameFloats(labels, s);
+  for (size_t k = 0; k < s.position_m.size(); ++k) {
+    if (!std::isnan(s.position_m[k])) ASSERT_NEAR(labels.position[k], s.position_m[k], 1e-15);
+  }
+  EXPECT_EQ(labels.trial.frame_rate_hz, 60);
+  EXPECT_EQ(labels.trial.frame_index.front(), 3);
+}
+
+TEST(Import, PlugInGaitWalkKeepsTheMarkersInMetresAndLeavesModelOutputsOut) {
+  MC_REQUIRE_SHARED_DATA("markers/PiG_Motion-FlatFoot-Full.c3d");
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.output_path = dir.File("pig.labels.h5");
+  const ImportSummary summary = RunImport(options);
+  EXPECT_EQ(summary.num_markers, 35);
+  EXPECT_EQ(summary.left_out.size(), 193u - 35u);
+  const LabelsData labels = ReadLabelsFile(options.output_path);
+  EXPECT_EQ(labels.trial.frame_index.front(), 148) << "the C3D's first frame";
+  EXPECT_EQ(labels.trial.frame_rate_hz, 100);
+  EXPECT_EQ(labels.marker_names[0], "RFHD");
+  const C3dFile c3d = ReadC3dFile(options.input_path);
+  EXPECT_DOUBLE_EQ(labels.Position(0, 0).x(), c3d.X(0, 0, 0) / 1000);
+  EXPECT_NEAR(labels.Position(0, 0).x(), -1.7986875, 1e-9);
+  EXPECT_EQ(summary.missing_samples, 30);
+
+  options.keep_non_markers = true;
+  options.output_path = dir.File("all.labels.h5");
+  EXPECT_EQ(RunImport(options).num_markers, 193);
+}
+
+TEST(Import, EveryConformanceFileImports) {
+  MC_REQUIRE_SHARED_DATA("c3d-conformance");
+  test::TempDir dir;
+  int imported = 0;
+  for (const auto& folder : {shared_path, shared_path.parent_path() / "trc-conformance",
+                             shared_path.parent_path() / "markers"}) {
+    if (!std::filesystem::exists(folder)) continue;
+    for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+      SCOPED_TRACE(entry.path().string());
+      ImportOptions options;
+      options.input_path = entry.path().string();
+      options.output_path = dir.File("x.labels.h5");
+      const ImportSummary summary = RunImport(options);
+      const LabelsData labels = ReadLabelsFile(options.output_path);
+      EXPECT_EQ(labels.num_frames, summary.num_frames);
+      EXPECT_GT(labels.num_markers() + labels.unlabeled_position.size(), 0u);
+      // Metres, not millimetres: the median coordinate of a human-sized
+      // capture is well under 10 m (sample24 has outliers above 100 m).
+      std::vector<double> values;
+      for (double v : labels.position) {
+        if (!std::isnan(v)) values.push_back(std::abs(v));
+      }
+      if (!values.empty()) {
+        std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+        EXPECT_LT(values[values.size() / 2], 10.0);
+      }
+      ++imported;
+    }
+  }
+  EXPECT_EQ(imported, 21 + 8 + 3);
+}
+
+TEST(Import, DuplicateLabelsAreRenamedAndPrefixesStripped) {
+  MC_REQUIRE_SHARED_DATA("c3d-conformance/c3dorg_sample28_dynamic.C3D");
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.output_path = dir.File("d.labels.h5");
+  const ImportSummary summary = RunImport(options);
+  const LabelsData labels = ReadLabelsFile(options.output_path);
+  const std::set<std::string> names(labels.marker_names.begin(), labels.marker_names.end());
+  EXPECT_EQ(names.size(), labels.marker_names.size());
+  EXPECT_TRUE(names.count("c7") && names.count("c7_2"));
+  bool warned = false;
+  for (const std::string& w : summary.warnings)
+    warned |= w.find("'c7' is repeated") != std::string::npos;
+  EXPECT_TRUE(warned);
+
+  const std::filesystem::path cmu =
+      shared_path.parent_path().parent_path() / "markers/cmu_85_02.c3d";
+  if (!std::filesystem::exists(cmu)) return;
+  options.input_path = cmu.string();
+  options.strip_subject_prefix = true;
+  RunImport(options);
+  EXPECT_EQ(ReadLabelsFile(options.output_path).marker_names[0], "LFWT");
+}
+
+TEST(Import, AsPointsDropsLabelsShufflesWithTheSeedAndKeepsTheTruth) {
+  MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.as_points = true;
+  options.output_path = dir.File("plain.m3d.h5");
+  RunImport(options);
+  options.shuffle = true;
+  options.seed = 42;
+  options.output_path = dir.File("a.m3d.h5");
+  RunImport(options);
+  options.output_path = dir.File("b.m3d.h5");
+  RunImport(options);
+  options.seed = 43;
+  options.output_path = dir.File("c.m3d.h5");
+  RunImport(options);
+  const PointsData plain = ReadPointsFile(dir.File("plain.m3d.h5"));
+  const PointsData a = ReadPointsFile(dir.File("a.m3d.h5"));
+  const PointsData b = ReadPointsFile(dir.File("b.m3d.h5"));
+  const PointsData c = ReadPointsFile(dir.File("c.m3d.h5"));
+  ASSERT_EQ(plain.num_frames(), 810);
+  EXPECT_EQ(plain.num_points(), 810 * 41) << "cmu_85_02 has no gaps";
+  EXPECT_EQ(a.offsets, plain.offsets);
+  EXPECT_EQ(a.position, b.position) << "same seed, same order";
+  EXPECT_NE(a.position, c.position);
+  EXPECT_NE(a.position, plain.position);
+  const std::optional<TruthData> truth = ReadTruth(dir.File("a.m3d.h5"));
+  ASSERT_TRUE(truth.has_value());
+  ASSERT_EQ(truth->point_marker.size(), static_cast<size_t>(a.num_points()));
+  EXPECT_EQ(truth->marker_names.size(), 41u);
+  for (int64_t t = 0; t < a.num_frames(); ++t) {
+    std::set<int32_t> markers;
+    for (int64_t p = a.offsets[t]; p < a.offsets[t + 1]; ++p) {
+      const int32_t m = truth->point_marker[p];
+      markers.insert(m);
+      const double* x = &truth->marker_position[(t * 41 + m) * 3];
+      ASSERT_EQ(a.position[p], Eigen::Vector3d(x[0], x[1], x[2])) << "point " << p;
+    }
+    ASSERT_EQ(markers.size(), 41u) << "each marker once in frame " << t;
+  }
+}
+
+TEST(Import, BvhBecomesAPoseWithItsSkeletonAsTheModel) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.output_path = dir.File("m.pose.h5");
+  options.bvh_meters_per_unit = 0.056444;
+  const ImportSummary summary = RunImport(options);
+  EXPECT_EQ(summary.output_kind, "pose");
+  const PoseData pose = ReadPoseFile(options.output_path);
+  const BvhFile bvh = ReadBvhFile(options.input_path);
+  BvhImportOptions bvh_options;
+  bvh_options.meters_per_unit = 0.056444;
+  const Model model = ModelFromBvh(bvh, bvh_options);
+  const Eigen::MatrixXd q = PoseFromBvhMotion(bvh, model, 0.056444);
+  ASSERT_EQ(pose.num_frames, bvh.num_frames);
+  ASSERT_EQ(pose.num_coordinates(), model.num_dof());
+  EXPECT_NEAR(pose.trial.frame_rate_hz, 1.0 / bvh.frame_time_s, 1e-9);
+  for (int t = 0; t < pose.num_frames; t += 97) {
+    for (int d = 0; d < model.num_dof(); ++d) ASSERT_EQ(pose.Q(t)[d], q(t, d));
+  }
+  const Model stored = ParseModelYaml(pose.trial.model_yaml, "/model");
+  ASSERT_EQ(stored.num_dof(), model.num_dof());
+  for (int d = 0; d < model.num_dof(); ++d) EXPECT_EQ(pose.coordinate_names[d], stored.dof(d).name);
+}
+
+TEST(Import, OptionsAreValidated) {
+  ImportOptions options;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.input_path = "a.c3d";
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.output_path = "a.labels.h5";
+  EXPECT_NO_THROW(options.Validate());
+  options.shuffle = true;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.as_points = true;
+  EXPECT_NO_THROW(options.Validate());
+  options.input_path = "a.bvh";
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.input_path = "a.txt";
+  options.as_points = options.shuffle = false;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.input_path = "A.C3D";
+  options.bvh_meters_per_unit = -1;
+  EXPECT_THROW(options.Validate(), UsageError);
+}
+
+TEST(Import, TheExecutableMapsExitCodesAndLeavesNothingOnFailure) {
+  const std::string tool = test::ToolPath("mc-import");
+  ASSERT_TRUE(std::filesystem::exists(tool)) << tool << " is not built";
+  test::TempDir dir;
+  const Sample s = MakeSample();
+  C3dWriteData c3d;
+  c3d.labels = s.names;
+  c3d.num_frames = s.frames;
+  c3d.frame_rate_hz = 100;
+  c3d.position_m = s.position_m;
+  const std::vector<uint8_t> bytes = C3dBytes(c3d);
+  {
+    std::ofstream out(dir.File("ok.c3d"), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    std::ofstream cut(dir.File("cut.c3d"), std::ios::binary);
+    cut.write(reinterpret_cast<const char*>(bytes.data()), bytes.size() - 1000);
+  }
+  test::CommandResult r =
+      test::RunCommand(tool + " " + dir.File("ok.c3d") + " -o " + dir.File("ok.labels.h5"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_CONTAINS(r.err, "c3d -> labels file, 60 frames at 100 Hz, 5 markers");
+  EXPECT_EQ(ReadProvenance(dir.File("ok.labels.h5")).command_line.rfind(tool, 0), 0u);
+
+  r = test::RunCommand(tool + " " + dir.File("cut.c3d") + " -o " + dir.File("cut.labels.h5"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_CONTAINS(r.err, dir.File("cut.c3d") + ": frame ");
+  EXPECT_CONTAINS(r.err, "truncated");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("cut.labels.h5")));
+
+  r = test::RunCommand(tool + " " + dir.File("ok.c3d") + " -o " + dir.File("x.labels.h5") +
+                       " --shuffle");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_CONTAINS(r.err, "--shuffle needs --as-points");
+  EXPECT_EQ(test::RunCommand(tool + " --help").exit_code, 0);
+  EXPECT_EQ(test::RunCommand(tool + " --version").exit_code, 0);
+}
+
+}  // namespace
+}  // namespace mc
