@@ -26,18 +26,21 @@ namespace mc {
 // occluded limb relax slowly towards the default pose instead of drifting.
 //
 // Method: Levenberg-Marquardt in the tangent space (local rotation-vector
-// increments: no gimbal lock) with analytic compact Jacobians. The normal
-// equations J^T W J + priors have the tree's sparsity (DOF i and j couple only
-// when one is an ancestor of the other), so they are accumulated per marker
-// over its support only and factored as H = L^T D L without fill-in
-// (Featherstone's LTDL for branched trees): O(sum of chain depths^2) per
-// iteration instead of O(n^3). Joint limits are bounds: steps are projected,
-// and coordinates that sit on a bound with the gradient pushing outward are
-// held there (a projected Newton active set). A rotation vector with finite
-// limits (a box on its coordinates) is stepped in its coordinates instead of
-// local increments, through Jr(r), so that its bounds are bounds on the
-// unknowns too; limits within +-pi keep |r| far from 2 pi, where Jr is
-// singular. Its priors then measure coordinate differences as well.
+// increments: no gimbal lock). The normal equations J^T W J + priors have the
+// tree's sparsity (DOF i and j couple only when one is an ancestor of the
+// other); they are built from per-link moments of the markers, the way the
+// composite-rigid-body algorithm builds a joint-space inertia matrix, and
+// factored as H = L^T D L without fill-in (Featherstone's LTDL for branched
+// trees): O(markers + sum of squared chain lengths) per iteration instead of
+// O(markers * DOF^2 + DOF^3); DOF no marker sees cost O(1) (see
+// normal_equations.h). Joint limits are bounds: coordinates on a bound whose
+// gradient or step points outward are held there (an active set), a step
+// that crosses bounds is projected onto them, or cut short where the first
+// DOF reaches its bound when the projection does not lower the cost. A
+// rotation vector with finite limits (a box on its coordinates) is stepped
+// in its coordinates instead of local increments, through Jr(r), so that its
+// bounds are bounds on the unknowns; limits within +-pi keep |r| away from
+// 2 pi, where Jr is singular. Its priors then measure coordinate differences.
 struct MarkerIkOptions {
   // Linear solves (accepted or rejected steps) at most.
   int max_iterations = 20;
@@ -109,7 +112,8 @@ struct MarkerIkSummary {
 };
 
 // Everything a solve needs, sized once for a model: no allocation per frame.
-// One per thread.
+// One per thread. It keeps the model's limits, default pose and joint types
+// from construction: build a new one when those change.
 class MarkerIkWorkspace {
  public:
   explicit MarkerIkWorkspace(const Model& model);
