@@ -13,6 +13,7 @@
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "formats/c3d/c3d.h"
 #include "formats/stage/frames_file.h"
 #include "formats/subject/model_file.h"
 #include "tools/mc-export/bvh_writer.h"
@@ -67,8 +68,8 @@ const char* KindFormat(FileKind kind) { return FileKindFormat(kind); }
 [[noreturn]] void WrongKind(const ExportOptions& options, FileKind kind, const char* needed) {
   throw InputError(options.input_path, "root attribute 'format'",
                    std::string("is a ") + KindFormat(kind) + " file, but " + needed,
-                   "export BVH from a *.pose.h5 (mc-solve), TRC from a *.labels.h5 (mc-label), "
-                   "or any stage file to CSV");
+                   "export BVH from a *.pose.h5 (mc-solve), TRC or C3D from a *.labels.h5 "
+                   "(mc-label), or any stage file to CSV");
 }
 
 int64_t CountGaps(const std::vector<int64_t>& frame_index, FrameRange range) {
@@ -129,12 +130,23 @@ Eigen::MatrixXd UsablePoses(const PoseData& pose, FrameRange range, const std::s
 
 }  // namespace
 
+ExportFormat TargetFormat(const ExportOptions& options) {
+  if (options.format.empty()) return FormatFromPath(options.output_path);
+  if (options.format == "bvh") return ExportFormat::kBvh;
+  if (options.format == "trc") return ExportFormat::kTrc;
+  if (options.format == "c3d") return ExportFormat::kC3d;
+  if (options.format == "csv") return ExportFormat::kCsv;
+  throw UsageError("--format must be bvh, trc, c3d or csv, not '" + options.format + "'");
+}
+
 const char* ToString(ExportFormat format) {
   switch (format) {
     case ExportFormat::kBvh:
       return "bvh";
     case ExportFormat::kTrc:
       return "trc";
+    case ExportFormat::kC3d:
+      return "c3d";
     case ExportFormat::kCsv:
       return "csv";
   }
@@ -146,21 +158,18 @@ ExportFormat FormatFromPath(const std::string& path) {
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (extension == ".bvh") return ExportFormat::kBvh;
   if (extension == ".trc") return ExportFormat::kTrc;
+  if (extension == ".c3d") return ExportFormat::kC3d;
   if (extension == ".csv") return ExportFormat::kCsv;
   throw UsageError("cannot tell the format from '" + path +
-                   "': name the output *.bvh, *.trc or *.csv, or give --format");
+                   "': name the output *.bvh, *.trc *.c3d or *.csv, or give --format");
 }
 
 void ExportOptions::Validate() const {
   if (input_path.empty()) throw UsageError("give the stage file to export (INPUT.h5)");
-  if (output_path.empty()) throw UsageError("give the output file (-o OUTPUT.bvh|.trc|.csv)");
-  if (!format.empty() && format != "bvh" && format != "trc" && format != "csv") {
-    throw UsageError("--format must be bvh, trc or csv, not '" + format + "'");
+  if (output_path.empty()) {
+    throw UsageError("give the output file (-o OUTPUT.bvh|.trc|.c3d|.csv)");
   }
-  const ExportFormat target = format.empty()    ? FormatFromPath(output_path)
-                              : format == "bvh" ? ExportFormat::kBvh
-                              : format == "trc" ? ExportFormat::kTrc
-                                                : ExportFormat::kCsv;
+  const ExportFormat target = TargetFormat(*this);
   if (!frames.empty()) {
     const size_t colon = frames.find(':');
     int64_t a = 0, b = 0;
@@ -188,6 +197,12 @@ void ExportOptions::Validate() const {
   if (target == ExportFormat::kCsv && up != "z") {
     throw UsageError("CSV keeps the file's world frame: --up does not apply");
   }
+  if (target == ExportFormat::kC3d && !units.empty() && units != "mm") {
+    throw UsageError("C3D is written in millimetres: --units " + units + " does not apply");
+  }
+  if (target == ExportFormat::kC3d && up != "z") {
+    throw UsageError("C3D keeps the file's world frame (z up): --up does not apply");
+  }
 }
 
 std::string ExportSummary::Message() const {
@@ -209,10 +224,7 @@ std::string ExportSummary::Message() const {
 ExportSummary RunExport(const ExportOptions& options) {
   options.Validate();
   ExportSummary summary;
-  summary.format = options.format.empty()    ? FormatFromPath(options.output_path)
-                   : options.format == "bvh" ? ExportFormat::kBvh
-                   : options.format == "trc" ? ExportFormat::kTrc
-                                             : ExportFormat::kCsv;
+  summary.format = TargetFormat(options);
   summary.output_path = options.output_path;
   const FileKind kind = ReadFileKind(options.input_path);
   summary.input_kind = KindFormat(kind);
@@ -226,6 +238,7 @@ ExportSummary RunExport(const ExportOptions& options) {
   PointsData points;
   CentroidsData centroids;
   std::unique_ptr<FramesReader> frames;
+  C3dWriteData c3d;
 
   if (summary.format == ExportFormat::kBvh) {
     if (kind != FileKind::kPose) WrongKind(options, kind, "BVH is made from a mc.pose file");
@@ -275,6 +288,18 @@ ExportSummary RunExport(const ExportOptions& options) {
                      BvhFromWorld(options.up), UnitsPerMeter(units), units);
     summary.columns = labels.num_markers();
     frame_index = &labels.trial.frame_index;
+  } else if (summary.format == ExportFormat::kC3d) {
+    if (kind != FileKind::kLabels) WrongKind(options, kind, "C3D is made from a mc.labels file");
+    labels = ReadLabelsFile(options.input_path);
+    range = ResolveFrames(options, labels.num_frames);
+    c3d.labels = labels.marker_names;
+    c3d.num_frames = static_cast<int>(range.end - range.begin);
+    c3d.frame_rate_hz = labels.trial.frame_rate_hz;
+    c3d.first_frame = static_cast<int>(labels.trial.frame_index[range.begin] + 1);
+    c3d.position_m.assign(labels.position.begin() + 3 * labels.Slot(range.begin, 0),
+                          labels.position.begin() + 3 * labels.Slot(range.end, 0));
+    summary.columns = labels.num_markers();
+    frame_index = &labels.trial.frame_index;
   } else {
     switch (kind) {
       case FileKind::kPose:
@@ -315,7 +340,11 @@ ExportSummary RunExport(const ExportOptions& options) {
   summary.first_frame = range.begin;
   summary.frames_written = range.end - range.begin;
   summary.frame_gaps = CountGaps(*frame_index, range);
-  WriteText(options.output_path, text);
+  if (summary.format == ExportFormat::kC3d) {
+    WriteC3dFile(options.output_path, c3d);
+  } else {
+    WriteText(options.output_path, text);
+  }
   if (summary.frame_gaps > 0 && summary.format == ExportFormat::kBvh) {
     MC_LOG(kWarning) << options.input_path << ": " << summary.frame_gaps
                      << " gaps in frame_index (dropped frames): BVH frames are evenly spaced, "

@@ -1,8 +1,8 @@
 #pragma once
 
-// mc-export: a stage file as BVH (pose files), TRC (labels files) or CSV (any
-// stage file), for other programs (Blender, MotionBuilder, OpenSim, a
-// spreadsheet).
+// mc-export: a stage file as BVH (pose files), TRC or C3D (labels files) or
+// CSV (any stage file), for other programs (Blender, MotionBuilder, OpenSim,
+// Vicon Nexus, Visual3D, Mokka, a spreadsheet).
 //
 // Conventions of the outputs:
 // - BVH (tools/mc-export/bvh_writer.h): the model's tree, Y-up, default
@@ -16,6 +16,10 @@
 //   per frame; SI units and the file's own world frame (the unit is in each
 //   column name); missing values (NaN) are empty fields; numbers in their
 //   shortest exact form. The columns per kind are documented in tables.h.
+// - C3D (formats/c3d's writer: Intel, float, POINT:UNITS mm): the labels'
+//   markers in the file's own world frame (C3D users expect Z up, as the
+//   toolchain's world is); the first frame is frame_index + 1; unseen
+//   markers are missing (residual -1).
 // The up conversion (--up z, the default: the world of the toolchain, z up)
 // is bvh_from_world = Rx(-90 deg): world +Z -> +Y, world +Y -> -Z, +X -> +X.
 
@@ -24,23 +28,23 @@
 
 namespace mc {
 
-enum class ExportFormat { kBvh, kTrc, kCsv };
+enum class ExportFormat { kBvh, kTrc, kC3d, kCsv };
 
 struct ExportOptions {
   std::string input_path;   // a stage file (*.pose.h5, *.labels.h5, ...)
-  std::string output_path;  // *.bvh, *.trc or *.csv
-  // "bvh", "trc", "csv"; empty: from output_path's extension.
+  std::string output_path;  // *.bvh, *.trc, *.c3d or *.csv
+  // "bvh", "trc", "c3d", "csv"; empty: from output_path's extension.
   std::string format;
   // "A:B": the file's frames (rows, 0-based) A <= t < B; either end may be
   // left out ("10:", ":100"); empty: all frames.
   std::string frames;
   std::string rotation_order = "ZXY";  // BVH: XYZ, XZY, YXZ, YZX, ZXY or ZYX
   // "m", "cm" or "mm"; empty: the format's default (BVH cm, TRC mm). CSV is
-  // always SI and refuses another unit.
+  // always SI (m) and C3D mm; they refuse another unit.
   std::string units;
   // The up axis of the input's world: "z" (default, the toolchain's
-  // convention) or "y". BVH and TRC are written Y-up; CSV keeps the world
-  // frame and refuses "y".
+  // convention) or "y". BVH and TRC are written Y-up; CSV and C3D keep the
+  // world frame and refuse "y".
   std::string up = "z";
 
   // Throws UsageError naming the option and the rule it breaks.
@@ -54,7 +58,7 @@ struct ExportSummary {
   int64_t frames_in_file = 0;
   int64_t first_frame = 0;  // the exported rows [first_frame, first_frame + frames_written)
   int64_t frames_written = 0;
-  int columns = 0;  // BVH: channels per frame; TRC: markers; CSV: columns
+  int columns = 0;  // BVH: channels per frame; TRC, C3D: markers; CSV: columns
   // BVH: frames with no usable pose (NaN: the solver failed) written as the
   // nearest earlier usable pose (or the first usable one).
   int64_t frames_held = 0;
@@ -67,11 +71,14 @@ struct ExportSummary {
 
 // The format an output path's extension names; throws UsageError otherwise.
 ExportFormat FormatFromPath(const std::string& path);
+// The format --format names, else FormatFromPath(output_path); throws
+// UsageError for anything else.
+ExportFormat TargetFormat(const ExportOptions& options);
 const char* ToString(ExportFormat format);
 
 // Reads the input, converts and writes the output atomically. Throws
 // InputError when the input kind does not fit the format (BVH needs a pose
-// file with its model, TRC a labels file), for --frames outside the file,
+// file with its model, TRC and C3D a labels file), for --frames outside the file,
 // and for data the format cannot hold.
 ExportSummary RunExport(const ExportOptions& options);
 

@@ -1,4 +1,4 @@
-// mc-export: a stage file as BVH (pose), TRC (labels) or CSV (any stage file).
+// mc-export: a stage file as BVH (pose), TRC or C3D (labels) or CSV (any stage file).
 
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
@@ -7,7 +7,9 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "Writes a stage file for other programs: a pose file (*.pose.h5) as BVH (the model's "
-      "tree as the hierarchy, Y-up), a labels file (*.labels.h5) as TRC (OpenSim, Y-up), or "
+      "tree as the hierarchy, Y-up), a labels file (*.labels.h5) as TRC (OpenSim, Y-up) or C3D "
+      "(mm, the "
+      "file's Z-up world), or "
       "any stage file as CSV (one row per frame, named columns, SI units, the file's world "
       "frame). The format follows the output's extension unless --format names it.",
       "mc-export"};
@@ -16,9 +18,9 @@ int main(int argc, char** argv) {
   mc::ExportOptions options;
   app.add_option("input", options.input_path, "The stage file to export (*.pose.h5, ...)")
       ->required();
-  app.add_option("-o,--output", options.output_path, "The output: *.bvh, *.trc or *.csv")
+  app.add_option("-o,--output", options.output_path, "The output: *.bvh, *.trc, *.c3d or *.csv")
       ->required();
-  app.add_option("--format", options.format, "bvh, trc or csv (default: from the extension)");
+  app.add_option("--format", options.format, "bvh, trc, c3d or csv (default: from the extension)");
   app.add_option("--frames", options.frames,
                  "A:B exports the file's rows A to B-1 (0-based; '10:' and ':100' work too); "
                  "default all");
@@ -28,10 +30,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--units", options.units,
                  "BVH and TRC length unit: m, cm or mm (default: cm for BVH, mm for TRC); CSV "
-                 "is always m");
+                 "is always m, C3D mm");
   app.add_option("--up", options.up,
                  "The up axis of the input's world: z (the toolchain's convention) or y. BVH "
-                 "and TRC are Y-up: with z, world (x, y, z) is written as (x, z, -y)")
+                 "and TRC are Y-up: with z, world (x, y, z) is written as (x, z, -y); CSV and C3D "
+                 "keep the world frame")
       ->capture_default_str();
   return mc::RunTool(app, argc, argv, &common, [&] {
     const mc::ExportSummary summary = mc::RunExport(options);

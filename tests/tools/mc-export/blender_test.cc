@@ -17,6 +17,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "core/geometry/rotation.h"
 #include "formats/stage/pose_file.h"
@@ -30,6 +31,8 @@ namespace mc {
 namespace {
 
 struct Case {
+  Case(std::string trial, EulerOrder order, std::string up, std::string units)
+      : trial(std::move(trial)), order(order), up(std::move(up)), units(std::move(units)) {}
   std::string trial;  // <trial>.pose.h5
   EulerOrder order;
   std::string up;
@@ -89,12 +92,12 @@ TEST(BlenderTest, ImportedBoneHeadsMatchForwardKinematics) {
   const EulerOrder orders[] = {EulerOrder::kXYZ, EulerOrder::kXZY, EulerOrder::kYXZ,
                                EulerOrder::kYZX, EulerOrder::kZXY, EulerOrder::kZYX};
   for (EulerOrder order : orders) {
-    for (const char* up : {"z", "y"}) cases.push_back({"human41", order, up, "cm"});
+    for (const char* up : {"z", "y"}) cases.emplace_back("human41", order, up, "cm");
   }
-  cases.push_back({"human115", EulerOrder::kZXY, "z", "cm"});
-  cases.push_back({"human115", EulerOrder::kYXZ, "y", "mm"});
-  cases.push_back({"human20", EulerOrder::kZYX, "z", "m"});
-  cases.push_back({"oriented", EulerOrder::kZXY, "z", "cm"});
+  cases.emplace_back("human115", EulerOrder::kZXY, "z", "cm");
+  cases.emplace_back("human115", EulerOrder::kYXZ, "y", "mm");
+  cases.emplace_back("human20", EulerOrder::kZYX, "z", "m");
+  cases.emplace_back("oriented", EulerOrder::kZXY, "z", "cm");
 
   std::string args;
   for (size_t i = 0; i < cases.size(); ++i) {

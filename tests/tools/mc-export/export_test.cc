@@ -12,12 +12,14 @@
 #include <sstream>
 
 #include "core/util/error.h"
+#include "formats/c3d/c3d.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/pose_file.h"
 #include "formats/subject/bvh.h"
+#include "formats/trc/trc.h"
 #include "tests/support/expect_error.h"
 #include "tests/tools/mc-export/export_test_util.h"
 #include "tools/mc-export/bvh_writer.h"
@@ -189,8 +191,61 @@ TEST_F(ExportTest, TrcOfALabelsFile) {
   EXPECT_GT(seen, 0);
   // Y-up: the vertical of the world (z) is the TRC's second column.
   const Eigen::Vector3d p = labels.Position(2, 0);
-  if (p.allFinite()) EXPECT_NEAR(Number(rows[6][3]), p.z() * 1000, 1e-9);
+  if (p.allFinite()) {
+    EXPECT_NEAR(Number(rows[6][3]), p.z() * 1000, 1e-9);
+  }
+  // An independent reader (formats/trc) reads the same markers and values.
+  const TrcFile trc = ReadTrcFile(File("trial.trc"));
+  EXPECT_EQ(trc.marker_names, labels.marker_names);
+  ASSERT_EQ(trc.num_frames(), frames);
+  EXPECT_EQ(trc.meters_per_unit, 1e-3);
+  EXPECT_EQ(trc.data_rate_hz, labels.trial.frame_rate_hz);
+  for (int r = 0; r < trc.num_frames(); ++r) {
+    for (int m = 0; m < labels.num_markers(); ++m) {
+      const Eigen::Vector3d expected = y_up * labels.Position(r + 2, m) * 1000;
+      for (int i = 0; i < 3; ++i) {
+        if (std::isnan(expected[i])) {
+          EXPECT_TRUE(std::isnan(trc.X(r, m, i)));
+        } else {
+          EXPECT_NEAR(trc.X(r, m, i), expected[i], 1e-9);
+        }
+      }
+    }
+  }
   RecordProperty("unseen_marker_frames", static_cast<int>(unseen));
+}
+
+// C3D through formats/c3d's writer, read back with its reader: the labels'
+// markers in millimetres in the file's own (Z-up) world, unseen ones missing.
+TEST_F(ExportTest, C3dOfALabelsFile) {
+  const LabelsData labels = ReadLabelsFile(File("trial.labels.h5"));
+  const ExportSummary summary = Export("trial.labels.h5", "trial.c3d", "3:9");
+  EXPECT_EQ(summary.format, ExportFormat::kC3d);
+  EXPECT_EQ(summary.frames_written, 6);
+  EXPECT_EQ(summary.columns, labels.num_markers());
+  const C3dFile c3d = ReadC3dFile(File("trial.c3d"));
+  EXPECT_EQ(c3d.labels, labels.marker_names);
+  ASSERT_EQ(c3d.num_frames, 6);
+  EXPECT_EQ(c3d.first_frame, labels.trial.frame_index[3] + 1);
+  EXPECT_NEAR(c3d.frame_rate_hz, labels.trial.frame_rate_hz, 1e-4);
+  EXPECT_EQ(c3d.units, "mm");
+  double worst = 0;
+  int missing = 0;
+  for (int t = 0; t < 6; ++t) {
+    for (int m = 0; m < labels.num_markers(); ++m) {
+      const Eigen::Vector3d p = labels.Position(t + 3, m);
+      for (int i = 0; i < 3; ++i) {
+        if (!std::isfinite(p[i])) {
+          EXPECT_TRUE(std::isnan(c3d.X(t, m, i)));
+          ++missing;
+          continue;
+        }
+        worst = std::max(worst, std::abs(c3d.X(t, m, i) * c3d.meters_per_unit - p[i]));
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-6);  // float storage of millimetres
+  test::ExpectInputError([] { Export("trial.pose.h5", "x.c3d"); });
 }
 
 TEST_F(ExportTest, CsvOfAPoseFileReadsBackExactly) {
@@ -279,6 +334,9 @@ TEST_F(ExportTest, InputKindsThatDoNotFitTheFormat) {
   e = test::ExpectInputError([] { Export("trial.pose.h5", "x.trc"); });
   EXPECT_CONTAINS(e.what(), "mc.pose");
   EXPECT_CONTAINS(e.what(), "TRC is made from a mc.labels file");
+  e = test::ExpectInputError([] { Export("trial.c2d.h5", "x.c3d"); });
+  EXPECT_CONTAINS(e.what(), "mc.centroids");
+  EXPECT_CONTAINS(e.what(), "C3D is made from a mc.labels file");
   e = test::ExpectInputError([] { Export("trial.m3d.h5", "x.bvh"); });
   EXPECT_CONTAINS(e.what(), "mc.points");
   EXPECT_FALSE(std::filesystem::exists(File("x.bvh")));
@@ -305,7 +363,15 @@ TEST_F(ExportTest, OptionsAreValidated) {
     EXPECT_THROW(bad.Validate(), UsageError);
   };
   expect_usage([](ExportOptions& o) { o.output_path = "x.txt"; });
-  expect_usage([](ExportOptions& o) { o.format = "c3d"; });
+  expect_usage([](ExportOptions& o) { o.format = "fbx"; });
+  expect_usage([](ExportOptions& o) {
+    o.output_path = "x.c3d";
+    o.units = "cm";
+  });
+  expect_usage([](ExportOptions& o) {
+    o.output_path = "x.c3d";
+    o.up = "y";
+  });
   expect_usage([](ExportOptions& o) { o.rotation_order = "XYX"; });
   expect_usage([](ExportOptions& o) { o.units = "inch"; });
   expect_usage([](ExportOptions& o) { o.up = "x"; });
