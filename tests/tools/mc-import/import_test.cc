@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
 #include <set>
@@ -64,6 +66,89 @@ void ExpectSameFloats(const LabelsData& labels, const Sample& s) {
       EXPECT_EQ(labels.point_index[labels.Slot(t, m)], -1);
     }
   }
+}
+
+int U16(const std::vector<uint8_t>& b, size_t at) { return b[at] | b[at + 1] << 8; }
+float F32(const std::vector<uint8_t>& b, size_t at) {
+  uint32_t bits = 0;
+  for (int i = 0; i < 4; ++i) bits |= uint32_t{b[at + i]} << (8 * i);
+  float f;
+  std::memcpy(&f, &bits, 4);
+  return f;
+}
+
+LabelsData SampleLabels(const Sample& s) {
+  LabelsData labels;
+  labels.trial.frame_rate_hz = 100;
+  for (int t = 0; t < s.frames; ++t) labels.trial.frame_index.push_back(t);
+  labels.marker_names = s.names;
+  labels.num_frames = s.frames;
+  labels.position = s.position_m;
+  const size_t slots = static_cast<size_t>(s.frames) * s.names.size();
+  labels.confidence.assign(slots, 1.0f);
+  labels.flags.assign(slots, kLabelMeasured);
+  labels.point_index.assign(slots, -1);
+  for (size_t k = 0; k < slots; ++k) {
+    if (std::isnan(s.position_m[3 * k])) {
+      labels.confidence[k] = std::nanf("");
+      labels.flags[k] = 0;
+    }
+  }
+  labels.unlabeled_offsets.assign(s.frames + 1, 0);
+  return labels;
+}
+
+TEST(Import, McExportC3dFollowsTheSpecificationAndReadsBack) {
+  const std::string exporter = test::ToolPath("mc-export");
+  if (!std::filesystem::exists(exporter)) GTEST_SKIP() << exporter << " is not built";
+  const Sample s = MakeSample();
+  test::TempDir dir;
+  Provenance provenance;
+  provenance.creator = "test";
+  WriteLabelsFile(dir.File("in.labels.h5"), SampleLabels(s), provenance);
+  const test::CommandResult r = test::RunCommand(exporter + " " + dir.File("in.labels.h5") +
+                                                 " -o " + dir.File("out.c3d") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir.File("out.c3d"), std::ios::binary);
+  const std::vector<uint8_t> b((std::istreambuf_iterator<char>(in)),
+                               std::istreambuf_iterator<char>());
+  ASSERT_GE(b.size(), 1024u);
+  // Header (C3D specification, block 1; words 1-based).
+  const int parameter_block = b[0];
+  EXPECT_GE(parameter_block, 2);
+  EXPECT_EQ(b[1], 0x50);
+  EXPECT_EQ(U16(b, 2), 5) << "word 2: points";
+  EXPECT_EQ(U16(b, 4), 0) << "word 3: analog values per frame";
+  EXPECT_EQ(U16(b, 6), 1) << "word 4: first frame (frame_index 0 + 1)";
+  EXPECT_EQ(U16(b, 8), 60) << "word 5: last frame";
+  EXPECT_EQ(F32(b, 12), -1.0f) << "words 7-8: scale (float storage)";
+  const int data_start = U16(b, 16);
+  EXPECT_EQ(F32(b, 20), 100.0f) << "words 11-12: frame rate";
+  // Parameter section: block count and processor type.
+  const size_t p = (parameter_block - 1) * 512;
+  const int blocks = b[p + 2];
+  EXPECT_EQ(b[p + 3], 84) << "Intel";
+  EXPECT_GE(data_start, parameter_block + blocks);
+  EXPECT_GE(b.size(), (data_start - 1) * 512 + 60 * 5 * 16u);
+  EXPECT_EQ(b.size() % 512, 0u);
+  // The parameters, field by field.
+  const C3dFile c3d = ParseC3d(b, "out.c3d");
+  EXPECT_TRUE(c3d.warnings.empty()) << c3d.warnings.front();
+  EXPECT_EQ(c3d.processor, C3dProcessor::kIntel);
+  EXPECT_EQ(c3d.Find("POINT", "USED")->ints, std::vector<int>{5});
+  EXPECT_EQ(c3d.Find("POINT", "DATA_START")->ints, std::vector<int>{data_start});
+  EXPECT_EQ(c3d.Find("POINT", "SCALE")->floats, std::vector<float>{-1});
+  EXPECT_EQ(c3d.Find("POINT", "RATE")->floats, std::vector<float>{100});
+  EXPECT_EQ(c3d.Find("POINT", "UNITS")->Strings(), std::vector<std::string>{"mm"});
+  EXPECT_EQ(c3d.Find("POINT", "LABELS")->Strings(), s.names);
+  // And mc-import reads it back to the same float millimetres.
+  ImportOptions options;
+  options.input_path = dir.File("out.c3d");
+  options.output_path = dir.File("back.labels.h5");
+  RunImport(options);
+  const LabelsData back = ReadLabelsFile(options.output_path);
+  ExpectSameFloats(back, s);
+  EXPECT_EQ(back.trial.frame_index.front(), 1);
 }
 
 TEST(Import, LabelsThroughC3dComeBackAsTheSameFloats) {
