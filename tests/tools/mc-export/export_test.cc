@@ -148,6 +148,23 @@ TEST_F(ExportTest, FailedPosesHoldTheLastUsableOne) {
   EXPECT_NE(bvh.motion.row(7), bvh.motion.row(4));
 }
 
+// Dropped frames (gaps in frame_index) are counted; CSV and TRC keep the
+// recording's frame numbers and times.
+TEST_F(ExportTest, GapsInTheFrameNumbersAreCounted) {
+  PoseData pose = ReadPoseFile(File("trial.pose.h5"));
+  for (size_t t = 7; t < pose.trial.frame_index.size(); ++t) pose.trial.frame_index[t] += 5;
+  Provenance provenance;
+  provenance.creator = "export_test";
+  WritePoseFile(File("gaps.pose.h5"), pose, provenance);
+  EXPECT_EQ(Export("gaps.pose.h5", "gaps.bvh").frame_gaps, 1);
+  EXPECT_EQ(Export("gaps.pose.h5", "gaps.bvh", "8:").frame_gaps, 0);
+  EXPECT_EQ(Export("gaps.pose.h5", "gaps.csv").frame_gaps, 1);
+  const auto rows = Split(ReadText(File("gaps.csv")), ',');
+  EXPECT_EQ(rows[1 + 6][0], std::to_string(pose.trial.frame_index[6]));
+  EXPECT_EQ(rows[1 + 7][0], std::to_string(pose.trial.frame_index[6] + 6));
+  EXPECT_EQ(Number(rows[1 + 7][1]), pose.trial.frame_index[7] / pose.trial.frame_rate_hz);
+}
+
 TEST_F(ExportTest, TrcOfALabelsFile) {
   const LabelsData labels = ReadLabelsFile(File("trial.labels.h5"));
   const ExportSummary summary = Export("trial.labels.h5", "trial.trc", "2:");
