@@ -1,0 +1,16 @@
+# Benchmarks (Google Benchmark): one executable per benchmark file, in bin/.
+# Build one with `cmake --build build --target <name>` and run build/bin/<name>.
+
+# mc-centroid: the blob detector against an OpenCV baseline on the same frames,
+# and end to end from a frames file.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+add_executable(centroid_bench centroid_bench.cc)
+target_link_libraries(centroid_bench PRIVATE mc_centroid_lib mc_synth_lib mc_formats_stage
+                                             benchmark::benchmark ${OpenCV_LIBS})
+set_target_properties(centroid_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# mc-triangulate: epipolar pair search against brute force, 20 to 320 markers.
+add_executable(triangulate_bench triangulate_bench.cc)
+target_link_libraries(triangulate_bench PRIVATE mc_triangulate_lib benchmark::benchmark)
+target_compile_definitions(triangulate_bench PRIVATE MC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+set_target_properties(triangulate_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,332 @@
+// mc-centroid's blob detector against an OpenCV baseline, in one process on
+// the same frames, on one core; then end to end from a frames file.
+//
+// Frames: 16 different 1024 x 1024 8-bit images rendered by the virtual
+// studio's renderer, each with 40 markers (radius 1.3 to 4 px, Gaussian
+// profile of sigma max(1, r/2), peak 220 DN) at random places and 2 DN
+// sensor noise on every pixel. Both detectors cut at the same threshold
+// (the default automatic one, 6 noise SD above the background) and report
+// intensity-weighted centres with the threshold subtracted:
+//
+//   (a) mc-centroid: BlobDetector::Detect (default options: splitting and
+//       circle fits on);
+//   (b) OpenCV: cv::threshold + cv::connectedComponentsWithStats (8-connected)
+//       + cv::moments of each component's ROI of (I - T) masked to it,
+//       cv::setNumThreads(1).
+//
+// End to end: RunCentroid on a 10-camera frames file written here (deflated
+// images, as mc-record and mc-synth write them), with --threads 1 and 2, and
+// the read (decompression) alone.
+//
+//   build/bin/centroid_bench                      # all, then the summary lines
+//   build/bin/centroid_bench --benchmark_filter=Detect
+
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/util/log.h"
+#include "formats/stage/frames_file.h"
+#include "tools/mc-centroid/centroid.h"
+#include "tools/mc-centroid/detector.h"
+#include "tools/mc-centroid/threshold.h"
+#include "tools/mc-synth/render.h"
+
+namespace mc {
+namespace {
+
+constexpr int kWidth = 1024, kHeight = 1024, kMarkers = 40, kFrames = 16;
+constexpr int kFileFrames = 30, kFileCameras = 10;
+
+struct Frames {
+  std::vector<std::vector<uint8_t>> images;
+  ThresholdLevel level;
+};
+
+std::vector<RenderBlob> RandomMarkers(std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> x(20, kWidth - 20), y(20, kHeight - 20), r(1.3, 4.0);
+  std::vector<RenderBlob> blobs;
+  for (int m = 0; m < kMarkers; ++m)
+    blobs.push_back({Eigen::Vector2d(x(*rng), y(*rng)), r(*rng), 1.0});
+  return blobs;
+}
+
+const Frames& TestFrames() {
+  static const Frames frames = [] {
+    Frames f;
+    RenderOptions options;
+    options.noise_dn = 2.0;
+    options.noise_everywhere = true;
+    Renderer renderer(kWidth, kHeight, options);
+    std::mt19937_64 rng(2024);
+    BackgroundEstimator estimator(8);
+    for (int i = 0; i < kFrames; ++i) {
+      f.images.emplace_back(static_cast<size_t>(kWidth) * kHeight);
+      renderer.Render(RandomMarkers(&rng), rng(), f.images.back().data());
+      ImageView view{f.images.back().data(), kWidth, kHeight, 1, 8, 0};
+      estimator.Add(view);
+    }
+    estimator.Estimate(&f.level.background, &f.level.noise_sd);
+    f.level.threshold = AutoThreshold(f.level.background, f.level.noise_sd, 6.0, 10.0, 255);
+    return f;
+  }();
+  return frames;
+}
+
+// Arg: 1 = default options, 0 = no second looks (no splitting, no fits).
+void BM_DetectMcCentroid(benchmark::State& state) {
+  const Frames& frames = TestFrames();
+  DetectorOptions options;
+  options.split_merged = options.fit_partial = state.range(0) != 0;
+  BlobDetector detector(options);
+  std::vector<Centroid> out;
+  DetectStats stats;
+  int64_t i = 0, blobs = 0;
+  for (auto _ : state) {
+    out.clear();
+    ImageView view{frames.images[i % kFrames].data(), kWidth, kHeight, 1, 8, 0};
+    detector.Detect(view, frames.level, nullptr, &out, &stats);
+    blobs += static_cast<int64_t>(out.size());
+    benchmark::DoNotOptimize(out.data());
+    ++i;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
+  state.counters["blobs_per_frame"] = static_cast<double>(blobs) / std::max<int64_t>(1, i);
+  state.counters["refined_per_frame"] =
+      static_cast<double>(stats.split_blobs + stats.fitted) / std::max<int64_t>(1, i);
+}
+
+void BM_DetectOpenCvBaseline(benchmark::State& state) {
+  const Frames& frames = TestFrames();
+  cv::setNumThreads(1);
+  cv::Mat binary, labels, stats, centres, weights;
+  std::vector<cv::Point2d> out;
+  int64_t i = 0, blobs = 0;
+  const double t = frames.level.threshold;
+  for (auto _ : state) {
+    const cv::Mat image(kHeight, kWidth, CV_8UC1,
+                        const_cast<uint8_t*>(frames.images[i % kFrames].data()));
+    cv::threshold(image, binary, t, 255, cv::THRESH_BINARY);  // I > T
+    const int n = cv::connectedComponentsWithStats(binary, labels, stats, centres, 8, CV_32S);
+    out.clear();
+    for (int k = 1; k < n; ++k) {
+      if (stats.at<int>(k, cv::CC_STAT_AREA) < 2) continue;  // the detector's min_area
+      const cv::Rect box(stats.at<int>(k, cv::CC_STAT_LEFT), stats.at<int>(k, cv::CC_STAT_TOP),
+                         stats.at<int>(k, cv::CC_STAT_WIDTH), stats.at<int>(k, cv::CC_STAT_HEIGHT));
+      weights = cv::Mat::zeros(box.size(), CV_8UC1);
+      cv::subtract(image(box), cv::Scalar(t), weights, labels(box) == k);
+      const cv::Moments m = cv::moments(weights, false);
+      out.emplace_back(box.x + m.m10 / m.m00, box.y + m.m01 / m.m00);
+    }
+    blobs += static_cast<int64_t>(out.size());
+    benchmark::DoNotOptimize(out.data());
+    ++i;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
+  state.counters["blobs_per_frame"] = static_cast<double>(blobs) / std::max<int64_t>(1, i);
+}
+
+// A read pass over the frame (the memory bound): the sum of its bytes, 64
+// bytes a step (SSE2 sums of absolute differences).
+void BM_ReadPass(benchmark::State& state) {
+  const Frames& frames = TestFrames();
+  int64_t i = 0;
+  for (auto _ : state) {
+    const uint8_t* p = frames.images[i % kFrames].data();
+    uint64_t sum = 0;
+#if defined(__SSE2__)
+    __m128i acc = _mm_setzero_si128();
+    const __m128i zero = _mm_setzero_si128();
+    for (size_t k = 0; k < static_cast<size_t>(kWidth) * kHeight; k += 64) {
+      const __m128i* v = reinterpret_cast<const __m128i*>(p + k);
+      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(v), zero));
+      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(v + 1), zero));
+      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(v + 2), zero));
+      acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(v + 3), zero));
+    }
+    sum = static_cast<uint64_t>(_mm_cvtsi128_si64(acc)) +
+          static_cast<uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(acc, acc)));
+#else
+    for (size_t k = 0; k < static_cast<size_t>(kWidth) * kHeight; ++k) sum += p[k];
+#endif
+    benchmark::DoNotOptimize(sum);
+    ++i;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
+}
+
+// ---------------------------------------------------------------------------
+// End to end
+
+struct BenchDir {
+  std::filesystem::path path;
+  BenchDir() {
+    path = std::filesystem::temp_directory_path() /
+           ("mc-centroid-bench-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(path);
+  }
+  ~BenchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
+const std::filesystem::path& Dir() {
+  static BenchDir dir;
+  return dir.path;
+}
+
+// Frames files of kFileFrames frames of kFileCameras cameras, the rendered
+// frames as they are ("noisy": noise on every pixel, deflate shrinks them
+// ~3x) or with the pixels at or below the threshold zeroed ("sparse", as a
+// recorder's sparse mode stores them, ~100x smaller).
+std::string WriteBenchFile(bool sparse) {
+  const std::string path = (Dir() / (sparse ? "sparse.frames.h5" : "noisy.frames.h5")).string();
+  {
+    std::vector<FrameCameraInfo> cameras;
+    for (int c = 0; c < kFileCameras; ++c) {
+      cameras.push_back({"cam" + std::to_string(c + 1), kWidth, kHeight, 8});
+    }
+    TrialInfo trial;
+    trial.frame_rate_hz = 30;
+    Provenance provenance;
+    provenance.creator = "centroid_bench";
+    FramesWriterOptions options;
+    options.sync_on_flush = false;
+    FramesWriter writer = FramesWriter::Create(path, cameras, trial, provenance, options);
+    const Frames& frames = TestFrames();
+    std::vector<std::vector<uint8_t>> images = frames.images;
+    if (sparse) {
+      for (auto& image : images) {
+        for (uint8_t& v : image) v = v > frames.level.threshold ? v : 0;
+      }
+    }
+    std::vector<CameraFrame> frame(kFileCameras);
+    for (int t = 0; t < kFileFrames; ++t) {
+      for (int c = 0; c < kFileCameras; ++c) {
+        frame[c].pixels = images[(t * kFileCameras + c) % kFrames].data();
+      }
+      writer.WriteFrame(t, frame);
+    }
+    writer.Close();
+  }
+  return path;
+}
+
+const std::string& BenchFramesFile(bool sparse) {
+  static const std::string noisy = WriteBenchFile(false);
+  static const std::string sparse_file = WriteBenchFile(true);
+  return sparse ? sparse_file : noisy;
+}
+
+// Args: threads, sparse (0/1).
+void BM_EndToEnd(benchmark::State& state) {
+  const std::string& input = BenchFramesFile(state.range(1) != 0);
+  CentroidOptions options;
+  options.input_path = input;
+  options.output_path = (Dir() / "bench.c2d.h5").string();
+  options.threads = static_cast<int>(state.range(0));
+  int64_t camera_frames = 0;
+  for (auto _ : state) {
+    const CentroidSummary summary = RunCentroid(options);
+    camera_frames += summary.processed;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(camera_frames), benchmark::Counter::kIsRate);
+}
+
+// Arg: sparse (0/1).
+void BM_ReadFramesFile(benchmark::State& state) {
+  const FramesReader reader = FramesReader::Open(BenchFramesFile(state.range(0) != 0));
+  std::vector<uint8_t> buffer(static_cast<size_t>(kWidth) * kHeight);
+  int64_t images = 0;
+  for (auto _ : state) {
+    for (int64_t t = 0; t < reader.num_frames(); ++t) {
+      for (int c = 0; c < reader.num_cameras(); ++c) {
+        reader.ReadImage(t, c, buffer.data());
+        ++images;
+      }
+    }
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(images), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_DetectMcCentroid)->Arg(1)->Arg(0)->MinTime(1.0);
+BENCHMARK(BM_DetectOpenCvBaseline)->MinTime(1.0);
+BENCHMARK(BM_ReadPass)->MinTime(0.5);
+BENCHMARK(BM_ReadFramesFile)->Arg(0)->Arg(1)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_EndToEnd)
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+// Keeps every run's frames/s to print the comparison at the end.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& run : runs) {
+      auto it = run.counters.find("frames_per_s");
+      if (it != run.counters.end()) rates_[run.benchmark_name()] = it->second.value;
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  double Rate(const std::string& name) const {
+    auto it = rates_.find(name);
+    return it == rates_.end() ? 0 : it->second;
+  }
+
+ private:
+  std::map<std::string, double> rates_;
+};
+
+}  // namespace
+}  // namespace mc
+
+int main(int argc, char** argv) {
+  mc::SetLogLevel(mc::LogLevel::kWarning);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  mc::SummaryReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  const double ours = reporter.Rate("BM_DetectMcCentroid/1/min_time:1.000");
+  const double theirs = reporter.Rate("BM_DetectOpenCvBaseline/min_time:1.000");
+  const double pass = reporter.Rate("BM_ReadPass/min_time:0.500");
+  std::printf("\nOne core, 1024x1024 8-bit frames with %d markers, threshold %d DN:\n",
+              mc::kMarkers, mc::TestFrames().level.threshold);
+  const double plain = reporter.Rate("BM_DetectMcCentroid/0/min_time:1.000");
+  if (ours > 0) std::printf("  mc-centroid detector     %10.0f frames/s\n", ours);
+  if (plain > 0) std::printf("  without second looks    %10.0f frames/s\n", plain);
+  if (theirs > 0) std::printf("  OpenCV baseline          %10.0f frames/s\n", theirs);
+  if (ours > 0 && theirs > 0) std::printf("  ratio                    %10.1f x\n", ours / theirs);
+  if (pass > 0) std::printf("  one read pass            %10.0f frames/s\n", pass);
+  for (const char* kind : {"noisy", "sparse"}) {
+    const std::string s = std::string(kind) == "sparse" ? "1" : "0";
+    const double read = reporter.Rate("BM_ReadFramesFile/" + s + "/min_time:1.000/real_time");
+    const double e2e1 = reporter.Rate("BM_EndToEnd/1/" + s + "/min_time:2.000/real_time");
+    const double e2e2 = reporter.Rate("BM_EndToEnd/2/" + s + "/min_time:2.000/real_time");
+    if (read > 0) std::printf("  %-6s file: read alone     %10.0f camera-frames/s\n", kind, read);
+    if (e2e1 > 0) std::printf("  %-6s file: --threads 1    %10.0f camera-frames/s\n", kind, e2e1);
+    if (e2e2 > 0) std::printf("  %-6s file: --threads 2    %10.0f camera-frames/s\n", kind, e2e2);
+  }
+  return 0;
+}

@@ -1,0 +1,393 @@
+#include "tools/mc-centroid/centroid.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <map>
+#include <sstream>
+
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "core/util/parallel.h"
+#include "core/util/progress.h"
+#include "formats/stage/centroids_file.h"
+#include "formats/stage/frames_file.h"
+#include "formats/stage/provenance.h"
+#include "mocap/version.h"
+#include "tools/mc-centroid/mask.h"
+#include "tools/mc-centroid/threshold.h"
+
+namespace mc {
+namespace {
+
+constexpr int kMaxDamagedLogged = 5;
+
+ImageView ViewOf(const FrameCameraInfo& camera, const void* pixels) {
+  ImageView view;
+  view.pixels = pixels;
+  view.width = camera.width;
+  view.height = camera.height;
+  view.bytes_per_pixel = camera.bytes_per_pixel();
+  view.bit_depth = camera.bit_depth;
+  return view;
+}
+
+double ContrastScale(int bit_depth) { return std::ldexp(1.0, bit_depth - 8); }
+
+// The frames to estimate a camera's background from: up to `count` frames
+// spread evenly over the trial whose image is there.
+std::vector<int64_t> SampleFrames(const FrameSource& source, int camera, int count) {
+  const int64_t frames = source.num_frames();
+  std::vector<int64_t> picked;
+  for (int k = 0; k < count; ++k) {
+    int64_t t = (2 * k + 1) * frames / (2 * count);
+    // The first usable frame from there on, not yet picked.
+    while (t < frames && (source.status(t, camera) != FrameStatus::kOk ||
+                          std::find(picked.begin(), picked.end(), t) != picked.end())) {
+      ++t;
+    }
+    if (t < frames) picked.push_back(t);
+  }
+  return picked;
+}
+
+struct CameraSetup {
+  ThresholdLevel level;
+  bool auto_threshold = false;
+  PixelMask mask;
+};
+
+// Background statistics and threshold of every camera.
+void SetThresholds(const CentroidOptions& options, const FrameSource& source,
+                   std::vector<CameraSetup>* setup) {
+  const auto& cameras = source.cameras();
+  const int C = static_cast<int>(cameras.size());
+  std::map<std::string, int> fixed(options.camera_thresholds.begin(),
+                                   options.camera_thresholds.end());
+  for (const auto& [id, value] : fixed) {
+    bool known = false;
+    for (const FrameCameraInfo& camera : cameras) known |= camera.id == id;
+    if (!known) {
+      std::string list;
+      for (const FrameCameraInfo& camera : cameras) list += (list.empty() ? "" : ", ") + camera.id;
+      throw UsageError("--threshold " + id + "=" + std::to_string(value) +
+                       ": the input has no camera '" + id + "' (cameras: " + list + ")");
+    }
+  }
+  ParallelFor(0, C, options.threads, [&](int64_t c, int) {
+    const FrameCameraInfo& camera = cameras[c];
+    BackgroundEstimator estimator(camera.bit_depth);
+    std::vector<uint8_t> buffer(camera.image_bytes());
+    for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
+      if (source.ReadImage(t, static_cast<int>(c), buffer.data(), nullptr) ==
+          ImageReadStatus::kOk) {
+        estimator.Add(ViewOf(camera, buffer.data()));
+      }
+    }
+    CameraSetup& s = (*setup)[c];
+    estimator.Estimate(&s.level.background, &s.level.noise_sd);
+    const int max_value = (1 << camera.bit_depth) - 1;
+    if (auto it = fixed.find(camera.id); it != fixed.end()) {
+      s.level.threshold = it->second;
+    } else if (!options.auto_threshold) {
+      s.level.threshold = options.threshold;
+    } else {
+      s.auto_threshold = true;
+      s.level.threshold =
+          AutoThreshold(s.level.background, s.level.noise_sd, options.threshold_sigmas,
+                        options.min_contrast_dn * ContrastScale(camera.bit_depth), max_value);
+    }
+  });
+  for (int c = 0; c < C; ++c) {
+    const int max_value = (1 << cameras[c].bit_depth) - 1;
+    if ((*setup)[c].level.threshold >= max_value) {
+      throw UsageError("threshold " + std::to_string((*setup)[c].level.threshold) + " of camera " +
+                       cameras[c].id + " is at or above its maximum pixel value " +
+                       std::to_string(max_value) + ": nothing could be found");
+    }
+  }
+}
+
+void LoadMaskFile(const CentroidOptions& options, const FrameSource& source,
+                  std::vector<CameraSetup>* setup) {
+  const MaskFile file = ReadMaskFile(options.mask_path);
+  const auto& cameras = source.cameras();
+  for (const CameraMaskSpec& spec : file.cameras) {
+    int c = -1;
+    for (size_t k = 0; k < cameras.size(); ++k) {
+      if (cameras[k].id == spec.id) c = static_cast<int>(k);
+    }
+    if (c < 0) {
+      std::string list;
+      for (const FrameCameraInfo& camera : cameras) list += (list.empty() ? "" : ", ") + camera.id;
+      throw InputError(options.mask_path, "line " + std::to_string(spec.line),
+                       "camera '" + spec.id + "' is not in the input (cameras: " + list + ")",
+                       "use the input's camera ids");
+    }
+    (*setup)[c].mask.Add(BuildMask(file, spec, cameras[c].width, cameras[c].height));
+  }
+}
+
+void LearnMasks(const CentroidOptions& options, const FrameSource& source,
+                std::vector<CameraSetup>* setup) {
+  const auto& cameras = source.cameras();
+  const int C = static_cast<int>(cameras.size());
+  for (const std::string& path : options.learn_mask_paths) {
+    const FramesReader empty = FramesReader::Open(path);
+    if (empty.num_frames() == 0) {
+      throw InputError(path, "", "the empty-volume recording holds no frames",
+                       "record a few seconds of the empty volume");
+    }
+    std::vector<int> index(C);
+    for (int c = 0; c < C; ++c) {
+      index[c] = empty.CameraIndex(cameras[c].id);
+      if (index[c] < 0) {
+        throw InputError(path, "/camera_ids", "has no camera '" + cameras[c].id + "'",
+                         "record the empty volume with the trial's cameras");
+      }
+      const FrameCameraInfo& e = empty.cameras()[index[c]];
+      if (e.width != cameras[c].width || e.height != cameras[c].height ||
+          e.bit_depth != cameras[c].bit_depth) {
+        throw InputError(path, "/cameras/" + e.id,
+                         "images are " + std::to_string(e.width) + " x " +
+                             std::to_string(e.height) + " at " + std::to_string(e.bit_depth) +
+                             " bits, but the trial's are " + std::to_string(cameras[c].width) +
+                             " x " + std::to_string(cameras[c].height) + " at " +
+                             std::to_string(cameras[c].bit_depth) + " bits",
+                         "record the empty volume with the same camera settings");
+      }
+    }
+    ParallelFor(0, C, options.threads, [&](int64_t c, int) {
+      const FrameCameraInfo& camera = cameras[c];
+      MaskLearner learner(camera.width, camera.height);
+      BlobDetector detector(options.detector);
+      std::vector<uint8_t> buffer(camera.image_bytes());
+      for (int64_t t = 0; t < empty.num_frames(); ++t) {
+        if (empty.status(t, index[c]) != FrameStatus::kOk ||
+            empty.ReadImage(t, index[c], buffer.data()) != ImageReadStatus::kOk) {
+          continue;
+        }
+        detector.FindRuns(ViewOf(camera, buffer.data()), (*setup)[c].level.threshold, nullptr);
+        for (const ForegroundRun& run : detector.runs())
+          learner.AddForeground(run.y, run.x0, run.x1);
+        learner.EndImage();
+      }
+      const int min_frames =
+          static_cast<int>(std::ceil(options.learn_mask_fraction * std::max(1, learner.images())));
+      (*setup)[c].mask.Add(learner.Learn(min_frames, options.mask_margin_px));
+    });
+    MC_LOG(kDebug) << "learned masks from " << path;
+  }
+}
+
+}  // namespace
+
+void CentroidOptions::Validate() const {
+  if (input_path.empty() == images.cameras.empty()) {
+    throw UsageError(input_path.empty()
+                         ? "no input: give a frames file, or image sequences with --images"
+                         : "give either a frames file or --images, not both");
+  }
+  if (output_path.empty()) throw UsageError("no output: give -o OUTPUT.c2d.h5");
+  if (!images.cameras.empty()) {
+    if (!(images.frame_rate_hz > 0)) throw UsageError("--images needs --rate HZ (> 0)");
+    if (images.bit_depth != 0 && (images.bit_depth < 9 || images.bit_depth > 16))
+      throw UsageError("--bit-depth (of 16-bit image files) must be 9 to 16");
+    for (size_t i = 0; i < images.cameras.size(); ++i) {
+      if (images.cameras[i].camera_id.empty() || images.cameras[i].pattern.empty()) {
+        throw UsageError("--images needs ID=PATH (e.g. cam01=images/cam01)");
+      }
+      for (size_t j = 0; j < i; ++j) {
+        if (images.cameras[j].camera_id == images.cameras[i].camera_id) {
+          throw UsageError("--images names camera '" + images.cameras[i].camera_id + "' twice");
+        }
+      }
+    }
+  } else if (images.frame_rate_hz != 0 || images.bit_depth != 0 ||
+             !images.calibration_path.empty()) {
+    throw UsageError(
+        "--rate, --bit-depth and --calibration are for --images input only "
+        "(a frames file carries them)");
+  }
+  if (!auto_threshold && threshold < 0 && camera_thresholds.empty()) {
+    throw UsageError("--threshold must be >= 0 DN");
+  }
+  if (threshold > 65535) throw UsageError("--threshold must be at most 65535 DN");
+  for (const auto& [id, value] : camera_thresholds) {
+    if (value < 0 || value > 65535 || id.empty()) {
+      throw UsageError("--threshold ID=N needs a camera id and 0 <= N <= 65535");
+    }
+  }
+  if (!(threshold_sigmas > 0)) throw UsageError("--threshold-sigmas must be > 0");
+  if (!(min_contrast_dn >= 0)) throw UsageError("--min-contrast must be >= 0 DN");
+  if (background_frames < 1) throw UsageError("--background-frames must be >= 1");
+  if (const std::string problem = detector.Validate(); !problem.empty()) {
+    throw UsageError(problem);
+  }
+  if (!(learn_mask_fraction >= 0 && learn_mask_fraction <= 1))
+    throw UsageError("--learn-mask-fraction must be in [0, 1]");
+  if (mask_margin_px < 0) throw UsageError("--mask-margin must be >= 0 px");
+  if (threads < 1) throw UsageError("--threads must be >= 1");
+}
+
+std::string CentroidSummary::Report() const {
+  std::ostringstream out;
+  out << "mc-centroid: " << frames << " frames, " << cameras << " cameras, " << detect.centroids
+      << " centroids in " << std::fixed << std::setprecision(2) << seconds << " s";
+  if (seconds > 0) {
+    out << " (" << std::setprecision(0) << processed / seconds << " camera-frames/s)";
+  }
+  out << "\n  camera-frames searched: " << processed << " of " << camera_frames
+      << "; skipped: " << missing << " missing, " << incomplete << " incomplete, " << damaged
+      << " damaged";
+  out << "\n  blobs: " << detect.components << " components; dropped " << detect.too_small
+      << " small, " << detect.too_large << " large, " << detect.not_round << " not round; "
+      << detect.split_blobs << " merged split into " << detect.split_parts << ", " << detect.fitted
+      << " circle-fitted";
+  for (const CameraCentroidSummary& c : per_camera) {
+    out << "\n  " << c.id << ": threshold " << c.threshold << (c.auto_threshold ? " (auto)" : "")
+        << ", background " << std::setprecision(1) << c.background << " +- " << c.noise_sd
+        << " DN, " << c.centroids << " centroids";
+    if (c.masked_pixels > 0) out << ", " << c.masked_pixels << " px masked";
+  }
+  return out.str();
+}
+
+CentroidSummary RunCentroid(const CentroidOptions& options) {
+  options.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<FrameSource> source = options.input_path.empty()
+                                            ? OpenImageSequences(options.images)
+                                            : OpenFramesSource(options.input_path);
+  const std::vector<FrameCameraInfo>& cameras = source->cameras();
+  const int C = static_cast<int>(cameras.size());
+  const int64_t T = source->num_frames();
+
+  std::vector<CameraSetup> setup(C);
+  for (int c = 0; c < C; ++c) setup[c].mask = PixelMask(cameras[c].width, cameras[c].height);
+  SetThresholds(options, *source, &setup);
+  if (!options.mask_path.empty()) LoadMaskFile(options, *source, &setup);
+  LearnMasks(options, *source, &setup);
+  if (!options.write_mask_path.empty()) {
+    std::vector<std::string> ids;
+    std::vector<PixelMask> masks;
+    for (int c = 0; c < C; ++c) {
+      ids.push_back(cameras[c].id);
+      masks.push_back(setup[c].mask);
+    }
+    WriteMaskFile(options.write_mask_path, ids, masks);
+  }
+
+  CentroidSummary summary;
+  summary.frames = T;
+  summary.cameras = C;
+  summary.camera_frames = T * C;
+
+  CentroidsData data;
+  data.trial = source->trial();
+  for (const FrameCameraInfo& camera : cameras) {
+    data.camera_ids.push_back(camera.id);
+    data.image_sizes.push_back({camera.width, camera.height});
+  }
+  data.offsets.reserve(static_cast<size_t>(T * C + 1));
+  data.offsets.push_back(0);
+  data.status.resize(static_cast<size_t>(T * C));
+
+  // Work in batches of frames: each worker reads and searches whole
+  // camera-frames with its own buffer and detector.
+  const int workers = std::max(1, options.threads);
+  size_t max_bytes = 0;
+  for (const FrameCameraInfo& camera : cameras)
+    max_bytes = std::max(max_bytes, camera.image_bytes());
+  std::vector<std::vector<uint8_t>> buffers(workers, std::vector<uint8_t>(max_bytes));
+  std::vector<BlobDetector> detectors(workers, BlobDetector(options.detector));
+  std::vector<DetectStats> stats(workers);
+  const int64_t batch = std::max<int64_t>(1, (8 * workers + C - 1) / C);
+  std::vector<std::vector<Centroid>> found(static_cast<size_t>(batch * C));
+  std::vector<uint8_t> item_status(static_cast<size_t>(batch * C));
+  std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
+  std::vector<int64_t> per_camera(C, 0);
+
+  Progress progress("centroids", T);
+  for (int64_t first = 0; first < T; first += batch) {
+    const int64_t count = std::min(batch, T - first);
+    ParallelFor(0, count * C, workers, [&](int64_t item, int worker) {
+      const int64_t t = first + item / C;
+      const int c = static_cast<int>(item % C);
+      std::vector<Centroid>& out = found[item];
+      out.clear();
+      const FrameStatus status = source->status(t, c);
+      item_status[item] = static_cast<uint8_t>(status);
+      if (status == FrameStatus::kMissing) {
+        ++missing;
+        return;
+      }
+      if (status == FrameStatus::kIncomplete) {
+        ++incomplete;
+        return;
+      }
+      std::string problem;
+      const ImageReadStatus read = source->ReadImage(t, c, buffers[worker].data(), &problem);
+      if (read != ImageReadStatus::kOk) {
+        // A damaged image is skipped and counted; the camera-frame is
+        // recorded as incomplete (no centroids).
+        item_status[item] = static_cast<uint8_t>(FrameStatus::kIncomplete);
+        if (damaged.fetch_add(1) < kMaxDamagedLogged) {
+          MC_LOG(kWarning) << "skipped: " << problem;
+        }
+        return;
+      }
+      ++processed;
+      detectors[worker].Detect(ViewOf(cameras[c], buffers[worker].data()), setup[c].level,
+                               setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
+                               &stats[worker]);
+    });
+    for (int64_t item = 0; item < count * C; ++item) {
+      const std::vector<Centroid>& out = found[item];
+      data.centroids.insert(data.centroids.end(), out.begin(), out.end());
+      data.offsets.push_back(static_cast<int64_t>(data.centroids.size()));
+      data.status[static_cast<size_t>(first * C + item)] = item_status[item];
+      per_camera[item % C] += static_cast<int64_t>(out.size());
+    }
+    progress.Advance(count);
+  }
+  progress.Finish();
+  if (damaged > kMaxDamagedLogged) {
+    MC_LOG(kWarning) << "skipped " << damaged.load() << " damaged camera-frames in all";
+  }
+
+  Provenance provenance;
+  provenance.creator = "mc-centroid";
+  provenance.creator_version = kVersion;
+  provenance.command_line = options.command_line;
+  provenance.inputs = source->inputs();
+  if (!options.mask_path.empty()) provenance.inputs.push_back(options.mask_path);
+  for (const std::string& path : options.learn_mask_paths) provenance.inputs.push_back(path);
+  if (const std::optional<Provenance> input = source->provenance()) {
+    CarryHistory(*input, &provenance);
+  }
+  WriteCentroidsFile(options.output_path, data, provenance);
+
+  for (const DetectStats& s : stats) summary.detect.Add(s);
+  summary.processed = processed;
+  summary.missing = missing;
+  summary.incomplete = incomplete;
+  summary.damaged = damaged;
+  for (int c = 0; c < C; ++c) {
+    CameraCentroidSummary camera;
+    camera.id = cameras[c].id;
+    camera.threshold = setup[c].level.threshold;
+    camera.background = setup[c].level.background;
+    camera.noise_sd = setup[c].level.noise_sd;
+    camera.auto_threshold = setup[c].auto_threshold;
+    camera.masked_pixels = setup[c].mask.masked_pixels();
+    camera.centroids = per_camera[c];
+    summary.per_camera.push_back(camera);
+  }
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace mc
