@@ -333,8 +333,7 @@ ExportSummary RunExport(const ExportOptions& options) {
         frame_index = &frames->trial().frame_index;
         break;
     }
-    summary.columns =
-        static_cast<int>(std::count(text.begin(), text.begin() + text.find('\n'), ',')) + 1;
+    summary.columns = CsvFieldCount(text);
   }
   summary.frames_in_file = static_cast<int64_t>(frame_index->size());
   summary.first_frame = range.begin;

@@ -13,10 +13,26 @@ namespace {
 class Rows {
  public:
   explicit Rows(char separator) : separator_(separator) {}
+  // CSV: a field with a comma, a quote or a line end is quoted (RFC 4180:
+  // inner quotes doubled), so that any marker or camera name survives. TRC
+  // has no quoting: tabs and line ends in a name become '_'.
   void Field(const std::string& text) {
     if (!first_) text_.push_back(separator_);
     first_ = false;
-    text_ += text;
+    if (separator_ == '\t') {
+      for (char c : text) text_.push_back(c == '\t' || c == '\n' || c == '\r' ? '_' : c);
+      return;
+    }
+    if (text.find_first_of(std::string{separator_, '"', '\n', '\r'}) == std::string::npos) {
+      text_ += text;
+      return;
+    }
+    text_.push_back('"');
+    for (char c : text) {
+      if (c == '"') text_.push_back('"');
+      text_.push_back(c);
+    }
+    text_.push_back('"');
   }
   void Number(double value) { Field(CsvNumber(value)); }
   void Integer(int64_t value) { Field(std::to_string(value)); }
@@ -43,6 +59,17 @@ void Header(Rows* rows) {
 }
 
 }  // namespace
+
+int CsvFieldCount(const std::string& text) {
+  int fields = 1;
+  bool quoted = false;
+  for (char c : text) {
+    if (c == '"') quoted = !quoted;
+    if (!quoted && c == '\n') break;
+    if (!quoted && c == ',') ++fields;
+  }
+  return fields;
+}
 
 std::string CsvNumber(double value) {
   if (std::isnan(value)) return "";

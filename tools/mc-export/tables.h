@@ -2,8 +2,9 @@
 
 // TRC and CSV text of stage data, rows [begin, end) of the file.
 //
-// CSV columns, by input kind (the first two always "frame" = frame_index and
-// "time_s" = frame_index / frame_rate_hz):
+// Fields holding the separator, a quote or a line end are quoted as RFC 4180
+// says (inner quotes doubled). CSV columns, by input kind (the first two always "frame" =
+// frame_index and "time_s" = frame_index / frame_rate_hz):
 //   mc.pose      <coordinate name> per coordinate (m or rad, as in q),
 //                residual_rms_m, residual_max_m, status (kPose* bits)
 //   mc.labels    <marker>_x_m, <marker>_y_m, <marker>_z_m per marker
@@ -31,6 +32,8 @@ class FramesReader;
 // A number for CSV: empty for NaN, else the shortest text that reads back as
 // the same double.
 std::string CsvNumber(double value);
+// The number of fields in the first row of CSV text (quotes respected).
+int CsvFieldCount(const std::string& text);
 
 std::string PoseCsv(const PoseData& pose, int64_t begin, int64_t end);
 std::string LabelsCsv(const LabelsData& labels, int64_t begin, int64_t end);
