@@ -132,6 +132,17 @@ Trajectories FromTrc(const ImportOptions& options) {
   return out;
 }
 
+// world_from_file = Rx(+90 deg): (x, y, z) -> (x, -z, y).
+void ToZUp(Trajectories* data) {
+  auto rotate = [](double* p) {
+    const double y = p[1];
+    p[1] = -p[2];
+    p[2] = y;
+  };
+  for (size_t k = 0; k + 2 < data->position_m.size(); k += 3) rotate(&data->position_m[k]);
+  for (Eigen::Vector3d& p : data->unlabeled) rotate(p.data());
+}
+
 Provenance MakeProvenance(const ImportOptions& options) {
   Provenance provenance;
   provenance.creator = "mc-import";
@@ -256,6 +267,12 @@ void ImportOptions::Validate() const {
   if (!(std::isfinite(bvh_meters_per_unit) && bvh_meters_per_unit > 0)) {
     throw UsageError("--bvh-meters-per-unit must be a finite number > 0");
   }
+  if (!file_up.empty() && file_up != "y" && file_up != "z") {
+    throw UsageError("--file-up must be y or z");
+  }
+  if (!file_up.empty() && ext == ".bvh") {
+    throw UsageError("--file-up is for C3D and TRC files (BVH: --bvh-world-up)");
+  }
   if (bvh_world_up != "z" && bvh_world_up != "y") {
     throw UsageError("--bvh-world-up must be z or y");
   }
@@ -292,6 +309,8 @@ ImportSummary RunImport(const ImportOptions& options) {
     return summary;
   }
   Trajectories data = ext == ".c3d" ? FromC3d(options) : FromTrc(options);
+  const std::string up = !options.file_up.empty() ? options.file_up : ext == ".trc" ? "y" : "z";
+  if (up == "y") ToZUp(&data);
   CleanNames(options.strip_subject_prefix, &data);
   if (data.num_markers() == 0 && data.unlabeled.empty()) {
     throw InputError(options.input_path, "", "the file holds no marker points",

@@ -3,7 +3,8 @@
 // mc-import: marker data of other systems into this toolchain's stage files.
 //
 //   C3D / TRC -> labels file (*.labels.h5): one marker per labeled point,
-//     positions in metres (POINT:UNITS / Units converted), missing samples NaN
+//     positions in metres (POINT:UNITS / Units converted) in the toolchain's
+//     Z-up world (TRC files are taken as Y-up, see file_up), missing samples NaN
 //     whatever the writer used (negative C3D residual, blanks, NaN, 0,0,0).
 //     C3D points that are not markers (angles, forces, moments, powers,
 //     scalars, virtual points such as joint centres and segment axes) are left
@@ -30,6 +31,12 @@ struct ImportOptions {
   uint64_t seed = 1;              // the shuffle's seed
   bool keep_non_markers = false;  // C3D: keep angles, forces, virtual points as markers
   bool zero_is_missing = true;    // a point at exactly 0,0,0 is missing
+  // The up axis of the input file's frame: "y" or "z"; empty: the format's
+  // convention, y for TRC (OpenSim, and mc-export writes TRC Y-up), z for C3D.
+  // A Y-up file is turned into the toolchain's Z-up world by
+  // world_from_file = Rx(+90 deg): file +Y -> world +Z, file +Z -> world -Y
+  // (the inverse of mc-export's conversion).
+  std::string file_up;
   // Remove a "Subject:" prefix from marker names (Vicon writes "Male:LFWT").
   bool strip_subject_prefix = false;
   double bvh_meters_per_unit = 0.01;  // BVH length unit (CMU's cgspeed files: 0.056444)

@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
   bool keep_zeros = false;
   app.add_flag("--keep-zeros", keep_zeros,
                "Read a point at exactly 0,0,0 as a position (default: missing)");
+  app.add_option("--file-up", options.file_up,
+                 "C3D/TRC: the file's up axis, y or z (default: y for TRC, z for C3D); a Y-up "
+                 "file is rotated into the Z-up world");
   app.add_flag("--strip-subject-prefix", options.strip_subject_prefix,
                "Remove a 'Subject:' prefix from marker names (Vicon's 'Male:LFWT' -> 'LFWT')");
   app.add_option("--bvh-meters-per-unit", options.bvh_meters_per_unit,

@@ -151,6 +151,44 @@ TEST(Import, McExportC3dFollowsTheSpecificationAndReadsBack) {
   EXPECT_EQ(back.trial.frame_index.front(), 1);
 }
 
+TEST(Import, McExportTrcReadsBack) {
+  const std::string exporter = test::ToolPath("mc-export");
+  if (!std::filesystem::exists(exporter)) GTEST_SKIP() << exporter << " is not built";
+  const Sample s = MakeSample();
+  test::TempDir dir;
+  Provenance provenance;
+  provenance.creator = "test";
+  WriteLabelsFile(dir.File("in.labels.h5"), SampleLabels(s), provenance);
+  const test::CommandResult r = test::RunCommand(exporter + " " + dir.File("in.labels.h5") +
+                                                 " -o " + dir.File("out.trc") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ImportOptions options;
+  options.input_path = dir.File("out.trc");
+  options.output_path = dir.File("back.labels.h5");
+  RunImport(options);
+  const LabelsData back = ReadLabelsFile(options.output_path);
+  ExpectSameFloats(back, s);
+  EXPECT_EQ(back.trial.frame_rate_hz, 100);
+}
+
+TEST(Import, TrcFilesAreYUpAndTurnIntoTheZUpWorld) {
+  MC_REQUIRE_SHARED_DATA("trc-conformance/exampleFormat.trc");
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.output_path = dir.File("e.labels.h5");
+  RunImport(options);
+  const LabelsData labels = ReadLabelsFile(options.output_path);
+  // marker2 in frame 1 is (-0.152, 0.245, -1.71) m, Y-up: world (x, -z, y).
+  EXPECT_EQ(labels.Position(0, 1), Eigen::Vector3d(-0.152, 1.71, 0.245));
+  EXPECT_TRUE(std::isnan(labels.Position(0, 0).x()));
+  EXPECT_TRUE(std::isnan(labels.Position(2, 1).z()));
+  options.file_up = "z";
+  RunImport(options);
+  EXPECT_EQ(ReadLabelsFile(options.output_path).Position(0, 1),
+            Eigen::Vector3d(-0.152, 0.245, -1.71));
+}
+
 TEST(Import, LabelsThroughC3dComeBackAsTheSameFloats) {
   const Sample s = MakeSample();
   test::TempDir dir;
@@ -192,6 +230,7 @@ TEST(Import, LabelsThroughTrcComeBackAsTheSameValues) {
   ImportOptions options;
   options.input_path = dir.File("t.trc");
   options.output_path = dir.File("t.labels.h5");
+  options.file_up = "z";  // written as it is by TrcText, not Y-up
   RunImport(options);
   const LabelsData labels = ReadLabelsFile(options.output_path);
   ExpectSameFloats(labels, s);
@@ -368,6 +407,10 @@ TEST(Import, OptionsAreValidated) {
   options.as_points = options.shuffle = false;
   EXPECT_THROW(options.Validate(), UsageError);
   options.input_path = "A.C3D";
+  options.file_up = "x";
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.file_up = "y";
+  EXPECT_NO_THROW(options.Validate());
   options.bvh_meters_per_unit = -1;
   EXPECT_THROW(options.Validate(), UsageError);
 }
