@@ -49,8 +49,11 @@ int main(int argc, char** argv) {
   app.add_option("input", options.input_path, "The frames file (*.frames.h5)");
   app.add_option("-o,--output", options.output_path, "The centroids file to write (*.c2d.h5)")
       ->required();
+  // Repeatable options take one value per occurrence (so that they never
+  // swallow the positional input).
   app.add_option("--images", images,
-                 "Instead of a frames file: CAMERA=DIR_OR_GLOB, one per camera (PGM, PNG, TIFF)");
+                 "Instead of a frames file: CAMERA=DIR_OR_GLOB, one per camera (PGM, PNG, TIFF)")
+      ->allow_extra_args(false);
   app.add_option("--rate", options.images.frame_rate_hz, "Frame rate of --images (Hz)");
   app.add_option("--bit-depth", options.images.bit_depth,
                  "Significant bits of 16-bit --images files, 9-16 (default 16; 8-bit files: 8)");
@@ -58,7 +61,8 @@ int main(int argc, char** argv) {
                  "Calibration YAML to carry into the output (--images input)");
   app.add_option("--threshold", thresholds,
                  "Fixed threshold in DN, for all cameras (N) or one (CAMERA=N); pixels above it "
-                 "are blob pixels");
+                 "are blob pixels")
+      ->allow_extra_args(false);
   app.add_flag("--auto-threshold", auto_threshold,
                "Threshold each camera above its background (the default)");
   app.add_option("--threshold-sigmas", options.threshold_sigmas,
@@ -83,7 +87,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-fit", no_fit, "No circle fit for blobs cut by the border, masks or occluders");
   app.add_option("--mask", options.mask_path, "Mask file (mc.masks YAML: rectangles, images)");
   app.add_option("--learn-mask", options.learn_mask_paths,
-                 "Learn masks from an empty-volume frames file (repeatable)");
+                 "Learn masks from an empty-volume frames file (repeatable)")
+      ->allow_extra_args(false);
   app.add_option("--learn-mask-fraction", options.learn_mask_fraction,
                  "Learned masks: fraction of the empty frames a pixel must be bright in (0: any)")
       ->capture_default_str();

@@ -560,6 +560,10 @@ TEST(CentroidCommandLine, ExitCodesAndStreams) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_CONTAINS(r.err, "camB: threshold 30");
+  // A repeatable option before the input takes one value, not the input too.
+  r = test::RunCommand(tool + " --threshold 20 --learn-mask " + dir.File("t.frames.h5") + " " +
+                       dir.File("t.frames.h5") + " -o " + dir.File("m.c2d.h5"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   r = test::RunCommand(tool + " -q " + dir.File("t.frames.h5") + " -o " + dir.File("q.c2d.h5"));
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_TRUE(r.err.empty()) << r.err;
