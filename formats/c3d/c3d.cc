@@ -525,6 +525,11 @@ C3dFile ParseC3d(const std::vector<uint8_t>& bytes, const std::string& source,
   }
   int64_t num_frames = last - first + 1;
   if (num_frames < 0) num_frames = 0;
+  if (num_frames > std::numeric_limits<int>::max()) {
+    throw InputError(source, "parameter TRIAL:ACTUAL_END_FIELD",
+                     "the trial claims " + std::to_string(num_frames) + " frames",
+                     "the file is damaged; export it again");
+  }
   file.first_frame = static_cast<int>(first);
   file.last_frame = static_cast<int>(last);
 

@@ -112,8 +112,12 @@ TrcFile ParseTrc(const std::string& text, const std::string& source,
     throw InputError(source, "line 3", "DataRate must be > 0", "give the frame rate in Hz");
   }
   file.camera_rate_hz = number_of("CameraRate", false, file.data_rate_hz);
-  file.header_num_frames = static_cast<int>(number_of("NumFrames", false, -1));
-  file.header_num_markers = static_cast<int>(number_of("NumMarkers", false, -1));
+  auto count_of = [&](const std::string& key) {
+    const double v = number_of(key, false, -1);
+    return v >= 0 && v < 1e9 && v == std::floor(v) ? static_cast<int>(v) : -1;
+  };
+  file.header_num_frames = count_of("NumFrames");
+  file.header_num_markers = count_of("NumMarkers");
   file.units = value_of("Units", true);
   const std::string u = Lower(file.units);
   if (u == "mm")
@@ -153,7 +157,8 @@ TrcFile ParseTrc(const std::string& text, const std::string& source,
     if (f.empty()) continue;
     if (li == 4 && (f[0].empty() || f[0][0] == 'X' || f[0][0] == 'x')) continue;  // X1 Y1 Z1
     double frame_value = 0;
-    if (!ParseDouble(f[0], &frame_value) || frame_value != std::floor(frame_value)) {
+    if (!ParseDouble(f[0], &frame_value) || frame_value != std::floor(frame_value) ||
+        std::abs(frame_value) > 9e15) {
       throw InputError(source, Place(line_number, 1),
                        "the frame number is '" + f[0] + "', not an integer",
                        "each data row starts with its frame number");

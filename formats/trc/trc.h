@@ -68,7 +68,9 @@ struct TrcWriteData {
   int num_frames = 0;
   double frame_rate_hz = 0;
   int64_t first_frame = 1;
-  std::vector<double> position_m;       // num_frames * M * 3, metres; NaN = missing
+  // num_frames * M * 3, metres, written in this frame as they are (rotate a
+  // Z-up world to OpenSim's Y-up first where wanted); NaN = missing.
+  std::vector<double> position_m;
   std::string file_name = "trial.trc";  // the header's name field
 };
 
