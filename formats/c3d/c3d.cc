@@ -184,6 +184,9 @@ int64_t ParseParameters(const Reader& in, int64_t section_begin, int64_t section
       for (int d = 0; d < num_dims; ++d) {
         parameter.dims.push_back(in.U8(q + d, ""));
         count *= parameter.dims.back();
+        // More values than the file has bytes: need() below refuses it; stop
+        // the product before it overflows.
+        count = std::min<int64_t>(count, in.size() + 1);
       }
       q += num_dims;
       const int64_t data_bytes = count * std::abs(parameter.type);
