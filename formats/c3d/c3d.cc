@@ -714,6 +714,7 @@ class ParameterWriter {
     } else {
       size_t width = 4;
       for (const std::string& s : strings) width = std::max(width, s.size());
+      MC_CHECK(width <= 255) << "C3D " << name << ": a label longer than 255 characters";
       body.push_back(2);
       body.push_back(static_cast<uint8_t>(width));
       body.push_back(static_cast<uint8_t>(strings.size()));

@@ -6,7 +6,8 @@
 // Reading handles the three processor types (84 Intel, 85 DEC, 86 SGI/MIPS),
 // int16 storage (times |POINT:SCALE|) and float storage (negative scale),
 // POINT:LABELS continued in LABELS2, LABELS3, ..., a first frame other than 1,
-// and these writer defects: POINT:DATA_START missing or 0 (the header's data
+// and these writer defects: a parameter block count too small (parameters are
+// read on up to the data), POINT:DATA_START missing or 0 (the header's data
 // block pointer is used), POINT:RATE missing (the header's rate), POINT:SCALE
 // missing (the header's scale), POINT:USED disagreeing with the header (the
 // header wins: it defines the data layout), fewer labels than points (the rest
@@ -99,9 +100,10 @@ C3dFile ParseC3d(const std::vector<uint8_t>& bytes, const std::string& source_na
 
 // What the writer writes: Intel processor type, float storage (POINT:SCALE
 // -1), POINT:USED/FRAMES/DATA_START/SCALE/RATE/UNITS ("mm")/LABELS (LABELS2,
-// ... beyond 255 points)/DESCRIPTIONS, ANALOG:USED 0, TRIAL:ACTUAL_START_FIELD
+// ... beyond 255 points), ANALOG:USED 0 and RATE, TRIAL:ACTUAL_START_FIELD
 // and ACTUAL_END_FIELD. Positions are metres (NaN = missing, written with
-// residual -1 and zero coordinates).
+// residual -1 and zero coordinates). A marker at exactly 0,0,0 reads back as
+// missing unless C3dReadOptions::zero_is_missing is off.
 struct C3dWriteData {
   std::vector<std::string> labels;  // M, unique, non-empty, printable ASCII
   int num_frames = 0;

@@ -180,7 +180,7 @@ TEST(C3dConformance, PlugInGaitModelOutputsAreNotMarkers) {
   EXPECT_LT(missing, total / 4);
 }
 
-TEST(C3dConformance, DecInt16GaitMatchesItsTrcExport) {
+TEST(C3dConformance, DecInt16GaitValuesAreStepsOfTheScale) {
   MC_REQUIRE_SHARED_DATA("c3d-conformance/btk_Gait.c3d");
   const C3dFile f = ReadC3dFile(shared_path.string());
   EXPECT_EQ(f.processor, C3dProcessor::kDec);
