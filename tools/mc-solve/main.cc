@@ -1,0 +1,45 @@
+// mc-solve: joint angles (a pose file) from labeled marker trajectories.
+
+#include "core/util/log.h"
+#include "core/util/tool_main.h"
+#include "tools/mc-solve/solve.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Solves the subject's joint angles frame by frame from a labels file (*.labels.h5) by "
+      "marker inverse kinematics, each frame warm-started from the one before, and writes a "
+      "pose file (*.pose.h5) with the residuals and a status per frame. The model is the one "
+      "the labels file carries unless --model names another; markers are matched by name.",
+      "mc-solve"};
+  mc::CommonOptions common;
+  mc::AddCommonOptions(app, &common);
+  mc::SolveOptions options;
+  double flip_min_rms_mm = options.flip_min_rms_m * 1e3;
+  app.add_option("input", options.input_path, "The labels file (*.labels.h5)")->required();
+  app.add_option("-o,--output", options.output_path, "The pose file to write (*.pose.h5)")
+      ->required();
+  app.add_option("--model", options.model_path,
+                 "Subject model YAML (mc.model); default: the model in the labels file");
+  app.add_option("--marker-weight", options.marker_weights,
+                 "NAME=W sets marker NAME's weight to W (0 ignores it); repeatable");
+  app.add_option("--prior-weight", options.prior_weight,
+                 "Pull towards the previous frame's pose (m^2 per rad^2 or m^2); near 0 (1e-9) "
+                 "for exact synthetic data")
+      ->capture_default_str();
+  app.add_option("--max-iterations", options.max_iterations, "Solver iterations per frame at most")
+      ->capture_default_str();
+  app.add_option("--flip-ratio", options.flip_ratio,
+                 "A residual this many times the running median (and over --flip-min-rms-mm) "
+                 "is a jump: the frame is solved again from the default pose")
+      ->capture_default_str();
+  app.add_option("--flip-min-rms-mm", flip_min_rms_mm,
+                 "Smallest RMS residual (mm) that counts as a jump")
+      ->capture_default_str();
+  return mc::RunTool(app, argc, argv, &common, [&] {
+    options.flip_min_rms_m = flip_min_rms_mm * 1e-3;
+    options.threads = common.threads;
+    options.command_line = mc::CommandLineString(argc, argv);
+    const mc::SolveSummary summary = mc::RunSolve(options);
+    MC_LOG(kInfo) << summary.Report();
+  });
+}
