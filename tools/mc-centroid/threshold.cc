@@ -106,6 +106,35 @@ void BackgroundEstimator::Estimate(double* background, double* noise_sd) const {
     for (size_t v = next + 1; v <= cap; ++v) total -= histogram_[v];
     cap = next;
   }
+  // Many blobs (or a bright corner) inflate the upper percentiles. The
+  // fractions at or below the boundaries next to the -1 SD point and the
+  // median (or, where over half the samples are 0, the first two boundaries)
+  // stay inside the noise up to ~30 % of bright pixels; where they give a
+  // smaller SD, they win. Not for mostly-zero images (a sparse recording, the
+  // virtual studio's dark background): there the zeros are no noise.
+  const double n = static_cast<double>(samples_);
+  const double zeros = static_cast<double>(histogram_[0]) / n;
+  if (zeros < 0.97725 && histogram_.size() > 2) {
+    auto cdf = [&](size_t v) {  // fraction of samples <= v (below the boundary v + 1/2)
+      int64_t below = 0;
+      for (size_t k = 0; k <= v; ++k) below += histogram_[k];
+      return std::clamp(static_cast<double>(below) / n, 0.5 / n, 1 - 0.5 / n);
+    };
+    size_t a = 0;
+    while (a + 2 < histogram_.size() && cdf(a) < 0.158655) ++a;
+    if (a > 0 && cdf(a - 1) > 0.02 && 0.158655 - cdf(a - 1) < cdf(a) - 0.158655) --a;
+    size_t b = a + 1;
+    while (b + 1 < histogram_.size() && cdf(b) < 0.5) ++b;
+    const double fa = cdf(a), fb = cdf(b);
+    if (fb > fa && fb < 1 - 0.5 / n) {
+      const double za = InverseNormalCdf(fa), zb = InverseNormalCdf(fb);
+      const double sd = static_cast<double>(b - a) / (zb - za);
+      if (sd > 0 && sd < *noise_sd) {
+        *noise_sd = sd;
+        *background = std::max(0.0, b + 0.5 - sd * zb);
+      }
+    }
+  }
   if (histogram_[0] == samples_) *noise_sd = 0;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <tuple>
 
 #include "core/util/error.h"
 #include "tests/support/test_support.h"
@@ -172,6 +173,31 @@ TEST(BackgroundEstimator, FindsLevelAndNoiseOfNormalNoise) {
     estimator.Estimate(&background, &noise_sd);
     EXPECT_NEAR(background, level, 0.1 * sd + 0.1) << level;
     EXPECT_NEAR(noise_sd, sd, 0.1 * sd) << level;
+  }
+}
+
+TEST(BackgroundEstimator, ManyBrightPixelsDoNotInflateTheNoise) {
+  // 15 % of the pixels are blob pixels of any brightness (halos included).
+  // A sensor with a black level keeps its lower half: within 15 %. One
+  // whose noise is clipped at 0 has only two DN boundaries near the zero
+  // that the dim halos crowd: within 35 % (the 84th and 97.7th percentiles
+  // alone are ~150 DN apart here).
+  for (const auto& [level, sd, tolerance] :
+       {std::tuple{0.0, 2.0, 0.35}, std::tuple{16.0, 2.5, 0.15}}) {
+    std::mt19937_64 rng(13);
+    std::normal_distribution<double> noise(level, sd);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::vector<uint8_t> image(512 * 512);
+    for (uint8_t& v : image) {
+      const double signal = u(rng) < 0.15 ? 220 * std::pow(u(rng), 2) : 0;
+      v = static_cast<uint8_t>(std::clamp(std::round(noise(rng) + signal), 0.0, 255.0));
+    }
+    BackgroundEstimator estimator(8);
+    estimator.Add({image.data(), 512, 512, 1, 8, 0});
+    double background, noise_sd;
+    estimator.Estimate(&background, &noise_sd);
+    EXPECT_NEAR(noise_sd, sd, tolerance * sd) << level;
+    EXPECT_NEAR(background, level, 0.5 * sd) << level;
   }
 }
 
