@@ -14,3 +14,9 @@ add_executable(triangulate_bench triangulate_bench.cc)
 target_link_libraries(triangulate_bench PRIVATE mc_triangulate_lib benchmark::benchmark)
 target_compile_definitions(triangulate_bench PRIVATE MC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 set_target_properties(triangulate_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# mc-solve: warm-started marker IK per frame, human20-115 with 20 and 40 markers.
+add_executable(solve_bench solve_bench.cc)
+target_link_libraries(solve_bench PRIVATE mc_synth_lib mc_kinematics mc_formats_subject benchmark::benchmark)
+target_compile_definitions(solve_bench PRIVATE MC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+set_target_properties(solve_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,184 @@
+// mc-solve's per-frame work: marker IK warm-started from the previous frame
+// (SolveMarkerIk with mc-solve's default options), on one core, for
+// models/human20, 34, 41 and 115 with their 20- and 40-marker sets.
+//
+// Frames are made here the way mc-synth makes them: the procedural motion
+// (tools/mc-synth/motion.h, the default mix of walking, turning, arm swings
+// and squats) at 30 Hz, forward kinematics to the markers, 1 mm Gaussian
+// noise per coordinate, every marker present. Each benchmark iteration solves
+// the whole trial in order; frames/s is per core (one thread). Frame times
+// are thread CPU time (clock_gettime), so the figures hold on a loaded
+// machine; a frame's time includes the clock's own cost (~0.1 us). After the
+// Google Benchmark lines a table gives frames/s, median and p99 frame time,
+// and the exponent b of time ~ DOF^b fitted over the models (per marker set).
+//
+//   build/bin/solve_bench
+//   build/bin/solve_bench --benchmark_filter=human115/40
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/kinematics.h"
+#include "core/kinematics/marker_ik.h"
+#include "formats/subject/model_file.h"
+#include "tools/mc-synth/motion.h"
+
+namespace mc {
+namespace {
+
+constexpr double kDurationS = 20.0;  // 600 frames
+constexpr double kNoiseM = 0.001;
+
+struct Trial {
+  Model model;
+  std::vector<MarkerPositions> targets;  // per frame
+  Eigen::VectorXd start;                 // the first frame's true pose
+};
+
+Trial MakeTrial(const std::string& name, int markers) {
+  Trial trial;
+  trial.model = ReadModelFile(std::string(MC_MODELS_DIR) + "/" + name + ".yaml");
+  ReadMarkerSetFile(
+      std::string(MC_MODELS_DIR) + "/" + name + ".markers" + std::to_string(markers) + ".yaml",
+      &trial.model);
+  ProceduralMotionOptions motion;
+  motion.duration_s = kDurationS;
+  const Eigen::MatrixXd q = ProceduralMotion(trial.model, motion);
+  KinematicsData data(trial.model);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, kNoiseM);
+  for (int t = 0; t < q.rows(); ++t) {
+    ForwardKinematics(trial.model, q.row(t).transpose(), &data);
+    MarkerPositions targets(trial.model.num_markers(), 3);
+    for (int m = 0; m < trial.model.num_markers(); ++m) {
+      for (int k = 0; k < 3; ++k) targets(m, k) = data.marker_in_world[m][k] + noise(rng);
+    }
+    trial.targets.push_back(targets);
+  }
+  trial.start = q.row(0).transpose();
+  return trial;
+}
+
+// This thread's CPU time (ms): preemption by other processes on a busy
+// machine does not count.
+double ThreadCpuMs() {
+  timespec now;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return now.tv_sec * 1e3 + now.tv_nsec * 1e-6;
+}
+
+struct Result {
+  int dof = 0;
+  double frames_per_s = 0;
+  double median_ms = 0;
+  double p99_ms = 0;
+  double iterations = 0;
+};
+std::map<std::pair<int, std::string>, Result>& Results() {
+  static std::map<std::pair<int, std::string>, Result> results;
+  return results;
+}
+
+void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers) {
+  const Trial trial = MakeTrial(name, markers);
+  const Model& model = trial.model;
+  MarkerIkWorkspace workspace(model);
+  MarkerIkOptions options;  // mc-solve's defaults
+  MarkerIkSummary summary;
+  Eigen::VectorXd q(model.num_dof());
+  const int T = static_cast<int>(trial.targets.size());
+  std::vector<double> frame_ms;
+  frame_ms.reserve(static_cast<size_t>(T) * 64);
+  int64_t iterations = 0, frames = 0;
+  for (auto _ : state) {
+    q = trial.start;
+    for (int t = 0; t < T; ++t) {
+      const double begin = ThreadCpuMs();
+      SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
+      frame_ms.push_back(ThreadCpuMs() - begin);
+      iterations += summary.iterations;
+    }
+    frames += T;
+    benchmark::DoNotOptimize(q.data());
+  }
+  std::sort(frame_ms.begin(), frame_ms.end());
+  Result result;
+  result.dof = model.num_dof();
+  result.median_ms = frame_ms[frame_ms.size() / 2];
+  result.p99_ms = frame_ms[std::min(frame_ms.size() - 1, frame_ms.size() * 99 / 100)];
+  result.iterations = static_cast<double>(iterations) / std::max<int64_t>(1, frames);
+  state.SetItemsProcessed(frames);
+  state.counters["dof"] = model.num_dof();
+  state.counters["median_ms"] = result.median_ms;
+  state.counters["p99_ms"] = result.p99_ms;
+  state.counters["iterations"] = result.iterations;
+  double total_ms = 0;
+  for (double ms : frame_ms) total_ms += ms;
+  result.frames_per_s = 1e3 * frame_ms.size() / total_ms;
+  Results()[{markers, name}] = result;
+}
+
+void RegisterAll() {
+  for (int markers : {20, 40}) {
+    for (const char* name : {"human20", "human34", "human41", "human115"}) {
+      benchmark::RegisterBenchmark(
+          (std::string("Solve/") + name + "/" + std::to_string(markers)).c_str(),
+          [name = std::string(name), markers](benchmark::State& state) {
+            BM_SolveTrial(state, name, markers);
+          })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(1.0);
+    }
+  }
+}
+
+void PrintTable() {
+  std::printf(
+      "\nmodel      markers  DOF   frames/s/core  median ms  p99 ms  p99/median  iter/frame\n");
+  for (int markers : {20, 40}) {
+    std::vector<double> log_dof, log_ms;
+    for (const auto& [key, r] : Results()) {
+      if (key.first != markers) continue;
+      std::printf("%-10s %7d %4d %14.0f %10.4f %7.4f %11.2f %11.2f\n", key.second.c_str(), markers,
+                  r.dof, r.frames_per_s, r.median_ms, r.p99_ms, r.p99_ms / r.median_ms,
+                  r.iterations);
+      log_dof.push_back(std::log(r.dof));
+      log_ms.push_back(std::log(1e3 / r.frames_per_s));
+    }
+    if (log_dof.size() >= 2) {
+      // Least-squares slope of log(mean frame time) against log(DOF).
+      double mx = 0, my = 0;
+      for (size_t i = 0; i < log_dof.size(); ++i) mx += log_dof[i], my += log_ms[i];
+      mx /= log_dof.size();
+      my /= log_dof.size();
+      double sxy = 0, sxx = 0;
+      for (size_t i = 0; i < log_dof.size(); ++i) {
+        sxy += (log_dof[i] - mx) * (log_ms[i] - my);
+        sxx += (log_dof[i] - mx) * (log_dof[i] - mx);
+      }
+      std::printf("%d markers: frame time ~ DOF^%.2f (fitted over %zu models)\n", markers,
+                  sxy / sxx, log_dof.size());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mc
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  mc::RegisterAll();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  mc::PrintTable();
+  return 0;
+}
