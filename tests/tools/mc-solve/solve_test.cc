@@ -68,7 +68,9 @@ SolveSummary Solve(const std::string& in, const std::string& out, double prior_w
 // else all but those of `except`), over all frames.
 double SegmentErrorDeg(const Model& model, const PoseData& pose, const TruthData& truth,
                        const std::vector<std::string>& only = {},
-                       const std::vector<std::string>& except = {}) {
+                       const std::vector<std::string>& except = {}, double* rms_deg = nullptr) {
+  double sum_squares = 0;
+  int64_t count_angles = 0;
   auto listed = [](const std::vector<std::string>& names, const std::string& name) {
     return std::find(names.begin(), names.end(), name) != names.end();
   };
@@ -87,9 +89,13 @@ double SegmentErrorDeg(const Model& model, const PoseData& pose, const TruthData
       if (count[l] < 2 || (!only.empty() && !listed(only, name)) || listed(except, name)) continue;
       const Eigen::AngleAxisd delta(real.world_from_link_rotation[l].transpose() *
                                     solved.world_from_link_rotation[l]);
-      worst = std::max(worst, std::abs(delta.angle()) * 180 / kPi);
+      const double deg = std::abs(delta.angle()) * 180 / kPi;
+      worst = std::max(worst, deg);
+      sum_squares += deg * deg;
+      ++count_angles;
     }
   }
+  if (rms_deg != nullptr) *rms_deg = std::sqrt(sum_squares / std::max<int64_t>(1, count_angles));
   return worst;
 }
 
@@ -145,12 +151,15 @@ TEST_P(SolveModelTest, OneMillimetreNoise) {
   const TruthData truth = *ReadTruth(labels);
   const Model model = ParseModelYaml(pose.trial.model_yaml, out);
   const PoseScore score = ScorePose(pose, model, truth);
+  double segment_rms_deg = 0;
+  const double segment_max_deg = SegmentErrorDeg(model, pose, truth, {}, {}, &segment_rms_deg);
   std::printf(
       "[ figures  ] %s, 40 markers, 1 mm label noise, occlusion: joint angle RMS %.3f deg "
-      "(max %.2f), root %.2f mm RMS, residual %.3f mm RMS; %lld/%lld converged, %lld "
-      "failed, %lld recovered, iterations median %.0f p99 %.0f\n",
-      GetParam(), score.angle_rms_deg, score.angle_max_deg, score.root_rms_mm,
-      score.residual_rms_mm, static_cast<long long>(summary.converged),
+      "(max %.2f), segments with 2+ markers RMS %.3f deg (max %.2f), root %.2f mm RMS, "
+      "residual %.3f mm RMS; %lld/%lld converged, %lld failed, %lld recovered, "
+      "iterations median %.0f p99 %.0f\n",
+      GetParam(), score.angle_rms_deg, score.angle_max_deg, segment_rms_deg, segment_max_deg,
+      score.root_rms_mm, score.residual_rms_mm, static_cast<long long>(summary.converged),
       static_cast<long long>(summary.frames), static_cast<long long>(summary.failed),
       static_cast<long long>(summary.recovered), summary.median_iterations, summary.p99_iterations);
   RecordProperty("joint_angle_rms_deg", std::to_string(score.angle_rms_deg));
@@ -161,6 +170,7 @@ TEST_P(SolveModelTest, OneMillimetreNoise) {
   EXPECT_LT(score.root_rms_mm, 5.0);
   // Fingers and other unobservable joints of human115 are held, not fitted.
   EXPECT_LT(score.angle_rms_deg, model.num_dof() < 100 ? 3.0 : 10.0);
+  EXPECT_LT(segment_rms_deg, 2.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, SolveModelTest,
