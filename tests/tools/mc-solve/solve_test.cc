@@ -289,6 +289,35 @@ TEST(SolveTest, ResidualJumpIsRetriedAndFlagged) {
   EXPECT_EQ(pose.status[31] & kPoseFailed, 0u);
 }
 
+// Markers are matched by name: a file marker the model lacks is ignored, a
+// model marker the file lacks is missing in every frame (NaN residual).
+TEST(SolveTest, MarkersMatchedByName) {
+  test::TempDir dir;
+  const std::string labels = dir.File("t.labels.h5"), renamed = dir.File("renamed.labels.h5");
+  Synthesize("human41", 1.0, 0.0, false, labels);
+  LabelsData data = ReadLabelsFile(labels);
+  const std::string lost = data.marker_names[5];
+  data.marker_names[5] = "EXTRA";
+  Provenance provenance;
+  provenance.creator = "solve_test";
+  WriteLabelsFile(renamed, data, provenance);
+  const SolveSummary summary = Solve(renamed, dir.File("t.pose.h5"), 1e-10);
+  EXPECT_EQ(summary.ignored_markers, std::vector<std::string>{"EXTRA"});
+  EXPECT_EQ(summary.absent_markers, std::vector<std::string>{lost});
+  EXPECT_EQ(summary.num_markers_used, data.num_markers() - 1);
+  const PoseData pose = ReadPoseFile(dir.File("t.pose.h5"));
+  const int lost_index =
+      static_cast<int>(std::find(pose.marker_names.begin(), pose.marker_names.end(), lost) -
+                       pose.marker_names.begin());
+  ASSERT_LT(lost_index, pose.num_markers());
+  const TruthData truth = *ReadTruth(labels);
+  for (int t = 0; t < pose.num_frames; ++t) {
+    EXPECT_TRUE(std::isnan(pose.marker_residual_m[t * pose.num_markers() + lost_index]));
+    EXPECT_NE(pose.status[t] & kPoseConverged, 0u);
+    EXPECT_LT(pose.residual_max_m[t], 1e-5f);
+  }
+}
+
 // Bad input through the executable: exit 1, the file named.
 class SolveCliTest : public ::testing::Test {
  protected:
