@@ -5,3 +5,7 @@ add_dependencies(import_import_test mc-import)
 if(TARGET mc-export)
   add_dependencies(import_import_test mc-export)
 endif()
+# mc-eval scores the imported files (the test skips without it).
+if(TARGET mc-eval)
+  add_dependencies(import_import_test mc-eval)
+endif()

@@ -189,6 +189,29 @@ TEST(Import, TrcFilesAreYUpAndTurnIntoTheZUpWorld) {
             Eigen::Vector3d(-0.152, 0.245, -1.71));
 }
 
+TEST(Import, McEvalScoresTheImportedPointsAgainstTheirOriginalLabels) {
+  MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
+  const std::string eval = test::ToolPath("mc-eval");
+  if (!std::filesystem::exists(eval)) GTEST_SKIP() << eval << " is not built";
+  test::TempDir dir;
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.as_points = true;
+  options.shuffle = true;
+  options.output_path = dir.File("p.m3d.h5");
+  RunImport(options);
+  test::CommandResult r = test::RunCommand(eval + " " + options.output_path + " --json -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "\"kind\": \"points\"");
+  options.as_points = options.shuffle = false;
+  options.output_path = dir.File("a.labels.h5");
+  RunImport(options);
+  r = test::RunCommand(eval + " " + options.output_path + " --against " + options.output_path +
+                       " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "same 100.0 %");
+}
+
 TEST(Import, LabelsThroughC3dComeBackAsTheSameFloats) {
   const Sample s = MakeSample();
   test::TempDir dir;
