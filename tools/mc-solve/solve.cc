@@ -259,8 +259,10 @@ struct Solver {
           Restart(worker, &worker->second, &iters);
           Solve(worker, &worker->second);
           iters += worker->second.summary.iterations;
+          // The marker fit decides (the costs' prior terms pull towards
+          // different poses).
           if (worker->second.summary.IsSolutionUsable() &&
-              worker->second.summary.final_cost < worker->first.summary.final_cost) {
+              worker->second.summary.rms_residual_m < worker->first.summary.rms_residual_m) {
             best = &worker->second;
             if (first_jumped) status |= kPoseRecoveredFlip;
           }
