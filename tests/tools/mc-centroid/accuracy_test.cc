@@ -197,6 +197,64 @@ TEST(CentroidAccuracy, MergedPairsSplitFromOneAndAHalfRadiiApart) {
   }
 }
 
+// Small markers (radius 1.3 px, sigma 1 px: 14 mm at 4 m in studio10) whose
+// images merge without a valley between them; and single markers smeared
+// into a streak by motion during the exposure, which must stay one.
+struct SmallBlobResult {
+  int n = 0, two = 0;
+  double sum_sq = 0;
+  int errors = 0;
+};
+
+SmallBlobResult ScoreSmall(double separation_px, bool streak, uint64_t seed) {
+  RenderOptions render;
+  render.noise_dn = 2.0;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> angle(0, M_PI), offset(-0.5, 0.5);
+  SmallBlobResult result;
+  for (int i = 0; i < 150; ++i) {
+    const double a = angle(rng);
+    const Eigen::Vector2d c(32 + offset(rng), 32 + offset(rng)), u(std::cos(a), std::sin(a));
+    std::vector<RenderBlob> blobs;
+    const Eigen::Vector2d p1 = c - 0.5 * separation_px * u, p2 = c + 0.5 * separation_px * u;
+    if (streak) {  // 9 exposures along the path, 1/9 of the light each
+      for (int k = 0; k < 9; ++k)
+        blobs.push_back({c + (k / 8.0 - 0.5) * separation_px * u, 1.3, 1.0 / 9});
+    } else {
+      blobs = {{p1, 1.3, 1.0}, {p2, 1.3, 1.0}};
+    }
+    const test::RenderedImage image = test::Render(64, 64, blobs, render, rng());
+    const std::vector<Centroid> found = DetectAll(image.View(), ThresholdLevel{10, 0, 0});
+    ++result.n;
+    if (found.size() != 2) continue;
+    ++result.two;
+    for (const Eigen::Vector2d& p : {p1, p2}) {
+      double e;
+      Nearest(found, p, &e);
+      result.sum_sq += e * e;
+      ++result.errors;
+    }
+  }
+  return result;
+}
+
+TEST(CentroidAccuracy, SmallMarkersSplitWithoutAValleyButStreaksStayOne) {
+  uint64_t seed = 41;
+  for (double d : {1.6, 1.95, 2.5}) {  // 1.95 px: 1.5 radii
+    const SmallBlobResult r = ScoreSmall(d, false, seed++);
+    const double rms = std::sqrt(r.sum_sq / std::max(1, r.errors));
+    std::printf("[ figures ] sigma-1 pairs %.2f px apart: %d of %d split, RMS %.3f px\n", d, r.two,
+                r.n, rms);
+    EXPECT_EQ(r.two, r.n) << d;
+    EXPECT_LT(rms, 0.05) << d;
+  }
+  for (double length : {0.5, 1.0, 2.0}) {
+    const SmallBlobResult r = ScoreSmall(length, true, seed++);
+    std::printf("[ figures ] sigma-1 streaks of %.1f px: %d of %d split\n", length, r.two, r.n);
+    EXPECT_EQ(r.two, 0) << length;
+  }
+}
+
 // Blobs cut by a straight occluder edge 0.3 to 0.6 radii from the centre
 // (pixels beyond it dark), and blobs whose centre lies 0.5 to 2 px inside the
 // image's left border: the weighted centre against the refit one.
