@@ -11,7 +11,7 @@ set_target_properties(centroid_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 
 # mc-triangulate: epipolar pair search against brute force, 20 to 320 markers.
 add_executable(triangulate_bench triangulate_bench.cc)
-target_link_libraries(triangulate_bench PRIVATE mc_triangulate_lib benchmark::benchmark)
+target_link_libraries(triangulate_bench PRIVATE mc_triangulate_lib mc_synth_lib benchmark::benchmark)
 target_compile_definitions(triangulate_bench PRIVATE MC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 set_target_properties(triangulate_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 

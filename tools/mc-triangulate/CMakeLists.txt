@@ -1,0 +1,1 @@
+mc_add_tool(mc-triangulate DEPS mc_geometry mc_formats_stage mc_formats_calibration)

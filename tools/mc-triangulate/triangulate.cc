@@ -1,0 +1,399 @@
+#include "tools/mc-triangulate/triangulate.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "core/util/parallel.h"
+#include "core/util/progress.h"
+#include "formats/stage/provenance.h"
+#include "mocap/version.h"
+
+namespace mc {
+namespace {
+
+std::string Name(const std::string& path, const std::string& fallback) {
+  return path.empty() ? fallback : path;
+}
+
+std::string CalibrationName(const TriangulateOptions& options) {
+  return options.calibration_path.empty() ? Name(options.input_path, "centroids") + ": /calibration"
+                                          : options.calibration_path;
+}
+
+std::string FormatVector(const Eigen::Vector3d& v) {
+  std::ostringstream out;
+  out << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return out.str();
+}
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw InputError(path, "", "cannot read the file", "check that it is readable");
+  return text.str();
+}
+
+bool SamePath(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec)) {
+    return std::filesystem::equivalent(a, b, ec);
+  }
+  return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+}
+
+}  // namespace
+
+void TriangulateOptions::Validate() const {
+  if (input_path.empty()) throw UsageError("the input centroids file is missing");
+  if (output_path.empty()) throw UsageError("-o/--output must name the points file to write");
+  if (SamePath(input_path, output_path)) {
+    throw UsageError("-o/--output must differ from the input (" + input_path +
+                     "): inputs are never modified");
+  }
+  if (min_cameras < 2) {
+    throw UsageError("--min-cameras must be >= 2 (one ray fixes no 3D point), not " +
+                     std::to_string(min_cameras));
+  }
+  if (!(max_residual_px > 0) || !std::isfinite(max_residual_px)) {
+    throw UsageError("--max-residual-px must be a finite number > 0 px");
+  }
+  if (!(max_residual_mm >= 0) || !std::isfinite(max_residual_mm)) {
+    throw UsageError("--max-residual-mm must be a finite number >= 0 mm (0: the ray tolerance)");
+  }
+  if (!(ray_tolerance_mm > 0) || !std::isfinite(ray_tolerance_mm)) {
+    throw UsageError("--ray-tolerance-mm must be a finite number > 0 mm");
+  }
+  if (max_residual_mm > ray_tolerance_mm) {
+    throw UsageError("--max-residual-mm (" + std::to_string(max_residual_mm) +
+                     ") must not exceed --ray-tolerance-mm (" + std::to_string(ray_tolerance_mm) +
+                     "): rays farther than the tolerance never join a point");
+  }
+  if (volume_mode == VolumeMode::kGiven) {
+    if (!volume_min.allFinite() || !volume_max.allFinite()) {
+      throw UsageError("--volume needs six finite numbers xmin,ymin,zmin,xmax,ymax,zmax (m)");
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!(volume_min[k] < volume_max[k])) {
+        throw UsageError("--volume: min " + FormatVector(volume_min) + " must be below max " +
+                         FormatVector(volume_max) + " in every axis");
+      }
+    }
+  }
+  if (!(outlier_sigma >= 0) || !std::isfinite(outlier_sigma)) {
+    throw UsageError("--outlier-sigma must be a finite number >= 0 (0: off)");
+  }
+  if (threads < 1) throw UsageError("--threads must be >= 1");
+}
+
+TriangulationParams TriangulateOptions::Params(const Calibration& calibration) const {
+  TriangulationParams params;
+  params.min_cameras = min_cameras;
+  params.ray_tolerance_m = 1e-3 * ray_tolerance_mm;
+  params.max_residual_px = max_residual_px;
+  params.max_residual_m = 1e-3 * max_residual_mm;
+  params.pair_search = pair_search;
+  switch (volume_mode) {
+    case VolumeMode::kCalibration:
+      params.has_volume = calibration.has_capture_volume;
+      params.volume_min = calibration.volume_min;
+      params.volume_max = calibration.volume_max;
+      break;
+    case VolumeMode::kNone:
+      params.has_volume = false;
+      break;
+    case VolumeMode::kGiven:
+      params.has_volume = true;
+      params.volume_min = volume_min;
+      params.volume_max = volume_max;
+      break;
+  }
+  return params;
+}
+
+void TriangulateSummary::Add(const FramePoints& frame) {
+  ++frames;
+  rays += frame.counts.rays;
+  points += frame.counts.points;
+  pair_tests += frame.counts.pair_tests;
+  candidates += frame.counts.candidates;
+  outside_volume += frame.counts.outside_volume;
+  ghosts_dropped += frame.counts.ghosts_dropped;
+  rays_used += static_cast<int64_t>(frame.rays.size());
+  for (const TriangulatedPoint& p : frame.points) {
+    if (static_cast<int>(points_by_rays.size()) <= p.ray_count) {
+      points_by_rays.resize(p.ray_count + 1, 0);
+    }
+    ++points_by_rays[p.ray_count];
+  }
+}
+
+std::string TriangulateSummary::Report() const {
+  std::ostringstream out;
+  out << "mc-triangulate: " << frames << " frames, " << cameras << " cameras, " << centroids
+      << " centroids (" << rays << " rays), " << missing_camera_frames
+      << " missing camera-frames\n";
+  out << "  points: " << points << " (" << std::fixed << std::setprecision(1)
+      << (frames > 0 ? static_cast<double>(points) / frames : 0.0)
+      << " per frame), rays used: " << rays_used << " of " << rays << "; by rays:";
+  for (size_t k = 0; k < points_by_rays.size(); ++k) {
+    if (points_by_rays[k] > 0) out << " " << k << ":" << points_by_rays[k];
+  }
+  out << "\n  candidates: " << candidates << " from " << pair_tests << " pair tests, "
+      << outside_volume << " outside the volume" << (has_volume ? "" : " (no volume)") << ", "
+      << ghosts_dropped << " ghosts dropped\n";
+  out << "  calibration: " << calibration_source << "\n";
+  out << "  camera noise / ray limit (px):" << std::setprecision(3);
+  for (size_t c = 0; c < camera_noise_px.size(); ++c) {
+    out << " " << camera_noise_px[c] << "/" << camera_limit_px[c];
+  }
+  out << "\n";
+  out << "  " << std::setprecision(3) << seconds << " s (" << std::setprecision(1)
+      << (frames > 0 ? 1e6 * seconds / frames : 0.0) << " us per frame), noise estimate "
+      << std::setprecision(3) << noise_seconds << " s";
+  return out.str();
+}
+
+std::vector<Camera> MatchCameras(const CentroidsData& centroids, const std::string& centroids_name,
+                                 const Calibration& calibration,
+                                 const std::string& calibration_name,
+                                 const TriangulationParams& params) {
+  std::vector<Camera> cameras;
+  for (int c = 0; c < centroids.num_cameras(); ++c) {
+    const std::string& id = centroids.camera_ids[c];
+    const int index = calibration.FindCamera(id);
+    if (index < 0) {
+      std::string known;
+      for (const Camera& camera : calibration.cameras)
+        known += (known.empty() ? "" : ", ") + camera.id;
+      throw InputError(centroids_name, "/camera_ids",
+                       "camera '" + id + "' is not in the calibration " + calibration_name +
+                           " (its cameras: " + known + ")",
+                       "give the calibration of the rig that recorded this trial with --calib");
+    }
+    const Camera& camera = calibration.cameras[index];
+    const std::array<int, 2>& size = centroids.image_sizes[c];
+    if (size[0] != camera.width || size[1] != camera.height) {
+      throw InputError(centroids_name, "/image_size",
+                       "camera '" + id + "' has " + std::to_string(size[0]) + "x" +
+                           std::to_string(size[1]) + " px images but the calibration " +
+                           calibration_name + " says " + std::to_string(camera.width) + "x" +
+                           std::to_string(camera.height),
+                       "calibrate the camera at the resolution it records, or give the matching "
+                       "calibration with --calib");
+    }
+    if (params.has_volume) {
+      bool any_in_front = false;
+      const Rigid3d camera_from_world = camera.camera_from_world();
+      for (int corner = 0; corner < 8 && !any_in_front; ++corner) {
+        const Eigen::Vector3d x((corner & 1) ? params.volume_max.x() : params.volume_min.x(),
+                                (corner & 2) ? params.volume_max.y() : params.volume_min.y(),
+                                (corner & 4) ? params.volume_max.z() : params.volume_min.z());
+        any_in_front = (camera_from_world * x).z() > 0;
+      }
+      if (!any_in_front) {
+        throw InputError(calibration_name, "camera '" + id + "'",
+                         "the whole capture volume " + FormatVector(params.volume_min) + " to " +
+                             FormatVector(params.volume_max) +
+                             " lies behind the camera (it looks away from it)",
+                         "check world_from_camera: the rotation's columns are the camera axes in "
+                         "the world, the third is the optical axis; or check the volume");
+      }
+    }
+    cameras.push_back(camera);
+  }
+  return cameras;
+}
+
+namespace {
+
+// Runs TriangulateFrame on frames [0, num_frames) of `centroids` mapped by
+// `frame_of` (frame k is centroids' frame frame_of(k)) with `threads`
+// workers, a block at a time, and hands each block's results to `consume`
+// in frame order. Block buffers are reused, so frames allocate nothing once
+// the buffers have grown.
+template <typename FrameOf, typename Consume>
+void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids, int64_t num_frames,
+                  int threads, const FrameOf& frame_of, const Consume& consume,
+                  Progress* progress) {
+  const int num_cameras = centroids.num_cameras();
+  const int workers = std::max(1, threads);
+  std::vector<TriangulationWorkspace> workspaces(workers);
+  std::vector<std::vector<std::span<const Centroid>>> spans(
+      workers, std::vector<std::span<const Centroid>>(num_cameras));
+  const int64_t block = std::max<int64_t>(256, 64 * workers);
+  std::vector<FramePoints> results(std::min<int64_t>(block, std::max<int64_t>(num_frames, 1)));
+  for (int64_t first = 0; first < num_frames; first += block) {
+    const int64_t count = std::min(block, num_frames - first);
+    ParallelFor(
+        0, count, workers,
+        [&](int64_t k, int worker) {
+          const int64_t frame = frame_of(first + k);
+          std::vector<std::span<const Centroid>>& frame_spans = spans[worker];
+          for (int c = 0; c < num_cameras; ++c) {
+            frame_spans[c] = centroids.Status(frame, c) == FrameStatus::kMissing
+                                 ? std::span<const Centroid>()
+                                 : centroids.Range(frame, c);
+          }
+          TriangulateFrame(rig, frame_spans, &workspaces[worker], &results[k]);
+          if (progress != nullptr) progress->Advance();
+        },
+        16);
+    for (int64_t k = 0; k < count; ++k) consume(results[k]);
+  }
+}
+
+constexpr int kNoiseMinRays = 4;      // points whose rays estimate the noise
+constexpr int kNoiseMinSamples = 30;  // rays a camera needs for an estimate
+// The outlier limit never goes below this (px): noise-free data would
+// otherwise get a limit of ~0.
+constexpr double kMinOutlierLimitPx = 0.05;
+
+}  // namespace
+
+std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const CentroidsData& centroids,
+                                        int threads, int64_t max_frames) {
+  const int64_t total = centroids.num_frames();
+  const int64_t count = std::min(total, max_frames);
+  std::vector<std::vector<double>> squares(rig.num_cameras());
+  ForEachFrame(
+      rig, centroids, count, threads,
+      [&](int64_t k) { return count == total ? k : k * total / count; },
+      [&](const FramePoints& frame) {
+        for (const TriangulatedPoint& p : frame.points) {
+          if (p.ray_count < kNoiseMinRays) continue;
+          // A fitted residual is smaller than the error itself: 3 coordinates
+          // fitted to 2n, so E|e|^2 = 2 s^2 (1 - 3 / 2n) on average.
+          const double unbias = 1.0 / (1.0 - 1.5 / p.ray_count);
+          for (int r = p.ray_begin; r < p.ray_begin + p.ray_count; ++r) {
+            const double e = frame.rays[r].residual_px;
+            squares[frame.rays[r].camera].push_back(e * e * unbias);
+          }
+        }
+      },
+      nullptr);
+  std::vector<double> noise(rig.num_cameras(), std::nan(""));
+  for (int c = 0; c < rig.num_cameras(); ++c) {
+    std::vector<double>& v = squares[c];
+    if (static_cast<int>(v.size()) < kNoiseMinSamples) continue;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    noise[c] = std::sqrt(v[v.size() / 2] / std::log(4.0));
+  }
+  return noise;
+}
+
+PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibration& calibration,
+                                const TriangulateOptions& options, TriangulateSummary* summary) {
+  MC_CHECK(summary != nullptr) << "TriangulateCentroids needs a summary";
+  TriangulationParams params = options.Params(calibration);
+  const std::string calibration_name = CalibrationName(options);
+  const std::vector<Camera> cameras = MatchCameras(centroids, Name(options.input_path, "centroids"),
+                                                   calibration, calibration_name, params);
+  const int num_cameras = centroids.num_cameras();
+  const int64_t num_frames = centroids.num_frames();
+  *summary = TriangulateSummary();
+  summary->cameras = num_cameras;
+  summary->centroids = static_cast<int64_t>(centroids.centroids.size());
+  summary->has_volume = params.has_volume;
+  summary->calibration_source = calibration_name;
+  for (uint8_t status : centroids.status) {
+    summary->missing_camera_frames += status == static_cast<uint8_t>(FrameStatus::kMissing);
+  }
+  auto start = std::chrono::steady_clock::now();
+  summary->camera_noise_px.assign(num_cameras, std::nan(""));
+  summary->camera_limit_px.assign(num_cameras, options.max_residual_px);
+  if (options.outlier_sigma > 0) {
+    summary->camera_noise_px =
+        EstimateCameraNoise(TriangulationRig(cameras, params), centroids, options.threads);
+    for (int c = 0; c < num_cameras; ++c) {
+      const double noise = summary->camera_noise_px[c];
+      if (std::isnan(noise)) {
+        MC_LOG(kDebug) << "camera " << centroids.camera_ids[c]
+                       << ": too few rays to estimate its noise; its rays are limited to "
+                       << options.max_residual_px << " px";
+        continue;
+      }
+      if (options.outlier_sigma * noise > options.max_residual_px) {
+        MC_LOG(kWarning) << "camera " << centroids.camera_ids[c] << ": reprojection noise " << noise
+                         << " px; " << options.outlier_sigma
+                         << " times that exceeds --max-residual-px " << options.max_residual_px
+                         << ", which then limits its rays (is its calibration off?)";
+      }
+      summary->camera_limit_px[c] =
+          std::clamp(options.outlier_sigma * noise, kMinOutlierLimitPx, options.max_residual_px);
+    }
+    params.camera_max_residual_px = summary->camera_limit_px;
+    const auto now = std::chrono::steady_clock::now();
+    summary->noise_seconds = std::chrono::duration<double>(now - start).count();
+    start = now;
+  }
+  const TriangulationRig rig(cameras, params);
+
+  PointsData points;
+  points.trial = centroids.trial;
+  points.camera_ids = centroids.camera_ids;
+  points.offsets.reserve(num_frames + 1);
+  points.offsets.push_back(0);
+  points.ray_offsets.push_back(0);
+  Progress progress("triangulating", num_frames);
+  ForEachFrame(
+      rig, centroids, num_frames, options.threads, [](int64_t k) { return k; },
+      [&](const FramePoints& frame) {
+        summary->Add(frame);
+        for (const TriangulatedPoint& p : frame.points) {
+          points.position.push_back(p.position);
+          points.residual_px.push_back(static_cast<float>(p.residual_px));
+          points.ray_distance_m.push_back(static_cast<float>(p.ray_distance_m));
+          for (int r = p.ray_begin; r < p.ray_begin + p.ray_count; ++r) {
+            points.ray_camera.push_back(frame.rays[r].camera);
+            points.ray_centroid.push_back(frame.rays[r].centroid);
+          }
+          points.ray_offsets.push_back(static_cast<int64_t>(points.ray_camera.size()));
+        }
+        points.offsets.push_back(static_cast<int64_t>(points.position.size()));
+      },
+      &progress);
+  summary->seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return points;
+}
+
+TriangulateSummary RunTriangulate(const TriangulateOptions& options) {
+  options.Validate();
+  const CentroidsData centroids = ReadCentroidsFile(options.input_path);
+  Calibration calibration;
+  std::string calibration_text;
+  if (!options.calibration_path.empty()) {
+    calibration = ReadCalibrationFile(options.calibration_path);
+    calibration_text = ReadTextFile(options.calibration_path);
+  } else if (centroids.trial.calibration_yaml.empty()) {
+    throw InputError(options.input_path, "/calibration", "the file carries no calibration",
+                     "give the rig's calibration with --calib");
+  } else {
+    calibration = ParseCalibrationYaml(centroids.trial.calibration_yaml, CalibrationName(options));
+  }
+  TriangulateSummary summary;
+  PointsData points = TriangulateCentroids(centroids, calibration, options, &summary);
+  // The calibration used goes forward as its text, comments and all.
+  if (!options.calibration_path.empty()) points.trial.calibration_yaml = calibration_text;
+
+  Provenance provenance;
+  provenance.creator = "mc-triangulate";
+  provenance.creator_version = kVersion;
+  provenance.command_line = options.command_line;
+  provenance.inputs.push_back(options.input_path);
+  if (!options.calibration_path.empty()) provenance.inputs.push_back(options.calibration_path);
+  CarryHistory(ReadProvenance(options.input_path), &provenance);
+  WritePointsFile(options.output_path, points, provenance);
+  return summary;
+}
+
+}  // namespace mc
