@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "core/util/error.h"
 #include "core/util/log.h"
@@ -76,7 +77,7 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
                        ": the input has no camera '" + id + "' (cameras: " + list + ")");
     }
   }
-  ParallelFor(0, C, options.threads, [&](int64_t c, int) {
+  ParallelFor(0, C, source.parallel_reads() ? options.threads : 1, [&](int64_t c, int) {
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
     std::vector<uint8_t> buffer(camera.image_bytes());
@@ -159,7 +160,8 @@ void LearnMasks(const CentroidOptions& options, const FrameSource& source,
                          "record the empty volume with the same camera settings");
       }
     }
-    ParallelFor(0, C, options.threads, [&](int64_t c, int) {
+    // One thread: HDF5 reads one image at a time anyway (see FrameSource).
+    ParallelFor(0, C, 1, [&](int64_t c, int) {
       const FrameCameraInfo& camera = cameras[c];
       MaskLearner learner(camera.width, camera.height);
       BlobDetector detector(options.detector);
@@ -295,63 +297,127 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   data.offsets.push_back(0);
   data.status.resize(static_cast<size_t>(T * C));
 
-  // Work in batches of frames: each worker reads and searches whole
-  // camera-frames with its own buffer and detector.
+  // Work in batches of frames, each in a slot of buffers and results.
+  // Sources that decode in parallel (image files): each worker reads and
+  // searches whole camera-frames with its own buffer and detector. A frames
+  // file (HDF5 reads one image at a time): a pipeline of two slots, the
+  // calling thread reading one batch while the other workers search the
+  // one before.
   const int workers = std::max(1, options.threads);
+  const bool serial_reads = !source->parallel_reads();
+  const bool pipelined = serial_reads && workers > 1;
+  const int searchers = pipelined ? workers - 1 : workers;
   size_t max_bytes = 0;
   for (const FrameCameraInfo& camera : cameras)
     max_bytes = std::max(max_bytes, camera.image_bytes());
-  std::vector<std::vector<uint8_t>> buffers(workers, std::vector<uint8_t>(max_bytes));
-  std::vector<BlobDetector> detectors(workers, BlobDetector(options.detector));
-  std::vector<DetectStats> stats(workers);
-  const int64_t batch = std::max<int64_t>(1, (8 * workers + C - 1) / C);
-  std::vector<std::vector<Centroid>> found(static_cast<size_t>(batch * C));
-  std::vector<uint8_t> item_status(static_cast<size_t>(batch * C));
+  const int64_t batch = std::max<int64_t>(1, ((serial_reads ? 4 : 8) * workers + C - 1) / C);
+  struct Slot {
+    int64_t first = 0, count = 0;
+    std::vector<std::vector<uint8_t>> buffers;
+    std::vector<std::vector<Centroid>> found;
+    std::vector<uint8_t> status, ready;
+  };
+  Slot slots[2];
+  for (Slot& slot : slots) {
+    slot.buffers.assign(serial_reads ? batch * C : workers, std::vector<uint8_t>(max_bytes));
+    slot.found.resize(batch * C);
+    slot.status.resize(batch * C);
+    slot.ready.resize(batch * C);
+    if (!pipelined) break;  // one slot is enough
+  }
+  std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
+  std::vector<DetectStats> stats(searchers);
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
-  Progress progress("centroids", T);
-  for (int64_t first = 0; first < T; first += batch) {
-    const int64_t count = std::min(batch, T - first);
-    ParallelFor(0, count * C, workers, [&](int64_t item, int worker) {
-      const int64_t t = first + item / C;
+  // Reads camera-frame `item` of the slot's batch into `buffer`; false when
+  // there is no usable image (counted, status set).
+  auto read = [&](Slot& slot, int64_t item, uint8_t* buffer) {
+    const int64_t t = slot.first + item / C;
+    const int c = static_cast<int>(item % C);
+    const FrameStatus status = source->status(t, c);
+    slot.status[item] = static_cast<uint8_t>(status);
+    if (status == FrameStatus::kMissing) {
+      ++missing;
+      return false;
+    }
+    if (status == FrameStatus::kIncomplete) {
+      ++incomplete;
+      return false;
+    }
+    std::string problem;
+    if (source->ReadImage(t, c, buffer, &problem) != ImageReadStatus::kOk) {
+      // A damaged image is skipped and counted; the camera-frame is
+      // recorded as incomplete (no centroids).
+      slot.status[item] = static_cast<uint8_t>(FrameStatus::kIncomplete);
+      if (damaged.fetch_add(1) < kMaxDamagedLogged) {
+        MC_LOG(kWarning) << "skipped: " << problem;
+      }
+      return false;
+    }
+    ++processed;
+    return true;
+  };
+  auto read_all = [&](Slot& slot, int64_t first) {
+    slot.first = first;
+    slot.count = std::min(batch, T - first);
+    for (int64_t item = 0; item < slot.count * C; ++item) {
+      slot.ready[item] = read(slot, item, slot.buffers[item].data());
+    }
+  };
+  auto search = [&](Slot& slot) {
+    ParallelFor(0, slot.count * C, searchers, [&](int64_t item, int worker) {
       const int c = static_cast<int>(item % C);
-      std::vector<Centroid>& out = found[item];
+      std::vector<Centroid>& out = slot.found[item];
       out.clear();
-      const FrameStatus status = source->status(t, c);
-      item_status[item] = static_cast<uint8_t>(status);
-      if (status == FrameStatus::kMissing) {
-        ++missing;
-        return;
-      }
-      if (status == FrameStatus::kIncomplete) {
-        ++incomplete;
-        return;
-      }
-      std::string problem;
-      const ImageReadStatus read = source->ReadImage(t, c, buffers[worker].data(), &problem);
-      if (read != ImageReadStatus::kOk) {
-        // A damaged image is skipped and counted; the camera-frame is
-        // recorded as incomplete (no centroids).
-        item_status[item] = static_cast<uint8_t>(FrameStatus::kIncomplete);
-        if (damaged.fetch_add(1) < kMaxDamagedLogged) {
-          MC_LOG(kWarning) << "skipped: " << problem;
-        }
-        return;
-      }
-      ++processed;
-      detectors[worker].Detect(ViewOf(cameras[c], buffers[worker].data()), setup[c].level,
+      uint8_t* buffer = slot.buffers[serial_reads ? item : worker].data();
+      if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
+      detectors[worker].Detect(ViewOf(cameras[c], buffer), setup[c].level,
                                setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
                                &stats[worker]);
     });
-    for (int64_t item = 0; item < count * C; ++item) {
-      const std::vector<Centroid>& out = found[item];
+  };
+
+  Progress progress("centroids", T);
+  int current = 0;
+  if (serial_reads) read_all(slots[0], 0);
+  for (int64_t first = 0; first < T; first += batch) {
+    Slot& slot = slots[current];
+    if (!serial_reads) {
+      slot.first = first;
+      slot.count = std::min(batch, T - first);
+      search(slot);
+    } else if (!pipelined) {
+      if (first > 0) read_all(slot, first);
+      search(slot);
+    } else {
+      // Search this batch on the other threads while this one reads the next.
+      std::exception_ptr error;
+      std::thread searcher([&] {
+        try {
+          search(slot);
+        } catch (...) {
+          error = std::current_exception();
+        }
+      });
+      try {
+        if (first + batch < T) read_all(slots[1 - current], first + batch);
+      } catch (...) {
+        searcher.join();
+        throw;
+      }
+      searcher.join();
+      if (error) std::rethrow_exception(error);
+      current = 1 - current;
+    }
+    for (int64_t item = 0; item < slot.count * C; ++item) {
+      const std::vector<Centroid>& out = slot.found[item];
       data.centroids.insert(data.centroids.end(), out.begin(), out.end());
       data.offsets.push_back(static_cast<int64_t>(data.centroids.size()));
-      data.status[static_cast<size_t>(first * C + item)] = item_status[item];
+      data.status[static_cast<size_t>(first * C + item)] = slot.status[item];
       per_camera[item % C] += static_cast<int64_t>(out.size());
     }
-    progress.Advance(count);
+    progress.Advance(slot.count);
   }
   progress.Finish();
   if (damaged > kMaxDamagedLogged) {

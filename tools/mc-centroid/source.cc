@@ -31,6 +31,7 @@ class FramesFileSource : public FrameSource {
                             std::string* problem) const override {
     return reader_.ReadImage(frame, camera, pixels, problem);
   }
+  bool parallel_reads() const override { return false; }
   std::vector<std::string> inputs() const override { return {path_}; }
   std::optional<Provenance> provenance() const override { return provenance_; }
 
@@ -214,6 +215,7 @@ class ImageSequenceSource : public FrameSource {
     }
     return ImageReadStatus::kOk;
   }
+  bool parallel_reads() const override { return true; }
   std::vector<std::string> inputs() const override { return inputs_; }
   std::optional<Provenance> provenance() const override { return std::nullopt; }
 

@@ -30,6 +30,11 @@ class FrameSource {
   // throws InputError when the input as a whole is broken.
   virtual ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
                                     std::string* problem) const = 0;
+  // Whether reads from several threads run at once. HDF5 (a frames file)
+  // runs one call at a time, and threads taking turns at it read at about
+  // half the speed of one thread here (each turn waits for the scheduler),
+  // so a frames file is read by one thread; image files decode in parallel.
+  virtual bool parallel_reads() const = 0;
   // The paths read, for the output's provenance.
   virtual std::vector<std::string> inputs() const = 0;
   // The provenance of a stage-file input (its history is carried forward).
