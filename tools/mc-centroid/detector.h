@@ -57,7 +57,7 @@ struct DetectorOptions {
   // shows a cut (an occluder).
   double refine_roundness = 0.8;
   bool split_merged = true;  // split merged markers
-  bool fit_partial = true;   // circle fit for blobs cut by the border, a mask or an occluder
+  bool fit_partial = true;   // refit blobs cut by the border, a mask or an occluder
 
   // Empty when valid, else which field breaks which rule.
   std::string Validate() const;

@@ -84,7 +84,8 @@ int main(int argc, char** argv) {
                  "Examine blobs less round than this for merged markers and cuts")
       ->capture_default_str();
   app.add_flag("--no-split", no_split, "Never split merged markers");
-  app.add_flag("--no-fit", no_fit, "No circle fit for blobs cut by the border, masks or occluders");
+  app.add_flag("--no-fit", no_fit,
+               "No refit (profile or circle) of blobs cut by the border, a mask or an occluder");
   app.add_option("--mask", options.mask_path, "Mask file (mc.masks YAML: rectangles, images)");
   app.add_option("--learn-mask", options.learn_mask_paths,
                  "Learn masks from an empty-volume frames file (repeatable)")
