@@ -14,7 +14,8 @@
 // of neighbouring rows with union-find, accumulating each blob's integer
 // moments as it goes; nothing is written per pixel. Blobs that look merged
 // (two intensity maxima) are split and blobs cut by the image border, a mask
-// or an occluder get a circle fit (tools/mc-centroid/refine.h).
+// or an occluder are refit: their profile, or their edge's circle when
+// saturated (tools/mc-centroid/refine.h).
 
 #include <cstddef>
 #include <cstdint>
@@ -71,7 +72,7 @@ struct DetectStats {
   int64_t not_round = 0;    // dropped by min_roundness
   int64_t split_blobs = 0;  // components split into several centroids
   int64_t split_parts = 0;  // centroids they gave
-  int64_t fitted = 0;       // centres from a circle fit (cut blobs)
+  int64_t fitted = 0;       // centres refit (cut blobs: profile or circle fit)
   int64_t centroids = 0;    // centroids reported
 
   void Add(const DetectStats& other);

@@ -9,13 +9,16 @@
 //   the blob's pixels by Levenberg-Marquardt (saturated pixels left out), and
 //   each Gaussian's centre is one marker. Each part keeps the blob pixels where
 //   its Gaussian dominates (area, peak, sum, roundness).
-// - Cut blobs. A blob clipped by the image border or a mask, or whose edge
-//   shows the straight cut of an occluder, gets a circle fitted to its edge:
-//   points where the intensity crosses the threshold between a blob pixel and
-//   a background neighbour (linear interpolation), robustly (3-point
-//   candidates, then Gauss-Newton on the inliers of the best one). Edge points
-//   next to the border or a mask are left out; an occluder's straight edge
-//   falls out as outliers.
+// - Cut blobs. A blob clipped by the image border or a mask, or lopsided or
+//   elongated with one marker (an occluder's straight cut), is refit.
+//   Unsaturated: one pixel-integrated Gaussian is fitted to the pixels left,
+//   pixels far darker than the fit (occluded) are dropped and the fit
+//   repeated. Saturated (flat tops): a circle is fitted to its edge, points
+//   where the intensity crosses the threshold between a blob pixel and a
+//   background neighbour (linear interpolation), robustly (3-point
+//   candidates, then Gauss-Newton on the inliers of the best one). Edge
+//   points next to the border or a mask are left out; an occluder's straight
+//   edge falls out as outliers.
 
 #include <cstdint>
 #include <vector>
