@@ -8,7 +8,10 @@
 //   split: a sum of pixel-integrated Gaussians, one per maximum, is fitted to
 //   the blob's pixels by Levenberg-Marquardt (saturated pixels left out), and
 //   each Gaussian's centre is one marker. Each part keeps the blob pixels where
-//   its Gaussian dominates (area, peak, sum, roundness).
+//   its Gaussian dominates (area, peak, sum, roundness). An elongated blob
+//   with one maximum (two small markers without a valley between them) is
+//   split when two Gaussians fit it more than 3x better than one and one
+//   fits worse than 2 noise SD per pixel.
 // - Cut blobs. A blob clipped by the image border or a mask, or lopsided or
 //   elongated with one marker (an occluder's straight cut), is refit.
 //   Unsaturated: one pixel-integrated Gaussian is fitted to the pixels left,
