@@ -1,5 +1,6 @@
-// No processing stage may ever read the virtual studio's ground truth: only
-// mc-synth writes /truth and only mc-eval reads it. This test reads every
+// No processing stage may ever read the ground truth: mc-synth (the virtual
+// studio) and mc-import (--as-points keeps the original labels) write /truth,
+// and only mc-eval reads it. This test reads every
 // stage's sources and fails when one of them touches the truth API or the
 // group's name. (Each stage's own tests also run it on a copy made with
 // CopyWithoutTruth and compare the outputs.)
@@ -37,22 +38,25 @@ std::vector<int> LinesWith(const std::string& text, const std::string& needle) {
 
 TEST(TruthIsolation, NoProcessingStageTouchesTheTruth) {
   const std::filesystem::path tools = test::SourceDir() / "tools";
-  const std::vector<std::string> allowed = {"mc-synth", "mc-eval"};
-  const std::vector<std::string> forbidden = {"ReadTruth", "TruthData", "\"/truth",
-                                              "formats/stage/truth.h"};
+  // Writers may build a TruthData; nobody but mc-eval may read one.
+  const std::vector<std::string> writers = {"mc-synth", "mc-import"};
+  const std::vector<std::string> write_words = {"TruthData", "\"/truth", "formats/stage/truth.h"};
   int files = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(tools)) {
     if (!entry.is_regular_file()) continue;
     const std::string ext = entry.path().extension().string();
     if (ext != ".cc" && ext != ".h") continue;
     const std::string tool = std::filesystem::relative(entry.path(), tools).begin()->string();
-    if (std::find(allowed.begin(), allowed.end(), tool) != allowed.end()) continue;
+    if (tool == "mc-eval") continue;
     ++files;
+    const bool writer = std::find(writers.begin(), writers.end(), tool) != writers.end();
+    std::vector<std::string> forbidden = {"ReadTruth"};
+    if (!writer) forbidden.insert(forbidden.end(), write_words.begin(), write_words.end());
     const std::string text = ReadText(entry.path());
     for (const std::string& needle : forbidden) {
       for (int line : LinesWith(text, needle)) {
-        ADD_FAILURE() << entry.path() << ": line " << line << ": a processing stage uses '"
-                      << needle << "'; only mc-synth writes /truth and only mc-eval reads it";
+        ADD_FAILURE() << entry.path() << ": line " << line << ": " << tool << " uses '" << needle
+                      << "'; only mc-synth and mc-import write /truth and only mc-eval reads it";
       }
     }
   }
