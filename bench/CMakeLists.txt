@@ -29,3 +29,15 @@ mc_add_bench(triangulate_bench DEPS mc_triangulate_lib mc_synth_lib)
 
 # mc-solve: warm-started marker IK per frame, human20-115 with 20 and 40 markers.
 mc_add_bench(solve_bench DEPS mc_synth_lib mc_kinematics mc_formats_subject)
+
+# mc-label: the tracking loop, 20 to 160 markers; local swaps against an exact
+# assignment in the same run.
+mc_add_bench(label_bench DEPS mc_label_lib mc_synth_lib mc_kinematics mc_formats_subject)
+
+# Benchmarks with dependencies of their own: mc-solve against Simbody's
+# Assembler (simbody/), mc-record from fake GigE cameras (record/).
+foreach(dir simbody record)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

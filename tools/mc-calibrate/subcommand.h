@@ -1,0 +1,25 @@
+#pragma once
+
+// One subcommand of mc-calibrate: the CLI11 sub-app it registered and what to
+// run when the command line chose it. Each subcommand lives in its own file
+// (subject_command.cc, cameras_command.cc), so main.cc stays a dispatcher.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "core/util/tool_main.h"
+
+namespace mc {
+
+struct CalibrateContext {
+  const CommonOptions* common = nullptr;  // parsed before run() is called
+  std::string command_line;               // for provenance
+};
+
+struct Subcommand {
+  CLI::App* app = nullptr;
+  std::function<void()> run;
+};
+
+}  // namespace mc
