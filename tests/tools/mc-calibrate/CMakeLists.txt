@@ -1,0 +1,1 @@
+mc_add_test(calibrate DEPS mc_calibrate_lib mc_synth_lib mc_eval_lib mc_formats_stage mc_formats_subject mc_formats_calibration mc_kinematics)
