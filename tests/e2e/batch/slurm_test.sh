@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# scripts/slurm/ on a real single-node SLURM cluster that the test starts
+# (munged, slurmctld, slurmd from Debian's packages, everything in a temp dir)
+# and stops again by pid, also when a check fails: the session's trials (one
+# of them broken) go through scripts/slurm/submit --split --wait (two job
+# arrays chained by --dependency=aftercorr); every good trial's files must
+# equal those of make -j on a copy of the session, apart from provenance
+# timestamps; the broken trial must be reported with its stage and the tool's
+# message, and its second-stage task cancelled. Run by ctest.
+source "$(dirname "$0")/common.sh"
+
+((EUID == 0)) || skip "not root: the test cluster runs munged as user munge and slurmd as root"
+for tool in munged slurmctld slurmd sbatch squeue sinfo scontrol setpriv; do
+  command -v "$tool" >/dev/null ||
+    skip "$tool is missing: install slurm-wlm and munge (scripts/install-deps)"
+done
+id munge >/dev/null 2>&1 || skip "there is no user munge (Debian's munge package makes it)"
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/mc-batch-slurm.XXXXXX")
+chmod 0711 "$work"  # munged (user munge) must pass through to its directory
+source "$src/tests/e2e/batch/slurm_cluster.sh"
+cleanup() {
+  slurm_cluster_stop
+  rm -rf "$work"
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM
+
+slurm_cluster_start "$work/cluster" || { echo "error: the test cluster did not start" >&2; exit 1; }
+cluster_pids=("${slurm_cluster_pids[@]}")
+echo "ok: cluster up (munged, slurmctld, slurmd: pids ${cluster_pids[*]}; SLURM_CONF=$SLURM_CONF)"
+
+make_session "$work" || { echo "error: mc-synth failed" >&2; exit 1; }
+fill_session "$work" "$work/by-make" || exit 1
+fill_session "$work" "$work/by-slurm" || exit 1
+good=(arms3 squat2 turn4 walk1)
+
+# The reference: make -j over one copy.
+"${pipeline[@]}" -j 2 -k DIR="$work/by-make/" >"$work/make.log" 2>&1
+check "make -j -k fails for the broken trial" test $? -ne 0
+
+# The cluster: the other copy, as two chained arrays, waiting for the end.
+out=$("$src/scripts/slurm/submit" --split --wait "$work/by-slurm" 2>&1)
+status=$?
+echo "$out"
+check "submit --wait exits 1 when a trial failed" test "$status" -eq 1
+first=$(sed -n 's/^submitted job array \([0-9]*\): centroids and points.*/\1/p' <<<"$out")
+second=$(sed -n 's/^submitted job array \([0-9]*\): labels, pose and exports.*/\1/p' <<<"$out")
+check "two job arrays were submitted" test -n "$first" -a -n "$second"
+check "submit says how to follow progress" contains "$out" "follow: +squeue -j $first,$second"
+check "the summary names the broken trial, its stage and log" \
+  contains "$out" "FAILED broken5: centroid \(mc-centroid, exit status 1\), log $work/by-slurm/logs/broken5.centroid.log"
+check "... and the tool's message naming the file" contains "$out" "mc-centroid: error: broken5.frames.h5: the file is truncated"
+if ((have_label)); then
+  check "the summary counts 4 done, 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
+fi
+
+logs=$work/by-slurm/slurm/logs
+for task in 0 1 2 3 4; do
+  check "first array, task $task has its log" test -s "$logs/mc-points-${first}_$task.out"
+done
+check "the broken trial's task log names it" grep -q "FAILED broken5: centroid" "$logs/mc-points-${first}_1.out"
+# broken5 is task 1 (the list is sorted): its second-stage task never ran.
+state=$(scontrol show job "${second}_1" 2>&1)
+check "the broken trial's second-stage task was cancelled (dependency never satisfied)" \
+  contains "$state" "JobState=CANCELLED Reason=DependencyNeverSatisfied"
+check "... and wrote no log" test ! -e "$logs/mc-finish-${second}_1.out"
+if ((have_label)); then
+  for task in 0 2 3 4; do
+    check "second array, task $task succeeded" \
+      contains "$(scontrol show job "${second}_$task" 2>&1)" "JobState=COMPLETED"
+  done
+fi
+for t in "${good[@]}"; do
+  for f in $(outputs_of "$t"); do
+    check "$t: $f made on the cluster" test -s "$work/by-slurm/$f"
+  done
+done
+check "the broken trial has no centroids file" test ! -e "$work/by-slurm/broken5.c2d.h5"
+
+out=$("${compare[@]}" "$work/by-make" "$work/by-slurm" "${good[@]}" 2>&1)
+echo "$out"
+check "every good trial's files equal make -j's, apart from provenance timestamps" \
+  contains "$out" "compare-outputs: [1-9][0-9]* file\(s\) in both, 0 difference\(s\)"
+
+slurm_cluster_stop
+for pid in "${cluster_pids[@]}"; do
+  check "daemon $pid stopped" bash -c "! kill -0 $pid 2>/dev/null"
+done
+finish
