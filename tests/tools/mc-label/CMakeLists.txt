@@ -1,0 +1,2 @@
+mc_add_test(label DEPS mc_label_lib mc_synth_lib mc_eval_lib mc_kinematics mc_formats_stage
+            mc_formats_subject)

@@ -1,0 +1,413 @@
+#include "tools/mc-label/assignment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/util/error.h"
+
+namespace mc {
+namespace {
+
+constexpr int kBuckets = 1024;       // power of two
+constexpr int kMaxQueryCells = 343;  // beyond 7^3 cells a marker scans all points
+constexpr double kNoEdge = 1e6;      // cost of a pair that is not a candidate
+constexpr double kImprovement = 1e-12;
+
+inline int Bucket(int64_t x, int64_t y, int64_t z) {
+  const uint64_t h = static_cast<uint64_t>(x) * 73856093ULL ^
+                     static_cast<uint64_t>(y) * 19349663ULL ^
+                     static_cast<uint64_t>(z) * 83492791ULL;
+  return static_cast<int>(h & (kBuckets - 1));
+}
+
+template <typename T>
+void GrowTo(std::vector<T>* v, size_t n) {
+  if (v->size() < n) v->resize(n);
+}
+
+}  // namespace
+
+const char* ToString(AssignmentMethod method) {
+  return method == AssignmentMethod::kExact ? "exact" : "local";
+}
+
+bool ParseAssignmentMethod(const std::string& text, AssignmentMethod* method) {
+  if (text == "exact") {
+    *method = AssignmentMethod::kExact;
+  } else if (text == "local") {
+    *method = AssignmentMethod::kLocalExchange;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void LabelAssigner::Reserve(int max_markers, int max_points) {
+  const size_t m = std::max(1, max_markers), n = std::max(1, max_points);
+  GrowTo(&cand_offsets_, m + 1);
+  cand_point_.reserve(m * 8);
+  cand_cost_.reserve(m * 8);
+  GrowTo(&bucket_start_, kBuckets + 1);
+  GrowTo(&bucket_count_, kBuckets);
+  GrowTo(&bucket_points_, n);
+  GrowTo(&point_bucket_, 3 * n);
+  GrowTo(&owner_of_point_, n);
+  GrowTo(&current_cost_, m);
+  pairs_.reserve(m * 8);
+  GrowTo(&parent_, m + n);
+  GrowTo(&comp_rows_, m + n);
+  GrowTo(&comp_cols_, m + n);
+  GrowTo(&comp_row_start_, m + n + 1);
+  GrowTo(&comp_col_start_, m + n + 1);
+  GrowTo(&col_local_, n);
+  GrowTo(&comp_marker_, m);
+  GrowTo(&comp_point_, n);
+  GrowTo(&row_comp_, m + n);
+  GrowTo(&row_to_col_, m + 1);
+  // The dense solver grows with the largest component it meets.
+  GrowTo(&cost_, 16 * 32);
+}
+
+void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
+  const int M = in.num_markers, N = in.num_points;
+  GrowTo(&cand_offsets_, M + 1);
+  GrowTo(&point_bucket_, 3 * static_cast<size_t>(N));
+  GrowTo(&bucket_points_, N);
+  cand_point_.clear();
+  cand_cost_.clear();
+  double cell = std::numeric_limits<double>::infinity();
+  for (int m = 0; m < M; ++m) {
+    if (in.gate_m[m] > 0 && (in.fixed == nullptr || !in.fixed[m]))
+      cell = std::min(cell, in.gate_m[m]);
+  }
+  if (!std::isfinite(cell) || N == 0) {
+    std::fill(cand_offsets_.begin(), cand_offsets_.begin() + M + 1, 0);
+    return;
+  }
+  // Counting sort of the usable points into hash buckets of cells of size `cell`.
+  std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
+  int* cells = point_bucket_.data();
+  for (int p = 0; p < N; ++p) {
+    const Eigen::Vector3d& x = in.points[p];
+    const bool usable = (in.taken == nullptr || !in.taken[p]) && x.allFinite();
+    if (!usable) {
+      cells[3 * p] = std::numeric_limits<int>::min();
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) cells[3 * p + k] = static_cast<int>(std::floor(x[k] / cell));
+    ++bucket_count_[Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2])];
+  }
+  bucket_start_[0] = 0;
+  for (int b = 0; b < kBuckets; ++b) bucket_start_[b + 1] = bucket_start_[b] + bucket_count_[b];
+  std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
+  for (int p = 0; p < N; ++p) {
+    if (cells[3 * p] == std::numeric_limits<int>::min()) continue;
+    const int b = Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]);
+    bucket_points_[bucket_start_[b] + bucket_count_[b]++] = p;
+  }
+
+  int begin = 0;
+  for (int m = 0; m < M; ++m) {
+    cand_offsets_[m] = begin;
+    const double gate = in.gate_m[m];
+    if (!(gate > 0) || (in.fixed != nullptr && in.fixed[m]) || !in.predicted[m].allFinite()) {
+      continue;
+    }
+    const Eigen::Vector3d& centre = in.predicted[m];
+    const double gate2 = gate * gate;
+    auto consider = [&](int p) {
+      const double d2 = (in.points[p] - centre).squaredNorm();
+      if (d2 >= gate2) return;
+      const double c = d2 / gate2;
+      cand_point_.push_back(p);
+      cand_cost_.push_back(c);
+      for (size_t i = cand_point_.size() - 1;
+           i > static_cast<size_t>(begin) && cand_cost_[i - 1] > c; --i) {
+        std::swap(cand_cost_[i], cand_cost_[i - 1]);
+        std::swap(cand_point_[i], cand_point_[i - 1]);
+      }
+    };
+    int lo[3], hi[3];
+    int64_t query_cells = 1;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = static_cast<int>(std::floor((centre[k] - gate) / cell));
+      hi[k] = static_cast<int>(std::floor((centre[k] + gate) / cell));
+      query_cells *= hi[k] - lo[k] + 1;
+    }
+    if (query_cells > kMaxQueryCells || query_cells > N) {
+      for (int p = 0; p < N; ++p) {
+        if (cells[3 * p] != std::numeric_limits<int>::min()) consider(p);
+      }
+    } else {
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+          for (int z = lo[2]; z <= hi[2]; ++z) {
+            const int b = Bucket(x, y, z);
+            for (int i = bucket_start_[b]; i < bucket_start_[b + 1]; ++i) {
+              const int p = bucket_points_[i];
+              // Another cell may share the bucket.
+              if (cells[3 * p] == x && cells[3 * p + 1] == y && cells[3 * p + 2] == z) consider(p);
+            }
+          }
+        }
+      }
+    }
+    begin = static_cast<int>(cand_point_.size());
+  }
+  cand_offsets_[M] = begin;
+}
+
+void LabelAssigner::AssignLocalExchange(const AssignmentInput& in, int* point_of_marker) {
+  const int M = in.num_markers, N = in.num_points;
+  GrowTo(&owner_of_point_, N);
+  GrowTo(&current_cost_, M);
+  std::fill(owner_of_point_.begin(), owner_of_point_.begin() + N, -1);
+  auto active = [&](int m) { return cand_offsets_[m + 1] > cand_offsets_[m]; };
+  // Closest pairs first.
+  pairs_.clear();
+  for (int m = 0; m < M; ++m) {
+    for (int i = cand_offsets_[m]; i < cand_offsets_[m + 1]; ++i) {
+      pairs_.push_back({cand_cost_[i], m, cand_point_[i]});
+    }
+  }
+  std::sort(pairs_.begin(), pairs_.end(),
+            [](const Pair& a, const Pair& b) { return a.cost < b.cost; });
+  for (int m = 0; m < M; ++m) {
+    if (in.fixed != nullptr && in.fixed[m]) continue;
+    point_of_marker[m] = -1;
+    current_cost_[m] = 1.0;
+  }
+  for (const Pair& pair : pairs_) {
+    if (point_of_marker[pair.marker] >= 0 || owner_of_point_[pair.point] >= 0) continue;
+    point_of_marker[pair.marker] = pair.point;
+    owner_of_point_[pair.point] = pair.marker;
+    current_cost_[pair.marker] = pair.cost;
+  }
+  auto cost_of = [&](int m, int p) {
+    for (int i = cand_offsets_[m]; i < cand_offsets_[m + 1]; ++i) {
+      if (cand_point_[i] == p) return cand_cost_[i];
+    }
+    return 1.0 + kNoEdge;  // not a candidate
+  };
+  // Exchanges among neighbours (markers whose gates share a point): marker a
+  // takes point p of b; b takes a's old point, its best free candidate, or
+  // nothing, whichever is cheapest; kept when the pair's cost falls.
+  for (int pass = 0; pass < 4; ++pass) {
+    bool changed = false;
+    for (int a = 0; a < M; ++a) {
+      if (!active(a)) continue;
+      for (int i = cand_offsets_[a]; i < cand_offsets_[a + 1]; ++i) {
+        const int p = cand_point_[i];
+        const double c_ap = cand_cost_[i];
+        if (c_ap >= current_cost_[a] - kImprovement) break;  // sorted: none better follows
+        const int b = owner_of_point_[p];
+        const int pa = point_of_marker[a];
+        if (b < 0) {
+          if (pa >= 0) owner_of_point_[pa] = -1;
+          point_of_marker[a] = p;
+          owner_of_point_[p] = a;
+          current_cost_[a] = c_ap;
+          changed = true;
+          break;
+        }
+        double best_b = 1.0;
+        int best_point_b = -1;
+        if (pa >= 0) {
+          const double c = cost_of(b, pa);
+          if (c < best_b) best_b = c, best_point_b = pa;
+        }
+        for (int j = cand_offsets_[b]; j < cand_offsets_[b + 1]; ++j) {
+          const int q = cand_point_[j];
+          if (cand_cost_[j] >= best_b) break;
+          if (q != p && owner_of_point_[q] < 0) {
+            best_b = cand_cost_[j];
+            best_point_b = q;
+            break;
+          }
+        }
+        const double gain = current_cost_[a] + current_cost_[b] - c_ap - best_b;
+        if (gain <= kImprovement) continue;
+        if (pa >= 0) owner_of_point_[pa] = -1;
+        point_of_marker[a] = p;
+        owner_of_point_[p] = a;
+        current_cost_[a] = c_ap;
+        point_of_marker[b] = best_point_b;
+        if (best_point_b >= 0) owner_of_point_[best_point_b] = b;
+        current_cost_[b] = best_b;
+        changed = true;
+        break;
+      }
+    }
+    if (!changed) break;
+  }
+}
+
+void LabelAssigner::SolveDense(int n, int m) {
+  // Shortest augmenting paths with row and column potentials (the
+  // Hungarian method in Jonker-Volgenant's form), 1-based, rows <= columns.
+  GrowTo(&u_, n + 1);
+  GrowTo(&v_, m + 1);
+  GrowTo(&minv_, m + 1);
+  GrowTo(&p_, m + 1);
+  GrowTo(&way_, m + 1);
+  GrowTo(&used_, m + 1);
+  GrowTo(&row_to_col_, n + 1);
+  std::fill(u_.begin(), u_.begin() + n + 1, 0.0);
+  std::fill(v_.begin(), v_.begin() + m + 1, 0.0);
+  std::fill(p_.begin(), p_.begin() + m + 1, 0);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int i = 1; i <= n; ++i) {
+    p_[0] = i;
+    int j0 = 0;
+    std::fill(minv_.begin(), minv_.begin() + m + 1, inf);
+    std::fill(used_.begin(), used_.begin() + m + 1, 0);
+    do {
+      used_[j0] = 1;
+      const int i0 = p_[j0];
+      double delta = inf;
+      int j1 = 0;
+      const double* row = &cost_[static_cast<size_t>(i0 - 1) * m];
+      for (int j = 1; j <= m; ++j) {
+        if (used_[j]) continue;
+        const double cur = row[j - 1] - u_[i0] - v_[j];
+        if (cur < minv_[j]) {
+          minv_[j] = cur;
+          way_[j] = j0;
+        }
+        if (minv_[j] < delta) {
+          delta = minv_[j];
+          j1 = j;
+        }
+      }
+      for (int j = 0; j <= m; ++j) {
+        if (used_[j]) {
+          u_[p_[j]] += delta;
+          v_[j] -= delta;
+        } else {
+          minv_[j] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p_[j0] != 0);
+    do {
+      const int j1 = way_[j0];
+      p_[j0] = p_[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  for (int j = 1; j <= m; ++j) {
+    if (p_[j] != 0) row_to_col_[p_[j] - 1] = j - 1;
+  }
+}
+
+void LabelAssigner::AssignExact(const AssignmentInput& in, int* point_of_marker) {
+  const int M = in.num_markers, N = in.num_points;
+  GrowTo(&parent_, M + N);
+  GrowTo(&col_local_, N);
+  GrowTo(&comp_row_start_, M + N);
+  GrowTo(&row_comp_, M);
+  for (int i = 0; i < M + N; ++i) parent_[i] = i;
+  auto find = [&](int x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  };
+  for (int m = 0; m < M; ++m) {
+    if (in.fixed != nullptr && in.fixed[m]) continue;
+    point_of_marker[m] = -1;
+    for (int i = cand_offsets_[m]; i < cand_offsets_[m + 1]; ++i) {
+      const int a = find(m), b = find(M + cand_point_[i]);
+      if (a != b) parent_[a] = b;
+    }
+  }
+  // Markers grouped by component root (linked lists through row_comp_).
+  int* head = comp_row_start_.data();  // per node (M + N): first marker of the component
+  int* next = row_comp_.data();        // per marker
+  std::fill(head, head + M + N, -1);
+  for (int m = M - 1; m >= 0; --m) {
+    next[m] = -1;
+    if (cand_offsets_[m + 1] == cand_offsets_[m]) continue;
+    const int root = find(m);
+    next[m] = head[root];
+    head[root] = m;
+  }
+  std::fill(col_local_.begin(), col_local_.begin() + N, -1);
+  for (int m = 0; m < M; ++m) {
+    if (cand_offsets_[m + 1] == cand_offsets_[m]) continue;
+    const int root = find(m);
+    if (head[root] != m) continue;  // gathered with its component's first marker
+    int rows = 0, cols = 0;
+    for (int k = m; k >= 0; k = next[k]) {
+      comp_marker_[rows++] = k;
+      for (int i = cand_offsets_[k]; i < cand_offsets_[k + 1]; ++i) {
+        const int p = cand_point_[i];
+        if (col_local_[p] < 0) {
+          col_local_[p] = cols;
+          comp_point_[cols++] = p;
+        }
+      }
+    }
+    if (rows == 1) {  // the nearest candidate is the optimum
+      point_of_marker[comp_marker_[0]] = cand_point_[cand_offsets_[comp_marker_[0]]];
+      continue;
+    }
+    const int width = cols + rows;
+    GrowTo(&cost_, static_cast<size_t>(rows) * width);
+    for (int r = 0; r < rows; ++r) {
+      double* row = &cost_[static_cast<size_t>(r) * width];
+      std::fill(row, row + cols, kNoEdge);
+      std::fill(row + cols, row + width, 1.0);
+      const int k = comp_marker_[r];
+      for (int i = cand_offsets_[k]; i < cand_offsets_[k + 1]; ++i) {
+        row[col_local_[cand_point_[i]]] = cand_cost_[i];
+      }
+    }
+    SolveDense(rows, width);
+    for (int r = 0; r < rows; ++r) {
+      const int c = row_to_col_[r];
+      point_of_marker[comp_marker_[r]] = c < cols ? comp_point_[c] : -1;
+    }
+  }
+}
+
+AssignmentResult LabelAssigner::Assign(AssignmentMethod method, const AssignmentInput& in,
+                                       int* point_of_marker, uint8_t* exchanged) {
+  GrowTo(&comp_marker_, in.num_markers);
+  GrowTo(&comp_point_, in.num_points);
+  GrowTo(&current_cost_, in.num_markers);
+  BuildCandidates(in);
+  if (method == AssignmentMethod::kExact) {
+    AssignExact(in, point_of_marker);
+  } else {
+    AssignLocalExchange(in, point_of_marker);
+  }
+  AssignmentResult result;
+  for (int m = 0; m < in.num_markers; ++m) {
+    if (in.fixed != nullptr && in.fixed[m]) continue;
+    const int begin = cand_offsets_[m], end = cand_offsets_[m + 1];
+    if (exchanged != nullptr) exchanged[m] = 0;
+    if (begin == end && !(in.gate_m[m] > 0)) continue;
+    const int p = point_of_marker[m];
+    if (p < 0) {
+      result.cost += 1.0;
+      continue;
+    }
+    ++result.num_labeled;
+    for (int i = begin; i < end; ++i) {
+      if (cand_point_[i] == p) {
+        result.cost += cand_cost_[i];
+        break;
+      }
+    }
+    if (cand_point_[begin] != p) {
+      ++result.num_exchanged;
+      if (exchanged != nullptr) exchanged[m] = 1;
+    }
+  }
+  return result;
+}
+
+}  // namespace mc

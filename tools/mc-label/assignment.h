@@ -1,0 +1,94 @@
+#pragma once
+
+// Labeling as an assignment (the seed paper's step 2): measured points to the
+// model's markers, minimising the sum of squared distances between predicted
+// and measured positions. A gate around each predicted marker keeps far
+// points from ever taking its label and splits the problem into small local
+// ones.
+//
+// Costs are normalised by each marker's gate: a marker m labeled with point p
+// costs |p - predicted_m|^2 / gate_m^2 (< 1 inside the gate); an unlabeled
+// marker costs 1. Two solvers share the candidates:
+//   kLocalExchange  the paper's: every marker takes its nearest free
+//                   candidate (closest pairs first), then labels are exchanged
+//                   between neighbouring markers (markers whose gates share a
+//                   point) while an exchange lowers the total cost;
+//   kExact          the optimum of that cost on each connected component of
+//                   the candidate graph, by a shortest-augmenting-path
+//                   (Jonker-Volgenant / Hungarian) solver with one "no label"
+//                   column per marker.
+// Candidates come from a spatial hash of the points (cells of the base gate),
+// so building them costs O(markers + points) for gates near the base gate.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mc {
+
+enum class AssignmentMethod { kLocalExchange, kExact };
+const char* ToString(AssignmentMethod method);  // "local", "exact"
+bool ParseAssignmentMethod(const std::string& text, AssignmentMethod* method);
+
+// What one assignment sees. Pointers stay owned by the caller.
+struct AssignmentInput {
+  const Eigen::Vector3d* predicted = nullptr;  // M predicted marker positions
+  const double* gate_m = nullptr;              // M gates (> 0); a marker with gate 0 is skipped
+  int num_markers = 0;
+  const Eigen::Vector3d* points = nullptr;  // N measured points
+  int num_points = 0;
+  // N flags or nullptr: points with taken[p] != 0 are not candidates.
+  const uint8_t* taken = nullptr;
+  // M flags or nullptr: markers with fixed[m] != 0 are left out (already labeled).
+  const uint8_t* fixed = nullptr;
+};
+
+struct AssignmentResult {
+  double cost = 0;        // the normalised cost of the markers assigned here (see above)
+  int num_labeled = 0;    // markers given a point
+  int num_exchanged = 0;  // markers whose point is not their nearest candidate
+};
+
+// The candidates and solver buffers, sized once for the largest frame: no
+// allocation per frame (Reserve grows them when a frame is larger).
+class LabelAssigner {
+ public:
+  LabelAssigner() = default;
+  void Reserve(int max_markers, int max_points);
+
+  // Fills point_of_marker[m] (-1: no label; markers that are fixed or skipped
+  // are not written) and exchanged[m] (nullptr allowed).
+  AssignmentResult Assign(AssignmentMethod method, const AssignmentInput& input,
+                          int* point_of_marker, uint8_t* exchanged = nullptr);
+
+ private:
+  void BuildCandidates(const AssignmentInput& input);
+  void AssignLocalExchange(const AssignmentInput& input, int* point_of_marker);
+  void AssignExact(const AssignmentInput& input, int* point_of_marker);
+  // Rectangular min-cost assignment of rows_ rows to cols_ columns (rows <=
+  // cols) of cost_ (row-major, rows_ x cols_); row_to_col_ out.
+  void SolveDense(int rows, int cols);
+
+  // Candidates, CSR per marker, sorted by cost.
+  std::vector<int> cand_offsets_, cand_point_;
+  std::vector<double> cand_cost_;
+  // Spatial hash of the points.
+  std::vector<int> bucket_start_, bucket_count_, bucket_points_, point_bucket_;
+  // Local exchange.
+  std::vector<int> owner_of_point_;
+  std::vector<double> current_cost_;
+  struct Pair {
+    double cost;
+    int marker, point;
+  };
+  std::vector<Pair> pairs_;
+  // Exact: components (union-find over markers and points) and a dense solver.
+  std::vector<int> parent_, comp_rows_, comp_cols_, comp_row_start_, comp_col_start_, col_local_,
+      comp_marker_, comp_point_, row_comp_;
+  std::vector<double> cost_, u_, v_, minv_;
+  std::vector<int> p_, way_, row_to_col_;
+  std::vector<char> used_;
+};
+
+}  // namespace mc

@@ -1,0 +1,362 @@
+#include "tools/mc-label/label.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/kinematics/kinematics.h"
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "formats/calibration/calibration_file.h"
+#include "formats/stage/provenance.h"
+#include "formats/subject/model_file.h"
+#include "mocap/version.h"
+
+namespace mc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool ParseUpAxis(const std::string& text, Eigen::Vector3d* up) {
+  const bool negative = !text.empty() && text[0] == '-';
+  const std::string axis = negative ? text.substr(1) : text;
+  int k = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
+  if (k < 0) return false;
+  *up = Eigen::Vector3d::Zero();
+  (*up)[k] = negative ? -1.0 : 1.0;
+  return true;
+}
+
+// One frame's labels for the whole trial's arrays.
+struct TrialArrays {
+  TrialArrays(int64_t frames, int markers, int dof)
+      : markers(markers),
+        dof(dof),
+        point_of_marker(frames * markers, -1),
+        flags(frames * markers, 0),
+        confidence(frames * markers, NAN),
+        q(frames * dof, kNaN),
+        tracked(frames, 0) {}
+  FrameLabelsView View(int64_t t) {
+    return {&point_of_marker[t * markers], &flags[t * markers], &confidence[t * markers],
+            &q[t * dof]};
+  }
+  void Clear(int64_t t) {
+    std::fill_n(&point_of_marker[t * markers], markers, -1);
+    std::fill_n(&flags[t * markers], markers, 0);
+    std::fill_n(&confidence[t * markers], markers, NAN);
+    std::fill_n(&q[t * dof], dof, kNaN);
+    tracked[t] = 0;
+  }
+  int markers, dof;
+  std::vector<int32_t> point_of_marker;
+  std::vector<uint8_t> flags;
+  std::vector<float> confidence;
+  std::vector<double> q;
+  std::vector<uint8_t> tracked;
+};
+
+}  // namespace
+
+bool ParseStartMode(const std::string& text, StartMode* mode) {
+  if (text == "auto") {
+    *mode = StartMode::kAuto;
+  } else if (text == "default") {
+    *mode = StartMode::kDefault;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void LabelOptions::Validate() const {
+  if (input_path.empty()) throw UsageError("mc-label: the input points file is missing");
+  if (model_path.empty()) throw UsageError("mc-label: --model SUBJECT.yaml is missing");
+  if (output_path.empty()) throw UsageError("mc-label: -o OUTPUT.labels.h5 is missing");
+  Eigen::Vector3d up;
+  if (!up_axis.empty() && !ParseUpAxis(up_axis, &up)) {
+    throw UsageError("--up must be one of x, y, z, -x, -y, -z (got '" + up_axis + "')");
+  }
+  if (threads < 1) throw UsageError("--threads must be at least 1");
+  try {
+    tracker.Validate();
+    start.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+std::string LabelSummary::Report() const {
+  std::ostringstream out;
+  const int64_t marker_frames = frames * markers;
+  out << "mc-label: " << frames << " frames, " << markers << " markers, " << dof << " DOF, "
+      << points << " points; labeled " << labeled_marker_frames << " marker-frames ("
+      << (marker_frames > 0 ? 100.0 * labeled_marker_frames / marker_frames : 0.0)
+      << " %), tracked frames " << tracked_frames << " (backwards " << backward_frames << ")\n";
+  out << "mc-label: starts " << starts << " of " << start_attempts << " searches, losses " << losses
+      << ", outlier labels dropped " << dropped << ", re-acquired " << reacquired << ", exchanged "
+      << exchanged << "; predictor wins";
+  for (size_t p = 0; p < predictor_wins.size(); ++p) {
+    out << " " << predictor_names[p] << " " << predictor_wins[p];
+  }
+  out << "\nmc-label: " << (seconds > 0 ? frames / seconds : 0.0) << " frames/s (" << seconds
+      << " s, of which start searches " << start_seconds << " s), IK iterations/frame "
+      << (tracked_frames > 0 ? static_cast<double>(ik_iterations) / tracked_frames : 0.0);
+  return out.str();
+}
+
+LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eigen::Vector3d& up,
+                         const LabelOptions& options, LabelsData* labels) {
+  const auto begin_time = std::chrono::steady_clock::now();
+  const int64_t T = points.num_frames();
+  const int M = model.num_markers();
+  const int D = model.num_dof();
+  LabelSummary summary;
+  summary.frames = T;
+  summary.markers = M;
+  summary.dof = D;
+  summary.points = points.num_points();
+  summary.predictor_wins.assign(options.tracker.predictors.size(), 0);
+  for (const PredictorSpec& s : options.tracker.predictors)
+    summary.predictor_names.push_back(s.Name());
+
+  int max_points = 1;
+  for (int64_t t = 0; t < T; ++t) {
+    max_points = std::max<int>(max_points, static_cast<int>(points.Points(t).size()));
+  }
+  StartOptions start_options = options.start;
+  start_options.search_heading = options.start_mode == StartMode::kAuto;
+  StartSearch search(model, start_options, up, options.threads, max_points);
+  Tracker forward(model, options.tracker, max_points);
+  Tracker backward(model, options.tracker, max_points);
+  TrialArrays arrays(T, M, D);
+
+  int weighted = 0;
+  for (int m = 0; m < M; ++m) weighted += model.marker(m).weight > 0 ? 1 : 0;
+  const int min_points_to_start =
+      std::max(options.tracker.ik.min_markers,
+               static_cast<int>(std::ceil(start_options.min_fraction * weighted)));
+
+  auto record = [&](const TrackStep& step, int64_t t) {
+    arrays.tracked[t] = 1;
+    summary.dropped += step.num_dropped;
+    summary.reacquired += step.num_reacquired;
+    summary.exchanged += step.num_exchanged;
+    summary.ik_iterations += step.ik_iterations;
+    if (step.predictor >= 0) ++summary.predictor_wins[step.predictor];
+  };
+
+  // Frames [pending_from, ...) wait for a backward pass: it starts once the
+  // forward tracker has run kSettleFrames past its start (its history is then
+  // full and a rough start pose has converged), from that frame's pose, and
+  // runs down to pending_from. A frame both passes labeled keeps the pass
+  // with more labels (the backward one on a tie: it started settled).
+  constexpr int64_t kSettleFrames = 12;
+  int64_t pending_from = 0;  // -1: nothing waits
+  int64_t settle_at = -1;    // the frame whose pose seeds the pending pass
+  std::vector<int32_t> temp_points(M);
+  std::vector<uint8_t> temp_flags(M), from_backward(T, 0);
+  std::vector<float> temp_confidence(M);
+  std::vector<double> temp_q(D);
+  const FrameLabelsView temp{temp_points.data(), temp_flags.data(), temp_confidence.data(),
+                             temp_q.data()};
+  auto labeled_in = [&](int64_t t) {
+    int n = 0;
+    for (int m = 0; m < M; ++m) n += arrays.point_of_marker[t * M + m] >= 0 ? 1 : 0;
+    return n;
+  };
+  auto run_backward = [&](int64_t seed_frame) {
+    if (!options.backward || pending_from < 0 || pending_from >= seed_frame) return;
+    // Its history: the forward poses before the seed frame, mirrored
+    // through it (q_seed (+) (q_seed (-) q_seed-k) stands for q_seed+k), so
+    // that it starts with the motion's velocity instead of holding still.
+    const Eigen::Map<const Eigen::VectorXd> q_seed(&arrays.q[seed_frame * D], D);
+    std::vector<Eigen::VectorXd> history;
+    for (int64_t k = kSettleFrames / 2; k >= 1; --k) {
+      const int64_t past = seed_frame - k;
+      if (past < 0 || !arrays.tracked[past]) continue;
+      const Eigen::Map<const Eigen::VectorXd> q_past(&arrays.q[past * D], D);
+      history.push_back(Integrate(model, q_seed, Difference(model, q_past, q_seed)));
+    }
+    history.push_back(q_seed);
+    backward.Start(history);
+    for (int64_t b = seed_frame - 1; b >= pending_from && backward.tracking(); --b) {
+      const IndexRange r = points.Points(b);
+      const TrackStep back =
+          backward.Step(points.position.data() + r.begin, static_cast<int>(r.size()), temp);
+      if (back.lost) {
+        // The stretch that lost it is not trusted where it alone labeled.
+        for (int64_t c = b; c < std::min(seed_frame, b + options.tracker.lost_frames); ++c) {
+          if (from_backward[c]) arrays.Clear(c), from_backward[c] = 0;
+        }
+        break;
+      }
+      if (!arrays.tracked[b] || back.num_labeled >= labeled_in(b)) {
+        const FrameLabelsView view = arrays.View(b);
+        std::copy(temp_points.begin(), temp_points.end(), view.point_of_marker);
+        std::copy(temp_flags.begin(), temp_flags.end(), view.flags);
+        std::copy(temp_confidence.begin(), temp_confidence.end(), view.confidence);
+        std::copy(temp_q.begin(), temp_q.end(), view.q);
+        if (!arrays.tracked[b]) from_backward[b] = 1;
+        record(back, b);
+        ++summary.backward_frames;
+      }
+    }
+    pending_from = -1;
+    settle_at = -1;
+  };
+
+  int failed_attempts = 0;
+  int64_t next_attempt = 0;
+  int best_explained = 0;
+  double start_seconds = 0;
+  for (int64_t t = 0; t < T; ++t) {
+    const IndexRange range = points.Points(t);
+    const Eigen::Vector3d* frame_points = points.position.data() + range.begin;
+    const int n = static_cast<int>(range.size());
+    if (!forward.tracking()) {
+      if (t < next_attempt || n < min_points_to_start) continue;
+      const auto search_begin = std::chrono::steady_clock::now();
+      const StartResult found = search.Find(frame_points, n);
+      start_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - search_begin).count();
+      ++summary.start_attempts;
+      best_explained = std::max(best_explained, found.explained);
+      if (!found.accepted) {
+        // Searches are costly: after ten failures try only every few frames
+        // (the backward pass from the next start fills the frames skipped).
+        ++failed_attempts;
+        next_attempt = t + 1 + std::min(failed_attempts / 10, 9);
+        continue;
+      }
+      failed_attempts = 0;
+      ++summary.starts;
+      forward.Start(found.q);
+      if (pending_from < 0) pending_from = t;
+      settle_at = t + kSettleFrames;
+    }
+    const TrackStep step = forward.Step(frame_points, n, arrays.View(t));
+    record(step, t);
+    if (step.lost) {
+      ++summary.losses;
+      const int64_t first = std::max<int64_t>(0, t - options.tracker.lost_frames + 1);
+      for (int64_t c = first; c <= t; ++c) arrays.Clear(c);
+      if (pending_from < 0 || pending_from > first) pending_from = first;
+      settle_at = -1;
+      next_attempt = t + 1;
+      continue;
+    }
+    if (t == settle_at || (t == T - 1 && settle_at >= 0)) run_backward(t);
+  }
+  summary.start_seconds = start_seconds;
+
+  int64_t tracked = 0;
+  for (int64_t t = 0; t < T; ++t) tracked += arrays.tracked[t];
+  if (tracked == 0) {
+    std::ostringstream problem;
+    problem << "the subject never appears: in no frame do the points fit model '" << model.name
+            << "' (" << summary.start_attempts << " searches; at best " << best_explained << " of "
+            << weighted << " markers within " << start_options.accept_gate_m * 1e3
+            << " mm of a point, " << min_points_to_start << " needed)";
+    throw InputError(options.input_path, "/points", problem.str(),
+                     "check that the points file and the model (and marker set) belong to the "
+                     "same trial and subject, and that the points are in metres");
+  }
+
+  // The labels file.
+  labels->trial = points.trial;
+  labels->marker_names.clear();
+  for (const Marker& marker : model.markers()) labels->marker_names.push_back(marker.name);
+  labels->num_frames = static_cast<int>(T);
+  labels->position.assign(static_cast<size_t>(T) * M * 3, kNaN);
+  labels->confidence = arrays.confidence;
+  labels->flags = arrays.flags;
+  labels->point_index = arrays.point_of_marker;
+  labels->unlabeled_offsets.assign(1, 0);
+  labels->unlabeled_position.clear();
+  labels->tracking_pose = arrays.q;
+  labels->tracking_dof = D;
+  std::vector<uint8_t> used;
+  for (int64_t t = 0; t < T; ++t) {
+    const IndexRange range = points.Points(t);
+    used.assign(range.size(), 0);
+    for (int m = 0; m < M; ++m) {
+      const int32_t p = arrays.point_of_marker[t * M + m];
+      if (p < 0) continue;
+      used[p] = 1;
+      const Eigen::Vector3d& x = points.position[range.begin + p];
+      double* out = &labels->position[3 * (t * M + m)];
+      out[0] = x.x(), out[1] = x.y(), out[2] = x.z();
+      ++summary.labeled_marker_frames;
+    }
+    for (int64_t i = 0; i < range.size(); ++i) {
+      if (!used[i]) labels->unlabeled_position.push_back(points.position[range.begin + i]);
+    }
+    labels->unlabeled_offsets.push_back(static_cast<int64_t>(labels->unlabeled_position.size()));
+  }
+  summary.tracked_frames = tracked;
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin_time).count();
+  return summary;
+}
+
+LabelSummary RunLabel(const LabelOptions& options) {
+  options.Validate();
+  const PointsData points = ReadPointsFile(options.input_path);
+
+  Model model = ReadModelFile(options.model_path);
+  if (!options.markers_path.empty()) ReadMarkerSetFile(options.markers_path, &model);
+  const std::string& marker_source =
+      options.markers_path.empty() ? options.model_path : options.markers_path;
+  int weighted = 0;
+  for (const Marker& marker : model.markers()) weighted += marker.weight > 0 ? 1 : 0;
+  if (weighted < 3) {
+    throw InputError(marker_source, "markers",
+                     "model '" + model.name + "' has " + std::to_string(weighted) +
+                         " markers with a weight above 0; labeling needs at least 3",
+                     "attach a marker set with --markers (e.g. models/human41.markers40.yaml) or "
+                     "add markers to the model");
+  }
+
+  // The world's up axis: --up, else the calibration (--calib or the file's).
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  std::string calibration_yaml = points.trial.calibration_yaml;
+  if (!options.calibration_path.empty()) {
+    calibration_yaml = CalibrationToYaml(ReadCalibrationFile(options.calibration_path));
+  }
+  if (!options.up_axis.empty()) {
+    ParseUpAxis(options.up_axis, &up);
+  } else if (!calibration_yaml.empty()) {
+    const std::string source = options.calibration_path.empty()
+                                   ? options.input_path + ": /calibration"
+                                   : options.calibration_path;
+    up = ParseCalibrationYaml(calibration_yaml, source).UpVector();
+  } else {
+    throw InputError(options.input_path, "/calibration",
+                     "the points file carries no camera calibration (no calibration provenance), "
+                     "so the world's up axis is unknown",
+                     "pass the calibration the points were triangulated with (--calib "
+                     "CALIB.yaml), or the up axis (--up z) for points from another system");
+  }
+
+  LabelsData labels;
+  const LabelSummary summary = LabelPoints(model, points, up, options, &labels);
+  labels.trial.model_yaml = ModelToYaml(model);
+  labels.trial.calibration_yaml = calibration_yaml;
+
+  Provenance provenance;
+  provenance.creator = "mc-label";
+  provenance.creator_version = kVersion;
+  provenance.command_line = options.command_line;
+  provenance.inputs = {options.input_path, options.model_path};
+  if (!options.markers_path.empty()) provenance.inputs.push_back(options.markers_path);
+  if (!options.calibration_path.empty()) provenance.inputs.push_back(options.calibration_path);
+  CarryHistory(ReadProvenance(options.input_path), &provenance);
+  WriteLabelsFile(options.output_path, labels, provenance);
+  return summary;
+}
+
+}  // namespace mc

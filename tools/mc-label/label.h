@@ -1,0 +1,91 @@
+#pragma once
+
+// mc-label: unlabeled 3D points (a points file) and a subject model -> a labels
+// file, by the seed paper's predict -> label -> solve loop (tracker.h), started
+// automatically from any pose (start.h).
+//
+// The trial is tracked forwards. Tracking starts at the first frame where the
+// start search finds the subject; when it is lost (too few markers labeled
+// for several frames), those frames are unlabeled again and the search
+// resumes. Every start also runs the tracker backwards from the start frame
+// over the frames no pass has labeled yet (those before the first start, and
+// a lost window), so that a late start or a loss costs only the frames the
+// backward pass cannot reach either.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/model.h"
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "tools/mc-label/start.h"
+#include "tools/mc-label/tracker.h"
+
+namespace mc {
+
+enum class StartMode {
+  kAuto,     // search the heading and refine the pose (start.h)
+  kDefault,  // the model's default pose, centred on the points (the seed paper)
+};
+bool ParseStartMode(const std::string& text, StartMode* mode);
+
+struct LabelOptions {
+  std::string input_path;    // *.m3d.h5 (mc.points)
+  std::string model_path;    // subject model YAML (mc.model)
+  std::string markers_path;  // optional marker set YAML replacing the model's markers
+  std::string output_path;   // *.labels.h5
+  // The camera calibration when the points file carries none (e.g. points
+  // imported from C3D); it gives the world's up axis.
+  std::string calibration_path;
+  // The up axis ("x", "y", "z", "-x", ...) instead of a calibration.
+  std::string up_axis;
+  StartMode start_mode = StartMode::kAuto;
+  bool backward = true;  // label the frames before a start backwards from it
+  TrackerOptions tracker;
+  StartOptions start;
+  int threads = 1;
+  std::string command_line;  // provenance
+
+  // Throws UsageError naming the option and the rule it breaks.
+  void Validate() const;
+};
+
+struct LabelSummary {
+  int64_t frames = 0;
+  int markers = 0;
+  int dof = 0;
+  int64_t points = 0;
+  int64_t labeled_marker_frames = 0;
+  int64_t tracked_frames = 0;   // frames with a tracking pose
+  int64_t backward_frames = 0;  // of those, labeled by a backward pass
+  int starts = 0;               // accepted start searches
+  int start_attempts = 0;
+  int losses = 0;       // times tracking was lost
+  int64_t dropped = 0;  // labels removed by the outlier test
+  int64_t reacquired = 0;
+  int64_t exchanged = 0;
+  std::vector<int64_t> predictor_wins;  // per TrackerOptions::predictors
+  std::vector<std::string> predictor_names;
+  int64_t ik_iterations = 0;
+  double seconds = 0;        // labeling only (no file I/O)
+  double start_seconds = 0;  // of which in start searches
+
+  std::string Report() const;  // a few lines for stderr
+};
+
+// The in-process core: labels every frame of `points` for `model`, `up`
+// being the world's up direction. Fills *labels (its trial is points'; the
+// model is not copied in). Throws InputError (naming options.input_path)
+// when no frame's points fit the model.
+LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eigen::Vector3d& up,
+                         const LabelOptions& options, LabelsData* labels);
+
+// Reads the files, labels, writes the labels file atomically with the model
+// (and calibration) copied in. Throws InputError naming the file for bad
+// input: not a points file, no calibration and no --up/--calib, a model with
+// fewer than 3 markers, a trial where the subject never appears.
+LabelSummary RunLabel(const LabelOptions& options);
+
+}  // namespace mc

@@ -1,0 +1,80 @@
+#pragma once
+
+// Finding the subject in a frame's point cloud with no labels and no known
+// pose (no T-pose): the start of tracking, and its restart after a loss.
+//
+// Hypotheses: the model's default pose, turned about the world's up axis by
+// each of yaw_steps headings and moved so that its markers' centroid sits on
+// the robust centroid of the points. Each hypothesis is refined ICP-style: label with the
+// exact assignment under a gate, solve the marker IK on those labels, shrink
+// the gate (gate_schedule_m) and repeat, so that the limbs are pulled from
+// the default pose to where their markers are. The hypothesis that explains
+// most markers within accept_gate_m (then the lowest RMS distance) wins; it
+// is accepted when it explains at least min_fraction of the markers.
+// Hypotheses run in parallel (threads).
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "core/kinematics/marker_ik.h"
+#include "core/kinematics/model.h"
+
+namespace mc {
+
+struct StartOptions {
+  // false: only the default pose (heading as in the model), centred on the
+  // points: the seed paper's start from a known pose.
+  bool search_heading = true;
+  int yaw_steps = 12;
+  std::vector<double> gate_schedule_m = {0.4, 0.3, 0.2, 0.14, 0.1, 0.07, 0.05, 0.035, 0.025};
+  double accept_gate_m = 0.02;
+  double min_fraction = 0.6;
+  // Points farther than this from the points' median (horizontally) are
+  // left out of the centroid (ghosts, other subjects).
+  double centroid_radius_m = 1.2;
+  MarkerIkOptions ik = DefaultIkOptions();
+
+  static MarkerIkOptions DefaultIkOptions() {
+    MarkerIkOptions ik;
+    ik.max_iterations = 8;
+    // Firm: a start's early labels are partly wrong; small steps from the
+    // current hypothesis keep limbs from twisting into a distant minimum.
+    ik.prior_rotation_weight = 1e-3;
+    ik.prior_translation_weight = 1e-3;
+    return ik;
+  }
+  // Throws std::invalid_argument naming the field and the rule it breaks.
+  void Validate() const;
+};
+
+struct StartResult {
+  bool accepted = false;
+  Eigen::VectorXd q;  // the best hypothesis' pose (empty when none ran)
+  int explained = 0;  // markers within accept_gate_m of a point
+  double rms_m = 0;   // RMS distance of those
+  int hypotheses = 0;
+};
+
+class StartSearch {
+ public:
+  // up: the world's up direction (unit). max_points: the largest frame.
+  StartSearch(const Model& model, const StartOptions& options, const Eigen::Vector3d& up,
+              int threads, int max_points);
+  ~StartSearch();
+
+  StartResult Find(const Eigen::Vector3d* points, int num_points);
+
+ private:
+  struct Worker;
+  const Model& model_;
+  StartOptions options_;
+  Eigen::Vector3d up_;
+  int threads_;
+  Eigen::VectorXd default_pose_;
+  std::vector<Eigen::Vector3d> default_markers_;
+  Eigen::Vector3d default_centroid_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+};
+
+}  // namespace mc

@@ -1,0 +1,312 @@
+#include "tools/mc-label/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "core/util/error.h"
+#include "formats/stage/labels_file.h"
+
+namespace mc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void Require(bool ok, const char* field, const std::string& rule) {
+  if (!ok) throw std::invalid_argument(std::string("TrackerOptions::") + field + " " + rule);
+}
+
+int MaxHistory(const std::vector<PredictorSpec>& specs) {
+  int history = 1;
+  for (const PredictorSpec& s : specs) history = std::max(history, s.history);
+  return history;
+}
+
+}  // namespace
+
+void TrackerOptions::Validate() const {
+  Require(!predictors.empty(), "predictors", "must name at least one predictor");
+  for (const PredictorSpec& s : predictors) {
+    Require(s.order >= 0 && s.order <= 4, "predictors", "orders must be 0..4 (" + s.Name() + ")");
+    Require(s.history >= s.order + 1 && s.history <= 32, "predictors",
+            "need K + 1 <= F <= 32 (" + s.Name() + ")");
+  }
+  Require(gate_m > 0 && std::isfinite(gate_m), "gate_m", "must be > 0");
+  Require(gap_gate_growth_m >= 0 && std::isfinite(gap_gate_growth_m), "gap_gate_growth_m",
+          "must be >= 0");
+  Require(speed_gate_fraction >= 0 && std::isfinite(speed_gate_fraction), "speed_gate_fraction",
+          "must be >= 0");
+  Require(max_gate_m >= gate_m && std::isfinite(max_gate_m), "max_gate_m", "must be >= gate_m");
+  Require(outlier_min_m > 0 && std::isfinite(outlier_min_m), "outlier_min_m", "must be > 0");
+  Require(outlier_ratio >= 1 && std::isfinite(outlier_ratio), "outlier_ratio", "must be >= 1");
+  Require(max_outlier_drops >= 0, "max_outlier_drops", "must be >= 0");
+  Require(lost_fraction >= 0 && lost_fraction <= 1, "lost_fraction", "must be in [0, 1]");
+  Require(lost_frames >= 1, "lost_frames", "must be >= 1");
+  ik.Validate();
+}
+
+Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_points)
+    : model_(model),
+      options_(options),
+      history_(model, MaxHistory(options.predictors)),
+      fk_(model),
+      ik_workspace_(model),
+      frames_unseen_(model.num_markers(), 0),
+      seen_ever_(model.num_markers(), 0),
+      gate_(model.num_markers(), 0),
+      predicted_(model.num_markers()),
+      last_markers_(model.num_markers(), Eigen::Vector3d::Zero()),
+      candidate_labels_(options.predictors.size(), std::vector<int>(model.num_markers(), -1)),
+      candidate_exchanged_(options.predictors.size(), std::vector<uint8_t>(model.num_markers(), 0)),
+      labels_(model.num_markers(), -1),
+      exchanged_(model.num_markers(), 0),
+      fixed_(model.num_markers(), 0),
+      new_label_(model.num_markers(), 0),
+      residual_(model.num_markers(), kNaN),
+      targets_(model.num_markers(), 3),
+      taken_(std::max(1, max_points), 0),
+      predicted_pose_(options.predictors.size(), Eigen::VectorXd::Zero(model.num_dof())),
+      q_(model.num_dof()),
+      prior_(model.num_dof()),
+      dof_observed_(model.num_dof(), 0) {
+  options_.Validate();
+  for (const PredictorSpec& s : options_.predictors) {
+    weights_.push_back(PolynomialExtrapolationWeights(s.order, s.history));
+  }
+  assigner_.Reserve(model.num_markers(), max_points);
+}
+
+void Tracker::Start(const Eigen::VectorXd& q) { Start(std::vector<Eigen::VectorXd>{q}); }
+
+void Tracker::Start(const std::vector<Eigen::VectorXd>& poses) {
+  MC_CHECK(!poses.empty());
+  history_.Clear();
+  for (const Eigen::VectorXd& q : poses) history_.Push(q);
+  ForwardKinematics(model_, history_.Get(0), &fk_);
+  last_markers_ = fk_.marker_in_world;
+  tracking_ = true;
+  lost_count_ = 0;
+  std::fill(frames_unseen_.begin(), frames_unseen_.end(), 0);
+  num_recent_ = next_recent_ = 0;
+  median_rms_ = 0;
+}
+
+double Tracker::OutlierLimit() const {
+  return std::max(options_.outlier_min_m, options_.outlier_ratio * median_rms_);
+}
+
+void Tracker::Solve(const Eigen::VectorXd& prior, TrackStep* step) {
+  SolveMarkerIk(model_, options_.ik, targets_, prior, &q_, &ik_workspace_, &ik_summary_);
+  step->ik_iterations += ik_summary_.iterations;
+  ComputeResiduals();
+}
+
+void Tracker::ComputeResiduals() {
+  // The workspace holds forward kinematics at q_ (also after kTooFewMarkers).
+  const KinematicsData& fk = ik_workspace_.kinematics();
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    residual_[m] =
+        labels_[m] >= 0 ? (fk.marker_in_world[m] - targets_.row(m).transpose()).norm() : kNaN;
+  }
+}
+
+TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const FrameLabelsView& out) {
+  MC_CHECK(tracking_) << "Tracker::Step before Start";
+  MC_CHECK(num_points <= static_cast<int>(taken_.size()))
+      << num_points << " points, sized for " << taken_.size();
+  points_ = points;
+  const int M = model_.num_markers();
+  TrackStep step;
+
+  // Gates: the base gate, wider after a gap and for fast markers; markers
+  // without weight never label.
+  auto set_gates = [&]() {
+    for (int m = 0; m < M; ++m) {
+      gate_[m] = model_.marker(m).weight > 0
+                     ? std::min(options_.max_gate_m,
+                                options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m] +
+                                    options_.speed_gate_fraction *
+                                        (predicted_[m] - last_markers_[m]).norm())
+                     : 0.0;
+    }
+  };
+
+  // Predict and label with every predictor; keep the cheapest labeling.
+  AssignmentInput input;
+  input.predicted = predicted_.data();
+  input.gate_m = gate_.data();
+  input.num_markers = M;
+  input.points = points;
+  input.num_points = num_points;
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best = -1;
+  for (size_t p = 0; p < options_.predictors.size(); ++p) {
+    if (options_.predictors[p].history > history_.size()) continue;
+    history_.Predict(weights_[p], &predicted_pose_[p]);
+    ForwardKinematics(model_, predicted_pose_[p], &fk_);
+    for (int m = 0; m < M; ++m) predicted_[m] = fk_.marker_in_world[m];
+    set_gates();
+    const AssignmentResult r = assigner_.Assign(
+        options_.assignment, input, candidate_labels_[p].data(), candidate_exchanged_[p].data());
+    if (r.cost < best_cost) {
+      best_cost = r.cost;
+      best = static_cast<int>(p);
+    }
+  }
+  if (best < 0) {
+    // History shorter than every predictor: hold the last pose.
+    best = 0;
+    predicted_pose_[0] = history_.Get(0);
+    ForwardKinematics(model_, predicted_pose_[0], &fk_);
+    for (int m = 0; m < M; ++m) predicted_[m] = fk_.marker_in_world[m];
+    set_gates();
+    const AssignmentResult r = assigner_.Assign(
+        options_.assignment, input, candidate_labels_[0].data(), candidate_exchanged_[0].data());
+    best_cost = r.cost;
+  }
+  step.predictor = best;
+  step.cost = best_cost;
+  const Eigen::VectorXd& predicted_pose = predicted_pose_[best];
+  std::copy(candidate_labels_[best].begin(), candidate_labels_[best].end(), labels_.begin());
+  std::copy(candidate_exchanged_[best].begin(), candidate_exchanged_[best].end(),
+            exchanged_.begin());
+  for (int m = 0; m < M; ++m) step.num_exchanged += exchanged_[m];
+  std::fill(new_label_.begin(), new_label_.end(), 0);
+
+  // Solve on the labeled markers, warm-started and pulled towards the prediction.
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] >= 0) {
+      targets_.row(m) = points[labels_[m]].transpose();
+    } else {
+      targets_.row(m).setConstant(kNaN);
+    }
+  }
+  q_ = predicted_pose;
+  prior_ = predicted_pose;
+  Solve(prior_, &step);
+
+  // Verify: unlabel the worst marker while its residual is over the limit.
+  const double limit = OutlierLimit();
+  for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
+    int worst = -1;
+    double worst_r = limit;
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+    }
+    if (worst < 0) break;
+    labels_[worst] = -1;
+    targets_.row(worst).setConstant(kNaN);
+    ++step.num_dropped;
+    Solve(prior_, &step);
+  }
+
+  // Extend: unlabeled markers against the points left, around the solved pose.
+  std::fill(taken_.begin(), taken_.begin() + num_points, 0);
+  int unlabeled = 0;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] >= 0) {
+      taken_[labels_[m]] = 1;
+      fixed_[m] = 1;
+    } else {
+      fixed_[m] = 0;
+      ++unlabeled;
+    }
+  }
+  if (unlabeled > 0 && ik_summary_.IsSolutionUsable()) {
+    const KinematicsData& fk = ik_workspace_.kinematics();
+    for (int m = 0; m < M; ++m) predicted_[m] = fk.marker_in_world[m];
+    set_gates();
+    input.taken = taken_.data();
+    input.fixed = fixed_.data();
+    const AssignmentResult r = assigner_.Assign(options_.assignment, input, labels_.data());
+    if (r.num_labeled > 0) {
+      for (int m = 0; m < M; ++m) {
+        if (!fixed_[m] && labels_[m] >= 0) {
+          new_label_[m] = 1;
+          targets_.row(m) = points[labels_[m]].transpose();
+        }
+      }
+      Solve(prior_, &step);
+      for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
+        int worst = -1;
+        double worst_r = limit;
+        for (int m = 0; m < M; ++m) {
+          if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+        }
+        if (worst < 0) break;
+        labels_[worst] = -1;
+        targets_.row(worst).setConstant(kNaN);
+        ++step.num_dropped;
+        Solve(prior_, &step);
+      }
+    }
+  }
+
+  // Hold the DOF no labeled marker sees at their last value.
+  std::fill(dof_observed_.begin(), dof_observed_.end(), 0);
+  int labeled = 0;
+  double sum_r2 = 0;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] < 0) continue;
+    ++labeled;
+    sum_r2 += residual_[m] * residual_[m];
+    for (int d : model_.LinkSupport(model_.marker(m).link)) dof_observed_[d] = 1;
+  }
+  const bool solved = ik_summary_.IsSolutionUsable();
+  const Eigen::VectorXd& last = history_.Get(0);
+  for (int d = 0; d < model_.num_dof(); ++d) {
+    if (!solved || !dof_observed_[d]) q_[d] = last[d];
+  }
+  step.num_labeled = labeled;
+  step.rms_residual_m = labeled > 0 ? std::sqrt(sum_r2 / labeled) : kNaN;
+  if (solved && labeled > 0) {
+    recent_rms_[next_recent_] = step.rms_residual_m;
+    next_recent_ = (next_recent_ + 1) % kMedianWindow;
+    num_recent_ = std::min(num_recent_ + 1, kMedianWindow);
+    std::copy(recent_rms_.begin(), recent_rms_.begin() + num_recent_, sorted_rms_.begin());
+    std::nth_element(sorted_rms_.begin(), sorted_rms_.begin() + num_recent_ / 2,
+                     sorted_rms_.begin() + num_recent_);
+    median_rms_ = sorted_rms_[num_recent_ / 2];
+  }
+
+  // Outputs and per-marker state.
+  const double sigma = limit / 3;
+  for (int m = 0; m < M; ++m) {
+    const int p = labels_[m];
+    out.point_of_marker[m] = p;
+    if (p < 0) {
+      out.flags[m] = 0;
+      out.confidence[m] = NAN;
+      ++frames_unseen_[m];
+      continue;
+    }
+    uint8_t flags = kLabelMeasured;
+    if (frames_unseen_[m] > 0 && seen_ever_[m]) {
+      flags |= kLabelReacquired;
+      ++step.num_reacquired;
+    }
+    if (exchanged_[m] && !new_label_[m]) flags |= kLabelRelabeled;
+    out.flags[m] = flags;
+    const double z = residual_[m] / sigma;
+    out.confidence[m] = static_cast<float>(std::exp(-0.5 * z * z));
+    frames_unseen_[m] = 0;
+    seen_ever_[m] = 1;
+  }
+  for (int d = 0; d < model_.num_dof(); ++d) out.q[d] = q_[d];
+  history_.Push(q_);
+  ForwardKinematics(model_, q_, &fk_);
+  last_markers_ = fk_.marker_in_world;
+
+  const int active =
+      std::max(options_.ik.min_markers, static_cast<int>(std::ceil(options_.lost_fraction * M)));
+  lost_count_ = labeled < active ? lost_count_ + 1 : 0;
+  if (lost_count_ >= options_.lost_frames) {
+    tracking_ = false;
+    step.lost = true;
+  }
+  return step;
+}
+
+}  // namespace mc

@@ -1,0 +1,151 @@
+#pragma once
+
+// The seed paper's tracking loop for one subject, frame by frame:
+//   predict  every predictor of the set (polynomials of order K through the
+//            last F poses, predictor.h) gives a pose; forward kinematics
+//            gives its markers;
+//   label    each prediction is labeled (assignment.h) and the one with the
+//            lowest assignment cost wins ("multiple motion prediction");
+//   solve    marker IK (core/kinematics) on the labeled markers, warm-started
+//            at the winning prediction and pulled towards it;
+//   verify   a labeled marker whose residual exceeds the outlier limit (a
+//            multiple of the running median RMS residual) is a likely swap
+//            or ghost: the worst is unlabeled and the pose solved again;
+//   extend   markers still unlabeled are matched to the points left over
+//            around the solved pose (re-acquisition), and kept only if the
+//            solve that includes them leaves their residual under the limit.
+// DOF that no labeled marker sees keep their last value (a hidden limb is
+// carried by the pose, not extrapolated away), and an unseen marker's gate
+// widens with the length of its gap, so that it is found again when it
+// reappears. The tracker knows nothing of time direction: a backward pass
+// feeds it the frames in reverse.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/kinematics/kinematics.h"
+#include "core/kinematics/marker_ik.h"
+#include "core/kinematics/model.h"
+#include "tools/mc-label/assignment.h"
+#include "tools/mc-label/predictor.h"
+
+namespace mc {
+
+struct TrackerOptions {
+  // The predictors run every frame; the first whose history is available is
+  // also the fallback. Constant velocity (K1F2), constant acceleration (K2F3),
+  // and two smoother fits (K2F6, K1F4).
+  std::vector<PredictorSpec> predictors = {{1, 2}, {2, 3}, {2, 6}, {1, 4}};
+  AssignmentMethod assignment = AssignmentMethod::kExact;
+  // Gate radius around a predicted marker (m), widened by gap_gate_growth_m
+  // per frame the marker has been unseen, up to max_gate_m.
+  double gate_m = 0.05;
+  double gap_gate_growth_m = 0.01;
+  // ... and by this fraction of the marker's predicted motion since the last
+  // frame: fast markers (a swinging foot at 30 Hz moves 10+ cm per frame) are
+  // predicted less well.
+  double speed_gate_fraction = 0.4;
+  double max_gate_m = 0.15;
+  // Outlier limit on a labeled marker's IK residual: max(outlier_min_m,
+  // outlier_ratio x the running median of the frames' RMS residuals).
+  double outlier_min_m = 0.008;
+  double outlier_ratio = 6.0;
+  int max_outlier_drops = 4;  // per frame
+  // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
+  // markers) for lost_frames frames in a row.
+  double lost_fraction = 0.25;
+  int lost_frames = 8;
+  MarkerIkOptions ik = DefaultIkOptions();
+
+  static MarkerIkOptions DefaultIkOptions() {
+    MarkerIkOptions ik;
+    ik.max_iterations = 10;
+    return ik;
+  }
+  // Throws std::invalid_argument naming the field and the rule it breaks.
+  void Validate() const;
+};
+
+// One frame's labels, written by Tracker::Step into the caller's arrays.
+struct FrameLabelsView {
+  int32_t* point_of_marker = nullptr;  // M: index into the frame's points, -1 none
+  uint8_t* flags = nullptr;            // M: kLabel* bits
+  float* confidence = nullptr;         // M: 0..1, NaN when unlabeled
+  double* q = nullptr;                 // DOF: the solved pose
+};
+
+struct TrackStep {
+  int num_labeled = 0;
+  int num_dropped = 0;        // unlabeled by the outlier test
+  int num_reacquired = 0;     // labeled after a gap
+  int num_exchanged = 0;      // labels not on the marker's nearest point
+  int predictor = -1;         // index of the winning predictor
+  double cost = 0;            // its assignment cost (normalised, see assignment.h)
+  double rms_residual_m = 0;  // of the labeled markers after the solve; NaN none
+  int ik_iterations = 0;
+  bool lost = false;  // tracking lost with this frame (the caller re-initialises)
+};
+
+class Tracker {
+ public:
+  // max_points: the largest frame's point count (buffers are sized once).
+  Tracker(const Model& model, const TrackerOptions& options, int max_points);
+
+  // Starts (or restarts) tracking at pose q: the history holds q alone, every
+  // marker counts as seen.
+  void Start(const Eigen::VectorXd& q);
+  // The same with a known motion: poses[0] oldest, poses.back() the current
+  // pose (at most the history's capacity is kept).
+  void Start(const std::vector<Eigen::VectorXd>& poses);
+  bool tracking() const { return tracking_; }
+  const Eigen::VectorXd& pose() const { return history_.Get(0); }
+
+  // Labels one frame; allocation-free once the buffers are sized.
+  TrackStep Step(const Eigen::Vector3d* points, int num_points, const FrameLabelsView& out);
+
+  // The outlier limit now (m).
+  double OutlierLimit() const;
+
+ private:
+  void Solve(const Eigen::VectorXd& prior, TrackStep* step);
+  void ComputeResiduals();
+
+  const Model& model_;
+  TrackerOptions options_;
+  std::vector<std::vector<double>> weights_;
+  PoseHistory history_;
+  KinematicsData fk_;
+  MarkerIkWorkspace ik_workspace_;
+  LabelAssigner assigner_;
+  bool tracking_ = false;
+  int lost_count_ = 0;
+  // Per marker.
+  std::vector<int> frames_unseen_;
+  std::vector<char> seen_ever_;
+  std::vector<double> gate_;
+  std::vector<Eigen::Vector3d> predicted_;
+  std::vector<Eigen::Vector3d> last_markers_;       // at the last pose
+  std::vector<std::vector<int>> candidate_labels_;  // per predictor
+  std::vector<std::vector<uint8_t>> candidate_exchanged_;
+  std::vector<int> labels_;
+  std::vector<uint8_t> exchanged_, fixed_, new_label_;
+  std::vector<double> residual_;
+  MarkerPositions targets_;
+  // Per point.
+  std::vector<uint8_t> taken_;
+  // Poses.
+  std::vector<Eigen::VectorXd> predicted_pose_;
+  Eigen::VectorXd q_, prior_;
+  std::vector<char> dof_observed_;
+  MarkerIkSummary ik_summary_;
+  // Running median of the frames' RMS residuals.
+  static constexpr int kMedianWindow = 15;
+  std::array<double, kMedianWindow> recent_rms_{}, sorted_rms_{};
+  int num_recent_ = 0, next_recent_ = 0;
+  double median_rms_ = 0;
+  const Eigen::Vector3d* points_ = nullptr;
+};
+
+}  // namespace mc
