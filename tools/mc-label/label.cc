@@ -145,6 +145,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     summary.dropped += step.num_dropped;
     summary.reacquired += step.num_reacquired;
     summary.exchanged += step.num_exchanged;
+    summary.relabeled += step.num_relabeled;
     summary.ik_iterations += step.ik_iterations;
     if (step.predictor >= 0) ++summary.predictor_wins[step.predictor];
   };

@@ -66,6 +66,7 @@ struct LabelSummary {
   int64_t dropped = 0;  // labels removed by the outlier test
   int64_t reacquired = 0;
   int64_t exchanged = 0;
+  int64_t relabeled = 0;                // neighbourhood relabelings kept
   std::vector<int64_t> predictor_wins;  // per TrackerOptions::predictors
   std::vector<std::string> predictor_names;
   int64_t ik_iterations = 0;

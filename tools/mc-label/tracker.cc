@@ -42,6 +42,8 @@ void TrackerOptions::Validate() const {
   Require(outlier_min_m > 0 && std::isfinite(outlier_min_m), "outlier_min_m", "must be > 0");
   Require(outlier_ratio >= 1 && std::isfinite(outlier_ratio), "outlier_ratio", "must be >= 1");
   Require(max_outlier_drops >= 0, "max_outlier_drops", "must be >= 0");
+  Require(refine_rounds >= 0, "refine_rounds", "must be >= 0");
+  Require(relabel_gate_m >= 0 && std::isfinite(relabel_gate_m), "relabel_gate_m", "must be >= 0");
   Require(lost_fraction >= 0 && lost_fraction <= 1, "lost_fraction", "must be in [0, 1]");
   Require(lost_frames >= 1, "lost_frames", "must be >= 1");
   ik.Validate();
@@ -61,6 +63,11 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       candidate_labels_(options.predictors.size(), std::vector<int>(model.num_markers(), -1)),
       candidate_exchanged_(options.predictors.size(), std::vector<uint8_t>(model.num_markers(), 0)),
       labels_(model.num_markers(), -1),
+      refined_(model.num_markers(), -1),
+      saved_labels_(model.num_markers(), -1),
+      saved_residual_(model.num_markers(), kNaN),
+      region_(model.num_markers(), 0),
+      saved_q_(model.num_dof()),
       exchanged_(model.num_markers(), 0),
       fixed_(model.num_markers(), 0),
       new_label_(model.num_markers(), 0),
@@ -76,6 +83,12 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
     weights_.push_back(PolynomialExtrapolationWeights(s.order, s.history));
   }
   assigner_.Reserve(model.num_markers(), max_points);
+  link_neighbours_.resize(model.num_links());
+  for (int l = 0; l < model.num_links(); ++l) {
+    link_neighbours_[l].push_back(l);
+    if (model.link(l).parent >= 0) link_neighbours_[l].push_back(model.link(l).parent);
+    for (int c : model.Children(l)) link_neighbours_[l].push_back(c);
+  }
 }
 
 void Tracker::Start(const Eigen::VectorXd& q) { Start(std::vector<Eigen::VectorXd>{q}); }
@@ -109,6 +122,118 @@ void Tracker::ComputeResiduals() {
   for (int m = 0; m < model_.num_markers(); ++m) {
     residual_[m] =
         labels_[m] >= 0 ? (fk.marker_in_world[m] - targets_.row(m).transpose()).norm() : kNaN;
+  }
+}
+
+void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
+                                    TrackStep* step) {
+  const int M = model_.num_markers();
+  // Seeds: unlabeled markers with a free point near their solved position.
+  std::fill(region_.begin(), region_.end(), 0);
+  bool any = false;
+  {
+    const KinematicsData& fk = ik_workspace_.kinematics();
+    const double r2 = options_.relabel_gate_m * options_.relabel_gate_m;
+    for (int m = 0; m < M; ++m) {
+      if (fixed_[m]) continue;
+      bool near = false;
+      for (int p = 0; p < num_points && !near; ++p) {
+        near = !taken_[p] && (points[p] - fk.marker_in_world[m]).squaredNorm() < r2;
+      }
+      if (!near) continue;
+      any = true;
+      for (int l : link_neighbours_[model_.marker(m).link]) {
+        for (int k = 0; k < M; ++k) {
+          if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
+        }
+      }
+    }
+  }
+  if (!any) return;
+  int old_labeled = 0;
+  for (int m = 0; m < M; ++m) old_labeled += labels_[m] >= 0 ? 1 : 0;
+  std::copy(labels_.begin(), labels_.end(), saved_labels_.begin());
+  std::copy(residual_.begin(), residual_.end(), saved_residual_.begin());
+  saved_q_ = q_;
+  const MarkerIkStatus saved_status = ik_summary_.status;
+
+  // Release the region and label it again, ICP-style with shrinking gates.
+  std::fill(taken_.begin(), taken_.begin() + num_points, 0);
+  for (int m = 0; m < M; ++m) {
+    fixed_[m] = region_[m] ? 0 : 1;
+    if (region_[m]) labels_[m] = -1;
+    if (labels_[m] >= 0) taken_[labels_[m]] = 1;
+  }
+  AssignmentInput input;
+  input.predicted = predicted_.data();
+  input.gate_m = gate_.data();
+  input.num_markers = M;
+  input.points = points;
+  input.num_points = num_points;
+  input.taken = taken_.data();
+  input.fixed = fixed_.data();
+  const double schedule[] = {1.0, 0.6, 0.35, 0.0};
+  for (double fraction : schedule) {
+    const double gate = std::max(options_.gate_m, fraction * options_.relabel_gate_m);
+    const KinematicsData& fk = ik_workspace_.kinematics();
+    for (int m = 0; m < M; ++m) {
+      predicted_[m] = fk.marker_in_world[m];
+      gate_[m] = region_[m] ? gate : 0.0;
+    }
+    assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0) {
+        targets_.row(m) = points[labels_[m]].transpose();
+      } else {
+        targets_.row(m).setConstant(kNaN);
+      }
+    }
+    Solve(prior_, step);
+    if (!ik_summary_.IsSolutionUsable()) break;
+  }
+  for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
+    int worst = -1;
+    double worst_r = limit;
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+    }
+    if (worst < 0) break;
+    labels_[worst] = -1;
+    targets_.row(worst).setConstant(kNaN);
+    Solve(prior_, step);
+  }
+  int new_labeled = 0;
+  double worst = 0;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] < 0) continue;
+    ++new_labeled;
+    worst = std::max(worst, residual_[m]);
+  }
+  if (ik_summary_.IsSolutionUsable() && new_labeled > old_labeled && worst <= limit) {
+    ++step->num_relabeled;
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0 && labels_[m] != saved_labels_[m]) {
+        if (saved_labels_[m] >= 0) {
+          exchanged_[m] = 1;
+          new_label_[m] = 0;
+        } else {
+          new_label_[m] = 1;
+        }
+      }
+    }
+    return;
+  }
+  // Not better: the labels and pose before.
+  std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+  std::copy(saved_residual_.begin(), saved_residual_.end(), residual_.begin());
+  q_ = saved_q_;
+  ik_summary_.status = saved_status;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] >= 0) {
+      targets_.row(m) = points[labels_[m]].transpose();
+    } else {
+      targets_.row(m).setConstant(kNaN);
+    }
   }
 }
 
@@ -176,74 +301,93 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   std::fill(new_label_.begin(), new_label_.end(), 0);
 
   // Solve on the labeled markers, warm-started and pulled towards the prediction.
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] >= 0) {
-      targets_.row(m) = points[labels_[m]].transpose();
-    } else {
-      targets_.row(m).setConstant(kNaN);
+  auto set_targets = [&]() {
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0) {
+        targets_.row(m) = points[labels_[m]].transpose();
+      } else {
+        targets_.row(m).setConstant(kNaN);
+      }
     }
-  }
+  };
+  set_targets();
   q_ = predicted_pose;
   prior_ = predicted_pose;
   Solve(prior_, &step);
 
-  // Verify: unlabel the worst marker while its residual is over the limit.
+  // Refine: label again around the solved pose (it is this frame's, so the
+  // gates lose their speed term); solve again when labels changed. A fast
+  // limb's prediction can be off by its markers' spacing; its solved pose,
+  // held by the markers that did label right, is much closer.
   const double limit = OutlierLimit();
-  for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
-    int worst = -1;
-    double worst_r = limit;
+  input.gate_m = gate_.data();
+  for (int round = 0; round < options_.refine_rounds && ik_summary_.IsSolutionUsable(); ++round) {
+    const KinematicsData& fk = ik_workspace_.kinematics();
     for (int m = 0; m < M; ++m) {
-      if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+      predicted_[m] = fk.marker_in_world[m];
+      gate_[m] = model_.marker(m).weight > 0
+                     ? std::min(options_.max_gate_m,
+                                options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m])
+                     : 0.0;
     }
-    if (worst < 0) break;
-    labels_[worst] = -1;
-    targets_.row(worst).setConstant(kNaN);
-    ++step.num_dropped;
+    std::copy(labels_.begin(), labels_.end(), refined_.begin());
+    assigner_.Assign(options_.assignment, input, refined_.data());
+    if (std::equal(refined_.begin(), refined_.end(), labels_.begin())) break;
+    std::copy(refined_.begin(), refined_.end(), labels_.begin());
+    set_targets();
     Solve(prior_, &step);
   }
 
-  // Extend: unlabeled markers against the points left, around the solved pose.
-  std::fill(taken_.begin(), taken_.begin() + num_points, 0);
-  int unlabeled = 0;
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] >= 0) {
-      taken_[labels_[m]] = 1;
-      fixed_[m] = 1;
-    } else {
-      fixed_[m] = 0;
-      ++unlabeled;
+  // Verify: unlabel the worst marker while its residual is over the limit.
+  auto drop_outliers = [&]() {
+    for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
+      int worst = -1;
+      double worst_r = limit;
+      for (int m = 0; m < M; ++m) {
+        if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+      }
+      if (worst < 0) break;
+      labels_[worst] = -1;
+      targets_.row(worst).setConstant(kNaN);
+      ++step.num_dropped;
+      Solve(prior_, &step);
     }
-  }
-  if (unlabeled > 0 && ik_summary_.IsSolutionUsable()) {
+  };
+  drop_outliers();
+
+  // Extend: unlabeled markers against the points left, around the solved
+  // pose; then, where an unlabeled marker still has a point left near it, a
+  // local relabeling of its neighbourhood (relabel_neighbourhood).
+  auto mark_taken = [&]() {
+    std::fill(taken_.begin(), taken_.begin() + num_points, 0);
+    int unlabeled = 0;
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0) {
+        taken_[labels_[m]] = 1;
+        fixed_[m] = 1;
+      } else {
+        fixed_[m] = model_.marker(m).weight > 0 ? 0 : 1;
+        unlabeled += fixed_[m] ? 0 : 1;
+      }
+    }
+    return unlabeled;
+  };
+  if (mark_taken() > 0 && ik_summary_.IsSolutionUsable()) {
     const KinematicsData& fk = ik_workspace_.kinematics();
     for (int m = 0; m < M; ++m) predicted_[m] = fk.marker_in_world[m];
-    set_gates();
     input.taken = taken_.data();
     input.fixed = fixed_.data();
     const AssignmentResult r = assigner_.Assign(options_.assignment, input, labels_.data());
     if (r.num_labeled > 0) {
-      for (int m = 0; m < M; ++m) {
-        if (!fixed_[m] && labels_[m] >= 0) {
-          new_label_[m] = 1;
-          targets_.row(m) = points[labels_[m]].transpose();
-        }
-      }
+      for (int m = 0; m < M; ++m) new_label_[m] = !fixed_[m] && labels_[m] >= 0;
+      set_targets();
       Solve(prior_, &step);
-      for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
-        int worst = -1;
-        double worst_r = limit;
-        for (int m = 0; m < M; ++m) {
-          if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
-        }
-        if (worst < 0) break;
-        labels_[worst] = -1;
-        targets_.row(worst).setConstant(kNaN);
-        ++step.num_dropped;
-        Solve(prior_, &step);
-      }
+      drop_outliers();
+    }
+    if (options_.relabel_gate_m > 0 && mark_taken() > 0 && ik_summary_.IsSolutionUsable()) {
+      RelabelNeighbourhoods(points, num_points, limit, &step);
     }
   }
-
   // Hold the DOF no labeled marker sees at their last value.
   std::fill(dof_observed_.begin(), dof_observed_.end(), 0);
   int labeled = 0;

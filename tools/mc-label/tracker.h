@@ -53,6 +53,14 @@ struct TrackerOptions {
   double outlier_min_m = 0.008;
   double outlier_ratio = 6.0;
   int max_outlier_drops = 4;  // per frame
+  // Rounds of labeling again around the solved pose (and solving again when
+  // the labels changed).
+  int refine_rounds = 2;
+  // An unlabeled marker with a point left within this distance of its
+  // solved position triggers a local relabeling of the markers on its link
+  // and the adjacent links (ICP-style with shrinking gates from this one),
+  // kept when it labels more markers within the outlier limit. 0: never.
+  double relabel_gate_m = 0.25;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
   double lost_fraction = 0.25;
@@ -81,6 +89,7 @@ struct TrackStep {
   int num_dropped = 0;        // unlabeled by the outlier test
   int num_reacquired = 0;     // labeled after a gap
   int num_exchanged = 0;      // labels not on the marker's nearest point
+  int num_relabeled = 0;      // neighbourhood relabelings kept
   int predictor = -1;         // index of the winning predictor
   double cost = 0;            // its assignment cost (normalised, see assignment.h)
   double rms_residual_m = 0;  // of the labeled markers after the solve; NaN none
@@ -110,6 +119,8 @@ class Tracker {
 
  private:
   void Solve(const Eigen::VectorXd& prior, TrackStep* step);
+  void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
+                             TrackStep* step);
   void ComputeResiduals();
 
   const Model& model_;
@@ -129,7 +140,11 @@ class Tracker {
   std::vector<Eigen::Vector3d> last_markers_;       // at the last pose
   std::vector<std::vector<int>> candidate_labels_;  // per predictor
   std::vector<std::vector<uint8_t>> candidate_exchanged_;
-  std::vector<int> labels_;
+  std::vector<int> labels_, refined_, saved_labels_;
+  std::vector<double> saved_residual_;
+  std::vector<uint8_t> region_;
+  std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
+  Eigen::VectorXd saved_q_;
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   std::vector<double> residual_;
   MarkerPositions targets_;
