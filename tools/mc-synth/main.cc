@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
                  "Subject model YAML, a BVH file (skeleton and motion), or a name in models/")
       ->capture_default_str();
   app.add_option("--markers", options.markers, "Marker set YAML replacing the model's markers");
+  app.add_option("--wand", options.wand,
+                 "Wand YAML: the subject is this wand waved through the volume "
+                 "(a camera calibration trial; --model, --markers, --motion ignored)");
   app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
       ->capture_default_str();
   app.add_option("--motion", motion, "Procedural motion: walk, turn, arms, squat, mix")

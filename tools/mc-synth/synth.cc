@@ -14,6 +14,7 @@
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "formats/calibration/calibration_file.h"
+#include "formats/calibration/wand_file.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
 #include "formats/stage/labels_file.h"
@@ -24,6 +25,7 @@
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "mocap/version.h"
+#include "tools/mc-synth/wand_wave.h"
 
 namespace mc {
 namespace {
@@ -61,6 +63,19 @@ void PlaceInVolume(const Model& model, const Eigen::Vector3d& volume_min,
 Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Vector3d& volume_min,
                     const Eigen::Vector3d& volume_max) {
   Subject subject;
+  if (!options.wand.empty()) {
+    const Wand wand = ReadWandFile(options.wand);
+    subject.model = WandModel(wand);
+    WandWaveOptions wave;
+    wave.volume_min = volume_min;
+    wave.volume_max = volume_max;
+    wave.duration_s = options.duration_s;
+    wave.frame_rate_hz = rate_hz;
+    wave.wand_length_m = wand.length_m();
+    wave.seed = options.studio.seed;
+    subject.motion = WandWaveMotion(wave);
+    return subject;
+  }
   const std::string model_path = ResolveModelsPath(options.model);
   const bool from_bvh = EndsWith(model_path, ".bvh") || EndsWith(model_path, ".BVH");
   BvhFile bvh;

@@ -13,7 +13,11 @@ struct SynthOptions {
   // Subject: a model YAML, or a BVH file whose skeleton becomes the model and
   // whose motion drives it. A bare name ("human41") means models/<name>.yaml.
   std::string model = "human41";
-  std::string markers;                 // optional marker set YAML replacing the model's markers
+  std::string markers;  // optional marker set YAML replacing the model's markers
+  // A wand YAML (formats/calibration/wand_file.h): when given, the subject is
+  // that wand, waved through the volume for duration_s (a calibration trial);
+  // model, markers and motion are then ignored.
+  std::string wand;
   double bvh_meters_per_unit = 0.056;  // CMU's cgspeed BVH units
   // Motion for YAML models (BVH files bring their own).
   MotionKind motion = MotionKind::kMix;

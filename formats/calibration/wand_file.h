@@ -1,0 +1,44 @@
+#pragma once
+
+// Calibration wand files (YAML, `format: mc.wand`, formats/SPEC.md): three
+// markers on a straight rod, at known distances along it. The middle marker
+// must sit off the rod's midpoint, so that each camera can tell the two ends
+// apart from its 2D image alone (a symmetric wand would need epipolar geometry
+// to match its ends between cameras).
+//
+//   format: mc.wand
+//   format_version: 1
+//   markers:                # metres along the rod from the first marker
+//     - {name: end_a, position: 0}
+//     - {name: middle, position: 0.2}
+//     - {name: end_b, position: 0.5}
+//   marker_diameter: 0.014  # optional, metres
+
+#include <array>
+#include <string>
+
+namespace mc {
+
+struct Wand {
+  std::array<std::string, 3> marker_names = {"end_a", "middle", "end_b"};
+  // Positions along the rod, strictly increasing, the first 0.
+  std::array<double, 3> marker_position_m = {0.0, 0.2, 0.5};
+  double marker_diameter_m = 0.014;
+
+  double length_m() const { return marker_position_m[2] - marker_position_m[0]; }
+  // (middle - first) / (last - middle): the ratio the detector looks for.
+  double distance_ratio() const {
+    return (marker_position_m[1] - marker_position_m[0]) /
+           (marker_position_m[2] - marker_position_m[1]);
+  }
+};
+
+// Reading is strict: not exactly three markers, positions not strictly
+// increasing, a middle marker within 10 % of the rod's midpoint (ends not
+// distinguishable), unknown keys, a wrong format or newer version throw
+// InputError with the file and the line.
+Wand ReadWandFile(const std::string& path);
+Wand ParseWandYaml(const std::string& text, const std::string& source_name);
+std::string WandToYaml(const Wand& wand);
+
+}  // namespace mc
