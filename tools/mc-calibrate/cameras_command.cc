@@ -1,15 +1,54 @@
-// Placeholder registration until the camera calibration lands (issue 11).
+// `mc-calibrate cameras`: registration of the command line; the work is in
+// wand_calibration.cc.
 #include "tools/mc-calibrate/cameras_command.h"
 
+#include <memory>
+
 #include "core/util/error.h"
+#include "core/util/log.h"
+#include "tools/mc-calibrate/wand_calibration.h"
 
 namespace mc {
 
-std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateContext* /*context*/) {
-  Subcommand command;
-  command.app = parent.add_subcommand("cameras", "Wand calibration (not built yet)");
-  command.run = [] { throw UsageError("'mc-calibrate cameras' is not available in this build"); };
-  return {command};
+std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateContext* context) {
+  auto options = std::make_shared<CameraCalibrationOptions>();
+  Subcommand cameras;
+  cameras.app = parent.add_subcommand(
+      "cameras",
+      "Calibrates every camera of the studio from a wand wave: wand detection, initial poses "
+      "(essential matrix, PnP), bundle adjustment of poses, intrinsics and wand poses.\n"
+      "Example: mc-calibrate cameras --wand wand.yaml --intrinsics rig.yaml wave.c2d.h5 -o "
+      "studio.yaml --report report.json");
+  CLI::App& app = *cameras.app;
+  app.add_option("WAND_TRIAL", options->wand_trial_path,
+                 "Centroids file of the wand wave (from mc-centroid)")
+      ->required();
+  app.add_option("--wand", options->wand_path, "Wand YAML (three collinear markers)")->required();
+  app.add_option("-o,--output", options->output_path, "Calibration YAML to write")->required();
+  app.add_option("--intrinsics", options->intrinsics_path,
+                 "Calibration YAML with each camera's initial intrinsics (poses ignored); "
+                 "default: focal = image width, no distortion");
+  app.add_option("--report", options->report_path, "Write the report as JSON");
+  app.add_option("--min-sightings", options->min_sightings, "Wand sightings each camera needs")
+      ->capture_default_str();
+  auto& adjustment = options->adjustment;
+  app.add_flag("!--fix-focal", adjustment.refine_focal_length, "Hold fx, fy");
+  app.add_flag("!--fix-principal-point", adjustment.refine_principal_point, "Hold cx, cy");
+  app.add_flag("!--fix-distortion", adjustment.refine_distortion, "Hold k1, k2, p1, p2");
+  app.add_flag("--refine-k3", adjustment.refine_k3, "Also estimate k3");
+  app.add_option("--outlier-sigmas", adjustment.outlier_sigmas,
+                 "Drop observations beyond this many robust SDs")
+      ->capture_default_str();
+  app.add_option("--rounds", adjustment.max_rounds, "Most outlier-rejection rounds")
+      ->capture_default_str();
+  cameras.run = [options, context] {
+    options->threads = context->common->threads;
+    const CameraCalibrationSummary summary = RunCameraCalibration(*options);
+    MC_LOG(kInfo) << "mc-calibrate cameras: " << summary.calibration.cameras.size()
+                  << " cameras -> " << options->output_path << "\n"
+                  << summary.report.Text();
+  };
+  return {cameras};
 }
 
 }  // namespace mc

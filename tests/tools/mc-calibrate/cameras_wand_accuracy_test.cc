@@ -1,0 +1,203 @@
+// Accuracy of `mc-calibrate cameras` on the virtual studio: mc-synth waves the
+// default wand through the default studio (studio10) with 0.05 px centroid
+// noise; the calibration starts from intrinsics 2 % off (focal x 1.02, the
+// principal point moved by ~10 px, no distortion) and no extrinsics. Without a
+// floor trial the world frame is a convention, so the recovered cameras are
+// compared after the similarity transform that best maps their centres onto
+// the true ones (rotation: chordal mean of the
+// orientation differences; scale and translation: least squares on the centres). Then
+// mc-triangulate, given the recovered (aligned) calibration, must reconstruct a human trial as
+// accurately as with the true one.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "formats/calibration/calibration_file.h"
+#include "formats/calibration/wand_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/truth.h"
+#include "tests/support/test_support.h"
+#include "tools/mc-calibrate/wand_calibration.h"
+#include "tools/mc-eval/score_points.h"
+#include "tools/mc-synth/synth.h"
+
+namespace mc {
+namespace {
+
+constexpr double kNoisePx = 0.05;
+
+Calibration TrueRig() {
+  return ReadCalibrationFile((test::SourceDir() / "models/studio10.yaml").string());
+}
+
+Calibration PerturbedIntrinsics(const Calibration& truth) {
+  Calibration initial = truth;
+  for (size_t c = 0; c < initial.cameras.size(); ++c) {
+    CameraIntrinsics& k = initial.cameras[c].intrinsics;
+    k.fx *= 1.02;
+    k.fy *= 1.02;
+    k.cx += (c % 2 ? 10 : -10);
+    k.cy += (c % 3 ? 8 : -8);
+    k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
+    initial.cameras[c].world_from_camera = Rigid3d();  // no extrinsics
+  }
+  return initial;
+}
+
+// scale * rotation * x + translation: recovered world -> true world.
+struct Similarity {
+  double scale = 1;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+};
+
+// The gauge: the rotation that best maps the recovered camera orientations
+// onto the true ones (chordal mean), then scale and translation by least
+// squares on the centres.
+Similarity AlignGauge(const Calibration& recovered, const Calibration& truth) {
+  const int C = static_cast<int>(truth.cameras.size());
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (int c = 0; c < C; ++c) {
+    sum += truth.cameras[c].world_from_camera.RotationMatrix() *
+           recovered.cameras[c].world_from_camera.RotationMatrix().transpose();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0 ? 1 : -1;
+  Similarity s;
+  s.rotation = svd.matrixU() * d * svd.matrixV().transpose();
+  Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
+  for (int c = 0; c < C; ++c) {
+    mean_from += s.rotation * recovered.cameras[c].CenterInWorld();
+    mean_to += truth.cameras[c].CenterInWorld();
+  }
+  mean_from /= C;
+  mean_to /= C;
+  double numerator = 0, denominator = 0;
+  for (int c = 0; c < C; ++c) {
+    const Eigen::Vector3d a = s.rotation * recovered.cameras[c].CenterInWorld() - mean_from;
+    numerator += a.dot(truth.cameras[c].CenterInWorld() - mean_to);
+    denominator += a.squaredNorm();
+  }
+  s.scale = numerator / denominator;
+  s.translation = mean_to - s.scale * mean_from;
+  return s;
+}
+
+Calibration Aligned(const Calibration& recovered, const Similarity& s) {
+  Calibration aligned = recovered;
+  for (Camera& camera : aligned.cameras) {
+    camera.world_from_camera = Rigid3d(
+        Eigen::Quaterniond(s.rotation * camera.world_from_camera.RotationMatrix()).normalized(),
+        s.scale * s.rotation * camera.world_from_camera.translation + s.translation);
+  }
+  return aligned;
+}
+
+TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
+  test::TempDir dir;
+  const std::string wand_path = dir.File("wand.yaml");
+  test::WriteTextFile(wand_path, WandToYaml(Wand()));
+  const Calibration truth = TrueRig();
+  const std::string initial_path = dir.File("initial.yaml");
+  WriteCalibrationFile(initial_path, PerturbedIntrinsics(truth));
+
+  SynthOptions synth;
+  synth.wand = wand_path;
+  synth.duration_s = 40;
+  synth.studio.centroid_noise_px = kNoisePx;
+  synth.studio.seed = 21;
+  synth.centroids_path = dir.File("wave.c2d.h5");
+  synth.threads = 2;
+  RunSynth(synth);
+
+  CameraCalibrationOptions options;
+  options.wand_trial_path = synth.centroids_path;
+  options.wand_path = wand_path;
+  options.intrinsics_path = initial_path;
+  options.output_path = dir.File("studio.yaml");
+  options.report_path = dir.File("report.json");
+  options.threads = 2;
+  const CameraCalibrationSummary summary = RunCameraCalibration(options);
+  const Calibration recovered = ReadCalibrationFile(options.output_path);
+  ASSERT_EQ(recovered.cameras.size(), truth.cameras.size());
+  EXPECT_TRUE(std::filesystem::exists(options.report_path));
+
+  const Similarity s = AlignGauge(recovered, truth);
+  const Calibration aligned = Aligned(recovered, s);
+  double worst_centre_mm = 0, worst_angle_deg = 0, worst_focal = 0, worst_pp_px = 0;
+  for (size_t c = 0; c < truth.cameras.size(); ++c) {
+    const Camera& t = truth.cameras[c];
+    const Camera& a = aligned.cameras[c];
+    ASSERT_EQ(a.id, t.id);
+    worst_centre_mm =
+        std::max(worst_centre_mm, 1000 * (a.CenterInWorld() - t.CenterInWorld()).norm());
+    worst_angle_deg = std::max(
+        worst_angle_deg,
+        a.world_from_camera.rotation.angularDistance(t.world_from_camera.rotation) * 180 / M_PI);
+    worst_focal = std::max({worst_focal, std::abs(a.intrinsics.fx / t.intrinsics.fx - 1),
+                            std::abs(a.intrinsics.fy / t.intrinsics.fy - 1)});
+    worst_pp_px = std::max({worst_pp_px, std::abs(a.intrinsics.cx - t.intrinsics.cx),
+                            std::abs(a.intrinsics.cy - t.intrinsics.cy)});
+  }
+  const double rms_per_axis = summary.report.rms_px / std::sqrt(2.0);
+  std::printf(
+      "[wand] scale %.6f; worst camera centre %.3f mm, orientation %.5f deg, focal %.4f %%, "
+      "principal point %.3f px; reprojection RMS %.4f px per axis (noise %.3f); wand length "
+      "mean %.4f mm SD %.4f mm\n",
+      s.scale, worst_centre_mm, worst_angle_deg, 100 * worst_focal, worst_pp_px, rms_per_axis,
+      kNoisePx, summary.report.wand_length_mean_mm, summary.report.wand_length_sd_mm);
+  EXPECT_NEAR(s.scale, 1.0, 1e-3);  // the wand sets the scale
+  EXPECT_LT(worst_centre_mm, 1.0);
+  EXPECT_LT(worst_angle_deg, 0.01);
+  EXPECT_LT(worst_focal, 0.001);
+  EXPECT_LT(rms_per_axis, 1.2 * kNoisePx);
+  EXPECT_LT(summary.report.wand_length_sd_mm, 0.3);
+  EXPECT_NEAR(summary.report.wand_length_mean_mm, 500, 0.3);
+
+  // mc-triangulate with the recovered calibration: as accurate as the truth.
+  const std::string triangulate = test::ToolPath("mc-triangulate");
+  if (!std::filesystem::exists(triangulate)) {
+    GTEST_SKIP() << triangulate << " is not built: the triangulation half of this test needs it";
+  }
+  Calibration aligned_with_volume = aligned;  // mc-triangulate bounds points by the volume
+  aligned_with_volume.has_capture_volume = truth.has_capture_volume;
+  aligned_with_volume.volume_min = truth.volume_min;
+  aligned_with_volume.volume_max = truth.volume_max;
+  WriteCalibrationFile(dir.File("aligned.yaml"), aligned_with_volume);
+  SynthOptions subject;
+  subject.duration_s = 3;
+  subject.studio.centroid_noise_px = kNoisePx;
+  subject.studio.seed = 22;
+  subject.centroids_path = dir.File("human.c2d.h5");
+  subject.threads = 2;
+  RunSynth(subject);
+  const std::optional<TruthData> human_truth = ReadTruth(subject.centroids_path);
+  ASSERT_TRUE(human_truth.has_value());
+  PointScore scores[2];
+  const std::string calibrations[2] = {dir.File("aligned.yaml"),
+                                       (test::SourceDir() / "models/studio10.yaml").string()};
+  for (int i = 0; i < 2; ++i) {
+    const std::string points = dir.File("human" + std::to_string(i) + ".m3d.h5");
+    const test::CommandResult r =
+        test::RunCommand(triangulate + " -q --threads 2 " + subject.centroids_path + " --calib " +
+                         calibrations[i] + " -o " + points);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    scores[i] = ScorePoints(ReadPointsFile(points), *human_truth, 0.015);
+  }
+  std::printf(
+      "[wand] mc-triangulate, recovered calibration: rms %.4f mm, missed %.4f %%, ghosts %.4f %%; "
+      "true calibration: rms %.4f mm, missed %.4f %%, ghosts %.4f %%\n",
+      scores[0].rms_mm, 100 * scores[0].missed_rate, 100 * scores[0].ghost_rate, scores[1].rms_mm,
+      100 * scores[1].missed_rate, 100 * scores[1].ghost_rate);
+  EXPECT_LT(scores[0].rms_mm, 1.1 * scores[1].rms_mm + 0.01);
+  EXPECT_LT(scores[0].missed_rate, scores[1].missed_rate + 0.001);
+  EXPECT_LT(scores[0].ghost_rate, scores[1].ghost_rate + 0.001);
+}
+
+}  // namespace
+}  // namespace mc

@@ -1,0 +1,213 @@
+#include "tools/mc-calibrate/calibration_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace mc {
+namespace {
+
+std::string Number(double value, int digits = 4) {
+  if (!std::isfinite(value)) return "null";
+  char text[48];
+  std::snprintf(text, sizeof(text), "%.*g", digits, value);
+  return text;
+}
+
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (char ch : text) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof(escaped), "\\u%04x", ch);
+      out += escaped;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+double MedianOf(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  return values[mid];
+}
+
+}  // namespace
+
+CalibrationReport BuildCalibrationReport(const WandBundle& bundle, const Wand& wand,
+                                         const std::vector<int64_t>& sightings_per_camera,
+                                         const WandBundleAdjustmentSummary& adjustment,
+                                         const CalibrationReportOptions& options) {
+  CalibrationReport report;
+  report.grid_columns = options.grid_columns;
+  report.grid_rows = options.grid_rows;
+  report.adjustment = adjustment;
+  const int C = static_cast<int>(bundle.cameras.size());
+  std::vector<double> sum_squares(C, 0);
+  std::vector<std::vector<double>> depths(C);
+  report.cameras.resize(C);
+  for (int c = 0; c < C; ++c) {
+    report.cameras[c].id = bundle.cameras[c].id;
+    report.cameras[c].sightings =
+        c < static_cast<int>(sightings_per_camera.size()) ? sightings_per_camera[c] : 0;
+    report.cameras[c].grid.assign(options.grid_columns * options.grid_rows, 0);
+  }
+  double total_squares = 0;
+  int64_t total = 0;
+  for (const WandObservation& o : bundle.observations) {
+    CameraReport& camera_report = report.cameras[o.camera];
+    if (o.outlier) {
+      ++camera_report.outliers;
+      continue;
+    }
+    const Camera& camera = bundle.cameras[o.camera];
+    const double r = WandResidualPx(bundle, wand, o);
+    sum_squares[o.camera] += r * r;
+    total_squares += r * r;
+    ++total;
+    ++camera_report.samples;
+    const int column =
+        std::clamp(static_cast<int>(o.pixel.x() / camera.width * options.grid_columns), 0,
+                   options.grid_columns - 1);
+    const int row = std::clamp(static_cast<int>(o.pixel.y() / camera.height * options.grid_rows), 0,
+                               options.grid_rows - 1);
+    ++camera_report.grid[row * options.grid_columns + column];
+    const Eigen::Matrix<double, 6, 1>& pose = bundle.wand_poses[o.wand];
+    const Eigen::Vector3d point =
+        pose.head<3>() + wand.marker_position_m[o.marker] * pose.tail<3>();
+    depths[o.camera].push_back((camera.camera_from_world() * point).z());
+  }
+  report.rms_px = total > 0 ? std::sqrt(total_squares / total) : 0;
+  std::vector<double> camera_rms;
+  for (int c = 0; c < C; ++c) {
+    CameraReport& r = report.cameras[c];
+    r.rms_px = r.samples > 0 ? std::sqrt(sum_squares[c] / r.samples) : 0;
+    int covered = 0;
+    for (int n : r.grid) covered += n > 0;
+    r.coverage = static_cast<double>(covered) / r.grid.size();
+    r.median_depth_m = MedianOf(depths[c]);
+    const CameraIntrinsics& k = bundle.cameras[c].intrinsics;
+    r.ray_accuracy_mm = 1000 * r.rms_px / (0.5 * (k.fx + k.fy)) * r.median_depth_m;
+    if (r.samples > 0) camera_rms.push_back(r.rms_px);
+  }
+  const double median_rms = MedianOf(camera_rms);
+  std::vector<double> coverages;
+  for (const CameraReport& r : report.cameras) coverages.push_back(r.coverage);
+  const double median_coverage = MedianOf(coverages);
+  for (const CameraReport& r : report.cameras) {
+    if (r.coverage < options.min_coverage ||
+        r.coverage < options.relative_coverage * median_coverage) {
+      report.warnings.push_back(
+          "camera " + r.id + " is poorly covered: wand samples in " + Number(100 * r.coverage, 3) +
+          " % of its image grid (median camera " + Number(100 * median_coverage, 3) +
+          " %); wave the wand near the edges of its view");
+    }
+    if (r.rms_px > options.residual_outlier_factor * median_rms &&
+        r.rms_px > options.min_residual_warning_px) {
+      report.warnings.push_back("camera " + r.id + " stands out: reprojection RMS " +
+                                Number(r.rms_px) + " px against a median of " + Number(median_rms) +
+                                " px; check its focus, its mount, or reflections in its view");
+    }
+  }
+
+  // Wand length from free triangulation: what the calibration measures.
+  std::vector<std::array<std::vector<Ray>, 3>> rays(bundle.wand_poses.size());
+  for (const WandObservation& o : bundle.observations) {
+    if (o.outlier) continue;
+    Ray ray;
+    if (PixelToRay(bundle.cameras[o.camera], o.pixel, &ray)) rays[o.wand][o.marker].push_back(ray);
+  }
+  double sum = 0, sum_sq = 0;
+  int64_t n = 0;
+  for (const auto& frame : rays) {
+    Eigen::Vector3d first, last;
+    if (frame[0].size() < 2 || frame[2].size() < 2) continue;
+    if (!IntersectRays(frame[0].data(), static_cast<int>(frame[0].size()), &first) ||
+        !IntersectRays(frame[2].data(), static_cast<int>(frame[2].size()), &last))
+      continue;
+    const double length_mm = 1000 * (last - first).norm();
+    sum += length_mm;
+    sum_sq += length_mm * length_mm;
+    ++n;
+  }
+  report.wand_frames = n;
+  report.wand_length_nominal_mm = 1000 * wand.length_m();
+  if (n > 0) {
+    report.wand_length_mean_mm = sum / n;
+    report.wand_length_sd_mm =
+        n > 1 ? std::sqrt(std::max(0.0, (sum_sq - sum * sum / n) / (n - 1))) : 0;
+  }
+  return report;
+}
+
+std::string CalibrationReport::Text() const {
+  std::ostringstream out;
+  out << "camera      samples  outliers  RMS px  coverage  ray mm  depth m\n";
+  for (const CameraReport& r : cameras) {
+    char line[160];
+    std::snprintf(line, sizeof(line), "%-10s %8lld %9lld %7.3f %8.0f%% %7.3f %8.2f\n", r.id.c_str(),
+                  static_cast<long long>(r.samples), static_cast<long long>(r.outliers), r.rms_px,
+                  100 * r.coverage, r.ray_accuracy_mm, r.median_depth_m);
+    out << line;
+  }
+  out << "reprojection RMS " << Number(rms_px) << " px over all cameras; wand length "
+      << Number(wand_length_mean_mm, 6) << " mm (nominal " << Number(wand_length_nominal_mm, 6)
+      << ", error " << Number(wand_length_mean_mm - wand_length_nominal_mm, 3) << ", SD "
+      << Number(wand_length_sd_mm, 3) << " mm) over " << wand_frames << " frames\n";
+  out << "bundle adjustment: " << adjustment.rounds << " rounds, " << adjustment.iterations
+      << " iterations, " << adjustment.outliers << " of " << adjustment.observations
+      << " observations dropped (threshold " << Number(adjustment.outlier_threshold_px, 3)
+      << " px), RMS " << Number(adjustment.initial_rms_px) << " -> "
+      << Number(adjustment.final_rms_px) << " px"
+      << (adjustment.converged ? "" : " (did not converge: " + adjustment.message + ")");
+  for (const std::string& w : warnings) out << "\nwarning: " << w;
+  return out.str();
+}
+
+std::string CalibrationReport::Json() const {
+  std::ostringstream out;
+  out << "{\n  \"format\": \"mc.calibration_report\",\n  \"format_version\": 1,\n";
+  out << "  \"grid\": {\"columns\": " << grid_columns << ", \"rows\": " << grid_rows << "},\n";
+  out << "  \"cameras\": [\n";
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const CameraReport& r = cameras[c];
+    out << "    {\"id\": " << JsonString(r.id) << ", \"sightings\": " << r.sightings
+        << ", \"samples\": " << r.samples << ", \"outliers\": " << r.outliers
+        << ", \"rms_px\": " << Number(r.rms_px, 6) << ", \"coverage\": " << Number(r.coverage)
+        << ", \"median_depth_m\": " << Number(r.median_depth_m)
+        << ", \"ray_accuracy_mm\": " << Number(r.ray_accuracy_mm) << ",\n     \"grid\": [";
+    for (int row = 0; row < grid_rows; ++row) {
+      out << (row ? ", [" : "[");
+      for (int column = 0; column < grid_columns; ++column) {
+        out << (column ? ", " : "") << r.grid[row * grid_columns + column];
+      }
+      out << "]";
+    }
+    out << "]}" << (c + 1 < cameras.size() ? "," : "") << "\n";
+  }
+  out << "  ],\n  \"rms_px\": " << Number(rms_px, 6) << ",\n";
+  out << "  \"wand\": {\"frames\": " << wand_frames
+      << ", \"length_nominal_mm\": " << Number(wand_length_nominal_mm, 8)
+      << ", \"length_mean_mm\": " << Number(wand_length_mean_mm, 8)
+      << ", \"length_sd_mm\": " << Number(wand_length_sd_mm, 6) << "},\n";
+  out << "  \"bundle_adjustment\": {\"rounds\": " << adjustment.rounds
+      << ", \"iterations\": " << adjustment.iterations
+      << ", \"observations\": " << adjustment.observations
+      << ", \"outliers\": " << adjustment.outliers
+      << ", \"initial_rms_px\": " << Number(adjustment.initial_rms_px, 6)
+      << ", \"final_rms_px\": " << Number(adjustment.final_rms_px, 6)
+      << ", \"converged\": " << (adjustment.converged ? "true" : "false") << "},\n";
+  out << "  \"warnings\": [";
+  for (size_t i = 0; i < warnings.size(); ++i) out << (i ? ", " : "") << JsonString(warnings[i]);
+  out << "]\n}\n";
+  return out.str();
+}
+
+}  // namespace mc

@@ -1,0 +1,62 @@
+#pragma once
+
+// What a camera calibration tells its user: per camera the reprojection RMS,
+// the wand samples and how they cover the image, an estimated 3D accuracy;
+// overall the wand length as the calibration triangulates it; and warnings
+// that name the camera that needs attention. Text for stderr, JSON for
+// --report.
+
+#include <string>
+#include <vector>
+
+#include "formats/calibration/wand_file.h"
+#include "tools/mc-calibrate/wand_bundle_adjustment.h"
+
+namespace mc {
+
+struct CalibrationReportOptions {
+  int grid_columns = 8, grid_rows = 8;  // the coverage grid over each image
+  // A camera is poorly covered below min_coverage of its grid cells, or below
+  // relative_coverage x the median camera's.
+  double min_coverage = 0.15;
+  double relative_coverage = 0.5;
+  double residual_outlier_factor = 2.0;  // camera RMS over this x the median camera's
+  double min_residual_warning_px = 0.1;  // never warn below this RMS
+};
+
+struct CameraReport {
+  std::string id;
+  int64_t sightings = 0;  // camera-frames where the wand was found
+  int64_t samples = 0;    // marker observations kept by the adjustment
+  int64_t outliers = 0;
+  double rms_px = 0;          // of the residual's length (OpenCV's convention); per axis: / sqrt(2)
+  double coverage = 0;        // fraction of grid cells with samples
+  std::vector<int> grid;      // rows x columns sample counts, row-major, top row first
+  double median_depth_m = 0;  // of its samples
+  // rms_px / focal * median depth: the lateral error of one of its rays (mm).
+  double ray_accuracy_mm = 0;
+};
+
+struct CalibrationReport {
+  std::vector<CameraReport> cameras;
+  int grid_columns = 8, grid_rows = 8;
+  int64_t wand_frames = 0;  // frames triangulated for the length statistics
+  double wand_length_nominal_mm = 0;
+  double wand_length_mean_mm = 0;
+  double wand_length_sd_mm = 0;
+  double rms_px = 0;  // all inliers
+  WandBundleAdjustmentSummary adjustment;
+  std::vector<std::string> warnings;
+
+  std::string Text() const;  // several lines for stderr
+  std::string Json() const;
+};
+
+// `sightings_per_camera`: from the detection. The wand length comes from each
+// marker triangulated freely from its inlier observations (at least two cameras).
+CalibrationReport BuildCalibrationReport(const WandBundle& bundle, const Wand& wand,
+                                         const std::vector<int64_t>& sightings_per_camera,
+                                         const WandBundleAdjustmentSummary& adjustment,
+                                         const CalibrationReportOptions& options);
+
+}  // namespace mc

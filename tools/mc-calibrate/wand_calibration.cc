@@ -1,0 +1,206 @@
+#include "tools/mc-calibrate/wand_calibration.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "formats/calibration/wand_file.h"
+#include "formats/stage/centroids_file.h"
+#include "formats/yaml/yaml_fields.h"
+
+namespace mc {
+namespace {
+
+std::vector<Camera> InitialCameras(const CentroidsData& centroids, const std::string& path) {
+  std::vector<Camera> cameras(centroids.num_cameras());
+  Calibration initial;
+  if (!path.empty()) initial = ReadCalibrationFile(path);
+  for (int c = 0; c < centroids.num_cameras(); ++c) {
+    Camera& camera = cameras[c];
+    camera.id = centroids.camera_ids[c];
+    camera.width = centroids.image_sizes[c][0];
+    camera.height = centroids.image_sizes[c][1];
+    if (path.empty()) {
+      camera.intrinsics.fx = camera.intrinsics.fy = camera.width;
+      camera.intrinsics.cx = 0.5 * (camera.width - 1);
+      camera.intrinsics.cy = 0.5 * (camera.height - 1);
+      continue;
+    }
+    const int index = initial.FindCamera(camera.id);
+    if (index < 0) {
+      throw InputError(path, "", "has no camera '" + camera.id + "' (the wand trial has it)",
+                       "add the camera's intrinsics, or leave out --intrinsics");
+    }
+    const Camera& given = initial.cameras[index];
+    if (given.width != camera.width || given.height != camera.height) {
+      throw InputError(path, "camera '" + camera.id + "'",
+                       "image size " + std::to_string(given.width) + "x" +
+                           std::to_string(given.height) + " differs from the wand trial's " +
+                           std::to_string(camera.width) + "x" + std::to_string(camera.height),
+                       "give the intrinsics of the cameras that recorded the trial");
+    }
+    camera.serial = given.serial;
+    camera.intrinsics = given.intrinsics;
+  }
+  return cameras;
+}
+
+void CheckSightings(const std::string& trial, const std::vector<Camera>& cameras,
+                    const WandDetectionSummary& detection, int min_sightings) {
+  int64_t total = 0;
+  for (int64_t n : detection.sightings_per_camera) total += n;
+  if (total == 0) {
+    throw InputError(trial, "",
+                     "the wand was never found: no camera-frame holds three collinear blobs in "
+                     "the wand's distance ratio",
+                     "check that the wand file matches the wand that was waved (marker "
+                     "positions), and that the trial is a wand wave");
+  }
+  std::string few;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const int64_t n = detection.sightings_per_camera[c];
+    if (n < min_sightings) {
+      few += (few.empty() ? "" : ", ") + cameras[c].id + " (" + std::to_string(n) + ")";
+    }
+  }
+  if (!few.empty()) {
+    throw InputError(trial, "",
+                     "too few wand sightings in camera(s) " + few + "; each needs at least " +
+                         std::to_string(min_sightings),
+                     "wave the wand longer where these cameras see it (or lower --min-sightings)");
+  }
+}
+
+// Bundle input: one wand pose per frame that at least two cameras saw.
+WandBundle MakeBundle(const Wand& wand, const std::vector<WandSighting>& sightings,
+                      std::vector<Camera> cameras, int fixed_camera) {
+  WandBundle bundle;
+  bundle.cameras = std::move(cameras);
+  bundle.fixed_camera = fixed_camera;
+  const std::vector<uint8_t> placed(bundle.cameras.size(), 1);
+  size_t i = 0;
+  while (i < sightings.size()) {
+    size_t j = i;
+    while (j < sightings.size() && sightings[j].frame == sightings[i].frame) ++j;
+    std::array<Eigen::Vector3d, 3> markers;
+    if (j - i >= 2 && TriangulateWandFrame(bundle.cameras, placed, &sightings[i],
+                                           sightings.data() + j, &markers)) {
+      Eigen::Vector3d axis = markers[2] - markers[0];
+      if (axis.norm() > 0) {
+        axis.normalize();
+        // The least-squares first marker given the axis.
+        Eigen::Vector3d first = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 3; ++k) first += markers[k] - wand.marker_position_m[k] * axis;
+        first /= 3;
+        const int index = static_cast<int>(bundle.wand_poses.size());
+        Eigen::Matrix<double, 6, 1> pose;
+        pose << first, axis;
+        bundle.wand_poses.push_back(pose);
+        bundle.wand_frames.push_back(sightings[i].frame);
+        for (size_t s = i; s < j; ++s) {
+          for (int k = 0; k < 3; ++k) {
+            WandObservation o;
+            o.wand = index;
+            o.camera = sightings[s].camera;
+            o.marker = k;
+            o.pixel = sightings[s].pixel[k];
+            bundle.observations.push_back(o);
+          }
+        }
+      }
+    }
+    i = j;
+  }
+  return bundle;
+}
+
+// Moves the whole bundle by new_from_old (reprojections do not change).
+void TransformBundle(const Rigid3d& new_from_old, WandBundle* bundle) {
+  for (Camera& camera : bundle->cameras) {
+    camera.world_from_camera = new_from_old * camera.world_from_camera;
+  }
+  for (auto& pose : bundle->wand_poses) {
+    pose.head<3>() = new_from_old * Eigen::Vector3d(pose.head<3>());
+    pose.tail<3>() = new_from_old.rotation * Eigen::Vector3d(pose.tail<3>());
+  }
+}
+
+// The conventional world frame of a calibration without a floor trial:
+// origin at the wave's centre, z along the cameras' mean image-up direction,
+// x along the horizontal part of the first camera's x axis.
+Rigid3d ConventionalWorldFromCurrent(const WandBundle& bundle, const Wand& wand) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& pose : bundle.wand_poses) {
+    centre += pose.head<3>() + 0.5 * wand.length_m() * pose.tail<3>();
+  }
+  if (!bundle.wand_poses.empty()) centre /= static_cast<double>(bundle.wand_poses.size());
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  for (const Camera& camera : bundle.cameras)
+    up -= camera.world_from_camera.RotationMatrix().col(1);
+  if (up.norm() < 1e-9) up = -bundle.cameras[0].world_from_camera.RotationMatrix().col(1);
+  up.normalize();
+  Eigen::Vector3d x = bundle.cameras[0].world_from_camera.RotationMatrix().col(0);
+  x -= x.dot(up) * up;
+  if (x.norm() < 1e-9) x = up.unitOrthogonal();
+  x.normalize();
+  Eigen::Matrix3d current_from_new;
+  current_from_new.col(0) = x;
+  current_from_new.col(1) = up.cross(x);
+  current_from_new.col(2) = up;
+  const Rigid3d current_from_new_frame(current_from_new, centre);
+  return current_from_new_frame.Inverse();
+}
+
+}  // namespace
+
+void CameraCalibrationOptions::Validate() const {
+  if (wand_trial_path.empty()) throw UsageError("give the wand trial (a centroids file)");
+  if (wand_path.empty()) throw UsageError("--wand must name the wand YAML");
+  if (output_path.empty()) throw UsageError("-o must name the calibration YAML to write");
+  if (min_sightings < 10) throw UsageError("--min-sightings must be >= 10");
+  detection.Validate();
+  adjustment.Validate();
+}
+
+CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& options) {
+  options.Validate();
+  CameraCalibrationSummary summary;
+  const Wand wand = ReadWandFile(options.wand_path);
+  const CentroidsData centroids = ReadCentroidsFile(options.wand_trial_path);
+  std::vector<Camera> cameras = InitialCameras(centroids, options.intrinsics_path);
+  if (options.intrinsics_path.empty()) {
+    MC_LOG(kWarning) << "no --intrinsics: starting from fx = fy = image width, no distortion";
+  }
+
+  const std::vector<WandSighting> sightings =
+      DetectWand(centroids, wand, options.detection, &summary.detection);
+  CheckSightings(options.wand_trial_path, cameras, summary.detection, options.min_sightings);
+  MC_LOG(kInfo) << "wand found in " << sightings.size() << " camera-frames, "
+                << summary.detection.frames_with_two_cameras
+                << " frames seen by two or more cameras";
+
+  EstimateInitialPoses(wand, sightings, options.initial, options.wand_trial_path, &cameras,
+                       &summary.initial);
+  WandBundle bundle =
+      MakeBundle(wand, sightings, std::move(cameras), summary.initial.reference_camera);
+  WandBundleAdjustmentOptions adjustment = options.adjustment;
+  adjustment.threads = options.threads;
+  WandBundleAdjustmentSummary adjustment_summary;
+  AdjustWandBundle(wand, adjustment, &bundle, &adjustment_summary);
+  TransformBundle(ConventionalWorldFromCurrent(bundle, wand), &bundle);
+
+  summary.report = BuildCalibrationReport(bundle, wand, summary.detection.sightings_per_camera,
+                                          adjustment_summary, options.report);
+  Calibration& calibration = summary.calibration;
+  calibration.up_axis = "z";
+  calibration.frame_rate_hz = centroids.trial.frame_rate_hz;
+  calibration.cameras = bundle.cameras;
+  WriteCalibrationFile(options.output_path, calibration);
+  if (!options.report_path.empty()) {
+    yaml::WriteTextFileAtomically(options.report_path, summary.report.Json());
+  }
+  return summary;
+}
+
+}  // namespace mc

@@ -1,0 +1,52 @@
+#pragma once
+
+// `mc-calibrate cameras`: the whole studio from a wand wave. Finds the wand in
+// every camera's blobs, estimates the cameras' poses (essential matrix of the
+// best pair, PnP for the rest), runs the bundle adjustment, puts the world
+// frame where a user expects it, writes the calibration YAML and a report.
+//
+// The world frame without a floor trial: origin at the centre of the wave's
+// markers, z up along the cameras' mean image-up direction, x along the
+// horizontal part of the first camera's x axis. Only the scale is measured
+// (the wand); origin and orientation are a convention.
+
+#include <string>
+
+#include "formats/calibration/calibration_file.h"
+#include "tools/mc-calibrate/calibration_report.h"
+#include "tools/mc-calibrate/initial_poses.h"
+#include "tools/mc-calibrate/wand_bundle_adjustment.h"
+#include "tools/mc-calibrate/wand_detection.h"
+
+namespace mc {
+
+struct CameraCalibrationOptions {
+  std::string wand_trial_path;  // centroids file (mc-centroid output)
+  std::string wand_path;        // wand YAML
+  // Initial intrinsics per camera id (a calibration YAML; its poses are
+  // ignored). Empty: fx = fy = image width, principal point at the centre, no
+  // distortion.
+  std::string intrinsics_path;
+  std::string output_path;  // calibration YAML
+  std::string report_path;  // JSON; empty: none
+  int min_sightings = 50;   // per camera
+  WandDetectionOptions detection;
+  InitialPosesOptions initial;
+  WandBundleAdjustmentOptions adjustment;
+  CalibrationReportOptions report;
+  int threads = 1;
+
+  // Throws UsageError naming the option and the rule it breaks.
+  void Validate() const;
+};
+
+struct CameraCalibrationSummary {
+  WandDetectionSummary detection;
+  InitialPosesSummary initial;
+  CalibrationReport report;
+  Calibration calibration;
+};
+
+CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& options);
+
+}  // namespace mc
