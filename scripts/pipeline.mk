@@ -158,7 +158,7 @@ $(addprefix report-,$(GOALS)): report-%:
 	  elif [[ -n $$marks ]]; then failed=$$((failed + 1)); \
 	    for m in $$marks; do echo "FAILED $$trial: $$(head -n 1 $$m)"; tail -n +2 $$m | sed 's/^/    /'; done; \
 	  else other=$$((other + 1)); \
-	    echo "not made $$trial: missing$$missing (an earlier stage did not run; run make again)"; fi; \
+	    echo "not made $$trial: missing$$missing (not run yet, or make stopped before it: run make again)"; fi; \
 	done <$(report_list); rm -f $(report_list); \
 	echo "$(DIR): $(words $(TRIALS)) trial(s) up to '$*': $$done done, $$failed failed, $$other not made"; \
 	if ((failed > 0)); then echo "  (logs of every stage: $(log_dir)/TRIAL.STAGE.log)"; fi

@@ -41,7 +41,7 @@ check "the summary quotes the tool's message naming the file and what is wrong" 
   contains "$out" "mc-centroid: error: broken5.frames.h5: the file is truncated"
 if ((have_label)); then
   check "the summary counts 4 done and 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
-  check "the summary comes last" contains "$(echo "$out" | grep -v '^make: \*\*\*' | tail -n 2 | head -n 1)" "4 done, 1 failed"
+  check "the summary comes last" contains "$(echo "$out" | grep -v '^make: ' | tail -n 2 | head -n 1)" "4 done, 1 failed"
 else
   echo "note: mc-label is not built: trials from frames stop at the labels stage"
   check "without mc-label the report says it is missing" contains "$out" "FAILED walk1: label \(mc-label\): .*mc-label does not exist"
@@ -70,17 +70,18 @@ check "a second make has nothing to do for the good trials" \
   "${pipeline[@]}" -q DIR="$s" TRIALS="${good[*]}" "build-$goal"
 plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
 check "... nor for one of them alone" test -z "$(grep mc- <<<"$plan")"
-touch "$s/calib.yaml"
-plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1 turn4" "build-$goal")
-check "a newer calibration re-triangulates" contains "$plan" "mc-triangulate walk1.c2d.h5"
-check "... but does not find the centroids again" test -z "$(grep mc-centroid <<<"$plan")"
-check "... and touches no trial that started at labels" test -z "$(grep turn4 <<<"$plan")"
 if ((have_label)); then
   touch "$s/subject.yaml"
   plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
   check "a newer subject model labels again" contains "$plan" "mc-label walk1.m3d.h5 --model subject.yaml"
   check "... but does not triangulate again" test -z "$(grep mc-triangulate <<<"$plan")"
+  touch -r "$s/walk1.frames.h5" "$s/subject.yaml"  # older again
 fi
+touch "$s/calib.yaml"
+plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1 turn4" "build-$goal")
+check "a newer calibration re-triangulates" contains "$plan" "mc-triangulate walk1.c2d.h5"
+check "... but does not find the centroids again" test -z "$(grep mc-centroid <<<"$plan")"
+check "... and touches no trial that started at labels" test -z "$(grep turn4 <<<"$plan")"
 touch "$s/pipeline.conf"
 plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
 check "a newer config rebuilds from the first stage" contains "$plan" "mc-centroid walk1.frames.h5"
@@ -133,7 +134,7 @@ check "submit --dry-run writes the trial list" test "$(cat "$list" 2>/dev/null)"
 check "submit --dry-run prints the array" contains "$out" "--array=0-2 .*pipeline.sbatch $list all"
 check "submit says how to follow progress" contains "$out" "follow: +squeue -j "
 check "... and where the task logs are" contains "$out" "tail -f $s2/slurm/logs/"
-for task in 0 1 2; do
+for task in 0 1; do  # task 2 (walk1) would only repeat what task 1 shows
   SLURM_ARRAY_TASK_ID=$task MC_CHUNK=2 bash "$src/scripts/slurm/pipeline.sbatch" "$list" \
     >"$work/task$task.log" 2>&1
   echo "task $task: exit status $?" >>"$work/task$task.log"
@@ -143,17 +144,17 @@ check "task 0 (arms3, broken5) fails" grep -q "exit status 1$" "$work/task0.log"
 check "... naming the broken trial" grep -q "FAILED broken5: centroid" "$work/task0.log"
 if ((have_label)); then
   check "task 1 (squat2, turn4) succeeds" grep -q "exit status 0$" "$work/task1.log"
-  check "task 2 (walk1) succeeds" grep -q "exit status 0$" "$work/task2.log"
 fi
 out=$(SLURM_ARRAY_TASK_ID=3 MC_CHUNK=2 bash "$src/scripts/slurm/pipeline.sbatch" "$list" 2>&1)
 check "a task past the list is refused with the right --array" contains "$out" "submit --array=0-2"
-out=$("${compare[@]}" "$s" "$s2" squat2 turn4 walk1 2>&1)
+out=$("${compare[@]}" "$s" "$s2" squat2 turn4 2>&1)
 echo "$out"
 check "the task script makes the same files as make -j" contains "$out" "in both, 0 difference\(s\)"
 out=$("${compare[@]}" "$s" "$s2" arms3 2>&1)
 check "compare-outputs finds a different setting's output" contains "$out" "arms3.c2d.h5: / attribute 'command_line' differs"
 check "... and its data" contains "$out" "arms3.c2d.h5: /centroids/.* data differs"
-out=$(SLURM_ARRAY_TASK_ID=0 bash "$src/scripts/slurm/report" "$list" 2>&1)
+out=$(bash "$src/scripts/slurm/report" "$list" 2>&1)
 check "report over the list names the broken trial" contains "$out" "FAILED broken5: centroid"
+check "... and the trial no task ran" contains "$out" "not made walk1: missing walk1.pose.h5"
 
 finish

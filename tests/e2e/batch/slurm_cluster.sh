@@ -118,7 +118,11 @@ ReturnToService=2
 SlurmdTimeout=60
 InactiveLimit=0
 KillWait=5
-MinJobAge=300
+# sbatch --wait polls every 2 s while MinJobAge <= 4, else at 2, 8, then every
+# 32 s (src/sbatch/sbatch.c, _job_wait): a short MinJobAge keeps the test from
+# waiting half a minute after its last task. Finished jobs leave scontrol's
+# view after 4 s or so, which is why the test reads slurmctld's log.
+MinJobAge=4
 NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF

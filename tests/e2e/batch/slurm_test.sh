@@ -61,15 +61,17 @@ for task in 0 1 2 3 4; do
 done
 check "the broken trial's task log names it" grep -q "FAILED broken5: centroid" "$logs/mc-points-${first}_1.out"
 # broken5 is task 1 (the list is sorted): its second-stage task never ran.
-state=$(scontrol show job "${second}_1" 2>&1)
+# (Finished jobs leave slurmctld's memory within seconds here: MinJobAge=4.)
 check "the broken trial's second-stage task was cancelled (dependency never satisfied)" \
-  contains "$state" "JobState=CANCELLED Reason=DependencyNeverSatisfied"
+  grep -qE "_kill_dependent: .*cancelling JobId=${second}_1\(" "$work/cluster/log/slurmctld.log"
 check "... and wrote no log" test ! -e "$logs/mc-finish-${second}_1.out"
+for task in 0 2 3 4; do
+  check "second array, task $task ran" test -s "$logs/mc-finish-${second}_$task.out"
+done
 if ((have_label)); then
-  for task in 0 2 3 4; do
-    check "second array, task $task succeeded" \
-      contains "$(scontrol show job "${second}_$task" 2>&1)" "JobState=COMPLETED"
-  done
+  check "every task of the second array but the broken trial's exited 0" \
+    test "$(grep -cE "_job_complete: JobId=${second}_[0234]\([0-9]+\) WEXITSTATUS 0" \
+      "$work/cluster/log/slurmctld.log")" = 4
 fi
 for t in "${good[@]}"; do
   for f in $(outputs_of "$t"); do
