@@ -1,1 +1,2 @@
-mc_add_tool(mc-solve DEPS mc_kinematics mc_formats_stage mc_formats_subject)
+find_package(Ceres REQUIRED)
+mc_add_tool(mc-solve DEPS mc_kinematics mc_formats_stage mc_formats_subject Ceres::ceres)

@@ -35,7 +35,30 @@ int main(int argc, char** argv) {
   app.add_option("--flip-min-rms-mm", flip_min_rms_mm,
                  "Smallest RMS residual (mm) that counts as a jump")
       ->capture_default_str();
+  mc::SmoothOptions& smooth = options.smooth_options;
+  double smooth_noise_mm = smooth.marker_noise_m * 1e3;
+  app.add_flag("--smooth", options.smooth,
+               "After the per-frame solve, refine the poses over windows of frames (Ceres) "
+               "with a smoothness term on joint accelerations (offline quality)");
+  app.add_option("--smooth-noise-mm", smooth_noise_mm,
+                 "--smooth: marker noise (mm per coordinate) the fit assumes")
+      ->capture_default_str();
+  app.add_option("--smooth-rotation-accel", smooth.rotation_accel,
+                 "--smooth: expected joint angular acceleration (rad/s^2); smaller is smoother")
+      ->capture_default_str();
+  app.add_option("--smooth-translation-accel", smooth.translation_accel,
+                 "--smooth: expected acceleration of translations (m/s^2)")
+      ->capture_default_str();
+  app.add_option("--smooth-window", smooth.window_frames, "--smooth: frames kept per window")
+      ->capture_default_str();
+  app.add_option("--smooth-overlap", smooth.overlap_frames,
+                 "--smooth: frames solved and dropped on either side of a window")
+      ->capture_default_str();
+  app.add_option("--smooth-iterations", smooth.max_iterations,
+                 "--smooth: Levenberg-Marquardt iterations per window at most")
+      ->capture_default_str();
   return mc::RunTool(app, argc, argv, &common, [&] {
+    smooth.marker_noise_m = smooth_noise_mm * 1e-3;
     options.flip_min_rms_m = flip_min_rms_mm * 1e-3;
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);

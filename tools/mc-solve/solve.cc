@@ -309,6 +309,70 @@ double Quantile(std::vector<int> values, double p) {
   return values[at];
 }
 
+// --smooth: refines the per-frame poses, then recomputes the residuals and
+// the at-a-limit bit of the frames it moved.
+void Smooth(const Model& model, const SolveOptions& options, const LabelsData& labels,
+            const std::vector<int>& column, PoseData* pose, SolveSummary* summary) {
+  const int64_t T = labels.num_frames;
+  if (!(labels.trial.frame_rate_hz > 0)) {
+    throw InputError(options.input_path, "frame_rate_hz",
+                     "the frame rate is missing or not positive; --smooth needs frame times",
+                     "solve without --smooth, or write the file with its frame rate");
+  }
+  std::vector<double> time_s(T);
+  for (int64_t t = 0; t < T; ++t) {
+    time_s[t] = static_cast<double>(labels.trial.frame_index[t]) / labels.trial.frame_rate_hz;
+  }
+  const int markers = model.num_markers();
+  auto load = [&](int64_t frame, MarkerPositions* targets) {
+    for (int m = 0; m < markers; ++m) {
+      if (column[m] < 0) {
+        targets->row(m).setConstant(kNaN);
+      } else {
+        const double* p = &labels.position[3 * labels.Slot(frame, column[m])];
+        targets->row(m) << p[0], p[1], p[2];
+      }
+    }
+  };
+  SmoothOptions smooth = options.smooth_options;
+  smooth.threads = options.threads;
+  summary->smooth = SmoothPoses(model, smooth, time_s, load, &pose->q);
+  summary->smoothed = true;
+
+  const int dof = model.num_dof();
+  const Eigen::VectorXd lower = model.LowerLimits(), upper = model.UpperLimits();
+  KinematicsData fk(model);
+  MarkerPositions targets(markers, 3);
+  for (int64_t t = 0; t < T; ++t) {
+    if (!std::isfinite(pose->residual_rms_m[t])) continue;  // no fit (too few markers, failed)
+    const Eigen::Map<const Eigen::VectorXd> q(&pose->q[t * dof], dof);
+    ForwardKinematics(model, q, &fk);
+    load(t, &targets);
+    double sum_squares = 0, max_residual = 0;
+    int used = 0;
+    for (int m = 0; m < markers; ++m) {
+      float& out = pose->marker_residual_m[t * markers + m];
+      if (!std::isfinite(out)) continue;
+      const double r = (fk.marker_in_world[m] - targets.row(m).transpose()).norm();
+      out = static_cast<float>(r);
+      sum_squares += r * r;
+      max_residual = std::max(max_residual, r);
+      ++used;
+    }
+    if (used > 0) {
+      pose->residual_rms_m[t] = static_cast<float>(std::sqrt(sum_squares / used));
+      pose->residual_max_m[t] = static_cast<float>(max_residual);
+    }
+    bool at_limit = false;
+    for (int i = 0; i < dof; ++i) {
+      at_limit |= q[i] <= lower[i] + 1e-9 || q[i] >= upper[i] - 1e-9;
+    }
+    uint32_t& status = pose->status[t];
+    if (status & kPoseConverged)
+      status = at_limit ? status | kPoseHitLimit : status & ~kPoseHitLimit;
+  }
+}
+
 }  // namespace
 
 void SolveOptions::Validate() const {
@@ -325,6 +389,7 @@ void SolveOptions::Validate() const {
     throw UsageError("--flip-min-rms-mm must be a finite number >= 0");
   }
   if (threads < 1) throw UsageError("--threads must be at least 1");
+  if (smooth) smooth_options.Validate();
   std::string name;
   double weight = 0;
   for (const std::string& text : marker_weights) ParseMarkerWeight(text, &name, &weight);
@@ -339,6 +404,13 @@ std::string SolveSummary::Report() const {
       << "\nmc-solve: iterations per frame median " << median_iterations << ", p99 "
       << p99_iterations << "; RMS residual " << rms_residual_m * 1e3 << " mm; "
       << (seconds > 0 ? frames / seconds : 0.0) << " frames/s";
+  if (smoothed) {
+    out << "\nmc-solve: --smooth: " << smooth.frames << " frames in " << smooth.windows
+        << " windows (" << smooth.windows_not_converged << " stopped at the iteration limit), "
+        << smooth.iterations << " iterations, cost " << smooth.initial_cost << " -> "
+        << smooth.final_cost << " m^2; "
+        << (smooth.seconds > 0 ? smooth.frames / smooth.seconds : 0.0) << " frames/s";
+  }
   return out.str();
 }
 
@@ -444,6 +516,7 @@ SolveSummary RunSolve(const SolveOptions& options) {
                       workers[worker].get());
   });
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (options.smooth) Smooth(model, options, labels, column, &pose, &summary);
 
   summary.frames = T;
   double sum_squares = 0;

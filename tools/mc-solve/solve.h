@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "tools/mc-solve/smooth.h"
+
 namespace mc {
 
 inline constexpr int kSolveChunkFrames = 256;
@@ -39,6 +41,10 @@ struct SolveOptions {
   double flip_ratio = 3.0;
   double flip_min_rms_m = 0.010;
   int threads = 1;
+  // --smooth: after the per-frame solve, a batch refinement over windows with
+  // a smoothness term (smooth.h); smooth_options.threads is set from threads.
+  bool smooth = false;
+  SmoothOptions smooth_options;
   std::string command_line;  // provenance
 
   // Throws UsageError naming the option and the rule it breaks.
@@ -61,7 +67,9 @@ struct SolveSummary {
   double median_iterations = 0;  // per frame, retries included
   double p99_iterations = 0;
   double rms_residual_m = 0;  // RMS over usable frames of the per-frame RMS residual
-  double seconds = 0;         // solving only
+  double seconds = 0;         // solving only (per-frame)
+  bool smoothed = false;
+  SmoothSummary smooth;  // with --smooth
 
   std::string Report() const;  // a few lines for stderr
 };

@@ -139,7 +139,9 @@ TEST_P(SolveModelTest, ExactLabelsGiveTheTruePose) {
   const std::vector<std::string> weak =
       big ? std::vector<std::string>{"spine2", "chest"} : std::vector<std::string>{};
   EXPECT_LT(SegmentErrorDeg(model, pose, truth, {}, weak), 0.01) << GetParam();
-  if (big) EXPECT_LT(SegmentErrorDeg(model, pose, truth, weak), 0.5);
+  if (big) {
+    EXPECT_LT(SegmentErrorDeg(model, pose, truth, weak), 0.5);
+  }
 }
 
 TEST_P(SolveModelTest, OneMillimetreNoise) {
