@@ -68,6 +68,19 @@ std::string CameraList(const std::vector<Camera>& cameras, const std::vector<int
   return out;
 }
 
+void CheckSpread(double ratio, const InitialPosesOptions& options, const std::string& trial_name) {
+  if (ratio >= options.min_planarity_ratio) return;
+  char text[96];
+  std::snprintf(text, sizeof(text), "%.3g, at least %.3g needed", ratio,
+                options.min_planarity_ratio);
+  throw InputError(trial_name, "",
+                   std::string("the wand wave is degenerate: its markers lie nearly on one "
+                               "plane (smallest / largest spread ") +
+                       text + ")",
+                   "wave the wand through the whole volume, at several heights and "
+                   "directions, not only in one plane");
+}
+
 }  // namespace
 
 double SpreadRatio(const std::vector<Eigen::Vector3d>& points) {
@@ -185,6 +198,7 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
   std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
   const double scale = wand.length_m() / lengths[lengths.size() / 2];
   (*cameras)[best_b].world_from_camera.translation *= scale;
+  CheckSpread(SpreadRatio(pair_points), options, trial_name);
   local.reference_camera = best_a;
   local.paired_camera = best_b;
   local.order = {best_a, best_b};
@@ -256,17 +270,7 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
     for (const auto& m : markers) all_points.push_back(m);
   }
   local.wand_spread_ratio = SpreadRatio(all_points);
-  if (local.wand_spread_ratio < options.min_planarity_ratio) {
-    char text[64];
-    std::snprintf(text, sizeof(text), "%.3g", local.wand_spread_ratio);
-    throw InputError(trial_name, "",
-                     std::string("the wand wave is degenerate: its markers lie nearly on one "
-                                 "plane (spread ratio ") +
-                         text + ", at least " + std::to_string(options.min_planarity_ratio) +
-                         " needed)",
-                     "wave the wand through the whole volume, at several heights and "
-                     "directions, not only in one plane");
-  }
+  CheckSpread(local.wand_spread_ratio, options, trial_name);
   if (summary) *summary = local;
 }
 
