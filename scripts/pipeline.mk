@@ -40,6 +40,9 @@ MAKEFLAGS += --no-builtin-rules --no-builtin-variables
 PIPELINE_MK := $(abspath $(lastword $(MAKEFILE_LIST)))
 MC_ROOT := $(patsubst %/scripts/pipeline.mk,%,$(PIPELINE_MK))
 
+ifneq ($(filter environment%,$(origin DIR)),)
+$(error DIR comes from the environment ($(DIR)); give it on the command line: make -f scripts/pipeline.mk DIR=session/)
+endif
 ifeq ($(strip $(DIR)),)
 $(error DIR is not set: name the session directory, e.g. make -f scripts/pipeline.mk -j4 -k DIR=session/)
 endif

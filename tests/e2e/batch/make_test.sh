@@ -93,6 +93,8 @@ out=$("${pipeline[@]}" DIR="$work/nowhere" 2>&1)
 check "a missing DIR is named" contains "$out" "DIR=$work/nowhere: no such directory"
 out=$("${pipeline[@]}" 2>&1)
 check "no DIR says how to give one" contains "$out" "DIR is not set"
+out=$(DIR="$s" "${pipeline[@]}" list 2>&1)
+check "DIR from the environment is refused" contains "$out" "DIR comes from the environment"
 out=$("${pipeline[@]}" DIR="$s" TRIALS=nosuch 2>&1)
 check "an unknown trial is named" contains "$out" "TRIALS names nosuch, but $s has no"
 out=$("${pipeline[@]}" DIR="$s" CONFIG="$work/none.conf" 2>&1)
