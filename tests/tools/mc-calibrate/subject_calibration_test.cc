@@ -1,0 +1,403 @@
+// mc-calibrate subject in-process: a perturbed template (marker offsets up to
+// +-3 cm, segment lengths +-10 %) fitted to a synthetic range-of-motion
+// trial of the true model with 1 mm noise recovers offsets and lengths; the
+// scale Jacobian matches finite differences; unobservable segments are
+// reported; bad input is refused with clear errors.
+
+#include "tools/mc-calibrate/subject_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/kinematics.h"
+#include "core/kinematics/model.h"
+#include "formats/subject/model_file.h"
+#include "tests/support/expect_error.h"
+#include "tests/support/test_support.h"
+#include "tools/mc-calibrate/subject_bundle.h"
+#include "tools/mc-calibrate/subject_frames.h"
+#include "tools/mc-calibrate/subject_gauge.h"
+#include "tools/mc-calibrate/subject_segments.h"
+#include "tools/mc-calibrate/subject_template.h"
+
+namespace mc {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Model Human41() { return ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string()); }
+
+// A range-of-motion trial: every joint coordinate swings through a good part
+// of its range (sinusoids of seeded frequency and phase, clamped to the
+// limits) while the subject turns once on the spot; 30 fps.
+Eigen::MatrixXd RangeOfMotion(const Model& model, double duration_s, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> frequency(0.15, 0.6), phase(0, 2 * kPi);
+  const int frames = static_cast<int>(duration_s * 30);
+  const int root = model.link(0).num_dof;
+  std::vector<double> f(model.num_dof()), p(model.num_dof());
+  for (int k = 0; k < model.num_dof(); ++k) {
+    f[k] = frequency(rng);
+    p[k] = phase(rng);
+  }
+  Eigen::MatrixXd motion(frames, model.num_dof());
+  for (int t = 0; t < frames; ++t) {
+    const double time = t / 30.0;
+    Eigen::VectorXd q = model.DefaultPose();
+    q[0] = 0.3 * std::sin(2 * kPi * 0.1 * time);
+    q[1] = 0.3 * std::cos(2 * kPi * 0.1 * time);
+    q[5] = 2 * kPi * time / duration_s;  // one turn about z
+    for (int k = root; k < model.num_dof(); ++k) {
+      const Dof& dof = model.dof(k);
+      double centre = dof.default_value, amplitude = 0.6;
+      if (std::isfinite(dof.lower) && std::isfinite(dof.upper)) {
+        centre = 0.5 * (dof.lower + dof.upper);
+        amplitude = std::min(0.6, 0.45 * (dof.upper - dof.lower));
+      }
+      q[k] = centre + amplitude * std::sin(2 * kPi * f[k] * time + p[k]);
+    }
+    ClampToLimits(model, &q);
+    motion.row(t) = q.transpose();
+  }
+  return motion;
+}
+
+TrialMarkers Observe(const Model& model, const Eigen::MatrixXd& motion, double noise_m,
+                     uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0, noise_m);
+  TrialMarkers trial;
+  trial.path = "synthetic.labels.h5";
+  trial.num_frames = static_cast<int>(motion.rows());
+  trial.num_markers = model.num_markers();
+  trial.positions.resize(static_cast<int64_t>(trial.num_frames) * model.num_markers(), 3);
+  KinematicsData data(model);
+  for (int t = 0; t < trial.num_frames; ++t) {
+    ForwardKinematics(model, motion.row(t).transpose(), &data);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      trial.positions.row(static_cast<int64_t>(t) * model.num_markers() + m) =
+          (data.marker_in_world[m] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)))
+              .transpose();
+    }
+  }
+  return trial;
+}
+
+// The truth's template: every segment ending at a moving joint scaled by a
+// factor in [0.9, 1.1], every marker moved by up to 3 cm per axis. Segments
+// ending at a fixed joint keep their length: no data can tell where a rigid
+// attachment sits (the test checks that the report says so).
+SubjectTemplate Perturb(const Model& truth, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> factor(0.9, 1.1), shift(-0.03, 0.03);
+  SubjectTemplate result;
+  result.model = truth;
+  for (int l = 1; l < truth.num_links(); ++l) {
+    if (truth.link(l).joint.type == JointType::kFixed) continue;
+    result.model.mutable_link(l).parent_from_joint.translation *= factor(rng);
+  }
+  for (int m = 0; m < truth.num_markers(); ++m) {
+    result.model.mutable_marker(m).marker_in_link +=
+        Eigen::Vector3d(shift(rng), shift(rng), shift(rng));
+  }
+  result.offset_known.assign(truth.num_markers(), 1);
+  return result;
+}
+
+TEST(SubjectSegments, ScaleJacobianMatchesFiniteDifferences) {
+  const Model base = Human41();
+  for (bool symmetric : {false, true}) {
+    const SegmentScales segments = MakeSegmentScales(base, symmetric);
+    ASSERT_GT(segments.num_scales(), 10);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(0.9, 1.1);
+    std::vector<double> scales(segments.num_scales());
+    for (double& s : scales) s = u(rng);
+    Model model = base;
+    ApplySegmentScales(base, segments, scales, &model);
+    const Eigen::VectorXd q = RangeOfMotion(base, 1.0, 5).row(17).transpose();
+    KinematicsData data(model), moved(model);
+    ForwardKinematics(model, q, &data);
+    for (int m = 0; m < base.num_markers(); ++m) {
+      const Eigen::Matrix<double, 3, Eigen::Dynamic> j =
+          MarkerScaleJacobian(base, segments, data, m);
+      for (int s = 0; s < segments.num_scales(); ++s) {
+        const double h = 1e-6;
+        std::vector<double> plus = scales, minus = scales;
+        plus[s] += h;
+        minus[s] -= h;
+        Model a = base, b = base;
+        ApplySegmentScales(base, segments, plus, &a);
+        ApplySegmentScales(base, segments, minus, &b);
+        KinematicsData da(a), db(b);
+        ForwardKinematics(a, q, &da);
+        ForwardKinematics(b, q, &db);
+        const Eigen::Vector3d numeric = (da.marker_in_world[m] - db.marker_in_world[m]) / (2 * h);
+        EXPECT_LT((numeric - j.col(s)).norm(), 1e-7)
+            << base.marker(m).name << " / " << segments.scale_names[s];
+      }
+    }
+  }
+}
+
+TEST(SubjectSegments, SymmetricScalesPairLeftAndRight) {
+  const Model base = Human41();
+  EXPECT_EQ(MirrorLinkName(base, "knee_l"), "knee_r");
+  EXPECT_EQ(MirrorLinkName(base, "pelvis"), "");
+  const SegmentScales free = MakeSegmentScales(base, false);
+  const SegmentScales paired = MakeSegmentScales(base, true);
+  EXPECT_EQ(free.link_scale[base.FindLink("knee_l")] == free.link_scale[base.FindLink("knee_r")],
+            false);
+  EXPECT_EQ(paired.link_scale[base.FindLink("knee_l")], paired.link_scale[base.FindLink("knee_r")]);
+  EXPECT_LT(paired.num_scales(), free.num_scales());
+  EXPECT_EQ(free.link_scale[0], -1);  // the root has no segment to scale
+}
+
+struct Recovery {
+  // Offsets against the truth: the markers the report calls determined; the
+  // markers on link frames that can turn unseen, once each such frame is
+  // turned within its unobservable axes onto the truth (subject_gauge.h); a
+  // marker alone on such a frame, whose direction the joint angles can also
+  // absorb: its distance from the joint centre.
+  double offset_rms_m = 0;
+  int determined = 0;
+  double aligned_offset_rms_m = 0;
+  double single_distance_max_m = 0;
+  double worst_length_error = 0;
+  std::string worst_length;
+};
+
+// The rotation about `axes` (1 or 3 of them) that best turns `from` onto `to`.
+Eigen::Matrix3d BestTurn(const Eigen::Matrix<double, 3, Eigen::Dynamic>& axes,
+                         const std::vector<Eigen::Vector3d>& from,
+                         const std::vector<Eigen::Vector3d>& to) {
+  if (axes.cols() == 3) {
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < from.size(); ++i) covariance += from[i] * to[i].transpose();
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d fix = Eigen::Matrix3d::Identity();
+    fix(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+    return svd.matrixV() * fix * svd.matrixU().transpose();
+  }
+  const Eigen::Vector3d a = axes.col(0);
+  double sine = 0, cosine = 0;
+  for (size_t i = 0; i < from.size(); ++i) {
+    const Eigen::Vector3d p = from[i] - a * a.dot(from[i]), q = to[i] - a * a.dot(to[i]);
+    sine += a.dot(p.cross(q));
+    cosine += p.dot(q);
+  }
+  return Eigen::AngleAxisd(std::atan2(sine, cosine), a).toRotationMatrix();
+}
+
+Recovery Compare(const Model& truth, const SubjectCalibrationResult& result) {
+  Recovery r;
+  const std::vector<LinkGauge> true_gauges = UnobservableLinkRotations(truth);
+  const std::vector<LinkGauge> gauges = UnobservableLinkRotations(result.model);
+  double sum = 0;
+  std::vector<std::vector<int>> by_frame(truth.num_links());
+  for (int m = 0; m < truth.num_markers(); ++m) {
+    const int link = truth.marker(m).link;
+    const double e =
+        (result.model.marker(m).marker_in_link - truth.marker(m).marker_in_link).norm();
+    if (std::getenv("MC_SUBJECT_TEST_VERBOSE")) {
+      std::fprintf(stderr, "%s %.2f mm\n", truth.marker(m).name.c_str(), 1e3 * e);
+    }
+    if (result.summary.markers[m].determined) {
+      sum += e * e;
+      ++r.determined;
+    }
+    if (gauges[link].axes.cols() > 0) by_frame[gauges[link].frame_link].push_back(m);
+  }
+  r.offset_rms_m = std::sqrt(sum / std::max(1, r.determined));
+  double aligned_sum = 0;
+  int aligned = 0;
+  for (int frame = 0; frame < truth.num_links(); ++frame) {
+    if (by_frame[frame].empty()) continue;
+    std::vector<Eigen::Vector3d> from, to;
+    for (int m : by_frame[frame]) {
+      const int link = truth.marker(m).link;
+      from.push_back(gauges[link].frame_from_link * result.model.marker(m).marker_in_link);
+      to.push_back(true_gauges[link].frame_from_link * truth.marker(m).marker_in_link);
+    }
+    if (from.size() == 1) {
+      r.single_distance_max_m =
+          std::max(r.single_distance_max_m, std::abs(from[0].norm() - to[0].norm()));
+      continue;
+    }
+    const Eigen::Matrix3d turn =
+        BestTurn(gauges[truth.marker(by_frame[frame][0]).link].axes, from, to);
+    for (size_t i = 0; i < from.size(); ++i) {
+      aligned_sum += (turn * from[i] - to[i]).squaredNorm();
+      ++aligned;
+    }
+  }
+  r.aligned_offset_rms_m = std::sqrt(aligned_sum / std::max(1, aligned));
+  for (const SegmentResult& s : result.summary.segments) {
+    if (!s.determined) continue;
+    const double true_length =
+        truth.link(truth.FindLink(s.link)).parent_from_joint.translation.norm();
+    const double error = std::abs(s.length_m / true_length - 1);
+    if (error > r.worst_length_error) {
+      r.worst_length_error = error;
+      r.worst_length = s.link;
+    }
+  }
+  return r;
+}
+
+TEST(SubjectCalibration, RecoversOffsetsAndLengthsFromARangeOfMotionTrial) {
+  const Model truth = Human41();
+  const SubjectTemplate subject_template = Perturb(truth, 11);
+  const std::vector<TrialMarkers> trials = {
+      Observe(truth, RangeOfMotion(truth, 10.0, 7), 0.001, 13)};
+  SubjectCalibrationOptions options;
+  options.bundle.threads = 2;
+  const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
+  std::fprintf(stderr, "%s\n", result.summary.Report().c_str());
+
+  // The template starts far off; the calibrated model fits to the noise.
+  EXPECT_GT(result.summary.template_rms_m, 0.01);
+  EXPECT_LT(result.summary.calibration_rms_m, 0.0016);  // 3D noise: 1.73 mm RMS before the fit
+  EXPECT_LT(result.summary.all_frames_rms_m, 0.0025);   // IK with joint limits and a motion prior
+  EXPECT_EQ(result.summary.frames_used, options.max_frames);
+
+  const Recovery r = Compare(truth, result);
+  std::fprintf(stderr,
+               "offsets: %.3f mm RMS from the truth over the %d determined markers; %.3f mm RMS "
+               "over the markers on frames that turn unseen, once turned onto the truth; "
+               "single such markers' distance to their joint within %.3f mm; lengths: worst "
+               "%.3f %% (%s)\n",
+               1e3 * r.offset_rms_m, r.determined, 1e3 * r.aligned_offset_rms_m,
+               1e3 * r.single_distance_max_m, 100 * r.worst_length_error, r.worst_length.c_str());
+  EXPECT_LT(r.offset_rms_m, 0.002);  // target: 2 mm RMS
+  EXPECT_GE(r.determined, 26);       // 40 less 14 on the head, spine, hands and feet
+  EXPECT_LT(r.aligned_offset_rms_m, 0.002);
+  EXPECT_LT(r.single_distance_max_m, 0.002);
+  EXPECT_LT(r.worst_length_error, 0.01);  // target: 1 %
+
+  // Every moving joint's segment is determined; the fixed head and toes are
+  // not (a rigid attachment's place is unobservable). Markers are
+  // undetermined exactly where their link frame can turn unseen.
+  for (const SegmentResult& s : result.summary.segments) {
+    const Link& link = truth.link(truth.FindLink(s.link));
+    EXPECT_EQ(s.determined, link.joint.type != JointType::kFixed) << s.link;
+  }
+  for (const MarkerResult& m : result.summary.markers) {
+    EXPECT_EQ(m.determined, m.unobservable_turn.empty()) << m.name;
+  }
+  // The written model reads back as the same model.
+  const Model reread = ParseModelYaml(ModelToYaml(result.model), "calibrated.yaml");
+  EXPECT_EQ(reread.num_markers(), truth.num_markers());
+  EXPECT_EQ(reread.num_dof(), truth.num_dof());
+}
+
+TEST(SubjectCalibration, PlacesMarkersWhoseOffsetTheMarkerSetLeavesOut) {
+  const Model truth = Human41();
+  SubjectTemplate subject_template = Perturb(truth, 21);
+  // Six markers without an offset: the data place them.
+  for (const char* name : {"LFRM", "RFRM", "LKNE", "RSHN", "T10", "LFHD"}) {
+    const int m = truth.FindMarker(name);
+    subject_template.model.mutable_marker(m).marker_in_link.setZero();
+    subject_template.offset_known[m] = 0;
+  }
+  const std::vector<TrialMarkers> trials = {
+      Observe(truth, RangeOfMotion(truth, 6.0, 8), 0.001, 14)};
+  SubjectCalibrationOptions options;
+  options.bundle.threads = 2;
+  options.max_frames = 120;
+  const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
+  const Recovery r = Compare(truth, result);
+  EXPECT_LT(r.offset_rms_m, 0.002);
+  EXPECT_LT(r.aligned_offset_rms_m, 0.003);
+  EXPECT_LT(result.summary.calibration_rms_m, 0.0016);
+}
+
+TEST(SubjectCalibration, AStaticTrialLeavesTheLengthsUndetermined) {
+  const Model truth = Human41();
+  const SubjectTemplate subject_template = Perturb(truth, 31);
+  Eigen::MatrixXd still = RangeOfMotion(truth, 2.0, 9);
+  for (int t = 1; t < still.rows(); ++t) still.row(t) = still.row(0);
+  const std::vector<TrialMarkers> trials = {Observe(truth, still, 0.001, 15)};
+  SubjectCalibrationOptions options;
+  options.bundle.threads = 2;
+  const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
+  int undetermined = 0;
+  for (const SegmentResult& s : result.summary.segments) undetermined += !s.determined;
+  EXPECT_GT(undetermined, static_cast<int>(result.summary.segments.size()) / 2);
+  EXPECT_FALSE(result.summary.undetermined.empty());
+}
+
+TEST(SubjectCalibration, RefusesTrialsWithoutEnoughMarkers) {
+  const Model truth = Human41();
+  const SubjectTemplate subject_template = Perturb(truth, 41);
+  TrialMarkers trial = Observe(truth, RangeOfMotion(truth, 1.0, 10), 0.001, 16);
+  // Every frame loses 40 % of its markers.
+  for (int t = 0; t < trial.num_frames; ++t) {
+    for (int m = 0; m < truth.num_markers(); ++m) {
+      if ((m + t) % 5 < 2)
+        trial.positions.row(static_cast<int64_t>(t) * truth.num_markers() + m).setConstant(NAN);
+    }
+  }
+  const InputError error = test::ExpectInputError(
+      [&] { CalibrateSubject(subject_template, {trial}, SubjectCalibrationOptions()); });
+  EXPECT_EQ(error.file(), "synthetic.labels.h5");
+  EXPECT_CONTAINS(error.problem(), "no frame");
+  EXPECT_CONTAINS(error.remedy(), "--min-marker-fraction");
+}
+
+TEST(SubjectFrames, ATrialMissingMostMarkersIsNamed) {
+  const Model model = Human41();
+  std::vector<std::string> names = {"LFHD", "RFHD", "C7", "ZZZ"};
+  std::vector<double> positions(2 * names.size() * 3, 0.5);
+  const InputError error = test::ExpectInputError(
+      [&] { MatchTrialMarkers(model, names, positions, 2, "few.labels.h5"); });
+  EXPECT_EQ(error.file(), "few.labels.h5");
+  EXPECT_CONTAINS(error.problem(), "only 3 of the marker set's 40 markers");
+  EXPECT_CONTAINS(error.problem(), "LBHD");
+}
+
+TEST(SubjectFrames, FrameRangesParse) {
+  EXPECT_EQ(ParseFrameRanges("2:5,8", 10), (std::vector<int>{2, 3, 4, 8}));
+  EXPECT_EQ(ParseFrameRanges("7:", 10), (std::vector<int>{7, 8, 9}));
+  EXPECT_EQ(ParseFrameRanges("8:20", 10), (std::vector<int>{8, 9}));
+  EXPECT_THROW(ParseFrameRanges("5:2", 10), UsageError);
+  EXPECT_THROW(ParseFrameRanges("a:b", 10), UsageError);
+  EXPECT_THROW(ParseFrameRanges("", 10), UsageError);
+}
+
+TEST(SubjectTemplate, AMarkerOnALinkTheTemplateLacksIsNamedWithItsLine) {
+  SubjectTemplate subject_template;
+  subject_template.model = Human41();
+  const std::string text =
+      "format: mc.markerset\nformat_version: 1\nmarkers:\n"
+      "  - {name: LFHD, link: head, offset: [0.08, 0.05, 0.1]}\n"
+      "  - {name: LKNE, link: kne_l}\n";
+  const InputError error =
+      test::ExpectInputError([&] { ParseSubjectMarkerSet(text, "set.yaml", &subject_template); });
+  EXPECT_EQ(error.file(), "set.yaml");
+  EXPECT_CONTAINS(error.place(), "line 5");
+  EXPECT_CONTAINS(error.problem(), "kne_l");
+  EXPECT_CONTAINS(error.remedy(), "knee_l");
+  // The template keeps its markers.
+  EXPECT_EQ(subject_template.model.num_markers(), 40);
+
+  const std::string lenient =
+      "format: mc.markerset\nformat_version: 1\nmarkers:\n"
+      "  - {name: LFHD, link: head, offset: [0.08, 0.05, 0.1]}\n"
+      "  - {name: LKNE, link: knee_l}\n";
+  ParseSubjectMarkerSet(lenient, "set.yaml", &subject_template);
+  ASSERT_EQ(subject_template.model.num_markers(), 2);
+  EXPECT_EQ(subject_template.offset_known, (std::vector<char>{1, 0}));
+}
+
+}  // namespace
+}  // namespace mc

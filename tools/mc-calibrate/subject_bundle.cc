@@ -1,0 +1,418 @@
+#include "tools/mc-calibrate/subject_bundle.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <memory>
+
+#include "core/util/error.h"
+#include "core/util/parallel.h"
+
+namespace mc {
+namespace {
+
+using RowMajor3X = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Forward kinematics of every frame at the current evaluation point, shared
+// by all marker costs of that point.
+class FrameKinematics : public ceres::EvaluationCallback {
+ public:
+  FrameKinematics(const SubjectBundleProblem& problem, const SubjectBundleState* state, int threads)
+      : problem_(problem), state_(state), threads_(threads), model_(*problem.base) {
+    data_.reserve(problem.targets.size());
+    for (size_t f = 0; f < problem.targets.size(); ++f) data_.emplace_back(model_);
+  }
+
+  void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
+    if (new_evaluation_point || !ready_) Update();
+  }
+
+  void Update() {
+    ApplySegmentScales(*problem_.base, *problem_.segments, state_->scales, &model_);
+    for (int m = 0; m < model_.num_markers(); ++m) {
+      model_.mutable_marker(m).marker_in_link = state_->offsets[m];
+    }
+    ParallelFor(0, static_cast<int64_t>(data_.size()), threads_,
+                [&](int64_t f, int) { ForwardKinematics(model_, state_->poses[f], &data_[f]); });
+    ready_ = true;
+  }
+
+  const Model& model() const { return model_; }
+  const KinematicsData& data(int frame) const { return data_[frame]; }
+
+ private:
+  const SubjectBundleProblem& problem_;
+  const SubjectBundleState* state_;
+  int threads_;
+  Model model_;
+  std::vector<KinematicsData> data_;
+  bool ready_ = false;
+};
+
+// The scales on a link's chain to the root (its own joint's included), each
+// once, with the links of the chain it scales.
+struct ChainScale {
+  int scale = -1;
+  std::vector<int> links;
+};
+std::vector<ChainScale> ChainScales(const Model& base, const SegmentScales& segments, int link) {
+  std::vector<ChainScale> out;
+  for (int l = link; l > 0; l = base.link(l).parent) {
+    const int s = segments.link_scale[l];
+    if (s < 0) continue;
+    auto it =
+        std::find_if(out.begin(), out.end(), [&](const ChainScale& c) { return c.scale == s; });
+    if (it == out.end()) {
+      out.push_back({s, {l}});
+    } else {
+      it->links.push_back(l);
+    }
+  }
+  return out;
+}
+
+// One marker in one frame: parameter blocks q_f, offset_m, then the scales
+// of its chain.
+class MarkerCost : public ceres::CostFunction {
+ public:
+  MarkerCost(const FrameKinematics* kinematics, const Model& base, int frame, int marker,
+             const Eigen::Vector3d& target, double inverse_sigma, std::vector<ChainScale> chain)
+      : kinematics_(kinematics),
+        base_(base),
+        frame_(frame),
+        marker_(marker),
+        target_(target),
+        inverse_sigma_(inverse_sigma),
+        chain_(std::move(chain)) {
+    set_num_residuals(3);
+    mutable_parameter_block_sizes()->push_back(base.num_dof());
+    mutable_parameter_block_sizes()->push_back(3);
+    for (size_t k = 0; k < chain_.size(); ++k) mutable_parameter_block_sizes()->push_back(1);
+  }
+
+  bool Evaluate(double const* const* /*parameters*/, double* residuals,
+                double** jacobians) const override {
+    const KinematicsData& data = kinematics_->data(frame_);
+    const Model& model = kinematics_->model();
+    const Eigen::Vector3d& point = data.marker_in_world[marker_];
+    Eigen::Map<Eigen::Vector3d> residual(residuals);
+    residual = (point - target_) * inverse_sigma_;
+    if (jacobians == nullptr) return true;
+    const int link = base_.marker(marker_).link;
+    if (jacobians[0] != nullptr) {
+      Eigen::Map<RowMajor3X> jq(jacobians[0], 3, base_.num_dof());
+      jq.setZero();
+      const std::vector<int>& support = base_.LinkSupport(link);
+      thread_local Jacobian3X compact;
+      compact.resize(3, static_cast<int>(support.size()));
+      PointJacobianCompact(model, data, link, point, compact);
+      for (size_t a = 0; a < support.size(); ++a) {
+        jq.col(support[a]) = compact.col(a) * inverse_sigma_;
+      }
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j_offset(jacobians[1]);
+      j_offset = data.world_from_link_rotation[link] * inverse_sigma_;
+    }
+    for (size_t k = 0; k < chain_.size(); ++k) {
+      if (jacobians[2 + k] == nullptr) continue;
+      Eigen::Vector3d column = Eigen::Vector3d::Zero();
+      for (int c : chain_[k].links) {
+        column += data.world_from_link_rotation[base_.link(c).parent] *
+                  base_.link(c).parent_from_joint.translation;
+      }
+      Eigen::Map<Eigen::Vector3d> j_scale(jacobians[2 + k]);
+      j_scale = column * inverse_sigma_;
+    }
+    return true;
+  }
+
+ private:
+  const FrameKinematics* kinematics_;
+  const Model& base_;
+  int frame_, marker_;
+  Eigen::Vector3d target_;
+  double inverse_sigma_;
+  std::vector<ChainScale> chain_;
+};
+
+// |q (-) prior| / sigma per coordinate; the Jacobian (in tangent
+// increments) is taken as the identity: exact for scalar coordinates, and
+// within |x|^2 / 12 for rotations, for a term that only regularises.
+class PoseCost : public ceres::CostFunction {
+ public:
+  PoseCost(const Model& base, const Eigen::VectorXd& prior, double inverse_sigma)
+      : base_(base), prior_(prior), inverse_sigma_(inverse_sigma) {
+    set_num_residuals(base.num_dof());
+    mutable_parameter_block_sizes()->push_back(base.num_dof());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const int n = base_.num_dof();
+    const Eigen::Map<const Eigen::VectorXd> q(parameters[0], n);
+    Eigen::Map<Eigen::VectorXd> r(residuals, n);
+    Difference(base_, prior_, q, r);
+    r *= inverse_sigma_;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::MatrixXd> j(jacobians[0], n, n);
+      j = Eigen::MatrixXd::Identity(n, n) * inverse_sigma_;
+    }
+    return true;
+  }
+
+ private:
+  const Model& base_;
+  Eigen::VectorXd prior_;
+  double inverse_sigma_;
+};
+
+// (x - prior) / sigma on a block of `size` values.
+class VectorPrior : public ceres::CostFunction {
+ public:
+  VectorPrior(const double* prior, int size, double inverse_sigma)
+      : prior_(prior, prior + size), inverse_sigma_(inverse_sigma) {
+    set_num_residuals(size);
+    mutable_parameter_block_sizes()->push_back(size);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const int n = static_cast<int>(prior_.size());
+    for (int i = 0; i < n; ++i) residuals[i] = (parameters[0][i] - prior_[i]) * inverse_sigma_;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      std::fill(jacobians[0], jacobians[0] + n * n, 0.0);
+      for (int i = 0; i < n; ++i) jacobians[0][i * n + i] = inverse_sigma_;
+    }
+    return true;
+  }
+
+ private:
+  std::vector<double> prior_;
+  double inverse_sigma_;
+};
+
+// Poses move in the tangent space; the costs' pose Jacobians are already
+// with respect to the tangent increment (see the header).
+class PoseManifold : public ceres::Manifold {
+ public:
+  explicit PoseManifold(const Model& base) : base_(base) {}
+  int AmbientSize() const override { return base_.num_dof(); }
+  int TangentSize() const override { return base_.num_dof(); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const int n = base_.num_dof();
+    Eigen::Map<Eigen::VectorXd> out(x_plus_delta, n);
+    Integrate(base_, Eigen::Map<const Eigen::VectorXd>(x, n),
+              Eigen::Map<const Eigen::VectorXd>(delta, n), out);
+    return out.allFinite();
+  }
+  bool PlusJacobian(const double* /*x*/, double* jacobian) const override {
+    const int n = base_.num_dof();
+    Eigen::Map<Eigen::MatrixXd> j(jacobian, n, n);
+    j.setIdentity();
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    const int n = base_.num_dof();
+    Eigen::Map<Eigen::VectorXd> out(y_minus_x, n);
+    Difference(base_, Eigen::Map<const Eigen::VectorXd>(x, n),
+               Eigen::Map<const Eigen::VectorXd>(y, n), out);
+    return true;
+  }
+  bool MinusJacobian(const double* /*x*/, double* jacobian) const override {
+    const int n = base_.num_dof();
+    Eigen::Map<Eigen::MatrixXd> j(jacobian, n, n);
+    j.setIdentity();
+    return true;
+  }
+
+ private:
+  const Model& base_;
+};
+
+bool UsesMarker(const SubjectBundleProblem& problem, int frame, int m) {
+  return problem.base->marker(m).weight > 0 && problem.targets[frame].row(m).allFinite();
+}
+
+}  // namespace
+
+Model CalibratedModel(const Model& base, const SegmentScales& segments,
+                      const SubjectBundleState& state) {
+  Model model = base;
+  ApplySegmentScales(base, segments, state.scales, &model);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    model.mutable_marker(m).marker_in_link = state.offsets[m];
+  }
+  return model;
+}
+
+Eigen::Matrix<double, 3, Eigen::Dynamic> MarkerScaleJacobian(const Model& base,
+                                                             const SegmentScales& segments,
+                                                             const KinematicsData& data,
+                                                             int marker) {
+  Eigen::Matrix<double, 3, Eigen::Dynamic> j =
+      Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, segments.num_scales());
+  for (int l = base.marker(marker).link; l > 0; l = base.link(l).parent) {
+    const int s = segments.link_scale[l];
+    if (s < 0) continue;
+    j.col(s) += data.world_from_link_rotation[base.link(l).parent] *
+                base.link(l).parent_from_joint.translation;
+  }
+  return j;
+}
+
+SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
+                                        const SubjectBundleOptions& options,
+                                        SubjectBundleState* state) {
+  const Model& base = *problem.base;
+  const int num_frames = static_cast<int>(problem.targets.size());
+  MC_CHECK(static_cast<int>(state->poses.size()) == num_frames &&
+           static_cast<int>(state->offsets.size()) == base.num_markers() &&
+           static_cast<int>(state->scales.size()) == problem.segments->num_scales())
+      << "the bundle state does not fit the problem";
+
+  ceres::Problem::Options problem_options;
+  auto kinematics = std::make_unique<FrameKinematics>(problem, state, std::max(1, options.threads));
+  problem_options.evaluation_callback = kinematics.get();
+  ceres::Problem ceres_problem(problem_options);
+  ceres::LossFunction* loss = new ceres::CauchyLoss(options.robust_scale);
+  ceres::Manifold* manifold = new PoseManifold(base);
+  auto* ordering = new ceres::ParameterBlockOrdering;
+
+  std::vector<std::vector<ChainScale>> chains(base.num_markers());
+  std::vector<char> marker_used(base.num_markers(), 0);
+  std::vector<char> scale_used(problem.segments->num_scales(), 0);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    chains[m] = ChainScales(base, *problem.segments, base.marker(m).link);
+  }
+  const double inverse_sigma = 1.0 / options.marker_sigma_m;
+  for (int f = 0; f < num_frames; ++f) {
+    double* q = state->poses[f].data();
+    ceres_problem.AddParameterBlock(q, base.num_dof(), manifold);
+    ordering->AddElementToGroup(q, 0);
+    for (int m = 0; m < base.num_markers(); ++m) {
+      if (!UsesMarker(problem, f, m)) continue;
+      std::vector<double*> blocks = {q, state->offsets[m].data()};
+      for (const ChainScale& c : chains[m]) {
+        blocks.push_back(&state->scales[c.scale]);
+        scale_used[c.scale] = 1;
+      }
+      marker_used[m] = 1;
+      const double weight = std::sqrt(base.marker(m).weight);
+      ceres_problem.AddResidualBlock(
+          new MarkerCost(kinematics.get(), base, f, m, problem.targets[f].row(m).transpose(),
+                         inverse_sigma * weight, chains[m]),
+          loss, blocks);
+    }
+    ceres_problem.AddResidualBlock(
+        new PoseCost(base, problem.pose_priors[f], 1.0 / options.pose_prior_sigma), nullptr, q);
+  }
+  for (int m = 0; m < base.num_markers(); ++m) {
+    if (!marker_used[m]) continue;
+    ordering->AddElementToGroup(state->offsets[m].data(), 1);
+    ceres_problem.AddResidualBlock(
+        new VectorPrior(problem.offset_priors[m].data(), 3, 1.0 / problem.offset_prior_sigma_m[m]),
+        nullptr, state->offsets[m].data());
+  }
+  const double one = 1.0;
+  for (int s = 0; s < problem.segments->num_scales(); ++s) {
+    if (!scale_used[s]) continue;
+    ordering->AddElementToGroup(&state->scales[s], 1);
+    ceres_problem.AddResidualBlock(new VectorPrior(&one, 1, 1.0 / options.scale_prior_sigma),
+                                   nullptr, &state->scales[s]);
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+  solver_options.linear_solver_ordering.reset(ordering);
+  solver_options.max_num_iterations = options.max_iterations;
+  // One thread: the solution must not depend on how reductions were split.
+  solver_options.num_threads = 1;
+  solver_options.function_tolerance = 1e-10;
+  solver_options.gradient_tolerance = 1e-12;
+  solver_options.parameter_tolerance = 1e-10;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &ceres_problem, &ceres_summary);
+
+  SubjectBundleSummary summary;
+  summary.iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.initial_cost = ceres_summary.initial_cost;
+  summary.final_cost = ceres_summary.final_cost;
+  summary.usable = ceres_summary.IsSolutionUsable();
+  summary.message = ceres_summary.BriefReport();
+  return summary;
+}
+
+SubjectUncertainty EstimateSubjectUncertainty(const SubjectBundleProblem& problem,
+                                              const SubjectBundleOptions& options,
+                                              const SubjectBundleState& state) {
+  const Model& base = *problem.base;
+  const SegmentScales& segments = *problem.segments;
+  const int num_scales = segments.num_scales();
+  const int num_globals = num_scales + 3 * base.num_markers();
+  const int n = base.num_dof();
+  const Model model = CalibratedModel(base, segments, state);
+  const double inverse_sigma = 1.0 / options.marker_sigma_m;
+  const int threads = std::max(1, options.threads);
+  std::vector<Eigen::MatrixXd> partial(threads, Eigen::MatrixXd::Zero(num_globals, num_globals));
+  std::vector<std::unique_ptr<KinematicsData>> data(threads);
+  ParallelFor(0, static_cast<int64_t>(problem.targets.size()), threads, [&](int64_t f, int worker) {
+    if (!data[worker]) data[worker] = std::make_unique<KinematicsData>(model);
+    KinematicsData& d = *data[worker];
+    ForwardKinematics(model, state.poses[f], &d);
+    std::vector<int> used;
+    for (int m = 0; m < base.num_markers(); ++m) {
+      if (UsesMarker(problem, static_cast<int>(f), m)) used.push_back(m);
+    }
+    const int rows = 3 * static_cast<int>(used.size());
+    Eigen::MatrixXd jq = Eigen::MatrixXd::Zero(rows, n);
+    Eigen::MatrixXd jg = Eigen::MatrixXd::Zero(rows, num_globals);
+    Jacobian3X compact;
+    for (size_t i = 0; i < used.size(); ++i) {
+      const int m = used[i];
+      const int link = base.marker(m).link;
+      const double w = inverse_sigma * std::sqrt(base.marker(m).weight);
+      const std::vector<int>& support = base.LinkSupport(link);
+      compact.resize(3, static_cast<int>(support.size()));
+      PointJacobianCompact(model, d, link, d.marker_in_world[m], compact);
+      for (size_t a = 0; a < support.size(); ++a)
+        jq.block<3, 1>(3 * i, support[a]) = compact.col(a) * w;
+      jg.block(3 * i, 0, 3, num_scales) = MarkerScaleJacobian(base, segments, d, m) * w;
+      jg.block<3, 3>(3 * i, num_scales + 3 * m) = d.world_from_link_rotation[link] * w;
+    }
+    Eigen::MatrixXd a = jq.transpose() * jq;
+    // Poses free: what the pose prior alone would hold is not determined by
+    // the data (a tiny weight only keeps DOF no marker sees invertible).
+    a.diagonal().array() += 1e-9 * (1.0 + a.diagonal().array());
+    const Eigen::MatrixXd b = jq.transpose() * jg;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
+    partial[worker].noalias() += jg.transpose() * jg - b.transpose() * ldlt.solve(b);
+  });
+  Eigen::MatrixXd information = Eigen::MatrixXd::Zero(num_globals, num_globals);
+  for (const Eigen::MatrixXd& p : partial) information += p;
+  for (int s = 0; s < num_scales; ++s) {
+    information(s, s) += 1.0 / (options.scale_prior_sigma * options.scale_prior_sigma);
+  }
+  for (int m = 0; m < base.num_markers(); ++m) {
+    const double sigma = problem.offset_prior_sigma_m[m];
+    for (int k = 0; k < 3; ++k)
+      information(num_scales + 3 * m + k, num_scales + 3 * m + k) += 1.0 / (sigma * sigma);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(information);
+  const Eigen::MatrixXd covariance =
+      ldlt.solve(Eigen::MatrixXd::Identity(num_globals, num_globals));
+  SubjectUncertainty result;
+  for (int s = 0; s < num_scales; ++s)
+    result.scale_sigma.push_back(std::sqrt(std::max(0.0, covariance(s, s))));
+  for (int m = 0; m < base.num_markers(); ++m) {
+    Eigen::Vector3d sigma;
+    for (int k = 0; k < 3; ++k) {
+      const int i = num_scales + 3 * m + k;
+      sigma[k] = std::sqrt(std::max(0.0, covariance(i, i)));
+    }
+    result.offset_sigma_m.push_back(sigma);
+  }
+  return result;
+}
+
+}  // namespace mc

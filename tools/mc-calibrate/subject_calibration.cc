@@ -1,0 +1,298 @@
+#include "tools/mc-calibrate/subject_calibration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "core/kinematics/kinematics.h"
+#include "core/util/error.h"
+#include "core/util/log.h"
+#include "tools/mc-calibrate/subject_gauge.h"
+#include "tools/mc-calibrate/subject_segments.h"
+
+namespace mc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void CheckPositive(double value, const char* option) {
+  if (!(std::isfinite(value) && value > 0)) {
+    throw UsageError(std::string(option) + " must be a finite number > 0");
+  }
+}
+
+// Per-marker sums of squared residuals and maxima.
+struct ResidualStats {
+  explicit ResidualStats(int markers) : count(markers, 0), sum(markers, 0.0), max(markers, 0.0) {}
+  void Add(int m, double distance) {
+    ++count[m];
+    sum[m] += distance * distance;
+    max[m] = std::max(max[m], distance);
+  }
+  double Rms(int m) const { return count[m] > 0 ? std::sqrt(sum[m] / count[m]) : kNaN; }
+  double TotalRms() const {
+    double s = 0;
+    int64_t n = 0;
+    for (size_t m = 0; m < count.size(); ++m) {
+      s += sum[m];
+      n += count[m];
+    }
+    return n > 0 ? std::sqrt(s / n) : kNaN;
+  }
+  double TotalMax() const {
+    double out = 0;
+    for (size_t m = 0; m < count.size(); ++m) out = std::max(out, max[m]);
+    return out;
+  }
+  std::vector<int64_t> count;
+  std::vector<double> sum, max;
+};
+
+void AddResiduals(const Model& model, const Eigen::VectorXd& q,
+                  const Eigen::Ref<const MarkerPositions>& targets, KinematicsData* data,
+                  ResidualStats* stats) {
+  ForwardKinematics(model, q, data);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (model.marker(m).weight <= 0 || !targets.row(m).allFinite()) continue;
+    stats->Add(m, (data->marker_in_world[m] - targets.row(m).transpose()).norm());
+  }
+}
+
+// Places markers without a template offset: the median, over the frames, of
+// the measured position in the link frame of the fitted pose.
+void PlaceUnknownOffsets(const std::vector<char>& unknown, const std::vector<TrialMarkers>& trials,
+                         const std::vector<FrameCandidate>& frames, Model* model) {
+  KinematicsData data(*model);
+  std::vector<std::vector<Eigen::Vector3d>> samples(model->num_markers());
+  for (const FrameCandidate& frame : frames) {
+    ForwardKinematics(*model, frame.q, &data);
+    const auto targets = trials[frame.trial].Frame(frame.frame);
+    for (int m = 0; m < model->num_markers(); ++m) {
+      if (!unknown[m] || !targets.row(m).allFinite()) continue;
+      const int link = model->marker(m).link;
+      samples[m].push_back(data.world_from_link_rotation[link].transpose() *
+                           (targets.row(m).transpose() - data.link_origin_in_world[link]));
+    }
+  }
+  for (int m = 0; m < model->num_markers(); ++m) {
+    std::vector<Eigen::Vector3d>& s = samples[m];
+    if (s.empty()) continue;
+    Eigen::Vector3d median;
+    for (int k = 0; k < 3; ++k) {
+      std::vector<double> v;
+      for (const Eigen::Vector3d& p : s) v.push_back(p[k]);
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      median[k] = v[v.size() / 2];
+    }
+    model->mutable_marker(m).marker_in_link = median;
+  }
+}
+
+}  // namespace
+
+void SubjectCalibrationOptions::Validate() const {
+  if (max_frames < 1) throw UsageError("--max-frames must be at least 1");
+  if (!(min_marker_fraction > 0 && min_marker_fraction <= 1)) {
+    throw UsageError("--min-marker-fraction must be in (0, 1]");
+  }
+  CheckPositive(max_residual_ratio, "--max-residual-ratio");
+  CheckPositive(bundle.marker_sigma_m, "--marker-sigma-mm");
+  CheckPositive(bundle.robust_scale, "--robust-scale");
+  CheckPositive(bundle.scale_prior_sigma, "--length-prior");
+  CheckPositive(bundle.pose_prior_sigma, "pose_prior_sigma");
+  CheckPositive(offset_prior_sigma_m, "--offset-prior-mm");
+  CheckPositive(unknown_offset_prior_sigma_m, "unknown_offset_prior_sigma_m");
+  CheckPositive(undetermined_ratio, "undetermined_ratio");
+  if (bundle.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
+}
+
+SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_template,
+                                          const std::vector<TrialMarkers>& trials,
+                                          const SubjectCalibrationOptions& options) {
+  options.Validate();
+  const auto start_time = std::chrono::steady_clock::now();
+  const Model& base = subject_template.model;
+  SubjectCalibrationSummary summary;
+  summary.template_name = base.name;
+  summary.num_trials = static_cast<int>(trials.size());
+  summary.symmetric = options.symmetric;
+  summary.num_markers = base.num_markers();
+  for (const TrialMarkers& trial : trials) summary.frames_total += trial.num_frames;
+
+  FramePoseOptions pose_options;
+  pose_options.min_marker_fraction = options.min_marker_fraction;
+  pose_options.frame_ranges = options.frame_ranges;
+  const int threads = std::max(1, options.bundle.threads);
+
+  // 1. Template IK; markers without an offset are left out of the first pass
+  // (when enough others remain) and then placed from it.
+  std::vector<char> unknown(base.num_markers(), 0);
+  int known_markers = 0;
+  for (int m = 0; m < base.num_markers(); ++m) {
+    unknown[m] = !subject_template.offset_known[m];
+    known_markers += !unknown[m] && base.marker(m).weight > 0;
+  }
+  Model start = base;
+  std::vector<FrameCandidate> candidates;
+  if (std::find(unknown.begin(), unknown.end(), 1) != unknown.end() && known_markers >= 6) {
+    Model known_only = base;
+    for (int m = 0; m < base.num_markers(); ++m) {
+      if (unknown[m]) known_only.mutable_marker(m).weight = 0;
+    }
+    FramePoseOptions first = pose_options;
+    first.min_marker_fraction = std::min(
+        1.0, options.min_marker_fraction * base.num_markers() / std::max(1, known_markers));
+    candidates = SolveFramePoses(known_only, trials, first, threads);
+    PlaceUnknownOffsets(unknown, trials, candidates, &start);
+  }
+  for (int round = 0; round < 2; ++round) {
+    candidates = SolveFramePoses(start, trials, pose_options, threads);
+    // A second round only for markers the data placed (from poses that saw them).
+    if (std::find(unknown.begin(), unknown.end(), 1) == unknown.end() || candidates.empty()) break;
+    PlaceUnknownOffsets(unknown, trials, candidates, &start);
+  }
+  summary.frames_candidates = static_cast<int>(candidates.size());
+  if (candidates.empty()) {
+    int weighted = 0;
+    for (const Marker& marker : base.markers()) weighted += marker.weight > 0;
+    throw InputError(
+        trials.empty() ? "(no trial)" : trials[0].path, "/labels/position",
+        "no frame of the " + std::to_string(trials.size()) + " trial(s) has at least " +
+            std::to_string(
+                static_cast<int>(std::ceil(options.min_marker_fraction * weighted - 1e-9))) +
+            " of the marker set's " + std::to_string(weighted) + " markers" +
+            (options.frame_ranges.empty() ? "" : " within --frames " + options.frame_ranges),
+        "check that the marker set matches the trials' marker names, or lower "
+        "--min-marker-fraction");
+  }
+
+  // 2. Frames for coverage.
+  std::vector<int> chosen;
+  if (options.frame_ranges.empty()) {
+    chosen = SelectCoverageFrames(base, candidates, options.max_frames, options.max_residual_ratio);
+  } else {
+    for (int i = 0; i < static_cast<int>(candidates.size()); ++i) chosen.push_back(i);
+  }
+  summary.frames_used = static_cast<int>(chosen.size());
+
+  // 3. The joint estimate.
+  const SegmentScales segments = MakeSegmentScales(base, options.symmetric);
+  summary.num_scales = segments.num_scales();
+  SubjectBundleProblem problem;
+  problem.base = &base;
+  problem.segments = &segments;
+  SubjectBundleState state;
+  state.scales.assign(segments.num_scales(), 1.0);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    state.offsets.push_back(start.marker(m).marker_in_link);
+    problem.offset_priors.push_back(start.marker(m).marker_in_link);
+    problem.offset_prior_sigma_m.push_back(unknown[m] ? options.unknown_offset_prior_sigma_m
+                                                      : options.offset_prior_sigma_m);
+  }
+  ResidualStats template_stats(base.num_markers());
+  KinematicsData start_data(start);
+  for (int i : chosen) {
+    const FrameCandidate& c = candidates[i];
+    const auto targets = trials[c.trial].Frame(c.frame);
+    problem.targets.emplace_back(targets);
+    problem.pose_priors.push_back(c.q);
+    state.poses.push_back(c.q);
+    AddResiduals(start, c.q, targets, &start_data, &template_stats);
+  }
+  summary.template_rms_m = template_stats.TotalRms();
+  summary.bundle = SolveSubjectBundle(problem, options.bundle, &state);
+  if (!summary.bundle.usable) {
+    throw InputError(trials[0].path, "the joint fit",
+                     "the solver found no usable solution: " + summary.bundle.message,
+                     "check the marker set against the template (links, rough offsets)");
+  }
+  SubjectCalibrationResult result;
+  result.model = CalibratedModel(base, segments, state);
+  const Model& model = result.model;
+
+  ResidualStats fit_stats(base.num_markers());
+  KinematicsData data(model);
+  for (size_t f = 0; f < problem.targets.size(); ++f) {
+    AddResiduals(model, state.poses[f], problem.targets[f], &data, &fit_stats);
+  }
+  summary.calibration_rms_m = fit_stats.TotalRms();
+
+  // 4. Every usable frame with the calibrated model.
+  const std::vector<FrameCandidate> all = SolveFramePoses(model, trials, pose_options, threads);
+  ResidualStats all_stats(base.num_markers());
+  for (const FrameCandidate& c : all) {
+    AddResiduals(model, c.q, trials[c.trial].Frame(c.frame), &data, &all_stats);
+  }
+  summary.all_frames_rms_m = all_stats.TotalRms();
+  summary.all_frames_max_m = all_stats.TotalMax();
+
+  // 5. What the data determined.
+  const SubjectUncertainty uncertainty = EstimateSubjectUncertainty(problem, options.bundle, state);
+  for (int l = 1; l < base.num_links(); ++l) {
+    const int s = segments.link_scale[l];
+    if (s < 0) continue;
+    SegmentResult segment;
+    segment.link = base.link(l).name;
+    segment.parent = base.link(base.link(l).parent).name;
+    segment.scale_name = segments.scale_names[s];
+    segment.template_length_m = base.link(l).parent_from_joint.translation.norm();
+    segment.length_m = model.link(l).parent_from_joint.translation.norm();
+    segment.sigma_relative = uncertainty.scale_sigma[s];
+    segment.determined =
+        uncertainty.scale_sigma[s] < options.undetermined_ratio * options.bundle.scale_prior_sigma;
+    if (!segment.determined) summary.undetermined.push_back("length of " + segment.link);
+    summary.segments.push_back(segment);
+  }
+  const std::vector<LinkGauge> gauges = UnobservableLinkRotations(base);
+  std::vector<std::vector<std::string>> turning(base.num_links());
+  for (int m = 0; m < base.num_markers(); ++m) {
+    MarkerResult marker;
+    marker.name = base.marker(m).name;
+    marker.link = base.link(base.marker(m).link).name;
+    marker.template_offset_known = !unknown[m];
+    marker.template_offset = base.marker(m).marker_in_link;
+    marker.offset = model.marker(m).marker_in_link;
+    marker.sigma_m = uncertainty.offset_sigma_m[m];
+    marker.determined =
+        fit_stats.count[m] > 0 &&
+        marker.sigma_m.maxCoeff() < options.undetermined_ratio * problem.offset_prior_sigma_m[m];
+    const LinkGauge& gauge = gauges[base.marker(m).link];
+    if (gauge.axes.cols() > 0 && base.marker(m).weight > 0) {
+      const std::string& frame = base.link(gauge.frame_link).name;
+      marker.unobservable_turn =
+          "about the " + frame + " joint" + (gauge.axes.cols() == 3 ? " (any axis)" : "'s axis");
+      turning[gauge.frame_link].push_back(marker.name);
+      marker.determined = false;
+    } else if (!marker.determined) {
+      summary.undetermined.push_back("offset of " + marker.name);
+    }
+    marker.calibration_frames = static_cast<int>(fit_stats.count[m]);
+    marker.calibration_rms_m = fit_stats.Rms(m);
+    marker.calibration_max_m = fit_stats.count[m] > 0 ? fit_stats.max[m] : kNaN;
+    marker.all_frames = static_cast<int>(all_stats.count[m]);
+    marker.all_rms_m = all_stats.Rms(m);
+    marker.all_max_m = all_stats.count[m] > 0 ? all_stats.max[m] : kNaN;
+    summary.markers.push_back(marker);
+  }
+  for (int l = 0; l < base.num_links(); ++l) {
+    if (turning[l].empty()) continue;
+    std::string names;
+    for (const std::string& name : turning[l]) names += (names.empty() ? "" : " ") + name;
+    summary.undetermined.push_back("the zero of the " + base.link(l).name + " joint (" +
+                                   std::to_string(gauges[l].axes.cols()) +
+                                   " axes; it turns the offsets of " + names + ")");
+  }
+  for (const TrialMarkers& trial : trials) {
+    if (!trial.absent_markers.empty()) {
+      summary.warnings.push_back(trial.path + ": " + std::to_string(trial.absent_markers.size()) +
+                                 " of the marker set's markers are absent");
+    }
+  }
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  result.summary = std::move(summary);
+  return result;
+}
+
+}  // namespace mc

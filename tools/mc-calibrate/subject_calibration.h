@@ -1,0 +1,109 @@
+#pragma once
+
+// mc-calibrate subject: fits a template skeleton and marker set to one
+// subject's labeled trials: where each marker sits on its link and how long
+// each segment is, jointly with the poses of the frames that cover the
+// subject's range of motion (see README.md here, "## subject").
+//
+//   1. Marker IK through every frame of every trial with the template
+//      (markers without a template offset placed first from the others).
+//   2. Frames for coverage: farthest-point sampling in joint space among the
+//      frames with enough markers and a sane IK residual (or --frames).
+//   3. The joint Ceres estimate of subject_bundle.h.
+//   4. Marker IK through every frame again with the calibrated model: the
+//      residuals reported for all frames.
+//   5. Which parameters the data did not determine (marginal covariance).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/model.h"
+#include "tools/mc-calibrate/subject_bundle.h"
+#include "tools/mc-calibrate/subject_frames.h"
+#include "tools/mc-calibrate/subject_template.h"
+
+namespace mc {
+
+struct SubjectCalibrationOptions {
+  bool symmetric = false;    // left and right segments share their length scale
+  int max_frames = 200;      // frames chosen for coverage
+  std::string frame_ranges;  // --frames: these rows of each trial instead (all of them fitted)
+  double min_marker_fraction = 0.7;  // of the marker set, for a frame to be used
+  double max_residual_ratio =
+      3.0;  // frames whose template IK residual is above this x median are skipped
+  SubjectBundleOptions bundle;
+  double offset_prior_sigma_m = 0.05;         // template offsets
+  double unknown_offset_prior_sigma_m = 0.2;  // offsets the data placed
+  // A parameter is undetermined when its posterior sigma is above this
+  // fraction of its prior sigma: the data did not at least halve it.
+  double undetermined_ratio = 0.5;
+
+  // Throws UsageError naming the option and the rule it breaks.
+  void Validate() const;
+};
+
+struct SegmentResult {
+  std::string link, parent;
+  std::string scale_name;  // the scale it shares (symmetric: "knee_l+knee_r")
+  double template_length_m = 0;
+  double length_m = 0;
+  double sigma_relative = 0;  // posterior sigma of its scale
+  bool determined = true;
+};
+
+struct MarkerResult {
+  std::string name, link;
+  bool template_offset_known = true;
+  Eigen::Vector3d template_offset = Eigen::Vector3d::Zero();
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sigma_m = Eigen::Vector3d::Zero();
+  // The data fix the offset: its posterior sigma is under undetermined_ratio
+  // of its prior's on every axis, and its link frame cannot turn unseen.
+  bool determined = true;
+  // Non-empty when the marker's link frame can turn unseen (subject_gauge.h):
+  // "about the neck joint (any axis)", "about the ankle_l joint's axis".
+  std::string unobservable_turn;
+  // Residuals |fit - measured|: over the calibration frames (the joint fit)
+  // and over every usable frame of the trials (IK with the calibrated model).
+  int calibration_frames = 0;
+  double calibration_rms_m = 0, calibration_max_m = 0;
+  int all_frames = 0;
+  double all_rms_m = 0, all_max_m = 0;
+};
+
+struct SubjectCalibrationSummary {
+  std::string template_name;
+  int num_trials = 0;
+  int frames_total = 0;       // rows of all trials
+  int frames_candidates = 0;  // with enough markers, solved by IK
+  int frames_used = 0;        // in the joint fit
+  int num_scales = 0;
+  int num_markers = 0;
+  bool symmetric = false;
+  SubjectBundleSummary bundle;
+  double template_rms_m = 0;     // IK with the template, calibration frames
+  double calibration_rms_m = 0;  // the joint fit, calibration frames
+  double all_frames_rms_m = 0;   // IK with the calibrated model, all usable frames
+  double all_frames_max_m = 0;
+  std::vector<SegmentResult> segments;
+  std::vector<MarkerResult> markers;
+  std::vector<std::string> undetermined;  // "length of head", "offset of LFHD", ...
+  std::vector<std::string> warnings;
+  double seconds = 0;
+
+  std::string Report() const;  // lines for stderr
+  std::string ToJson() const;  // the --report file
+};
+
+struct SubjectCalibrationResult {
+  Model model;
+  SubjectCalibrationSummary summary;
+};
+
+// Throws InputError when no frame has enough markers.
+SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_template,
+                                          const std::vector<TrialMarkers>& trials,
+                                          const SubjectCalibrationOptions& options);
+
+}  // namespace mc

@@ -1,0 +1,307 @@
+#include "tools/mc-calibrate/subject_frames.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <map>
+
+#include "core/kinematics/marker_ik.h"
+#include "core/util/error.h"
+#include "core/util/parallel.h"
+
+namespace mc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// A warm-started fit this much worse than the trial's recent fits (and over
+// kJumpMinRms) is redone from the rigidly placed default pose.
+constexpr double kJumpRatio = 3.0;
+constexpr double kJumpMinRms = 0.02;  // m
+
+int PresentMarkers(const Model& model, const Eigen::Ref<const MarkerPositions>& targets) {
+  int n = 0;
+  for (int m = 0; m < model.num_markers(); ++m) {
+    n += model.marker(m).weight > 0 && targets.row(m).allFinite();
+  }
+  return n;
+}
+
+// Kabsch: the rotation and translation carrying `source` onto `target`
+// (least squares); false when fewer than 3 points or they are collinear.
+bool FitRigid(const std::vector<Eigen::Vector3d>& source,
+              const std::vector<Eigen::Vector3d>& target, Eigen::Matrix3d* rotation,
+              Eigen::Vector3d* translation) {
+  const int n = static_cast<int>(source.size());
+  if (n < 3) return false;
+  Eigen::Vector3d source_mean = Eigen::Vector3d::Zero(), target_mean = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    source_mean += source[i];
+    target_mean += target[i];
+  }
+  source_mean /= n;
+  target_mean /= n;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    covariance += (source[i] - source_mean) * (target[i] - target_mean).transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d& s = svd.singularValues();
+  if (!(s(1) > 1e-9 * std::max(s(0), 1e-300))) return false;
+  Eigen::Matrix3d fix = Eigen::Matrix3d::Identity();
+  fix(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  *rotation = svd.matrixV() * fix * svd.matrixU().transpose();
+  *translation = target_mean - *rotation * source_mean;
+  return true;
+}
+
+}  // namespace
+
+TrialMarkers MatchTrialMarkers(const Model& model, const std::vector<std::string>& file_names,
+                               const std::vector<double>& file_positions, int num_frames,
+                               const std::string& path) {
+  TrialMarkers trial;
+  trial.path = path;
+  trial.num_frames = num_frames;
+  trial.num_markers = model.num_markers();
+  trial.positions =
+      MarkerPositions::Constant(static_cast<int64_t>(num_frames) * model.num_markers(), 3, kNaN);
+  std::map<std::string, int> file_index;
+  for (int i = 0; i < static_cast<int>(file_names.size()); ++i) {
+    file_index[file_names[i]] = i;
+    if (model.FindMarker(file_names[i]) < 0) trial.ignored_markers.push_back(file_names[i]);
+  }
+  int weighted = 0, found = 0;
+  const int file_markers = static_cast<int>(file_names.size());
+  for (int m = 0; m < model.num_markers(); ++m) {
+    const bool counts = model.marker(m).weight > 0;
+    weighted += counts;
+    auto it = file_index.find(model.marker(m).name);
+    if (it == file_index.end()) {
+      trial.absent_markers.push_back(model.marker(m).name);
+      continue;
+    }
+    found += counts;
+    for (int t = 0; t < num_frames; ++t) {
+      const double* p = &file_positions[3 * (static_cast<int64_t>(t) * file_markers + it->second)];
+      trial.positions.row(static_cast<int64_t>(t) * model.num_markers() + m) =
+          Eigen::RowVector3d(p[0], p[1], p[2]);
+    }
+  }
+  if (2 * found < weighted) {
+    std::string absent;
+    for (size_t i = 0; i < trial.absent_markers.size(); ++i) {
+      if (i == 12) {
+        absent += ", ... (" + std::to_string(trial.absent_markers.size()) + " in all)";
+        break;
+      }
+      absent += (i ? ", " : "") + trial.absent_markers[i];
+    }
+    throw InputError(path, "/labels/marker_names",
+                     "the trial has only " + std::to_string(found) + " of the marker set's " +
+                         std::to_string(weighted) + " markers (absent: " + absent + ")",
+                     "pass the marker set that names this trial's markers (--markers), or "
+                     "import the trial with its subject prefix stripped (mc-import "
+                     "--strip-subject-prefix)");
+  }
+  return trial;
+}
+
+Eigen::VectorXd PlaceDefaultPose(const Model& model,
+                                 const Eigen::Ref<const MarkerPositions>& targets) {
+  Eigen::VectorXd q = model.DefaultPose();
+  if (model.num_links() == 0 || model.link(0).joint.type != JointType::kFree) return q;
+  KinematicsData data(model);
+  ForwardKinematics(model, q, &data);
+  std::vector<Eigen::Vector3d> source, target;
+  auto gather = [&](bool near_root) {
+    source.clear();
+    target.clear();
+    for (int m = 0; m < model.num_markers(); ++m) {
+      const int link = model.marker(m).link;
+      const bool is_near = link == 0 || model.link(link).parent == 0;
+      if ((near_root && !is_near) || !targets.row(m).allFinite() || model.marker(m).weight <= 0) {
+        continue;
+      }
+      source.push_back(data.marker_in_world[m]);
+      target.push_back(targets.row(m).transpose());
+    }
+  };
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+  gather(true);
+  if (!FitRigid(source, target, &rotation, &translation)) {
+    gather(false);
+    if (!FitRigid(source, target, &rotation, &translation)) return q;
+  }
+  // world_from_root' = motion * world_from_root = parent_from_joint * T(q).
+  const Rigid3d world_from_root(data.world_from_link_rotation[0], data.link_origin_in_world[0]);
+  const Rigid3d joint_motion =
+      model.link(0).parent_from_joint.Inverse() * Rigid3d(rotation, translation) * world_from_root;
+  q.segment<3>(0) = joint_motion.translation;
+  q.segment<3>(3) = RotationVectorNear(joint_motion.rotation.toRotationMatrix(), q.segment<3>(3));
+  return q;
+}
+
+std::vector<FrameCandidate> SolveFramePoses(const Model& model,
+                                            const std::vector<TrialMarkers>& trials,
+                                            const FramePoseOptions& options, int threads) {
+  int weighted = 0;
+  for (const Marker& marker : model.markers()) weighted += marker.weight > 0;
+  const int min_markers =
+      std::max(3, static_cast<int>(std::ceil(options.min_marker_fraction * weighted - 1e-9)));
+  std::vector<std::vector<FrameCandidate>> per_trial(trials.size());
+  ParallelFor(0, static_cast<int64_t>(trials.size()), std::max(1, threads), [&](int64_t i, int) {
+    const TrialMarkers& trial = trials[i];
+    std::vector<int> rows;
+    if (options.frame_ranges.empty()) {
+      for (int t = 0; t < trial.num_frames; ++t) rows.push_back(t);
+    } else {
+      rows = ParseFrameRanges(options.frame_ranges, trial.num_frames);
+    }
+    MarkerIkWorkspace workspace(model);
+    MarkerIkOptions ik;
+    ik.max_iterations = 50;
+    MarkerIkSummary summary;
+    Eigen::VectorXd q;
+    bool have_previous = false;
+    int previous_row = -2;
+    double recent_rms = 0;
+    for (const int t : rows) {
+      const auto targets = trial.Frame(t);
+      const int present = PresentMarkers(model, targets);
+      if (present < min_markers) {
+        have_previous = false;
+        continue;
+      }
+      const bool warm = have_previous && t == previous_row + 1;
+      if (!warm) q = PlaceDefaultPose(model, targets);
+      SolveMarkerIk(model, ik, targets, &q, &workspace, &summary);
+      double rms = summary.rms_residual_m;
+      if (warm && rms > kJumpMinRms && rms > kJumpRatio * recent_rms) {
+        Eigen::VectorXd restart = PlaceDefaultPose(model, targets);
+        MarkerIkSummary restart_summary;
+        SolveMarkerIk(model, ik, targets, &restart, &workspace, &restart_summary);
+        if (restart_summary.rms_residual_m < rms) {
+          q = restart;
+          rms = restart_summary.rms_residual_m;
+        }
+      }
+      if (!std::isfinite(rms) || !q.allFinite()) {
+        have_previous = false;
+        continue;
+      }
+      recent_rms = have_previous ? 0.9 * recent_rms + 0.1 * rms : rms;
+      have_previous = true;
+      previous_row = t;
+      FrameCandidate candidate;
+      candidate.trial = static_cast<int>(i);
+      candidate.frame = t;
+      candidate.num_markers = present;
+      candidate.rms_residual_m = rms;
+      candidate.q = q;
+      per_trial[i].push_back(std::move(candidate));
+    }
+  });
+  std::vector<FrameCandidate> all;
+  for (auto& list : per_trial) {
+    for (auto& c : list) all.push_back(std::move(c));
+  }
+  return all;
+}
+
+std::vector<int> SelectCoverageFrames(const Model& model,
+                                      const std::vector<FrameCandidate>& candidates, int max_frames,
+                                      double max_residual_ratio) {
+  std::vector<int> usable;
+  if (candidates.empty()) return usable;
+  std::vector<double> residuals;
+  for (const FrameCandidate& c : candidates) residuals.push_back(c.rms_residual_m);
+  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
+  const double limit = max_residual_ratio * residuals[residuals.size() / 2];
+  for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+    if (candidates[i].rms_residual_m <= limit) usable.push_back(i);
+  }
+  if (static_cast<int>(usable.size()) <= max_frames) return usable;
+
+  // Non-root coordinates only: where the subject stands does not matter.
+  const int first = model.num_links() > 0 ? model.link(0).num_dof : 0;
+  const int dims = model.num_dof() - first;
+  const Eigen::VectorXd reference = model.DefaultPose();
+  Eigen::MatrixXd features(dims, usable.size());
+  for (size_t k = 0; k < usable.size(); ++k) {
+    features.col(k) = Difference(model, reference, candidates[usable[k]].q).tail(dims);
+  }
+  int start = 0;
+  for (size_t k = 1; k < usable.size(); ++k) {
+    if (candidates[usable[k]].rms_residual_m < candidates[usable[start]].rms_residual_m) {
+      start = static_cast<int>(k);
+    }
+  }
+  std::vector<double> nearest(usable.size(), std::numeric_limits<double>::infinity());
+  std::vector<int> chosen;
+  int next = start;
+  while (static_cast<int>(chosen.size()) < max_frames) {
+    chosen.push_back(next);
+    nearest[next] = -1;
+    double best = -1;
+    int best_index = -1;
+    for (size_t k = 0; k < usable.size(); ++k) {
+      if (nearest[k] < 0) continue;
+      nearest[k] = std::min(nearest[k], (features.col(k) - features.col(next)).squaredNorm());
+      if (nearest[k] > best) {
+        best = nearest[k];
+        best_index = static_cast<int>(k);
+      }
+    }
+    if (best_index < 0) break;
+    next = best_index;
+  }
+  std::vector<int> result;
+  for (int k : chosen) result.push_back(usable[k]);
+  std::sort(result.begin(), result.end());
+  return result;
+}
+
+std::vector<int> ParseFrameRanges(const std::string& text, int num_frames) {
+  std::vector<int> rows;
+  size_t begin = 0;
+  auto bad = [&](const std::string& part) {
+    throw UsageError("--frames " + text + ": '" + part +
+                     "' is not a row range; use A:B (rows A to B-1), A: (to the end) or A, "
+                     "separated by commas");
+  };
+  while (begin <= text.size()) {
+    size_t end = text.find(',', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string part = text.substr(begin, end - begin);
+    const size_t colon = part.find(':');
+    auto number = [&](const std::string& s, long fallback) -> long {
+      if (s.empty()) return fallback;
+      char* stop = nullptr;
+      const long value = std::strtol(s.c_str(), &stop, 10);
+      if (stop != s.c_str() + s.size() || value < 0) bad(part);
+      return value;
+    };
+    if (part.empty()) bad(part);
+    long first, last;
+    if (colon == std::string::npos) {
+      first = number(part, -1);
+      last = first + 1;
+    } else {
+      first = number(part.substr(0, colon), 0);
+      last = number(part.substr(colon + 1), num_frames);
+    }
+    if (last < first) bad(part);
+    for (long r = first; r < std::min<long>(last, num_frames); ++r)
+      rows.push_back(static_cast<int>(r));
+    begin = end + 1;
+  }
+  std::sort(rows.begin(), rows.end());
+  rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+  return rows;
+}
+
+}  // namespace mc
