@@ -32,21 +32,11 @@ skip() {
   exit 77
 }
 
-for tool in mc-synth mc-centroid mc-triangulate mc-solve mc-export; do
+for tool in mc-synth mc-centroid mc-triangulate mc-label mc-solve mc-export; do
   [[ -x $bin/$tool ]] || { echo "error: $bin/$tool is not built" >&2; exit 1; }
 done
 /usr/bin/python3 -c 'import h5py' 2>/dev/null ||
   skip "Debian's python3-h5py is missing (scripts/install-deps installs it): compare-outputs needs it"
-# mc-label is being written; until it is built, trials from frames stop there.
-have_label=0
-goal=points
-if [[ -x $bin/mc-label ]]; then
-  have_label=1
-  goal=exports
-else
-  echo "note: $bin/mc-label is not built: trials from frames are checked up to their points"
-fi
-
 # make_session DIR: synthesized trials of a 4-camera studio (4 of studio10's
 # cameras keep the frames files small): walk1 and squat2 from frames (the whole
 # chain), arms3 from frames with a trial setting of its own, turn4 from a labels
@@ -91,10 +81,6 @@ CONF
 outputs_of() {
   case $1 in
     turn4) echo "turn4.pose.h5 turn4.bvh turn4.c3d" ;;
-    *) if ((have_label)); then
-         echo "$1.c2d.h5 $1.m3d.h5 $1.labels.h5 $1.pose.h5 $1.bvh $1.c3d"
-       else
-         echo "$1.c2d.h5 $1.m3d.h5"
-       fi ;;
+    *) echo "$1.c2d.h5 $1.m3d.h5 $1.labels.h5 $1.pose.h5 $1.bvh $1.c3d" ;;
   esac
 }

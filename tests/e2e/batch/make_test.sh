@@ -39,13 +39,8 @@ check "the summary names the broken trial, the stage and the tool" \
   contains "$out" "FAILED broken5: centroid \(mc-centroid, exit status 1\), log $s/logs/broken5.centroid.log"
 check "the summary quotes the tool's message naming the file and what is wrong" \
   contains "$out" "mc-centroid: error: broken5.frames.h5: the file is truncated"
-if ((have_label)); then
-  check "the summary counts 4 done and 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
-  check "the summary comes last" contains "$(echo "$out" | grep -v '^make: ' | tail -n 2 | head -n 1)" "4 done, 1 failed"
-else
-  echo "note: mc-label is not built: trials from frames stop at the labels stage"
-  check "without mc-label the report says it is missing" contains "$out" "FAILED walk1: label \(mc-label\): .*mc-label does not exist"
-fi
+check "the summary counts 4 done and 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
+check "the summary comes last" contains "$(echo "$out" | grep -v '^make: ' | tail -n 2 | head -n 1)" "4 done, 1 failed"
 for t in "${good[@]}"; do
   for f in $(outputs_of "$t"); do
     check "$t: $f made" test -s "$s/$f"
@@ -67,26 +62,24 @@ check "a session setting applies to every trial" contains "$(attr "$s/turn4.pose
 
 # ---- Up to date, and the prerequisites.
 check "a second make has nothing to do for the good trials" \
-  "${pipeline[@]}" -q DIR="$s" TRIALS="${good[*]}" "build-$goal"
-plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
+  "${pipeline[@]}" -q DIR="$s" TRIALS="${good[*]}" build-exports
+plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" build-exports)
 check "... nor for one of them alone" test -z "$(grep mc- <<<"$plan")"
-if ((have_label)); then
-  touch "$s/subject.yaml"
-  plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
-  check "a newer subject model labels again" contains "$plan" "mc-label walk1.m3d.h5 --model subject.yaml"
-  check "... but does not triangulate again" test -z "$(grep mc-triangulate <<<"$plan")"
-  touch -r "$s/walk1.frames.h5" "$s/subject.yaml"  # older again
-fi
+touch "$s/subject.yaml"
+plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" build-exports)
+check "a newer subject model labels again" contains "$plan" "mc-label walk1.m3d.h5 --model subject.yaml"
+check "... but does not triangulate again" test -z "$(grep mc-triangulate <<<"$plan")"
+touch -r "$s/walk1.frames.h5" "$s/subject.yaml"  # older again
 touch "$s/calib.yaml"
-plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1 turn4" "build-$goal")
+plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1 turn4" build-exports)
 check "a newer calibration re-triangulates" contains "$plan" "mc-triangulate walk1.c2d.h5"
 check "... but does not find the centroids again" test -z "$(grep mc-centroid <<<"$plan")"
 check "... and touches no trial that started at labels" test -z "$(grep turn4 <<<"$plan")"
 touch "$s/pipeline.conf"
-plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" "build-$goal")
+plan=$("${pipeline[@]}" -n DIR="$s" TRIALS="walk1" build-exports)
 check "a newer config rebuilds from the first stage" contains "$plan" "mc-centroid walk1.frames.h5"
 "${pipeline[@]}" -s DIR="$s" TRIALS=walk1 >/dev/null 2>&1
-check "the rebuilt trial is complete again" "${pipeline[@]}" -q DIR="$s" TRIALS=walk1 "build-$goal"
+check "the rebuilt trial is complete again" "${pipeline[@]}" -q DIR="$s" TRIALS=walk1 build-exports
 
 # ---- Settings and directories that are wrong.
 out=$("${pipeline[@]}" DIR="$work/nowhere" 2>&1)
@@ -144,9 +137,7 @@ for task in 0 1; do  # task 2 (walk1) would only repeat what task 1 shows
 done
 check "task 0 (arms3, broken5) fails" grep -q "exit status 1$" "$work/task0.log"
 check "... naming the broken trial" grep -q "FAILED broken5: centroid" "$work/task0.log"
-if ((have_label)); then
-  check "task 1 (squat2, turn4) succeeds" grep -q "exit status 0$" "$work/task1.log"
-fi
+check "task 1 (squat2, turn4) succeeds" grep -q "exit status 0$" "$work/task1.log"
 out=$(SLURM_ARRAY_TASK_ID=3 MC_CHUNK=2 bash "$src/scripts/slurm/pipeline.sbatch" "$list" 2>&1)
 check "a task past the list is refused with the right --array" contains "$out" "submit --array=0-2"
 out=$("${compare[@]}" "$s" "$s2" squat2 turn4 2>&1)

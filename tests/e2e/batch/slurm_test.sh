@@ -51,9 +51,7 @@ check "submit says how to follow progress" contains "$out" "follow: +squeue -j $
 check "the summary names the broken trial, its stage and log" \
   contains "$out" "FAILED broken5: centroid \(mc-centroid, exit status 1\), log $work/by-slurm/logs/broken5.centroid.log"
 check "... and the tool's message naming the file" contains "$out" "mc-centroid: error: broken5.frames.h5: the file is truncated"
-if ((have_label)); then
-  check "the summary counts 4 done, 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
-fi
+check "the summary counts 4 done, 1 failed" contains "$out" "5 trial\(s\) up to 'exports': 4 done, 1 failed, 0 not made"
 
 logs=$work/by-slurm/slurm/logs
 for task in 0 1 2 3 4; do
@@ -68,11 +66,9 @@ check "... and wrote no log" test ! -e "$logs/mc-finish-${second}_1.out"
 for task in 0 2 3 4; do
   check "second array, task $task ran" test -s "$logs/mc-finish-${second}_$task.out"
 done
-if ((have_label)); then
-  check "every task of the second array but the broken trial's exited 0" \
-    test "$(grep -cE "_job_complete: JobId=${second}_[0234]\([0-9]+\) WEXITSTATUS 0" \
-      "$work/cluster/log/slurmctld.log")" = 4
-fi
+check "every task of the second array but the broken trial's exited 0" \
+  test "$(grep -cE "_job_complete: JobId=${second}_[0234]\([0-9]+\) WEXITSTATUS 0" \
+    "$work/cluster/log/slurmctld.log")" = 4
 for t in "${good[@]}"; do
   for f in $(outputs_of "$t"); do
     check "$t: $f made on the cluster" test -s "$work/by-slurm/$f"
