@@ -6,11 +6,13 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
 
 #include "core/util/error.h"
+#include "core/util/std_streams.h"
 
 namespace mc {
 namespace {
@@ -70,10 +72,31 @@ std::string TempPathFor(const std::string& target) {
   return (p.parent_path() / name).string();
 }
 
+// For "-" (stdout): a private temporary under $TMPDIR, copied out on Commit.
+std::string MakeStdoutTemporary() {
+  const char* dir = std::getenv("TMPDIR");
+  std::string pattern = std::string(dir && *dir ? dir : "/tmp") + "/mc-stdout-XXXXXX";
+  int fd = ::mkstemp(pattern.data());
+  if (fd < 0) {
+    int error = errno;
+    throw InputError("stdout", "",
+                     std::string("cannot create a temporary file for it: ") + std::strerror(error),
+                     "set TMPDIR to a writable directory");
+  }
+  ::close(fd);
+  return pattern;
+}
+
 }  // namespace
 
-AtomicOutputFile::AtomicOutputFile(std::string target_path)
-    : target_path_(std::move(target_path)), temp_path_(TempPathFor(target_path_)) {
+AtomicOutputFile::AtomicOutputFile(std::string target_path) : target_path_(std::move(target_path)) {
+  if (IsStdStreamPath(target_path_)) {
+    RequireStdoutIsNotTerminal();
+    temp_path_ = MakeStdoutTemporary();
+    registry_slot_ = Register(temp_path_);
+    return;
+  }
+  temp_path_ = TempPathFor(target_path_);
   std::error_code ec;
   std::filesystem::path parent = std::filesystem::path(target_path_).parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
@@ -90,6 +113,11 @@ AtomicOutputFile::~AtomicOutputFile() {
 
 void AtomicOutputFile::Commit() {
   MC_CHECK(!done_) << "Commit after Commit/Abandon of " << target_path_;
+  if (IsStdStreamPath(target_path_)) {
+    CopyFileToStdout(temp_path_);  // on failure the destructor removes the temporary
+    Abandon();
+    return;
+  }
   if (std::rename(temp_path_.c_str(), target_path_.c_str()) != 0) {
     int error = errno;
     Abandon();

@@ -11,6 +11,10 @@ namespace mc {
 // Destroying an uncommitted AtomicOutputFile removes the temporary, and so does
 // SIGINT/SIGTERM/SIGHUP/SIGABRT while it is alive: a failed or interrupted stage never
 // leaves a half-written file under the final name.
+//
+// The target "-" is stdout: the temporary is then a private file under
+// $TMPDIR, and Commit() copies it to stdout, so that a failed stage writes
+// nothing there (the constructor refuses a terminal with UsageError).
 class AtomicOutputFile {
  public:
   explicit AtomicOutputFile(std::string target_path);

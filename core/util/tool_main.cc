@@ -7,6 +7,7 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
+#include "core/util/std_streams.h"
 #include "mocap/version.h"
 
 namespace mc {
@@ -20,7 +21,10 @@ void AddCommonOptions(CLI::App& app, CommonOptions* options) {
   app.add_flag("-v,--verbose", options->verbose, "Debug messages on stderr");
   app.footer(
       "Exit status: 0 success, 1 bad input or runtime error, 2 usage error.\n"
-      "Logs and progress go to stderr; stdout carries data only.");
+      "Logs and progress go to stderr; stdout carries data only.\n"
+      "Pipelines: '-' as the input reads stdin and '-o -' writes stdout (whole files, built in\n"
+      "memory: meant for the stage files from centroids on; give a frames file by path). A\n"
+      "failing stage writes nothing to stdout, so the next one stops on 'empty input'.");
 }
 
 std::string CommandLineString(int argc, const char* const* argv) {
@@ -56,6 +60,12 @@ int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
   if (options->quiet) SetLogLevel(LogLevel::kWarning);
   if (options->verbose) SetLogLevel(LogLevel::kDebug);
   try {
+    // Fail before the work, not after it, when binary output would hit a terminal.
+    if (const CLI::Option* output = app.get_option_no_throw("--output")) {
+      for (const std::string& value : output->results()) {
+        if (IsStdStreamPath(value)) RequireStdoutIsNotTerminal();
+      }
+    }
     body();
     return 0;
   } catch (const UsageError& e) {

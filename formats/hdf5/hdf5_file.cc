@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "core/util/error.h"
+#include "core/util/std_streams.h"
 #include "formats/hdf5/hdf5_error.h"
 
 namespace mc::h5 {
@@ -437,6 +438,21 @@ std::optional<ChunkInfo> Dataset::ChunkAt(const Dims& offset) const {
 
 File File::Open(const std::string& path, Mode mode) {
   SilenceErrorPrinting();
+  if (IsStdStreamPath(path)) {
+    if (mode != Mode::kReadOnly) {
+      throw UsageError("'-' (stdin) can only be read; give the path of a file to modify");
+    }
+    std::span<const uint8_t> bytes = StdinBytes();
+    try {
+      return OpenFromMemory(bytes, "stdin");
+    } catch (const InputError& e) {
+      throw InputError("stdin", "",
+                       "empty or truncated input (" + std::to_string(bytes.size()) +
+                           " bytes arrived, not a whole HDF5 file: " + e.problem() + ")",
+                       "the stage before this one probably failed (its message is above); "
+                       "check it, or give a file path");
+    }
+  }
   std::error_code error;
   if (!std::filesystem::exists(path, error)) {
     throw InputError(path, "", "the file does not exist", "check the path");

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "core/util/atomic_file.h"
+#include "core/util/std_streams.h"
 #include "core/util/error.h"
 
 namespace mc::stage_internal {
@@ -150,6 +151,17 @@ h5::DatasetOptions BulkOptions() {
 }
 
 void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write) {
+  if (IsStdStreamPath(path)) {
+    // Built in memory and written out whole when complete: a failure on the
+    // way leaves stdout empty, and the next stage says so.
+    RequireStdoutIsNotTerminal();
+    h5::File file = h5::File::CreateInMemory("stdout");
+    write(file);
+    std::vector<uint8_t> image = file.ToBytes();
+    file.Close();
+    WriteToStdout(image);
+    return;
+  }
   AtomicOutputFile output(path);
   h5::File file = h5::File::Create(output.temp_path(), path);
   write(file);

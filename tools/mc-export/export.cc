@@ -12,6 +12,7 @@
 #include "core/geometry/rotation.h"
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "core/util/std_streams.h"
 #include "core/util/log.h"
 #include "formats/c3d/c3d.h"
 #include "formats/stage/frames_file.h"
@@ -154,6 +155,9 @@ const char* ToString(ExportFormat format) {
 }
 
 ExportFormat FormatFromPath(const std::string& path) {
+  if (IsStdStreamPath(path)) {
+    throw UsageError("-o - (stdout) has no extension to tell the format: give --to bvh|trc|c3d|csv");
+  }
   std::string extension = std::filesystem::path(path).extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (extension == ".bvh") return ExportFormat::kBvh;
@@ -284,7 +288,9 @@ ExportSummary RunExport(const ExportOptions& options) {
     range = ResolveFrames(options, labels.num_frames);
     const std::string units = options.units.empty() ? "mm" : options.units;
     text = LabelsTrc(labels, range.begin, range.end,
-                     std::filesystem::path(options.output_path).filename().string(),
+                     IsStdStreamPath(options.output_path)
+                         ? std::string("stdout")
+                         : std::filesystem::path(options.output_path).filename().string(),
                      BvhFromWorld(options.up), UnitsPerMeter(units), units);
     summary.columns = labels.num_markers();
     frame_index = &labels.trial.frame_index;

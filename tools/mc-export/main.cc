@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("-o,--output", options.output_path, "The output: *.bvh, *.trc, *.c3d or *.csv")
       ->required();
-  app.add_option("--format", options.format, "bvh, trc, c3d or csv (default: from the extension)");
+  app.add_option("--format,--to", options.format,
+                 "bvh, trc, c3d or csv (default: from the extension; needed with -o -)");
   app.add_option("--frames", options.frames,
                  "A:B exports the file's rows A to B-1 (0-based; '10:' and ':100' work too); "
                  "default all");

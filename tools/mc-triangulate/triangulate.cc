@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/util/error.h"
+#include "core/util/std_streams.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
@@ -55,7 +56,8 @@ bool SamePath(const std::string& a, const std::string& b) {
 void TriangulateOptions::Validate() const {
   if (input_path.empty()) throw UsageError("the input centroids file is missing");
   if (output_path.empty()) throw UsageError("-o/--output must name the points file to write");
-  if (SamePath(input_path, output_path)) {
+  // "-" in and out is stdin to stdout, not one file.
+  if (!IsStdStreamPath(input_path) && SamePath(input_path, output_path)) {
     throw UsageError("-o/--output must differ from the input (" + input_path +
                      "): inputs are never modified");
   }
