@@ -167,6 +167,12 @@ std::string CalibrationReport::Text() const {
       << " px), RMS " << Number(adjustment.initial_rms_px) << " -> "
       << Number(adjustment.final_rms_px) << " px"
       << (adjustment.converged ? "" : " (did not converge: " + adjustment.message + ")");
+  if (has_floor) {
+    out << "\nworld frame: " << floor_markers << " floor markers, rigid fit RMS "
+        << Number(floor_fit_rms_mm, 3) << " mm";
+  } else {
+    out << "\nworld frame: no floor trial; origin at the wave's centre, z the cameras' mean up";
+  }
   for (const std::string& w : warnings) out << "\nwarning: " << w;
   return out.str();
 }
@@ -204,6 +210,13 @@ std::string CalibrationReport::Json() const {
       << ", \"initial_rms_px\": " << Number(adjustment.initial_rms_px, 6)
       << ", \"final_rms_px\": " << Number(adjustment.final_rms_px, 6)
       << ", \"converged\": " << (adjustment.converged ? "true" : "false") << "},\n";
+  out << "  \"floor\": ";
+  if (has_floor) {
+    out << "{\"markers\": " << floor_markers << ", \"fit_rms_mm\": " << Number(floor_fit_rms_mm, 6)
+        << "},\n";
+  } else {
+    out << "null,\n";
+  }
   out << "  \"warnings\": [";
   for (size_t i = 0; i < warnings.size(); ++i) out << (i ? ", " : "") << JsonString(warnings[i]);
   out << "]\n}\n";

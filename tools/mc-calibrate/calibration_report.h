@@ -46,6 +46,9 @@ struct CalibrationReport {
   double wand_length_sd_mm = 0;
   double rms_px = 0;  // all inliers
   WandBundleAdjustmentSummary adjustment;
+  bool has_floor = false;  // the world frame came from a floor trial
+  int floor_markers = 0;
+  double floor_fit_rms_mm = 0;
   std::vector<std::string> warnings;
 
   std::string Text() const;  // several lines for stderr

@@ -29,6 +29,10 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
                  "Calibration YAML with each camera's initial intrinsics (poses ignored); "
                  "default: focal = image width, no distortion");
   app.add_option("--report", options->report_path, "Write the report as JSON");
+  app.add_option("--floor", options->floor_trial_path,
+                 "Centroids file of a static floor-frame trial: sets origin, axes and up");
+  app.add_option("--floor-frame", options->floor_frame_path,
+                 "Floor frame YAML (its markers' world positions; with --floor)");
   app.add_option("--min-sightings", options->min_sightings, "Wand sightings each camera needs")
       ->capture_default_str();
   auto& adjustment = options->adjustment;

@@ -5,6 +5,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "formats/calibration/floor_file.h"
 #include "formats/calibration/wand_file.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/yaml/yaml_fields.h"
@@ -158,6 +159,8 @@ void CameraCalibrationOptions::Validate() const {
   if (wand_trial_path.empty()) throw UsageError("give the wand trial (a centroids file)");
   if (wand_path.empty()) throw UsageError("--wand must name the wand YAML");
   if (output_path.empty()) throw UsageError("-o must name the calibration YAML to write");
+  if (floor_trial_path.empty() != floor_frame_path.empty())
+    throw UsageError("--floor and --floor-frame go together: the trial and its markers' YAML");
   if (min_sightings < 10) throw UsageError("--min-sightings must be >= 10");
   detection.Validate();
   adjustment.Validate();
@@ -168,6 +171,12 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
   CameraCalibrationSummary summary;
   const Wand wand = ReadWandFile(options.wand_path);
   const CentroidsData centroids = ReadCentroidsFile(options.wand_trial_path);
+  FloorFrame floor;
+  CentroidsData floor_trial;
+  if (!options.floor_trial_path.empty()) {  // read first: a bad file fails fast
+    floor = ReadFloorFile(options.floor_frame_path);
+    floor_trial = ReadCentroidsFile(options.floor_trial_path);
+  }
   std::vector<Camera> cameras = InitialCameras(centroids, options.intrinsics_path);
   if (options.intrinsics_path.empty()) {
     MC_LOG(kWarning) << "no --intrinsics: starting from fx = fy = image width, no distortion";
@@ -188,10 +197,21 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
   adjustment.threads = options.threads;
   WandBundleAdjustmentSummary adjustment_summary;
   AdjustWandBundle(wand, adjustment, &bundle, &adjustment_summary);
-  TransformBundle(ConventionalWorldFromCurrent(bundle, wand), &bundle);
+  if (options.floor_trial_path.empty()) {
+    TransformBundle(ConventionalWorldFromCurrent(bundle, wand), &bundle);
+  } else {
+    TransformBundle(AlignToFloor(floor_trial, options.floor_trial_path, bundle.cameras, floor,
+                                 options.floor, &summary.floor),
+                    &bundle);
+  }
 
   summary.report = BuildCalibrationReport(bundle, wand, summary.detection.sightings_per_camera,
                                           adjustment_summary, options.report);
+  if (!options.floor_trial_path.empty()) {
+    summary.report.has_floor = true;
+    summary.report.floor_markers = summary.floor.markers_matched;
+    summary.report.floor_fit_rms_mm = summary.floor.fit_rms_mm;
+  }
   Calibration& calibration = summary.calibration;
   calibration.up_axis = "z";
   calibration.frame_rate_hz = centroids.trial.frame_rate_hz;

@@ -5,15 +5,16 @@
 // best pair, PnP for the rest), runs the bundle adjustment, puts the world
 // frame where a user expects it, writes the calibration YAML and a report.
 //
-// The world frame without a floor trial: origin at the centre of the wave's
-// markers, z up along the cameras' mean image-up direction, x along the
-// horizontal part of the first camera's x axis. Only the scale is measured
-// (the wand); origin and orientation are a convention.
+// With a floor trial the world frame is the floor file's. Without one: origin at the centre of the
+// wave's markers, z up along the cameras' mean image-up direction, x along the horizontal part of
+// the first camera's x axis. Only the scale is measured (the wand); origin and orientation are a
+// convention.
 
 #include <string>
 
 #include "formats/calibration/calibration_file.h"
 #include "tools/mc-calibrate/calibration_report.h"
+#include "tools/mc-calibrate/floor_alignment.h"
 #include "tools/mc-calibrate/initial_poses.h"
 #include "tools/mc-calibrate/wand_bundle_adjustment.h"
 #include "tools/mc-calibrate/wand_detection.h"
@@ -29,7 +30,12 @@ struct CameraCalibrationOptions {
   std::string intrinsics_path;
   std::string output_path;  // calibration YAML
   std::string report_path;  // JSON; empty: none
-  int min_sightings = 50;   // per camera
+  // A static trial of the floor frame (centroids) and its YAML: they set the
+  // origin, the axes and up. Both or neither.
+  std::string floor_trial_path;
+  std::string floor_frame_path;
+  FloorAlignmentOptions floor;
+  int min_sightings = 50;  // per camera
   WandDetectionOptions detection;
   InitialPosesOptions initial;
   WandBundleAdjustmentOptions adjustment;
@@ -43,6 +49,7 @@ struct CameraCalibrationOptions {
 struct CameraCalibrationSummary {
   WandDetectionSummary detection;
   InitialPosesSummary initial;
+  FloorAlignmentSummary floor;  // when a floor trial was given
   CalibrationReport report;
   Calibration calibration;
 };

@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   app.add_option("--wand", options.wand,
                  "Wand YAML: the subject is this wand waved through the volume "
                  "(a camera calibration trial; --model, --markers, --motion ignored)");
+  app.add_option("--static-markers", options.static_markers,
+                 "Floor frame YAML: the subject is its markers lying still (a floor trial for "
+                 "mc-calibrate cameras --floor)");
   app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
       ->capture_default_str();
   app.add_option("--motion", motion, "Procedural motion: walk, turn, arms, squat, mix")

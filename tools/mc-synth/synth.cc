@@ -14,6 +14,7 @@
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "formats/calibration/calibration_file.h"
+#include "formats/calibration/floor_file.h"
 #include "formats/calibration/wand_file.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
@@ -25,6 +26,7 @@
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "mocap/version.h"
+#include "tools/mc-synth/static_markers.h"
 #include "tools/mc-synth/wand_wave.h"
 
 namespace mc {
@@ -74,6 +76,12 @@ Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Ve
     wave.wand_length_m = wand.length_m();
     wave.seed = options.studio.seed;
     subject.motion = WandWaveMotion(wave);
+    return subject;
+  }
+  if (!options.static_markers.empty()) {
+    subject.model = StaticMarkersModel(ReadFloorFile(options.static_markers));
+    const int frames = std::max(1, static_cast<int>(std::lround(options.duration_s * rate_hz)));
+    subject.motion = Eigen::MatrixXd::Zero(frames, subject.model.num_dof());
     return subject;
   }
   const std::string model_path = ResolveModelsPath(options.model);

@@ -18,6 +18,10 @@ struct SynthOptions {
   // that wand, waved through the volume for duration_s (a calibration trial);
   // model, markers and motion are then ignored.
   std::string wand;
+  // A floor frame YAML (formats/calibration/floor_file.h): when given (and no
+  // wand), the subject is its markers lying still for duration_s (a floor
+  // trial for mc-calibrate cameras --floor).
+  std::string static_markers;
   double bvh_meters_per_unit = 0.056;  // CMU's cgspeed BVH units
   // Motion for YAML models (BVH files bring their own).
   MotionKind motion = MotionKind::kMix;

@@ -17,6 +17,7 @@
 #include <filesystem>
 
 #include "formats/calibration/calibration_file.h"
+#include "formats/calibration/floor_file.h"
 #include "formats/calibration/wand_file.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
@@ -158,6 +159,42 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   EXPECT_LT(rms_per_axis, 1.2 * kNoisePx);
   EXPECT_LT(summary.report.wand_length_sd_mm, 0.3);
   EXPECT_NEAR(summary.report.wand_length_mean_mm, 500, 0.3);
+
+  // With a floor trial (an L-frame lying still for 1 s) the world frame is
+  // the studio's own: no alignment needed.
+  const std::string floor_frame = (test::SourceDir() / "tools/mc-calibrate/lframe.yaml").string();
+  SynthOptions floor_synth;
+  floor_synth.static_markers = floor_frame;
+  floor_synth.duration_s = 1;
+  floor_synth.studio.centroid_noise_px = kNoisePx;
+  floor_synth.studio.seed = 23;
+  floor_synth.centroids_path = dir.File("floor.c2d.h5");
+  RunSynth(floor_synth);
+  CameraCalibrationOptions with_floor = options;
+  with_floor.floor_trial_path = floor_synth.centroids_path;
+  with_floor.floor_frame_path = floor_frame;
+  with_floor.output_path = dir.File("studio_floor.yaml");
+  with_floor.report_path.clear();
+  const CameraCalibrationSummary floor_summary = RunCameraCalibration(with_floor);
+  EXPECT_EQ(floor_summary.floor.markers_matched, 4);
+  const Calibration floored = ReadCalibrationFile(with_floor.output_path);
+  double floor_centre_mm = 0, floor_angle_deg = 0;
+  for (size_t c = 0; c < truth.cameras.size(); ++c) {
+    const Camera& t = truth.cameras[c];
+    const Camera& f = floored.cameras[c];
+    floor_centre_mm =
+        std::max(floor_centre_mm, 1000 * (f.CenterInWorld() - t.CenterInWorld()).norm());
+    floor_angle_deg = std::max(
+        floor_angle_deg,
+        f.world_from_camera.rotation.angularDistance(t.world_from_camera.rotation) * 180 / M_PI);
+  }
+  std::printf(
+      "[floor] L-frame fit RMS %.3f mm; without alignment: worst camera centre %.3f mm, "
+      "orientation %.4f deg\n",
+      floor_summary.floor.fit_rms_mm, floor_centre_mm, floor_angle_deg);
+  EXPECT_LT(floor_summary.floor.fit_rms_mm, 0.5);
+  EXPECT_LT(floor_centre_mm, 1.5);
+  EXPECT_LT(floor_angle_deg, 0.03);
 
   // mc-triangulate with the recovered calibration: as accurate as the truth.
   const std::string triangulate = test::ToolPath("mc-triangulate");
