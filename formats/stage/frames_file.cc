@@ -1,5 +1,8 @@
 #include "formats/stage/frames_file.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <bit>
 #include <cstring>
@@ -249,6 +252,39 @@ void FramesWriter::Abandon() {
   impl.file = h5::File();
   impl.output->Abandon();
   impl.done = true;
+}
+
+std::string FramesWriter::Keep() {
+  Impl& impl = *impl_;
+  MC_CHECK(!impl.done) << "Keep after Close/Abandon of " << impl.path;
+  impl.states.clear();
+  impl.frame_index = h5::Dataset();
+  // HDF5's close would write metadata describing frames that never reached
+  // the disk, and a superblock whose end of file lies beyond what was written
+  // (readers then refuse the file as truncated). So the file descriptor is
+  // pointed at an anonymous in-memory file first: the close writes there, and
+  // the file on disk stays as it was after the failure, readable up to the
+  // last Flush().
+  if (impl.file.is_open()) {
+    void* handle = nullptr;
+    const hid_t access = H5Fget_access_plist(impl.file.id());
+    if (access >= 0 && H5Pget_driver(access) == H5FD_SEC2 &&
+        H5Fget_vfd_handle(impl.file.id(), access, &handle) >= 0 && handle != nullptr) {
+      const int scratch = ::memfd_create("frames-writer-keep", 0);
+      if (scratch >= 0) {
+        ::dup2(scratch, *static_cast<int*>(handle));
+        ::close(scratch);
+      }
+    }
+    if (access >= 0) H5Pclose(access);
+  }
+  impl.file = h5::File();  // closes quietly
+  const std::string kept = impl.output->temp_path() + ".kept";
+  std::error_code error;
+  std::filesystem::rename(impl.output->temp_path(), kept, error);
+  impl.output->Abandon();  // the temporary's name is gone; nothing is removed
+  impl.done = true;
+  return error ? impl.output->temp_path() : kept;
 }
 
 int64_t FramesWriter::num_frames() const { return impl_->frames; }

@@ -94,6 +94,11 @@ class FramesWriter {
   void Close(const TruthData* truth = nullptr);
   // Removes the temporary without writing the target.
   void Abandon();
+  // After a failed write (a full disk): closes the file where it stands,
+  // without writing anything more, and keeps the temporary (renamed to
+  // "<temp>.kept", still found by FindUnfinishedFramesFiles) for reading or
+  // RecoverFramesFile: it holds the frames up to the last Flush(). Returns its path.
+  std::string Keep();
 
   int64_t num_frames() const;
   const std::string& path() const;

@@ -1,0 +1,3 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+mc_add_tool(mc-fake-cameras DEPS mc_formats_stage mc_util PkgConfig::ARAVIS Threads::Threads)

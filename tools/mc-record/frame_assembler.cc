@@ -1,0 +1,111 @@
+#include "tools/mc-record/frame_assembler.h"
+
+#include <algorithm>
+#include <limits>
+
+#include "core/util/error.h"
+
+namespace mc {
+namespace {
+constexpr int64_t kClosed = std::numeric_limits<int64_t>::max();
+}  // namespace
+
+FrameAssembler::FrameAssembler(int num_cameras, int ring_frames)
+    : ring_(ring_frames), horizon_(num_cameras, 0) {
+  MC_CHECK(num_cameras > 0 && ring_frames >= 2) << num_cameras << " cameras, ring " << ring_frames;
+  for (int64_t i = 0; i < ring_frames; ++i) {
+    ring_[i].index = i;
+    ring_[i].cameras.resize(num_cameras);
+  }
+}
+
+bool FrameAssembler::Deliver(int camera, int64_t index, const CameraSlot& slot) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const int64_t size = static_cast<int64_t>(ring_.size());
+  capture_wakeup_.wait(lock, [&] { return finished_ || index < oldest_ + size; });
+  if (finished_ || index < oldest_ || (index == oldest_ && taking_)) return false;
+  AssembledFrame& frame = Slot(index);
+  MC_CHECK(frame.index == index) << "ring slot holds " << frame.index << ", not " << index;
+  if (frame.cameras[camera].buffer != nullptr) return false;
+  frame.cameras[camera] = slot;
+  horizon_[camera] = std::max(horizon_[camera], index + 1);
+  newest_ = std::max(newest_, index + 1);
+  writer_wakeup_.notify_one();
+  return true;
+}
+
+void FrameAssembler::CloseCamera(int camera) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  horizon_[camera] = kClosed;
+  writer_wakeup_.notify_one();
+}
+
+void FrameAssembler::Finish(int64_t end_index) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  finished_ = true;
+  end_index_ = std::max(end_index, oldest_);
+  writer_wakeup_.notify_all();
+  capture_wakeup_.notify_all();
+}
+
+bool FrameAssembler::OldestReady() const {
+  if (finished_) return oldest_ < end_index_;
+  if (oldest_ >= newest_) return false;  // nothing delivered for it yet
+  const int64_t lag_limit = static_cast<int64_t>(ring_.size()) / 2;
+  if (newest_ - oldest_ > lag_limit) return true;
+  for (int64_t horizon : horizon_) {
+    if (horizon <= oldest_) return false;
+  }
+  return true;
+}
+
+const AssembledFrame* FrameAssembler::TakeOldest() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  writer_wakeup_.wait(lock, [&] { return OldestReady() || (finished_ && oldest_ >= end_index_); });
+  if (!OldestReady()) return nullptr;
+  if (!finished_) {
+    for (int64_t horizon : horizon_) {
+      if (horizon <= oldest_) {
+        ++forced_;
+        break;
+      }
+    }
+  }
+  taking_ = true;
+  return &Slot(oldest_);
+}
+
+void FrameAssembler::ReleaseOldest() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  MC_CHECK(taking_) << "ReleaseOldest without TakeOldest";
+  AssembledFrame& frame = Slot(oldest_);
+  for (CameraSlot& slot : frame.cameras) slot = CameraSlot();
+  frame.index = oldest_ + static_cast<int64_t>(ring_.size());
+  ++oldest_;
+  taking_ = false;
+  capture_wakeup_.notify_all();
+}
+
+void FrameAssembler::ReturnUnwritten(
+    const std::function<void(int camera, ArvBuffer* buffer)>& give_back) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (AssembledFrame& frame : ring_) {
+    for (size_t c = 0; c < frame.cameras.size(); ++c) {
+      if (frame.cameras[c].buffer != nullptr)
+        give_back(static_cast<int>(c), frame.cameras[c].buffer);
+      frame.cameras[c] = CameraSlot();
+    }
+  }
+}
+
+int64_t FrameAssembler::Depth() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return std::max<int64_t>(0, newest_ - oldest_);
+}
+
+int64_t FrameAssembler::forced() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return forced_;
+}
+
+}  // namespace mc
