@@ -89,6 +89,12 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
     if (model.link(l).parent >= 0) link_neighbours_[l].push_back(model.link(l).parent);
     for (int c : model.Children(l)) link_neighbours_[l].push_back(c);
   }
+  // Parents come before children: every link joins its ancestors' subtrees.
+  link_subtree_.resize(model.num_links());
+  for (int l = 0; l < model.num_links(); ++l) {
+    for (int a = l; a >= 0; a = model.link(a).parent) link_subtree_[a].push_back(l);
+  }
+  link_labeled_.assign(model.num_links(), 0);
 }
 
 void Tracker::Start(const Eigen::VectorXd& q) { Start(std::vector<Eigen::VectorXd>{q}); }
@@ -116,8 +122,16 @@ void Tracker::Solve(const Eigen::VectorXd& prior, TrackStep* step) {
   ComputeResiduals();
 }
 
+const KinematicsData& Tracker::SolvedKinematics() {
+  // Every marker, also those the solve left out (their links are stale in
+  // the IK workspace).
+  ForwardKinematics(model_, q_, &fk_);
+  return fk_;
+}
+
 void Tracker::ComputeResiduals() {
-  // The workspace holds forward kinematics at q_ (also after kTooFewMarkers).
+  // The workspace holds forward kinematics at q_ for the links of present
+  // markers (the solver skips the others).
   const KinematicsData& fk = ik_workspace_.kinematics();
   for (int m = 0; m < model_.num_markers(); ++m) {
     residual_[m] =
@@ -130,22 +144,38 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   const int M = model_.num_markers();
   // Seeds: unlabeled markers with a free point near their solved position.
   std::fill(region_.begin(), region_.end(), 0);
+  std::fill(link_labeled_.begin(), link_labeled_.end(), 0);
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] >= 0) link_labeled_[model_.marker(m).link] = 1;
+  }
   bool any = false;
+  double start_gate = options_.relabel_gate_m;
   {
-    const KinematicsData& fk = ik_workspace_.kinematics();
-    const double r2 = options_.relabel_gate_m * options_.relabel_gate_m;
+    const KinematicsData& fk = SolvedKinematics();
     for (int m = 0; m < M; ++m) {
       if (fixed_[m]) continue;
+      const double radius =
+          std::min(2 * options_.relabel_gate_m,
+                   options_.relabel_gate_m + options_.gap_gate_growth_m * frames_unseen_[m]);
+      const double r2 = radius * radius;
       bool near = false;
       for (int p = 0; p < num_points && !near; ++p) {
         near = !taken_[p] && (points[p] - fk.marker_in_world[m]).squaredNorm() < r2;
       }
       if (!near) continue;
       any = true;
-      for (int l : link_neighbours_[model_.marker(m).link]) {
+      start_gate = std::max(start_gate, radius);
+      const int link = model_.marker(m).link;
+      auto add_link = [&](int l) {
         for (int k = 0; k < M; ++k) {
           if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
         }
+      };
+      for (int l : link_neighbours_[link]) add_link(l);
+      int top = link;
+      while (!link_labeled_[top] && model_.link(top).parent >= 0) top = model_.link(top).parent;
+      if (top != link) {
+        for (int l : link_subtree_[top]) add_link(l);
       }
     }
   }
@@ -172,10 +202,10 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   input.num_points = num_points;
   input.taken = taken_.data();
   input.fixed = fixed_.data();
-  const double schedule[] = {1.0, 0.6, 0.35, 0.0};
+  const double schedule[] = {1.0, 0.75, 0.55, 0.4, 0.28, 0.18, 0.0};
   for (double fraction : schedule) {
-    const double gate = std::max(options_.gate_m, fraction * options_.relabel_gate_m);
-    const KinematicsData& fk = ik_workspace_.kinematics();
+    const double gate = std::max(options_.gate_m, fraction * start_gate);
+    const KinematicsData& fk = SolvedKinematics();
     for (int m = 0; m < M; ++m) {
       predicted_[m] = fk.marker_in_world[m];
       gate_[m] = region_[m] ? gate : 0.0;
@@ -322,7 +352,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   const double limit = OutlierLimit();
   input.gate_m = gate_.data();
   for (int round = 0; round < options_.refine_rounds && ik_summary_.IsSolutionUsable(); ++round) {
-    const KinematicsData& fk = ik_workspace_.kinematics();
+    const KinematicsData& fk = SolvedKinematics();
     for (int m = 0; m < M; ++m) {
       predicted_[m] = fk.marker_in_world[m];
       gate_[m] = model_.marker(m).weight > 0
@@ -373,7 +403,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
     return unlabeled;
   };
   if (mark_taken() > 0 && ik_summary_.IsSolutionUsable()) {
-    const KinematicsData& fk = ik_workspace_.kinematics();
+    const KinematicsData& fk = SolvedKinematics();
     for (int m = 0; m < M; ++m) predicted_[m] = fk.marker_in_world[m];
     input.taken = taken_.data();
     input.fixed = fixed_.data();

@@ -57,9 +57,12 @@ struct TrackerOptions {
   // the labels changed).
   int refine_rounds = 2;
   // An unlabeled marker with a point left within this distance of its
-  // solved position triggers a local relabeling of the markers on its link
-  // and the adjacent links (ICP-style with shrinking gates from this one),
-  // kept when it labels more markers within the outlier limit. 0: never.
+  // solved position (plus gap_gate_growth_m per frame unseen, up to twice
+  // this) triggers a local relabeling of the markers on its link, the
+  // adjacent links, and the whole subtree below its nearest ancestor link
+  // with a labeled marker (a limb that was hidden), ICP-style with gates
+  // shrinking from that distance; kept when it labels more markers within
+  // the outlier limit. 0: never.
   double relabel_gate_m = 0.25;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
@@ -122,6 +125,7 @@ class Tracker {
   void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
                              TrackStep* step);
   void ComputeResiduals();
+  const KinematicsData& SolvedKinematics();
 
   const Model& model_;
   TrackerOptions options_;
@@ -144,6 +148,8 @@ class Tracker {
   std::vector<double> saved_residual_;
   std::vector<uint8_t> region_;
   std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
+  std::vector<std::vector<int>> link_subtree_;     // per link: itself and every descendant
+  std::vector<char> link_labeled_;
   Eigen::VectorXd saved_q_;
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   std::vector<double> residual_;

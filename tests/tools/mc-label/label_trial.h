@@ -6,9 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
 #include "tests/support/test_support.h"
 #include "tools/mc-eval/score_labels.h"
@@ -49,6 +54,82 @@ inline void SynthesizePoints(const TrialSpec& spec, const TempDir& dir, const st
   synth.threads = 2;
   RunSynth(synth);
   CopyWithoutTruth(synth.points_path, dir.File(name + ".input.m3d.h5"));
+}
+
+// Rewrites the points file `path` (with truth) keeping frames [first, T) and
+// only the points for which keep(frame, marker) is true (marker -1: a ghost),
+// so that a test can start mid-motion or hide a limb. Writes `path` again
+// and its truth-free copy `input_path`.
+inline void EditTrial(const std::string& path, const std::string& input_path, int64_t first,
+                      const std::function<bool(int64_t, int)>& keep) {
+  const PointsData in = ReadPointsFile(path);
+  const TruthData truth_in = *ReadTruth(path);
+  const int M = truth_in.num_markers(), C = truth_in.num_cameras();
+  const int D = truth_in.num_coordinates();
+  const int64_t T = in.num_frames();
+  PointsData out;
+  out.trial = in.trial;
+  out.trial.frame_index.assign(in.trial.frame_index.begin() + first, in.trial.frame_index.end());
+  out.camera_ids = in.camera_ids;
+  out.offsets = {0};
+  out.ray_offsets = {0};
+  TruthData truth;
+  truth.marker_names = truth_in.marker_names;
+  truth.coordinate_names = truth_in.coordinate_names;
+  truth.camera_ids = truth_in.camera_ids;
+  truth.num_frames = static_cast<int>(T - first);
+  truth.marker_position.assign(truth_in.marker_position.begin() + first * M * 3,
+                               truth_in.marker_position.end());
+  truth.q.assign(truth_in.q.begin() + first * D, truth_in.q.end());
+  truth.projection_offsets = {0};
+  for (int64_t t = first; t < T; ++t) {
+    const IndexRange points = in.Points(t);
+    for (int64_t p = points.begin; p < points.end; ++p) {
+      const int marker = truth_in.point_marker[p];
+      if (!keep(t - first, marker)) continue;
+      out.position.push_back(in.position[p]);
+      out.residual_px.push_back(in.residual_px[p]);
+      out.ray_distance_m.push_back(in.ray_distance_m[p]);
+      const IndexRange rays = in.Rays(p);
+      for (int64_t r = rays.begin; r < rays.end; ++r) {
+        out.ray_camera.push_back(in.ray_camera[r]);
+        out.ray_centroid.push_back(in.ray_centroid[r]);
+      }
+      out.ray_offsets.push_back(static_cast<int64_t>(out.ray_camera.size()));
+      truth.point_marker.push_back(marker);
+    }
+    out.offsets.push_back(out.num_points());
+    for (int c = 0; c < C; ++c) {
+      const IndexRange proj = truth_in.Projections(t, c);
+      for (int64_t i = proj.begin; i < proj.end; ++i) {
+        const int marker = truth_in.projection_marker[i];
+        truth.projection_marker.push_back(marker);
+        truth.projection_x.push_back(truth_in.projection_x[i]);
+        truth.projection_y.push_back(truth_in.projection_y[i]);
+        // A removed point's marker was not reconstructable.
+        truth.projection_visible.push_back(keep(t - first, marker) ? truth_in.projection_visible[i]
+                                                                   : 0);
+      }
+      truth.projection_offsets.push_back(static_cast<int64_t>(truth.projection_marker.size()));
+    }
+  }
+  Provenance provenance = ReadProvenance(path);
+  WritePointsFile(path, out, provenance, &truth);
+  CopyWithoutTruth(path, input_path);
+}
+
+// Labels pointing at ghost points (truth point_marker -1).
+inline int64_t LabelsOnGhosts(const LabelsData& labels, const std::string& points_path) {
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData truth = *ReadTruth(points_path);
+  int64_t count = 0;
+  for (int t = 0; t < labels.num_frames; ++t) {
+    for (int m = 0; m < labels.num_markers(); ++m) {
+      const int32_t p = labels.point_index[labels.Slot(t, m)];
+      if (p >= 0 && truth.point_marker[points.Points(t).begin + p] == kTruthGhost) ++count;
+    }
+  }
+  return count;
 }
 
 struct LabeledTrial {

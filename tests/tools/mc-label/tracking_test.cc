@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/kinematics/model.h"
+#include "formats/stage/points_file.h"
 #include "formats/subject/model_file.h"
 #include "tests/tools/mc-label/label_trial.h"
 
@@ -41,6 +43,140 @@ TEST(LabelTracking, DefaultStartOnHuman41With40Markers) {
   EXPECT_TRUE(std::isfinite(trial.labels.tracking_pose[0]));
   EXPECT_GT(trial.labels.unlabeled_position.size(), 0u);
   EXPECT_EQ(s.wrong_unseen, 0);
+}
+
+}  // namespace
+}  // namespace mc
+
+namespace mc {
+namespace {
+
+struct Config {
+  const char* model;
+  int markers;
+};
+
+class LabelAutoStart : public ::testing::TestWithParam<Config> {};
+
+// The targets on 40- and 20-marker sets of human41 and human115,
+// started automatically.
+TEST_P(LabelAutoStart, MeetsTheTargets) {
+  const Config config = GetParam();
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.model = config.model;
+  const std::string markers =
+      (test::SourceDir() / "models" /
+       (std::string(config.model) + ".markers" + std::to_string(config.markers) + ".yaml"))
+          .string();
+  spec.markers = markers;
+  test::SynthesizePoints(spec, dir, "t");
+  const test::LabeledTrial trial =
+      LabelAndScore(dir, "t", ModelPath(config.model), markers, LabelOptions());
+  const LabelScore& s = trial.score;
+  std::printf("%s/%d auto start: %s\n", config.model, config.markers, test::Describe(s).c_str());
+  ASSERT_GT(s.marker_frames, 0);
+  EXPECT_GE(s.correct_rate, 0.999) << test::Describe(s);
+  EXPECT_LE(s.swap_max_frames, 3);
+  EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, LabelAutoStart,
+                         ::testing::Values(Config{"human41", 40}, Config{"human41", 20},
+                                           Config{"human115", 40}, Config{"human115", 20}),
+                         [](const ::testing::TestParamInfo<Config>& info) {
+                           return std::string(info.param.model) + "_" +
+                                  std::to_string(info.param.markers);
+                         });
+
+// No T-pose: the trial begins mid-motion (walking and turning), 2.5 s in.
+TEST(LabelTracking, AutoStartMidMotion) {
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.duration_s = 6;
+  spec.seed = 7;
+  test::SynthesizePoints(spec, dir, "t");
+  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 75,
+                  [](int64_t, int) { return true; });
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", ModelPath("human41"), "");
+  const LabelScore& s = trial.score;
+  std::printf("human41/40 from frame 75: %s, %d start searches\n", test::Describe(s).c_str(),
+              trial.summary.start_attempts);
+  EXPECT_GE(s.correct_rate, 0.999) << test::Describe(s);
+  EXPECT_LE(s.swap_max_frames, 3);
+}
+
+// A whole arm hidden for a second must not derail the rest: the other
+// markers stay labeled, the arm's markers are carried by the pose while
+// unseen and re-acquired after they return (measured: within ~15 frames;
+// tools/mc-label/README.md, weak spots).
+TEST(LabelTracking, HiddenArmDoesNotDerailTheRest) {
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.duration_s = 4;
+  test::SynthesizePoints(spec, dir, "t");
+  const Model model = ReadModelFile(ModelPath("human41"));
+  std::vector<char> arm(model.num_markers(), 0);
+  for (const char* name : {"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}) {
+    const int m = model.FindMarker(name);
+    ASSERT_GE(m, 0) << name;
+    arm[m] = 1;
+  }
+  constexpr int64_t kHideBegin = 40, kHideEnd = 70;  // 1 s at 30 Hz
+  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 0, [&](int64_t t, int marker) {
+    return !(t >= kHideBegin && t < kHideEnd && marker >= 0 && arm[marker]);
+  });
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", ModelPath("human41"), "");
+  std::printf("left arm hidden 1 s: %s, re-acquired %lld\n", test::Describe(trial.score).c_str(),
+              static_cast<long long>(trial.summary.reacquired));
+  // The rest of the body: every point of a non-arm marker carries its label.
+  const PointsData points = ReadPointsFile(dir.File("t.m3d.h5"));
+  const TruthData truth = *ReadTruth(dir.File("t.m3d.h5"));
+  int64_t others = 0, others_correct = 0;
+  for (int t = 0; t < trial.labels.num_frames; ++t) {
+    const IndexRange range = points.Points(t);
+    for (int64_t p = range.begin; p < range.end; ++p) {
+      const int marker = truth.point_marker[p];
+      if (marker < 0 || arm[marker]) continue;
+      ++others;
+      others_correct += trial.labels.point_index[trial.labels.Slot(t, marker)] == p - range.begin;
+    }
+  }
+  std::printf("  the other markers: %lld of %lld points labeled correctly\n",
+              static_cast<long long>(others_correct), static_cast<long long>(others));
+  EXPECT_GE(others_correct, 0.999 * others);
+  EXPECT_LE(trial.score.swap_max_frames, 3);
+  // Every arm marker is labeled again, with the re-acquired flag, within 20
+  // frames of its return, and correctly from then on (the whole-trial score).
+  const LabelsData& labels = trial.labels;
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (!arm[m]) continue;
+    bool flagged = false;
+    for (int64_t t = kHideEnd; t < kHideEnd + 20; ++t) {
+      flagged = flagged || (labels.flags[labels.Slot(t, m)] & kLabelReacquired) != 0;
+    }
+    EXPECT_TRUE(flagged) << model.marker(m).name;
+  }
+  EXPECT_GE(trial.score.correct_rate, 0.98) << test::Describe(trial.score);
+}
+
+// Real human motion (CMU 131, BVH) driving its own skeleton (96 DOF) with the
+// 40-marker set, from the clip's first frame (an arbitrary pose).
+TEST(LabelTracking, RealHumanMotionFromTheClipsFirstFrame) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.model = shared_path.string();
+  spec.markers = (test::SourceDir() / "models" / "cmu_bvh.markers40.yaml").string();
+  spec.duration_s = 5;
+  test::SynthesizePoints(spec, dir, "t");
+  const std::string model_path = dir.File("clip.yaml");
+  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
+  const LabelScore& s = trial.score;
+  std::printf("cmu_131_02 40 markers: %s\n", test::Describe(s).c_str());
+  EXPECT_GE(s.correct_rate, 0.999) << test::Describe(s);
+  EXPECT_LE(s.swap_max_frames, 3);
 }
 
 }  // namespace
