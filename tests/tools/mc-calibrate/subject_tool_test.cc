@@ -1,0 +1,168 @@
+// mc-calibrate subject as a command: a virtual-studio trial (mc-synth) with
+// markers whose offsets the set leaves out, bad input refused with exit 1 and
+// no output, and real trials (CMU 41 markers on the CMU BVH skeleton, Plug-in
+// Gait static + walking on human41; skipped without ../shared/data).
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "core/kinematics/model.h"
+#include "formats/subject/model_file.h"
+#include "tests/support/expect_error.h"
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+std::string Models(const std::string& name) {
+  return (test::SourceDir() / "models" / name).string();
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The number after "key": in a JSON text (the report's top-level figures).
+double JsonValue(const std::string& json, const std::string& key) {
+  const size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return -1;
+  return std::stod(json.substr(at + key.size() + 3));
+}
+
+test::CommandResult Calibrate(const std::string& arguments) {
+  return test::RunCommand(test::ToolPath("mc-calibrate") + " subject " + arguments +
+                          " --threads 2");
+}
+
+TEST(SubjectTool, CalibratesASynthesizedTrialAndPlacesMarkersWithoutOffsets) {
+  test::TempDir dir;
+  const std::string labels = dir.File("t.labels.h5");
+  test::CommandResult synth =
+      test::RunCommand(test::ToolPath("mc-synth") +
+                       " -q --model human41 --duration 5 --label-noise 0.001 --labels " + labels);
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  // The 40-marker set with three offsets left out: the data place them.
+  std::string set = ReadText(Models("human41.markers40.yaml"));
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  for (const char* name : {"LSHN", "RTHI", "LUPA"}) {
+    const size_t at = set.find("{name: " + std::string(name) + ",");
+    ASSERT_NE(at, std::string::npos);
+    const size_t offset = set.find(", offset:", at);
+    set.erase(offset, set.find('}', at) - offset);
+  }
+  test::WriteTextFile(dir.File("set.yaml"), set);
+  const std::string out = dir.File("subject.yaml"), report = dir.File("report.json");
+  const test::CommandResult run =
+      Calibrate(Models("human41.yaml") + " --markers " + dir.File("set.yaml") + " --trial " +
+                labels + " -o " + out + " --report " + report + " --max-frames 100");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_CONTAINS(run.err, "residual RMS");
+  const Model model = ReadModelFile(out);
+  ASSERT_EQ(model.num_markers(), 40);
+  EXPECT_EQ(model.num_dof(), truth.num_dof());
+  for (const char* name : {"LSHN", "RTHI", "LUPA"}) {
+    const double error = (model.marker(model.FindMarker(name)).marker_in_link -
+                          truth.marker(truth.FindMarker(name)).marker_in_link)
+                             .norm();
+    EXPECT_LT(error, 0.003) << name;
+  }
+  const std::string json = ReadText(report);
+  EXPECT_LT(JsonValue(json, "all_frames_rms_m"), 0.002);
+  EXPECT_GT(JsonValue(json, "all_frames_rms_m"), 0.0005);  // 1 mm noise per axis cannot vanish
+  EXPECT_CONTAINS(json, "\"segments\"");
+  EXPECT_CONTAINS(json, "\"undetermined\"");
+}
+
+TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
+  test::TempDir dir;
+  const std::string labels = dir.File("t.labels.h5");
+  ASSERT_EQ(test::RunCommand(test::ToolPath("mc-synth") +
+                             " -q --model human41 --duration 1 --labels " + labels)
+                .exit_code,
+            0);
+  const std::string out = dir.File("subject.yaml");
+  // A marker on a link the template lacks.
+  test::WriteTextFile(dir.File("bad.yaml"),
+                      "format: mc.markerset\nformat_version: 1\nmarkers:\n"
+                      "  - {name: LFHD, link: skull, offset: [0, 0, 0]}\n");
+  test::CommandResult run = Calibrate(Models("human41.yaml") + " --markers " +
+                                      dir.File("bad.yaml") + " --trial " + labels + " -o " + out);
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_CONTAINS(run.err, "bad.yaml");
+  EXPECT_CONTAINS(run.err, "line 4");
+  EXPECT_CONTAINS(run.err, "skull");
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // A trial without most of the set's markers.
+  test::WriteTextFile(dir.File("other.yaml"),
+                      "format: mc.markerset\nformat_version: 1\nmarkers:\n"
+                      "  - {name: A1, link: head}\n  - {name: A2, link: pelvis}\n"
+                      "  - {name: LFHD, link: head}\n");
+  run = Calibrate(Models("human41.yaml") + " --markers " + dir.File("other.yaml") + " --trial " +
+                  labels + " -o " + out);
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_CONTAINS(run.err, "t.labels.h5");
+  EXPECT_CONTAINS(run.err, "only 1 of the marker set's 3 markers");
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // No trial: a usage error.
+  run = Calibrate(Models("human41.yaml") + " -o " + out);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// A real trial: imported (subject prefix stripped), calibrated, and the
+// residual RMS over every frame measured against the goal.
+double CalibrateRealTrial(const std::string& template_path, const std::string& markers,
+                          const std::vector<std::filesystem::path>& c3d_files, double rms_goal_m) {
+  test::TempDir dir;
+  std::string trials;
+  for (size_t i = 0; i < c3d_files.size(); ++i) {
+    const std::string labels = dir.File("trial" + std::to_string(i) + ".labels.h5");
+    const test::CommandResult import =
+        test::RunCommand(test::ToolPath("mc-import") + " -q " + c3d_files[i].string() + " -o " +
+                         labels + " --strip-subject-prefix");
+    EXPECT_EQ(import.exit_code, 0) << import.err;
+    trials += " --trial " + labels;
+  }
+  const std::string out = dir.File("subject.yaml"), report = dir.File("report.json");
+  const test::CommandResult run =
+      Calibrate(template_path + " --markers " + markers + trials + " -o " + out + " --report " +
+                report + " --max-frames 100 --max-iterations 20");
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  std::fprintf(stderr, "%s\n", run.err.c_str());
+  const double rms = JsonValue(ReadText(report), "all_frames_rms_m");
+  EXPECT_GT(rms, 0);
+  EXPECT_LT(rms, rms_goal_m);
+  const Model model = ReadModelFile(out);  // usable by mc-label and mc-solve
+  EXPECT_GT(model.num_markers(), 30);
+  return rms;
+}
+
+TEST(SubjectToolRealData, CmuTrialOnTheCmuSkeletonFitsWithinEightMillimetres) {
+  MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
+  const std::filesystem::path bvh = test::SharedDataDir() / "motion" / "cmu_131_01.bvh";
+  if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
+  // Measured: 4.7 mm RMS over all 810 frames (goal 8 mm).
+  CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008);
+}
+
+TEST(SubjectToolRealData, PlugInGaitStaticAndWalkingOnHuman41) {
+  MC_REQUIRE_SHARED_DATA("markers/PiG_Calibration-FlatFoot-Full.c3d");
+  const std::filesystem::path walk =
+      test::SharedDataDir() / "markers" / "PiG_Motion-FlatFoot-Full.c3d";
+  if (!std::filesystem::exists(walk)) GTEST_SKIP() << walk << " is absent";
+  // Measured: 7.6 mm RMS over both trials; human41's forearm has no twist,
+  // so the wrist markers of the swinging arms fit worst (README).
+  CalibrateRealTrial(Models("human41.yaml"), Models("human41.plugin_gait.yaml"),
+                     {shared_path, walk}, 0.010);
+}
+
+}  // namespace
+}  // namespace mc
