@@ -74,6 +74,8 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
   GrowTo(&cand_offsets_, M + 1);
   GrowTo(&point_bucket_, 3 * static_cast<size_t>(N));
   GrowTo(&bucket_points_, N);
+  GrowTo(&bucket_start_, kBuckets + 1);
+  GrowTo(&bucket_count_, kBuckets);
   cand_point_.clear();
   cand_cost_.clear();
   double cell = std::numeric_limits<double>::infinity();

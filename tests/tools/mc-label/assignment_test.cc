@@ -1,0 +1,159 @@
+// The labeling solvers against brute force, the gate, and the predictor's
+// extrapolation weights.
+
+#include "tools/mc-label/assignment.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "tools/mc-label/predictor.h"
+
+namespace mc {
+namespace {
+
+// The optimum of the normalised cost by enumeration (markers <= 5).
+double BruteForce(const AssignmentInput& in) {
+  const int M = in.num_markers, N = in.num_points;
+  double best = 1e300;
+  std::vector<int> choice(M, -1);
+  std::vector<char> used(N, 0);
+  std::function<void(int, double)> go = [&](int m, double cost) {
+    if (cost >= best) return;
+    if (m == M) {
+      best = cost;
+      return;
+    }
+    go(m + 1, cost + 1.0);  // unlabeled
+    for (int p = 0; p < N; ++p) {
+      if (used[p]) continue;
+      const double d2 = (in.points[p] - in.predicted[m]).squaredNorm();
+      const double g2 = in.gate_m[m] * in.gate_m[m];
+      if (d2 >= g2) continue;
+      used[p] = 1;
+      go(m + 1, cost + d2 / g2);
+      used[p] = 0;
+    }
+  };
+  go(0, 0.0);
+  return best;
+}
+
+TEST(LabelAssignment, ExactMatchesBruteForceAndLocalIsNoBetter) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 0.15);
+  LabelAssigner assigner;
+  int local_optimal = 0;
+  constexpr int kTrials = 300;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const int M = 2 + trial % 4, N = 1 + trial % 6;
+    std::vector<Eigen::Vector3d> predicted(M), points(N);
+    std::vector<double> gate(M, 0.05 + 0.05 * (trial % 3));
+    for (auto& x : predicted) x = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    for (auto& x : points) x = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    AssignmentInput in;
+    in.predicted = predicted.data();
+    in.gate_m = gate.data();
+    in.num_markers = M;
+    in.points = points.data();
+    in.num_points = N;
+    std::vector<int> exact(M), local(M);
+    const AssignmentResult e = assigner.Assign(AssignmentMethod::kExact, in, exact.data());
+    const AssignmentResult l = assigner.Assign(AssignmentMethod::kLocalExchange, in, local.data());
+    const double optimum = BruteForce(in);
+    EXPECT_NEAR(e.cost, optimum, 1e-9) << "trial " << trial;
+    EXPECT_GE(l.cost, optimum - 1e-9);
+    local_optimal += std::abs(l.cost - optimum) < 1e-9;
+    // One point per marker, never beyond the gate.
+    for (const std::vector<int>* labels : {&exact, &local}) {
+      std::vector<int> seen;
+      for (int m = 0; m < M; ++m) {
+        const int p = (*labels)[m];
+        if (p < 0) continue;
+        EXPECT_LT((points[p] - predicted[m]).norm(), gate[m]);
+        seen.push_back(p);
+      }
+      std::sort(seen.begin(), seen.end());
+      EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end());
+    }
+  }
+  // Local exchanges reach the optimum in most small problems.
+  EXPECT_GT(local_optimal, kTrials * 8 / 10);
+}
+
+TEST(LabelAssignment, TakenPointsAndFixedMarkersAreLeftAlone) {
+  std::vector<Eigen::Vector3d> predicted = {{0, 0, 0}, {0.1, 0, 0}};
+  std::vector<Eigen::Vector3d> points = {{0.001, 0, 0}, {0.101, 0, 0}};
+  std::vector<double> gate = {0.05, 0.05};
+  std::vector<uint8_t> taken = {1, 0}, fixed = {0, 0};
+  AssignmentInput in;
+  in.predicted = predicted.data();
+  in.gate_m = gate.data();
+  in.num_markers = 2;
+  in.points = points.data();
+  in.num_points = 2;
+  in.taken = taken.data();
+  in.fixed = fixed.data();
+  LabelAssigner assigner;
+  std::vector<int> labels = {7, 7};
+  assigner.Assign(AssignmentMethod::kExact, in, labels.data());
+  EXPECT_EQ(labels[0], -1);
+  EXPECT_EQ(labels[1], 1);
+  fixed = {0, 1};
+  labels = {7, 7};
+  assigner.Assign(AssignmentMethod::kExact, in, labels.data());
+  EXPECT_EQ(labels[1], 7);  // fixed: not written
+}
+
+TEST(LabelPredictor, WeightsReproducePolynomialsOfTheirOrder) {
+  EXPECT_EQ(PolynomialExtrapolationWeights(0, 1), std::vector<double>({1.0}));
+  const std::vector<double> k1f2 = PolynomialExtrapolationWeights(1, 2);
+  EXPECT_NEAR(k1f2[0], 2, 1e-12);
+  EXPECT_NEAR(k1f2[1], -1, 1e-12);
+  for (int order = 0; order <= 3; ++order) {
+    for (int history = order + 1; history <= 8; ++history) {
+      const std::vector<double> w = PolynomialExtrapolationWeights(order, history);
+      // x(s) = s^k for k <= order, sampled at s = 0, -1, ...: the prediction at 1 is 1.
+      for (int k = 0; k <= order; ++k) {
+        double predicted = 0;
+        for (int i = 0; i < history; ++i) predicted += w[i] * std::pow(-static_cast<double>(i), k);
+        EXPECT_NEAR(predicted, 1.0, 1e-9) << "K" << order << "F" << history << " s^" << k;
+      }
+    }
+  }
+}
+
+TEST(LabelPredictor, ConstantTurnIsExtrapolatedAcrossPi) {
+  // A free root turning at 0.4 rad per frame about a tilted axis: the
+  // rotation vectors' local increments are constant, and the predictions
+  // follow through |r| = pi.
+  Model model;
+  Link root;
+  root.name = "root";
+  root.joint.type = JointType::kFree;
+  model.AddLink(root);
+  PoseHistory history(model, 3);
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 0.2, 1).normalized();
+  auto pose = [&](int frame) {
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+    q.segment<3>(0) = Eigen::Vector3d(0.01 * frame, 0, 1);
+    q.segment<3>(3) = axis * 0.4 * frame;  // |r| passes pi at frame 8
+    return q;
+  };
+  const std::vector<double> w = PolynomialExtrapolationWeights(1, 2);
+  Eigen::VectorXd predicted(6);
+  for (int frame = 0; frame < 14; ++frame) {
+    history.Push(pose(frame));
+    if (history.size() < 2) continue;
+    history.Predict(w, &predicted);
+    const Eigen::VectorXd expected = pose(frame + 1);
+    EXPECT_LT((predicted - expected).norm(), 1e-9) << "frame " << frame;
+  }
+}
+
+}  // namespace
+}  // namespace mc
