@@ -1,5 +1,7 @@
 #include "tools/mc-calibrate/subject_template.h"
 
+#include <cctype>
+#include <filesystem>
 #include <map>
 
 #include "core/util/error.h"
@@ -95,7 +97,9 @@ SubjectTemplate LoadSubjectTemplate(const std::string& template_path,
       throw UsageError("--bvh-units: " + problem);
     }
     result.model = ModelFromBvh(ReadBvhFile(template_path), options);
-    if (result.model.name.empty()) result.model.name = "bvh_skeleton";
+    if (result.model.name.empty()) {
+      result.model.name = std::filesystem::path(template_path).stem().string();
+    }
   } else {
     result.model = ReadModelFile(template_path);
   }
