@@ -2,10 +2,12 @@
 // wand_calibration.cc.
 #include "tools/mc-calibrate/cameras_command.h"
 
+#include <array>
 #include <memory>
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "formats/calibration/toml_calibration.h"
 #include "tools/mc-calibrate/wand_calibration.h"
 
 namespace mc {
@@ -52,7 +54,24 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
                   << " cameras -> " << options->output_path << "\n"
                   << summary.report.Text();
   };
-  return {cameras};
-}
+
+  // `mc-calibrate import`: another system's calibration -> our YAML.
+  auto import_paths = std::make_shared<std::array<std::string, 2>>();
+  Subcommand import;
+  import.app = parent.add_subcommand(
+      "import",
+      "Converts an OpenCV/anipose/Pose2Sim or caliscope TOML calibration to the calibration "
+      "YAML.\nExample: mc-calibrate import Calib.toml -o studio.yaml");
+  import.app->add_option("CALIBRATION", (*import_paths)[0], "TOML calibration file")->required();
+  import.app->add_option("-o,--output", (*import_paths)[1], "Calibration YAML to write")
+      ->required();
+  import.run = [import_paths] {
+    const Calibration calibration = ReadTomlCalibrationFile((*import_paths)[0]);
+  WriteCalibrationFile((*import_paths)[1], calibration);
+  MC_LOG(kInfo) << "mc-calibrate import: " << calibration.cameras.size() << " cameras -> "
+                << (*import_paths)[1];
+};
+return {cameras, import};
+}  // namespace mc
 
 }  // namespace mc
