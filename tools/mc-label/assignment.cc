@@ -46,15 +46,17 @@ bool ParseAssignmentMethod(const std::string& text, AssignmentMethod* method) {
 void LabelAssigner::Reserve(int max_markers, int max_points) {
   const size_t m = std::max(1, max_markers), n = std::max(1, max_points);
   GrowTo(&cand_offsets_, m + 1);
-  cand_point_.reserve(m * 8);
-  cand_cost_.reserve(m * 8);
+  // The worst case (every marker's gate holds every point), so that wide
+  // gates after a gap never allocate mid-trial.
+  cand_point_.reserve(m * n);
+  cand_cost_.reserve(m * n);
   GrowTo(&bucket_start_, kBuckets + 1);
   GrowTo(&bucket_count_, kBuckets);
   GrowTo(&bucket_points_, n);
   GrowTo(&point_bucket_, 3 * n);
   GrowTo(&owner_of_point_, n);
   GrowTo(&current_cost_, m);
-  pairs_.reserve(m * 8);
+  pairs_.reserve(m * n);
   GrowTo(&parent_, m + n);
   GrowTo(&comp_rows_, m + n);
   GrowTo(&comp_cols_, m + n);
@@ -65,8 +67,11 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   GrowTo(&comp_point_, n);
   GrowTo(&row_comp_, m + n);
   GrowTo(&row_to_col_, m + 1);
-  // The dense solver grows with the largest component it meets.
-  GrowTo(&cost_, 16 * 32);
+  // The dense solver: a component has at most m rows and n + m columns.
+  GrowTo(&cost_, m * (n + m));
+  for (auto* v : {&u_, &v_, &minv_}) GrowTo(v, n + m + 1);
+  for (auto* v : {&p_, &way_}) GrowTo(v, n + m + 1);
+  GrowTo(&used_, n + m + 1);
 }
 
 void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
