@@ -1,6 +1,8 @@
 #include "tools/mc-record/record.h"
 
 #include <arv.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -239,6 +241,19 @@ RecordSummary RunRecord(const RecordOptions& options) {
   provenance.inputs = {options.config_path};
   if (!config.calibration_path.empty()) provenance.inputs.push_back(config.calibration_path);
 
+  // SIGINT/SIGTERM go to this thread only (unblocked below, after every
+  // thread is started): a signal must never interrupt Aravis's socket I/O
+  // or a capture thread in the middle of a trigger.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  struct Unblock {
+    sigset_t* set;
+    ~Unblock() { pthread_sigmask(SIG_UNBLOCK, set, nullptr); }
+  } unblock{&stop_signals};
+
   // Open every camera before the output exists: a wrong id fails fast.
   const std::vector<DeviceInfo> devices = ListDevices();
   const int buffers = config.EffectiveBuffers();
@@ -272,6 +287,7 @@ RecordSummary RunRecord(const RecordOptions& options) {
   }
   std::thread writer_thread([&] { writer_loop.Run(); });
   for (auto& capture : captures) capture->Start();
+  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
 
   RecordSummary summary;
   summary.output_path = options.output_path;
