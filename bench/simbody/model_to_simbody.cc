@@ -114,6 +114,44 @@ void SimbodyModel::SetPose(const Eigen::VectorXd& q, SimTK::State* state) const 
   }
 }
 
+Eigen::VectorXd SimbodyModel::Pose(const SimTK::State& state,
+                                   const Eigen::VectorXd& reference) const {
+  Eigen::VectorXd q = reference;
+  for (int l = 0; l < model_.num_links(); ++l) {
+    const Link& link = model_.link(l);
+    double* q_link = q.data() + link.first_dof;
+    const SimTK::MobilizedBody& body = bodies_[l];
+    switch (link.joint.type) {
+      case JointType::kFree:
+      case JointType::kBall: {
+        // X_BM = identity for these: X_FM is our T(q).
+        const SimTK::Transform& x_fm = body.getMobilizerTransform(state);
+        const SimTK::Quaternion r = x_fm.R().convertRotationToQuaternion();
+        const int at = link.joint.type == JointType::kFree ? 3 : 0;
+        const Eigen::Vector3d v =
+            RotationVectorNear(Eigen::Quaterniond(r[0], r[1], r[2], r[3]),
+                               Eigen::Vector3d(q_link[at], q_link[at + 1], q_link[at + 2]));
+        for (int k = 0; k < 3; ++k) q_link[at + k] = v[k];
+        if (at == 3) {
+          for (int k = 0; k < 3; ++k) q_link[k] = x_fm.p()[k];
+        }
+        break;
+      }
+      case JointType::kUniversal:
+        q_link[0] = body.getOneQ(state, 0);
+        q_link[1] = body.getOneQ(state, 1);
+        break;
+      case JointType::kHinge:
+      case JointType::kSlider:
+        q_link[0] = body.getOneQ(state, 0);
+        break;
+      case JointType::kFixed:
+        break;
+    }
+  }
+  return q;
+}
+
 Eigen::Vector3d SimbodyModel::MarkerInWorld(const SimTK::State& state, int marker) const {
   const Marker& m = model_.marker(marker);
   const SimTK::Vec3 p =

@@ -47,6 +47,9 @@ class SimbodyModel {
   // Sets state's q to our generalized coordinates q (state realized to
   // Topology at least).
   void SetPose(const Eigen::VectorXd& q, SimTK::State* state) const;
+  // The inverse: our q at state (realized to Position); rotation vectors the
+  // ones nearest `reference`'s.
+  Eigen::VectorXd Pose(const SimTK::State& state, const Eigen::VectorXd& reference) const;
   // The model's marker `marker` in the world at state (realized to Position).
   Eigen::Vector3d MarkerInWorld(const SimTK::State& state, int marker) const;
   // Adds every model marker (with its weight) to `markers`, in model order,

@@ -11,13 +11,17 @@
 // quaternions, the Assembler cannot bound them like our rotation-vector box).
 //
 // Equal convergence: per frame, the optimum is a very tight solve of the
-// pure marker cost (ours, prior 1e-12, tolerances 1e-12, started at the true
-// pose). A solver's distance to it is the RMS over markers of the distance
-// between its marker positions and the optimum's (near the optimum, sqrt of
-// the excess cost over the marker count); a configuration counts when the
-// RMS of that over all frames is <= 10 um. Ours runs at its default prior
-// (1e-4) and at weaker ones, Simbody at accuracies 1e-5 (OpenSim's default)
-// and 1e-6; the ratio uses the fastest configuration of each that counts.
+// pure marker cost (ours, prior 1e-12, tolerances 1e-12) started from the
+// solver's own result: started from the true pose instead, it ended 40 to
+// 1300 um from both solvers' results on human41 with 20 markers and on
+// human115, which then measured which minimum rather than convergence.
+// A solver's distance to it is the RMS over markers of the distance between
+// its marker positions and the optimum's (near the optimum, sqrt of the
+// excess cost over the marker count); a configuration counts when the RMS of
+// that over all frames is <= 10 um. Simbody's poses are read back into our
+// coordinates (SimbodyModel::Pose). Ours runs at its default prior
+// (1e-4) and at weaker ones, Simbody at accuracies 1e-5 (OpenSim's default),
+// 1e-6 and 1e-7; the ratio uses the fastest configuration of each that counts.
 // Frame times are thread CPU time. Debian's Simbody is a build without NDEBUG
 // (asserts on), 1.3-2x slower than a Release build (DESIGN.md 7): the ratio is
 // against that build.
@@ -58,7 +62,38 @@ struct Trial {
   Model model;  // limits removed
   std::vector<MarkerPositions> targets;
   std::vector<Eigen::VectorXd> truth;
-  std::vector<std::vector<Eigen::Vector3d>> optimum;  // per frame, the optimum's markers
+};
+
+// The optimum a solution converges to: a very tight solve of the pure marker
+// cost (ours, prior 1e-12, tolerances 1e-12) started from it. Returns the RMS
+// over markers of the distance between the solution's markers and the
+// optimum's.
+class Optimum {
+ public:
+  explicit Optimum(const Model& model) : model_(model), workspace_(model), fk_(model) {
+    tight_.prior_rotation_weight = tight_.prior_translation_weight = 1e-12;
+    tight_.default_rotation_weight = tight_.default_translation_weight = 1e-12;
+    tight_.step_tolerance = 1e-12;
+    tight_.cost_tolerance = 1e-15;
+    tight_.max_iterations = 2000;
+  }
+  double Distance(const MarkerPositions& targets, const Eigen::VectorXd& solution) {
+    ForwardKinematics(model_, solution, &fk_);
+    Eigen::VectorXd x = solution;
+    SolveMarkerIk(model_, tight_, targets, &x, &workspace_, &summary_);
+    double sum = 0;
+    for (int m = 0; m < model_.num_markers(); ++m) {
+      sum += (fk_.marker_in_world[m] - workspace_.kinematics().marker_in_world[m]).squaredNorm();
+    }
+    return std::sqrt(sum / model_.num_markers());
+  }
+
+ private:
+  const Model& model_;
+  MarkerIkOptions tight_;
+  MarkerIkWorkspace workspace_;
+  KinematicsData fk_;
+  MarkerIkSummary summary_;
 };
 
 Trial MakeTrial(const std::string& name, int markers) {
@@ -87,20 +122,6 @@ Trial MakeTrial(const std::string& name, int markers) {
     }
     trial.targets.push_back(targets);
   }
-  // The optimum of the marker cost, frame by frame from the true pose.
-  MarkerIkOptions tight;
-  tight.prior_rotation_weight = tight.prior_translation_weight = 1e-12;
-  tight.default_rotation_weight = tight.default_translation_weight = 1e-12;
-  tight.step_tolerance = 1e-12;
-  tight.cost_tolerance = 1e-15;
-  tight.max_iterations = 2000;
-  MarkerIkWorkspace workspace(model);
-  MarkerIkSummary summary;
-  for (size_t t = 0; t < trial.targets.size(); ++t) {
-    Eigen::VectorXd x = trial.truth[t];
-    SolveMarkerIk(model, tight, trial.targets[t], &x, &workspace, &summary);
-    trial.optimum.push_back(workspace.kinematics().marker_in_world);
-  }
   return trial;
 }
 
@@ -115,13 +136,13 @@ struct Run {
   std::string solver;  // "mc" or "simbody"
   double setting = 0;  // prior weight or accuracy
   double frames_per_s = 0, median_ms = 0, p99_ms = 0;
-  double distance_rms_m = 0;  // to the optimum, see the header comment
+  double distance_rms_m = 0;  // to the optimum it converges to (Optimum)
   int failures = 0;
   bool Counts() const { return failures == 0 && distance_rms_m <= kEqualConvergenceM; }
 };
 
 // Frame times -> frames/s, median, p99; marker distances -> RMS.
-Run Summarise(std::vector<double> frame_ms, double sum_squares, int64_t count) {
+Run Summarise(std::vector<double> frame_ms, double sum_squares, int64_t count) {  // of distances
   Run run;
   double total = 0;
   for (double ms : frame_ms) total += ms;
@@ -142,6 +163,7 @@ Run RunOurs(const Trial& trial, double prior_weight, int repeats) {
   std::vector<double> frame_ms;
   double sum_squares = 0;
   int64_t count = 0;
+  Optimum optimum(model);
   for (int r = 0; r < repeats; ++r) {
     Eigen::VectorXd q = trial.truth[0];
     for (size_t t = 0; t < trial.targets.size(); ++t) {
@@ -149,11 +171,9 @@ Run RunOurs(const Trial& trial, double prior_weight, int repeats) {
       SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
       frame_ms.push_back(ThreadCpuMs() - begin);
       if (r > 0) continue;
-      for (int m = 0; m < model.num_markers(); ++m) {
-        sum_squares +=
-            (workspace.kinematics().marker_in_world[m] - trial.optimum[t][m]).squaredNorm();
-        ++count;
-      }
+      const double d = optimum.Distance(trial.targets[t], q);
+      sum_squares += d * d;
+      ++count;
     }
   }
   Run run = Summarise(frame_ms, sum_squares, count);
@@ -188,6 +208,8 @@ Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy) {
   double sum_squares = 0;
   int64_t count = 0;
   int failures = 0;
+  Optimum optimum(model);
+  Eigen::VectorXd q = trial.truth[0];
   for (size_t t = 0; t < trial.targets.size(); ++t) {
     load(t);
     const double begin = ThreadCpuMs();
@@ -203,11 +225,11 @@ Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy) {
       ++failures;
     }
     frame_ms.push_back(ThreadCpuMs() - begin);
-    for (int m = 0; m < model.num_markers(); ++m) {
-      const SimTK::Vec3 p = markers->findCurrentMarkerLocation(SimTK::Markers::MarkerIx(m));
-      sum_squares += (Eigen::Vector3d(p[0], p[1], p[2]) - trial.optimum[t][m]).squaredNorm();
-      ++count;
-    }
+    simbody->system().realize(state, SimTK::Stage::Position);
+    q = simbody->Pose(state, q);
+    const double d = optimum.Distance(trial.targets[t], q);
+    sum_squares += d * d;
+    ++count;
   }
   Run run = Summarise(frame_ms, sum_squares, count);
   run.solver = "simbody";
@@ -247,7 +269,7 @@ void BM_Peer(benchmark::State& state, const std::string& name, int markers) {
       return;
     }
     for (double prior : {1e-4, 1e-6, 1e-8}) result.runs.push_back(RunOurs(trial, prior, 3));
-    for (double accuracy : {1e-5, 1e-6})
+    for (double accuracy : {1e-5, 1e-6, 1e-7})
       result.runs.push_back(RunSimbody(trial, &simbody, accuracy));
     state.counters["dof"] = result.dof;
     Results()[{markers, result.dof}] = {name, result};
