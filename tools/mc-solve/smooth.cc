@@ -127,10 +127,12 @@ WindowOutcome SolveWindow(const Model& model, const SmoothOptions& options,
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  // Eigen's simplicial Cholesky: as fast as CHOLMOD here (measured on
-  // human41 and human115 windows), and no OpenMP threads of its own to
-  // compete with the windows solved in parallel.
-  solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  // CHOLMOD (as fast as Eigen's simplicial Cholesky here, measured on human41
+  // and human115 windows). Eigen's, instantiated both in libceres and in this
+  // project's Debug/ASan builds, freed memory across the two (bad-free).
+  solver_options.sparse_linear_algebra_library_type =
+      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SUITE_SPARSE
+                                                                            : ceres::EIGEN_SPARSE;
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.num_threads = 1;
   solver_options.logging_type = ceres::SILENT;
