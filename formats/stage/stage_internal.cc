@@ -4,8 +4,8 @@
 #include <set>
 
 #include "core/util/atomic_file.h"
-#include "core/util/std_streams.h"
 #include "core/util/error.h"
+#include "core/util/std_streams.h"
 
 namespace mc::stage_internal {
 namespace {

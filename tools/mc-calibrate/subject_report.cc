@@ -73,7 +73,8 @@ std::string SubjectCalibrationSummary::Report() const {
     std::snprintf(line, sizeof(line), "  %-18s %7.1f mm %7.1f mm %+6.1f %% %5.1f %%%s\n",
                   s.link.c_str(), 1e3 * s.template_length_m, 1e3 * s.length_m,
                   s.template_length_m > 0 ? 100 * (s.length_m / s.template_length_m - 1) : 0.0,
-                  100 * s.sigma_relative, s.determined ? "" : "  (undetermined: held near the template)");
+                  100 * s.sigma_relative,
+                  s.determined ? "" : "  (undetermined: held near the template)");
     out << line;
   }
   out << "  marker   link               moved    fit    RMS    max (mm; fit: the fitted frames, "

@@ -12,8 +12,8 @@
 #include "core/geometry/rotation.h"
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
-#include "core/util/std_streams.h"
 #include "core/util/log.h"
+#include "core/util/std_streams.h"
 #include "formats/c3d/c3d.h"
 #include "formats/stage/frames_file.h"
 #include "formats/subject/model_file.h"
@@ -156,7 +156,8 @@ const char* ToString(ExportFormat format) {
 
 ExportFormat FormatFromPath(const std::string& path) {
   if (IsStdStreamPath(path)) {
-    throw UsageError("-o - (stdout) has no extension to tell the format: give --to bvh|trc|c3d|csv");
+    throw UsageError(
+        "-o - (stdout) has no extension to tell the format: give --to bvh|trc|c3d|csv");
   }
   std::string extension = std::filesystem::path(path).extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

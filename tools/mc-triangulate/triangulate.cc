@@ -10,10 +10,10 @@
 #include <sstream>
 
 #include "core/util/error.h"
-#include "core/util/std_streams.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
+#include "core/util/std_streams.h"
 #include "formats/stage/provenance.h"
 #include "mocap/version.h"
 
