@@ -6,6 +6,11 @@ target_compile_definitions(mc_test_support PRIVATE
   MC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MC_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 
+# The malloc-counting harness of the allocation tests; only they link it (its
+# malloc replaces the C library's for the whole executable).
+add_library(mc_test_allocation_counter STATIC support/allocation_counter.cc)
+target_include_directories(mc_test_allocation_counter PUBLIC ${PROJECT_SOURCE_DIR})
+
 # Test directories mirror the source tree.
 foreach(dir core/util core/geometry core/kinematics models
             formats/yaml formats/hdf5 formats/stage formats/subject formats/calibration formats/c3d formats/trc)

@@ -1,1 +1,2 @@
 mc_add_test(kinematics DEPS mc_kinematics)
+target_link_libraries(kinematics_allocation_test PRIVATE mc_test_allocation_counter)

@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <limits>
 #include <random>
@@ -11,67 +10,22 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "tests/core/kinematics/test_models.h"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define MC_COUNT_MALLOC 0  // the sanitizer owns malloc
-#elif defined(__GLIBC__)
-#define MC_COUNT_MALLOC 1
-#else
-#define MC_COUNT_MALLOC 0
-#endif
-
-#if MC_COUNT_MALLOC
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-// glibc's own entry points: this executable's malloc interposes the C
-// library's for the whole process, operator new and Eigen included.
-extern "C" void* __libc_malloc(size_t size);
-extern "C" void* __libc_realloc(void* pointer, size_t size);
-extern "C" void* malloc(size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  return __libc_malloc(size);
-}
-extern "C" void* realloc(void* pointer, size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  return __libc_realloc(pointer, size);
-}
-#endif
+#include "tests/support/allocation_counter.h"
 
 namespace mc {
 namespace {
 
-class AllocationCounter {
- public:
-  AllocationCounter() {
-#if MC_COUNT_MALLOC
-    allocations = 0;
-    counting = true;
-#endif
-  }
-  long Stop() {
-#if MC_COUNT_MALLOC
-    counting = false;
-    return allocations;
-#else
-    return 0;
-#endif
-  }
-};
-
 class AllocationTest : public ::testing::Test {
  protected:
   void SetUp() override {
-#if !MC_COUNT_MALLOC
-    GTEST_SKIP() << "malloc cannot be counted in this build (sanitizer or not glibc)";
-#endif
+    if (!test::kCanCountAllocations) {
+      GTEST_SKIP() << "malloc cannot be counted in this build (sanitizer or not glibc)";
+    }
   }
 };
 
 TEST_F(AllocationTest, CounterSeesEigenAndNew) {
-  AllocationCounter counter;
+  test::AllocationCounter counter;
   Eigen::VectorXd v(100);
   auto* p = new std::vector<int>(10);
   delete p;
@@ -87,7 +41,7 @@ TEST_F(AllocationTest, KinematicsHotPathsAllocateNothing) {
   const Eigen::VectorXd v = 0.1 * test::RandomPose(model, rng);
   Eigen::VectorXd out(model.num_dof());
   Jacobian3X full(3, model.num_dof()), compact(3, model.num_dof());
-  AllocationCounter counter;
+  test::AllocationCounter counter;
   ForwardKinematics(model, q, &data);
   Integrate(model, q, v, out);
   Difference(model, q, out, out);
@@ -121,7 +75,7 @@ TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
     }
     targets.row(frame).setConstant(std::numeric_limits<double>::quiet_NaN());
     // The first solve may size the summary's message; later ones reuse it.
-    AllocationCounter counter;
+    test::AllocationCounter counter;
     SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
     const long count = counter.Stop();
     EXPECT_TRUE(summary.IsSolutionUsable()) << summary.message;

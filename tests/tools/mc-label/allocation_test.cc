@@ -5,52 +5,24 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cstdlib>
 #include <random>
 #include <vector>
 
 #include "core/kinematics/kinematics.h"
 #include "formats/subject/model_file.h"
+#include "tests/support/allocation_counter.h"
 #include "tests/support/test_support.h"
 #include "tools/mc-label/tracker.h"
 #include "tools/mc-synth/motion.h"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define MC_COUNT_MALLOC 0  // the sanitizer owns malloc
-#elif defined(__GLIBC__)
-#define MC_COUNT_MALLOC 1
-#else
-#define MC_COUNT_MALLOC 0
-#endif
-
-#if MC_COUNT_MALLOC
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-// glibc's own entry points: this executable's malloc interposes the C
-// library's for the whole process, operator new and Eigen included.
-extern "C" void* __libc_malloc(size_t size);
-extern "C" void* __libc_realloc(void* pointer, size_t size);
-extern "C" void* malloc(size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  return __libc_malloc(size);
-}
-extern "C" void* realloc(void* pointer, size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  return __libc_realloc(pointer, size);
-}
-#endif
 
 namespace mc {
 namespace {
 
 TEST(LabelAllocation, TrackerStepAllocatesNothing) {
-#if !MC_COUNT_MALLOC
-  GTEST_SKIP() << "malloc cannot be counted in this build (sanitizer or not glibc)";
-#else
+  if (!test::kCanCountAllocations) {
+    GTEST_SKIP() << "malloc cannot be counted in this build (sanitizer or not glibc)";
+  }
   Model model = ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string());
   ProceduralMotionOptions motion;
   motion.duration_s = 5;
@@ -83,19 +55,16 @@ TEST(LabelAllocation, TrackerStepAllocatesNothing) {
   tracker.Start(Eigen::VectorXd(q.row(0).transpose()));
   constexpr int kWarmup = 40;
   for (int t = 0; t < kWarmup; ++t) tracker.Step(frames[t].data(), frames[t].size(), view);
-  allocations = 0;
-  counting = true;
+  test::AllocationCounter counter;
   int64_t labeled = 0, reacquired = 0;
   for (size_t t = kWarmup; t < frames.size(); ++t) {
     const TrackStep step = tracker.Step(frames[t].data(), static_cast<int>(frames[t].size()), view);
     labeled += step.num_labeled;
     reacquired += step.num_reacquired;
   }
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0);
+  EXPECT_EQ(counter.Stop(), 0);
   EXPECT_GT(labeled, 0.9 * M * (frames.size() - kWarmup));
   EXPECT_GT(reacquired, 0);
-#endif
 }
 
 }  // namespace
