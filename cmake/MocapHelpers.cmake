@@ -50,8 +50,10 @@ endfunction()
 # mc_add_test(PREFIX DEPS dep...): one GoogleTest binary per *_test.cc in the
 # current directory (PREFIX_<file>), so that a test file that does not build
 # never blocks its neighbours; each test is registered with CTest.
+# TEST_PROPERTIES: CTest properties for every test of the directory, e.g.
+# RUN_SERIAL TRUE for tests timed by real devices that a loaded machine upsets.
 function(mc_add_test prefix)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;TEST_PROPERTIES" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
   foreach(src ${srcs})
     get_filename_component(stem ${src} NAME_WE)
@@ -59,7 +61,8 @@ function(mc_add_test prefix)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE ${ARG_DEPS} mc_test_support GTest::gtest_main)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "MC_BIN_DIR=${PROJECT_BINARY_DIR}/bin")
+                         PROPERTIES ENVIRONMENT "MC_BIN_DIR=${PROJECT_BINARY_DIR}/bin"
+                                    ${ARG_TEST_PROPERTIES})
   endforeach()
 endfunction()
 
