@@ -15,8 +15,7 @@
 #include "core/util/progress.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
-#include "formats/stage/provenance.h"
-#include "mocap/version.h"
+#include "formats/stage/stage_provenance.h"
 #include "tools/mc-centroid/mask.h"
 #include "tools/mc-centroid/threshold.h"
 
@@ -424,13 +423,11 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     MC_LOG(kWarning) << "skipped " << damaged.load() << " damaged camera-frames in all";
   }
 
-  Provenance provenance;
-  provenance.creator = "mc-centroid";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs = source->inputs();
-  if (!options.mask_path.empty()) provenance.inputs.push_back(options.mask_path);
-  for (const std::string& path : options.learn_mask_paths) provenance.inputs.push_back(path);
+  std::vector<std::string> inputs = source->inputs();
+  inputs.push_back(options.mask_path);
+  inputs.insert(inputs.end(), options.learn_mask_paths.begin(), options.learn_mask_paths.end());
+  // The source has read its own provenance (image sources have none).
+  Provenance provenance = StageProvenance("mc-centroid", options.command_line, inputs, {});
   if (const std::optional<Provenance> input = source->provenance()) {
     CarryHistory(*input, &provenance);
   }

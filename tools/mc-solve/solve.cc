@@ -19,9 +19,8 @@
 #include "core/util/parallel.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/pose_file.h"
-#include "formats/stage/provenance.h"
+#include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
-#include "mocap/version.h"
 
 namespace mc {
 namespace {
@@ -538,14 +537,9 @@ SolveSummary RunSolve(const SolveOptions& options) {
   summary.median_iterations = Quantile(iterations, 0.5);
   summary.p99_iterations = Quantile(iterations, 0.99);
 
-  Provenance provenance;
-  provenance.creator = "mc-solve";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs.push_back(options.input_path);
-  if (!options.model_path.empty()) provenance.inputs.push_back(options.model_path);
-  CarryHistory(ReadProvenance(options.input_path), &provenance);
-  WritePoseFile(options.output_path, pose, provenance);
+  WritePoseFile(options.output_path, pose,
+                StageProvenance("mc-solve", options.command_line,
+                                {options.input_path, options.model_path}, {options.input_path}));
   return summary;
 }
 

@@ -14,8 +14,7 @@
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "core/util/std_streams.h"
-#include "formats/stage/provenance.h"
-#include "mocap/version.h"
+#include "formats/stage/stage_provenance.h"
 
 namespace mc {
 namespace {
@@ -387,14 +386,10 @@ TriangulateSummary RunTriangulate(const TriangulateOptions& options) {
   // The calibration used goes forward as its text, comments and all.
   if (!options.calibration_path.empty()) points.trial.calibration_yaml = calibration_text;
 
-  Provenance provenance;
-  provenance.creator = "mc-triangulate";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs.push_back(options.input_path);
-  if (!options.calibration_path.empty()) provenance.inputs.push_back(options.calibration_path);
-  CarryHistory(ReadProvenance(options.input_path), &provenance);
-  WritePointsFile(options.output_path, points, provenance);
+  WritePointsFile(
+      options.output_path, points,
+      StageProvenance("mc-triangulate", options.command_line,
+                      {options.input_path, options.calibration_path}, {options.input_path}));
   return summary;
 }
 
