@@ -20,60 +20,19 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <map>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "bench/support/marker_trial.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
-#include "formats/subject/model_file.h"
-#include "tools/mc-synth/motion.h"
 
 namespace mc {
 namespace {
 
 constexpr double kDurationS = 20.0;  // 600 frames
 constexpr double kNoiseM = 0.001;
-
-struct Trial {
-  Model model;
-  std::vector<MarkerPositions> targets;  // per frame
-  Eigen::VectorXd start;                 // the first frame's true pose
-};
-
-Trial MakeTrial(const std::string& name, int markers) {
-  Trial trial;
-  trial.model = ReadModelFile(std::string(MC_MODELS_DIR) + "/" + name + ".yaml");
-  ReadMarkerSetFile(
-      std::string(MC_MODELS_DIR) + "/" + name + ".markers" + std::to_string(markers) + ".yaml",
-      &trial.model);
-  ProceduralMotionOptions motion;
-  motion.duration_s = kDurationS;
-  const Eigen::MatrixXd q = ProceduralMotion(trial.model, motion);
-  KinematicsData data(trial.model);
-  std::mt19937_64 rng(7);
-  std::normal_distribution<double> noise(0.0, kNoiseM);
-  for (int t = 0; t < q.rows(); ++t) {
-    ForwardKinematics(trial.model, q.row(t).transpose(), &data);
-    MarkerPositions targets(trial.model.num_markers(), 3);
-    for (int m = 0; m < trial.model.num_markers(); ++m) {
-      for (int k = 0; k < 3; ++k) targets(m, k) = data.marker_in_world[m][k] + noise(rng);
-    }
-    trial.targets.push_back(targets);
-  }
-  trial.start = q.row(0).transpose();
-  return trial;
-}
-
-// This thread's CPU time (ms): preemption by other processes on a busy
-// machine does not count.
-double ThreadCpuMs() {
-  timespec now;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return now.tv_sec * 1e3 + now.tv_nsec * 1e-6;
-}
 
 struct Result {
   int dof = 0;
@@ -88,7 +47,7 @@ std::map<std::pair<int, std::string>, Result>& Results() {
 }
 
 void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers) {
-  const Trial trial = MakeTrial(name, markers);
+  const bench::MarkerTrial trial = bench::MakeMarkerTrial(name, markers, kDurationS, kNoiseM);
   const Model& model = trial.model;
   MarkerIkWorkspace workspace(model);
   MarkerIkOptions options;  // mc-solve's defaults
@@ -99,11 +58,11 @@ void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers
   frame_ms.reserve(static_cast<size_t>(T) * 64);
   int64_t iterations = 0, frames = 0;
   for (auto _ : state) {
-    q = trial.start;
+    q = trial.truth[0];
     for (int t = 0; t < T; ++t) {
-      const double begin = ThreadCpuMs();
+      const double begin = bench::ThreadCpuMs();
       SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
-      frame_ms.push_back(ThreadCpuMs() - begin);
+      frame_ms.push_back(bench::ThreadCpuMs() - begin);
       iterations += summary.iterations;
     }
     frames += T;

@@ -37,7 +37,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <limits>
 #include <map>
 #include <random>
@@ -45,10 +44,9 @@
 #include <vector>
 
 #include "bench/simbody/model_to_simbody.h"
+#include "bench/support/marker_trial.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
-#include "formats/subject/model_file.h"
-#include "tools/mc-synth/motion.h"
 
 namespace mc {
 namespace {
@@ -57,12 +55,6 @@ constexpr double kDurationS = 10.0;  // 300 frames
 constexpr double kNoiseM = 0.001;
 constexpr double kEqualConvergenceM = 10e-6;
 constexpr double kFkToleranceM = 1e-9;
-
-struct Trial {
-  Model model;  // limits removed
-  std::vector<MarkerPositions> targets;
-  std::vector<Eigen::VectorXd> truth;
-};
 
 // The optimum a solution converges to: a very tight solve of the pure marker
 // cost (ours, prior 1e-12, tolerances 1e-12) started from it. Returns the RMS
@@ -96,39 +88,15 @@ class Optimum {
   MarkerIkSummary summary_;
 };
 
-Trial MakeTrial(const std::string& name, int markers) {
-  Trial trial;
-  trial.model = ReadModelFile(std::string(MC_MODELS_DIR) + "/" + name + ".yaml");
-  ReadMarkerSetFile(
-      std::string(MC_MODELS_DIR) + "/" + name + ".markers" + std::to_string(markers) + ".yaml",
-      &trial.model);
-  ProceduralMotionOptions motion;
-  motion.duration_s = kDurationS;
-  const Eigen::MatrixXd q = ProceduralMotion(trial.model, motion);
+// The shared trial with joint limits removed (after the motion was made
+// within them): Simbody's quaternion balls cannot be bounded like our box.
+bench::MarkerTrial MakeTrial(const std::string& name, int markers) {
+  bench::MarkerTrial trial = bench::MakeMarkerTrial(name, markers, kDurationS, kNoiseM);
   for (int i = 0; i < trial.model.num_dof(); ++i) {
     trial.model.mutable_dof(i).lower = -std::numeric_limits<double>::infinity();
     trial.model.mutable_dof(i).upper = std::numeric_limits<double>::infinity();
   }
-  const Model& model = trial.model;
-  KinematicsData data(model);
-  std::mt19937_64 rng(7);
-  std::normal_distribution<double> noise(0.0, kNoiseM);
-  for (int t = 0; t < q.rows(); ++t) {
-    trial.truth.push_back(q.row(t).transpose());
-    ForwardKinematics(model, trial.truth.back(), &data);
-    MarkerPositions targets(model.num_markers(), 3);
-    for (int m = 0; m < model.num_markers(); ++m) {
-      for (int k = 0; k < 3; ++k) targets(m, k) = data.marker_in_world[m][k] + noise(rng);
-    }
-    trial.targets.push_back(targets);
-  }
   return trial;
-}
-
-double ThreadCpuMs() {
-  timespec now;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return now.tv_sec * 1e3 + now.tv_nsec * 1e-6;
 }
 
 // One solver configuration on one trial.
@@ -154,7 +122,7 @@ Run Summarise(std::vector<double> frame_ms, double sum_squares, int64_t count) {
   return run;
 }
 
-Run RunOurs(const Trial& trial, double prior_weight, int repeats) {
+Run RunOurs(const bench::MarkerTrial& trial, double prior_weight, int repeats) {
   const Model& model = trial.model;
   MarkerIkOptions options;  // mc-solve's defaults but for the prior
   options.prior_rotation_weight = options.prior_translation_weight = prior_weight;
@@ -167,9 +135,9 @@ Run RunOurs(const Trial& trial, double prior_weight, int repeats) {
   for (int r = 0; r < repeats; ++r) {
     Eigen::VectorXd q = trial.truth[0];
     for (size_t t = 0; t < trial.targets.size(); ++t) {
-      const double begin = ThreadCpuMs();
+      const double begin = bench::ThreadCpuMs();
       SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
-      frame_ms.push_back(ThreadCpuMs() - begin);
+      frame_ms.push_back(bench::ThreadCpuMs() - begin);
       if (r > 0) continue;
       const double d = optimum.Distance(trial.targets[t], q);
       sum_squares += d * d;
@@ -182,7 +150,7 @@ Run RunOurs(const Trial& trial, double prior_weight, int repeats) {
   return run;
 }
 
-Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy) {
+Run RunSimbody(const bench::MarkerTrial& trial, SimbodyModel* simbody, double accuracy) {
   const Model& model = trial.model;
   SimTK::State state = simbody->system().getDefaultState();
   simbody->SetPose(trial.truth[0], &state);
@@ -212,7 +180,7 @@ Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy) {
   Eigen::VectorXd q = trial.truth[0];
   for (size_t t = 0; t < trial.targets.size(); ++t) {
     load(t);
-    const double begin = ThreadCpuMs();
+    const double begin = bench::ThreadCpuMs();
     try {
       markers->moveAllObservations(observations);
       if (t == 0) {
@@ -224,7 +192,7 @@ Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy) {
     } catch (const std::exception&) {
       ++failures;
     }
-    frame_ms.push_back(ThreadCpuMs() - begin);
+    frame_ms.push_back(bench::ThreadCpuMs() - begin);
     simbody->system().realize(state, SimTK::Stage::Position);
     q = simbody->Pose(state, q);
     const double d = optimum.Distance(trial.targets[t], q);
@@ -250,7 +218,7 @@ std::map<std::pair<int, int>, std::pair<std::string, Result>>& Results() {
 
 void BM_Peer(benchmark::State& state, const std::string& name, int markers) {
   for (auto _ : state) {
-    const Trial trial = MakeTrial(name, markers);
+    const bench::MarkerTrial trial = MakeTrial(name, markers);
     SimbodyModel simbody(trial.model);
     Result result;
     result.dof = trial.model.num_dof();
