@@ -176,6 +176,60 @@ void WriteLabels(const ImportOptions& options, const Trajectories& data, ImportS
   summary->num_points = static_cast<int64_t>(data.unlabeled.size());
 }
 
+// Uniform draws from a seeded generator, the same on every platform (the
+// standard distributions' algorithms are not specified).
+class PortableRandom {
+ public:
+  explicit PortableRandom(uint64_t seed) : rng_(seed) {}
+  double Uniform() { return static_cast<double>(rng_() >> 11) * 0x1p-53; }  // [0, 1)
+  uint64_t Below(uint64_t n) { return rng_() % n; }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
+// Drops (drop_fraction) and ghosts (ghost_fraction, uniform in the bounding
+// box of the frame's markers grown by ghost_margin_m) of one frame, in place;
+// a dropped marker's truth becomes NaN (not visible). Returns {dropped, ghosts}.
+std::pair<int64_t, int64_t> DamageFrame(const ImportOptions& options, PortableRandom* random,
+                                        std::vector<std::pair<Eigen::Vector3d, int32_t>>* frame,
+                                        double* truth_frame) {
+  int64_t dropped = 0;
+  if (options.drop_fraction > 0) {
+    size_t kept = 0;
+    for (size_t i = 0; i < frame->size(); ++i) {
+      if (random->Uniform() < options.drop_fraction) {
+        const int32_t marker = (*frame)[i].second;
+        if (marker >= 0) {
+          for (int a = 0; a < 3; ++a) truth_frame[3 * marker + a] = kNaN;
+        }
+        ++dropped;
+      } else {
+        (*frame)[kept++] = (*frame)[i];
+      }
+    }
+    frame->resize(kept);
+  }
+  if (!(options.ghost_fraction > 0) || frame->empty()) return {dropped, 0};
+  Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d high = -low;
+  for (const auto& [position, marker] : *frame) {
+    low = low.cwiseMin(position);
+    high = high.cwiseMax(position);
+  }
+  low.array() -= options.ghost_margin_m;
+  high.array() += options.ghost_margin_m;
+  const double expected = options.ghost_fraction * static_cast<double>(frame->size());
+  const int64_t ghosts =
+      static_cast<int64_t>(expected) + (random->Uniform() < expected - std::floor(expected));
+  for (int64_t g = 0; g < ghosts; ++g) {
+    Eigen::Vector3d position;
+    for (int a = 0; a < 3; ++a) position[a] = low[a] + random->Uniform() * (high[a] - low[a]);
+    frame->emplace_back(position, kTruthGhost);
+  }
+  return {dropped, ghosts};
+}
+
 void WritePoints(const ImportOptions& options, const Trajectories& data, ImportSummary* summary) {
   PointsData points;
   points.trial.frame_rate_hz = data.frame_rate_hz;
@@ -184,11 +238,14 @@ void WritePoints(const ImportOptions& options, const Trajectories& data, ImportS
   truth.marker_names = data.names;
   truth.num_frames = data.num_frames();
   truth.marker_position = data.position_m;
-  std::mt19937_64 rng(options.seed);
+  // Separate streams: the shuffle of a seed stays the same with or without damage.
+  PortableRandom shuffle_random(options.seed);
+  PortableRandom damage_random(options.seed ^ 0x9E3779B97F4A7C15ull);
   points.offsets.push_back(0);
   const int m = data.num_markers();
+  std::vector<std::pair<Eigen::Vector3d, int32_t>> frame;
   for (int t = 0; t < data.num_frames(); ++t) {
-    std::vector<std::pair<Eigen::Vector3d, int32_t>> frame;
+    frame.clear();
     for (int k = 0; k < m; ++k) {
       const double* p = &data.position_m[(static_cast<size_t>(t) * m + k) * 3];
       if (!std::isnan(p[0])) frame.emplace_back(Eigen::Vector3d(p[0], p[1], p[2]), k);
@@ -196,9 +253,13 @@ void WritePoints(const ImportOptions& options, const Trajectories& data, ImportS
     for (int64_t u = data.unlabeled_offsets[t]; u < data.unlabeled_offsets[t + 1]; ++u) {
       frame.emplace_back(data.unlabeled[u], kTruthGhost);
     }
+    const auto [dropped, ghosts] = DamageFrame(
+        options, &damage_random, &frame, &truth.marker_position[static_cast<size_t>(t) * m * 3]);
+    summary->dropped_points += dropped;
+    summary->ghost_points += ghosts;
     if (options.shuffle) {  // Fisher-Yates with the seeded generator (same on every platform)
       for (size_t i = frame.size(); i > 1; --i) {
-        std::swap(frame[i - 1], frame[rng() % i]);
+        std::swap(frame[i - 1], frame[shuffle_random.Below(i)]);
       }
     }
     for (const auto& [position, marker] : frame) {
@@ -264,6 +325,18 @@ void ImportOptions::Validate() const {
     throw UsageError("--as-points takes a C3D or TRC file (a BVH file holds no points)");
   }
   if (shuffle && !as_points) throw UsageError("--shuffle needs --as-points");
+  if (!(drop_fraction >= 0 && drop_fraction < 1)) {
+    throw UsageError("--drop-fraction must be in [0, 1) (the probability that a point is dropped)");
+  }
+  if (!(ghost_fraction >= 0 && ghost_fraction <= 10)) {
+    throw UsageError("--ghost-fraction must be in [0, 10] (ghosts per point of the frame)");
+  }
+  if (!(ghost_margin_m >= 0 && std::isfinite(ghost_margin_m))) {
+    throw UsageError("--ghost-margin must be a finite length >= 0 (metres)");
+  }
+  if ((drop_fraction > 0 || ghost_fraction > 0) && !as_points) {
+    throw UsageError("--drop-fraction and --ghost-fraction need --as-points");
+  }
   if (!(std::isfinite(bvh_meters_per_unit) && bvh_meters_per_unit > 0)) {
     throw UsageError("--bvh-meters-per-unit must be a finite number > 0");
   }
@@ -287,6 +360,9 @@ std::string ImportSummary::Report() const {
         << num_points << " unlabeled points";
   } else if (output_kind == "points") {
     out << ", " << num_points << " points (" << num_markers << " labels kept in /truth)";
+    if (dropped_points > 0 || ghost_points > 0) {
+      out << "; " << dropped_points << " points dropped, " << ghost_points << " ghosts added";
+    }
   } else {
     out << ", " << num_coordinates << " coordinates";
   }

@@ -24,11 +24,22 @@
 namespace mc {
 
 struct ImportOptions {
-  std::string input_path;         // *.c3d, *.trc or *.bvh (by extension, any case)
-  std::string output_path;        // the stage file to write
-  bool as_points = false;         // C3D/TRC: write a points file instead of labels
-  bool shuffle = false;           // as_points: shuffle the points of every frame
-  uint64_t seed = 1;              // the shuffle's seed
+  std::string input_path;   // *.c3d, *.trc or *.bvh (by extension, any case)
+  std::string output_path;  // the stage file to write
+  bool as_points = false;   // C3D/TRC: write a points file instead of labels
+  bool shuffle = false;     // as_points: shuffle the points of every frame
+  uint64_t seed = 1;        // the seed of the shuffle, the drops and the ghosts
+  // as_points: damage the trial like a worse capture would, to test a labeler
+  // on real motion. Each present point is dropped with this probability (a
+  // dropped marker's /truth position is NaN, like the file's own gaps, so
+  // mc-eval does not count it as a visible marker-frame).
+  double drop_fraction = 0;
+  // as_points: ghost points added per frame, as a fraction of the frame's
+  // points (after the drops; the fractional part rounded at random), placed
+  // uniformly in the bounding box of the frame's markers grown by
+  // ghost_margin_m on every side; /truth point_marker -1.
+  double ghost_fraction = 0;
+  double ghost_margin_m = 0.3;
   bool keep_non_markers = false;  // C3D: keep angles, forces, virtual points as markers
   bool zero_is_missing = true;    // a point at exactly 0,0,0 is missing
   // The up axis of the input file's frame: "y" or "z"; empty: the format's
@@ -53,6 +64,8 @@ struct ImportSummary {
   int num_frames = 0;
   int num_markers = 0;          // labels: markers written; points: labeled points in /truth
   int64_t num_points = 0;       // points: points written; labels: unlabeled points
+  int64_t dropped_points = 0;   // points: present points left out (drop_fraction)
+  int64_t ghost_points = 0;     // points: ghosts added (ghost_fraction)
   int64_t missing_samples = 0;  // labels: marker-frames without a position
   int num_coordinates = 0;      // pose
   double frame_rate_hz = 0;

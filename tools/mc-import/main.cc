@@ -26,7 +26,20 @@ int main(int argc, char** argv) {
                "C3D/TRC: write a points file (unlabeled 3D points) instead of a labels file");
   app.add_flag("--shuffle", options.shuffle,
                "With --as-points: shuffle the order of the points in every frame");
-  app.add_option("--seed", options.seed, "The seed of --shuffle")->capture_default_str();
+  app.add_option("--seed", options.seed,
+                 "The seed of --shuffle, --drop-fraction and --ghost-fraction")
+      ->capture_default_str();
+  app.add_option("--drop-fraction", options.drop_fraction,
+                 "With --as-points: drop each point with this probability (its /truth position "
+                 "becomes NaN: not visible)")
+      ->capture_default_str();
+  app.add_option("--ghost-fraction", options.ghost_fraction,
+                 "With --as-points: add this many ghost points per point of the frame, uniform in "
+                 "the bounding box of the frame's markers grown by --ghost-margin")
+      ->capture_default_str();
+  app.add_option("--ghost-margin", options.ghost_margin_m,
+                 "With --ghost-fraction: metres added to the markers' bounding box on every side")
+      ->capture_default_str();
   app.add_flag("--keep-non-markers", options.keep_non_markers,
                "C3D: keep angles, forces, moments, powers, scalars and virtual points");
   bool keep_zeros = false;

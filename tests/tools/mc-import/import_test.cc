@@ -387,6 +387,87 @@ TEST(Import, AsPointsDropsLabelsShufflesWithTheSeedAndKeepsTheTruth) {
   }
 }
 
+// A sample C3D file of `markers` markers on a 1 m ring over `frames` frames,
+// no gaps; returns its path.
+std::string WriteRingC3d(const test::TempDir& dir, int markers, int frames) {
+  C3dWriteData c3d;
+  for (int m = 0; m < markers; ++m) c3d.labels.push_back("M" + std::to_string(m));
+  c3d.num_frames = frames;
+  c3d.frame_rate_hz = 100;
+  for (int t = 0; t < frames; ++t) {
+    for (int m = 0; m < markers; ++m) {
+      const double angle = 2 * M_PI * m / markers + 0.01 * t;
+      c3d.position_m.insert(c3d.position_m.end(), {std::cos(angle), std::sin(angle), 1.0});
+    }
+  }
+  const std::vector<uint8_t> bytes = C3dBytes(c3d);
+  const std::string path = dir.File("ring.c3d");
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  return path;
+}
+
+TEST(Import, AsPointsDropsAndAddsGhostsWithTheSeedAndTheTruthSaysWhich) {
+  test::TempDir dir;
+  const int markers = 40, frames = 500;
+  ImportOptions options;
+  options.input_path = WriteRingC3d(dir, markers, frames);
+  options.as_points = options.shuffle = true;
+  options.seed = 5;
+  options.output_path = dir.File("shuffled.m3d.h5");
+  RunImport(options);
+  options.drop_fraction = 0.05;
+  options.ghost_fraction = 0.03;
+  options.output_path = dir.File("a.m3d.h5");
+  const ImportSummary summary = RunImport(options);
+  options.output_path = dir.File("b.m3d.h5");
+  RunImport(options);
+  const PointsData a = ReadPointsFile(dir.File("a.m3d.h5"));
+  EXPECT_EQ(a.position, ReadPointsFile(dir.File("b.m3d.h5")).position) << "same seed, same points";
+  const std::optional<TruthData> truth = ReadTruth(dir.File("a.m3d.h5"));
+  ASSERT_TRUE(truth.has_value());
+  ASSERT_EQ(truth->point_marker.size(), static_cast<size_t>(a.num_points()));
+
+  const int64_t all = int64_t{markers} * frames;
+  int64_t kept = 0, ghosts = 0, hidden = 0;
+  for (int64_t t = 0; t < a.num_frames(); ++t) {
+    std::set<int32_t> present;
+    const int64_t kept_before = kept;
+    for (int64_t p = a.offsets[t]; p < a.offsets[t + 1]; ++p) {
+      const int32_t m = truth->point_marker[p];
+      if (m == kTruthGhost) {
+        ++ghosts;  // inside the ring's box (radius 1, z = 1) grown by 0.3 m
+        EXPECT_LE(a.position[p].head<2>().cwiseAbs().maxCoeff(), 1.3 + 1e-9);
+        EXPECT_NEAR(a.position[p].z(), 1.0, 0.3 + 1e-9);
+        continue;
+      }
+      ++kept;
+      present.insert(m);
+      const double* x = &truth->marker_position[(t * markers + m) * 3];
+      ASSERT_EQ(a.position[p], Eigen::Vector3d(x[0], x[1], x[2])) << "point " << p;
+    }
+    EXPECT_EQ(present.size(), static_cast<size_t>(kept - kept_before))
+        << "each kept marker once in frame " << t;
+    for (int m = 0; m < markers; ++m) {
+      // A dropped marker is not visible in the truth (NaN), as mc-eval counts it.
+      const bool visible = !std::isnan(truth->marker_position[(t * markers + m) * 3]);
+      EXPECT_EQ(visible, present.count(m) == 1) << "frame " << t << " marker " << m;
+      hidden += !visible;
+    }
+  }
+  EXPECT_EQ(summary.dropped_points, all - kept);
+  EXPECT_EQ(summary.ghost_points, ghosts);
+  EXPECT_EQ(hidden, all - kept);
+  // 20,000 points: the binomial SDs are 0.15 % (drops) and 0.12 % (ghosts).
+  EXPECT_NEAR(static_cast<double>(all - kept) / all, 0.05, 0.006);
+  EXPECT_NEAR(static_cast<double>(ghosts) / kept, 0.03, 0.005);
+  // The drops and ghosts have their own stream: without them the same seed
+  // shuffles the same way, so adding damage leaves a seed's other draws alone.
+  const PointsData shuffled = ReadPointsFile(dir.File("shuffled.m3d.h5"));
+  EXPECT_EQ(shuffled.num_points(), all);
+  EXPECT_NE(shuffled.position, a.position);
+}
+
 TEST(Import, BvhBecomesAPoseWithItsSkeletonAsTheModel) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
   test::TempDir dir;
@@ -436,6 +517,21 @@ TEST(Import, OptionsAreValidated) {
   EXPECT_NO_THROW(options.Validate());
   options.bvh_meters_per_unit = -1;
   EXPECT_THROW(options.Validate(), UsageError);
+  options.bvh_meters_per_unit = 0.01;
+  options.drop_fraction = 0.05;
+  EXPECT_THROW(options.Validate(), UsageError) << "drops need --as-points";
+  options.as_points = true;
+  EXPECT_NO_THROW(options.Validate());
+  options.drop_fraction = 1;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.drop_fraction = 0;
+  options.ghost_fraction = -0.1;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.ghost_fraction = std::nan("");
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.ghost_fraction = 0.03;
+  options.ghost_margin_m = -1;
+  EXPECT_THROW(options.Validate(), UsageError);
 }
 
 TEST(Import, TheExecutableMapsExitCodesAndLeavesNothingOnFailure) {
@@ -472,6 +568,15 @@ TEST(Import, TheExecutableMapsExitCodesAndLeavesNothingOnFailure) {
                        " --shuffle");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_CONTAINS(r.err, "--shuffle needs --as-points");
+  r = test::RunCommand(tool + " " + dir.File("ok.c3d") + " -o " + dir.File("x.m3d.h5") +
+                       " --as-points --drop-fraction 1.5");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_CONTAINS(r.err, "--drop-fraction must be in [0, 1)");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("x.m3d.h5")));
+  r = test::RunCommand(tool + " " + dir.File("ok.c3d") + " -o " + dir.File("x.m3d.h5") +
+                       " --as-points --drop-fraction 0.1 --ghost-fraction 0.1 --seed 3");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "points dropped");
   EXPECT_EQ(test::RunCommand(tool + " --help").exit_code, 0);
   EXPECT_EQ(test::RunCommand(tool + " --version").exit_code, 0);
 }
