@@ -7,7 +7,9 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "formats/calibration/qualisys_calibration.h"
 #include "formats/calibration/toml_calibration.h"
+#include "formats/yaml/yaml_fields.h"
 #include "tools/mc-calibrate/wand_calibration.h"
 
 namespace mc {
@@ -56,20 +58,35 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
   };
 
   // `mc-calibrate import`: another system's calibration -> our YAML.
-  auto import_paths = std::make_shared<std::array<std::string, 2>>();
+  struct ImportOptions {
+    std::string input_path, output_path;
+    QualisysImportOptions qualisys;
+  };
+  auto import_options = std::make_shared<ImportOptions>();
   Subcommand import;
   import.app = parent.add_subcommand(
       "import",
-      "Converts an OpenCV/anipose/Pose2Sim or caliscope TOML calibration to the calibration "
-      "YAML.\nExample: mc-calibrate import Calib.toml -o studio.yaml");
-  import.app->add_option("CALIBRATION", (*import_paths)[0], "TOML calibration file")->required();
-  import.app->add_option("-o,--output", (*import_paths)[1], "Calibration YAML to write")
+      "Converts another system's calibration to the calibration YAML: a Qualisys export "
+      "(.qca.txt, XML) or an OpenCV/anipose/Pose2Sim or caliscope TOML file (told apart by "
+      "their content).\nExample: mc-calibrate import Calib.qca.txt -o studio.yaml");
+  import.app
+      ->add_option("CALIBRATION", import_options->input_path,
+                   "Qualisys .qca.txt or TOML calibration file")
       ->required();
-  import.run = [import_paths] {
-    const Calibration calibration = ReadTomlCalibrationFile((*import_paths)[0]);
-  WriteCalibrationFile((*import_paths)[1], calibration);
-  MC_LOG(kInfo) << "mc-calibrate import: " << calibration.cameras.size() << " cameras -> "
-                << (*import_paths)[1];
+  import.app->add_option("-o,--output", import_options->output_path, "Calibration YAML to write")
+      ->required();
+  import.app->add_flag("--qualisys-raw-distortion", import_options->qualisys.raw_distortion,
+                       "Qualisys: keep the distortion coefficients as written instead of / 64 "
+                       "(Pose2Sim's convention, the default)");
+  import.run = [import_options] { const std::string& path = import_options->input_path;
+  const std::string text = yaml::ReadTextFile(path);
+  const bool qualisys = LooksLikeXml(text);
+  const Calibration calibration =
+      qualisys ? ParseQualisysCalibration(text, path, import_options->qualisys)
+               : ParseTomlCalibration(text, path);
+  WriteCalibrationFile(import_options->output_path, calibration);
+  MC_LOG(kInfo) << "mc-calibrate import: " << calibration.cameras.size() << " cameras ("
+                << (qualisys ? "Qualisys" : "TOML") << ") -> " << import_options->output_path;
 };
 return {cameras, import};
 }  // namespace mc
