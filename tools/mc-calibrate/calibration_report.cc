@@ -147,6 +147,25 @@ CalibrationReport BuildCalibrationReport(const WandBundle& bundle, const Wand& w
   return report;
 }
 
+void CalibrationReport::AddMoves(const CameraMoves& camera_moves) {
+  refined = true;
+  moves = camera_moves;
+  for (const CameraMove& move : moves.cameras) {
+    if (!move.moved) continue;
+    warnings.push_back("camera " + move.id + " moved: centre " + Number(move.shift_mm, 3) +
+                       " mm, orientation " + Number(move.rotation_deg, 3) +
+                       " deg from the previous calibration (thresholds " +
+                       Number(moves.moved_mm, 3) + " mm, " + Number(moves.moved_deg, 3) + " deg)");
+  }
+  if (2 * moves.unmoved < static_cast<int>(moves.cameras.size())) {
+    warnings.push_back("only " + std::to_string(moves.unmoved) + " of " +
+                       std::to_string(moves.cameras.size()) +
+                       " cameras agree with the previous calibration: the world frame was "
+                       "fitted to them; with most cameras moved, calibrate from scratch with a "
+                       "floor trial");
+  }
+}
+
 std::string CalibrationReport::Text() const {
   std::ostringstream out;
   out << "camera      samples  outliers  RMS px  coverage  ray mm  depth m\n";
@@ -167,7 +186,18 @@ std::string CalibrationReport::Text() const {
       << " px), RMS " << Number(adjustment.initial_rms_px) << " -> "
       << Number(adjustment.final_rms_px) << " px"
       << (adjustment.converged ? "" : " (did not converge: " + adjustment.message + ")");
-  if (has_floor) {
+  if (refined) {
+    out << "\nrefined from the previous calibration (its world frame, fitted to the "
+        << moves.unmoved << " cameras that stayed); moved means > " << Number(moves.moved_mm, 3)
+        << " mm or > " << Number(moves.moved_deg, 3)
+        << " deg:\ncamera      shift mm  turn deg  moved";
+    for (const CameraMove& move : moves.cameras) {
+      char line[120];
+      std::snprintf(line, sizeof(line), "\n%-10s %9.3f %9.4f  %s", move.id.c_str(), move.shift_mm,
+                    move.rotation_deg, move.moved ? "MOVED" : "-");
+      out << line;
+    }
+  } else if (has_floor) {
     out << "\nworld frame: " << floor_markers << " floor markers, rigid fit RMS "
         << Number(floor_fit_rms_mm, 3) << " mm";
   } else {
@@ -214,6 +244,22 @@ std::string CalibrationReport::Json() const {
   if (has_floor) {
     out << "{\"markers\": " << floor_markers << ", \"fit_rms_mm\": " << Number(floor_fit_rms_mm, 6)
         << "},\n";
+  } else {
+    out << "null,\n";
+  }
+  out << "  \"refine\": ";
+  if (refined) {
+    out << "{\"moved_mm\": " << Number(moves.moved_mm, 6)
+        << ", \"moved_deg\": " << Number(moves.moved_deg, 6) << ", \"unmoved\": " << moves.unmoved
+        << ", \"cameras\": [";
+    for (size_t i = 0; i < moves.cameras.size(); ++i) {
+      const CameraMove& move = moves.cameras[i];
+      out << (i ? ", " : "") << "{\"id\": " << JsonString(move.id)
+          << ", \"shift_mm\": " << Number(move.shift_mm, 6)
+          << ", \"rotation_deg\": " << Number(move.rotation_deg, 6)
+          << ", \"moved\": " << (move.moved ? "true" : "false") << "}";
+    }
+    out << "]},\n";
   } else {
     out << "null,\n";
   }

@@ -11,6 +11,7 @@
 
 #include "formats/calibration/wand_file.h"
 #include "tools/mc-calibrate/wand_bundle_adjustment.h"
+#include "tools/mc-calibrate/wand_refine.h"
 
 namespace mc {
 
@@ -49,7 +50,15 @@ struct CalibrationReport {
   bool has_floor = false;  // the world frame came from a floor trial
   int floor_markers = 0;
   double floor_fit_rms_mm = 0;
+  // --refine: how each camera differs from the previous calibration (whose
+  // world frame the result keeps).
+  bool refined = false;
+  CameraMoves moves;
   std::vector<std::string> warnings;
+
+  // Fills `refined` and `moves`, and warns about each moved camera (and when
+  // fewer than half the cameras stayed, so that the world frame is doubtful).
+  void AddMoves(const CameraMoves& camera_moves);
 
   std::string Text() const;  // several lines for stderr
   std::string Json() const;

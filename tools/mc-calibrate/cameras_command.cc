@@ -37,6 +37,16 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
                  "Centroids file of a static floor-frame trial: sets origin, axes and up");
   app.add_option("--floor-frame", options->floor_frame_path,
                  "Floor frame YAML (its markers' world positions; with --floor)");
+  app.add_option("--refine", options->refine_path,
+                 "Start from this calibration of the same cameras (e.g. after a camera was "
+                 "bumped): no essential matrix, its intrinsics, its world frame kept; the "
+                 "report names the cameras that moved");
+  app.add_option("--moved-mm", options->moves.moved_mm,
+                 "--refine: a camera whose centre shifted more than this moved")
+      ->capture_default_str();
+  app.add_option("--moved-deg", options->moves.moved_deg,
+                 "--refine: a camera that turned more than this moved")
+      ->capture_default_str();
   app.add_option("--min-sightings", options->min_sightings, "Wand sightings each camera needs")
       ->capture_default_str();
   auto& adjustment = options->adjustment;

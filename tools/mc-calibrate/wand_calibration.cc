@@ -1,6 +1,7 @@
 #include "tools/mc-calibrate/wand_calibration.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "core/util/error.h"
@@ -162,6 +163,13 @@ void CameraCalibrationOptions::Validate() const {
   if (floor_trial_path.empty() != floor_frame_path.empty())
     throw UsageError("--floor and --floor-frame go together: the trial and its markers' YAML");
   if (min_sightings < 10) throw UsageError("--min-sightings must be >= 10");
+  if (!refine_path.empty() && !intrinsics_path.empty())
+    throw UsageError(
+        "--refine and --intrinsics exclude each other: --refine starts from the "
+        "previous calibration's intrinsics");
+  if (!refine_path.empty() && !floor_trial_path.empty())
+    throw UsageError("--refine keeps the previous calibration's world frame: leave out --floor");
+  moves.Validate();
   detection.Validate();
   adjustment.Validate();
 }
@@ -177,8 +185,17 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
     floor = ReadFloorFile(options.floor_frame_path);
     floor_trial = ReadCentroidsFile(options.floor_trial_path);
   }
-  std::vector<Camera> cameras = InitialCameras(centroids, options.intrinsics_path);
-  if (options.intrinsics_path.empty()) {
+  Calibration previous;
+  std::vector<Camera> previous_cameras;
+  if (!options.refine_path.empty()) {
+    previous = ReadCalibrationFile(options.refine_path);
+    previous_cameras =
+        PreviousCameras(previous, options.refine_path, centroids.camera_ids, centroids.image_sizes);
+  }
+  std::vector<Camera> cameras = options.refine_path.empty()
+                                    ? InitialCameras(centroids, options.intrinsics_path)
+                                    : previous_cameras;
+  if (options.intrinsics_path.empty() && options.refine_path.empty()) {
     MC_LOG(kWarning) << "no --intrinsics: starting from fx = fy = image width, no distortion";
   }
 
@@ -189,15 +206,27 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
                 << summary.detection.frames_with_two_cameras
                 << " frames seen by two or more cameras";
 
-  EstimateInitialPoses(wand, sightings, options.initial, options.wand_trial_path, &cameras,
-                       &summary.initial);
+  if (options.refine_path.empty()) {
+    EstimateInitialPoses(wand, sightings, options.initial, options.wand_trial_path, &cameras,
+                         &summary.initial);
+  } else {
+    // The gauge: the camera with the most sightings (the result is moved into
+    // the previous world frame afterwards anyway).
+    const auto& counts = summary.detection.sightings_per_camera;
+    summary.initial.reference_camera =
+        static_cast<int>(std::max_element(counts.begin(), counts.end()) - counts.begin());
+  }
   WandBundle bundle =
       MakeBundle(wand, sightings, std::move(cameras), summary.initial.reference_camera);
   WandBundleAdjustmentOptions adjustment = options.adjustment;
   adjustment.threads = options.threads;
   WandBundleAdjustmentSummary adjustment_summary;
   AdjustWandBundle(wand, adjustment, &bundle, &adjustment_summary);
-  if (options.floor_trial_path.empty()) {
+  CameraMoves moves;
+  if (!options.refine_path.empty()) {
+    TransformBundle(AlignToPreviousCameras(bundle.cameras, previous_cameras, options.moves, &moves),
+                    &bundle);
+  } else if (options.floor_trial_path.empty()) {
     TransformBundle(ConventionalWorldFromCurrent(bundle, wand), &bundle);
   } else {
     TransformBundle(AlignToFloor(floor_trial, options.floor_trial_path, bundle.cameras, floor,
@@ -212,8 +241,10 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
     summary.report.floor_markers = summary.floor.markers_matched;
     summary.report.floor_fit_rms_mm = summary.floor.fit_rms_mm;
   }
+  if (!options.refine_path.empty()) summary.report.AddMoves(moves);
   Calibration& calibration = summary.calibration;
-  calibration.up_axis = "z";
+  if (!options.refine_path.empty()) calibration = previous;  // its up axis and volume
+  calibration.up_axis = options.refine_path.empty() ? "z" : previous.up_axis;
   calibration.frame_rate_hz = centroids.trial.frame_rate_hz;
   calibration.cameras = bundle.cameras;
   WriteCalibrationFile(options.output_path, calibration);

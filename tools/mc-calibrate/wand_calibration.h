@@ -18,6 +18,7 @@
 #include "tools/mc-calibrate/initial_poses.h"
 #include "tools/mc-calibrate/wand_bundle_adjustment.h"
 #include "tools/mc-calibrate/wand_detection.h"
+#include "tools/mc-calibrate/wand_refine.h"
 
 namespace mc {
 
@@ -35,6 +36,12 @@ struct CameraCalibrationOptions {
   std::string floor_trial_path;
   std::string floor_frame_path;
   FloorAlignmentOptions floor;
+  // --refine: an existing calibration of these cameras. The adjustment starts
+  // from its poses and intrinsics (no essential matrix, --intrinsics not
+  // used), the result keeps its world frame (no floor trial), and the report
+  // says which cameras moved.
+  std::string refine_path;
+  CameraMoveOptions moves;
   int min_sightings = 50;  // per camera
   WandDetectionOptions detection;
   InitialPosesOptions initial;
