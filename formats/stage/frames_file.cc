@@ -30,6 +30,8 @@ static_assert(std::endian::native == std::endian::little, "frames files are litt
 // appended in blocks of this many frames (and at every Flush).
 constexpr size_t kPendingFrames = 1024;
 constexpr hsize_t kSmallChunk = 4096;
+// The HDF5 LZ4 filter's registered id (hdf5-filter-plugin's libh5lz4.so).
+constexpr H5Z_filter_t kLz4FilterId = 32004;
 
 std::string CameraGroup(const std::string& id) { return "/cameras/" + id; }
 
@@ -61,11 +63,70 @@ MaybeProblem FindCameraProblem(const std::vector<FrameCameraInfo>& cameras) {
   return CheckNames("/camera_ids", ids, /*as_group_names=*/true);
 }
 
+// An images dataset whose chunks the LZ4 filter decodes. The filter is
+// optional for HDF5 (H5Z_FLAG_OPTIONAL): the writer never runs it (direct
+// chunk writes), so recording needs no plugin; reading does.
+h5::Dataset CreateLz4Images(h5::File& file, const std::string& path, int bytes_per_pixel,
+                            hsize_t height, hsize_t width) {
+  const hsize_t dims[3] = {0, height, width};
+  const hsize_t max_dims[3] = {H5S_UNLIMITED, height, width};
+  const hsize_t chunk[3] = {1, height, width};
+  const hid_t space = H5Screate_simple(3, dims, max_dims);
+  const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+  hid_t dataset = -1;
+  if (space >= 0 && create >= 0 && H5Pset_chunk(create, 3, chunk) >= 0 &&
+      H5Pset_filter(create, kLz4FilterId, H5Z_FLAG_OPTIONAL, 0, nullptr) >= 0) {
+    dataset = H5Dcreate2(file.id(), path.c_str(),
+                         bytes_per_pixel == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, space,
+                         H5P_DEFAULT, create, H5P_DEFAULT);
+  }
+  if (create >= 0) H5Pclose(create);
+  if (space >= 0) H5Sclose(space);
+  if (dataset < 0) {
+    throw InputError(file.name(), path, "cannot create the LZ4-compressed images dataset",
+                     "check the disk, or record with another compression");
+  }
+  H5Dclose(dataset);
+  return file.OpenDataset(path);
+}
+
+// Every filter of the images must be available to HDF5 (a plugin may be
+// missing): else every image would read as damaged, one error per frame.
+void RequireFilters(const h5::File& file, const h5::Dataset& images) {
+  const hid_t create = H5Dget_create_plist(images.id());
+  if (create < 0) return;
+  const int count = H5Pget_nfilters(create);
+  for (int i = 0; i < count; ++i) {
+    unsigned flags = 0, config = 0;
+    size_t values = 0;
+    char name[128] = {0};
+    const H5Z_filter_t id = H5Pget_filter2(create, static_cast<unsigned>(i), &flags, &values,
+                                           nullptr, sizeof(name), name, &config);
+    if (id < 0 || H5Zfilter_avail(id) > 0) continue;
+    H5Pclose(create);
+    if (id == kLz4FilterId) {
+      throw InputError(file.name(), images.path(),
+                       "is compressed with the HDF5 LZ4 filter (id 32004), which HDF5 cannot "
+                       "load here",
+                       "install the Debian package hdf5-filter-plugin (libh5lz4.so), or point "
+                       "HDF5_PLUGIN_PATH at the directory holding it");
+    }
+    throw InputError(file.name(), images.path(),
+                     "is compressed with HDF5 filter " + std::to_string(id) + " ('" + name +
+                         "'), which HDF5 cannot load here",
+                     "install that filter's plugin, or point HDF5_PLUGIN_PATH at it");
+  }
+  H5Pclose(create);
+}
+
 }  // namespace
 
 std::string FramesWriterOptions::Validate() const {
   if (compression == FrameCompression::kDeflate && (deflate_level < 1 || deflate_level > 9)) {
     return "deflate_level is " + std::to_string(deflate_level) + "; it must be 1 to 9";
+  }
+  if (sparse_threshold < 0 || sparse_threshold > 65535) {
+    return "sparse_threshold is " + std::to_string(sparse_threshold) + "; it must be 0 to 65535";
   }
   if (num_threads < 1) return "num_threads is " + std::to_string(num_threads) + "; it must be >= 1";
   return "";
@@ -152,11 +213,20 @@ FramesWriter FramesWriter::Create(const std::string& path, std::vector<FrameCame
     image_options.shuffle = false;  // direct chunks hold plain zlib streams
     image_options.deflate_level =
         options.compression == FrameCompression::kDeflate ? options.deflate_level : 0;
+    if (options.sparse_threshold > 0) {
+      file.WriteNumberAttribute<int32_t>(group, "sparse_threshold", options.sparse_threshold);
+    }
     Impl::Camera state;
-    state.images = file.CreateDataset(
-        group + "/images", PixelType(camera.bytes_per_pixel()),
-        {0, static_cast<hsize_t>(camera.height), static_cast<hsize_t>(camera.width)},
-        image_options);
+    if (options.compression == FrameCompression::kLz4) {
+      state.images =
+          CreateLz4Images(file, group + "/images", camera.bytes_per_pixel(),
+                          static_cast<hsize_t>(camera.height), static_cast<hsize_t>(camera.width));
+    } else {
+      state.images = file.CreateDataset(
+          group + "/images", PixelType(camera.bytes_per_pixel()),
+          {0, static_cast<hsize_t>(camera.height), static_cast<hsize_t>(camera.width)},
+          image_options);
+    }
     state.status = file.CreateDataset<uint8_t>(group + "/status", {0}, Extendible(kSmallChunk));
     state.device_timestamp =
         file.CreateDataset<int64_t>(group + "/device_timestamp_ns", {0}, Extendible(kSmallChunk));
@@ -179,6 +249,9 @@ void FramesWriter::WriteFrame(int64_t frame_index, std::span<const CameraFrame> 
   for (size_t c = 0; c < frames.size(); ++c) {
     MC_CHECK((frames[c].pixels == nullptr) == (frames[c].status == FrameStatus::kMissing))
         << impl.cameras[c].id << ": pixels must be given exactly when the status is not kMissing";
+    MC_CHECK(impl.options.compression != FrameCompression::kLz4 || frames[c].pixels == nullptr ||
+             !frames[c].chunk.empty())
+        << impl.cameras[c].id << ": kLz4 needs the encoded chunk of every image";
   }
   bool deflate = impl.options.compression == FrameCompression::kDeflate;
   if (deflate) {
@@ -198,6 +271,9 @@ void FramesWriter::WriteFrame(int64_t frame_index, std::span<const CameraFrame> 
     if (deflate) {
       state.images.WriteChunk({row, 0, 0}, state.chunk.data(), state.chunk.size(),
                               state.filter_mask);
+    } else if (impl.options.compression == FrameCompression::kLz4) {
+      state.images.WriteChunk({row, 0, 0}, frames[c].chunk.data(), frames[c].chunk.size(),
+                              frames[c].chunk_filter_mask);
     } else {
       state.images.WriteChunk({row, 0, 0}, frames[c].pixels, impl.cameras[c].image_bytes());
     }
@@ -302,6 +378,7 @@ struct FramesReader::Impl {
   std::vector<h5::Dataset> images;
   std::vector<std::vector<uint8_t>> status;
   std::vector<std::vector<int64_t>> device_timestamp, host_timestamp;
+  std::vector<int> sparse_threshold;
   int64_t frames = 0;
   bool complete = false;
 };
@@ -357,6 +434,11 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
                        "bit depth " + std::to_string(camera.bit_depth) + " does not fit " +
                            std::to_string(8 * size) + "-bit images of " + h5::ShapeText(dims));
     }
+    RequireFilters(file, images);
+    impl->sparse_threshold.push_back(
+        file.HasAttribute(group, "sparse_threshold")
+            ? file.ReadNumberAttribute<int32_t>(group, "sparse_threshold")
+            : 0);
     impl->cameras.push_back(camera);
     per_frame.push_back(std::move(images));
     per_frame.push_back(file.OpenDataset(group + "/status"));
@@ -420,6 +502,7 @@ int64_t FramesReader::host_timestamp_ns(int64_t frame, int camera) const {
   return impl_->host_timestamp[camera][frame];
 }
 bool FramesReader::complete() const { return impl_->complete; }
+int FramesReader::sparse_threshold(int camera) const { return impl_->sparse_threshold[camera]; }
 
 ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
                                         std::string* problem) const {

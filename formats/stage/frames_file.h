@@ -45,7 +45,15 @@ struct FrameCameraInfo {
   }
 };
 
-enum class FrameCompression { kNone, kDeflate };
+enum class FrameCompression {
+  kNone,
+  kDeflate,
+  // LZ4 in the layout of the HDF5 LZ4 filter (id 32004; Debian's
+  // hdf5-filter-plugin decodes it for every HDF5 reader): the caller encodes
+  // each image (CameraFrame::chunk, e.g. tools/mc-record/lz4_chunk.h) and the
+  // writer stores it as is. Readers need the plugin (FramesReader says so).
+  kLz4,
+};
 
 struct FramesWriterOptions {
   // kDeflate: each image is zlib-compressed in-process (compress2) and written
@@ -55,6 +63,10 @@ struct FramesWriterOptions {
   int deflate_level = 1;      // 1-9; 1 is fast and shrinks dark marker images ~100×
   int num_threads = 1;        // threads compressing a frame's images (one per camera at most)
   bool sync_on_flush = true;  // Flush() also fdatasync()s (survives a power loss)
+  // > 0: the caller zeroed every pixel below this value (mc-record --sparse;
+  // lossless at and above it). Stored as attribute 'sparse_threshold' of each
+  // camera group; 0 (lossless) writes no attribute.
+  int sparse_threshold = 0;
 
   // Empty when valid, else which field breaks which rule.
   std::string Validate() const;
@@ -68,6 +80,11 @@ struct CameraFrame {
   FrameStatus status = FrameStatus::kOk;
   int64_t device_timestamp_ns = 0;  // the camera's clock
   int64_t host_timestamp_ns = 0;    // the recording host's clock (CLOCK_REALTIME)
+  // FrameCompression::kLz4 only (ignored otherwise): the encoded chunk of
+  // `pixels`, and 1 in `chunk_filter_mask` when it holds the raw image (the
+  // filter skipped for this chunk, because LZ4 would not shrink it).
+  std::span<const uint8_t> chunk;
+  uint32_t chunk_filter_mask = 0;
 };
 
 class FramesWriter {
@@ -142,6 +159,9 @@ class FramesReader {
   // False for the leftover of a writer that never closed (read up to its last
   // flush) and for a file made from one by RecoverFramesFile.
   bool complete() const;
+  // Pixels below this value were zeroed when recording (attribute
+  // 'sparse_threshold', mc-record --sparse); 0: the images are lossless.
+  int sparse_threshold(int camera) const;
 
   // Reads one image into `pixels` (cameras()[camera].image_bytes() bytes). A
   // damaged chunk affects only this frame and camera: kDamaged, with the

@@ -183,7 +183,11 @@ void CameraCapture::Run() {
       ReceiveUntil(drain_until, true, true);
     }
   }
-  assembler_->CloseCamera(index_);
+  MC_LOG(kDebug) << id_ << ": " << counters_.triggers.load() << " triggers, " << accepted_count_
+                 << " taken, " << last_n_ + 1 << " images"
+                 << (counters_.lost.load() ? ", lost" : "");
+  assembler_->CloseCamera(
+      index_, counters_.lost.load() ? FrameAssembler::kUnbounded : counters_.triggers.load());
   finished_.store(true);
 }
 

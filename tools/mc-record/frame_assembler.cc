@@ -34,9 +34,10 @@ bool FrameAssembler::Deliver(int camera, int64_t index, const CameraSlot& slot) 
   return true;
 }
 
-void FrameAssembler::CloseCamera(int camera) {
+void FrameAssembler::CloseCamera(int camera, int64_t triggered) {
   std::lock_guard<std::mutex> lock(mutex_);
   horizon_[camera] = kClosed;
+  closed_end_ = std::min(closed_end_, triggered);
   writer_wakeup_.notify_one();
 }
 
@@ -50,9 +51,12 @@ void FrameAssembler::Finish(int64_t end_index) {
 
 bool FrameAssembler::OldestReady() const {
   if (finished_) return oldest_ < end_index_;
-  if (oldest_ >= newest_) return false;  // nothing delivered for it yet
-  const int64_t lag_limit = static_cast<int64_t>(ring_.size()) / 2;
-  if (newest_ - oldest_ > lag_limit) return true;
+  if (oldest_ >= newest_) return false;      // nothing delivered for it yet
+  if (oldest_ >= closed_end_) return false;  // past where a camera stopped: Finish decides
+  // A camera may lag the newest frame by the whole ring (its images late by
+  // up to the ring's span, e.g. under a loaded CPU) before the oldest frame
+  // goes without it: the ring is then full and the camera ahead needs room.
+  if (newest_ - oldest_ >= static_cast<int64_t>(ring_.size())) return true;
   for (int64_t horizon : horizon_) {
     if (horizon <= oldest_) return false;
   }

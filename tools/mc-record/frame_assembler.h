@@ -4,10 +4,13 @@
 // holding one slot per camera, filled by the capture threads in any order and
 // taken oldest first by the writer thread. A frame is ready when every camera
 // has delivered it or moved past it (a camera's images arrive in order), when
-// a camera lags more than half the ring behind the newest frame (it is then
-// missing there, so one slow or dead camera never stalls the others), or at
-// the end. Images that come after their frame was taken are refused ("late"),
-// so frames never shift between cameras. No allocation after construction.
+// the ring is full: a camera lags the newest frame by the whole ring (it is
+// then missing in the oldest frame, so one slow or dead camera never stalls
+// the others for longer than the ring spans; size the ring to 1-2 s so that
+// images late by a few periods still find their frame), or at the end. Images
+// that come after their frame was taken are refused ("late"), so frames never
+// shift between cameras; a camera that was that late is matched again from
+// its next image still inside the ring. No allocation after construction.
 
 #include <condition_variable>
 #include <cstdint>
@@ -34,14 +37,21 @@ struct AssembledFrame {
 
 class FrameAssembler {
  public:
+  static constexpr int64_t kUnbounded = INT64_MAX;
+
   FrameAssembler(int num_cameras, int ring_frames);
 
   // A camera's image of frame `index`. False when it is not taken (late,
   // duplicate, or after the end): the caller gives the buffer back. Blocks
   // while the ring is full (the writer is behind).
   bool Deliver(int camera, int64_t index, const CameraSlot& slot);
-  // The camera will deliver nothing more (lost, or done).
-  void CloseCamera(int camera);
+  // The camera will deliver nothing more (lost, or done). A camera that is
+  // done passes `triggered`, the frames it was triggered for: the recording
+  // ends at the fewest of those (a stop reaches the cameras at slightly
+  // different triggers), so the frames from there on wait for Finish() and
+  // are never written with the cameras that stopped before them missing. A
+  // lost camera passes nothing: the others go on without it.
+  void CloseCamera(int camera, int64_t triggered = kUnbounded);
   // No frame at or after `end_index` will be written; the writer drains the
   // rest. Call after every capture thread has ended.
   void Finish(int64_t end_index);
@@ -67,10 +77,11 @@ class FrameAssembler {
   mutable std::mutex mutex_;
   std::condition_variable writer_wakeup_, capture_wakeup_;
   std::vector<AssembledFrame> ring_;
-  std::vector<int64_t> horizon_;  // per camera: all frames before it are decided
-  int64_t oldest_ = 0;            // the oldest frame not yet released
-  int64_t newest_ = 0;            // one past the highest delivered index
-  bool taking_ = false;           // the writer holds `oldest_`
+  std::vector<int64_t> horizon_;     // per camera: all frames before it are decided
+  int64_t oldest_ = 0;               // the oldest frame not yet released
+  int64_t newest_ = 0;               // one past the highest delivered index
+  int64_t closed_end_ = kUnbounded;  // fewest frames a finished camera was triggered for
+  bool taking_ = false;              // the writer holds `oldest_`
   bool finished_ = false;
   int64_t end_index_ = 0;
   int64_t forced_ = 0;

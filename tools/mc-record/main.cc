@@ -3,6 +3,7 @@
 // (bad config, camera not found, write failed), 2 a usage error, 3 recorded,
 // but some camera lost frames (the summary says which and how many).
 
+#include <hdf5.h>
 #include <signal.h>
 
 #include <cstdio>
@@ -35,6 +36,11 @@ void InstallSignalHandlers() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // After a failed write the file is closed where it stands (FramesWriter::
+  // Keep), and under a file size limit (RLIMIT_FSIZE) even that close fails;
+  // HDF5's own exit handler would then close it again and crash. Nothing is
+  // left to write at exit, so it does not run. Before any other HDF5 call.
+  H5dont_atexit();
   mc::RecordOptions options;
   mc::CommonOptions common;
   CLI::App app(
@@ -43,6 +49,7 @@ int main(int argc, char** argv) {
       "  mc-record --list\n"
       "  mc-record --config studio.yaml -o trial.frames.h5 --frames 300\n"
       "  mc-record --config studio.yaml -o trial.frames.h5 --duration 60 --compression deflate\n"
+      "  mc-record --config studio.yaml -o trial.frames.h5 --compression lz4 --sparse 12\n"
       "  mc-record --recover .trial.frames.h5.tmp-1234 -o trial.frames.h5\n"
       "Exit status: 0 all frames of all cameras, 1 error, 2 usage, 3 some camera lost frames.",
       "mc-record");
@@ -54,7 +61,13 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", options.output_path, "The frames file to write (*.frames.h5)");
   app.add_option("--frames", options.frames, "Frames to record (0: until --duration or a signal)");
   app.add_option("--duration", options.duration_s, "Seconds to record (0: until a signal)");
-  app.add_option("--compression", compression, "none, or deflate (in-process zlib)")
+  app.add_option("--compression", compression,
+                 "none, deflate (in-process zlib) or lz4 (HDF5 LZ4 filter 32004; readers need "
+                 "hdf5-filter-plugin)")
+      ->capture_default_str();
+  app.add_option("--sparse", options.writer.sparse_threshold,
+                 "Zero every pixel below this value before writing (lossless at and above; "
+                 "0: off); stored in the file")
       ->capture_default_str();
   app.add_option("--deflate-level", options.writer.deflate_level, "1-9")->capture_default_str();
   app.add_option("--flush-interval", options.flush_interval_s,
@@ -84,8 +97,10 @@ int main(int argc, char** argv) {
       options.writer.compression = mc::FrameCompression::kNone;
     } else if (compression == "deflate") {
       options.writer.compression = mc::FrameCompression::kDeflate;
+    } else if (compression == "lz4") {
+      options.writer.compression = mc::FrameCompression::kLz4;
     } else {
-      throw mc::UsageError("--compression takes none or deflate, not '" + compression + "'");
+      throw mc::UsageError("--compression takes none, deflate or lz4, not '" + compression + "'");
     }
     if (options.config_path.empty()) throw mc::UsageError("give --config (or --list, --recover)");
     options.writer.num_threads = 1;

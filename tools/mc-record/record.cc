@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -23,6 +25,7 @@
 #include "mocap/version.h"
 #include "tools/mc-record/camera_capture.h"
 #include "tools/mc-record/camera_device.h"
+#include "tools/mc-record/chunk_encoding.h"
 #include "tools/mc-record/frame_assembler.h"
 #include "tools/mc-record/record_config.h"
 
@@ -38,6 +41,12 @@ double ProcessCpuSeconds() {
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
          usage.ru_stime.tv_usec * 1e-6;
+}
+
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + static_cast<double>(now.tv_nsec) * 1e-9;
 }
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
@@ -63,17 +72,24 @@ std::string CalibrationText(const RecordConfig& config) {
 class WriterLoop {
  public:
   WriterLoop(FramesWriter* writer, FrameAssembler* assembler,
-             const std::vector<std::unique_ptr<CameraDevice>>* devices, double flush_interval_s)
+             const std::vector<std::unique_ptr<CameraDevice>>* devices, double flush_interval_s,
+             const FramesWriterOptions& options)
       : writer_(writer),
         assembler_(assembler),
         devices_(devices),
         flush_interval_(std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(flush_interval_s))),
+        sparse_threshold_(options.sparse_threshold),
         frames_(devices->size()),
         missing_(devices->size(), 0),
-        first_missing_(devices->size(), -1) {}
+        first_missing_(devices->size(), -1) {
+    if (options.compression == FrameCompression::kLz4) {
+      for (const auto& device : *devices) encoders_.emplace_back(device->payload_bytes());
+    }
+  }
 
   void Run() {
+    const double cpu_start = ThreadCpuSeconds();
     try {
       auto last_flush = Clock::now();
       while (const AssembledFrame* frame = assembler_->TakeOldest()) {
@@ -85,11 +101,21 @@ class WriterLoop {
           out.host_timestamp_ns = slot.host_timestamp_ns;
           if (slot.buffer != nullptr) {
             size_t size = 0;
-            out.pixels = arv_buffer_get_data(slot.buffer, &size);
+            void* pixels = const_cast<void*>(arv_buffer_get_data(slot.buffer, &size));
+            const CameraDevice& device = *(*devices_)[c];
+            // The buffer is ours until it goes back to its stream: zeroed in place.
+            ZeroPixelsBelow(pixels, device.payload_bytes() / (device.bit_depth() <= 8 ? 1 : 2),
+                            device.bit_depth() <= 8 ? 1 : 2, sparse_threshold_);
+            if (!encoders_.empty()) {
+              out.chunk =
+                  encoders_[c].Encode(pixels, device.payload_bytes(), &out.chunk_filter_mask);
+            }
+            out.pixels = pixels;
             out.status = FrameStatus::kOk;
-            bytes += static_cast<double>((*devices_)[c]->payload_bytes());
+            bytes += static_cast<double>(device.payload_bytes());
           } else {
             out.pixels = nullptr;
+            out.chunk = {};
             out.status = FrameStatus::kMissing;
             if (missing_[c]++ == 0) first_missing_[c] = frame->index;
           }
@@ -116,6 +142,7 @@ class WriterLoop {
       // Give back what the writer held; the captures now see every frame refused.
       assembler_->Finish(0);
     }
+    cpu_s_.store(ThreadCpuSeconds() - cpu_start);
     done_.store(true);
   }
 
@@ -125,6 +152,7 @@ class WriterLoop {
   int64_t written() const { return written_.load(); }
   int64_t flushed() const { return flushed_.load(); }
   double bytes() const { return bytes_.load(); }
+  double cpu_s() const { return cpu_s_.load(); }
   int64_t missing(int camera) const { return missing_[camera]; }
   int64_t first_missing(int camera) const { return first_missing_[camera]; }
 
@@ -133,10 +161,12 @@ class WriterLoop {
   FrameAssembler* assembler_;
   const std::vector<std::unique_ptr<CameraDevice>>* devices_;
   Clock::duration flush_interval_;
+  int sparse_threshold_;
+  std::vector<Lz4ChunkEncoder> encoders_;  // per camera, with --compression lz4
   std::vector<CameraFrame> frames_;
   std::vector<int64_t> missing_, first_missing_;
   std::atomic<int64_t> written_{0}, flushed_{0};
-  std::atomic<double> bytes_{0};
+  std::atomic<double> bytes_{0}, cpu_s_{0};
   std::atomic<bool> failed_{false}, done_{false};
   std::exception_ptr error_;
 };
@@ -192,8 +222,14 @@ std::string RecordSummary::Report() const {
       << seconds << " s (" << stop_reason << "), " << bytes_written / 1e6 << " MB of images, "
       << (seconds > 0 ? bytes_written / 1e6 / seconds : 0) << " MB/s; recorder CPU "
       << recorder_cpu_s << " s";
-  if (camera_frames > 0)
-    out << " (" << recorder_cpu_s / camera_frames * 1e3 << " ms per camera-frame)";
+  if (camera_frames > 0) {
+    out << " (" << recorder_cpu_s / camera_frames * 1e3 << " ms per camera-frame); writer "
+        << writer_cpu_s / camera_frames * 1e3 << " ms per camera-frame";
+  }
+  if (file_bytes > 0 && bytes_written > 0) {
+    out << "; file " << file_bytes / 1e6 << " MB (" << bytes_written / file_bytes
+        << "x smaller than the images)";
+  }
   for (const CameraRecordSummary& camera : cameras) {
     out << "\n  " << camera.id << " (" << camera.device_id << "): " << camera.recorded << " of "
         << frames << " frames";
@@ -267,9 +303,10 @@ RecordSummary RunRecord(const RecordOptions& options) {
   FramesWriter writer =
       FramesWriter::Create(options.output_path, infos, trial, provenance, options.writer);
 
-  // The ring holds at most the images the streams can lend at once.
-  FrameAssembler assembler(static_cast<int>(cameras.size()), std::max(4, buffers - 2));
-  WriterLoop writer_loop(&writer, &assembler, &cameras, options.flush_interval_s);
+  // The ring holds at most the images the streams can lend at once, less a
+  // few that Aravis is filling.
+  FrameAssembler assembler(static_cast<int>(cameras.size()), std::max(4, buffers - 3));
+  WriterLoop writer_loop(&writer, &assembler, &cameras, options.flush_interval_s, options.writer);
   std::atomic<bool> stop{false};
   CaptureSchedule schedule;
   schedule.trigger = config.trigger;
@@ -362,6 +399,10 @@ RecordSummary RunRecord(const RecordOptions& options) {
     }
   }
   writer.Close();
+  summary.writer_cpu_s = writer_loop.cpu_s();
+  std::error_code size_error;
+  const auto file_bytes = std::filesystem::file_size(options.output_path, size_error);
+  if (!size_error) summary.file_bytes = static_cast<double>(file_bytes);
   summary.frames = writer_loop.written();
   summary.bytes_written = writer_loop.bytes();
   summary.forced_frames = assembler.forced();

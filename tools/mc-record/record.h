@@ -50,6 +50,8 @@ struct RecordSummary {
   double seconds = 0;         // first trigger to last frame written
   double bytes_written = 0;   // image bytes handed to the file
   double recorder_cpu_s = 0;  // user + system CPU of the whole recorder process
+  double writer_cpu_s = 0;    // the writer thread's CPU (zeroing, compressing, writing)
+  double file_bytes = 0;      // the output's size on disk
   int64_t forced_frames = 0;  // frames written while a camera still lagged
   std::string stop_reason;    // "--frames reached", "SIGINT", ...
   std::vector<CameraRecordSummary> cameras;

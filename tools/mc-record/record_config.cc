@@ -184,7 +184,9 @@ std::string RecordConfig::Describe(const CameraConfig& camera) const {
 
 int RecordConfig::EffectiveBuffers() const {
   if (buffers_per_camera > 0) return buffers_per_camera;
-  return std::max(16, static_cast<int>(std::ceil(frame_rate_hz)));
+  // 1.5 s of images (>= 24): the matching ring spans about as long (images
+  // that late still find their frame), plus a few for Aravis to fill.
+  return std::max(24, static_cast<int>(std::ceil(1.5 * frame_rate_hz)) + 3);
 }
 
 const char* TriggerModeName(TriggerMode mode) {

@@ -44,7 +44,7 @@ struct RecordConfig {
   TriggerMode trigger = TriggerMode::kSoftware;
   std::string trigger_line = "Line1";  // hardware trigger input
   std::string calibration_path;        // resolved against the config's directory; may be empty
-  int buffers_per_camera = 0;          // stream buffers per camera; 0: one second's worth (>= 16)
+  int buffers_per_camera = 0;          // stream buffers per camera; 0: 1.5 s worth (>= 24)
   std::vector<CameraConfig> cameras;
 
   // "cam02 (studio.yaml line 14)" for messages.

@@ -17,6 +17,7 @@
 #include "tests/e2e/record/fake_camera_bed.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
+#include "tools/mc-record/chunk_encoding.h"
 
 namespace mc {
 namespace {
@@ -83,8 +84,10 @@ class RecordE2e : public ::testing::Test {
   }
 
   // Recorded image `frame` of every camera whose status is ok equals the
-  // image served for it: the synthetic frame (frame_index mod kFrames).
-  void ExpectServedImages(const FramesReader& recorded, int64_t* ok_camera_frames = nullptr) {
+  // image served for it: the synthetic frame (frame_index mod kFrames), with
+  // the pixels under `sparse` zeroed (mc-record --sparse).
+  void ExpectServedImages(const FramesReader& recorded, int64_t* ok_camera_frames = nullptr,
+                          int sparse = 0) {
     FramesReader served = FramesReader::Open(synth_);
     std::vector<uint8_t> a(512 * 512), b(512 * 512);
     int64_t ok = 0;
@@ -93,6 +96,8 @@ class RecordE2e : public ::testing::Test {
         if (recorded.status(t, c) != FrameStatus::kOk) continue;
         ASSERT_EQ(recorded.ReadImage(t, c, a.data()), ImageReadStatus::kOk);
         served.ReadImage(recorded.frame_index(t) % kFrames, served.CameraIndex(kIds[c]), b.data());
+        ASSERT_EQ(recorded.sparse_threshold(c), sparse);
+        ZeroPixelsBelow(b.data(), b.size(), 1, sparse);
         ASSERT_TRUE(a == b) << kIds[c] << " frame " << t << " (frame_index "
                             << recorded.frame_index(t) << ") is not the image served for it";
         ++ok;
@@ -184,11 +189,14 @@ TEST_F(RecordE2e, FourCamerasRecordEveryFrameInSyncAndReproduceTheTruth) {
 TEST_F(RecordE2e, ACameraKilledMidCaptureIsMissingFromThenOnAndTheOthersKeepRecording) {
   Start(75);
   if (IsSkipped()) return;
-  // cam03's process kills itself (SIGKILL) after serving 10 images.
+  // cam03's process kills itself (SIGKILL) after serving 10 images. Recorded
+  // LZ4-compressed with the pixels under 20 zeroed (read back through the
+  // HDF5 LZ4 plugin).
   auto servers = ServeEachAlone({{}, {}, {"--kill-after", "10"}, {}});
   const std::string trial = dir_.File("trial.frames.h5");
-  const test::CommandResult record = test::RunCommand(
-      Record(trial) + " --frames " + std::to_string(kFrames) + " --camera-timeout 1");
+  const test::CommandResult record =
+      test::RunCommand(Record(trial) + " --frames " + std::to_string(kFrames) +
+                       " --camera-timeout 1 --compression lz4 --sparse 20");
   EXPECT_EQ(record.exit_code, 3) << record.err;
   EXPECT_CONTAINS(record.err, "cam03");
   EXPECT_CONTAINS(record.err, "MISSING");
@@ -207,7 +215,9 @@ TEST_F(RecordE2e, ACameraKilledMidCaptureIsMissingFromThenOnAndTheOthersKeepReco
     EXPECT_EQ(recorded.status(t, lost), t < 10 ? FrameStatus::kOk : FrameStatus::kMissing)
         << "cam03 frame " << t;
   }
-  ExpectServedImages(recorded);
+  ExpectServedImages(recorded, nullptr, 20);
+  // Dark marker images with the noise under 20 zeroed shrink far.
+  EXPECT_LT(std::filesystem::file_size(trial), uintmax_t{kFrames} * 4 * 512 * 512 / 20);
 }
 
 TEST_F(RecordE2e, SigkillLeavesAFileReadableUpToTheLastFlushAndSigtermStopsCleanly) {
@@ -260,16 +270,16 @@ TEST_F(RecordE2e, SigkillLeavesAFileReadableUpToTheLastFlushAndSigtermStopsClean
       30))
       << recorder.err();
   recorder.Signal(SIGTERM);
-  // 0, or 3 when a camera missed a frame. Known weakness: after a stop the
-  // last frame of some cameras is sometimes missing (cause not found yet), so
-  // only the frames before it must be complete.
+  // Every frame up to where the first camera's thread saw the stop, complete
+  // for every camera (the last one too: it used to be written before the
+  // end was known, with the cameras that had already stopped missing).
   const int status = recorder.Wait();
-  ASSERT_TRUE(status == 0 || status == 3) << recorder.err();
+  ASSERT_EQ(status, 0) << recorder.err();
   EXPECT_CONTAINS(recorder.err(), "stopped by SIGTERM");
   FramesReader complete = FramesReader::Open(stopped);
   EXPECT_TRUE(complete.complete());
   ASSERT_GT(complete.num_frames(), 1);
-  for (int64_t t = 0; t + 1 < complete.num_frames(); ++t) {
+  for (int64_t t = 0; t < complete.num_frames(); ++t) {
     for (int c = 0; c < 4; ++c) {
       EXPECT_EQ(complete.status(t, c), FrameStatus::kOk) << kIds[c] << " frame " << t;
     }
@@ -310,6 +320,27 @@ TEST_F(RecordE2e, AFullDiskIsAClearErrorAndLeavesTheFramesUpToTheLastFlush) {
     ExpectServedImages(leftover);
   }
   std::filesystem::remove(leftovers[0]);
+
+  // A file size limit (RLIMIT_FSIZE, 6 MiB): SIGXFSZ is ignored, the write
+  // fails with EFBIG, and the recorder neither dies of the signal nor crashes
+  // at exit (HDF5's exit handler once segfaulted on the file it could not close).
+  server.reset();  // a fresh server counts its images from frame 0 again
+  server = Serve({0, 1, 2, 3});
+  const std::string limited = dir_.File("limited.frames.h5");
+  const test::CommandResult capped = test::RunCommand(
+      "bash -c 'ulimit -f 6144; exec " + Record(limited) + " --frames 300 --flush-interval 0.1'");
+  EXPECT_EQ(capped.exit_code, 1) << capped.err;
+  EXPECT_CONTAINS(capped.err, "writing failed");
+  EXPECT_CONTAINS(capped.err, "File too large");
+  EXPECT_CONTAINS(capped.err, "raise the file size limit");
+  EXPECT_FALSE(std::filesystem::exists(limited));
+  const std::vector<std::string> kept = FindUnfinishedFramesFiles(limited);
+  ASSERT_EQ(kept.size(), 1u) << capped.err;
+  FramesReader leftover = FramesReader::Open(kept[0]);
+  EXPECT_FALSE(leftover.complete());
+  EXPECT_GE(leftover.num_frames(), 1);
+  EXPECT_LT(leftover.num_frames(), 6);
+  ExpectServedImages(leftover);
 }
 
 TEST_F(RecordE2e, ACameraThatIsNotThereIsAClearErrorNamingTheConfigLine) {
