@@ -1,12 +1,21 @@
 #!/bin/bash
 # record_bench: mc-record's throughput from K fake GigE Vision cameras of 1 MP
-# (Aravis, loopback, software trigger) at rising frame rates. Per run: the
-# recorder's own CPU per camera-frame (getrusage of the whole mc-record
-# process, Aravis's receiving threads included), MB/s of images written,
-# camera-frames missing. The fake cameras run in one other process on the same
-# cores; its CPU is reported too, since on a 2-core machine they compete.
+# (Aravis, loopback, software trigger) at rising frame rates, per compression.
+# Per run: MB/s of images written, camera-frames missing, the recorder's CPU
+# per camera-frame (getrusage of the whole mc-record process, Aravis's
+# receiving threads included) and of its writer thread alone (zeroing,
+# compressing, writing), the recorder's cores split by thread (Aravis's
+# receiving threads / the capture threads / the writer), the fake cameras'
+# cores (they share this machine's CPUs; also what they burn idle, polling
+# for triggers), the file's compression ratio and the load average before
+# the run. The last line sums up where the limit is.
 #
-#   sudo build/bin/record_bench [-k "4 10"] [-r "10 20 30 40"] [-s SECONDS] [-d DIR] [-c none|deflate]
+#   sudo build/bin/record_bench [-k "4 10"] [-r "10 20 30"] [-s SECONDS]
+#        [-c "none deflate lz4 lz4:12"] [-n] [-d DIR] [-p PACKET]
+#
+#   -c  compressions to compare; lz4:T is --compression lz4 --sparse T
+#   -n  render the trial with sensor noise on every pixel (mc-synth
+#       --noise-everywhere: realistic for compression, ~1 min to render)
 #
 # Needs root (ip addr add 127.0.0.N/32 dev lo; removed at exit).
 set -euo pipefail
@@ -17,26 +26,29 @@ cameras_list="4 10"
 rates="10 20 30"
 seconds=5
 dir=${TMPDIR:-/tmp}
-compression=none
+compressions=none
 packet=8192
-while getopts "k:r:s:d:c:p:h" opt; do
+noise=
+while getopts "k:r:s:d:c:p:nh" opt; do
   case $opt in
     k) cameras_list=$OPTARG ;;
     r) rates=$OPTARG ;;
     s) seconds=$OPTARG ;;
     d) dir=$OPTARG ;;
-    c) compression=$OPTARG ;;
+    c) compressions=$OPTARG ;;
     p) packet=$OPTARG ;;
-    *) sed -n 2,13p "$0"; exit 2 ;;
+    n) noise=--noise-everywhere ;;
+    *) sed -n 2,20p "$0"; exit 2 ;;
   esac
 done
 [ -f "$models/studio10.yaml" ] || { echo "record_bench: cannot find models/studio10.yaml" >&2; exit 1; }
+[ "$(id -u)" = 0 ] || { echo "record_bench: needs root (loopback addresses)" >&2; exit 1; }
 work=$(mktemp -d "$dir/record_bench.XXXXXX")
 first=120
 added=()
 fake_pid=
 cleanup() {
-  [ -n "$fake_pid" ] && kill "$fake_pid" 2>/dev/null && wait "$fake_pid" 2>/dev/null || true
+  if [ -n "$fake_pid" ]; then kill "$fake_pid" 2>/dev/null || true; wait "$fake_pid" 2>/dev/null || true; fi
   for a in "${added[@]}"; do ip addr del "$a/32" dev lo 2>/dev/null || true; done
   rm -rf "$work"
 }
@@ -45,9 +57,15 @@ for i in $(seq 0 9); do
   a=127.0.0.$((first + i))
   ip addr add "$a/32" dev lo && added+=("$a")
 done
-"$bin/mc-synth" -q --rig "$models/studio10.yaml" --duration 1 --frames "$work/synth.frames.h5"
+"$bin/mc-synth" -q --rig "$models/studio10.yaml" --duration 1 $noise --frames "$work/synth.frames.h5"
 
-printf "%-3s %-5s %-9s %-9s %-10s %-12s %-10s %-9s\n" K fps MB/s missing "rec CPU s" "ms/cam-frame" "rec cores" "fake cores"
+tick=$(getconf CLK_TCK)
+cores=$(nproc)
+printf "# %s, %s cores, %s s per run, trial %s\n" "$(uname -n)" "$cores" "$seconds" \
+  "${noise:-noise around blobs only}"
+printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-5s\n" K fps comp MB/s missing \
+  "ms/cam-fr" "writer ms" "rec" "recv/capt/wr" fake "fake ms" ratio load
+summary=()
 for k in $cameras_list; do
   args=()
   for i in $(seq 1 "$k"); do
@@ -56,34 +74,79 @@ for k in $cameras_list; do
   "$bin/mc-fake-cameras" "$work/synth.frames.h5" "${args[@]}" >"$work/fake.out" 2>"$work/fake.err" &
   fake_pid=$!
   for _ in $(seq 100); do [ "$(wc -l <"$work/fake.out")" -ge "$k" ] && break; sleep 0.1; done
-  for rate in $rates; do
-    {
-      echo "format: mc.record"; echo "format_version: 1"; echo "frame_rate_hz: $rate"
-      echo "trigger: software"; echo "camera_defaults: {packet_size: $packet}"; echo "cameras:"
-      for i in $(seq 1 "$k"); do
-        echo "  - {id: $(printf cam%02d "$i"), address: 127.0.0.$((first + i - 1))}"
+  idle_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
+  sleep 2
+  fake_idle=$(awk -v a="$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")" -v b="$idle_before" \
+    -v t="$tick" 'BEGIN {printf "%.2f", (a - b) / t / 2}')
+  echo "# $k fake cameras idle (no recorder): $fake_idle cores"
+  for comp in $compressions; do
+    mode=${comp%%:*}
+    sparse=0
+    [ "$mode" != "$comp" ] && sparse=${comp#*:}
+    best="no rate"
+    for rate in $rates; do
+      {
+        echo "format: mc.record"; echo "format_version: 1"; echo "frame_rate_hz: $rate"
+        echo "trigger: software"; echo "camera_defaults: {packet_size: $packet}"; echo "cameras:"
+        for i in $(seq 1 "$k"); do
+          echo "  - {id: $(printf cam%02d "$i"), address: 127.0.0.$((first + i - 1))}"
+        done
+      } >"$work/studio.yaml"
+      load=$(cut -d' ' -f1 /proc/loadavg)
+      fake_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
+      set +e
+      "$bin/mc-record" --config "$work/studio.yaml" -o "$work/t.frames.h5" --duration "$seconds" \
+        --compression "$mode" --sparse "$sparse" 2>"$work/rec.err" &
+      rec_pid=$!
+      # Per-thread CPU ticks, sampled until the recorder ends (the last sample
+      # is within 0.25 s of its end): receive (arv_gv_stream), capture, writer.
+      threads="0 0 0"
+      while kill -0 "$rec_pid" 2>/dev/null; do
+        sample=$(awk '{ name = $0; sub(/^[^(]*\(/, "", name); sub(/\).*/, "", name);
+                        n = split($0, f, ") "); split(f[n], g, " "); ticks = g[12] + g[13];
+                        if (name ~ /^arv_gv_stream/) r += ticks; else if (name ~ /^cap-/) c += ticks;
+                        else if (name == "writer") w += ticks }
+                      END { print r + 0, c + 0, w + 0 }' /proc/"$rec_pid"/task/*/stat 2>/dev/null)
+        [ -n "$sample" ] && threads=$sample
+        sleep 0.25
       done
-    } >"$work/studio.yaml"
-    fake_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
-    set +e
-    "$bin/mc-record" --config "$work/studio.yaml" -o "$work/t.frames.h5" --duration "$seconds" \
-      --compression "$compression" 2>"$work/rec.err"
-    status=$?
-    set -e
-    fake_after=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
-    line=$(grep -m1 "frames from" "$work/rec.err" || true)
-    if [ -z "$line" ]; then echo "mc-record failed ($status):"; cat "$work/rec.err"; continue; fi
-    frames=$(sed -E 's/.*: ([0-9]+) frames from.*/\1/' <<<"$line")
-    secs=$(sed -E 's/.* in ([0-9.e+-]+) s .*/\1/' <<<"$line")
-    mbs=$(sed -E 's/.* ([0-9.e+-]+) MB\/s.*/\1/' <<<"$line")
-    cpu=$(sed -E 's/.*recorder CPU ([0-9.e+-]+) s.*/\1/' <<<"$line")
-    per=$(sed -E 's/.*\(([0-9.e+-]+) ms per camera-frame\).*/\1/' <<<"$line")
-    missing=$(grep -o "[0-9]* MISSING" "$work/rec.err" | awk '{s += $1} END {print s + 0}')
-    tick=$(getconf CLK_TCK)
-    printf "%-3s %-5s %-9s %-9s %-10s %-12s %-10.2f %-9.2f\n" "$k" "$rate" "$mbs" \
-      "$missing/$((frames * k))" "$cpu" "$per" "$(awk -v c="$cpu" -v s="$secs" 'BEGIN {print c / s}')" \
-      "$(awk -v a="$fake_after" -v b="$fake_before" -v t="$tick" -v s="$secs" 'BEGIN {print (a - b) / t / s}')"
-    rm -f "$work/t.frames.h5"
+      wait "$rec_pid"
+      status=$?
+      set -e
+      fake_after=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
+      line=$(grep -m1 "frames from" "$work/rec.err" || true)
+      if [ -z "$line" ]; then echo "mc-record failed ($status):"; cat "$work/rec.err"; continue; fi
+      num() { sed -E "s#.*$1.*#\\1#" <<<"$line"; }
+      frames=$(num ': ([0-9]+) frames from')
+      secs=$(num ' in ([0-9.e+-]+) s ')
+      mbs=$(num ' ([0-9.e+-]+) MB/s')
+      cpu=$(num 'recorder CPU ([0-9.e+-]+) s')
+      per=$(num '\(([0-9.e+-]+) ms per camera-frame\)')
+      writer=$(num 'writer ([0-9.e+-]+) ms per camera-frame')
+      ratio=$(num '\(([0-9.e+-]+)x smaller')
+      missing=$({ grep -o "[0-9]* MISSING" "$work/rec.err" || true; } | awk '{s += $1} END {print s + 0}')
+      rec_cores=$(awk -v c="$cpu" -v s="$secs" 'BEGIN {printf "%.2f", c / s}')
+      fake_cores=$(awk -v a="$fake_after" -v b="$fake_before" -v t="$tick" -v s="$secs" \
+        'BEGIN {printf "%.2f", (a - b) / t / s}')
+      fake_ms=$(awk -v a="$fake_after" -v b="$fake_before" -v t="$tick" -v n="$((frames * k))" \
+        'BEGIN {printf "%.1f", (n > 0 ? (a - b) / t / n * 1000 : 0)}')
+      split=$(awk -v t="$tick" -v s="$secs" -v x="$threads" \
+        'BEGIN {split(x, v, " "); printf "%.2f/%.2f/%.2f", v[1] / t / s, v[2] / t / s, v[3] / t / s}')
+      printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-5s\n" "$k" "$rate" "$comp" \
+        "$mbs" "$missing/$((frames * k))" "$per" "$writer" "$rec_cores" "$split" "$fake_cores" \
+        "$fake_ms" "$ratio" "$load"
+      if [ "$missing" = 0 ] && [ "$frames" -gt 0 ]; then
+        best="$rate fps ($mbs MB/s, recorder $rec_cores + fake cameras $fake_cores of $cores cores)"
+      else
+        best="$best, at $rate fps $missing/$((frames * k)) missing (recorder $rec_cores + fake cameras $fake_cores of $cores cores)"
+      fi
+      rm -f "$work/t.frames.h5"
+    done
+    summary+=("K=$k $comp: zero drops up to $best; fake cameras idle $fake_idle cores")
   done
   kill "$fake_pid"; wait "$fake_pid" 2>/dev/null || true; fake_pid=
 done
+printf "summary (target 10 x 1 MP x 30 fps = 300 MB/s, zero drops, <= 1 recorder core; load %s):" \
+  "$(cut -d' ' -f1-3 /proc/loadavg)"
+printf " %s;" "${summary[@]}"
+echo

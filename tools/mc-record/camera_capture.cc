@@ -1,6 +1,7 @@
 #include "tools/mc-record/camera_capture.h"
 
 #include <arv.h>
+#include <pthread.h>
 #include <time.h>
 
 #include <algorithm>
@@ -48,7 +49,11 @@ CameraCapture::CameraCapture(int index, std::string id, CameraDevice* device,
 CameraCapture::~CameraCapture() { Join(); }
 
 void CameraCapture::Start() {
-  thread_ = std::thread([this] { Run(); });
+  thread_ = std::thread([this] {
+    // Named, so that per-thread CPU (top -H, bench/record) tells them apart.
+    pthread_setname_np(pthread_self(), ("cap-" + id_).substr(0, 15).c_str());
+    Run();
+  });
 }
 
 void CameraCapture::Join() {

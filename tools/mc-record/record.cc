@@ -322,7 +322,10 @@ RecordSummary RunRecord(const RecordOptions& options) {
     captures.push_back(std::make_unique<CameraCapture>(
         static_cast<int>(c), config.cameras[c].id, cameras[c].get(), &assembler, schedule, &stop));
   }
-  std::thread writer_thread([&] { writer_loop.Run(); });
+  std::thread writer_thread([&] {
+    pthread_setname_np(pthread_self(), "writer");
+    writer_loop.Run();
+  });
   for (auto& capture : captures) capture->Start();
   pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
 
