@@ -19,11 +19,13 @@ Wand Parse(const std::string& text, const std::string& source) {
   Wand wand;
   const yaml::Value markers = top.Required("markers", "list the wand's three markers");
   const std::vector<yaml::Value> items = markers.AsSequence();
-  if (items.size() != 3) {
-    markers.Fail("the wand has " + std::to_string(items.size()) + " markers; it needs exactly 3",
-                 "list three collinear markers with their positions along the rod (m)");
+  if (items.size() != 2 && items.size() != 3) {
+    markers.Fail("the wand has " + std::to_string(items.size()) + " markers; it needs 2 or 3",
+                 "list two or three collinear markers with their positions along the rod (m)");
   }
-  for (int i = 0; i < 3; ++i) {
+  wand.marker_count = static_cast<int>(items.size());
+  if (wand.marker_count == 2) wand.marker_names = {"end_a", "end_b", ""};
+  for (int i = 0; i < wand.marker_count; ++i) {
     const yaml::Map marker = items[i].AsMap(kMarkerKeys);
     wand.marker_names[i] = marker.Required("name").AsName();
     const yaml::Value position = marker.Required("position");
@@ -34,9 +36,13 @@ Wand Parse(const std::string& text, const std::string& source) {
     }
   }
   const double offset = wand.marker_position_m[0];
-  for (double& p : wand.marker_position_m) p -= offset;
+  for (int i = 0; i < wand.marker_count; ++i) wand.marker_position_m[i] -= offset;
+  if (wand.marker_count == 2) {
+    wand.marker_position_m[2] = wand.marker_position_m[1];
+    wand.marker_names[2] = "";
+  }
   const double middle = wand.marker_position_m[1] / wand.length_m();
-  if (std::abs(middle - 0.5) < 0.1 - 1e-9) {
+  if (wand.marker_count == 3 && std::abs(middle - 0.5) < 0.1 - 1e-9) {
     items[1].Fail("the middle marker sits at " + yaml::FormatDouble(100 * middle) +
                       " % of the rod; it must be at most 40 % or at least 60 % from one end",
                   "use an asymmetric wand (e.g. markers at 0, 0.2 and 0.5 m) so that cameras "
@@ -54,6 +60,14 @@ Wand Parse(const std::string& text, const std::string& source) {
 
 }  // namespace
 
+Wand Wand::TwoMarker(double length_m) {
+  Wand wand;
+  wand.marker_count = 2;
+  wand.marker_names = {"end_a", "end_b", ""};
+  wand.marker_position_m = {0.0, length_m, length_m};
+  return wand;
+}
+
 Wand ParseWandYaml(const std::string& text, const std::string& source_name) {
   try {
     return Parse(text, source_name);
@@ -66,7 +80,7 @@ Wand ReadWandFile(const std::string& path) { return ParseWandYaml(yaml::ReadText
 
 std::string WandToYaml(const Wand& wand) {
   std::string out = "format: mc.wand\nformat_version: 1\nmarkers:\n";
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < wand.marker_count; ++i) {
     out += "  - {name: " + yaml::FormatString(wand.marker_names[i]) +
            ", position: " + yaml::FormatDouble(wand.marker_position_m[i]) + "}\n";
   }

@@ -126,11 +126,12 @@ CalibrationReport BuildCalibrationReport(const WandBundle& bundle, const Wand& w
   }
   double sum = 0, sum_sq = 0;
   int64_t n = 0;
+  const int end = wand.last_marker();
   for (const auto& frame : rays) {
     Eigen::Vector3d first, last;
-    if (frame[0].size() < 2 || frame[2].size() < 2) continue;
+    if (frame[0].size() < 2 || frame[end].size() < 2) continue;
     if (!IntersectRays(frame[0].data(), static_cast<int>(frame[0].size()), &first) ||
-        !IntersectRays(frame[2].data(), static_cast<int>(frame[2].size()), &last))
+        !IntersectRays(frame[end].data(), static_cast<int>(frame[end].size()), &last))
       continue;
     const double length_mm = 1000 * (last - first).norm();
     sum += length_mm;
@@ -168,13 +169,21 @@ void CalibrationReport::AddMoves(const CameraMoves& camera_moves) {
 
 std::string CalibrationReport::Text() const {
   std::ostringstream out;
-  out << "camera      samples  outliers  RMS px  coverage  ray mm  depth m\n";
+  out << "camera      samples  outliers  RMS px  coverage  ray mm  depth m";
+  if (two_marker_wand) out << "  crowded  ambiguous";
+  out << "\n";
   for (const CameraReport& r : cameras) {
-    char line[160];
-    std::snprintf(line, sizeof(line), "%-10s %8lld %9lld %7.3f %8.0f%% %7.3f %8.2f\n", r.id.c_str(),
+    char line[200];
+    std::snprintf(line, sizeof(line), "%-10s %8lld %9lld %7.3f %8.0f%% %7.3f %8.2f", r.id.c_str(),
                   static_cast<long long>(r.samples), static_cast<long long>(r.outliers), r.rms_px,
                   100 * r.coverage, r.ray_accuracy_mm, r.median_depth_m);
     out << line;
+    if (two_marker_wand) {
+      std::snprintf(line, sizeof(line), " %8lld %10lld", static_cast<long long>(r.crowded),
+                    static_cast<long long>(r.ambiguous_ends));
+      out << line;
+    }
+    out << "\n";
   }
   out << "reprojection RMS " << Number(rms_px) << " px over all cameras; wand length "
       << Number(wand_length_mean_mm, 6) << " mm (nominal " << Number(wand_length_nominal_mm, 6)
@@ -218,7 +227,9 @@ std::string CalibrationReport::Json() const {
         << ", \"samples\": " << r.samples << ", \"outliers\": " << r.outliers
         << ", \"rms_px\": " << Number(r.rms_px, 6) << ", \"coverage\": " << Number(r.coverage)
         << ", \"median_depth_m\": " << Number(r.median_depth_m)
-        << ", \"ray_accuracy_mm\": " << Number(r.ray_accuracy_mm) << ",\n     \"grid\": [";
+        << ", \"ray_accuracy_mm\": " << Number(r.ray_accuracy_mm)
+        << ", \"crowded_camera_frames\": " << r.crowded
+        << ", \"ambiguous_end_sightings\": " << r.ambiguous_ends << ",\n     \"grid\": [";
     for (int row = 0; row < grid_rows; ++row) {
       out << (row ? ", [" : "[");
       for (int column = 0; column < grid_columns; ++column) {
@@ -229,7 +240,8 @@ std::string CalibrationReport::Json() const {
     out << "]}" << (c + 1 < cameras.size() ? "," : "") << "\n";
   }
   out << "  ],\n  \"rms_px\": " << Number(rms_px, 6) << ",\n";
-  out << "  \"wand\": {\"frames\": " << wand_frames
+  out << "  \"wand\": {\"markers\": " << (two_marker_wand ? 2 : 3)
+      << ", \"frames\": " << wand_frames
       << ", \"length_nominal_mm\": " << Number(wand_length_nominal_mm, 8)
       << ", \"length_mean_mm\": " << Number(wand_length_mean_mm, 8)
       << ", \"length_sd_mm\": " << Number(wand_length_sd_mm, 6) << "},\n";

@@ -30,6 +30,11 @@ struct CameraReport {
   int64_t sightings = 0;  // camera-frames where the wand was found
   int64_t samples = 0;    // marker observations kept by the adjustment
   int64_t outliers = 0;
+  // Camera-frames skipped by the detection: more blobs than it takes (for a
+  // two-marker wand: more than two), and two-marker sightings whose ends could
+  // not be matched with the other cameras'.
+  int64_t crowded = 0;
+  int64_t ambiguous_ends = 0;
   double rms_px = 0;          // of the residual's length (OpenCV's convention); per axis: / sqrt(2)
   double coverage = 0;        // fraction of grid cells with samples
   std::vector<int> grid;      // rows x columns sample counts, row-major, top row first
@@ -41,6 +46,7 @@ struct CameraReport {
 struct CalibrationReport {
   std::vector<CameraReport> cameras;
   int grid_columns = 8, grid_rows = 8;
+  bool two_marker_wand = false;
   int64_t wand_frames = 0;  // frames triangulated for the length statistics
   double wand_length_nominal_mm = 0;
   double wand_length_mean_mm = 0;

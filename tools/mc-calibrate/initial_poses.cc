@@ -81,7 +81,121 @@ void CheckSpread(double ratio, const InitialPosesOptions& options, const std::st
                    "directions, not only in one plane");
 }
 
+// The points a sighting gives the initial geometry: the wand's markers, or,
+// for a two-marker wand (ends not matched yet), the midpoint of its blobs.
+int GeometryPoints(const Wand& wand, const WandSighting& s, std::array<Eigen::Vector2d, 3>* out) {
+  if (wand.marker_count == 2) {
+    (*out)[0] = 0.5 * (s.pixel[0] + s.pixel[1]);
+    return 1;
+  }
+  *out = s.pixel;
+  return 3;
+}
+
+// Triangulates the geometry points of one frame from its placed cameras.
+int TriangulateGeometryPoints(const Wand& wand, const std::vector<Camera>& cameras,
+                              const std::vector<uint8_t>& placed, const FrameSpan& frame,
+                              std::array<Eigen::Vector3d, 3>* points) {
+  if (wand.marker_count != 2) {
+    return TriangulateWandFrame(cameras, placed, frame.begin, frame.end, 3, points) ? 3 : 0;
+  }
+  std::vector<WandSighting> midpoints(frame.begin, frame.end);
+  for (WandSighting& m : midpoints) m.pixel[0] = 0.5 * (m.pixel[0] + m.pixel[1]);
+  return TriangulateWandFrame(cameras, placed, midpoints.data(),
+                              midpoints.data() + midpoints.size(), 1, points)
+             ? 1
+             : 0;
+}
+
+// Two-marker wands: the summed reprojection error (px) of both ends
+// triangulated from the `matched` sightings and `candidate` (in its pixel
+// order), over all of them; infinite where they do not triangulate.
+double EndMatchCost(const std::vector<Camera>& cameras,
+                    const std::vector<const WandSighting*>& matched,
+                    const WandSighting& candidate) {
+  double cost = 0;
+  std::vector<Ray> rays;
+  for (int k = 0; k < 2; ++k) {
+    rays.clear();
+    Ray ray;
+    for (const WandSighting* s : matched) {
+      if (PixelToRay(cameras[s->camera], s->pixel[k], &ray)) rays.push_back(ray);
+    }
+    if (!PixelToRay(cameras[candidate.camera], candidate.pixel[k], &ray)) return INFINITY;
+    rays.push_back(ray);
+    Eigen::Vector3d point;
+    if (rays.size() < 2 || !IntersectRays(rays.data(), static_cast<int>(rays.size()), &point))
+      return INFINITY;
+    auto add = [&](const WandSighting& s) {
+      Eigen::Vector2d pixel;
+      cost +=
+          ProjectToPixel(cameras[s.camera], point, &pixel) ? (pixel - s.pixel[k]).norm() : INFINITY;
+    };
+    for (const WandSighting* s : matched) add(*s);
+    add(candidate);
+  }
+  return cost;
+}
+
+// Matches `candidate`'s ends to `matched`'s (swapping its pixels if that fits
+// better); false when neither match is clearly better.
+bool MatchEnds(const std::vector<Camera>& cameras, const std::vector<const WandSighting*>& matched,
+               const EndOrderingOptions& options, WandSighting* candidate) {
+  WandSighting swapped = *candidate;
+  std::swap(swapped.pixel[0], swapped.pixel[1]);
+  swapped.pixel[2] = swapped.pixel[1];
+  const double keep = EndMatchCost(cameras, matched, *candidate);
+  const double swap = EndMatchCost(cameras, matched, swapped);
+  const double better = std::min(keep, swap), worse = std::max(keep, swap);
+  if (!std::isfinite(better) || worse <= options.min_ratio * better + options.min_margin_px)
+    return false;
+  if (swap < keep) *candidate = swapped;
+  return true;
+}
+
 }  // namespace
+
+std::vector<int64_t> OrderTwoMarkerEnds(const std::vector<Camera>& cameras,
+                                        const std::vector<int>& order,
+                                        const EndOrderingOptions& options,
+                                        std::vector<WandSighting>* sightings) {
+  std::vector<int> rank(cameras.size(), static_cast<int>(cameras.size()));
+  for (size_t i = 0; i < order.size(); ++i) rank[order[i]] = static_cast<int>(i);
+  std::vector<int64_t> dropped(cameras.size(), 0);
+  std::vector<uint8_t> keep(sightings->size(), 1);
+  std::vector<size_t> in_frame;
+  std::vector<const WandSighting*> matched;
+  size_t i = 0;
+  while (i < sightings->size()) {
+    size_t j = i;
+    while (j < sightings->size() && (*sightings)[j].frame == (*sightings)[i].frame) ++j;
+    in_frame.clear();
+    for (size_t s = i; s < j; ++s) in_frame.push_back(s);
+    std::sort(in_frame.begin(), in_frame.end(), [&](size_t a, size_t b) {
+      return rank[(*sightings)[a].camera] < rank[(*sightings)[b].camera];
+    });
+    matched.clear();
+    matched.push_back(&(*sightings)[in_frame[0]]);
+    for (size_t n = 1; n < in_frame.size(); ++n) {
+      WandSighting& candidate = (*sightings)[in_frame[n]];
+      if (MatchEnds(cameras, matched, options, &candidate)) {
+        matched.push_back(&candidate);
+      } else {
+        keep[in_frame[n]] = 0;
+        ++dropped[candidate.camera];
+      }
+    }
+    // A frame seen by one camera only says nothing about the geometry.
+    if (matched.size() < 2) keep[in_frame[0]] = 0;
+    i = j;
+  }
+  size_t out = 0;
+  for (size_t s = 0; s < sightings->size(); ++s) {
+    if (keep[s]) (*sightings)[out++] = (*sightings)[s];
+  }
+  sightings->resize(out);
+  return dropped;
+}
 
 double SpreadRatio(const std::vector<Eigen::Vector3d>& points) {
   if (points.size() < 4) return 0;
@@ -97,10 +211,10 @@ double SpreadRatio(const std::vector<Eigen::Vector3d>& points) {
 }
 
 bool TriangulateWandFrame(const std::vector<Camera>& cameras, const std::vector<uint8_t>& placed,
-                          const WandSighting* first, const WandSighting* end,
+                          const WandSighting* first, const WandSighting* end, int marker_count,
                           std::array<Eigen::Vector3d, 3>* markers) {
   std::vector<Ray> rays;
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < marker_count; ++k) {
     rays.clear();
     for (const WandSighting* s = first; s != end; ++s) {
       if (!placed[s->camera]) continue;
@@ -152,10 +266,13 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
     const WandSighting* a = FindCamera(frame, best_a);
     const WandSighting* b = FindCamera(frame, best_b);
     if (!a || !b) continue;
-    for (int k = 0; k < 3; ++k) {
+    std::array<Eigen::Vector2d, 3> pa, pb;
+    const int n = GeometryPoints(wand, *a, &pa);
+    GeometryPoints(wand, *b, &pb);
+    for (int k = 0; k < n; ++k) {
       cv::Point2d na, nb;
-      if (!Normalized((*cameras)[best_a], a->pixel[k], &na) ||
-          !Normalized((*cameras)[best_b], b->pixel[k], &nb))
+      if (!Normalized((*cameras)[best_a], pa[k], &na) ||
+          !Normalized((*cameras)[best_b], pb[k], &nb))
         continue;
       points_a.push_back(na);
       points_b.push_back(nb);
@@ -185,11 +302,17 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
   // Scale: the triangulated wands get their known length.
   std::vector<double> lengths;
   std::vector<Eigen::Vector3d> pair_points;
+  const int last = wand.last_marker();
   for (const FrameSpan* frame : pair_frames) {
     std::array<Eigen::Vector3d, 3> markers;
-    if (!TriangulateWandFrame(*cameras, placed, frame->begin, frame->end, &markers)) continue;
-    lengths.push_back((markers[2] - markers[0]).norm());
-    for (const auto& m : markers) pair_points.push_back(m);
+    std::array<WandSighting, 2> pair = {*FindCamera(*frame, best_a), *FindCamera(*frame, best_b)};
+    if (wand.marker_count == 2 && !MatchEnds(*cameras, {&pair[0]}, EndOrderingOptions(), &pair[1]))
+      continue;
+    if (!TriangulateWandFrame(*cameras, placed, pair.data(), pair.data() + 2, wand.marker_count,
+                              &markers))
+      continue;
+    lengths.push_back((markers[last] - markers[0]).norm());
+    for (int k = 0; k < wand.marker_count; ++k) pair_points.push_back(markers[k]);
   }
   if (lengths.size() < static_cast<size_t>(options.min_shared_frames)) {
     throw InputError(trial_name, "", "the wand could not be triangulated from the first pair",
@@ -216,10 +339,12 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
         const WandSighting* s = FindCamera(frame, c);
         if (!s) continue;
         std::array<Eigen::Vector3d, 3> markers;
-        if (!TriangulateWandFrame(*cameras, placed, frame.begin, frame.end, &markers)) continue;
-        for (int k = 0; k < 3; ++k) {
+        const int count = TriangulateGeometryPoints(wand, *cameras, placed, frame, &markers);
+        std::array<Eigen::Vector2d, 3> pixels;
+        GeometryPoints(wand, *s, &pixels);
+        for (int k = 0; k < count; ++k) {
           cv::Point2d n;
-          if (!Normalized((*cameras)[c], s->pixel[k], &n)) continue;
+          if (!Normalized((*cameras)[c], pixels[k], &n)) continue;
           object.emplace_back(markers[k].x(), markers[k].y(), markers[k].z());
           image.push_back(n);
         }
@@ -230,7 +355,9 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
         best_image = std::move(image);
       }
     }
-    if (best < 0 || best_object.size() < 3 * static_cast<size_t>(options.min_shared_frames)) {
+    const size_t points_per_frame = wand.marker_count == 2 ? 1 : 3;
+    if (best < 0 ||
+        best_object.size() < points_per_frame * static_cast<size_t>(options.min_shared_frames)) {
       std::vector<int> missing;
       for (int c = 0; c < C; ++c) {
         if (!placed[c]) missing.push_back(c);
@@ -266,8 +393,8 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
   std::vector<Eigen::Vector3d> all_points;
   for (const FrameSpan& frame : frames) {
     std::array<Eigen::Vector3d, 3> markers;
-    if (!TriangulateWandFrame(*cameras, placed, frame.begin, frame.end, &markers)) continue;
-    for (const auto& m : markers) all_points.push_back(m);
+    const int count = TriangulateGeometryPoints(wand, *cameras, placed, frame, &markers);
+    for (int k = 0; k < count; ++k) all_points.push_back(markers[k]);
   }
   local.wand_spread_ratio = SpreadRatio(all_points);
   CheckSpread(local.wand_spread_ratio, options, trial_name);

@@ -48,14 +48,17 @@ std::vector<Camera> InitialCameras(const CentroidsData& centroids, const std::st
   return cameras;
 }
 
-void CheckSightings(const std::string& trial, const std::vector<Camera>& cameras,
+void CheckSightings(const std::string& trial, const Wand& wand, const std::vector<Camera>& cameras,
                     const WandDetectionSummary& detection, int min_sightings) {
   int64_t total = 0;
   for (int64_t n : detection.sightings_per_camera) total += n;
   if (total == 0) {
     throw InputError(trial, "",
-                     "the wand was never found: no camera-frame holds three collinear blobs in "
-                     "the wand's distance ratio",
+                     wand.marker_count == 2
+                         ? "the two-marker wand was never found: no camera-frame holds exactly "
+                           "two blobs"
+                         : "the wand was never found: no camera-frame holds three collinear "
+                           "blobs in the wand's distance ratio",
                      "check that the wand file matches the wand that was waved (marker "
                      "positions), and that the trial is a wand wave");
   }
@@ -86,22 +89,23 @@ WandBundle MakeBundle(const Wand& wand, const std::vector<WandSighting>& sightin
     size_t j = i;
     while (j < sightings.size() && sightings[j].frame == sightings[i].frame) ++j;
     std::array<Eigen::Vector3d, 3> markers;
+    const int count = wand.marker_count;
     if (j - i >= 2 && TriangulateWandFrame(bundle.cameras, placed, &sightings[i],
-                                           sightings.data() + j, &markers)) {
-      Eigen::Vector3d axis = markers[2] - markers[0];
+                                           sightings.data() + j, count, &markers)) {
+      Eigen::Vector3d axis = markers[wand.last_marker()] - markers[0];
       if (axis.norm() > 0) {
         axis.normalize();
         // The least-squares first marker given the axis.
         Eigen::Vector3d first = Eigen::Vector3d::Zero();
-        for (int k = 0; k < 3; ++k) first += markers[k] - wand.marker_position_m[k] * axis;
-        first /= 3;
+        for (int k = 0; k < count; ++k) first += markers[k] - wand.marker_position_m[k] * axis;
+        first /= count;
         const int index = static_cast<int>(bundle.wand_poses.size());
         Eigen::Matrix<double, 6, 1> pose;
         pose << first, axis;
         bundle.wand_poses.push_back(pose);
         bundle.wand_frames.push_back(sightings[i].frame);
         for (size_t s = i; s < j; ++s) {
-          for (int k = 0; k < 3; ++k) {
+          for (int k = 0; k < count; ++k) {
             WandObservation o;
             o.wand = index;
             o.camera = sightings[s].camera;
@@ -199,9 +203,9 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
     MC_LOG(kWarning) << "no --intrinsics: starting from fx = fy = image width, no distortion";
   }
 
-  const std::vector<WandSighting> sightings =
+  std::vector<WandSighting> sightings =
       DetectWand(centroids, wand, options.detection, &summary.detection);
-  CheckSightings(options.wand_trial_path, cameras, summary.detection, options.min_sightings);
+  CheckSightings(options.wand_trial_path, wand, cameras, summary.detection, options.min_sightings);
   MC_LOG(kInfo) << "wand found in " << sightings.size() << " camera-frames, "
                 << summary.detection.frames_with_two_cameras
                 << " frames seen by two or more cameras";
@@ -215,6 +219,19 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
     const auto& counts = summary.detection.sightings_per_camera;
     summary.initial.reference_camera =
         static_cast<int>(std::max_element(counts.begin(), counts.end()) - counts.begin());
+  }
+  std::vector<int64_t> ambiguous_ends(cameras.size(), 0);
+  if (wand.marker_count == 2) {
+    std::vector<int> order = summary.initial.order;
+    if (order.empty()) {  // --refine: the best-seeing cameras first
+      for (size_t c = 0; c < cameras.size(); ++c) order.push_back(static_cast<int>(c));
+      const auto& counts = summary.detection.sightings_per_camera;
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return counts[a] > counts[b]; });
+    }
+    ambiguous_ends = OrderTwoMarkerEnds(cameras, order, options.end_ordering, &sightings);
+    MC_LOG(kInfo) << "two-marker wand: ends matched between cameras in " << sightings.size()
+                  << " camera-frames";
   }
   WandBundle bundle =
       MakeBundle(wand, sightings, std::move(cameras), summary.initial.reference_camera);
@@ -242,6 +259,11 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
     summary.report.floor_fit_rms_mm = summary.floor.fit_rms_mm;
   }
   if (!options.refine_path.empty()) summary.report.AddMoves(moves);
+  summary.report.two_marker_wand = wand.marker_count == 2;
+  for (size_t c = 0; c < summary.report.cameras.size(); ++c) {
+    summary.report.cameras[c].crowded = summary.detection.crowded_per_camera[c];
+    summary.report.cameras[c].ambiguous_ends = ambiguous_ends[c];
+  }
   Calibration& calibration = summary.calibration;
   if (!options.refine_path.empty()) calibration = previous;  // its up axis and volume
   calibration.up_axis = options.refine_path.empty() ? "z" : previous.up_axis;

@@ -45,6 +45,7 @@ struct CameraCalibrationOptions {
   int min_sightings = 50;  // per camera
   WandDetectionOptions detection;
   InitialPosesOptions initial;
+  EndOrderingOptions end_ordering;  // two-marker wands
   WandBundleAdjustmentOptions adjustment;
   CalibrationReportOptions report;
   int threads = 1;

@@ -65,6 +65,24 @@ std::vector<WandSighting> DetectWand(const CentroidsData& centroids, const Wand&
     for (int c = 0; c < C; ++c) {
       if (centroids.Status(f, c) != FrameStatus::kOk) continue;
       const std::span<const Centroid> range = centroids.Range(f, c);
+      if (wand.marker_count == 2) {
+        if (range.size() < 2) continue;
+        if (range.size() > 2) {
+          ++local.crowded_per_camera[c];
+          continue;
+        }
+        WandSighting sighting;
+        sighting.frame = f;
+        sighting.camera = c;
+        sighting.pixel[0] = Eigen::Vector2d(range[0].x, range[0].y);
+        sighting.pixel[1] = Eigen::Vector2d(range[1].x, range[1].y);
+        sighting.pixel[2] = sighting.pixel[1];
+        if ((sighting.pixel[1] - sighting.pixel[0]).norm() < options.min_length_px) continue;
+        sightings.push_back(sighting);
+        ++local.sightings_per_camera[c];
+        ++cameras_here;
+        continue;
+      }
       if (range.size() < 3) continue;
       if (static_cast<int>(range.size()) > options.max_blobs) {
         ++local.crowded_per_camera[c];

@@ -14,7 +14,7 @@ Model WandModel(const Wand& wand) {
   link.name = "wand";
   link.joint.type = JointType::kFree;
   model.AddLink(link);
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < wand.marker_count; ++i) {
     Marker marker;
     marker.name = wand.marker_names[i];
     marker.link = 0;

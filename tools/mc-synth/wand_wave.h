@@ -1,6 +1,6 @@
 #pragma once
 
-// The subject of a camera calibration trial: a wand of three collinear
+// The subject of a camera calibration trial: a wand of two or three collinear
 // markers waved through the capture volume (mc-synth --wand).
 
 #include <Eigen/Core>

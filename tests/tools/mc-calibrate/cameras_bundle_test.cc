@@ -154,13 +154,15 @@ TEST(WandFile, ReadsShiftsAndRefusesSymmetricWands) {
   });
   EXPECT_EQ(symmetric.file(), "sym.yaml");
   EXPECT_CONTAINS(symmetric.remedy(), "asymmetric");
+  // Two markers are a two-marker wand (cameras_two_marker_wand_test.cc); two
+  // at the same place are not a wand.
   const InputError two = test::ExpectInputError([] {
     ParseWandYaml(
-        "format: mc.wand\nformat_version: 1\nmarkers:\n  - {name: a, position: 0}\n"
+        "format: mc.wand\nformat_version: 1\nmarkers:\n  - {name: a, position: 0.5}\n"
         "  - {name: b, position: 0.5}\n",
         "two.yaml");
   });
-  EXPECT_CONTAINS(two.problem(), "exactly 3");
+  EXPECT_CONTAINS(two.problem(), "increase strictly");
 }
 
 }  // namespace
