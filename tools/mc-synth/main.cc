@@ -28,6 +28,11 @@ int main(int argc, char** argv) {
                  "mc-calibrate cameras --floor)");
   app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
       ->capture_default_str();
+  app.add_option("--motion-bvh", options.motion_bvh,
+                 "A BVH clip whose motion drives the --model YAML, mapped by --retarget");
+  app.add_option("--retarget", options.retarget,
+                 "mc.retarget YAML mapping the clip's links onto the model "
+                 "(models/cmu_bvh_to_human41.retarget.yaml)");
   app.add_option("--motion", motion, "Procedural motion: walk, turn, arms, squat, mix")
       ->capture_default_str();
   app.add_option("--duration", options.duration_s,

@@ -26,6 +26,7 @@
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "mocap/version.h"
+#include "tools/mc-synth/retarget.h"
 #include "tools/mc-synth/static_markers.h"
 #include "tools/mc-synth/wand_wave.h"
 
@@ -45,21 +46,26 @@ struct Subject {
 };
 
 // Shifts a recorded motion so that it plays in the middle of the volume with
-// its lowest marker touching the floor.
+// its lowest marker touching the floor. The shift is a world vector; the
+// root's translation coordinates are in its joint frame (a BVH root's is
+// turned from Y-up to the Z-up world), so it is turned into that frame.
 void PlaceInVolume(const Model& model, const Eigen::Vector3d& volume_min,
                    const Eigen::Vector3d& volume_max, double marker_radius,
                    Eigen::MatrixXd* motion) {
   KinematicsData data(model);
-  Eigen::Vector2d mean_root = motion->leftCols<2>().colwise().mean().transpose();
+  Eigen::Vector3d mean_root = Eigen::Vector3d::Zero();
   double lowest = std::numeric_limits<double>::infinity();
   for (int f = 0; f < motion->rows(); ++f) {
     ForwardKinematics(model, motion->row(f).transpose(), &data);
+    mean_root += data.link_origin_in_world[0] / static_cast<double>(motion->rows());
     for (const auto& x : data.marker_in_world) lowest = std::min(lowest, x.z());
   }
   const Eigen::Vector2d centre = 0.5 * (volume_min + volume_max).head<2>();
-  motion->col(0).array() += centre.x() - mean_root.x();
-  motion->col(1).array() += centre.y() - mean_root.y();
-  if (std::isfinite(lowest)) motion->col(2).array() += volume_min.z() + marker_radius - lowest;
+  Eigen::Vector3d shift(centre.x() - mean_root.x(), centre.y() - mean_root.y(), 0);
+  if (std::isfinite(lowest)) shift.z() = volume_min.z() + marker_radius - lowest;
+  const Eigen::Vector3d in_joint =
+      model.link(0).parent_from_joint.RotationMatrix().transpose() * shift;
+  for (int k = 0; k < 3; ++k) motion->col(k).array() += in_joint[k];
 }
 
 Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Vector3d& volume_min,
@@ -102,12 +108,30 @@ Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Ve
     throw InputError(model_path, "", "the subject has no markers",
                      "give a marker set with --markers (e.g. models/cmu_bvh.markers40.yaml)");
   }
-  if (from_bvh) {
-    Eigen::MatrixXd motion = PoseFromBvhMotion(bvh, subject.model, options.bvh_meters_per_unit);
-    motion = ResampleMotion(subject.model, motion, 1.0 / bvh.frame_time_s, rate_hz);
+  if (from_bvh || !options.motion_bvh.empty()) {
+    // The clip at the studio rate, cut to the duration; retargeted when the
+    // subject is a YAML model.
+    const BvhFile clip = from_bvh ? bvh : ReadBvhFile(ResolveModelsPath(options.motion_bvh));
+    Model clip_model = subject.model;
+    if (!from_bvh) {
+      BvhImportOptions import;
+      import.meters_per_unit = options.bvh_meters_per_unit;
+      import.world_up = "z";
+      clip_model = ModelFromBvh(clip, import);
+    }
+    Eigen::MatrixXd motion = PoseFromBvhMotion(clip, clip_model, options.bvh_meters_per_unit);
+    motion = ResampleMotion(clip_model, motion, 1.0 / clip.frame_time_s, rate_hz);
     if (options.duration_s > 0) {
       const int keep = std::max(1, static_cast<int>(std::lround(options.duration_s * rate_hz)));
       if (keep < motion.rows()) motion.conservativeResize(keep, Eigen::NoChange);
+    }
+    if (!from_bvh) {
+      RetargetSummary retarget;
+      motion = RetargetMotion(clip_model, motion, subject.model,
+                              ReadRetargetFile(ResolveModelsPath(options.retarget)), &retarget);
+      MC_LOG(kInfo) << "retargeted " << options.motion_bvh << " onto " << subject.model.name << ": "
+                    << retarget.mapped_links << " links, root scale " << retarget.scale << ", "
+                    << retarget.clamped << " coordinate-frames clamped to limits";
     }
     PlaceInVolume(subject.model, volume_min, volume_max, options.studio.marker_diameter_m / 2,
                   &motion);
@@ -233,6 +257,9 @@ void SynthOptions::Validate() const {
   if (!(duration_s >= 0)) throw UsageError("--duration must be >= 0 s");
   if (!(frame_rate_hz >= 0)) throw UsageError("--rate must be > 0 Hz (or 0 for the rig's rate)");
   if (!(bvh_meters_per_unit > 0)) throw UsageError("--bvh-unit must be > 0 m");
+  if (motion_bvh.empty() != retarget.empty()) {
+    throw UsageError("--motion-bvh and --retarget go together (the clip and the map onto --model)");
+  }
   if (render.bit_depth != 8 && render.bit_depth != 16)
     throw UsageError("--bit-depth must be 8 or 16");
   if (frames_path.empty() && centroids_path.empty() && points_path.empty() && labels_path.empty() &&

@@ -23,6 +23,11 @@ struct SynthOptions {
   // trial for mc-calibrate cameras --floor).
   std::string static_markers;
   double bvh_meters_per_unit = 0.056;  // CMU's cgspeed BVH units
+  // Recorded motion for a YAML model: a BVH file whose poses are retargeted
+  // onto the model by the mc.retarget map `retarget` (tools/mc-synth/retarget.h,
+  // models/cmu_bvh_to_human41.retarget.yaml). Both or neither.
+  std::string motion_bvh;
+  std::string retarget;
   // Motion for YAML models (BVH files bring their own).
   MotionKind motion = MotionKind::kMix;
   double duration_s = 10.0;  // procedural length; for BVH: at most this long (0: all)

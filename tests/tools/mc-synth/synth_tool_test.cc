@@ -1,6 +1,7 @@
 // mc-synth as users run it: the executable, its files and their truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <vector>
@@ -281,6 +282,34 @@ TEST(SynthTool, DrivesARealBvhClip) {
   EXPECT_GT(present, 0.8 * labels.position.size());
   const Model model = ParseModelYaml(labels.trial.model_yaml, labels_path);
   EXPECT_EQ(model.num_dof(), 6 + 30 * 3);
+  // The clip stands on the floor: its lowest marker touches it (the BVH root's
+  // translation is Y-up; the placement shifts it in the Z-up world).
+  const std::optional<TruthData> truth = ReadTruth(labels_path);
+  ASSERT_TRUE(truth.has_value());
+  double lowest = 1e9;
+  for (size_t k = 2; k < truth->marker_position.size(); k += 3)
+    lowest = std::min(lowest, truth->marker_position[k]);
+  EXPECT_NEAR(lowest, 0.007, 1e-6) << "the marker radius (14 mm markers)";
+}
+
+TEST(SynthTool, DrivesHuman41WithARetargetedBvhClip) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
+  test::TempDir dir;
+  const std::string labels_path = dir.File("t.labels.h5");
+  const std::string map = (test::SourceDir() / "models/cmu_bvh_to_human41.retarget.yaml").string();
+  auto run =
+      test::RunCommand(Synth("--model human41 --motion-bvh " + shared_path.string() +
+                             " --retarget " + map + " --duration 2 --labels " + labels_path));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const LabelsData labels = ReadLabelsFile(labels_path);
+  EXPECT_EQ(labels.num_frames, 60);
+  EXPECT_EQ(ParseModelYaml(labels.trial.model_yaml, labels_path).name, "human41");
+  auto alone = test::RunCommand(Synth("--model human41 --motion-bvh " + shared_path.string() +
+                                      " --labels " + dir.File("x.labels.h5")));
+  EXPECT_EQ(alone.exit_code, 2);
+  EXPECT_NE(alone.err.find("--motion-bvh and --retarget go together"), std::string::npos)
+      << alone.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.File("x.labels.h5")));
 }
 
 TEST(SynthTool, BadInputIsAClearErrorAndLeavesNoOutput) {
