@@ -4,6 +4,7 @@
 
 #include "core/util/tool_main.h"
 #include "tools/mc-calibrate/cameras_command.h"
+#include "tools/mc-calibrate/intrinsics_command.h"
 #include "tools/mc-calibrate/subject_command.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   app.fallthrough();  // the common options may follow the subcommand
   mc::CalibrateContext context{&common, mc::CommandLineString(argc, argv)};
   std::vector<mc::Subcommand> commands = mc::AddCamerasCommands(app, &context);
+  commands.push_back(mc::AddIntrinsicsCommand(app, &context));
   commands.push_back(mc::AddSubjectCommand(app, &context));
   return mc::RunTool(app, argc, argv, &common, [&] {
     for (const mc::Subcommand& command : commands) {
