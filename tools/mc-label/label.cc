@@ -98,7 +98,7 @@ std::string LabelSummary::Report() const {
       << " %), tracked frames " << tracked_frames << " (backwards " << backward_frames << ")\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches, losses " << losses
       << ", outlier labels dropped " << dropped << ", re-acquired " << reacquired << ", exchanged "
-      << exchanged << "; predictor wins";
+      << exchanged << ", swaps fixed " << swaps_fixed << "; predictor wins";
   for (size_t p = 0; p < predictor_wins.size(); ++p) {
     out << " " << predictor_names[p] << " " << predictor_wins[p];
   }
@@ -146,6 +146,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     summary.reacquired += step.num_reacquired;
     summary.exchanged += step.num_exchanged;
     summary.relabeled += step.num_relabeled;
+    summary.swaps_fixed += step.num_swaps_fixed;
     summary.ik_iterations += step.ik_iterations;
     if (step.predictor >= 0) ++summary.predictor_wins[step.predictor];
   };

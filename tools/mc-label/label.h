@@ -67,6 +67,7 @@ struct LabelSummary {
   int64_t reacquired = 0;
   int64_t exchanged = 0;
   int64_t relabeled = 0;                // neighbourhood relabelings kept
+  int64_t swaps_fixed = 0;              // label pairs exchanged by the swap check
   std::vector<int64_t> predictor_wins;  // per TrackerOptions::predictors
   std::vector<std::string> predictor_names;
   int64_t ik_iterations = 0;

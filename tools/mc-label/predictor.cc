@@ -57,4 +57,10 @@ void PoseHistory::Predict(const std::vector<double>& weights, Eigen::VectorXd* q
   Integrate(model_, latest, sum_, *q_out);
 }
 
+void PoseHistory::Hold(int first, int count, const Eigen::VectorXd& q) {
+  for (int i = 0; i < size_; ++i) {
+    poses_[(head_ - i + capacity_) % capacity_].segment(first, count) = q.segment(first, count);
+  }
+}
+
 }  // namespace mc

@@ -42,6 +42,11 @@ class PoseHistory {
   // The i-th newest pose (0: the latest).
   const Eigen::VectorXd& Get(int i) const { return poses_[(head_ - i + capacity_) % capacity_]; }
 
+  // Sets coordinates [first, first + count) of every stored pose to q's: a
+  // joint whose past values were wrong (a label swap fixed) is predicted to
+  // hold still instead of extrapolating the jump.
+  void Hold(int first, int count, const Eigen::VectorXd& q);
+
   // *q_out = the prediction of `spec` for the next frame, with the weights
   // `weights` (PolynomialExtrapolationWeights(spec)); needs size() >= history.
   // Allocation-free.

@@ -44,6 +44,12 @@ void TrackerOptions::Validate() const {
   Require(max_outlier_drops >= 0, "max_outlier_drops", "must be >= 0");
   Require(refine_rounds >= 0, "refine_rounds", "must be >= 0");
   Require(relabel_gate_m >= 0 && std::isfinite(relabel_gate_m), "relabel_gate_m", "must be >= 0");
+  Require(swap_extra_cost >= 0 && std::isfinite(swap_extra_cost), "swap_extra_cost",
+          "must be >= 0");
+  Require(swap.keep_below_fraction > 0 && swap.keep_below_fraction <= 1, "swap.keep_below_fraction",
+          "must be in (0, 1]");
+  Require(swap.max_pairs >= 0 && swap.max_pairs <= SwapChecker::kMaxPairs, "swap.max_pairs",
+          "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
   Require(lost_fraction >= 0 && lost_fraction <= 1, "lost_fraction", "must be in [0, 1]");
   Require(lost_frames >= 1, "lost_frames", "must be >= 1");
   ik.Validate();
@@ -55,6 +61,10 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       history_(model, MaxHistory(options.predictors)),
       fk_(model),
       ik_workspace_(model),
+      swap_checker_(model),
+      swap_workspace_(model),
+      swap_predicted_(model.num_markers()),
+      swap_gate_(model.num_markers(), 0),
       frames_unseen_(model.num_markers(), 0),
       seen_ever_(model.num_markers(), 0),
       gate_(model.num_markers(), 0),
@@ -139,6 +149,70 @@ void Tracker::ComputeResiduals() {
   }
 }
 
+void Tracker::SetTargets(const Eigen::Vector3d* points) {
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    if (labels_[m] >= 0) {
+      targets_.row(m) = points[labels_[m]].transpose();
+    } else {
+      targets_.row(m).setConstant(kNaN);
+    }
+  }
+}
+
+int Tracker::DropOutliers(double limit, TrackStep* step) {
+  int dropped = 0;
+  for (; dropped < options_.max_outlier_drops; ++dropped) {
+    int worst = -1;
+    double worst_r = limit;
+    for (int m = 0; m < model_.num_markers(); ++m) {
+      if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
+    }
+    if (worst < 0) break;
+    labels_[worst] = -1;
+    targets_.row(worst).setConstant(kNaN);
+    Solve(prior_, step);
+  }
+  return dropped;
+}
+
+void Tracker::CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
+                         TrackStep* step) {
+  const int M = model_.num_markers();
+  ForwardKinematics(model_, predicted_pose, &fk_);
+  for (int m = 0; m < M; ++m) {
+    swap_predicted_[m] = fk_.marker_in_world[m];
+    swap_gate_[m] =
+        model_.marker(m).weight > 0
+            ? std::min(
+                  options_.max_gate_m,
+                  options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m] +
+                      options_.speed_gate_fraction * (swap_predicted_[m] - last_markers_[m]).norm())
+            : 0.0;
+  }
+  if (swap_checker_.FindPairs(swap_predicted_.data(), swap_gate_.data(), labels_.data(), points,
+                              options_.swap_extra_cost) == 0) {
+    return;
+  }
+  saved_q_ = q_;
+  const int kept = swap_checker_.Resolve(model_, options_.ik, options_.swap, points, prior_,
+                                         ik_summary_.final_cost, labels_.data(), &targets_, &q_,
+                                         &swap_workspace_, exchanged_.data());
+  if (kept == 0) return;
+  step->num_swaps_fixed += kept;
+  Solve(prior_, step);
+  // The joints the exchange turned were wrong in the history too: hold them
+  // there, or the predictors would extrapolate the jump.
+  for (int l = 0; l < model_.num_links(); ++l) {
+    const Link& link = model_.link(l);
+    if (link.num_dof == 0) continue;
+    const double jump =
+        (q_.segment(link.first_dof, link.num_dof) - saved_q_.segment(link.first_dof, link.num_dof))
+            .cwiseAbs()
+            .maxCoeff();
+    if (jump > options_.swap.jump_rad) history_.Hold(link.first_dof, link.num_dof, q_);
+  }
+}
+
 void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
                                     TrackStep* step) {
   const int M = model_.num_markers();
@@ -211,27 +285,11 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
       gate_[m] = region_[m] ? gate : 0.0;
     }
     assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
-    for (int m = 0; m < M; ++m) {
-      if (labels_[m] >= 0) {
-        targets_.row(m) = points[labels_[m]].transpose();
-      } else {
-        targets_.row(m).setConstant(kNaN);
-      }
-    }
+    SetTargets(points);
     Solve(prior_, step);
     if (!ik_summary_.IsSolutionUsable()) break;
   }
-  for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
-    int worst = -1;
-    double worst_r = limit;
-    for (int m = 0; m < M; ++m) {
-      if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
-    }
-    if (worst < 0) break;
-    labels_[worst] = -1;
-    targets_.row(worst).setConstant(kNaN);
-    Solve(prior_, step);
-  }
+  DropOutliers(limit, step);
   int new_labeled = 0;
   double worst = 0;
   for (int m = 0; m < M; ++m) {
@@ -258,13 +316,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   std::copy(saved_residual_.begin(), saved_residual_.end(), residual_.begin());
   q_ = saved_q_;
   ik_summary_.status = saved_status;
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] >= 0) {
-      targets_.row(m) = points[labels_[m]].transpose();
-    } else {
-      targets_.row(m).setConstant(kNaN);
-    }
-  }
+  SetTargets(points);
 }
 
 TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const FrameLabelsView& out) {
@@ -331,16 +383,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   std::fill(new_label_.begin(), new_label_.end(), 0);
 
   // Solve on the labeled markers, warm-started and pulled towards the prediction.
-  auto set_targets = [&]() {
-    for (int m = 0; m < M; ++m) {
-      if (labels_[m] >= 0) {
-        targets_.row(m) = points[labels_[m]].transpose();
-      } else {
-        targets_.row(m).setConstant(kNaN);
-      }
-    }
-  };
-  set_targets();
+  SetTargets(points);
   q_ = predicted_pose;
   prior_ = predicted_pose;
   Solve(prior_, &step);
@@ -364,26 +407,17 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
     assigner_.Assign(options_.assignment, input, refined_.data());
     if (std::equal(refined_.begin(), refined_.end(), labels_.begin())) break;
     std::copy(refined_.begin(), refined_.end(), labels_.begin());
-    set_targets();
+    SetTargets(points);
     Solve(prior_, &step);
   }
 
+  // Swaps: an ambiguous pair whose exchange the joint space prefers.
+  if (options_.swap_extra_cost > 0 && ik_summary_.IsSolutionUsable()) {
+    CheckSwaps(points, predicted_pose, &step);
+  }
+
   // Verify: unlabel the worst marker while its residual is over the limit.
-  auto drop_outliers = [&]() {
-    for (int drop = 0; drop < options_.max_outlier_drops; ++drop) {
-      int worst = -1;
-      double worst_r = limit;
-      for (int m = 0; m < M; ++m) {
-        if (labels_[m] >= 0 && residual_[m] > worst_r) worst_r = residual_[m], worst = m;
-      }
-      if (worst < 0) break;
-      labels_[worst] = -1;
-      targets_.row(worst).setConstant(kNaN);
-      ++step.num_dropped;
-      Solve(prior_, &step);
-    }
-  };
-  drop_outliers();
+  step.num_dropped += DropOutliers(limit, &step);
 
   // Extend: unlabeled markers against the points left, around the solved
   // pose; then, where an unlabeled marker still has a point left near it, a
@@ -410,9 +444,9 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
     const AssignmentResult r = assigner_.Assign(options_.assignment, input, labels_.data());
     if (r.num_labeled > 0) {
       for (int m = 0; m < M; ++m) new_label_[m] = !fixed_[m] && labels_[m] >= 0;
-      set_targets();
+      SetTargets(points);
       Solve(prior_, &step);
-      drop_outliers();
+      step.num_dropped += DropOutliers(limit, &step);
     }
     if (options_.relabel_gate_m > 0 && mark_taken() > 0 && ik_summary_.IsSolutionUsable()) {
       RelabelNeighbourhoods(points, num_points, limit, &step);

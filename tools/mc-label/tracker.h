@@ -30,6 +30,7 @@
 #include "core/kinematics/model.h"
 #include "tools/mc-label/assignment.h"
 #include "tools/mc-label/predictor.h"
+#include "tools/mc-label/swap_check.h"
 
 namespace mc {
 
@@ -64,6 +65,11 @@ struct TrackerOptions {
   // shrinking from that distance; kept when it labels more markers within
   // the outlier limit. 0: never.
   double relabel_gate_m = 0.25;
+  // Swap check (swap_check.h) on labeled pairs ambiguous at the prediction:
+  // each one's point inside the other's gate, the exchange costing at most
+  // swap_extra_cost more (normalised assignment cost). 0: never.
+  double swap_extra_cost = 0.5;
+  SwapCheckOptions swap;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
   double lost_fraction = 0.25;
@@ -93,6 +99,7 @@ struct TrackStep {
   int num_reacquired = 0;     // labeled after a gap
   int num_exchanged = 0;      // labels not on the marker's nearest point
   int num_relabeled = 0;      // neighbourhood relabelings kept
+  int num_swaps_fixed = 0;    // label pairs exchanged by the swap check
   int predictor = -1;         // index of the winning predictor
   double cost = 0;            // its assignment cost (normalised, see assignment.h)
   double rms_residual_m = 0;  // of the labeled markers after the solve; NaN none
@@ -125,6 +132,13 @@ class Tracker {
   void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
                              TrackStep* step);
   void ComputeResiduals();
+  void SetTargets(const Eigen::Vector3d* points);
+  // Unlabels the worst marker while its residual exceeds limit (at most
+  // max_outlier_drops), solving again each time; returns how many.
+  int DropOutliers(double limit, TrackStep* step);
+  // The swap check around the winning prediction.
+  void CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
+                  TrackStep* step);
   const KinematicsData& SolvedKinematics();
 
   const Model& model_;
@@ -134,6 +148,10 @@ class Tracker {
   KinematicsData fk_;
   MarkerIkWorkspace ik_workspace_;
   LabelAssigner assigner_;
+  SwapChecker swap_checker_;
+  MarkerIkWorkspace swap_workspace_;
+  std::vector<Eigen::Vector3d> swap_predicted_;
+  std::vector<double> swap_gate_;
   bool tracking_ = false;
   int lost_count_ = 0;
   // Per marker.

@@ -1,0 +1,131 @@
+#include "tools/mc-label/swap_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/kinematics/kinematics.h"
+
+namespace mc {
+
+SwapChecker::SwapChecker(const Model& model)
+    : num_markers_(model.num_markers()),
+      trial_q_(model.num_dof()),
+      current_q_(model.num_dof()),
+      rest_(model.DefaultPose()),
+      jump_(model.num_dof()),
+      prior_near_rest_(model.num_dof()) {
+  const size_t M = num_markers_;
+  pairs_.resize(std::max<size_t>(1, M * (M - 1) / 2));
+}
+
+int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_m,
+                           const int* point_of_marker, const Eigen::Vector3d* points,
+                           double max_extra_cost) {
+  num_pairs_ = 0;
+  for (int a = 0; a < num_markers_; ++a) {
+    const int pa = point_of_marker[a];
+    if (pa < 0 || !(gate_m[a] > 0)) continue;
+    const double ga2 = gate_m[a] * gate_m[a];
+    for (int b = a + 1; b < num_markers_; ++b) {
+      const int pb = point_of_marker[b];
+      if (pb < 0 || !(gate_m[b] > 0)) continue;
+      const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
+      if (cross_a >= 1) continue;
+      const double gb2 = gate_m[b] * gate_m[b];
+      const double cross_b = (points[pa] - predicted[b]).squaredNorm() / gb2;
+      if (cross_b >= 1) continue;
+      const double current = (points[pa] - predicted[a]).squaredNorm() / ga2 +
+                             (points[pb] - predicted[b]).squaredNorm() / gb2;
+      const double extra = cross_a + cross_b - current;
+      if (extra > max_extra_cost) continue;
+      pairs_[num_pairs_++] = {extra, {a, b}};
+    }
+  }
+  std::sort(pairs_.begin(), pairs_.begin() + num_pairs_,
+            [](const Pair& x, const Pair& y) { return x.extra_cost < y.extra_cost; });
+  return num_pairs_;
+}
+
+bool SwapChecker::PriorNearRest(const Model& model, const SwapCheckOptions& options,
+                                const Eigen::VectorXd& prior, const Eigen::VectorXd& a,
+                                const Eigen::VectorXd& b) {
+  // Tangent differences: rotation vectors compare as rotations.
+  Difference(model, a, b, jump_);
+  prior_near_rest_ = prior;
+  bool any = false;
+  for (int l = 0; l < model.num_links(); ++l) {
+    const Link& link = model.link(l);
+    if (link.num_dof == 0 || link.parent < 0) continue;  // the root's place is no jump
+    if (jump_.segment(link.first_dof, link.num_dof).cwiseAbs().maxCoeff() <= options.jump_rad) {
+      continue;
+    }
+    prior_near_rest_.segment(link.first_dof, link.num_dof) =
+        rest_.segment(link.first_dof, link.num_dof);
+    any = true;
+  }
+  return any;
+}
+
+void SwapChecker::SetTargets(const Eigen::Vector3d* points, const int* point_of_marker, int a,
+                             int b, MarkerPositions* targets) const {
+  targets->row(a) = points[point_of_marker[a]].transpose();
+  targets->row(b) = points[point_of_marker[b]].transpose();
+}
+
+int SwapChecker::Resolve(const Model& model, const MarkerIkOptions& ik,
+                         const SwapCheckOptions& options, const Eigen::Vector3d* points,
+                         const Eigen::VectorXd& prior, double current_cost, int* point_of_marker,
+                         MarkerPositions* targets, Eigen::VectorXd* q, MarkerIkWorkspace* workspace,
+                         uint8_t* exchanged) {
+  auto moved = [&](int m) {
+    for (int j = 0; j < num_kept_markers_; ++j) {
+      if (kept_markers_[j] == m) return true;
+    }
+    return false;
+  };
+  num_kept_markers_ = 0;
+  int kept = 0;
+  const int tries = std::min({num_pairs_, options.max_pairs, kMaxPairs});
+  for (int i = 0; i < tries; ++i) {
+    const auto [a, b] = pairs_[i].markers;
+    // A pair sharing a marker with an exchange kept is stale.
+    if (moved(a) || moved(b)) continue;
+    std::swap(point_of_marker[a], point_of_marker[b]);
+    SetTargets(points, point_of_marker, a, b, targets);
+    trial_q_ = prior;
+    SolveMarkerIk(model, ik, *targets, prior, &trial_q_, workspace, &summary_);
+    bool keep = false;
+    if (summary_.IsSolutionUsable()) {
+      double trial_cost = summary_.final_cost, cost = current_cost;
+      if (PriorNearRest(model, options, prior, *q, trial_q_)) {
+        SolveMarkerIk(model, ik, *targets, prior_near_rest_, &trial_q_, workspace, &summary_);
+        trial_cost = summary_.final_cost;
+        std::swap(point_of_marker[a], point_of_marker[b]);
+        SetTargets(points, point_of_marker, a, b, targets);
+        current_q_ = *q;
+        SolveMarkerIk(model, ik, *targets, prior_near_rest_, &current_q_, workspace, &summary_);
+        cost = summary_.final_cost;
+        std::swap(point_of_marker[a], point_of_marker[b]);
+        SetTargets(points, point_of_marker, a, b, targets);
+      }
+      keep = trial_cost < options.keep_below_fraction * cost;
+    }
+    if (keep) {
+      // Later pairs compare against the exchange's own cost with the prior.
+      SolveMarkerIk(model, ik, *targets, prior, &trial_q_, workspace, &summary_);
+      current_cost = summary_.final_cost;
+      *q = trial_q_;
+      exchanged[a] = exchanged[b] = 1;
+      kept_markers_[num_kept_markers_++] = a;
+      kept_markers_[num_kept_markers_++] = b;
+      ++kept;
+      continue;
+    }
+    std::swap(point_of_marker[a], point_of_marker[b]);
+    SetTargets(points, point_of_marker, a, b, targets);
+  }
+  return kept;
+}
+
+}  // namespace mc

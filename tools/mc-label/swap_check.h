@@ -1,0 +1,90 @@
+#pragma once
+
+// Swap check: two labeled markers whose points each lie within the other's
+// gate are ambiguous for the assignment (a fast hand or foot predicted off by
+// its markers' spacing), and with sparse markers on ball joints the IK can
+// fit the swapped labels almost as well as the right ones, so a swap would
+// persist. The joint space tells them apart: a swapped distal pair needs a
+// jump of some joints (a hand folded back by ~180 degrees). For each
+// ambiguous pair the labels are exchanged and the IK solved from the prior;
+// when joints jump by more than jump_rad between the two solutions, both
+// labelings are solved again with those joints pulled towards the model's
+// rest pose instead of the prior (the prior may come from frames that held
+// the swap, and redundant chains such as two ball joints under one hand
+// marker drift far from rest either way), the rest of the body still
+// towards the prior. The exchange is kept when its IK cost (marker_ik.h) is
+// clearly lower.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "core/kinematics/marker_ik.h"
+#include "core/kinematics/model.h"
+
+namespace mc {
+
+struct SwapCheckOptions {
+  // An exchange is kept when its IK cost is below this fraction of the
+  // current labels' cost (both judged with the same prior).
+  double keep_below_fraction = 0.8;
+  // A joint turning more than this between the two solutions is judged by
+  // its distance from rest.
+  double jump_rad = 0.3;
+  // Pairs tried per call at most (the most ambiguous first), up to
+  // SwapChecker::kMaxPairs.
+  int max_pairs = 4;
+};
+
+// Buffers sized once for a model: no allocation per call.
+class SwapChecker {
+ public:
+  static constexpr int kMaxPairs = 16;
+  explicit SwapChecker(const Model& model);
+
+  // Candidate pairs from predicted marker positions and gates: both markers
+  // labeled (point_of_marker >= 0), each one's point within the other's
+  // gate, and the exchange costs at most `max_extra_cost` more than the
+  // current labels in the assignment's normalised cost (distance^2 / gate^2
+  // summed over the two). Sorted, cheapest exchange first; returns how many.
+  int FindPairs(const Eigen::Vector3d* predicted, const double* gate_m, const int* point_of_marker,
+                const Eigen::Vector3d* points, double max_extra_cost);
+
+  // Tries the pairs FindPairs found. point_of_marker, targets and *q hold
+  // the current labeling, its IK targets and solved pose, current_cost its
+  // IK cost with the prior `prior`; solves run on `workspace` (whose
+  // kinematics are then stale). Returns the number of exchanges kept, with
+  // labels, targets and *q updated (the caller solves again with its own
+  // workspace); *exchanged marks their markers (M flags, only set).
+  int Resolve(const Model& model, const MarkerIkOptions& ik, const SwapCheckOptions& options,
+              const Eigen::Vector3d* points, const Eigen::VectorXd& prior, double current_cost,
+              int* point_of_marker, MarkerPositions* targets, Eigen::VectorXd* q,
+              MarkerIkWorkspace* workspace, uint8_t* exchanged);
+
+  int num_pairs() const { return num_pairs_; }
+  const std::pair<int, int>& pair(int i) const { return pairs_[i].markers; }
+
+ private:
+  // prior_near_rest_ = prior with the joints that turn more than jump_rad
+  // between a and b set to rest; false when none does.
+  bool PriorNearRest(const Model& model, const SwapCheckOptions& options,
+                     const Eigen::VectorXd& prior, const Eigen::VectorXd& a,
+                     const Eigen::VectorXd& b);
+  void SetTargets(const Eigen::Vector3d* points, const int* point_of_marker, int a, int b,
+                  MarkerPositions* targets) const;
+
+  struct Pair {
+    double extra_cost;
+    std::pair<int, int> markers;
+  };
+  std::vector<Pair> pairs_;
+  int num_markers_ = 0;
+  int num_pairs_ = 0;
+  int kept_markers_[2 * kMaxPairs] = {};
+  int num_kept_markers_ = 0;
+  Eigen::VectorXd trial_q_, current_q_, rest_, jump_, prior_near_rest_;
+  MarkerIkSummary summary_;
+};
+
+}  // namespace mc
