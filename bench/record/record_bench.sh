@@ -98,8 +98,8 @@ for k in $cameras_list; do
       "$bin/mc-record" --config "$work/studio.yaml" -o "$work/t.frames.h5" --duration "$seconds" \
         --compression "$mode" --sparse "$sparse" 2>"$work/rec.err" &
       rec_pid=$!
-      # Per-thread CPU ticks, sampled until the recorder ends (the last sample
-      # is within 0.25 s of its end): receive (arv_gv_stream), capture, writer.
+      # Per-thread CPU ticks, sampled every 0.25 s until the recorder ends:
+      # receive (arv_gv_stream), capture, writer.
       threads="0 0 0"
       while kill -0 "$rec_pid" 2>/dev/null; do
         sample=$(awk '{ name = $0; sub(/^[^(]*\(/, "", name); sub(/\).*/, "", name);
@@ -107,7 +107,11 @@ for k in $cameras_list; do
                         if (name ~ /^arv_gv_stream/) r += ticks; else if (name ~ /^cap-/) c += ticks;
                         else if (name == "writer") w += ticks }
                       END { print r + 0, c + 0, w + 0 }' /proc/"$rec_pid"/task/*/stat 2>/dev/null)
-        [ -n "$sample" ] && threads=$sample
+        # A thread's ticks only grow while it lives: keep the largest (the
+        # last sample may come after the receiving threads have ended).
+        [ -n "$sample" ] && threads=$(awk -v a="$threads" -v b="$sample" 'BEGIN {
+          split(a, x, " "); split(b, y, " ");
+          for (i = 1; i <= 3; ++i) printf "%d ", (y[i] > x[i] ? y[i] : x[i]) }')
         sleep 0.25
       done
       wait "$rec_pid"
