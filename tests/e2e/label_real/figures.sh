@@ -1,0 +1,57 @@
+#!/bin/bash
+# mc-label's real-data figures (issue 9): the CMU 85_02 and Plug-in Gait walk
+# C3D files with labels stripped, points shuffled per frame, 5 % dropped and
+# 3 % ghosts added (mc-import --as-points), labeled with the subject-calibrated
+# model (mc-calibrate subject) and with the uncalibrated template, scored by
+# mc-eval against the files' own labels. One line per trial, model and seed.
+#
+#   tests/e2e/label_real/figures.sh [BUILD_DIR] [SEEDS]   (default build-realdata, "1 2 3 4 5 6 7 8 9 10")
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../../.." && pwd)
+bin=$(cd "${1:-$root/build-realdata}" && pwd)/bin
+seeds=${2:-"1 2 3 4 5 6 7 8 9 10"}
+data=${MC_SHARED_DATA:-$root/../shared/data}
+models=$root/models
+work=$(mktemp -d "${TMPDIR:-/tmp}/label_real.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
+
+# Subject calibration (the settings of tests/tools/mc-calibrate's real-data tests).
+import cmu_85_02.c3d cmu.labels.h5
+import PiG_Calibration-FlatFoot-Full.c3d pig_static.labels.h5
+import PiG_Motion-FlatFoot-Full.c3d pig_walk.labels.h5
+"$bin/mc-calibrate" -q subject "$data/motion/cmu_131_01.bvh" --markers "$models/cmu_bvh.markers41.yaml" \
+  --trial cmu.labels.h5 -o cmu85.yaml --max-frames 100 --max-iterations 20 --threads 2
+"$bin/mc-calibrate" -q subject "$models/human41.yaml" --markers "$models/human41.plugin_gait.yaml" \
+  --trial pig_static.labels.h5 --trial pig_walk.labels.h5 -o pig.yaml --max-frames 100 \
+  --max-iterations 20 --threads 2
+# The CMU template: the skeleton of another subject's BVH (what calibration starts from).
+"$bin/mc-import" -q "$data/motion/cmu_131_01.bvh" -o template.pose.h5 --bvh-meters-per-unit 0.056444
+/usr/bin/python3 -c "import h5py, sys; open('cmu_template.yaml', 'w').write(h5py.File('template.pose.h5')['model'][()].decode())"
+
+printf '%-9s %-10s %4s %9s %6s %9s %6s %6s %9s\n' trial model seed correct wrong unlabeled swaps max_run wr_unseen
+score() {  # trial model seed labels
+  if [ ! -f "$4" ]; then printf '%-9s %-10s %4s %9s\n' "$1" "$2" "$3" "failed: $(sed -n 's/.*\/points: \([^(]*([^;]*; [^)]*\)).*/\1/p' err.txt | head -1)"; return; fi
+  "$bin/mc-eval" --json "$4" 2>/dev/null | /usr/bin/python3 -c "
+import json, sys; j = json.load(sys.stdin)
+print('%-9s %-10s %4s %8.3f%% %6d %9d %6d %6d %9d' % ('$1', '$2', '$3', 100 * j['correct_rate'], j['wrong'],
+      j['unlabeled'], j['swaps'], j['swap_max_frames'], j['wrong_unseen']))"
+}
+for seed in $seeds; do
+  damage=(--as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03)
+  import cmu_85_02.c3d cmu.m3d.h5 "${damage[@]}"
+  import PiG_Motion-FlatFoot-Full.c3d pig.m3d.h5 "${damage[@]}"
+  rm -f *.out.h5
+  "$bin/mc-label" -q cmu.m3d.h5 --model cmu85.yaml --up z -o cmu.cal.out.h5 2>err.txt || true
+  score cmu_85_02 calibrated "$seed" cmu.cal.out.h5
+  "$bin/mc-label" -q cmu.m3d.h5 --model cmu_template.yaml --markers "$models/cmu_bvh.markers41.yaml" \
+    --up z -o cmu.tmpl.out.h5 2>err.txt || true
+  score cmu_85_02 template "$seed" cmu.tmpl.out.h5
+  "$bin/mc-label" -q pig.m3d.h5 --model pig.yaml --up z -o pig.cal.out.h5 2>err.txt || true
+  score pig_walk calibrated "$seed" pig.cal.out.h5
+  "$bin/mc-label" -q pig.m3d.h5 --model "$models/human41.yaml" --markers "$models/human41.plugin_gait.yaml" \
+    --up z -o pig.tmpl.out.h5 2>err.txt || true
+  score pig_walk template "$seed" pig.tmpl.out.h5
+done
