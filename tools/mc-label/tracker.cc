@@ -105,6 +105,7 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
     for (int a = l; a >= 0; a = model.link(a).parent) link_subtree_[a].push_back(l);
   }
   link_labeled_.assign(model.num_links(), 0);
+  link_seed_.assign(model.num_links(), 0);
 }
 
 void Tracker::Start(const Eigen::VectorXd& q) { Start(std::vector<Eigen::VectorXd>{q}); }
@@ -219,6 +220,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   // Seeds: unlabeled markers with a free point near their solved position.
   std::fill(region_.begin(), region_.end(), 0);
   std::fill(link_labeled_.begin(), link_labeled_.end(), 0);
+  std::fill(link_seed_.begin(), link_seed_.end(), 0);
   for (int m = 0; m < M; ++m) {
     if (labels_[m] >= 0) link_labeled_[model_.marker(m).link] = 1;
   }
@@ -240,6 +242,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
       any = true;
       start_gate = std::max(start_gate, radius);
       const int link = model_.marker(m).link;
+      link_seed_[link] = 1;
       auto add_link = [&](int l) {
         for (int k = 0; k < M; ++k) {
           if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
@@ -290,26 +293,39 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
     if (!ik_summary_.IsSolutionUsable()) break;
   }
   DropOutliers(limit, step);
-  int new_labeled = 0;
-  double worst = 0;
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] < 0) continue;
-    ++new_labeled;
-    worst = std::max(worst, residual_[m]);
-  }
-  if (ik_summary_.IsSolutionUsable() && new_labeled > old_labeled && worst <= limit) {
-    ++step->num_relabeled;
-    for (int m = 0; m < M; ++m) {
-      if (labels_[m] >= 0 && labels_[m] != saved_labels_[m]) {
-        if (saved_labels_[m] >= 0) {
-          exchanged_[m] = 1;
-          new_label_[m] = 0;
-        } else {
-          new_label_[m] = 1;
-        }
+  if (KeepIfBetter(old_labeled, limit, step)) return;
+
+  // A labeled pair on a seed's link may hold a swap that keeps the seed out
+  // (two markers of a foot exchanged turn it, and its third marker's point
+  // is then off its prediction): exchange each such pair, label the region's
+  // unlabeled markers around the pose solved on that, and keep it when more
+  // markers are labeled within the limit.
+  for (int a = 0; a < M; ++a) {
+    if (saved_labels_[a] < 0 || !link_seed_[model_.marker(a).link]) continue;
+    for (int b = a + 1; b < M; ++b) {
+      if (saved_labels_[b] < 0 || model_.marker(b).link != model_.marker(a).link) continue;
+      std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+      std::swap(labels_[a], labels_[b]);
+      SetTargets(points);
+      q_ = saved_q_;
+      Solve(prior_, step);
+      if (!ik_summary_.IsSolutionUsable()) continue;
+      std::fill(taken_.begin(), taken_.begin() + num_points, 0);
+      for (int m = 0; m < M; ++m) {
+        fixed_[m] = region_[m] && labels_[m] < 0 ? 0 : 1;
+        if (labels_[m] >= 0) taken_[labels_[m]] = 1;
       }
+      const KinematicsData& fk = SolvedKinematics();
+      for (int m = 0; m < M; ++m) {
+        predicted_[m] = fk.marker_in_world[m];
+        gate_[m] = region_[m] ? options_.gate_m : 0.0;
+      }
+      assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
+      SetTargets(points);
+      Solve(prior_, step);
+      DropOutliers(limit, step);
+      if (KeepIfBetter(old_labeled, limit, step)) return;
     }
-    return;
   }
   // Not better: the labels and pose before.
   std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
@@ -317,6 +333,30 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   q_ = saved_q_;
   ik_summary_.status = saved_status;
   SetTargets(points);
+}
+
+bool Tracker::KeepIfBetter(int old_labeled, double limit, TrackStep* step) {
+  const int M = model_.num_markers();
+  int new_labeled = 0;
+  double worst = 0;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] < 0) continue;
+    ++new_labeled;
+    worst = std::max(worst, residual_[m]);
+  }
+  if (!ik_summary_.IsSolutionUsable() || new_labeled <= old_labeled || worst > limit) return false;
+  ++step->num_relabeled;
+  for (int m = 0; m < M; ++m) {
+    if (labels_[m] >= 0 && labels_[m] != saved_labels_[m]) {
+      if (saved_labels_[m] >= 0) {
+        exchanged_[m] = 1;
+        new_label_[m] = 0;
+      } else {
+        new_label_[m] = 1;
+      }
+    }
+  }
+  return true;
 }
 
 TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const FrameLabelsView& out) {

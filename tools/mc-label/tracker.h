@@ -131,6 +131,9 @@ class Tracker {
   void Solve(const Eigen::VectorXd& prior, TrackStep* step);
   void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
                              TrackStep* step);
+  // After a relabeling attempt: keeps it (flags, counts) when it labels more
+  // than old_labeled markers, all within limit.
+  bool KeepIfBetter(int old_labeled, double limit, TrackStep* step);
   void ComputeResiduals();
   void SetTargets(const Eigen::Vector3d* points);
   // Unlabels the worst marker while its residual exceeds limit (at most
@@ -168,6 +171,7 @@ class Tracker {
   std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
   std::vector<std::vector<int>> link_subtree_;     // per link: itself and every descendant
   std::vector<char> link_labeled_;
+  std::vector<char> link_seed_;  // links of the relabeling's seed markers
   Eigen::VectorXd saved_q_;
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   std::vector<double> residual_;
