@@ -3,8 +3,10 @@
 #include <Eigen/SVD>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "core/geometry/rotation.h"
@@ -307,6 +309,70 @@ Calibration ParseTomlCalibration(const std::string& text, const std::string& sou
 
 Calibration ReadTomlCalibrationFile(const std::string& path) {
   return ParseTomlCalibration(yaml::ReadTextFile(path), path);
+}
+
+namespace {
+
+std::string TomlNumber(double value) {
+  char text[40];
+  std::snprintf(text, sizeof(text), "%.17g", value);
+  std::string out = text;
+  // TOML floats need a '.' or an exponent.
+  if (out.find_first_of(".eEn") == std::string::npos) out += ".0";
+  return out;
+}
+
+std::string TomlArray(std::initializer_list<double> values) {
+  std::string out = "[";
+  for (double v : values) out += (out.size() > 1 ? ", " : " ") + TomlNumber(v);
+  return out + "]";
+}
+
+std::string TomlString(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string CalibrationToToml(const Calibration& calibration) {
+  std::string out;
+  std::set<std::string> tables;
+  for (const Camera& camera : calibration.cameras) {
+    std::string table = camera.id;
+    for (char& c : table) {
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') c = '_';
+    }
+    // Ids that differ only in the replaced characters still get their own table.
+    const std::string base = table;
+    for (int n = 2; !tables.insert(table).second; ++n) table = base + "_" + std::to_string(n);
+    const CameraIntrinsics& k = camera.intrinsics;
+    const Rigid3d camera_from_world = camera.camera_from_world();
+    const Eigen::Vector3d r = LogSO3(camera_from_world.RotationMatrix());
+    const Eigen::Vector3d& t = camera_from_world.translation;
+    out += "[" + table + "]\n";
+    out += "name = " + TomlString(camera.id) + "\n";
+    out += "size = " + TomlArray({double(camera.width), double(camera.height)}) + "\n";
+    out += "matrix = [ " + TomlArray({k.fx, 0.0, k.cx}) + ", " + TomlArray({0.0, k.fy, k.cy}) +
+           ", " + TomlArray({0.0, 0.0, 1.0}) + "]\n";
+    out += "distortions = " +
+           (k.k3 != 0 ? TomlArray({k.k1, k.k2, k.p1, k.p2, k.k3})
+                      : TomlArray({k.k1, k.k2, k.p1, k.p2})) +
+           "\n";
+    out += "rotation = " + TomlArray({r.x(), r.y(), r.z()}) + "\n";
+    out += "translation = " + TomlArray({t.x(), t.y(), t.z()}) + "\n";
+    out += "fisheye = false\n\n";
+  }
+  out += "[metadata]\nadjusted = false\nerror = 0.0\n";
+  return out;
+}
+
+void WriteTomlCalibrationFile(const std::string& path, const Calibration& calibration) {
+  yaml::WriteTextFileAtomically(path, CalibrationToToml(calibration));
 }
 
 }  // namespace mc

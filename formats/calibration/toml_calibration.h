@@ -21,4 +21,14 @@ namespace mc {
 Calibration ReadTomlCalibrationFile(const std::string& path);
 Calibration ParseTomlCalibration(const std::string& text, const std::string& source_name);
 
+// Writing in Pose2Sim's layout: one [table] per camera (the id, with
+// characters other than letters, digits, '_' and '-' replaced by '_'; `name`
+// keeps the id), size, matrix, distortions (4 values, 5 when k3 != 0),
+// Rodrigues rotation and translation of camera_from_world (m), fisheye =
+// false; numbers with 17 significant digits, so ParseTomlCalibration gives the
+// cameras back to ~1e-15. Up axis, frame rate and volume have no place there.
+std::string CalibrationToToml(const Calibration& calibration);
+// Atomically: the file appears only when complete.
+void WriteTomlCalibrationFile(const std::string& path, const Calibration& calibration);
+
 }  // namespace mc

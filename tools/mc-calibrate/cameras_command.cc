@@ -73,32 +73,57 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
     QualisysImportOptions qualisys;
   };
   auto import_options = std::make_shared<ImportOptions>();
-  Subcommand import;
-  import.app = parent.add_subcommand(
+  Subcommand import_command;
+  import_command.app = parent.add_subcommand(
       "import",
       "Converts another system's calibration to the calibration YAML: a Qualisys export "
       "(.qca.txt, XML) or an OpenCV/anipose/Pose2Sim or caliscope TOML file (told apart by "
       "their content).\nExample: mc-calibrate import Calib.qca.txt -o studio.yaml");
-  import.app
+  import_command.app
       ->add_option("CALIBRATION", import_options->input_path,
                    "Qualisys .qca.txt or TOML calibration file")
       ->required();
-  import.app->add_option("-o,--output", import_options->output_path, "Calibration YAML to write")
+  import_command.app
+      ->add_option("-o,--output", import_options->output_path, "Calibration YAML to write")
       ->required();
-  import.app->add_flag("--qualisys-raw-distortion", import_options->qualisys.raw_distortion,
-                       "Qualisys: keep the distortion coefficients as written instead of / 64 "
-                       "(Pose2Sim's convention, the default)");
-  import.run = [import_options] { const std::string& path = import_options->input_path;
-  const std::string text = yaml::ReadTextFile(path);
-  const bool qualisys = LooksLikeXml(text);
-  const Calibration calibration =
-      qualisys ? ParseQualisysCalibration(text, path, import_options->qualisys)
-               : ParseTomlCalibration(text, path);
-  WriteCalibrationFile(import_options->output_path, calibration);
-  MC_LOG(kInfo) << "mc-calibrate import: " << calibration.cameras.size() << " cameras ("
-                << (qualisys ? "Qualisys" : "TOML") << ") -> " << import_options->output_path;
-};
-return {cameras, import};
-}  // namespace mc
+  import_command.app->add_flag(
+      "--qualisys-raw-distortion", import_options->qualisys.raw_distortion,
+      "Qualisys: keep the distortion coefficients as written instead of / 64 (Pose2Sim's "
+      "convention, the default)");
+  import_command.run = [import_options] {
+    const std::string& path = import_options->input_path;
+    const std::string text = yaml::ReadTextFile(path);
+    const bool qualisys = LooksLikeXml(text);
+    const Calibration calibration =
+        qualisys ? ParseQualisysCalibration(text, path, import_options->qualisys)
+                 : ParseTomlCalibration(text, path);
+    WriteCalibrationFile(import_options->output_path, calibration);
+    MC_LOG(kInfo) << "mc-calibrate import: " << calibration.cameras.size() << " cameras ("
+                  << (qualisys ? "Qualisys" : "TOML") << ") -> " << import_options->output_path;
+  };
+
+  // `mc-calibrate export`: our YAML -> another system's convention.
+  auto export_options = std::make_shared<std::array<std::string, 3>>();
+  (*export_options)[2] = "toml";
+  Subcommand export_command;
+  export_command.app = parent.add_subcommand(
+      "export",
+      "Writes a calibration YAML in another system's convention: the OpenCV/anipose/Pose2Sim "
+      "TOML (camera_from_world as a Rodrigues vector and a translation in m).\nExample: "
+      "mc-calibrate export studio.yaml -o Calib.toml");
+  export_command.app->add_option("CALIBRATION", (*export_options)[0], "Calibration YAML")
+      ->required();
+  export_command.app->add_option("-o,--output", (*export_options)[1], "File to write")->required();
+  export_command.app->add_option("--to", (*export_options)[2], "Convention")
+      ->check(CLI::IsMember({"toml"}))
+      ->capture_default_str();
+  export_command.run = [export_options] {
+    const Calibration calibration = ReadCalibrationFile((*export_options)[0]);
+    WriteTomlCalibrationFile((*export_options)[1], calibration);
+    MC_LOG(kInfo) << "mc-calibrate export: " << calibration.cameras.size() << " cameras (TOML) -> "
+                  << (*export_options)[1];
+  };
+  return {cameras, import_command, export_command};
+}
 
 }  // namespace mc

@@ -214,6 +214,51 @@ TEST(QualisysImport, DamagedFilesAreRefusedOrReadNeverCrash) {
   EXPECT_GT(refused, 100);
 }
 
+// `mc-calibrate export --to toml`: Pose2Sim's layout, read back exactly by the
+// TOML importer; on the shared export it reproduces Pose2Sim's own numbers.
+TEST(QualisysImport, ExportsToTomlThatReadsBack) {
+  Calibration calibration = ParseQualisysCalibration(QcaText(), "down.qca.txt");
+  Camera second = calibration.cameras[0];
+  second.id = "side cam";  // not a TOML bare key
+  second.intrinsics.k3 = 0.01;
+  second.world_from_camera.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(2.5, Eigen::Vector3d(1, -2, 3).normalized()));
+  second.world_from_camera.translation = Eigen::Vector3d(-1.5, 2.25, 0.75);
+  calibration.cameras.push_back(second);
+  const std::string toml = CalibrationToToml(calibration);
+  EXPECT_CONTAINS(toml, "[side_cam]");
+  EXPECT_CONTAINS(toml, "name = \"side cam\"");
+  const Calibration back = ParseTomlCalibration(toml, "back.toml");
+  ASSERT_EQ(back.cameras.size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    const Camera& a = calibration.cameras[c];
+    const Camera& b = back.cameras[c];
+    EXPECT_EQ(b.id, a.id);
+    EXPECT_EQ(b.width, a.width);
+    EXPECT_EQ(b.height, a.height);
+    EXPECT_LT((a.intrinsics.ToVector() - b.intrinsics.ToVector()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((a.CenterInWorld() - b.CenterInWorld()).norm(), 1e-12);
+    EXPECT_LT(a.world_from_camera.rotation.angularDistance(b.world_from_camera.rotation), 1e-12);
+  }
+}
+
+TEST(QualisysImport, ExportOfTheSharedExportMatchesPose2SimsToml) {
+  MC_REQUIRE_SHARED_DATA("calibration/pose2sim-qualisys");
+  const Calibration qualisys =
+      ReadQualisysCalibrationFile((shared_path / "Calib.qca.txt").string());
+  const Calibration again = ParseTomlCalibration(CalibrationToToml(qualisys), "again.toml");
+  const Calibration pose2sim =
+      ReadTomlCalibrationFile((shared_path / "Calib_qualisys.toml").string());
+  ASSERT_EQ(again.cameras.size(), pose2sim.cameras.size());
+  for (size_t c = 0; c < pose2sim.cameras.size(); ++c) {
+    EXPECT_LT((again.cameras[c].CenterInWorld() - pose2sim.cameras[c].CenterInWorld()).norm(),
+              1e-9);
+    EXPECT_LT(again.cameras[c].world_from_camera.rotation.angularDistance(
+                  pose2sim.cameras[c].world_from_camera.rotation),
+              1e-9);
+  }
+}
+
 TEST(QualisysImport, ToolImportsAnExportAndRefusesABrokenOne) {
   test::TempDir dir;
   const std::string good = dir.File("good.qca.txt"), bad = dir.File("bad.qca.txt");
@@ -235,6 +280,15 @@ TEST(QualisysImport, ToolImportsAnExportAndRefusesABrokenOne) {
   EXPECT_CONTAINS(refused.err, "bad.qca.txt");
   EXPECT_CONTAINS(refused.err, "line 5: camera 1 (serial 12345) has no <intrinsic>");
   EXPECT_FALSE(std::filesystem::exists(dir.File("bad.yaml")));
+
+  // And back out as TOML.
+  const test::CommandResult exported =
+      test::RunCommand(tool + " export " + dir.File("ok.yaml") + " -o " + dir.File("ok.toml"));
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  EXPECT_DOUBLE_EQ(ReadTomlCalibrationFile(dir.File("ok.toml")).cameras[0].intrinsics.fx, 1000);
+  const test::CommandResult wrong = test::RunCommand(tool + " export " + dir.File("ok.yaml") +
+                                                     " -o " + dir.File("x.xml") + " --to xml");
+  EXPECT_EQ(wrong.exit_code, 2);
 }
 
 }  // namespace
