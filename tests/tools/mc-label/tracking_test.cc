@@ -181,3 +181,35 @@ TEST(LabelTracking, RealHumanMotionFromTheClipsFirstFrame) {
 
 }  // namespace
 }  // namespace mc
+
+namespace mc {
+namespace {
+
+// Fast real motion (CMU 131_01: feet up to 250-300 mm per frame at 30 Hz,
+// more than a foot's marker spacing) with the 40-marker set: a foot's
+// markers swap for a frame or two; the swap check and the relabeling of a
+// seed's link (pairs on the link exchanged) keep every swap short.
+TEST(LabelTracking, FastRealMotionSwapsStayShort) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.model = shared_path.string();
+  spec.markers = (test::SourceDir() / "models" / "cmu_bvh.markers40.yaml").string();
+  spec.duration_s = 4;
+  test::SynthesizePoints(spec, dir, "t");
+  const std::string model_path = dir.File("clip.yaml");
+  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
+  const LabelScore& s = trial.score;
+  std::printf("cmu_131_01 40 markers: %s, swaps fixed %lld, relabeled %lld\n",
+              test::Describe(s).c_str(), static_cast<long long>(trial.summary.swaps_fixed),
+              static_cast<long long>(trial.summary.relabeled));
+  // Measured 99.3 % (10 wrong, 23 unlabeled of 4765); the target
+  // (99.9 %) is not met yet (tools/mc-label/README.md).
+  EXPECT_GE(s.correct_rate, 0.99) << test::Describe(s);
+  EXPECT_LE(s.swap_max_frames, 3);
+  EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
+}
+
+}  // namespace
+}  // namespace mc
