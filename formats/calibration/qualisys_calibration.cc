@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <string_view>
 
 #include "core/util/error.h"
 #include "formats/calibration/simple_xml.h"
@@ -149,7 +150,8 @@ Camera ReadCamera(const XmlElement& element, int index, const std::string& sourc
 }  // namespace
 
 bool LooksLikeXml(const std::string& text) {
-  for (char c : text) {
+  const size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // byte order mark
+  for (char c : std::string_view(text).substr(start)) {
     if (std::isspace(static_cast<unsigned char>(c))) continue;
     return c == '<';
   }

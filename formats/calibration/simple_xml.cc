@@ -45,6 +45,7 @@ class Parser {
   Parser(const std::string& text, const std::string& source) : text_(text), source_(source) {}
 
   std::unique_ptr<XmlElement> Document() {
+    if (StartsWith("\xEF\xBB\xBF")) pos_ = 3;  // a UTF-8 byte order mark
     SkipMisc();
     if (AtEnd()) Fail("there is no root element (the file is empty)");
     if (!StartsWith("<") || StartsWith("</")) Fail("expected the root element's start tag");

@@ -132,6 +132,12 @@ TEST(QualisysImport, PrincipalPointIsRelativeToTheMarkerWindowAndInactiveCameras
   const Calibration calibration = ParseQualisysCalibration(two, "two.qca.txt");
   ASSERT_EQ(calibration.cameras.size(), 1u);
   EXPECT_EQ(calibration.cameras[0].serial, "12345");
+
+  // A byte order mark (some Windows editors write one) is not content.
+  const std::string bom = "\xEF\xBB\xBF" + one;
+  EXPECT_TRUE(LooksLikeXml(bom));
+  EXPECT_FALSE(LooksLikeXml("[cam_01]\nname = \"a\"\n"));
+  EXPECT_EQ(ParseQualisysCalibration(bom, "bom.qca.txt").cameras.size(), 1u);
 }
 
 TEST(QualisysImport, BadFilesNameTheFileTheLineAndTheElement) {
