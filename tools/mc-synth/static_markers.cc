@@ -1,22 +1,17 @@
 #include "tools/mc-synth/static_markers.h"
 
+#include "tools/mc-synth/rigid_body_model.h"
+
 namespace mc {
 
 Model StaticMarkersModel(const FloorFrame& floor) {
-  Model model;
-  model.name = "floor_frame";
-  Link link;
-  link.name = "floor_frame";
-  link.joint.type = JointType::kFree;
-  model.AddLink(link);
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> positions;
   for (const FloorMarker& m : floor.markers) {
-    Marker marker;
-    marker.name = m.name;
-    marker.link = 0;
-    marker.marker_in_link = m.position_in_world;
-    model.AddMarker(marker);
+    names.push_back(m.name);
+    positions.push_back(m.position_in_world);
   }
-  return model;
+  return RigidBodyModel("floor_frame", names, positions);
 }
 
 }  // namespace mc
