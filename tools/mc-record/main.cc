@@ -104,6 +104,8 @@ int main(int argc, char** argv) {
     }
     if (options.config_path.empty()) throw mc::UsageError("give --config (or --list, --recover)");
     options.writer.num_threads = 1;
+    options.compression_given = app.count("--compression") > 0;
+    options.sparse_given = app.count("--sparse") > 0;
     options.command_line = mc::CommandLineString(argc, argv);
     const mc::RecordSummary summary = mc::RunRecord(options);
     if (summary.AnyMissing()) {

@@ -267,6 +267,13 @@ RecordSummary RunRecord(const RecordOptions& options) {
   if (!invalid.empty()) throw UsageError(invalid);
   AravisSession aravis;
   const RecordConfig config = ReadRecordConfig(options.config_path);
+  FramesWriterOptions writer_options = options.writer;
+  if (!options.compression_given && config.compression) {
+    writer_options.compression = *config.compression;
+  }
+  if (!options.sparse_given && config.sparse_threshold) {
+    writer_options.sparse_threshold = *config.sparse_threshold;
+  }
   TrialInfo trial;
   trial.frame_rate_hz = config.frame_rate_hz;
   trial.calibration_yaml = CalibrationText(config);
@@ -301,12 +308,12 @@ RecordSummary RunRecord(const RecordOptions& options) {
                      cameras.back()->bit_depth()});
   }
   FramesWriter writer =
-      FramesWriter::Create(options.output_path, infos, trial, provenance, options.writer);
+      FramesWriter::Create(options.output_path, infos, trial, provenance, writer_options);
 
   // The ring holds at most the images the streams can lend at once, less a
   // few that Aravis is filling.
   FrameAssembler assembler(static_cast<int>(cameras.size()), std::max(4, buffers - 3));
-  WriterLoop writer_loop(&writer, &assembler, &cameras, options.flush_interval_s, options.writer);
+  WriterLoop writer_loop(&writer, &assembler, &cameras, options.flush_interval_s, writer_options);
   std::atomic<bool> stop{false};
   CaptureSchedule schedule;
   schedule.trigger = config.trigger;

@@ -22,6 +22,8 @@ struct RecordOptions {
   int64_t frames = 0;     // frames to record; 0: --duration or until SIGINT/SIGTERM
   double duration_s = 0;  // seconds to record; 0: --frames or until a signal
   FramesWriterOptions writer;
+  // Given on the command line: then the config's compression / sparse are ignored.
+  bool compression_given = false, sparse_given = false;
   double flush_interval_s = 1.0;  // the file is readable up to the last flush
   double camera_timeout_s = 2.0;  // silence (images due) after which a camera is lost
   double status_interval_s = 1.0;

@@ -13,9 +13,9 @@ namespace {
 
 constexpr int kFormatMajor = 1;
 
-const std::vector<std::string> kTopKeys = {"format",  "format_version",  "frame_rate_hz",
-                                           "trigger", "trigger_line",    "calibration",
-                                           "buffers", "camera_defaults", "cameras"};
+const std::vector<std::string> kTopKeys = {
+    "format",  "format_version",  "frame_rate_hz", "trigger",     "trigger_line", "calibration",
+    "buffers", "camera_defaults", "cameras",       "compression", "sparse"};
 const std::vector<std::string> kSettingKeys = {"exposure_us", "gain",        "pixel_format",
                                                "roi",         "packet_size", "socket_buffer_bytes"};
 
@@ -157,6 +157,21 @@ RecordConfig Parse(const std::string& text, const std::string& source,
     }
     config.calibration_path = calibration.string();
   }
+  if (top.Has("compression")) {
+    const yaml::Value value = top.Get("compression");
+    const std::string name = value.AsString();
+    if (name == "none") {
+      config.compression = FrameCompression::kNone;
+    } else if (name == "deflate") {
+      config.compression = FrameCompression::kDeflate;
+    } else if (name == "lz4") {
+      config.compression = FrameCompression::kLz4;
+    } else {
+      value.Fail("compression '" + name + "' is not known", "write none, deflate or lz4");
+    }
+  }
+  if (top.Has("sparse"))
+    config.sparse_threshold = PositiveInt(top.Get("sparse"), 0, 65535, "sparse");
   if (top.Has("buffers")) {
     config.buffers_per_camera = PositiveInt(top.Get("buffers"), 4, 100000, "buffers");
   }

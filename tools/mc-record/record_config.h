@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "formats/stage/frames_file.h"
+
 namespace mc {
 
 enum class TriggerMode {
@@ -44,7 +46,11 @@ struct RecordConfig {
   TriggerMode trigger = TriggerMode::kSoftware;
   std::string trigger_line = "Line1";  // hardware trigger input
   std::string calibration_path;        // resolved against the config's directory; may be empty
-  int buffers_per_camera = 0;          // stream buffers per camera; 0: 1.5 s worth (>= 24)
+  // How images are stored (none | deflate | lz4) and --sparse's threshold;
+  // unset: mc-record's options decide (the command line wins when given).
+  std::optional<FrameCompression> compression;
+  std::optional<int> sparse_threshold;
+  int buffers_per_camera = 0;  // stream buffers per camera; 0: 1.5 s worth (>= 24)
   std::vector<CameraConfig> cameras;
 
   // "cam02 (studio.yaml line 14)" for messages.

@@ -84,6 +84,27 @@ TEST(RecordConfig, MistakesNameTheFileTheLineAndTheFix) {
   }
 }
 
+TEST(RecordConfig, CompressionAndSparseAreReadAndCheckedWhenGiven) {
+  EXPECT_FALSE(ParseRecordConfig(kStudio, "s.yaml", "").compression.has_value());
+  EXPECT_FALSE(ParseRecordConfig(kStudio, "s.yaml", "").sparse_threshold.has_value());
+  const auto with = [](const std::string& lines) {
+    std::string text = kStudio;
+    text.replace(text.find("buffers: 40"), 11, "buffers: 40\n" + lines);
+    return text;
+  };
+  const RecordConfig config = ParseRecordConfig(with("compression: lz4\nsparse: 12"), "s.yaml", "");
+  EXPECT_EQ(config.compression, FrameCompression::kLz4);
+  EXPECT_EQ(config.sparse_threshold, 12);
+  InputError error =
+      test::ExpectInputError([&] { ParseRecordConfig(with("compression: zstd"), "s.yaml", ""); });
+  EXPECT_CONTAINS(error.what(), "line 7");
+  EXPECT_CONTAINS(error.what(), "zstd");
+  EXPECT_CONTAINS(error.remedy(), "lz4");
+  error = test::ExpectInputError([&] { ParseRecordConfig(with("sparse: 70000"), "s.yaml", ""); });
+  EXPECT_CONTAINS(error.what(), "line 7");
+  EXPECT_CONTAINS(error.what(), "sparse");
+}
+
 TEST(RecordConfig, AnUnknownTopLevelKeyIsRejectedWithTheNearestValidOne) {
   std::string text = kStudio;
   text.replace(text.find("buffers: 40"), 11, "bufers: 40");
