@@ -4,24 +4,17 @@
 #include <random>
 
 #include "core/geometry/rotation.h"
+#include "tools/mc-synth/rigid_body_model.h"
 
 namespace mc {
 
 Model WandModel(const Wand& wand) {
-  Model model;
-  model.name = "wand";
-  Link link;
-  link.name = "wand";
-  link.joint.type = JointType::kFree;
-  model.AddLink(link);
-  for (int i = 0; i < wand.marker_count; ++i) {
-    Marker marker;
-    marker.name = wand.marker_names[i];
-    marker.link = 0;
-    marker.marker_in_link = Eigen::Vector3d(wand.marker_position_m[i], 0, 0);
-    model.AddMarker(marker);
-  }
-  return model;
+  std::vector<Eigen::Vector3d> positions;
+  for (int i = 0; i < wand.marker_count; ++i)
+    positions.emplace_back(wand.marker_position_m[i], 0, 0);
+  return RigidBodyModel("wand",
+                        {wand.marker_names.begin(), wand.marker_names.begin() + wand.marker_count},
+                        positions);
 }
 
 Eigen::MatrixXd WandWaveMotion(const WandWaveOptions& options) {

@@ -7,8 +7,10 @@
 
 #include "core/kinematics/kinematics.h"
 #include "formats/calibration/floor_file.h"
+#include "formats/calibration/wand_file.h"
 #include "tests/support/test_support.h"
 #include "tools/mc-synth/static_markers.h"
+#include "tools/mc-synth/wand_wave.h"
 
 namespace mc {
 namespace {
@@ -33,6 +35,17 @@ TEST(RigidBodyModel, AFloorFrameRestsAtItsWorldPositions) {
   for (size_t i = 0; i < floor.markers.size(); ++i) {
     EXPECT_EQ(model.marker(static_cast<int>(i)).name, floor.markers[i].name);
     EXPECT_LT((data.marker_in_world[i] - floor.markers[i].position_in_world).norm(), 1e-15);
+  }
+}
+
+TEST(RigidBodyModel, AWandsMarkersLieAlongItsXAxis) {
+  const Wand wand = ReadWandFile((test::SourceDir() / "tools/mc-calibrate/wand500.yaml").string());
+  const Model model = WandModel(wand);
+  EXPECT_EQ(model.name, "wand");
+  ASSERT_EQ(model.num_markers(), wand.marker_count);
+  for (int i = 0; i < wand.marker_count; ++i) {
+    EXPECT_EQ(model.marker(i).name, wand.marker_names[i]);
+    EXPECT_EQ(model.marker(i).marker_in_link, Eigen::Vector3d(wand.marker_position_m[i], 0, 0));
   }
 }
 
