@@ -189,7 +189,7 @@ class PortableRandom {
 };
 
 // Drops (drop_fraction) and ghosts (ghost_fraction, uniform in the bounding
-// box of the frame's markers grown by ghost_margin_m) of one frame, in place;
+// box of the frame's points grown by ghost_margin_m) of one frame, in place;
 // a dropped marker's truth becomes NaN (not visible). Returns {dropped, ghosts}.
 std::pair<int64_t, int64_t> DamageFrame(const ImportOptions& options, PortableRandom* random,
                                         std::vector<std::pair<Eigen::Vector3d, int32_t>>* frame,

@@ -36,7 +36,7 @@ struct ImportOptions {
   double drop_fraction = 0;
   // as_points: ghost points added per frame, as a fraction of the frame's
   // points (after the drops; the fractional part rounded at random), placed
-  // uniformly in the bounding box of the frame's markers grown by
+  // uniformly in the bounding box of the frame's points grown by
   // ghost_margin_m on every side; /truth point_marker -1.
   double ghost_fraction = 0;
   double ghost_margin_m = 0.3;

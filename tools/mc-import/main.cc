@@ -35,10 +35,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--ghost-fraction", options.ghost_fraction,
                  "With --as-points: add this many ghost points per point of the frame, uniform in "
-                 "the bounding box of the frame's markers grown by --ghost-margin")
+                 "the bounding box of the frame's points grown by --ghost-margin")
       ->capture_default_str();
   app.add_option("--ghost-margin", options.ghost_margin_m,
-                 "With --ghost-fraction: metres added to the markers' bounding box on every side")
+                 "With --ghost-fraction: metres added to the points' bounding box on every side")
       ->capture_default_str();
   app.add_flag("--keep-non-markers", options.keep_non_markers,
                "C3D: keep angles, forces, moments, powers, scalars and virtual points");
