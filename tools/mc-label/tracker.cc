@@ -87,7 +87,9 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       predicted_pose_(options.predictors.size(), Eigen::VectorXd::Zero(model.num_dof())),
       q_(model.num_dof()),
       prior_(model.num_dof()),
-      dof_observed_(model.num_dof(), 0) {
+      dof_observed_(model.num_dof(), 0),
+      rest_pose_(model.DefaultPose()),
+      rest_prior_(model.num_dof()) {
   options_.Validate();
   for (const PredictorSpec& s : options_.predictors) {
     weights_.push_back(PolynomialExtrapolationWeights(s.order, s.history));
@@ -106,6 +108,7 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
   }
   link_labeled_.assign(model.num_links(), 0);
   link_seed_.assign(model.num_links(), 0);
+  link_in_region_.assign(model.num_links(), 0);
 }
 
 void Tracker::Start(const Eigen::VectorXd& q) { Start(std::vector<Eigen::VectorXd>{q}); }
@@ -221,6 +224,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   std::fill(region_.begin(), region_.end(), 0);
   std::fill(link_labeled_.begin(), link_labeled_.end(), 0);
   std::fill(link_seed_.begin(), link_seed_.end(), 0);
+  std::fill(link_in_region_.begin(), link_in_region_.end(), 0);
   for (int m = 0; m < M; ++m) {
     if (labels_[m] >= 0) link_labeled_[model_.marker(m).link] = 1;
   }
@@ -247,6 +251,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
         for (int k = 0; k < M; ++k) {
           if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
         }
+        link_in_region_[l] = 1;
       };
       for (int l : link_neighbours_[link]) add_link(l);
       int top = link;
@@ -265,12 +270,6 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   const MarkerIkStatus saved_status = ik_summary_.status;
 
   // Release the region and label it again, ICP-style with shrinking gates.
-  std::fill(taken_.begin(), taken_.begin() + num_points, 0);
-  for (int m = 0; m < M; ++m) {
-    fixed_[m] = region_[m] ? 0 : 1;
-    if (region_[m]) labels_[m] = -1;
-    if (labels_[m] >= 0) taken_[labels_[m]] = 1;
-  }
   AssignmentInput input;
   input.predicted = predicted_.data();
   input.gate_m = gate_.data();
@@ -279,19 +278,28 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   input.num_points = num_points;
   input.taken = taken_.data();
   input.fixed = fixed_.data();
-  const double schedule[] = {1.0, 0.75, 0.55, 0.4, 0.28, 0.18, 0.0};
-  for (double fraction : schedule) {
-    const double gate = std::max(options_.gate_m, fraction * start_gate);
-    const KinematicsData& fk = SolvedKinematics();
+  auto relabel_region = [&](const Eigen::VectorXd& prior) {
+    std::fill(taken_.begin(), taken_.begin() + num_points, 0);
     for (int m = 0; m < M; ++m) {
-      predicted_[m] = fk.marker_in_world[m];
-      gate_[m] = region_[m] ? gate : 0.0;
+      fixed_[m] = region_[m] ? 0 : 1;
+      if (region_[m]) labels_[m] = -1;
+      if (labels_[m] >= 0) taken_[labels_[m]] = 1;
     }
-    assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
-    SetTargets(points);
-    Solve(prior_, step);
-    if (!ik_summary_.IsSolutionUsable()) break;
-  }
+    const double schedule[] = {1.0, 0.75, 0.55, 0.4, 0.28, 0.18, 0.0};
+    for (double fraction : schedule) {
+      const double gate = std::max(options_.gate_m, fraction * start_gate);
+      const KinematicsData& fk = SolvedKinematics();
+      for (int m = 0; m < M; ++m) {
+        predicted_[m] = fk.marker_in_world[m];
+        gate_[m] = region_[m] ? gate : 0.0;
+      }
+      assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
+      SetTargets(points);
+      Solve(prior, step);
+      if (!ik_summary_.IsSolutionUsable()) break;
+    }
+  };
+  relabel_region(prior_);
   DropOutliers(limit, step);
   if (KeepIfBetter(old_labeled, limit, step)) return;
 
@@ -327,6 +335,27 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
       if (KeepIfBetter(old_labeled, limit, step)) return;
     }
   }
+  // From rest: a limb hidden for long is far from the pose it was held in,
+  // and the ICP from there can settle on the wrong points. Its links with no
+  // labeled marker start again from the model's rest pose.
+  rest_prior_ = prior_;
+  q_ = saved_q_;
+  bool moved = false;
+  for (int l = 0; l < model_.num_links(); ++l) {
+    const Link& link = model_.link(l);
+    if (link.num_dof == 0 || link.parent < 0 || link_labeled_[l] || !link_in_region_[l]) continue;
+    q_.segment(link.first_dof, link.num_dof) = rest_pose_.segment(link.first_dof, link.num_dof);
+    rest_prior_.segment(link.first_dof, link.num_dof) =
+        rest_pose_.segment(link.first_dof, link.num_dof);
+    moved = true;
+  }
+  if (moved) {
+    std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+    relabel_region(rest_prior_);
+    DropOutliers(limit, step);
+    if (KeepIfBetter(old_labeled, limit, step)) return;
+  }
+
   // Not better: the labels and pose before.
   std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
   std::copy(saved_residual_.begin(), saved_residual_.end(), residual_.begin());

@@ -171,7 +171,8 @@ class Tracker {
   std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
   std::vector<std::vector<int>> link_subtree_;     // per link: itself and every descendant
   std::vector<char> link_labeled_;
-  std::vector<char> link_seed_;  // links of the relabeling's seed markers
+  std::vector<char> link_seed_;       // links of the relabeling's seed markers
+  std::vector<char> link_in_region_;  // ... and the links it relabels
   Eigen::VectorXd saved_q_;
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   std::vector<double> residual_;
@@ -182,6 +183,7 @@ class Tracker {
   std::vector<Eigen::VectorXd> predicted_pose_;
   Eigen::VectorXd q_, prior_;
   std::vector<char> dof_observed_;
+  Eigen::VectorXd rest_pose_, rest_prior_;
   MarkerIkSummary ik_summary_;
   // Running median of the frames' RMS residuals.
   static constexpr int kMedianWindow = 15;

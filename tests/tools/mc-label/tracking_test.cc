@@ -108,8 +108,9 @@ TEST(LabelTracking, AutoStartMidMotion) {
 
 // A whole arm hidden for a second must not derail the rest: the other
 // markers stay labeled, the arm's markers are carried by the pose while
-// unseen and re-acquired after they return (measured: within ~15 frames;
-// tools/mc-label/README.md, weak spots).
+// unseen and re-acquired after they return (measured: the shoulder at once,
+// the rest 6 frames later, when the relabeling starts the hidden links from
+// rest; tools/mc-label/README.md).
 TEST(LabelTracking, HiddenArmDoesNotDerailTheRest) {
   test::TempDir dir;
   TrialSpec spec;
@@ -146,18 +147,18 @@ TEST(LabelTracking, HiddenArmDoesNotDerailTheRest) {
               static_cast<long long>(others_correct), static_cast<long long>(others));
   EXPECT_GE(others_correct, 0.999 * others);
   EXPECT_LE(trial.score.swap_max_frames, 3);
-  // Every arm marker is labeled again, with the re-acquired flag, within 20
+  // Every arm marker is labeled again, with the re-acquired flag, within 10
   // frames of its return, and correctly from then on (the whole-trial score).
   const LabelsData& labels = trial.labels;
   for (int m = 0; m < model.num_markers(); ++m) {
     if (!arm[m]) continue;
     bool flagged = false;
-    for (int64_t t = kHideEnd; t < kHideEnd + 20; ++t) {
+    for (int64_t t = kHideEnd; t < kHideEnd + 10; ++t) {
       flagged = flagged || (labels.flags[labels.Slot(t, m)] & kLabelReacquired) != 0;
     }
     EXPECT_TRUE(flagged) << model.marker(m).name;
   }
-  EXPECT_GE(trial.score.correct_rate, 0.98) << test::Describe(trial.score);
+  EXPECT_GE(trial.score.correct_rate, 0.99) << test::Describe(trial.score);
 }
 
 // Real human motion (CMU 131, BVH) driving its own skeleton (96 DOF) with the
