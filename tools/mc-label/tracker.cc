@@ -179,19 +179,20 @@ int Tracker::DropOutliers(double limit, TrackStep* step) {
   return dropped;
 }
 
+double Tracker::PredictionGate(int m, const Eigen::Vector3d& predicted) const {
+  if (!(model_.marker(m).weight > 0)) return 0.0;
+  return std::min(options_.max_gate_m,
+                  options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m] +
+                      options_.speed_gate_fraction * (predicted - last_markers_[m]).norm());
+}
+
 void Tracker::CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
                          TrackStep* step) {
   const int M = model_.num_markers();
   ForwardKinematics(model_, predicted_pose, &fk_);
   for (int m = 0; m < M; ++m) {
     swap_predicted_[m] = fk_.marker_in_world[m];
-    swap_gate_[m] =
-        model_.marker(m).weight > 0
-            ? std::min(
-                  options_.max_gate_m,
-                  options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m] +
-                      options_.speed_gate_fraction * (swap_predicted_[m] - last_markers_[m]).norm())
-            : 0.0;
+    swap_gate_[m] = PredictionGate(m, swap_predicted_[m]);
   }
   if (swap_checker_.FindPairs(swap_predicted_.data(), swap_gate_.data(), labels_.data(), points,
                               options_.swap_extra_cost) == 0) {
@@ -399,14 +400,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   // Gates: the base gate, wider after a gap and for fast markers; markers
   // without weight never label.
   auto set_gates = [&]() {
-    for (int m = 0; m < M; ++m) {
-      gate_[m] = model_.marker(m).weight > 0
-                     ? std::min(options_.max_gate_m,
-                                options_.gate_m + options_.gap_gate_growth_m * frames_unseen_[m] +
-                                    options_.speed_gate_fraction *
-                                        (predicted_[m] - last_markers_[m]).norm())
-                     : 0.0;
-    }
+    for (int m = 0; m < M; ++m) gate_[m] = PredictionGate(m, predicted_[m]);
   };
 
   // Predict and label with every predictor; keep the cheapest labeling.

@@ -139,6 +139,9 @@ class Tracker {
   // Unlabels the worst marker while its residual exceeds limit (at most
   // max_outlier_drops), solving again each time; returns how many.
   int DropOutliers(double limit, TrackStep* step);
+  // Marker m's gate around a prediction: the base gate, wider after a gap
+  // and for a fast marker; 0 for markers without weight (they never label).
+  double PredictionGate(int m, const Eigen::Vector3d& predicted) const;
   // The swap check around the winning prediction.
   void CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
                   TrackStep* step);
