@@ -15,6 +15,8 @@ SwapChecker::SwapChecker(const Model& model)
       rest_(model.DefaultPose()),
       jump_(model.num_dof()),
       prior_near_rest_(model.num_dof()) {
+  for (int m = 0; m < num_markers_; ++m) marker_link_.push_back(model.marker(m).link);
+  summary_.message.reserve(512);  // the solver's log line: no allocation per call
   const size_t M = num_markers_;
   pairs_.resize(std::max<size_t>(1, M * (M - 1) / 2));
 }
@@ -30,6 +32,9 @@ int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_
     for (int b = a + 1; b < num_markers_; ++b) {
       const int pb = point_of_marker[b];
       if (pb < 0 || !(gate_m[b] > 0)) continue;
+      // Two markers of one link cannot swap unseen: the rigid link's residual
+      // shows it (and the relabeling exchanges pairs on a link).
+      if (marker_link_[a] == marker_link_[b]) continue;
       const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
       if (cross_a >= 1) continue;
       const double gb2 = gate_m[b] * gate_m[b];

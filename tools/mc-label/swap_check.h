@@ -44,7 +44,7 @@ class SwapChecker {
   explicit SwapChecker(const Model& model);
 
   // Candidate pairs from predicted marker positions and gates: both markers
-  // labeled (point_of_marker >= 0), each one's point within the other's
+  // labeled (point_of_marker >= 0), on different links, each one's point within the other's
   // gate, and the exchange costs at most `max_extra_cost` more than the
   // current labels in the assignment's normalised cost (distance^2 / gate^2
   // summed over the two). Sorted, cheapest exchange first; returns how many.
@@ -79,6 +79,7 @@ class SwapChecker {
     std::pair<int, int> markers;
   };
   std::vector<Pair> pairs_;
+  std::vector<int> marker_link_;
   int num_markers_ = 0;
   int num_pairs_ = 0;
   int kept_markers_[2 * kMaxPairs] = {};

@@ -68,7 +68,9 @@ struct TrackerOptions {
   // Swap check (swap_check.h) on labeled pairs ambiguous at the prediction:
   // each one's point inside the other's gate, the exchange costing at most
   // swap_extra_cost more (normalised assignment cost). 0: never.
-  double swap_extra_cost = 0.5;
+  // 2 (any pair within each other's gates; measured: 0.5-1.5 left a 20-marker
+  // hand swapped on CMU 131_01).
+  double swap_extra_cost = 2.0;
   SwapCheckOptions swap;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
