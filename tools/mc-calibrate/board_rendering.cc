@@ -41,29 +41,33 @@ BoardRenderer::BoardRenderer(const Board& board, const CameraIntrinsics& intrins
 
 cv::Mat BoardRenderer::Render(const Rigid3d& camera_from_board, uint64_t seed) const {
   const int s = options_.supersampling;
+  // Plain arithmetic in the per-sample loop: it runs millions of times per
+  // image, also in the unoptimized sanitizer build.
   const Eigen::Matrix3d r = camera_from_board.RotationMatrix();
   const Eigen::Vector3d t = camera_from_board.translation;
-  const Eigen::Vector3d normal = r.col(2);  // the board's z axis in the camera
-  const double plane = normal.dot(t);
+  const double n0 = r(0, 2), n1 = r(1, 2), n2 = r(2, 2);  // the board's z axis in the camera
+  const double plane = n0 * t.x() + n1 * t.y() + n2 * t.z();
+  const double scale = printed_px_per_m_;
+  const double offset = board_origin_in_printed_px_ - 0.5;  // printed pixel centres at integers
   cv::Mat map_x(height_ * s, width_ * s, CV_32F), map_y(height_ * s, width_ * s, CV_32F);
   for (int y = 0; y < height_ * s; ++y) {
     float* mx = map_x.ptr<float>(y);
     float* my = map_y.ptr<float>(y);
+    const Eigen::Vector2f* rays = &rays_[static_cast<size_t>(y) * width_ * s];
     for (int x = 0; x < width_ * s; ++x) {
-      const Eigen::Vector2f& ray = rays_[static_cast<size_t>(y) * width_ * s + x];
       mx[x] = my[x] = -1e6f;  // outside the printed board: background
-      if (!std::isfinite(ray.x())) continue;
-      const Eigen::Vector3d direction(ray.x(), ray.y(), 1.0);
-      const double denominator = normal.dot(direction);
+      const double dx = rays[x].x(), dy = rays[x].y();
+      if (!std::isfinite(dx)) continue;
+      const double denominator = n0 * dx + n1 * dy + n2;
       if (std::abs(denominator) < 1e-12) continue;
       const double depth = plane / denominator;
       if (depth <= 0) continue;
-      const Eigen::Vector3d on_board = r.transpose() * (depth * direction - t);
-      // Printed-image pixel centres are at integer coordinates.
-      mx[x] =
-          static_cast<float>(board_origin_in_printed_px_ + on_board.x() * printed_px_per_m_ - 0.5);
-      my[x] =
-          static_cast<float>(board_origin_in_printed_px_ + on_board.y() * printed_px_per_m_ - 0.5);
+      const double px = depth * dx - t.x(), py = depth * dy - t.y(), pz = depth - t.z();
+      // on_board = r^T (point - t); only its x and y.
+      const double bx = r(0, 0) * px + r(1, 0) * py + r(2, 0) * pz;
+      const double by = r(0, 1) * px + r(1, 1) * py + r(2, 1) * pz;
+      mx[x] = static_cast<float>(offset + bx * scale);
+      my[x] = static_cast<float>(offset + by * scale);
     }
   }
   cv::Mat sampled;

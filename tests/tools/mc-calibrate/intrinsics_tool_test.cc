@@ -44,7 +44,9 @@ class IntrinsicsTool : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir;
     const Board board = ReadBoardFile(BoardPath());
-    const BoardRenderer renderer(board, TrueIntrinsics(), kWidth, kHeight);
+    BoardRenderingOptions rendering;
+    rendering.supersampling = 2;  // enough here; keeps the sanitizer build quick
+    const BoardRenderer renderer(board, TrueIntrinsics(), kWidth, kHeight, rendering);
     std::filesystem::create_directories(dir_->path() / "cam2");
     const Eigen::Vector3d centre(board.WidthM() / 2, board.HeightM() / 2, 0);
     for (int i = 0; i < 8; ++i) {
