@@ -114,6 +114,12 @@ TEST(LabelRealData, PlugInGaitWalkWithTheCalibratedHuman41MeetsTheTarget) {
 }
 
 TEST(LabelRealData, Cmu8502WithTheCalibratedCmuSkeleton) {
+#if defined(__SANITIZE_ADDRESS__)
+  // ~25 min under ASan on the 2-core CI machine (the calibration of the 96-DOF
+  // skeleton and 5 labelings of 810 frames); the stages' own tests cover them
+  // under the sanitizers, this one gives the Release figures.
+  GTEST_SKIP() << "skipped under the sanitizers (too slow); run in the Release build";
+#endif
   MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
   const std::filesystem::path bvh = test::SharedDataDir() / "motion" / "cmu_131_01.bvh";
   if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
@@ -124,10 +130,10 @@ TEST(LabelRealData, Cmu8502WithTheCalibratedCmuSkeleton) {
           Models("cmu_bvh.markers41.yaml") + trials + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
   const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model, kSeeds);
-  // The target (99.9 %, no swap over 3 frames) is missed: measured 97.0 %
-  // pooled (mc-label 5e1d398), longest swap 88 frames. Two seeds of five start with the head's
-  // four markers or the left foot's labels turned and keep them (README).
-  // Asserted: what is reached, so that a regression fails.
+  // The target (99.9 %, no swap over 3 frames) is missed: measured 97.9 %
+  // pooled (mc-label b98ced8; 97.0 % at 5e1d398), longest swap 77 frames. Seeds 1 and 3 start with
+  // the head's four markers or a foot's labels turned and keep them (README). Asserted: what is
+  // reached, so that a regression fails.
   EXPECT_GE(pooled.CorrectRate(), 0.96);
   EXPECT_LE(pooled.wrong_unseen, 0.01 * pooled.marker_frames);
 }

@@ -59,9 +59,9 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   EXPECT_LE(JsonValue(eval.out, "swap_max_frames"), 3);
 }
 
-// Measured (mc-label 5e1d398): human41/40 99.92 %, human115/40 99.96 %, no
-// swap (target met); human41/20 99.48 %, 12 marker-frames unlabeled (the
-// right foot after an occlusion, a hand), no swap: 0.4 points short.
+// Measured (mc-label b98ced8): human41/40 99.92 %, human115/40 99.96 %, no
+// swap (target met); human41/20 99.78 % (99.48 % at 5e1d398), a few
+// marker-frames unlabeled (a foot after an occlusion, a hand), no swap.
 INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
                          ::testing::Values(Case{"human41", 40, 0.999}, Case{"human41", 20, 0.99},
                                            Case{"human115", 40, 0.999}),
