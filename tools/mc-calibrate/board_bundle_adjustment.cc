@@ -199,9 +199,9 @@ BoardBundleSummary AdjustBoardBundle(const BoardBundleOptions& options, BoardBun
     solver.linear_solver_type = ceres::DENSE_SCHUR;
     solver.max_num_iterations = options.max_iterations;
     solver.num_threads = std::max(1, options.threads);
-    solver.function_tolerance = 1e-12;
-    solver.parameter_tolerance = 1e-12;
-    solver.gradient_tolerance = 1e-14;
+    solver.function_tolerance = 1e-10;
+    solver.parameter_tolerance = 1e-10;
+    solver.gradient_tolerance = 1e-12;
     auto* ordering = new ceres::ParameterBlockOrdering;
     for (Block& b : board_blocks) {
       if (problem.HasParameterBlock(b.data())) ordering->AddElementToGroup(b.data(), 0);
