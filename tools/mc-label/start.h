@@ -26,7 +26,11 @@ struct StartOptions {
   // false: only the default pose (heading as in the model), centred on the
   // points: the seed paper's start from a known pose.
   bool search_heading = true;
-  int yaw_steps = 12;
+  // 24, not 12: each heading's ICP can settle in another minimum on a
+  // difference in the model's last digits; with 15 degrees between headings
+  // two neighbours reach the right pose (a calibrated Plug-in Gait model
+  // flipped with 12 in 4 of 26 perturbations by 1e-12, in none of 62 with 24).
+  int yaw_steps = 24;
   std::vector<double> gate_schedule_m = {0.4, 0.3, 0.2, 0.14, 0.1, 0.07, 0.05, 0.035, 0.025};
   double accept_gate_m = 0.02;
   double min_fraction = 0.6;
