@@ -106,13 +106,13 @@ TEST(LabelRealData, PlugInGaitWalkWithTheCalibratedHuman41) {
           Models("human41.plugin_gait.yaml") + trials + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
   const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model, kSeeds);
-  // Measured: RelWithDebInfo 99.99 %, nothing wrong, no swap (the target);
-  // the Debug+ASan build 99.85 % with a 17-frame swap: its calibrated model
-  // differs in the last digits and the labeling follows. Asserted: what both
-  // reach.
-  EXPECT_GE(pooled.CorrectRate(), 0.998);
-  EXPECT_LE(pooled.swap_max_frames, 20);
-  EXPECT_LE(pooled.wrong_unseen, 0.002 * pooled.marker_frames);
+  // The target. Measured 99.99 %, nothing wrong, no swap (mc-label a163e11).
+  // With 12 start headings a calibrated model differing in its last digits
+  // (threaded sums) flipped seed 2 to 99.27 % with a 17-frame swap; the
+  // LabelPerturbedModel tests guard that.
+  EXPECT_GE(pooled.CorrectRate(), 0.999);
+  EXPECT_LE(pooled.swap_max_frames, 3);
+  EXPECT_LE(pooled.wrong_unseen, 0.001 * pooled.marker_frames);
 }
 
 TEST(LabelRealData, Cmu8502WithTheCalibratedCmuSkeleton) {
@@ -132,12 +132,14 @@ TEST(LabelRealData, Cmu8502WithTheCalibratedCmuSkeleton) {
           Models("cmu_bvh.markers41.yaml") + trials + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
   const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model, kSeeds);
-  // The target (99.9 %, no swap over 3 frames) is missed: measured 97.9 %
-  // pooled (mc-label b98ced8; 97.0 % at 5e1d398), longest swap 77 frames. Seeds 1 and 3 start with
-  // the head's four markers or a foot's labels turned and keep them (README). Asserted: what is
+  // Measured 99.98 % pooled, longest swap 9 frames (seed 2; mc-label a163e11,
+  // 24 start headings): the swap target (<= 3 frames) is missed. With 12
+  // headings: 97.98 % and 77 frames (seeds 1 and 3 started with the head's
+  // four markers or a foot's labels turned and kept them). Asserted: what is
   // reached, so that a regression fails.
-  EXPECT_GE(pooled.CorrectRate(), 0.96);
-  EXPECT_LE(pooled.wrong_unseen, 0.01 * pooled.marker_frames);
+  EXPECT_GE(pooled.CorrectRate(), 0.998);
+  EXPECT_LE(pooled.swap_max_frames, 12);
+  EXPECT_LE(pooled.wrong_unseen, 0.002 * pooled.marker_frames);
 }
 
 }  // namespace
