@@ -11,9 +11,12 @@
 # the run. The last line sums up where the limit is.
 #
 #   sudo build/bin/record_bench [-k "4 10"] [-r "10 20 30"] [-s SECONDS]
-#        [-c "none deflate lz4 lz4:12"] [-n] [-d DIR] [-p PACKET]
+#        [-c "none deflate lz4 lz4:12"] [-n] [-d DIR] [-p PACKET] [-t HZ]
 #
 #   -c  compressions to compare; lz4:T is --compression lz4 --sparse T
+#   -t  how often (Hz) each fake camera looks for a software trigger
+#       (mc-fake-cameras --trigger-poll; Aravis's fake camera spins for the
+#       last millisecond of every poll period, so a high rate burns CPU)
 #   -n  render the trial with sensor noise on every pixel (mc-synth
 #       --noise-everywhere: realistic for compression, ~1 min to render)
 #
@@ -28,8 +31,9 @@ seconds=5
 dir=${TMPDIR:-/tmp}
 compressions=none
 packet=8192
+poll=100
 noise=
-while getopts "k:r:s:d:c:p:nh" opt; do
+while getopts "k:r:s:d:c:p:t:nh" opt; do
   case $opt in
     k) cameras_list=$OPTARG ;;
     r) rates=$OPTARG ;;
@@ -37,6 +41,7 @@ while getopts "k:r:s:d:c:p:nh" opt; do
     d) dir=$OPTARG ;;
     c) compressions=$OPTARG ;;
     p) packet=$OPTARG ;;
+    t) poll=$OPTARG ;;
     n) noise=--noise-everywhere ;;
     *) sed -n 2,20p "$0"; exit 2 ;;
   esac
@@ -71,7 +76,7 @@ for k in $cameras_list; do
   for i in $(seq 1 "$k"); do
     args+=(--camera "$(printf cam%02d "$i")" --address "127.0.0.$((first + i - 1))")
   done
-  "$bin/mc-fake-cameras" "$work/synth.frames.h5" "${args[@]}" >"$work/fake.out" 2>"$work/fake.err" &
+  "$bin/mc-fake-cameras" "$work/synth.frames.h5" --trigger-poll "$poll" "${args[@]}" >"$work/fake.out" 2>"$work/fake.err" &
   fake_pid=$!
   for _ in $(seq 100); do [ "$(wc -l <"$work/fake.out")" -ge "$k" ] && break; sleep 0.1; done
   idle_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")

@@ -24,7 +24,11 @@ struct FakeCamerasOptions {
   int64_t max_frames = 1000;  // images kept in memory per camera (from the first)
   // How often each fake camera looks for a software trigger (Aravis's fake
   // camera checks at this rate only; triggers closer together are merged).
-  double trigger_poll_hz = 2000.0;
+  // Keep it a few times the frame rate, no more: while streaming, Aravis's
+  // camera thread spins through the last millisecond before each check, so
+  // at 2000 Hz every camera burns a whole core (10 cameras at 30 fps lost
+  // half their frames on 2 cores; at 100 Hz none).
+  double trigger_poll_hz = 100.0;
   // When asked for one image more than this, the process kills itself with
   // SIGKILL (0: never): a camera that dies mid-capture after exactly this
   // many images.

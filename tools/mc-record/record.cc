@@ -321,8 +321,11 @@ RecordSummary RunRecord(const RecordOptions& options) {
   schedule.frames = options.frames;
   schedule.camera_timeout_s = options.camera_timeout_s;
   for (auto& camera : cameras) camera->StartAcquisition();
-  // The first trigger a little after every capture thread is up.
-  schedule.start = Clock::now() + std::chrono::milliseconds(50);
+  // The first trigger once every capture thread is up and every camera is
+  // armed: cameras need some time after AcquisitionStart (Aravis's fake
+  // camera looks at its acquisition state only every 100 ms while idle; with
+  // 50 ms here its first two triggers merged into one image).
+  schedule.start = Clock::now() + std::chrono::milliseconds(250);
   const double cpu_start = ProcessCpuSeconds();
   std::vector<std::unique_ptr<CameraCapture>> captures;
   for (size_t c = 0; c < cameras.size(); ++c) {
