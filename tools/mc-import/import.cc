@@ -17,10 +17,10 @@
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/pose_file.h"
+#include "formats/stage/stage_provenance.h"
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "formats/trc/trc.h"
-#include "mocap/version.h"
 
 namespace mc {
 namespace {
@@ -144,12 +144,7 @@ void ToZUp(Trajectories* data) {
 }
 
 Provenance MakeProvenance(const ImportOptions& options) {
-  Provenance provenance;
-  provenance.creator = "mc-import";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs = {options.input_path};
-  return provenance;
+  return StageProvenance("mc-import", options.command_line, {options.input_path}, {});
 }
 
 void WriteLabels(const ImportOptions& options, const Trajectories& data, ImportSummary* summary) {

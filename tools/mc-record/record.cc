@@ -22,7 +22,7 @@
 #include "core/util/log.h"
 #include "formats/calibration/calibration_file.h"
 #include "formats/yaml/yaml_fields.h"
-#include "mocap/version.h"
+#include "formats/stage/stage_provenance.h"
 #include "tools/mc-record/camera_capture.h"
 #include "tools/mc-record/camera_device.h"
 #include "tools/mc-record/chunk_encoding.h"
@@ -277,12 +277,8 @@ RecordSummary RunRecord(const RecordOptions& options) {
   TrialInfo trial;
   trial.frame_rate_hz = config.frame_rate_hz;
   trial.calibration_yaml = CalibrationText(config);
-  Provenance provenance;
-  provenance.creator = "mc-record";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs = {options.config_path};
-  if (!config.calibration_path.empty()) provenance.inputs.push_back(config.calibration_path);
+  const Provenance provenance = StageProvenance("mc-record", options.command_line,
+                                                {options.config_path, config.calibration_path}, {});
 
   // SIGINT/SIGTERM go to this thread only (unblocked below, after every
   // thread is started): a signal must never interrupt Aravis's socket I/O

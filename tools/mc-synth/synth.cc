@@ -22,10 +22,10 @@
 #include "formats/stage/points_file.h"
 #include "formats/stage/pose_file.h"
 #include "formats/stage/provenance.h"
+#include "formats/stage/stage_provenance.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
-#include "mocap/version.h"
 #include "tools/mc-synth/retarget.h"
 #include "tools/mc-synth/static_markers.h"
 #include "tools/mc-synth/wand_wave.h"
@@ -163,12 +163,17 @@ std::vector<std::string> CoordinateNames(const Model& model) {
   return names;
 }
 
+// The files the trial was made from (the subject's, the motion's, the rig's).
 Provenance MakeProvenance(const SynthOptions& options) {
-  Provenance provenance;
-  provenance.creator = "mc-synth";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  return provenance;
+  const bool subject_is_model = options.wand.empty() && options.static_markers.empty();
+  auto model_input = [&](const std::string& name) {
+    return subject_is_model && !name.empty() ? ResolveModelsPath(name) : std::string();
+  };
+  return StageProvenance("mc-synth", options.command_line,
+                         {model_input(options.model), model_input(options.markers), options.wand,
+                          options.static_markers, model_input(options.motion_bvh),
+                          model_input(options.retarget), ResolveModelsPath(options.rig)},
+                         {});
 }
 
 // Renders every camera-frame (in parallel, a batch of frames at a time) and
