@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/util/error.h"
+
 namespace mc {
 
 std::vector<MatchPair> GreedyMatch(int num_a, int num_b,
@@ -65,6 +67,19 @@ std::vector<uint8_t> ReconstructableMarkers(const TruthData& truth, int min_came
     }
   }
   return result;
+}
+
+void RequireSameFrames(const TruthData& truth, int64_t frames) {
+  if (truth.num_frames == frames) return;
+  throw InputError("", "/frame_index",
+                   "the file has " + std::to_string(frames) + " frames but its truth " +
+                       std::to_string(truth.num_frames),
+                   "score a file against the truth of the same trial");
+}
+
+void RequireTruthPart(bool present, const std::string& place, const std::string& what,
+                      const std::string& remedy) {
+  if (!present) throw InputError("", place, "the truth has no " + what, remedy);
 }
 
 }  // namespace mc

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "formats/stage/truth.h"
@@ -64,5 +65,13 @@ double Ratio(double numerator, double denominator);
 // with the visible flag). A truth without projections (not a virtual-studio
 // trial) falls back to "the true position is known" (finite).
 std::vector<uint8_t> ReconstructableMarkers(const TruthData& truth, int min_cameras = 2);
+
+// Throws an InputError unless the truth is of a trial with `frames` frames.
+void RequireSameFrames(const TruthData& truth, int64_t frames);
+
+// Throws an InputError naming `place` (e.g. "/truth/q") when the part of the
+// truth a metric is scored against is absent: "the truth has no `what`".
+void RequireTruthPart(bool present, const std::string& place, const std::string& what,
+                      const std::string& remedy = "use a truth written by mc-synth");
 
 }  // namespace mc

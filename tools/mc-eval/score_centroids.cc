@@ -12,17 +12,10 @@ CentroidScore ScoreCentroids(const CentroidsData& centroids, const TruthData& tr
                              double gate_px) {
   MC_CHECK(gate_px > 0) << "gate_px " << gate_px;
   const int64_t frames = centroids.num_frames();
-  if (truth.num_frames != frames) {
-    throw InputError("", "/frame_index",
-                     "the file has " + std::to_string(frames) + " frames but its truth " +
-                         std::to_string(truth.num_frames),
-                     "score a file against the truth of the same trial");
-  }
-  if (truth.projection_offsets.empty()) {
-    throw InputError("", "/truth/projection_offsets",
-                     "the truth has no marker projections, which centroids are scored against",
-                     "use a truth written by mc-synth with cameras");
-  }
+  RequireSameFrames(truth, frames);
+  RequireTruthPart(!truth.projection_offsets.empty(), "/truth/projection_offsets",
+                   "marker projections, which centroids are scored against",
+                   "use a truth written by mc-synth with cameras");
   // The truth's camera for each of the file's cameras, by id.
   std::vector<int> truth_camera(centroids.num_cameras(), -1);
   for (int c = 0; c < centroids.num_cameras(); ++c) {

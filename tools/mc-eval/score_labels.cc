@@ -26,17 +26,9 @@ int IndexOf(const std::vector<std::string>& names, const std::string& name) {
 LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double gate_m) {
   MC_CHECK(gate_m > 0) << "gate_m " << gate_m;
   const int64_t frames = labels.num_frames;
-  if (truth.num_frames != frames) {
-    throw InputError("", "/frame_index",
-                     "the file has " + std::to_string(frames) + " frames but its truth " +
-                         std::to_string(truth.num_frames),
-                     "score a file against the truth of the same trial");
-  }
-  if (truth.marker_position.empty()) {
-    throw InputError("", "/truth/marker_position",
-                     "the truth has no marker positions, which labels are scored against",
-                     "use a truth written by mc-synth");
-  }
+  RequireSameFrames(truth, frames);
+  RequireTruthPart(!truth.marker_position.empty(), "/truth/marker_position",
+                   "marker positions, which labels are scored against");
   const int markers = truth.num_markers();
   // The file's marker for each truth marker, by name (-1: absent).
   std::vector<int> file_marker(markers, -1);

@@ -10,17 +10,9 @@ namespace mc {
 PointScore ScorePoints(const PointsData& points, const TruthData& truth, double gate_m) {
   MC_CHECK(gate_m > 0) << "gate_m " << gate_m;
   const int64_t frames = points.num_frames();
-  if (truth.num_frames != frames) {
-    throw InputError("", "/frame_index",
-                     "the file has " + std::to_string(frames) + " frames but its truth " +
-                         std::to_string(truth.num_frames),
-                     "score a file against the truth of the same trial");
-  }
-  if (truth.marker_position.empty()) {
-    throw InputError("", "/truth/marker_position",
-                     "the truth has no marker positions, which points are scored against",
-                     "use a truth written by mc-synth");
-  }
+  RequireSameFrames(truth, frames);
+  RequireTruthPart(!truth.marker_position.empty(), "/truth/marker_position",
+                   "marker positions, which points are scored against");
   const int markers = truth.num_markers();
   const std::vector<uint8_t> reconstructable = ReconstructableMarkers(truth);
 

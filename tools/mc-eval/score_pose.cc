@@ -74,16 +74,8 @@ std::vector<int> TruthCoordinateIndex(const Model& model, const TruthData& truth
 
 PoseScore ScorePose(const PoseData& pose, const Model& model, const TruthData& truth) {
   const int64_t frames = pose.num_frames;
-  if (truth.num_frames != frames) {
-    throw InputError("", "/frame_index",
-                     "the file has " + std::to_string(frames) + " frames but its truth " +
-                         std::to_string(truth.num_frames),
-                     "score a file against the truth of the same trial");
-  }
-  if (truth.q.empty()) {
-    throw InputError("", "/truth/q", "the truth has no joint coordinates q",
-                     "use a truth written by mc-synth");
-  }
+  RequireSameFrames(truth, frames);
+  RequireTruthPart(!truth.q.empty(), "/truth/q", "joint coordinates q");
   if (model.num_dof() != pose.num_coordinates()) {
     throw InputError("", "/coordinate_names",
                      "the file has " + std::to_string(pose.num_coordinates()) +
