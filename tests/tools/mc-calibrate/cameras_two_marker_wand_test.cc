@@ -9,8 +9,6 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
 
@@ -19,6 +17,7 @@
 #include "formats/calibration/wand_file.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
+#include "tests/tools/mc-calibrate/calibration_comparison.h"
 #include "tools/mc-calibrate/wand_calibration.h"
 #include "tools/mc-synth/synth.h"
 
@@ -54,81 +53,14 @@ TEST(CamerasTwoMarkerWand, WandFilesWithTwoMarkers) {
   EXPECT_CONTAINS(one.problem(), "1 markers");
 }
 
-// recovered world -> true world: rotation (chordal mean of the orientation
-// differences), then scale and translation by least squares on the centres.
-Calibration AlignedToTruth(const Calibration& recovered, const Calibration& truth,
-                           double* scale_out) {
-  const size_t C = truth.cameras.size();
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  for (size_t c = 0; c < C; ++c) {
-    sum += truth.cameras[c].world_from_camera.RotationMatrix() *
-           recovered.cameras[c].world_from_camera.RotationMatrix().transpose();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0 ? 1 : -1;
-  const Eigen::Matrix3d rotation = svd.matrixU() * d * svd.matrixV().transpose();
-  Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
-  for (size_t c = 0; c < C; ++c) {
-    mean_from += rotation * recovered.cameras[c].CenterInWorld();
-    mean_to += truth.cameras[c].CenterInWorld();
-  }
-  mean_from /= C;
-  mean_to /= C;
-  double numerator = 0, denominator = 0;
-  for (size_t c = 0; c < C; ++c) {
-    const Eigen::Vector3d a = rotation * recovered.cameras[c].CenterInWorld() - mean_from;
-    numerator += a.dot(truth.cameras[c].CenterInWorld() - mean_to);
-    denominator += a.squaredNorm();
-  }
-  const double scale = numerator / denominator;
-  *scale_out = scale;
-  Calibration aligned = recovered;
-  for (Camera& camera : aligned.cameras) {
-    camera.world_from_camera =
-        Rigid3d(Eigen::Quaterniond(rotation * camera.world_from_camera.RotationMatrix()),
-                scale * (rotation * camera.world_from_camera.translation - mean_from) + mean_to);
-  }
-  return aligned;
-}
-
-struct Errors {
-  double centre_mm = 0, angle_deg = 0, focal = 0;
-};
-
-Errors WorstErrors(const Calibration& aligned, const Calibration& truth) {
-  Errors e;
-  for (size_t c = 0; c < truth.cameras.size(); ++c) {
-    const Camera& t = truth.cameras[c];
-    const Camera& a = aligned.cameras[c];
-    e.centre_mm = std::max(e.centre_mm, 1000 * (a.CenterInWorld() - t.CenterInWorld()).norm());
-    e.angle_deg = std::max(
-        e.angle_deg,
-        a.world_from_camera.rotation.angularDistance(t.world_from_camera.rotation) * 180 / M_PI);
-    e.focal = std::max({e.focal, std::abs(a.intrinsics.fx / t.intrinsics.fx - 1),
-                        std::abs(a.intrinsics.fy / t.intrinsics.fy - 1)});
-  }
-  return e;
-}
-
 TEST(CamerasTwoMarkerWand, DefaultStudioFromATwoMarkerWave) {
   test::TempDir dir;
   const std::string wand_path = dir.File("wand2.yaml");
   test::WriteTextFile(wand_path, WandToYaml(Wand::TwoMarker(0.5)));
   const Calibration truth =
       ReadCalibrationFile((test::SourceDir() / "models/studio10.yaml").string());
-  Calibration initial = truth;
-  for (size_t c = 0; c < initial.cameras.size(); ++c) {
-    CameraIntrinsics& k = initial.cameras[c].intrinsics;
-    k.fx *= 1.02;
-    k.fy *= 1.02;
-    k.cx += (c % 2 ? 10 : -10);
-    k.cy += (c % 3 ? 8 : -8);
-    k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
-    initial.cameras[c].world_from_camera = Rigid3d();
-  }
   const std::string initial_path = dir.File("initial.yaml");
-  WriteCalibrationFile(initial_path, initial);
+  WriteCalibrationFile(initial_path, test::PerturbedIntrinsics(truth));
 
   SynthOptions synth;
   synth.wand = wand_path;
@@ -152,8 +84,9 @@ TEST(CamerasTwoMarkerWand, DefaultStudioFromATwoMarkerWave) {
   const Calibration recovered = ReadCalibrationFile(options.output_path);
   ASSERT_EQ(recovered.cameras.size(), truth.cameras.size());
 
-  double scale = 0;
-  const Errors e = WorstErrors(AlignedToTruth(recovered, truth, &scale), truth);
+  const test::Similarity gauge = test::AlignGauge(recovered, truth);
+  const double scale = gauge.scale;
+  const test::CameraErrors e = test::WorstCameraErrors(test::Aligned(recovered, gauge), truth);
   const double rms_per_axis = summary.report.rms_px / std::sqrt(2.0);
   int64_t crowded = 0, ambiguous = 0, samples = 0;
   for (const CameraReport& r : summary.report.cameras) {

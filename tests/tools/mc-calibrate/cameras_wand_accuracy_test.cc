@@ -22,6 +22,7 @@
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
 #include "tests/support/test_support.h"
+#include "tests/tools/mc-calibrate/calibration_comparison.h"
 #include "tools/mc-calibrate/wand_calibration.h"
 #include "tools/mc-eval/score_points.h"
 #include "tools/mc-synth/synth.h"
@@ -35,77 +36,13 @@ Calibration TrueRig() {
   return ReadCalibrationFile((test::SourceDir() / "models/studio10.yaml").string());
 }
 
-Calibration PerturbedIntrinsics(const Calibration& truth) {
-  Calibration initial = truth;
-  for (size_t c = 0; c < initial.cameras.size(); ++c) {
-    CameraIntrinsics& k = initial.cameras[c].intrinsics;
-    k.fx *= 1.02;
-    k.fy *= 1.02;
-    k.cx += (c % 2 ? 10 : -10);
-    k.cy += (c % 3 ? 8 : -8);
-    k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
-    initial.cameras[c].world_from_camera = Rigid3d();  // no extrinsics
-  }
-  return initial;
-}
-
-// scale * rotation * x + translation: recovered world -> true world.
-struct Similarity {
-  double scale = 1;
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-};
-
-// The gauge: the rotation that best maps the recovered camera orientations
-// onto the true ones (chordal mean), then scale and translation by least
-// squares on the centres.
-Similarity AlignGauge(const Calibration& recovered, const Calibration& truth) {
-  const int C = static_cast<int>(truth.cameras.size());
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  for (int c = 0; c < C; ++c) {
-    sum += truth.cameras[c].world_from_camera.RotationMatrix() *
-           recovered.cameras[c].world_from_camera.RotationMatrix().transpose();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0 ? 1 : -1;
-  Similarity s;
-  s.rotation = svd.matrixU() * d * svd.matrixV().transpose();
-  Eigen::Vector3d mean_from = Eigen::Vector3d::Zero(), mean_to = Eigen::Vector3d::Zero();
-  for (int c = 0; c < C; ++c) {
-    mean_from += s.rotation * recovered.cameras[c].CenterInWorld();
-    mean_to += truth.cameras[c].CenterInWorld();
-  }
-  mean_from /= C;
-  mean_to /= C;
-  double numerator = 0, denominator = 0;
-  for (int c = 0; c < C; ++c) {
-    const Eigen::Vector3d a = s.rotation * recovered.cameras[c].CenterInWorld() - mean_from;
-    numerator += a.dot(truth.cameras[c].CenterInWorld() - mean_to);
-    denominator += a.squaredNorm();
-  }
-  s.scale = numerator / denominator;
-  s.translation = mean_to - s.scale * mean_from;
-  return s;
-}
-
-Calibration Aligned(const Calibration& recovered, const Similarity& s) {
-  Calibration aligned = recovered;
-  for (Camera& camera : aligned.cameras) {
-    camera.world_from_camera = Rigid3d(
-        Eigen::Quaterniond(s.rotation * camera.world_from_camera.RotationMatrix()).normalized(),
-        s.scale * s.rotation * camera.world_from_camera.translation + s.translation);
-  }
-  return aligned;
-}
-
 TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   test::TempDir dir;
   const std::string wand_path = dir.File("wand.yaml");
   test::WriteTextFile(wand_path, WandToYaml(Wand()));
   const Calibration truth = TrueRig();
   const std::string initial_path = dir.File("initial.yaml");
-  WriteCalibrationFile(initial_path, PerturbedIntrinsics(truth));
+  WriteCalibrationFile(initial_path, test::PerturbedIntrinsics(truth));
 
   SynthOptions synth;
   synth.wand = wand_path;
@@ -128,34 +65,22 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   ASSERT_EQ(recovered.cameras.size(), truth.cameras.size());
   EXPECT_TRUE(std::filesystem::exists(options.report_path));
 
-  const Similarity s = AlignGauge(recovered, truth);
-  const Calibration aligned = Aligned(recovered, s);
-  double worst_centre_mm = 0, worst_angle_deg = 0, worst_focal = 0, worst_pp_px = 0;
-  for (size_t c = 0; c < truth.cameras.size(); ++c) {
-    const Camera& t = truth.cameras[c];
-    const Camera& a = aligned.cameras[c];
-    ASSERT_EQ(a.id, t.id);
-    worst_centre_mm =
-        std::max(worst_centre_mm, 1000 * (a.CenterInWorld() - t.CenterInWorld()).norm());
-    worst_angle_deg = std::max(
-        worst_angle_deg,
-        a.world_from_camera.rotation.angularDistance(t.world_from_camera.rotation) * 180 / M_PI);
-    worst_focal = std::max({worst_focal, std::abs(a.intrinsics.fx / t.intrinsics.fx - 1),
-                            std::abs(a.intrinsics.fy / t.intrinsics.fy - 1)});
-    worst_pp_px = std::max({worst_pp_px, std::abs(a.intrinsics.cx - t.intrinsics.cx),
-                            std::abs(a.intrinsics.cy - t.intrinsics.cy)});
-  }
+  const test::Similarity s = test::AlignGauge(recovered, truth);
+  const Calibration aligned = test::Aligned(recovered, s);
+  for (size_t c = 0; c < truth.cameras.size(); ++c)
+    ASSERT_EQ(aligned.cameras[c].id, truth.cameras[c].id);
+  const test::CameraErrors e = test::WorstCameraErrors(aligned, truth);
   const double rms_per_axis = summary.report.rms_px / std::sqrt(2.0);
   std::printf(
       "[wand] scale %.6f; worst camera centre %.3f mm, orientation %.5f deg, focal %.4f %%, "
       "principal point %.3f px; reprojection RMS %.4f px per axis (noise %.3f); wand length "
       "mean %.4f mm SD %.4f mm\n",
-      s.scale, worst_centre_mm, worst_angle_deg, 100 * worst_focal, worst_pp_px, rms_per_axis,
+      s.scale, e.centre_mm, e.angle_deg, 100 * e.focal, e.principal_point_px, rms_per_axis,
       kNoisePx, summary.report.wand_length_mean_mm, summary.report.wand_length_sd_mm);
   EXPECT_NEAR(s.scale, 1.0, 1e-3);  // the wand sets the scale
-  EXPECT_LT(worst_centre_mm, 1.0);
-  EXPECT_LT(worst_angle_deg, 0.01);
-  EXPECT_LT(worst_focal, 0.001);
+  EXPECT_LT(e.centre_mm, 1.0);
+  EXPECT_LT(e.angle_deg, 0.01);
+  EXPECT_LT(e.focal, 0.001);
   EXPECT_LT(rms_per_axis, 1.2 * kNoisePx);
   EXPECT_LT(summary.report.wand_length_sd_mm, 0.3);
   EXPECT_NEAR(summary.report.wand_length_mean_mm, 500, 0.3);
@@ -178,23 +103,14 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   const CameraCalibrationSummary floor_summary = RunCameraCalibration(with_floor);
   EXPECT_EQ(floor_summary.floor.markers_matched, 4);
   const Calibration floored = ReadCalibrationFile(with_floor.output_path);
-  double floor_centre_mm = 0, floor_angle_deg = 0;
-  for (size_t c = 0; c < truth.cameras.size(); ++c) {
-    const Camera& t = truth.cameras[c];
-    const Camera& f = floored.cameras[c];
-    floor_centre_mm =
-        std::max(floor_centre_mm, 1000 * (f.CenterInWorld() - t.CenterInWorld()).norm());
-    floor_angle_deg = std::max(
-        floor_angle_deg,
-        f.world_from_camera.rotation.angularDistance(t.world_from_camera.rotation) * 180 / M_PI);
-  }
+  const test::CameraErrors floor_e = test::WorstCameraErrors(floored, truth);
   std::printf(
       "[floor] L-frame fit RMS %.3f mm; without alignment: worst camera centre %.3f mm, "
       "orientation %.4f deg\n",
-      floor_summary.floor.fit_rms_mm, floor_centre_mm, floor_angle_deg);
+      floor_summary.floor.fit_rms_mm, floor_e.centre_mm, floor_e.angle_deg);
   EXPECT_LT(floor_summary.floor.fit_rms_mm, 0.5);
-  EXPECT_LT(floor_centre_mm, 1.5);
-  EXPECT_LT(floor_angle_deg, 0.03);
+  EXPECT_LT(floor_e.centre_mm, 1.5);
+  EXPECT_LT(floor_e.angle_deg, 0.03);
 
   // mc-triangulate with the recovered calibration: as accurate as the truth.
   const std::string triangulate = test::ToolPath("mc-triangulate");

@@ -17,6 +17,7 @@
 #include "formats/calibration/wand_file.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
+#include "tests/tools/mc-calibrate/calibration_comparison.h"
 #include "tools/mc-calibrate/wand_calibration.h"
 #include "tools/mc-synth/synth.h"
 
@@ -26,12 +27,8 @@ namespace {
 constexpr double kNoisePx = 0.05;
 constexpr int kBumped = 3;
 
-double CentreErrorMm(const Camera& a, const Camera& b) {
-  return 1000 * (a.CenterInWorld() - b.CenterInWorld()).norm();
-}
-double AngleDeg(const Camera& a, const Camera& b) {
-  return a.world_from_camera.rotation.angularDistance(b.world_from_camera.rotation) * 180 / M_PI;
-}
+using test::AngleDeg;
+using test::CentreErrorMm;
 
 std::string Synthesize(const test::TempDir& dir, const std::string& name, const std::string& rig,
                        const std::string& wand, const std::string& floor, double duration_s,
