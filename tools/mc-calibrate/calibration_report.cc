@@ -5,32 +5,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/util/json_text.h"
+
 namespace mc {
 namespace {
 
-std::string Number(double value, int digits = 4) {
-  if (!std::isfinite(value)) return "null";
-  char text[48];
-  std::snprintf(text, sizeof(text), "%.*g", digits, value);
-  return text;
-}
-
-std::string JsonString(const std::string& text) {
-  std::string out = "\"";
-  for (char ch : text) {
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (static_cast<unsigned char>(ch) < 0x20) {
-      char escaped[8];
-      std::snprintf(escaped, sizeof(escaped), "\\u%04x", ch);
-      out += escaped;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
+std::string Number(double value, int digits = 4) { return JsonNumber(value, digits); }
 
 double MedianOf(std::vector<double> values) {
   if (values.empty()) return 0;

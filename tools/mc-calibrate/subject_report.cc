@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/util/json_text.h"
 #include "tools/mc-calibrate/subject_calibration.h"
 
 namespace mc {
@@ -15,41 +16,6 @@ std::string Format(const char* format, double value) {
 }
 
 std::string Mm(double metres) { return std::isfinite(metres) ? Format("%.2f", 1e3 * metres) : "-"; }
-
-std::string JsonString(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char escaped[8];
-          std::snprintf(escaped, sizeof(escaped), "\\u%04x", static_cast<unsigned char>(c));
-          out += escaped;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-// A number, or null for NaN / infinity (JSON has neither).
-std::string JsonNumber(double value) {
-  if (!std::isfinite(value)) return "null";
-  return Format("%.9g", value);
-}
 
 std::string JsonVector(const Eigen::Vector3d& v) {
   return "[" + JsonNumber(v[0]) + ", " + JsonNumber(v[1]) + ", " + JsonNumber(v[2]) + "]";

@@ -7,11 +7,9 @@
 #include <string>
 #include <string_view>
 
-namespace mc {
+#include "core/util/json_text.h"
 
-// Escapes `text` as the inside of a JSON string (quotes, backslashes and
-// control characters; UTF-8 passes through unchanged).
-std::string JsonEscape(std::string_view text);
+namespace mc {
 
 // Builds `{"key": value, ...}` on one line. A non-finite double is written as
 // null (JSON has no NaN), so scripts see "no value" rather than a parse error.
