@@ -28,6 +28,8 @@ void StartOptions::Validate() const {
   Require(!gate_schedule_m.empty(), "gate_schedule_m", "must not be empty");
   for (double g : gate_schedule_m)
     Require(g > 0 && std::isfinite(g), "gate_schedule_m", "must be > 0");
+  for (double g : second_schedule_m)
+    Require(g > 0 && std::isfinite(g), "second_schedule_m", "must be > 0");
   Require(accept_gate_m > 0 && std::isfinite(accept_gate_m), "accept_gate_m", "must be > 0");
   Require(min_fraction >= 0 && min_fraction <= 1, "min_fraction", "must be in [0, 1]");
   Require(centroid_radius_m > 0, "centroid_radius_m", "must be > 0");
@@ -39,6 +41,7 @@ struct StartSearch::Worker {
       : fk(model),
         ik(model),
         q(model.num_dof()),
+        first_q(model.num_dof()),
         predicted(model.num_markers()),
         gate(model.num_markers(), 0),
         labels(model.num_markers(), -1),
@@ -48,7 +51,7 @@ struct StartSearch::Worker {
   KinematicsData fk;
   MarkerIkWorkspace ik;
   LabelAssigner assigner;
-  Eigen::VectorXd q;
+  Eigen::VectorXd q, first_q;  // first_q: the pose the first descent reached
   std::vector<Eigen::Vector3d> predicted;
   std::vector<double> gate;
   std::vector<int> labels;
@@ -126,6 +129,8 @@ StartResult StartSearch::Find(const Eigen::Vector3d* points, int num_points) {
     double rms = kNaN;
   };
   std::vector<Outcome> outcomes(hypotheses);
+  int weighted = 0;
+  for (int m = 0; m < M; ++m) weighted += model_.marker(m).weight > 0 ? 1 : 0;
   ParallelFor(0, hypotheses, threads_, [&](int64_t h, int w) {
     Worker& worker = *workers_[w];
     Eigen::VectorXd& q = worker.q;
@@ -153,19 +158,40 @@ StartResult StartSearch::Find(const Eigen::Vector3d* points, int num_points) {
       }
       return worker.assigner.Assign(AssignmentMethod::kExact, input, worker.labels.data());
     };
-    for (double gate : options_.gate_schedule_m) {
-      label(gate);
-      for (int m = 0; m < M; ++m) {
-        if (worker.labels[m] >= 0) {
-          worker.targets.row(m) = points[worker.labels[m]].transpose();
-        } else {
-          worker.targets.row(m).setConstant(kNaN);
+    // Label, solve, shrink the gate; then shrink it again from where that got.
+    auto descend = [&](const std::vector<double>& schedule) {
+      for (double gate : schedule) {
+        label(gate);
+        for (int m = 0; m < M; ++m) {
+          if (worker.labels[m] >= 0) {
+            worker.targets.row(m) = points[worker.labels[m]].transpose();
+          } else {
+            worker.targets.row(m).setConstant(kNaN);
+          }
+        }
+        SolveMarkerIk(model_, options_.ik, worker.targets, &q, &worker.ik, &worker.summary);
+        if (!worker.summary.IsSolutionUsable()) return false;
+      }
+      return true;
+    };
+    AssignmentResult final_labels;
+    if (descend(options_.gate_schedule_m)) {
+      final_labels = label(options_.accept_gate_m);
+      // Kept only where it explains more markers: it also moves DOF that no
+      // marker holds, and a start otherwise as good is best left as it was
+      // (CMU 131_01 with 20 markers then tracks a fast foot worse).
+      if (final_labels.num_labeled < weighted && !options_.second_schedule_m.empty()) {
+        worker.first_q = q;
+        const int first_labeled = final_labels.num_labeled;
+        if (descend(options_.second_schedule_m)) final_labels = label(options_.accept_gate_m);
+        if (!worker.summary.IsSolutionUsable() || final_labels.num_labeled <= first_labeled) {
+          q = worker.first_q;
+          final_labels = label(options_.accept_gate_m);
         }
       }
-      SolveMarkerIk(model_, options_.ik, worker.targets, &q, &worker.ik, &worker.summary);
-      if (!worker.summary.IsSolutionUsable()) break;
+    } else {
+      final_labels = label(options_.accept_gate_m);
     }
-    const AssignmentResult final_labels = label(options_.accept_gate_m);
     double sum = 0;
     for (int m = 0; m < M; ++m) {
       if (worker.labels[m] >= 0)
@@ -183,8 +209,6 @@ StartResult StartSearch::Find(const Eigen::Vector3d* points, int num_points) {
     const Outcome& b = outcomes[best];
     if (a.explained > b.explained || (a.explained == b.explained && a.rms < b.rms)) best = h;
   }
-  int weighted = 0;
-  for (int m = 0; m < M; ++m) weighted += model_.marker(m).weight > 0 ? 1 : 0;
   result.q = outcomes[best].q;
   result.explained = outcomes[best].explained;
   result.rms_m = outcomes[best].rms;

@@ -8,9 +8,11 @@
 // the robust centroid of the points. Each hypothesis is refined ICP-style: label with the
 // exact assignment under a gate, solve the marker IK on those labels, shrink
 // the gate (gate_schedule_m) and repeat, so that the limbs are pulled from
-// the default pose to where their markers are. The hypothesis that explains
-// most markers within accept_gate_m (then the lowest RMS distance) wins; it
-// is accepted when it explains at least min_fraction of the markers.
+// the default pose to where their markers are; where markers are left out,
+// once more from the pose reached (second_schedule_m), kept when it explains
+// more of them. The hypothesis that explains most markers within
+// accept_gate_m (then the lowest RMS distance) wins; it is accepted when it
+// explains at least min_fraction of the markers.
 // Hypotheses run in parallel (threads).
 
 #include <Eigen/Core>
@@ -32,6 +34,15 @@ struct StartOptions {
   // flipped with 12 in 4 of 26 perturbations by 1e-12, in none of 62 with 24).
   int yaw_steps = 24;
   std::vector<double> gate_schedule_m = {0.4, 0.3, 0.2, 0.14, 0.1, 0.07, 0.05, 0.035, 0.025};
+  // A second descent from the pose the first one reached: a limb whose
+  // markers fell out of the shrinking gate while it was still far off (a
+  // wrist 30-60 mm away at 25 mm) never pulls again in the first; from the
+  // converged body it is within these gates and labels (retargeted CMU 131_02
+  // on human115: the right heading then explains 38 of 39 markers, not 36, and
+  // wins over a neighbour that held a wrist marker on the other one's point).
+  // Run only when the first leaves a marker out, kept only when it explains
+  // more. Empty: none.
+  std::vector<double> second_schedule_m = {0.1, 0.07, 0.05, 0.035, 0.025};
   double accept_gate_m = 0.02;
   double min_fraction = 0.6;
   // Points farther than this from the points' median (horizontally) are

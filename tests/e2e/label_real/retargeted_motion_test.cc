@@ -60,15 +60,18 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   EXPECT_LE(JsonValue(eval.out, "swap_max_frames"), c.max_swap_frames);
 }
 
-// Measured (mc-label b98ced8): human41/40 99.92 %, human115/40 99.96 %, no
-// swap (target met); human41/20 99.78 % (99.48 % at 5e1d398), a few
-// marker-frames unlabeled (a foot after an occlusion, a hand), no swap.
-// With the 24-heading start (a163e11) human115/40 fell to 99.07 % with one
-// 14-frame swap (target missed; asserted: what is reached).
+// Measured (Release): human41/40 99.91 %, no swap (target met); human41/20
+// 99.57 %, one 1-frame swap (a few marker-frames unlabeled: a foot after an
+// occlusion, a hand); human115/40 99.96 %, no swap (target met). The
+// 24-heading start (a163e11) had made human115/40 99.07 % with a 14-frame
+// swap: the start's ICP left the right wrist out (RWRA 58 mm, RFIN 30 mm
+// off their points at the last 25 mm gate) in the right heading, so a
+// neighbour holding RWRA on RWRB's point explained one marker more; the
+// start's second descent (start.h) fixes that.
 INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
                          ::testing::Values(Case{"human41", 40, 0.999, 3},
                                            Case{"human41", 20, 0.99, 3},
-                                           Case{"human115", 40, 0.985, 20}),
+                                           Case{"human115", 40, 0.999, 3}),
                          [](const auto& info) {
                            return std::string(info.param.model) + "_" +
                                   std::to_string(info.param.markers);
