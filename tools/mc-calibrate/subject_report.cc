@@ -69,7 +69,8 @@ std::string SubjectCalibrationSummary::Report() const {
 
 std::string SubjectCalibrationSummary::ToJson() const {
   std::ostringstream out;
-  out << "{\n  \"template\": " << JsonString(template_name) << ",\n"
+  out << "{\n  \"format\": \"mc.subject_report\",\n  \"format_version\": 1,\n"
+      << "  \"template\": " << JsonString(template_name) << ",\n"
       << "  \"trials\": " << num_trials << ",\n  \"frames_total\": " << frames_total
       << ",\n  \"frames_candidates\": " << frames_candidates
       << ",\n  \"frames_used\": " << frames_used
