@@ -7,8 +7,10 @@
 # compressing, writing), the recorder's cores split by thread (Aravis's
 # receiving threads / the capture threads / the writer), the fake cameras'
 # cores (they share this machine's CPUs; also what they burn idle, polling
-# for triggers), the file's compression ratio and the load average before
-# the run. The last line sums up where the limit is.
+# for triggers), the file's compression ratio, how far apart in time the
+# cameras took the images of one frame (device timestamps: median / max
+# over the frames every camera delivered) and the load average before the
+# run. The last line sums up where the limit is.
 #
 #   sudo build/bin/record_bench [-k "4 10"] [-r "10 20 30"] [-s SECONDS]
 #        [-c "none deflate lz4 lz4:12"] [-n] [-d DIR] [-p PACKET] [-t HZ]
@@ -68,8 +70,8 @@ tick=$(getconf CLK_TCK)
 cores=$(nproc)
 printf "# %s, %s cores, %s s per run, trial %s\n" "$(uname -n)" "$cores" "$seconds" \
   "${noise:-noise around blobs only}"
-printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-5s\n" K fps comp MB/s missing \
-  "ms/cam-fr" "writer ms" "rec" "recv/capt/wr" fake "fake ms" ratio load
+printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-11s %-5s\n" K fps comp MB/s missing \
+  "ms/cam-fr" "writer ms" "rec" "recv/capt/wr" fake "fake ms" ratio "sync ms" load
 summary=()
 for k in $cameras_list; do
   args=()
@@ -141,9 +143,21 @@ for k in $cameras_list; do
         'BEGIN {printf "%.1f", (n > 0 ? (a - b) / t / n * 1000 : 0)}')
       split=$(awk -v t="$tick" -v s="$secs" -v x="$threads" \
         'BEGIN {split(x, v, " "); printf "%.2f/%.2f/%.2f", v[1] / t / s, v[2] / t / s, v[3] / t / s}')
-      printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-5s\n" "$k" "$rate" "$comp" \
+      # The spread of one frame's exposures across cameras (software
+      # trigger: each camera's trigger is fired by its own capture thread).
+      sync=$(/usr/bin/python3 - "$work/t.frames.h5" <<'PY' 2>/dev/null || echo "-"
+import sys, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+ids = [i.decode() if isinstance(i, bytes) else i for i in f["camera_ids"][:]]
+ts = np.array([f["cameras/%s/device_timestamp_ns" % i][:] for i in ids], dtype=np.float64)
+ok = np.array([f["cameras/%s/status" % i][:] == 0 for i in ids]).all(axis=0)
+spread = (ts[:, ok].max(axis=0) - ts[:, ok].min(axis=0)) / 1e6 if ok.any() else np.array([np.nan])
+print("%.1f/%.1f" % (np.median(spread), spread.max()))
+PY
+)
+      printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-11s %-5s\n" "$k" "$rate" "$comp" \
         "$mbs" "$missing/$((frames * k))" "$per" "$writer" "$rec_cores" "$split" "$fake_cores" \
-        "$fake_ms" "$ratio" "$load"
+        "$fake_ms" "$ratio" "$sync" "$load"
       if [ "$missing" = 0 ] && [ "$frames" -gt 0 ]; then
         best="$rate fps ($mbs MB/s, recorder $rec_cores + fake cameras $fake_cores of $cores cores)"
       else
