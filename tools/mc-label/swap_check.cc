@@ -23,7 +23,8 @@ SwapChecker::SwapChecker(const Model& model)
 
 int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_m,
                            const int* point_of_marker, const Eigen::Vector3d* points,
-                           double max_extra_cost) {
+                           double max_extra_cost, const double* residual_m,
+                           double link_residual_m) {
   num_pairs_ = 0;
   for (int a = 0; a < num_markers_; ++a) {
     const int pa = point_of_marker[a];
@@ -32,23 +33,32 @@ int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_
     for (int b = a + 1; b < num_markers_; ++b) {
       const int pb = point_of_marker[b];
       if (pb < 0 || !(gate_m[b] > 0)) continue;
-      // Two markers of one link cannot swap unseen: the rigid link's residual
-      // shows it (and the relabeling exchanges pairs on a link).
-      if (marker_link_[a] == marker_link_[b]) continue;
+      // A pair on one link (its rigid fit tells, whatever the gates say:
+      // the prediction may come from frames that held the swap), or one
+      // ambiguous one way only (a hand turned to fit a wrist marker on the
+      // finger's point keeps the finger's prediction on the wrist's point,
+      // the wrist's own far off), is tried only when the fit is poor.
+      const bool poor =
+          residual_m != nullptr && std::max(residual_m[a], residual_m[b]) > link_residual_m;
+      const bool same_link = marker_link_[a] == marker_link_[b];
+      if (same_link && !poor) continue;
       const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
-      if (cross_a >= 1) continue;
+      if (cross_a >= 1 && !poor) continue;
       const double gb2 = gate_m[b] * gate_m[b];
       const double cross_b = (points[pa] - predicted[b]).squaredNorm() / gb2;
-      if (cross_b >= 1) continue;
-      const double current = (points[pa] - predicted[a]).squaredNorm() / ga2 +
-                             (points[pb] - predicted[b]).squaredNorm() / gb2;
-      const double extra = cross_a + cross_b - current;
-      if (extra > max_extra_cost) continue;
-      pairs_[num_pairs_++] = {extra, {a, b}};
+      if (cross_b >= 1 && (!poor || (cross_a >= 1 && !same_link))) continue;
+      const double extra = cross_a + cross_b - (points[pa] - predicted[a]).squaredNorm() / ga2 -
+                           (points[pb] - predicted[b]).squaredNorm() / gb2;
+      if (same_link || cross_a >= 1 || cross_b >= 1) {
+        pairs_[num_pairs_++] = {true, extra, {a, b}};
+      } else if (extra <= max_extra_cost) {
+        pairs_[num_pairs_++] = {false, extra, {a, b}};
+      }
     }
   }
-  std::sort(pairs_.begin(), pairs_.begin() + num_pairs_,
-            [](const Pair& x, const Pair& y) { return x.extra_cost < y.extra_cost; });
+  std::sort(pairs_.begin(), pairs_.begin() + num_pairs_, [](const Pair& x, const Pair& y) {
+    return x.by_residual != y.by_residual ? y.by_residual : x.extra_cost < y.extra_cost;
+  });
   return num_pairs_;
 }
 
@@ -91,8 +101,14 @@ int SwapChecker::Resolve(const Model& model, const MarkerIkOptions& ik,
   };
   num_kept_markers_ = 0;
   int kept = 0;
-  const int tries = std::min({num_pairs_, options.max_pairs, kMaxPairs});
-  for (int i = 0; i < tries; ++i) {
+  // Each kind has its own budget: pairs found by a poor fit (often a fast
+  // limb's, tried in vain) must not keep an ambiguous hand from its try.
+  int budget[2] = {std::min(options.max_pairs, kMaxPairs),
+                   std::min(options.max_residual_pairs, kMaxPairs)};
+  for (int i = 0; i < num_pairs_ && budget[0] + budget[1] > 0; ++i) {
+    int& left = budget[pairs_[i].by_residual ? 1 : 0];
+    if (left == 0) continue;
+    --left;
     const auto [a, b] = pairs_[i].markers;
     // A pair sharing a marker with an exchange kept is stale.
     if (moved(a) || moved(b)) continue;
@@ -103,7 +119,10 @@ int SwapChecker::Resolve(const Model& model, const MarkerIkOptions& ik,
     bool keep = false;
     if (summary_.IsSolutionUsable()) {
       double trial_cost = summary_.final_cost, cost = current_cost;
-      if (PriorNearRest(model, options, prior, *q, trial_q_)) {
+      // A pair on one link is judged by the fit alone (the rest pose tells
+      // nothing about a rigid link's misfit).
+      if (marker_link_[a] != marker_link_[b] &&
+          PriorNearRest(model, options, prior, *q, trial_q_)) {
         SolveMarkerIk(model, ik, *targets, prior_near_rest_, &trial_q_, workspace, &summary_);
         trial_cost = summary_.final_cost;
         std::swap(point_of_marker[a], point_of_marker[b]);

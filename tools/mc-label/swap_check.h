@@ -13,10 +13,13 @@
 // the swap, and redundant chains such as two ball joints under one hand
 // marker drift far from rest either way), the rest of the body still
 // towards the prior. The exchange is kept when its IK cost (marker_ik.h) is
-// clearly lower.
+// clearly lower. Where the fit shows a problem (a residual over a limit),
+// two markers of one rigid link, and pairs ambiguous one way only, are tried
+// the same way.
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -32,9 +35,16 @@ struct SwapCheckOptions {
   // A joint turning more than this between the two solutions is judged by
   // its distance from rest.
   double jump_rad = 0.3;
+  // Two labeled markers of one link are tried when either one's residual
+  // exceeds this fraction of the tracker's outlier limit (a swap there
+  // leaves residuals of the markers' spacing; the verify step would drop
+  // one and the other could stay on the wrong point).
+  double link_residual_fraction = 0.5;
   // Pairs tried per call at most (the most ambiguous first), up to
   // SwapChecker::kMaxPairs.
   int max_pairs = 4;
+  // ... and, besides those, pairs found by a residual (swap_check.h).
+  int max_residual_pairs = 2;
 };
 
 // Buffers sized once for a model: no allocation per call.
@@ -47,9 +57,19 @@ class SwapChecker {
   // labeled (point_of_marker >= 0), on different links, each one's point within the other's
   // gate, and the exchange costs at most `max_extra_cost` more than the
   // current labels in the assignment's normalised cost (distance^2 / gate^2
-  // summed over the two). Sorted, cheapest exchange first; returns how many.
+  // summed over the two).
+  // With residual_m (the current solve's residual per marker, NaN when
+  // unlabeled), also pairs where either residual exceeds link_residual_m:
+  // two labeled markers of one link (a rigid link cannot fit two of its
+  // markers exchanged, so the swap shows there), and markers on different
+  // links with one point within the other's gate (one way only). The
+  // ambiguous pairs come first, then these, each cheapest exchange first
+  // (Resolve tries each kind within its own budget).
+  // Returns how many.
   int FindPairs(const Eigen::Vector3d* predicted, const double* gate_m, const int* point_of_marker,
-                const Eigen::Vector3d* points, double max_extra_cost);
+                const Eigen::Vector3d* points, double max_extra_cost,
+                const double* residual_m = nullptr,
+                double link_residual_m = std::numeric_limits<double>::infinity());
 
   // Tries the pairs FindPairs found. point_of_marker, targets and *q hold
   // the current labeling, its IK targets and solved pose, current_cost its
@@ -75,7 +95,8 @@ class SwapChecker {
                   MarkerPositions* targets) const;
 
   struct Pair {
-    double extra_cost;
+    bool by_residual;   // found by a residual over the limit (sorted after the others)
+    double extra_cost;  // the exchange's extra assignment cost (sorted, cheapest first)
     std::pair<int, int> markers;
   };
   std::vector<Pair> pairs_;

@@ -48,6 +48,10 @@ void TrackerOptions::Validate() const {
           "must be >= 0");
   Require(swap.keep_below_fraction > 0 && swap.keep_below_fraction <= 1, "swap.keep_below_fraction",
           "must be in (0, 1]");
+  Require(swap.link_residual_fraction > 0, "swap.link_residual_fraction", "must be > 0");
+  Require(swap.max_residual_pairs >= 0 && swap.max_residual_pairs <= SwapChecker::kMaxPairs,
+          "swap.max_residual_pairs",
+          "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
   Require(swap.max_pairs >= 0 && swap.max_pairs <= SwapChecker::kMaxPairs, "swap.max_pairs",
           "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
   Require(lost_fraction >= 0 && lost_fraction <= 1, "lost_fraction", "must be in [0, 1]");
@@ -195,7 +199,8 @@ void Tracker::CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& p
     swap_gate_[m] = PredictionGate(m, swap_predicted_[m]);
   }
   if (swap_checker_.FindPairs(swap_predicted_.data(), swap_gate_.data(), labels_.data(), points,
-                              options_.swap_extra_cost) == 0) {
+                              options_.swap_extra_cost, residual_.data(),
+                              options_.swap.link_residual_fraction * OutlierLimit()) == 0) {
     return;
   }
   saved_q_ = q_;
