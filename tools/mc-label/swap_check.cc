@@ -38,8 +38,10 @@ int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_
       // ambiguous one way only (a hand turned to fit a wrist marker on the
       // finger's point keeps the finger's prediction on the wrist's point,
       // the wrist's own far off), is tried only when the fit is poor.
-      const bool poor =
-          residual_m != nullptr && std::max(residual_m[a], residual_m[b]) > link_residual_m;
+      const bool poor = residual_m != nullptr &&
+                        std::max(residual_m[a], residual_m[b]) > link_residual_m &&
+                        (points[pa] - points[pb]).squaredNorm() <
+                            kMaxResidualPairDistanceM * kMaxResidualPairDistanceM;
       const bool same_link = marker_link_[a] == marker_link_[b];
       if (same_link && !poor) continue;
       const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;

@@ -62,7 +62,9 @@ class SwapChecker {
   // unlabeled), also pairs where either residual exceeds link_residual_m:
   // two labeled markers of one link (a rigid link cannot fit two of its
   // markers exchanged, so the swap shows there), and markers on different
-  // links with one point within the other's gate (one way only). The
+  // links with one point within the other's gate (one way only), their
+  // points closer than 12 cm (farther ones, a pelvis's, are not confused,
+  // and calibrated real data often fit them poorly). The
   // ambiguous pairs come first, then these, each cheapest exchange first
   // (Resolve tries each kind within its own budget).
   // Returns how many.
@@ -101,6 +103,8 @@ class SwapChecker {
   };
   std::vector<Pair> pairs_;
   std::vector<int> marker_link_;
+  // Pairs found by a residual: their points closer than this.
+  static constexpr double kMaxResidualPairDistanceM = 0.12;
   int num_markers_ = 0;
   int num_pairs_ = 0;
   int kept_markers_[2 * kMaxPairs] = {};
