@@ -180,7 +180,11 @@ StartResult StartSearch::Find(const Eigen::Vector3d* points, int num_points) {
       // Kept only where it explains more markers: it also moves DOF that no
       // marker holds, and a start otherwise as good is best left as it was
       // (CMU 131_01 with 20 markers then tracks a fast foot worse).
-      if (final_labels.num_labeled < weighted && !options_.second_schedule_m.empty()) {
+      // Only for a hypothesis that could be accepted: a heading far off
+      // (or a frame without the subject) gains nothing and costs time.
+      if (final_labels.num_labeled < weighted &&
+          final_labels.num_labeled >= options_.min_fraction * weighted &&
+          !options_.second_schedule_m.empty()) {
         worker.first_q = q;
         const int first_labeled = final_labels.num_labeled;
         if (descend(options_.second_schedule_m)) final_labels = label(options_.accept_gate_m);

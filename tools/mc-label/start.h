@@ -40,8 +40,8 @@ struct StartOptions {
   // converged body it is within these gates and labels (retargeted CMU 131_02
   // on human115: the right heading then explains 38 of 39 markers, not 36, and
   // wins over a neighbour that held a wrist marker on the other one's point).
-  // Run only when the first leaves a marker out, kept only when it explains
-  // more. Empty: none.
+  // Run only when the first leaves a marker out but explains min_fraction
+  // of them; kept only when it explains more. Empty: none.
   std::vector<double> second_schedule_m = {0.1, 0.07, 0.05, 0.035, 0.025};
   double accept_gate_m = 0.02;
   double min_fraction = 0.6;
