@@ -76,8 +76,16 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       refined_(model.num_markers(), -1),
       saved_labels_(model.num_markers(), -1),
       saved_residual_(model.num_markers(), kNaN),
+      labels_before_swap_(model.num_markers(), -1),
+      exchanged_before_swap_(model.num_markers(), 0),
+      icp_labels_(model.num_markers(), -1),
+      best_labels_(model.num_markers(), -1),
+      best_residual_(model.num_markers(), kNaN),
+      seed_radius_(model.num_markers(), 0),
+      saved_markers_(model.num_markers(), Eigen::Vector3d::Zero()),
       region_(model.num_markers(), 0),
       saved_q_(model.num_dof()),
+      best_q_(model.num_dof()),
       exchanged_(model.num_markers(), 0),
       fixed_(model.num_markers(), 0),
       new_label_(model.num_markers(), 0),
@@ -107,6 +115,17 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
     for (int a = l; a >= 0; a = model.link(a).parent) link_subtree_[a].push_back(l);
   }
   link_labeled_.assign(model.num_links(), 0);
+  subtree_labeled_.assign(model.num_links(), 0);
+  subtree_hidden_long_.assign(model.num_links(), 0);
+  subtree_markers_.assign(model.num_links(), 0);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (!(model.marker(m).weight > 0)) continue;
+    for (int l = model.marker(m).link; l >= 0; l = model.link(l).parent) ++subtree_markers_[l];
+  }
+  link_weighted_markers_.assign(model.num_links(), 0);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (model.marker(m).weight > 0) ++link_weighted_markers_[model.marker(m).link];
+  }
   link_seed_.assign(model.num_links(), 0);
   link_in_region_.assign(model.num_links(), 0);
 }
@@ -199,12 +218,40 @@ void Tracker::CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& p
     return;
   }
   saved_q_ = q_;
+  std::copy(labels_.begin(), labels_.end(), labels_before_swap_.begin());
+  std::copy(exchanged_.begin(), exchanged_.end(), exchanged_before_swap_.begin());
+  const double rms_before = LabeledRmsResidual();
   const int kept = swap_checker_.Resolve(model_, options_.ik, options_.swap, points, prior_,
                                          ik_summary_.final_cost, labels_.data(), &targets_, &q_,
                                          &swap_workspace_, exchanged_.data());
   if (kept == 0) return;
-  step->num_swaps_fixed += kept;
   Solve(prior_, step);
+  // The check is for pairs the IK fits either way. A marker with two more
+  // labeled markers on its link is held by that link's rigid fit: when the
+  // exchange moves one and the markers then fit clearly worse, the fit has
+  // told the labelings apart (seen: a wrist marker 2-3 cm from a finger
+  // marker, exchanged on a 0.8 cost ratio of the near-rest solves while the
+  // RMS residual rose from 0.2-0.3 mm to 1.4-2.4 mm), so it is undone.
+  if (LabeledRmsResidual() > kSwapResidualRise * rms_before) {
+    bool rigid = false;
+    for (int m = 0; m < M && !rigid; ++m) {
+      if (labels_[m] == labels_before_swap_[m]) continue;
+      int mates = 0;
+      for (int k = 0; k < M; ++k) {
+        mates += k != m && labels_[k] >= 0 && model_.marker(k).link == model_.marker(m).link;
+      }
+      rigid = mates >= 2;
+    }
+    if (rigid) {
+      std::copy(labels_before_swap_.begin(), labels_before_swap_.end(), labels_.begin());
+      std::copy(exchanged_before_swap_.begin(), exchanged_before_swap_.end(), exchanged_.begin());
+      SetTargets(points);
+      q_ = saved_q_;
+      Solve(prior_, step);
+      return;
+    }
+  }
+  step->num_swaps_fixed += kept;
   // The joints the exchange turned were wrong in the history too: hold them
   // there, or the predictors would extrapolate the jump.
   for (int l = 0; l < model_.num_links(); ++l) {
@@ -233,11 +280,13 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   double start_gate = options_.relabel_gate_m;
   {
     const KinematicsData& fk = SolvedKinematics();
+    std::copy(fk.marker_in_world.begin(), fk.marker_in_world.end(), saved_markers_.begin());
     for (int m = 0; m < M; ++m) {
       if (fixed_[m]) continue;
       const double radius =
           std::min(2 * options_.relabel_gate_m,
                    options_.relabel_gate_m + options_.gap_gate_growth_m * frames_unseen_[m]);
+      seed_radius_[m] = radius;
       const double r2 = radius * radius;
       bool near = false;
       for (int p = 0; p < num_points && !near; ++p) {
@@ -301,62 +350,141 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
     }
   };
   relabel_region(prior_);
+  // Before the outlier test: the points the ICP gave may belong to other
+  // markers of the region (hand-overs below).
+  std::copy(labels_.begin(), labels_.end(), icp_labels_.begin());
   DropOutliers(limit, step);
-  if (KeepIfBetter(old_labeled, limit, step)) return;
+
+  // The best relabeling so far: more markers labeled than old_labeled, all
+  // within the limit.
+  int best_labeled = old_labeled;
+  auto keep_if_better = [&]() {
+    const int labeled = LabeledWithinLimit(limit);
+    if (labeled <= best_labeled) return false;
+    best_labeled = labeled;
+    std::copy(labels_.begin(), labels_.end(), best_labels_.begin());
+    std::copy(residual_.begin(), residual_.end(), best_residual_.begin());
+    best_q_ = q_;
+    best_status_ = ik_summary_.status;
+    return true;
+  };
+  // Solves the labels set in labels_ from the pose before, labels the
+  // region's unlabeled markers around the pose solved on them, and keeps the
+  // result when it is the best so far.
+  auto solve_and_complete_region = [&]() {
+    SetTargets(points);
+    q_ = saved_q_;
+    Solve(prior_, step);
+    if (!ik_summary_.IsSolutionUsable()) return false;
+    std::fill(taken_.begin(), taken_.begin() + num_points, 0);
+    for (int m = 0; m < M; ++m) {
+      fixed_[m] = region_[m] && labels_[m] < 0 ? 0 : 1;
+      if (labels_[m] >= 0) taken_[labels_[m]] = 1;
+    }
+    const KinematicsData& fk = SolvedKinematics();
+    for (int m = 0; m < M; ++m) {
+      predicted_[m] = fk.marker_in_world[m];
+      gate_[m] = region_[m] ? options_.gate_m : 0.0;
+    }
+    assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
+    SetTargets(points);
+    Solve(prior_, step);
+    DropOutliers(limit, step);
+    return keep_if_better();
+  };
+  const bool icp_kept = keep_if_better();
 
   // A labeled pair on a seed's link may hold a swap that keeps the seed out
   // (two markers of a foot exchanged turn it, and its third marker's point
   // is then off its prediction): exchange each such pair, label the region's
-  // unlabeled markers around the pose solved on that, and keep it when more
-  // markers are labeled within the limit.
-  for (int a = 0; a < M; ++a) {
-    if (saved_labels_[a] < 0 || !link_seed_[model_.marker(a).link]) continue;
-    for (int b = a + 1; b < M; ++b) {
-      if (saved_labels_[b] < 0 || model_.marker(b).link != model_.marker(a).link) continue;
-      std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
-      std::swap(labels_[a], labels_[b]);
-      SetTargets(points);
-      q_ = saved_q_;
-      Solve(prior_, step);
-      if (!ik_summary_.IsSolutionUsable()) continue;
-      std::fill(taken_.begin(), taken_.begin() + num_points, 0);
-      for (int m = 0; m < M; ++m) {
-        fixed_[m] = region_[m] && labels_[m] < 0 ? 0 : 1;
-        if (labels_[m] >= 0) taken_[labels_[m]] = 1;
+  // unlabeled markers around the pose solved on that, and keep the first
+  // that labels more markers within the limit.
+  auto try_link_pair_exchanges = [&]() {
+    for (int a = 0; a < M; ++a) {
+      if (saved_labels_[a] < 0 || !link_seed_[model_.marker(a).link]) continue;
+      for (int b = a + 1; b < M; ++b) {
+        if (saved_labels_[b] < 0 || model_.marker(b).link != model_.marker(a).link) continue;
+        std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+        std::swap(labels_[a], labels_[b]);
+        if (solve_and_complete_region()) return true;
       }
-      const KinematicsData& fk = SolvedKinematics();
-      for (int m = 0; m < M; ++m) {
-        predicted_[m] = fk.marker_in_world[m];
-        gate_[m] = region_[m] ? options_.gate_m : 0.0;
+    }
+    return false;
+  };
+  bool found = icp_kept || try_link_pair_exchanges();
+
+  // The ICP can settle with one marker of a hidden chain on another's point
+  // (a shank's ankle marker on the toe's point of a foot kicked far from its
+  // held pose), leaving that marker out: hand each point the ICP gave a
+  // hidden marker to the markers it left unlabeled on the same chain (where
+  // that point is near them), solve on it and label the rest around that;
+  // the labeling with the most markers within the limit wins, the ICP's
+  // included. Only where the chain's markers over-determine its joints: with
+  // one marker per ball joint a wrong point fits as well as the right one.
+  if (!found || icp_kept) {
+    int tries = 0;
+    for (int a = 0; a < M && tries < kMaxHandOvers; ++a) {
+      const int link_a = model_.marker(a).link;
+      if (!region_[a] || icp_labels_[a] < 0 || saved_labels_[a] >= 0) continue;
+      const Eigen::Vector3d& point = points[icp_labels_[a]];
+      for (int u = 0; u < M && tries < kMaxHandOvers; ++u) {
+        const int link_u = model_.marker(u).link;
+        if (u == a || !region_[u] || icp_labels_[u] >= 0 || link_labeled_[link_u] ||
+            (point - saved_markers_[u]).squaredNorm() >= seed_radius_[u] * seed_radius_[u] ||
+            !OnOneChain(link_a, link_u) || !HiddenChainOverdetermined(link_u)) {
+          continue;
+        }
+        ++tries;
+        std::copy(icp_labels_.begin(), icp_labels_.end(), labels_.begin());
+        labels_[u] = labels_[a];
+        labels_[a] = -1;
+        found = solve_and_complete_region() || found;
       }
-      assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
-      SetTargets(points);
-      Solve(prior_, step);
-      DropOutliers(limit, step);
-      if (KeepIfBetter(old_labeled, limit, step)) return;
     }
   }
+
   // From rest: a limb hidden for long is far from the pose it was held in,
   // and the ICP from there can settle on the wrong points. Its links with no
   // labeled marker start again from the model's rest pose.
-  rest_prior_ = prior_;
-  q_ = saved_q_;
-  bool moved = false;
-  for (int l = 0; l < model_.num_links(); ++l) {
-    const Link& link = model_.link(l);
-    if (link.num_dof == 0 || link.parent < 0 || link_labeled_[l] || !link_in_region_[l]) continue;
-    q_.segment(link.first_dof, link.num_dof) = rest_pose_.segment(link.first_dof, link.num_dof);
-    rest_prior_.segment(link.first_dof, link.num_dof) =
-        rest_pose_.segment(link.first_dof, link.num_dof);
-    moved = true;
-  }
-  if (moved) {
-    std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
-    relabel_region(rest_prior_);
-    DropOutliers(limit, step);
-    if (KeepIfBetter(old_labeled, limit, step)) return;
+  if (!found) {
+    rest_prior_ = prior_;
+    q_ = saved_q_;
+    bool moved = false;
+    for (int l = 0; l < model_.num_links(); ++l) {
+      const Link& link = model_.link(l);
+      if (link.num_dof == 0 || link.parent < 0 || link_labeled_[l] || !link_in_region_[l]) continue;
+      q_.segment(link.first_dof, link.num_dof) = rest_pose_.segment(link.first_dof, link.num_dof);
+      rest_prior_.segment(link.first_dof, link.num_dof) =
+          rest_pose_.segment(link.first_dof, link.num_dof);
+      moved = true;
+    }
+    if (moved) {
+      std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+      relabel_region(rest_prior_);
+      DropOutliers(limit, step);
+      found = keep_if_better();
+    }
   }
 
+  if (found) {
+    std::copy(best_labels_.begin(), best_labels_.end(), labels_.begin());
+    std::copy(best_residual_.begin(), best_residual_.end(), residual_.begin());
+    q_ = best_q_;
+    ik_summary_.status = best_status_;
+    SetTargets(points);
+    ++step->num_relabeled;
+    for (int m = 0; m < M; ++m) {
+      if (labels_[m] >= 0 && labels_[m] != saved_labels_[m]) {
+        if (saved_labels_[m] >= 0) {
+          exchanged_[m] = 1;
+          new_label_[m] = 0;
+        } else {
+          new_label_[m] = 1;
+        }
+      }
+    }
+    return;
+  }
   // Not better: the labels and pose before.
   std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
   std::copy(saved_residual_.begin(), saved_residual_.end(), residual_.begin());
@@ -365,28 +493,73 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   SetTargets(points);
 }
 
-bool Tracker::KeepIfBetter(int old_labeled, double limit, TrackStep* step) {
-  const int M = model_.num_markers();
-  int new_labeled = 0;
-  double worst = 0;
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] < 0) continue;
-    ++new_labeled;
-    worst = std::max(worst, residual_[m]);
+bool Tracker::OnOneChain(int link_a, int link_b) const {
+  auto below = [&](int top, int l) {
+    for (; l >= 0; l = model_.link(l).parent) {
+      if (l == top) return true;
+    }
+    return false;
+  };
+  return below(link_a, link_b) || below(link_b, link_a);
+}
+
+bool Tracker::HiddenChainOverdetermined(int link) const {
+  int dof = 0, markers = 0;
+  for (int l = link; l >= 0 && !link_labeled_[l]; l = model_.link(l).parent) {
+    dof += model_.link(l).num_dof;
+    markers += link_weighted_markers_[l];
   }
-  if (!ik_summary_.IsSolutionUsable() || new_labeled <= old_labeled || worst > limit) return false;
-  ++step->num_relabeled;
-  for (int m = 0; m < M; ++m) {
-    if (labels_[m] >= 0 && labels_[m] != saved_labels_[m]) {
-      if (saved_labels_[m] >= 0) {
-        exchanged_[m] = 1;
-        new_label_[m] = 0;
-      } else {
-        new_label_[m] = 1;
-      }
+  return 3 * markers > dof;
+}
+
+void Tracker::HoldThinlySeenBallJoints() {
+  // Labeled markers per subtree; parents come before children.
+  std::fill(subtree_labeled_.begin(), subtree_labeled_.end(), 0);
+  std::fill(subtree_hidden_long_.begin(), subtree_hidden_long_.end(), 0);
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    if (labels_[m] >= 0) {
+      ++subtree_labeled_[model_.marker(m).link];
+    } else if (model_.marker(m).weight > 0 && frames_unseen_[m] >= kLongHiddenFrames) {
+      ++subtree_hidden_long_[model_.marker(m).link];
     }
   }
-  return true;
+  for (int l = model_.num_links() - 1; l > 0; --l) {
+    const int parent = model_.link(l).parent;
+    if (parent < 0) continue;
+    subtree_labeled_[parent] += subtree_labeled_[l];
+    subtree_hidden_long_[parent] += subtree_hidden_long_[l];
+  }
+  const Eigen::VectorXd& last = history_.Get(0);
+  for (int l = 0; l < model_.num_links(); ++l) {
+    const Link& link = model_.link(l);
+    if (link.parent < 0 || link.num_dof < 3 || subtree_labeled_[l] != 1 ||
+        subtree_markers_[l] < 2 || subtree_hidden_long_[l] != subtree_markers_[l] - 1) {
+      continue;
+    }
+    prior_.segment(link.first_dof, link.num_dof) = last.segment(link.first_dof, link.num_dof);
+  }
+}
+
+double Tracker::LabeledRmsResidual() const {
+  double sum_r2 = 0;
+  int labeled = 0;
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    if (labels_[m] < 0) continue;
+    sum_r2 += residual_[m] * residual_[m];
+    ++labeled;
+  }
+  return labeled > 0 ? std::sqrt(sum_r2 / labeled) : 0.0;
+}
+
+int Tracker::LabeledWithinLimit(double limit) const {
+  if (!ik_summary_.IsSolutionUsable()) return -1;
+  int labeled = 0;
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    if (labels_[m] < 0) continue;
+    if (residual_[m] > limit) return -1;
+    ++labeled;
+  }
+  return labeled;
 }
 
 TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const FrameLabelsView& out) {
@@ -449,6 +622,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   SetTargets(points);
   q_ = predicted_pose;
   prior_ = predicted_pose;
+  HoldThinlySeenBallJoints();
   Solve(prior_, &step);
 
   // Refine: label again around the solved pose (it is this frame's, so the

@@ -133,9 +133,23 @@ class Tracker {
   void Solve(const Eigen::VectorXd& prior, TrackStep* step);
   void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
                              TrackStep* step);
-  // After a relabeling attempt: keeps it (flags, counts) when it labels more
-  // than old_labeled markers, all within limit.
-  bool KeepIfBetter(int old_labeled, double limit, TrackStep* step);
+  // The markers labeled now, or -1 when the solve is unusable or a labeled
+  // residual exceeds limit.
+  int LabeledWithinLimit(double limit) const;
+  double LabeledRmsResidual() const;  // of the labeled markers; 0 none
+  // A ball joint whose subtree has several markers but one labeled now, the
+  // others hidden for kLongHiddenFrames or more (an upper arm's elbow marker
+  // while the forearm is hidden) leaves its twist free, and the prediction
+  // extrapolates it without end: such joints start from and are pulled
+  // towards their last value instead (q_, prior_).
+  void HoldThinlySeenBallJoints();
+  static constexpr int kLongHiddenFrames = 10;
+  // Whether one link is the other or one of its ancestors.
+  bool OnOneChain(int link_a, int link_b) const;
+  // Whether the markers on `link` and its ancestors up to the nearest one
+  // with a labeled marker (link_labeled_) give more coordinates (3 each)
+  // than those links have DOF.
+  bool HiddenChainOverdetermined(int link) const;
   void ComputeResiduals();
   void SetTargets(const Eigen::Vector3d* points);
   // Unlabels the worst marker while its residual exceeds limit (at most
@@ -160,6 +174,11 @@ class Tracker {
   MarkerIkWorkspace swap_workspace_;
   std::vector<Eigen::Vector3d> swap_predicted_;
   std::vector<double> swap_gate_;
+  // The labels before the swap check, and the RMS residual rise that undoes
+  // an exchange moving a marker of a rigidly fitted link.
+  std::vector<int> labels_before_swap_;
+  std::vector<uint8_t> exchanged_before_swap_;
+  static constexpr double kSwapResidualRise = 2.0;
   bool tracking_ = false;
   int lost_count_ = 0;
   // Per marker.
@@ -172,12 +191,23 @@ class Tracker {
   std::vector<std::vector<uint8_t>> candidate_exchanged_;
   std::vector<int> labels_, refined_, saved_labels_;
   std::vector<double> saved_residual_;
+  // Relabeling: the ICP's labels before the outlier test, the best labeling
+  // found, each seed's search radius and every marker at the pose before.
+  static constexpr int kMaxHandOvers = 4;  // per relabeling
+  std::vector<int> icp_labels_, best_labels_;
+  std::vector<double> best_residual_, seed_radius_;
+  std::vector<Eigen::Vector3d> saved_markers_;
+  Eigen::VectorXd best_q_;
+  MarkerIkStatus best_status_ = MarkerIkStatus::kTooFewMarkers;
   std::vector<uint8_t> region_;
   std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
   std::vector<std::vector<int>> link_subtree_;     // per link: itself and every descendant
   std::vector<char> link_labeled_;
-  std::vector<char> link_seed_;       // links of the relabeling's seed markers
-  std::vector<char> link_in_region_;  // ... and the links it relabels
+  // Per link, over its subtree: labeled, long hidden and weighted markers.
+  std::vector<int> subtree_labeled_, subtree_hidden_long_, subtree_markers_;
+  std::vector<int> link_weighted_markers_;  // per link: markers with weight > 0
+  std::vector<char> link_seed_;             // links of the relabeling's seed markers
+  std::vector<char> link_in_region_;        // ... and the links it relabels
   Eigen::VectorXd saved_q_;
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   std::vector<double> residual_;
