@@ -2,7 +2,8 @@
 // target setup): CMU 131_02 retargeted onto human41 / human115
 // (models/cmu_bvh_to_human41.retarget.yaml), 4 s in the default studio (body
 // occlusion, 0.05 px centroid noise), 3 % ghost points, automatic start,
-// scored by mc-eval. retarget_figures.sh gives the 10 s figures of both clips.
+// scored by mc-eval. retarget_figures.sh gives the 10 s figures of both clips;
+// the Reacquisition cases run three of them.
 
 #include <gtest/gtest.h>
 
@@ -30,15 +31,19 @@ struct Case {
   int markers;
   double min_correct;   // what is reached (README); the target is 0.999
   int max_swap_frames;  // likewise; the target is 3
+  const char* clip = "cmu_131_02";
+  int seconds = 4;
 };
 
-void PrintTo(const Case& c, std::ostream* out) { *out << c.model << "/" << c.markers; }
+void PrintTo(const Case& c, std::ostream* out) {
+  *out << c.clip << " " << c.model << "/" << c.markers << " " << c.seconds << " s";
+}
 
 class RetargetedMotion : public ::testing::TestWithParam<Case> {};
 
 TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
-  MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
   const Case c = GetParam();
+  MC_REQUIRE_SHARED_DATA("motion/" + std::string(c.clip) + ".bvh");
   test::TempDir dir;
   const std::string model = Models(std::string(c.model) + ".yaml");
   const std::string set =
@@ -47,7 +52,7 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   test::CommandResult run = test::RunCommand(
       test::ToolPath("mc-synth") + " -q --model " + model + " --markers " + set + " --motion-bvh " +
       shared_path.string() + " --retarget " + Models("cmu_bvh_to_human41.retarget.yaml") +
-      " --duration 4 --ghost-points 0.03 --points " + points);
+      " --duration " + std::to_string(c.seconds) + " --ghost-points 0.03 --points " + points);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   run = test::RunCommand(test::ToolPath("mc-label") + " -q " + points + " --model " + model +
                          " --markers " + set + " -o " + labels);
@@ -55,23 +60,41 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   const test::CommandResult eval =
       test::RunCommand(test::ToolPath("mc-eval") + " --json " + labels);
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
-  std::fprintf(stderr, "%s/%d: %s", c.model, c.markers, eval.out.c_str());
+  std::fprintf(stderr, "%s %s/%d %d s: %s", c.clip, c.model, c.markers, c.seconds,
+               eval.out.c_str());
   EXPECT_GE(JsonValue(eval.out, "correct_rate"), c.min_correct);
   EXPECT_LE(JsonValue(eval.out, "swap_max_frames"), c.max_swap_frames);
+}
+
+std::string CaseName(const ::testing::TestParamInfo<Case>& info) {
+  return std::string(info.param.model) + "_" + std::to_string(info.param.markers);
 }
 
 // Measured (mc-label b98ced8): human41/40 99.92 %, human115/40 99.96 %, no
 // swap (target met); human41/20 99.78 % (99.48 % at 5e1d398), a few
 // marker-frames unlabeled (a foot after an occlusion, a hand), no swap.
 // With the 24-heading start (a163e11) human115/40 fell to 99.07 % with one
-// 14-frame swap (target missed; asserted: what is reached).
+// 14-frame swap (target missed; asserted: what is reached), human41/20 to
+// 99.57 %. With the re-acquisition of hidden chains (4b42833) human41/20
+// reaches 99.78 % again (5 unlabeled, 2 of them without a point); the
+// others are unchanged.
 INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
                          ::testing::Values(Case{"human41", 40, 0.999, 3},
-                                           Case{"human41", 20, 0.99, 3},
+                                           Case{"human41", 20, 0.997, 3},
                                            Case{"human115", 40, 0.985, 20}),
-                         [](const auto& info) {
-                           return std::string(info.param.model) + "_" +
-                                  std::to_string(info.param.markers);
+                         CaseName);
+
+// The 10 s trials whose misses were markers left unlabeled after an
+// occlusion (a kicked foot's shank and toe markers, 6-12 frames): 99.71 %,
+// 99.28 % (a 4-frame swap) and 99.32 % before 4b42833; 99.95 %, 99.93 % and
+// 99.84 % (no swap) after, every miss left a marker without a point (its
+// blobs merged with another marker's: mc-eval counts it as visible).
+INSTANTIATE_TEST_SUITE_P(Reacquisition, RetargetedMotion,
+                         ::testing::Values(Case{"human41", 20, 0.999, 3, "cmu_131_02", 10},
+                                           Case{"human115", 20, 0.999, 3, "cmu_131_02", 10},
+                                           Case{"human115", 20, 0.998, 3, "cmu_131_01", 10}),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           return std::string(info.param.clip) + "_" + CaseName(info);
                          });
 
 }  // namespace
