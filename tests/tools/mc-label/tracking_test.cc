@@ -212,10 +212,11 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
   std::printf("cmu_131_01 %d markers: %s, swaps fixed %lld, relabeled %lld\n", markers,
               test::Describe(s).c_str(), static_cast<long long>(trial.summary.swaps_fixed),
               static_cast<long long>(trial.summary.relabeled));
-  // Measured (4 s): 40 markers 99.4 % (4737/4765), 20 markers 99.4 %
-  // (2363/2377), longest swaps 1 and 2 frames; the target
-  // (99.9 %) is not met yet (tools/mc-label/README.md).
-  EXPECT_GE(s.correct_rate, 0.99) << test::Describe(s);
+  // Measured (4 s): 40 markers 99.6 % (4746/4765; 4737 before the swap
+  // check's exchanges were undone where they break a rigid link's fit),
+  // 20 markers 99.4 % (2363/2377), longest swaps 1 and 2 frames; the
+  // issue's target (99.9 %) is not met yet (tools/mc-label/README.md).
+  EXPECT_GE(s.correct_rate, markers == 40 ? 0.995 : 0.99) << test::Describe(s);
   EXPECT_LE(s.swap_max_frames, 3);
   EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
 }
