@@ -22,6 +22,13 @@ FrameAssembler::FrameAssembler(int num_cameras, int ring_frames)
 bool FrameAssembler::Deliver(int camera, int64_t index, const CameraSlot& slot) {
   std::unique_lock<std::mutex> lock(mutex_);
   const int64_t size = static_cast<int64_t>(ring_.size());
+  if (index >= oldest_ + size) {
+    // A camera's images come in trigger order: it has nothing for the frames
+    // before this one. Say so before waiting for room, or a camera that
+    // skipped the oldest frames holds them while every capture waits here.
+    horizon_[camera] = std::max(horizon_[camera], index);
+    writer_wakeup_.notify_one();
+  }
   capture_wakeup_.wait(lock, [&] { return finished_ || index < oldest_ + size; });
   if (finished_ || index < oldest_ || (index == oldest_ && taking_)) return false;
   AssembledFrame& frame = Slot(index);

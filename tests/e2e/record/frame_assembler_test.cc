@@ -210,5 +210,50 @@ TEST(FrameAssembler, ACaptureWaitsWhileTheRingIsFull) {
   EXPECT_EQ(assembler.Depth(), 4);
 }
 
+// Every camera's next image is beyond the ring while a camera has skipped
+// the triggers of the oldest frames (an overloaded machine): the blocked
+// images say their cameras have nothing for the frames before them, so those
+// are written without them and the captures go on. This deadlocked once in
+// record_bench: the writer waited for the camera, the cameras for room.
+TEST(FrameAssembler, CapturesWaitingBeyondTheRingDoNotHoldBackTheFramesTheySkipped) {
+  FrameAssembler assembler(2, 4);
+  for (int64_t k = 0; k < 3; ++k) ASSERT_TRUE(assembler.Deliver(0, k, Slot(0, k)));
+  ASSERT_TRUE(assembler.Deliver(1, 0, Slot(1, 0)));
+  const AssembledFrame* first = assembler.TakeOldest();
+  ASSERT_NE(first, nullptr);
+  assembler.ReleaseOldest();
+  // The ring holds frames 1-4: camera 0 skipped 3 and 4, camera 1 skipped 1-5.
+  std::atomic<int> delivered{0};
+  std::thread capture0([&] { delivered += assembler.Deliver(0, 5, Slot(0, 5)); });
+  std::thread capture1([&] { delivered += assembler.Deliver(1, 6, Slot(1, 6)); });
+  std::atomic<bool> done{false}, timed_out{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 100 && !done.load(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (!done.load()) {
+      timed_out = true;
+      assembler.Finish(0);  // unblock everyone: the test fails below
+    }
+  });
+  std::vector<int64_t> with_camera0, with_camera1;
+  for (int64_t k = 1; k <= 5; ++k) {
+    const AssembledFrame* frame = assembler.TakeOldest();
+    if (frame == nullptr) break;
+    EXPECT_EQ(frame->index, k);
+    if (frame->cameras[0].buffer != nullptr) with_camera0.push_back(k);
+    if (frame->cameras[1].buffer != nullptr) with_camera1.push_back(k);
+    assembler.ReleaseOldest();
+  }
+  done = true;
+  watchdog.join();
+  capture0.join();
+  capture1.join();
+  EXPECT_FALSE(timed_out.load()) << "the writer and the captures waited for each other";
+  EXPECT_EQ(delivered.load(), 2);
+  EXPECT_EQ(with_camera0, (std::vector<int64_t>{1, 2, 5}));
+  EXPECT_TRUE(with_camera1.empty());
+}
+
 }  // namespace
 }  // namespace mc

@@ -263,9 +263,12 @@ TEST_F(RecordE2e, SigkillLeavesAFileReadableUpToTheLastFlushAndSigtermStopsClean
   test::ChildProcess recorder({test::ToolPath("mc-record"), "-v", "--config", config_, "-o",
                                stopped, "--duration", "60", "--flush-interval", "0.2"},
                               dir_.File("rec2.out"), dir_.File("rec2.err"));
+  // A few frames written first (the first flush may come with the first
+  // frame, 0.25 s after the start).
   ASSERT_TRUE(recorder.WaitFor(
       [](const std::string&, const std::string& err) {
-        return err.find("flushed") != std::string::npos;
+        const size_t at = err.rfind("flushed ");
+        return at != std::string::npos && std::atoll(err.c_str() + at + 8) >= 3;
       },
       30))
       << recorder.err();
