@@ -144,9 +144,11 @@ void CameraCapture::Run() {
   if (schedule_.trigger == TriggerMode::kSoftware) {
     // One trigger in flight per camera: a camera still busy with the last
     // one may merge two triggers into one image (Aravis's fake camera does;
-    // real cameras ignore a trigger during readout), which would make the
-    // image count lie. So the next trigger waits for the last image, up to
-    // two periods (an image lost on the way must not stop the recording).
+    // real cameras ignore a trigger during readout), and from then on the
+    // image count would put every image in the wrong frame. So the next
+    // trigger waits for the last image, up to two periods, and is skipped
+    // (the frame missing for this camera) if it is still out; a camera whose
+    // images stop altogether is lost after camera_timeout_s.
     const auto in_flight_wait =
         std::max<Clock::duration>(2 * period, std::chrono::milliseconds(100));
     for (int64_t k = 0; schedule_.frames == 0 || k < schedule_.frames; ++k) {
@@ -155,9 +157,10 @@ void CameraCapture::Run() {
       if (!AllImagesIn()) ReceiveUntil(due + in_flight_wait, false, true);
       if (stop_->load() || counters_.lost.load()) break;
       counters_.triggers.store(k + 1);
-      if (Clock::now() > due + 3 * period) {
-        // Far behind the schedule (the machine is overloaded): skip this
-        // frame so that the recording catches up.
+      if (!AllImagesIn() || Clock::now() > due + 3 * period) {
+        // The last image is still out, or far behind the schedule (the
+        // machine is overloaded): skip this frame so that the images keep
+        // their frames and the recording catches up.
         counters_.skipped_triggers.fetch_add(1);
         continue;
       }
