@@ -11,9 +11,8 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "formats/calibration/calibration_file.h"
-#include "formats/stage/provenance.h"
+#include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
-#include "mocap/version.h"
 
 namespace mc {
 namespace {
@@ -349,15 +348,11 @@ LabelSummary RunLabel(const LabelOptions& options) {
   labels.trial.model_yaml = ModelToYaml(model);
   labels.trial.calibration_yaml = calibration_yaml;
 
-  Provenance provenance;
-  provenance.creator = "mc-label";
-  provenance.creator_version = kVersion;
-  provenance.command_line = options.command_line;
-  provenance.inputs = {options.input_path, options.model_path};
-  if (!options.markers_path.empty()) provenance.inputs.push_back(options.markers_path);
-  if (!options.calibration_path.empty()) provenance.inputs.push_back(options.calibration_path);
-  CarryHistory(ReadProvenance(options.input_path), &provenance);
-  WriteLabelsFile(options.output_path, labels, provenance);
+  WriteLabelsFile(options.output_path, labels,
+                  StageProvenance("mc-label", options.command_line,
+                                  {options.input_path, options.model_path, options.markers_path,
+                                   options.calibration_path},
+                                  {options.input_path}));
   return summary;
 }
 
