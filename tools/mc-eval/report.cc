@@ -73,6 +73,8 @@ std::string FormatTable(const LabelScore& s) {
          std::to_string(s.wrong_unseen) + "\n";
   out += "        " + std::to_string(s.frames) + " frames, " + std::to_string(s.markers) +
          " markers, " + std::to_string(s.marker_frames) + " reconstructable marker-frames";
+  out += "; correct of the " + std::to_string(s.marker_frames_with_point) + " with a point " +
+         FormatPercent(s.correct_rate_with_point);
   if (s.absent_markers > 0) {
     out += ", " + std::to_string(s.absent_markers) + " truth markers absent from the file";
   }
@@ -159,6 +161,9 @@ void AppendJson(const LabelScore& s, JsonObject* json) {
       .Add("unlabeled", s.unlabeled)
       .Add("wrong_unseen", s.wrong_unseen)
       .Add("correct_rate", s.correct_rate)
+      .Add("marker_frames_with_point", s.marker_frames_with_point)
+      .Add("correct_with_point", s.correct_with_point)
+      .Add("correct_rate_with_point", s.correct_rate_with_point)
       .Add("swaps", s.swaps)
       .Add("swap_max_frames", s.swap_max_frames)
       .Add("swap_mean_frames", s.swap_mean_frames)

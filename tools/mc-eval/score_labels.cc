@@ -21,6 +21,25 @@ int IndexOf(const std::vector<std::string>& names, const std::string& name) {
   return -1;
 }
 
+// Whether some point of `frame` (its measured labels and unlabeled points)
+// lies within `gate_m` of `position`. A label the labeler only predicted is
+// no point.
+bool HasPointNear(const LabelsData& labels, int64_t frame, const Eigen::Vector3d& position,
+                  double gate_m) {
+  const double gate_squared = gate_m * gate_m;
+  for (int m = 0; m < labels.num_markers(); ++m) {
+    const uint8_t flags = labels.flags[labels.Slot(frame, m)];
+    if ((flags & kLabelPredicted) && !(flags & kLabelMeasured)) continue;
+    const Eigen::Vector3d label = labels.Position(frame, m);
+    if (IsLabeled(label) && (label - position).squaredNorm() <= gate_squared) return true;
+  }
+  const IndexRange unlabeled = labels.Unlabeled(frame);
+  for (int64_t i = unlabeled.begin; i < unlabeled.end; ++i) {
+    if ((labels.unlabeled_position[i] - position).squaredNorm() <= gate_squared) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double gate_m) {
@@ -71,6 +90,9 @@ LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double 
       bool wrong = false;
       if (reconstructable[slot]) {
         ++score.marker_frames;
+        const bool with_point = HasPointNear(labels, f, true_position, gate_m);
+        score.marker_frames_with_point += with_point;
+        score.correct_with_point += with_point && near;
         if (!labeled) {
           ++score.unlabeled;
         } else if (near) {
@@ -95,6 +117,8 @@ LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double 
       Ratio(static_cast<double>(run_frames_total), static_cast<double>(score.swaps));
   score.correct_rate =
       Ratio(static_cast<double>(score.correct), static_cast<double>(score.marker_frames));
+  score.correct_rate_with_point = Ratio(static_cast<double>(score.correct_with_point),
+                                        static_cast<double>(score.marker_frames_with_point));
   score.rms_mm = 1e3 * errors.Rms();
   score.max_mm = 1e3 * errors.Max();
   return score;

@@ -18,6 +18,12 @@ namespace mc {
 //   unlabeled  the label is NaN (or the file lacks the marker).
 // Markers are matched by name; the file may list them in any order.
 //
+// A reconstructable marker-frame also counts "with a point" when one of the
+// frame's points (its measured labels and its unlabeled points) lies within
+// the gate of the true position. A marker seen by 2+ cameras whose blobs
+// merged with another marker's has none, and no labeler can label it;
+// correct_rate_with_point leaves such marker-frames out.
+//
 // Swaps: a swap run is a maximal run of consecutive frames (consecutive rows
 // of the file) in which one marker is wrong. Runs are counted per marker, so
 // two markers whose labels are exchanged for 5 frames give 2 runs of length 5.
@@ -34,12 +40,15 @@ struct LabelScore {
   // Labels of markers in frames where they were not reconstructable and that
   // lie farther than the gate from the true position (not part of `wrong`).
   int64_t wrong_unseen = 0;
-  int64_t swaps = 0;                   // swap runs
-  int64_t swap_max_frames = 0;         // longest run (0 without runs)
-  double swap_mean_frames = kEvalNaN;  // mean run length
-  double correct_rate = kEvalNaN;      // correct / marker_frames
-  double rms_mm = kEvalNaN;            // RMS error of the correct labels
-  double max_mm = kEvalNaN;            // largest error of a correct label
+  int64_t swaps = 0;                          // swap runs
+  int64_t swap_max_frames = 0;                // longest run (0 without runs)
+  double swap_mean_frames = kEvalNaN;         // mean run length
+  double correct_rate = kEvalNaN;             // correct / marker_frames
+  int64_t marker_frames_with_point = 0;       // of marker_frames, a point within the gate
+  int64_t correct_with_point = 0;             // of those, labeled correctly
+  double correct_rate_with_point = kEvalNaN;  // correct_with_point / marker_frames_with_point
+  double rms_mm = kEvalNaN;                   // RMS error of the correct labels
+  double max_mm = kEvalNaN;                   // largest error of a correct label
 };
 
 // Scores `labels` against `truth` (same frames, with marker positions).

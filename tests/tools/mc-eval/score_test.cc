@@ -268,6 +268,8 @@ TEST(ScoreLabels, TruthAgainstItselfIsPerfect) {
   EXPECT_EQ(s.swap_max_frames, 0);
   EXPECT_TRUE(std::isnan(s.swap_mean_frames));
   EXPECT_EQ(s.correct_rate, 1.0);
+  EXPECT_EQ(s.marker_frames_with_point, 24);
+  EXPECT_EQ(s.correct_rate_with_point, 1.0);
   EXPECT_EQ(s.rms_mm, 0.0);
 }
 
@@ -325,6 +327,29 @@ TEST(ScoreLabels, UnlabeledUnseenAndGate) {
   EXPECT_EQ(s.correct, 6);
   EXPECT_EQ(s.wrong, 1);
   EXPECT_EQ(s.swaps, 1);
+}
+
+TEST(ScoreLabels, CorrectRateWithPointLeavesOutMarkersWithoutAPoint) {
+  const TruthData truth = MakeTruth(2, 3, 2);
+  LabelsData labels = eval_test::PerfectLabels(truth);
+  const Eigen::Vector3d nan(kNaN, kNaN, kNaN);
+  // Frame 0: marker 1 unlabeled and no point near it (its blobs merged).
+  eval_test::SetLabel(&labels, 0, 1, nan);
+  // Frame 1: marker 0 unlabeled although a point lies 5 mm from it; marker 2
+  // only predicted (no point), 3 mm off.
+  eval_test::SetLabel(&labels, 1, 0, nan);
+  labels.unlabeled_position.push_back(TruePosition(1, 0) + Eigen::Vector3d(0.005, 0, 0));
+  labels.unlabeled_offsets[2] = 1;
+  eval_test::SetLabel(&labels, 1, 2, TruePosition(1, 2) + Eigen::Vector3d(0, 0.003, 0));
+  labels.flags[labels.Slot(1, 2)] = kLabelPredicted;
+  const LabelScore s = ScoreLabels(labels, truth, 0.015);
+  EXPECT_EQ(s.marker_frames, 6);
+  EXPECT_EQ(s.correct, 4);
+  EXPECT_EQ(s.unlabeled, 2);
+  EXPECT_DOUBLE_EQ(s.correct_rate, 4.0 / 6);
+  EXPECT_EQ(s.marker_frames_with_point, 4);
+  EXPECT_EQ(s.correct_with_point, 3);
+  EXPECT_DOUBLE_EQ(s.correct_rate_with_point, 3.0 / 4);
 }
 
 TEST(ScoreLabels, MarkersAreMatchedByName) {

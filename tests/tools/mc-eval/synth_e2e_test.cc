@@ -85,6 +85,8 @@ TEST_F(SynthEvalTest, ACleanStudioScoresPerfectlyUpToItsCentroidNoise) {
 
   const std::string l = Eval(File("clean.labels.h5"));
   EXPECT_EQ(JsonNumber(l, "correct_rate"), 1.0) << l;
+  EXPECT_EQ(JsonNumber(l, "correct_rate_with_point"), 1.0) << l;
+  EXPECT_EQ(JsonNumber(l, "marker_frames_with_point"), JsonNumber(l, "marker_frames")) << l;
   EXPECT_EQ(JsonNumber(l, "wrong"), 0.0) << l;
   EXPECT_EQ(JsonNumber(l, "swaps"), 0.0) << l;
   EXPECT_EQ(JsonNumber(l, "unlabeled"), 0.0) << l;
