@@ -2,7 +2,7 @@
 
 // Helpers for the bad-input tests: expect an InputError (optionally with the
 // file, the line and key words of the problem), find the line of a marked spot
-// in a test text, and damage a text at random.
+// in a test text, edit a test text, and damage a text at random.
 
 #include <gtest/gtest.h>
 
@@ -75,6 +75,15 @@ inline int LineOf(const std::string& text, const std::string& needle) {
   }
   EXPECT_NE(found, -1) << "'" << needle << "' is not in the text";
   return found;
+}
+
+// `text` with its first `from` replaced by `to`; a `from` the text lacks fails
+// the test (the edit would test nothing).
+inline std::string ReplaceFirst(std::string text, const std::string& from, const std::string& to) {
+  const size_t pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << "'" << from << "' is not in the text";
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
 }
 
 // Runs `body` and checks that it throws an InputError that names `file`, whose

@@ -50,12 +50,9 @@ cameras:
       translation: [-3, 0, 1.5]
 )";
 
+// kCalibration with its first `from` replaced by `to`.
 std::string Edit(const std::string& from, const std::string& to) {
-  std::string text = kCalibration;
-  const size_t pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  return text;
+  return test::ReplaceFirst(kCalibration, from, to);
 }
 
 void ExpectCalibrationError(const std::string& text, const std::string& needle,

@@ -19,6 +19,7 @@ namespace {
 
 using test::ExpectInputError;
 using test::LineOf;
+using test::ReplaceFirst;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
@@ -63,13 +64,6 @@ const std::string kBvh =
     "10 90 -5 30 -20 15 0 10 0 5 10 -40 25 -35 60 -70 20 45\n"
     "11.5 91 -4.5 175 80 -170 0 10 0 -95 -30 130 -10 5 2 170 -85 -120\n"
     "12 92.25 -4 -179 -89 179 0 10 0 0 0 0 1e1 -2.5E1 +3 0 0 0\n";
-
-std::string Replace(std::string text, const std::string& from, const std::string& to) {
-  const size_t pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  return text;
-}
 
 std::string ReplaceAll(std::string text, const std::string& from, const std::string& to) {
   for (size_t pos = text.find(from); pos != std::string::npos;
@@ -217,13 +211,13 @@ TEST(Bvh, LineEndsTabsAndLayoutDoNotMatter) {
   std::string no_final_newline = kBvh;
   no_final_newline.pop_back();
   const std::string variants[] = {
-      ReplaceAll(kBvh, "\n", "\r\n"),                                 // CRLF
-      ReplaceAll(kBvh, "\n", "\r"),                                   // old Mac
-      no_final_newline,                                               // no final newline
-      ReplaceAll(kBvh, "\t", "    "),                                 // spaces only
-      ReplaceAll(kBvh, " ", "\t"),                                    // tabs only
-      kBvh + "\n\n  \n",                                              // trailing blank lines
-      "\xEF\xBB\xBF" + Replace(kBvh, "ROOT Hips\n{", "ROOT Hips {"),  // BOM, brace on the line
+      ReplaceAll(kBvh, "\n", "\r\n"),                                      // CRLF
+      ReplaceAll(kBvh, "\n", "\r"),                                        // old Mac
+      no_final_newline,                                                    // no final newline
+      ReplaceAll(kBvh, "\t", "    "),                                      // spaces only
+      ReplaceAll(kBvh, " ", "\t"),                                         // tabs only
+      kBvh + "\n\n  \n",                                                   // trailing blank lines
+      "\xEF\xBB\xBF" + ReplaceFirst(kBvh, "ROOT Hips\n{", "ROOT Hips {"),  // BOM, brace on the line
       ReplaceAll(ReplaceAll(kBvh, "\n", "\r\n"), "Frame Time: 0.0333333\r\n",
                  "Frame Time: 0.0333333\r\n\r\n"),  // a blank line before the rows
   };
@@ -326,12 +320,12 @@ TEST(Bvh, PositionChannelsOfAChildJointAreIgnored) {
 
 TEST(Bvh, ThreeChannelRoot) {
   std::string text =
-      Replace(kBvh, "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation",
-              "CHANNELS 3 Zrotation Yrotation Xrotation");
+      ReplaceFirst(kBvh, "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation",
+                   "CHANNELS 3 Zrotation Yrotation Xrotation");
   // Drop the root's three position values from every row.
-  text = Replace(text, "10 90 -5 30", "30");
-  text = Replace(text, "11.5 91 -4.5 175", "175");
-  text = Replace(text, "12 92.25 -4 -179", "-179");
+  text = ReplaceFirst(text, "10 90 -5 30", "30");
+  text = ReplaceFirst(text, "11.5 91 -4.5 175", "175");
+  text = ReplaceFirst(text, "12 92.25 -4 -179", "-179");
   const BvhFile bvh = ParseBvh(text, kFile);
   EXPECT_EQ(bvh.num_channels, 15);
   BvhImportOptions options;
@@ -442,7 +436,7 @@ TEST(Bvh, OptionsAndModelMismatch) {
 
 TEST(BvhErrors, MissingClosingBrace) {
   // Remove the root's closing brace: MOTION arrives inside the root.
-  const std::string text = Replace(kBvh, "    }\n}\nMOTION", "    }\nMOTION");
+  const std::string text = ReplaceFirst(kBvh, "    }\n}\nMOTION", "    }\nMOTION");
   ExpectBvhError(text, "MOTION", {"MOTION inside joint 'Hips'", "line 2", "unbalanced braces"});
 }
 
@@ -454,43 +448,43 @@ TEST(BvhErrors, FileEndsInsideAJoint) {
 }
 
 TEST(BvhErrors, ExtraClosingBrace) {
-  const std::string text = Replace(kBvh, "}\nMOTION", "}\n}\nMOTION");
+  const std::string text = ReplaceFirst(kBvh, "}\nMOTION", "}\n}\nMOTION");
   ExpectInputError([&] { ParseBvh(text, kFile); }, kFile, LineOf(text, "MOTION") - 1,
                    {"expected MOTION", "one '}' too many"});
 }
 
 TEST(BvhErrors, ChannelCountLargerThanTheList) {
-  const std::string text = Replace(kBvh, "CHANNELS 3 Yrotation Xrotation Zrotation",
-                                   "CHANNELS 4 Yrotation Xrotation Zrotation");
+  const std::string text = ReplaceFirst(kBvh, "CHANNELS 3 Yrotation Xrotation Zrotation",
+                                        "CHANNELS 4 Yrotation Xrotation Zrotation");
   ExpectBvhError(text, "CHANNELS 4", {"joint 'Head'", "declares 4 channels but lists 3"});
 }
 
 TEST(BvhErrors, ChannelCountSmallerThanTheList) {
-  const std::string text = Replace(kBvh, "CHANNELS 3 Xrotation Zrotation Yrotation",
-                                   "CHANNELS 2 Xrotation Zrotation Yrotation");
+  const std::string text = ReplaceFirst(kBvh, "CHANNELS 3 Xrotation Zrotation Yrotation",
+                                        "CHANNELS 2 Xrotation Zrotation Yrotation");
   ExpectBvhError(text, "CHANNELS 2", {"'Yrotation'", "joint 'Leg'", "count is smaller"});
 }
 
 TEST(BvhErrors, BadChannelCountAndDuplicateChannel) {
-  ExpectBvhError(Replace(kBvh, "CHANNELS 3 Xrotation", "CHANNELS three Xrotation"), "three",
+  ExpectBvhError(ReplaceFirst(kBvh, "CHANNELS 3 Xrotation", "CHANNELS three Xrotation"), "three",
                  {"CHANNELS count of joint 'Leg' is not a whole number"});
-  ExpectBvhError(Replace(kBvh, "CHANNELS 3 Xrotation Zrotation Yrotation",
-                         "CHANNELS 3 Xrotation Zrotation Xrotation"),
+  ExpectBvhError(ReplaceFirst(kBvh, "CHANNELS 3 Xrotation Zrotation Yrotation",
+                              "CHANNELS 3 Xrotation Zrotation Xrotation"),
                  "Xrotation Zrotation Xrotation", {"listed twice", "joint 'Leg'"});
 }
 
 TEST(BvhErrors, FrameRowWithTooFewValues) {
-  const std::string text = Replace(kBvh, " 170 -85 -120\n", " 170 -85\n");
+  const std::string text = ReplaceFirst(kBvh, " 170 -85 -120\n", " 170 -85\n");
   ExpectBvhError(text, "170 -85", {"frame row 2 has 17 values", "18 channels"});
 }
 
 TEST(BvhErrors, FrameRowWithTooManyValues) {
-  const std::string text = Replace(kBvh, " 170 -85 -120\n", " 170 -85 -120 7\n");
+  const std::string text = ReplaceFirst(kBvh, " 170 -85 -120\n", " 170 -85 -120 7\n");
   ExpectBvhError(text, "170 -85", {"frame row 2 has 19 values"});
 }
 
 TEST(BvhErrors, NotANumberInARow) {
-  const std::string text = Replace(kBvh, " 170 -85 -120\n", " 170 -8x5 -120\n");
+  const std::string text = ReplaceFirst(kBvh, " 170 -85 -120\n", " 170 -8x5 -120\n");
   ExpectBvhError(text, "-8x5", {"value 17 of frame row 2 is not a finite number", "'-8x5'"});
   // With the column.
   try {
@@ -498,16 +492,16 @@ TEST(BvhErrors, NotANumberInARow) {
   } catch (const InputError& e) {
     EXPECT_NE(e.place().find("column"), std::string::npos);
   }
-  ExpectBvhError(Replace(kBvh, " 170 -85 -120\n", " 170 nan -120\n"), "170 nan", {"'nan'"});
+  ExpectBvhError(ReplaceFirst(kBvh, " 170 -85 -120\n", " 170 nan -120\n"), "170 nan", {"'nan'"});
 }
 
 TEST(BvhErrors, FramesCountAboveTheRows) {
-  const std::string text = Replace(kBvh, "Frames: 3", "Frames: 4");
+  const std::string text = ReplaceFirst(kBvh, "Frames: 3", "Frames: 4");
   ExpectBvhError(text, "Frames:", {"'Frames: 4' but the file has 3 frame rows"});
 }
 
 TEST(BvhErrors, FramesCountBelowTheRows) {
-  const std::string text = Replace(kBvh, "Frames: 3", "Frames: 2");
+  const std::string text = ReplaceFirst(kBvh, "Frames: 3", "Frames: 2");
   ExpectBvhError(text, "92.25", {"more frame rows than 'Frames: 2'"});
 }
 
@@ -519,46 +513,47 @@ TEST(BvhErrors, MissingMotion) {
 }
 
 TEST(BvhErrors, HeaderMistakes) {
-  ExpectBvhError(Replace(kBvh, "HIERARCHY", "HIERARCHIE"), "HIERARCHIE", {"expected HIERARCHY"});
-  ExpectBvhError(Replace(kBvh, "ROOT Hips", "JOINT Hips"), "JOINT Hips", {"expected ROOT"});
-  ExpectBvhError(Replace(kBvh, "Frame Time: 0.0333333", "Frame Time: 0"), "Frame Time",
+  ExpectBvhError(ReplaceFirst(kBvh, "HIERARCHY", "HIERARCHIE"), "HIERARCHIE",
+                 {"expected HIERARCHY"});
+  ExpectBvhError(ReplaceFirst(kBvh, "ROOT Hips", "JOINT Hips"), "JOINT Hips", {"expected ROOT"});
+  ExpectBvhError(ReplaceFirst(kBvh, "Frame Time: 0.0333333", "Frame Time: 0"), "Frame Time",
                  {"frame time '0' is not a positive number"});
-  ExpectBvhError(Replace(kBvh, "Frames: 3", "Frames: -3"), "Frames", {"frame count '-3'"});
-  ExpectBvhError(Replace(kBvh, "Frames: 3", "Frame: 3"), "Frame: 3", {"expected 'Frames:'"});
+  ExpectBvhError(ReplaceFirst(kBvh, "Frames: 3", "Frames: -3"), "Frames", {"frame count '-3'"});
+  ExpectBvhError(ReplaceFirst(kBvh, "Frames: 3", "Frame: 3"), "Frame: 3", {"expected 'Frames:'"});
   ExpectInputError([] { ParseBvh("", kFile); }, kFile, 1, {"the file is empty"});
 }
 
 TEST(BvhErrors, HierarchyMistakes) {
-  ExpectBvhError(Replace(kBvh, "OFFSET 4 -2 0", "OFFSET 4 -2 zero"), "zero",
+  ExpectBvhError(ReplaceFirst(kBvh, "OFFSET 4 -2 0", "OFFSET 4 -2 zero"), "zero",
                  {"OFFSET value 3 is not a finite number"});
-  ExpectBvhError(Replace(kBvh, "        OFFSET 4 -2 0\n", ""), "        End Site",
+  ExpectBvhError(ReplaceFirst(kBvh, "        OFFSET 4 -2 0\n", ""), "        End Site",
                  {"joint 'Leg' has no OFFSET before its End Site"});
-  ExpectBvhError(Replace(kBvh, "  \t\tOFFSET 0 10 0\n", ""), "JOINT Head",
+  ExpectBvhError(ReplaceFirst(kBvh, "  \t\tOFFSET 0 10 0\n", ""), "JOINT Head",
                  {"joint 'Chest' has no OFFSET before its first child"});
 }
 
 TEST(BvhErrors, MissingOffsetIsReportedAtTheClosingBrace) {
-  const std::string text = Replace(kBvh, "\t\t\t\tOFFSET 0 3 0\n", "");
+  const std::string text = ReplaceFirst(kBvh, "\t\t\t\tOFFSET 0 3 0\n", "");
   ExpectInputError([&] { ParseBvh(text, kFile); }, kFile, LineOf(text, "\t\t\tEnd Site") + 2,
                    {"the End Site of joint 'Head'", "has no OFFSET"});
 }
 
 TEST(BvhErrors, MoreStructureMistakes) {
-  ExpectBvhError(Replace(kBvh, "\t\t\t\tOFFSET 0 3 0\n",
-                         "\t\t\t\tOFFSET 0 3 0\n\t\t\t\tCHANNELS 1 Xrotation\n"),
+  ExpectBvhError(ReplaceFirst(kBvh, "\t\t\t\tOFFSET 0 3 0\n",
+                              "\t\t\t\tOFFSET 0 3 0\n\t\t\t\tCHANNELS 1 Xrotation\n"),
                  "CHANNELS 1", {"CHANNELS in the End Site of joint 'Head'"});
   ExpectInputError(
       [] {
-        ParseBvh(Replace(kBvh, "\tOFFSET 1 2 3\n", "\tOFFSET 1 2 3\n\tOFFSET 1 2 3\n"), kFile);
+        ParseBvh(ReplaceFirst(kBvh, "\tOFFSET 1 2 3\n", "\tOFFSET 1 2 3\n\tOFFSET 1 2 3\n"), kFile);
       },
       kFile, 5, {"a second OFFSET in joint 'Hips'"});
-  ExpectBvhError(Replace(kBvh, "MOTION\n", "ROOT Other\n{\nOFFSET 0 0 0\n}\nMOTION\n"),
+  ExpectBvhError(ReplaceFirst(kBvh, "MOTION\n", "ROOT Other\n{\nOFFSET 0 0 0\n}\nMOTION\n"),
                  "ROOT Other", {"a second ROOT"});
-  ExpectBvhError(Replace(kBvh, "    JOINT Leg\n    {", "    JOINT Leg\n    ("), "    (",
+  ExpectBvhError(ReplaceFirst(kBvh, "    JOINT Leg\n    {", "    JOINT Leg\n    ("), "    (",
                  {"expected '{' after JOINT Leg"});
-  ExpectBvhError(Replace(kBvh, "    JOINT Leg\n", "    JOINT\n"), "    JOINT",
+  ExpectBvhError(ReplaceFirst(kBvh, "    JOINT Leg\n", "    JOINT\n"), "    JOINT",
                  {"JOINT without a name"});
-  ExpectBvhError(Replace(kBvh, "        CHANNELS 3 Xrotation", "        CHANNEL 3 Xrotation"),
+  ExpectBvhError(ReplaceFirst(kBvh, "        CHANNELS 3 Xrotation", "        CHANNEL 3 Xrotation"),
                  "CHANNEL 3", {"unexpected 'CHANNEL' in joint 'Leg'"});
 }
 
@@ -589,7 +584,7 @@ TEST(BvhErrors, DamagedFilesNeverCrash) {
 TEST(BvhErrors, ReadBvhFileNamesTheFile) {
   test::TempDir dir;
   const std::string path = dir.File("broken.bvh");
-  const std::string text = Replace(kBvh, "Frames: 3", "Frames: 5");
+  const std::string text = ReplaceFirst(kBvh, "Frames: 3", "Frames: 5");
   test::WriteTextFile(path, text);
   ExpectInputError([&] { ReadBvhFile(path); }, path, LineOf(text, "Frames:"), {"Frames: 5"});
   try {

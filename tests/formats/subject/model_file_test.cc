@@ -63,13 +63,9 @@ markers:
   - {name: LKNE, link: knee_l, offset: [0, 0.05, 0]}
 )";
 
-// Replaces the first occurrence of `from` in kModel by `to`.
+// kModel with its first `from` replaced by `to`.
 std::string Edit(const std::string& from, const std::string& to) {
-  std::string text = kModel;
-  const size_t pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  return text;
+  return test::ReplaceFirst(kModel, from, to);
 }
 
 void ExpectModelError(const std::string& text, const std::string& needle,
