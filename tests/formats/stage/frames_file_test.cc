@@ -13,6 +13,7 @@
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/centroids_file.h"
 #include "tests/formats/stage/stage_test_data.h"
+#include "tests/support/damage_chunk.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -269,24 +270,8 @@ TEST(FramesFile, ADamagedChunkIsReportedForThatFrameAndCameraOnly) {
       FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance("mc-record"));
   WriteFrames(&writer, 0, 3);
   writer.Close();
-  haddr_t address = 0;
-  hsize_t size = 0;
-  {
-    h5::File file = h5::File::Open(path);
-    std::optional<h5::ChunkInfo> chunk =
-        file.OpenDataset("/cameras/cam01/images").ChunkAt({1, 0, 0});
-    ASSERT_TRUE(chunk.has_value());
-    address = chunk->address;
-    size = chunk->size;
-  }
-  {
-    std::FILE* file = std::fopen(path.c_str(), "r+b");
-    ASSERT_NE(file, nullptr);
-    std::fseek(file, static_cast<long>(address + size / 3), SEEK_SET);
-    std::vector<char> junk(size / 3, 0x5A);
-    std::fwrite(junk.data(), 1, junk.size(), file);
-    std::fclose(file);
-  }
+  test::DamageChunk(path, "/cameras/cam01/images", {1, 0, 0});
+  if (HasFatalFailure()) return;
   FramesReader reader = FramesReader::Open(path);
   std::vector<uint8_t> pixels(64 * 48);
   std::string problem;

@@ -19,6 +19,7 @@
 #include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
 #include "mocap/version.h"
+#include "tests/support/damage_chunk.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 #include "tests/tools/mc-centroid/centroid_test_util.h"
@@ -276,24 +277,8 @@ TEST(CentroidStage, KeepsStatusesAndSkipsDamagedImages) {
                     {S::kOk, S::kOk},
                     {S::kOk, S::kMissing}});
   // Damage frame 4 of camA on disk.
-  haddr_t address = 0;
-  hsize_t size = 0;
-  {
-    h5::File file = h5::File::Open(path);
-    std::optional<h5::ChunkInfo> chunk =
-        file.OpenDataset("/cameras/camA/images").ChunkAt({4, 0, 0});
-    ASSERT_TRUE(chunk.has_value());
-    address = chunk->address;
-    size = chunk->size;
-  }
-  {
-    std::FILE* file = std::fopen(path.c_str(), "r+b");
-    ASSERT_NE(file, nullptr);
-    std::fseek(file, static_cast<long>(address + size / 3), SEEK_SET);
-    std::vector<char> junk(size / 3, 0x5A);
-    std::fwrite(junk.data(), 1, junk.size(), file);
-    std::fclose(file);
-  }
+  test::DamageChunk(path, "/cameras/camA/images", {4, 0, 0});
+  if (HasFatalFailure()) return;
   const CentroidSummary summary = Centroid(path, dir.File("trial.c2d.h5"));
   EXPECT_EQ(summary.camera_frames, 12);
   EXPECT_EQ(summary.missing, 2);
