@@ -87,9 +87,12 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       best_residual_(model.num_markers(), kNaN),
       seed_radius_(model.num_markers(), 0),
       saved_markers_(model.num_markers(), Eigen::Vector3d::Zero()),
+      saved_origins_(model.num_links(), Eigen::Vector3d::Zero()),
+      seed_kind_(model.num_markers(), 0),
       region_(model.num_markers(), 0),
       saved_q_(model.num_dof()),
       best_q_(model.num_dof()),
+      region_motion_(model.num_dof()),
       exchanged_(model.num_markers(), 0),
       fixed_(model.num_markers(), 0),
       new_label_(model.num_markers(), 0),
@@ -281,11 +284,13 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   for (int m = 0; m < M; ++m) {
     if (labels_[m] >= 0) link_labeled_[model_.marker(m).link] = 1;
   }
-  bool any = false;
+  bool any = false, any_reach = false;
   double start_gate = options_.relabel_gate_m;
   {
     const KinematicsData& fk = SolvedKinematics();
     std::copy(fk.marker_in_world.begin(), fk.marker_in_world.end(), saved_markers_.begin());
+    std::copy(fk.link_origin_in_world.begin(), fk.link_origin_in_world.end(),
+              saved_origins_.begin());
     for (int m = 0; m < M; ++m) {
       if (fixed_[m]) continue;
       const double radius =
@@ -293,30 +298,42 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
                    options_.relabel_gate_m + options_.gap_gate_growth_m * frames_unseen_[m]);
       seed_radius_[m] = radius;
       const double r2 = radius * radius;
-      bool near = false;
-      for (int p = 0; p < num_points && !near; ++p) {
-        near = !taken_[p] && (points[p] - fk.marker_in_world[m]).squaredNorm() < r2;
-      }
-      if (!near) continue;
-      any = true;
-      start_gate = std::max(start_gate, radius);
-      const int link = model_.marker(m).link;
-      link_seed_[link] = 1;
-      auto add_link = [&](int l) {
-        for (int k = 0; k < M; ++k) {
-          if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
+      seed_kind_[m] = kNoSeed;
+      for (int p = 0; p < num_points && seed_kind_[m] == kNoSeed; ++p) {
+        if (!taken_[p] && (points[p] - fk.marker_in_world[m]).squaredNorm() < r2) {
+          seed_kind_[m] = kNearSeed;
         }
-        link_in_region_[l] = 1;
-      };
-      for (int l : link_neighbours_[link]) add_link(l);
-      int top = link;
-      while (!link_labeled_[top] && model_.link(top).parent >= 0) top = model_.link(top).parent;
-      if (top != link) {
-        for (int l : link_subtree_[top]) add_link(l);
       }
+      // A fast limb held at its last pose can be farther than that from its
+      // points; one it could reach makes it a seed for the reach tries only.
+      for (int p = 0; p < num_points && seed_kind_[m] == kNoSeed; ++p) {
+        if (!taken_[p] && WithinReach(m, points[p], limit)) seed_kind_[m] = kReachSeed;
+      }
+      any = any || seed_kind_[m] == kNearSeed;
+      any_reach = any_reach || seed_kind_[m] == kReachSeed;
     }
   }
-  if (!any) return;
+  if (!any && !any_reach) return;
+  // The near seeds' regions, or where there are none, the reach seeds'.
+  const uint8_t kind = any ? kNearSeed : kReachSeed;
+  for (int m = 0; m < M; ++m) {
+    if (fixed_[m] || seed_kind_[m] != kind) continue;
+    start_gate = std::max(start_gate, seed_radius_[m]);
+    const int link = model_.marker(m).link;
+    link_seed_[link] = 1;
+    auto add_link = [&](int l) {
+      for (int k = 0; k < M; ++k) {
+        if (model_.marker(k).link == l && model_.marker(k).weight > 0) region_[k] = 1;
+      }
+      link_in_region_[l] = 1;
+    };
+    for (int l : link_neighbours_[link]) add_link(l);
+    int top = link;
+    while (!link_labeled_[top] && model_.link(top).parent >= 0) top = model_.link(top).parent;
+    if (top != link) {
+      for (int l : link_subtree_[top]) add_link(l);
+    }
+  }
   int old_labeled = 0;
   for (int m = 0; m < M; ++m) old_labeled += labels_[m] >= 0 ? 1 : 0;
   std::copy(labels_.begin(), labels_.end(), saved_labels_.begin());
@@ -354,19 +371,42 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
       if (!ik_summary_.IsSolutionUsable()) break;
     }
   };
-  relabel_region(prior_);
-  // Before the outlier test: the points the ICP gave may belong to other
-  // markers of the region (hand-overs below).
-  std::copy(labels_.begin(), labels_.end(), icp_labels_.begin());
-  DropOutliers(limit, step);
+  // Reach seeds alone get the reach tries alone: the ICP from a pose that
+  // far off finds nothing.
+  const bool reach_only = kind == kReachSeed;
+  if (!reach_only) {
+    relabel_region(prior_);
+    // Before the outlier test: the points the ICP gave may belong to other
+    // markers of the region (hand-overs below).
+    std::copy(labels_.begin(), labels_.end(), icp_labels_.begin());
+    DropOutliers(limit, step);
+  }
 
   // The best relabeling so far: more markers labeled than old_labeled, all
   // within the limit.
   int best_labeled = old_labeled;
+  // Among tries that label as many markers, the reach tries below keep the
+  // one that turns the region's joints least from the pose before (a
+  // chain's two markers exchanged fit it as well, with a joint folded back).
+  bool ties_by_motion = false;
+  double best_motion = std::numeric_limits<double>::infinity();
+  auto region_motion = [&]() {
+    Difference(model_, saved_q_, q_, region_motion_);
+    double sum = 0;
+    for (int l = 0; l < model_.num_links(); ++l) {
+      const Link& link = model_.link(l);
+      if (link_in_region_[l])
+        sum += region_motion_.segment(link.first_dof, link.num_dof).squaredNorm();
+    }
+    return sum;
+  };
   auto keep_if_better = [&]() {
     const int labeled = LabeledWithinLimit(limit);
-    if (labeled <= best_labeled) return false;
+    if (labeled < best_labeled || labeled < 0) return false;
+    const double motion = ties_by_motion ? region_motion() : 0.0;
+    if (labeled == best_labeled && !(ties_by_motion && motion < best_motion)) return false;
     best_labeled = labeled;
+    best_motion = motion;
     std::copy(labels_.begin(), labels_.end(), best_labels_.begin());
     std::copy(residual_.begin(), residual_.end(), best_residual_.begin());
     best_q_ = q_;
@@ -376,7 +416,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   // Solves the labels set in labels_ from the pose before, labels the
   // region's unlabeled markers around the pose solved on them, and keeps the
   // result when it is the best so far.
-  auto solve_and_complete_region = [&]() {
+  auto solve_and_complete_region = [&](double completion_gate) {
     SetTargets(points);
     q_ = saved_q_;
     Solve(prior_, step);
@@ -389,7 +429,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
     const KinematicsData& fk = SolvedKinematics();
     for (int m = 0; m < M; ++m) {
       predicted_[m] = fk.marker_in_world[m];
-      gate_[m] = region_[m] ? options_.gate_m : 0.0;
+      gate_[m] = region_[m] ? completion_gate : 0.0;
     }
     assigner_.Assign(AssignmentMethod::kExact, input, labels_.data());
     SetTargets(points);
@@ -397,7 +437,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
     DropOutliers(limit, step);
     return keep_if_better();
   };
-  const bool icp_kept = keep_if_better();
+  const bool icp_kept = !reach_only && keep_if_better();
 
   // A labeled pair on a seed's link may hold a swap that keeps the seed out
   // (two markers of a foot exchanged turn it, and its third marker's point
@@ -411,12 +451,12 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
         if (saved_labels_[b] < 0 || model_.marker(b).link != model_.marker(a).link) continue;
         std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
         std::swap(labels_[a], labels_[b]);
-        if (solve_and_complete_region()) return true;
+        if (solve_and_complete_region(options_.gate_m)) return true;
       }
     }
     return false;
   };
-  bool found = icp_kept || try_link_pair_exchanges();
+  bool found = icp_kept || (!reach_only && try_link_pair_exchanges());
 
   // The ICP can settle with one marker of a hidden chain on another's point
   // (a shank's ankle marker on the toe's point of a foot kicked far from its
@@ -426,7 +466,7 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   // the labeling with the most markers within the limit wins, the ICP's
   // included. Only where the chain's markers over-determine its joints: with
   // one marker per ball joint a wrong point fits as well as the right one.
-  if (!found || icp_kept) {
+  if (!reach_only && (!found || icp_kept)) {
     int tries = 0;
     for (int a = 0; a < M && tries < kMaxHandOvers; ++a) {
       const int link_a = model_.marker(a).link;
@@ -443,15 +483,46 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
         std::copy(icp_labels_.begin(), icp_labels_.end(), labels_.begin());
         labels_[u] = labels_[a];
         labels_[a] = -1;
-        found = solve_and_complete_region() || found;
+        found = solve_and_complete_region(options_.gate_m) || found;
       }
     }
+  }
+
+  // Within reach: a fast limb (a kick, a punch at 30 Hz: 10-15 cm per frame)
+  // whose markers all fell out of their gates is held at its last pose while
+  // it moves on, and the ICP from there finds nothing within its gates. Each
+  // free point the chain could reach from its labeled parent is given to
+  // one of its unlabeled markers; the chain is solved on it and its other
+  // markers labeled around that. A lone marker on ball joints fits any point
+  // (a ghost as well), so such a try must label two more markers.
+  if (!found) {
+    const int min_labeled = best_labeled;
+    best_labeled = old_labeled + 2;
+    ties_by_motion = true;
+    int tries = 0;
+    for (int u = 0; u < M && tries < kMaxReachTries; ++u) {
+      if (!region_[u] || saved_labels_[u] >= 0) continue;
+      for (int p = 0; p < num_points && tries < kMaxReachTries; ++p) {
+        if (std::find(saved_labels_.begin(), saved_labels_.end(), p) != saved_labels_.end() ||
+            !WithinReach(u, points[p], limit)) {
+          continue;
+        }
+        ++tries;
+        std::copy(saved_labels_.begin(), saved_labels_.end(), labels_.begin());
+        labels_[u] = p;
+        // The chain's other joints are still at their held values: its
+        // other markers get the widest tracking gate.
+        found = solve_and_complete_region(options_.max_gate_m) || found;
+      }
+    }
+    if (!found) best_labeled = min_labeled;
+    ties_by_motion = false;
   }
 
   // From rest: a limb hidden for long is far from the pose it was held in,
   // and the ICP from there can settle on the wrong points. Its links with no
   // labeled marker start again from the model's rest pose.
-  if (!found) {
+  if (!found && !reach_only) {
     rest_prior_ = prior_;
     q_ = saved_q_;
     bool moved = false;
@@ -506,6 +577,34 @@ bool Tracker::OnOneChain(int link_a, int link_b) const {
     return false;
   };
   return below(link_a, link_b) || below(link_b, link_a);
+}
+
+bool Tracker::WithinReach(int m, const Eigen::Vector3d& point, double limit) const {
+  // The hidden chain's first link below the nearest labeled one; its joint
+  // sits where the labeled parent puts it.
+  // Only markers the last frame lost too: a limb that was labeled there is
+  // near its held pose, and the other relabelings handle it.
+  const int link = model_.marker(m).link;
+  if (link_labeled_[link] || !(model_.marker(m).weight > 0) || frames_unseen_[m] < 1) {
+    return false;
+  }
+  int first = link;
+  double reach = model_.marker(m).marker_in_link.norm();
+  for (;;) {
+    const Link& l = model_.link(first);
+    if (l.parent < 0) return false;  // no labeled ancestor
+    for (int d = l.first_dof; d < l.first_dof + l.num_dof; ++d) {
+      if (!model_.dof(d).rotational) return false;  // reach unbounded
+    }
+    if (link_labeled_[l.parent]) break;
+    reach += l.parent_from_joint.translation.norm();
+    first = l.parent;
+  }
+  const double distance = (point - saved_origins_[first]).norm();
+  // A marker on the first link itself lies on a sphere about its joint.
+  const double tolerance = std::max(limit, kReachToleranceM);
+  const double nearest = link == first ? reach - tolerance : 0.0;
+  return distance <= reach + tolerance && distance >= nearest;
 }
 
 bool Tracker::HiddenChainOverdetermined(int link) const {

@@ -150,6 +150,13 @@ class Tracker {
   // with a labeled marker (link_labeled_) give more coordinates (3 each)
   // than those links have DOF.
   bool HiddenChainOverdetermined(int link) const;
+  // Whether marker m, on a link without labeled markers below a labeled
+  // ancestor, could reach `point` by turning the rotational joints between
+  // (at the pose before the relabeling, saved_origins_; within
+  // max(limit, kReachToleranceM)).
+  bool WithinReach(int m, const Eigen::Vector3d& point, double limit) const;
+  static constexpr double kReachToleranceM = 0.02;
+  static constexpr int kMaxReachTries = 6;  // per relabeling
   void ComputeResiduals();
   void SetTargets(const Eigen::Vector3d* points);
   // Unlabels the worst marker while its residual exceeds limit (at most
@@ -197,7 +204,11 @@ class Tracker {
   std::vector<int> icp_labels_, best_labels_;
   std::vector<double> best_residual_, seed_radius_;
   std::vector<Eigen::Vector3d> saved_markers_;
+  std::vector<Eigen::Vector3d> saved_origins_;  // per link
+  static constexpr uint8_t kNoSeed = 0, kNearSeed = 1, kReachSeed = 2;
+  std::vector<uint8_t> seed_kind_;  // per marker
   Eigen::VectorXd best_q_;
+  Eigen::VectorXd region_motion_;  // a relabeling's pose (-) the pose before
   MarkerIkStatus best_status_ = MarkerIkStatus::kTooFewMarkers;
   std::vector<uint8_t> region_;
   std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
