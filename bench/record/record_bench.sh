@@ -8,9 +8,9 @@
 # receiving threads / the capture threads / the writer), the fake cameras'
 # cores (they share this machine's CPUs; also what they burn idle, polling
 # for triggers), the file's compression ratio, how far apart in time the
-# cameras took the images of one frame (device timestamps: median / max
-# over the frames every camera delivered) and the load average before the
-# run. The last line sums up where the limit is.
+# cameras took the images of one frame (device timestamps: median / max /
+# max from frame 3 on, over the frames every camera delivered) and the load
+# average before the run. The last line sums up where the limit is.
 #
 #   sudo build/bin/record_bench [-k "4 10"] [-r "10 20 30"] [-s SECONDS]
 #        [-c "none deflate lz4 lz4:12"] [-n] [-d DIR] [-p PACKET] [-t HZ]
@@ -151,8 +151,12 @@ f = h5py.File(sys.argv[1], "r")
 ids = [i.decode() if isinstance(i, bytes) else i for i in f["camera_ids"][:]]
 ts = np.array([f["cameras/%s/device_timestamp_ns" % i][:] for i in ids], dtype=np.float64)
 ok = np.array([f["cameras/%s/status" % i][:] == 0 for i in ids]).all(axis=0)
-spread = (ts[:, ok].max(axis=0) - ts[:, ok].min(axis=0)) / 1e6 if ok.any() else np.array([np.nan])
-print("%.1f/%.1f" % (np.median(spread), spread.max()))
+spread = (ts.max(axis=0) - ts.min(axis=0)) / 1e6
+spread[~ok] = np.nan
+# From frame 3 on: Aravis's fake camera looks for a trigger only every 100 ms
+# until it has sent its first image, so frames 0-2 show its start.
+later = spread[3:] if np.isfinite(spread[3:]).any() else np.array([np.nan])
+print("%.1f/%.1f/%.1f" % (np.nanmedian(spread), np.nanmax(spread), np.nanmax(later)))
 PY
 )
       printf "%-3s %-4s %-8s %-7s %-10s %-10s %-10s %-5s %-15s %-5s %-7s %-7s %-11s %-5s\n" "$k" "$rate" "$comp" \
