@@ -520,15 +520,18 @@ void Tracker::RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_point
   }
 
   // From rest: a limb hidden for long is far from the pose it was held in,
-  // and the ICP from there can settle on the wrong points. Its links with no
-  // labeled marker start again from the model's rest pose.
+  // and the ICP from there can settle on the wrong points. Every link of the
+  // region starts again from the model's rest pose, its labeled links too:
+  // joints that their markers leave free (an upper arm's twist with the
+  // elbow marker alone, a start search's guess for a forearm hidden at the
+  // start) can hold a limb where no local step fits its markers again.
   if (!found && !reach_only) {
     rest_prior_ = prior_;
     q_ = saved_q_;
     bool moved = false;
     for (int l = 0; l < model_.num_links(); ++l) {
       const Link& link = model_.link(l);
-      if (link.num_dof == 0 || link.parent < 0 || link_labeled_[l] || !link_in_region_[l]) continue;
+      if (link.num_dof == 0 || link.parent < 0 || !link_in_region_[l]) continue;
       q_.segment(link.first_dof, link.num_dof) = rest_pose_.segment(link.first_dof, link.num_dof);
       rest_prior_.segment(link.first_dof, link.num_dof) =
           rest_pose_.segment(link.first_dof, link.num_dof);
