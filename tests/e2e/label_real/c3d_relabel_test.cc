@@ -132,15 +132,15 @@ TEST(LabelRealData, Cmu8502WithTheCalibratedCmuSkeleton) {
           Models("cmu_bvh.markers41.yaml") + trials + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
   const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model, kSeeds);
-  // Measured 99.98 % pooled (Release), longest swap 6 frames (seed 3: the
-  // left foot's four markers turned at frames 597-603): the swap target
-  // (<= 3 frames) is still missed. Seed 2's 9-frame LWRA/LFIN swap (a hand
-  // turned to fit the wrist marker on the finger's point, the pair
-  // ambiguous one way only) now ends after 1 frame (the swap check's pairs
-  // found by a residual). With 12 start headings: 97.98 % and 77 frames.
-  // Asserted: what is reached, so that a regression fails.
-  EXPECT_GE(pooled.CorrectRate(), 0.9995);
-  EXPECT_LE(pooled.swap_max_frames, 6);
+  // Measured 99.996 % pooled (Release, mc-label 52d8061), longest swap 1
+  // frame: the targets are met. Before: 99.98 % and 6 frames (seed 3's left
+  // foot turned at frames 597-603, gone since the relabeling's try from rest
+  // resets the region's labeled links too); seed 2's 9-frame LWRA/LFIN swap
+  // ended after 1 frame with the swap check's residual pairs; with 12 start
+  // headings 97.98 % and 77 frames. Asserted: what is reached, so that a
+  // regression fails.
+  EXPECT_GE(pooled.CorrectRate(), 0.9999);
+  EXPECT_LE(pooled.swap_max_frames, 3);
   EXPECT_LE(pooled.wrong_unseen, 0.002 * pooled.marker_frames);
 }
 

@@ -79,10 +79,11 @@ std::string CaseName(const ::testing::TestParamInfo<Case>& info) {
 // neighbour holding RWRA on RWRB's point explained one marker more; the
 // start's second descent (start.h, 93d6678) fixes that (99.96 %, no swap).
 // With the re-acquisition of hidden chains (4b42833) human41/20 reaches
-// 99.78 % again (5 unlabeled, 2 of them without a point).
+// 99.78 % again (5 unlabeled, 2 of them without a point); with the reach
+// tries and the try from rest (3414fc1, 52d8061) 99.91 % (2 unlabeled, neither with a point).
 INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
                          ::testing::Values(Case{"human41", 40, 0.999, 3},
-                                           Case{"human41", 20, 0.997, 3},
+                                           Case{"human41", 20, 0.999, 3},
                                            Case{"human115", 40, 0.999, 3}),
                          CaseName);
 
@@ -96,11 +97,16 @@ INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
 // differs in DOF no marker holds and the fast clip's later tracking is that
 // sensitive (99.84 % with the second descent off; but without it CMU 85_02
 // seeds 7 and 9 fall to 90.2 % / 98.99 % with 61- and 35-frame swaps).
-// Asserted: what the merged tree reaches (not diagnosed further).
+// The cause: the start placed the left forearm (hidden at frame 0) 20-40 cm
+// off with the upper arm's twist free (one elbow marker), and no local step
+// fitted it again; the relabeling's try from rest now resets the region's
+// labeled links too (52d8061): 99.63 % (1 wrong, 17 unlabeled, swap 1 frame;
+// the rest a right elbow marker the IK leaves out for 16 frames).
+// Asserted: what is reached.
 INSTANTIATE_TEST_SUITE_P(Reacquisition, RetargetedMotion,
                          ::testing::Values(Case{"human41", 20, 0.999, 3, "cmu_131_02", 10},
                                            Case{"human115", 20, 0.999, 3, "cmu_131_02", 10},
-                                           Case{"human115", 20, 0.993, 3, "cmu_131_01", 10}),
+                                           Case{"human115", 20, 0.996, 3, "cmu_131_01", 10}),
                          [](const ::testing::TestParamInfo<Case>& info) {
                            return std::string(info.param.clip) + "_" + CaseName(info);
                          });

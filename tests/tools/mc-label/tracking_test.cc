@@ -214,9 +214,38 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
               static_cast<long long>(trial.summary.relabeled));
   // Measured (4 s): 40 markers 99.6 % (4746/4765; 4737 before the swap
   // check's exchanges were undone where they break a rigid link's fit),
-  // 20 markers 99.4 % (2363/2377), longest swaps 1 and 2 frames; the
-  // issue's target (99.9 %) is not met yet (tools/mc-label/README.md).
-  EXPECT_GE(s.correct_rate, markers == 40 ? 0.995 : 0.99) << test::Describe(s);
+  // 20 markers 99.45 % (2364/2377; 2363 before 52d8061), longest swaps 1 and
+  // 2 frames; the target (99.9 %) is not met yet
+  // (tools/mc-label/README.md).
+  EXPECT_GE(s.correct_rate, markers == 40 ? 0.995 : 0.994) << test::Describe(s);
+  EXPECT_LE(s.swap_max_frames, 3);
+  EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
+}
+
+// Over 10 s the 20-marker clip kicks and punches faster than the gates
+// follow: at frame 43 the right shank's marker took the toe's point, the leg
+// was held at its last pose while it swung on (30-80 cm from its points by
+// frame 47), and the right foot, later the right arm, stayed unlabeled for
+// 8-12 frames at a time (96.6 %). The reach tries (a free point the hidden
+// chain could reach from its labeled parent, tracker.h) find them again
+// within 1-2 frames: 98.8 %, longest swap 2 frames.
+TEST(LabelFastMotion, FastLimbsAreReacquiredOverTenSeconds) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.model = shared_path.string();
+  spec.markers = (test::SourceDir() / "models" / "cmu_bvh.markers20.yaml").string();
+  spec.duration_s = 10;
+  test::SynthesizePoints(spec, dir, "t");
+  const std::string model_path = dir.File("clip.yaml");
+  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
+  const LabelScore& s = trial.score;
+  std::printf("cmu_131_01 20 markers, 10 s: %s\n", test::Describe(s).c_str());
+  // Measured 98.83 % (mc-label 52d8061; 96.6 % at 0370efe); the target
+  // (99.9 %) is not met: the right elbow marker stays unlabeled for 12
+  // frames (99-110), hand pairs swap for 2.
+  EXPECT_GE(s.correct_rate, 0.988) << test::Describe(s);
   EXPECT_LE(s.swap_max_frames, 3);
   EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
 }
