@@ -13,6 +13,7 @@
 #include "formats/calibration/calibration_file.h"
 #include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
+#include "tools/mc-label/trial_labels.h"
 
 namespace mc {
 namespace {
@@ -28,35 +29,6 @@ bool ParseUpAxis(const std::string& text, Eigen::Vector3d* up) {
   (*up)[k] = negative ? -1.0 : 1.0;
   return true;
 }
-
-// One frame's labels for the whole trial's arrays.
-struct TrialArrays {
-  TrialArrays(int64_t frames, int markers, int dof)
-      : markers(markers),
-        dof(dof),
-        point_of_marker(frames * markers, -1),
-        flags(frames * markers, 0),
-        confidence(frames * markers, NAN),
-        q(frames * dof, kNaN),
-        tracked(frames, 0) {}
-  FrameLabelsView View(int64_t t) {
-    return {&point_of_marker[t * markers], &flags[t * markers], &confidence[t * markers],
-            &q[t * dof]};
-  }
-  void Clear(int64_t t) {
-    std::fill_n(&point_of_marker[t * markers], markers, -1);
-    std::fill_n(&flags[t * markers], markers, 0);
-    std::fill_n(&confidence[t * markers], markers, NAN);
-    std::fill_n(&q[t * dof], dof, kNaN);
-    tracked[t] = 0;
-  }
-  int markers, dof;
-  std::vector<int32_t> point_of_marker;
-  std::vector<uint8_t> flags;
-  std::vector<float> confidence;
-  std::vector<double> q;
-  std::vector<uint8_t> tracked;
-};
 
 }  // namespace
 
@@ -131,7 +103,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   StartSearch search(model, start_options, up, options.threads, max_points);
   Tracker forward(model, options.tracker, max_points);
   Tracker backward(model, options.tracker, max_points);
-  TrialArrays arrays(T, M, D);
+  TrialLabels arrays(T, M, D);
 
   int weighted = 0;
   for (int m = 0; m < M; ++m) weighted += model.marker(m).weight > 0 ? 1 : 0;
@@ -141,6 +113,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
 
   auto record = [&](const TrackStep& step, int64_t t) {
     arrays.tracked[t] = 1;
+    arrays.rms_residual_m[t] = static_cast<float>(step.rms_residual_m);
     summary.dropped += step.num_dropped;
     summary.reacquired += step.num_reacquired;
     summary.exchanged += step.num_exchanged;
@@ -164,11 +137,6 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   std::vector<double> temp_q(D);
   const FrameLabelsView temp{temp_points.data(), temp_flags.data(), temp_confidence.data(),
                              temp_q.data()};
-  auto labeled_in = [&](int64_t t) {
-    int n = 0;
-    for (int m = 0; m < M; ++m) n += arrays.point_of_marker[t * M + m] >= 0 ? 1 : 0;
-    return n;
-  };
   auto run_backward = [&](int64_t seed_frame) {
     if (!options.backward || pending_from < 0 || pending_from >= seed_frame) return;
     // Its history: the forward poses before the seed frame, mirrored
@@ -195,13 +163,9 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
         }
         break;
       }
-      if (!arrays.tracked[b] || back.num_labeled >= labeled_in(b)) {
-        const FrameLabelsView view = arrays.View(b);
-        std::copy(temp_points.begin(), temp_points.end(), view.point_of_marker);
-        std::copy(temp_flags.begin(), temp_flags.end(), view.flags);
-        std::copy(temp_confidence.begin(), temp_confidence.end(), view.confidence);
-        std::copy(temp_q.begin(), temp_q.end(), view.q);
+      if (!arrays.tracked[b] || back.num_labeled >= arrays.Labeled(b)) {
         if (!arrays.tracked[b]) from_backward[b] = 1;
+        arrays.Set(b, temp, back.rms_residual_m);
         record(back, b);
         ++summary.backward_frames;
       }
