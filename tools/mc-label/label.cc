@@ -55,6 +55,7 @@ void LabelOptions::Validate() const {
   try {
     tracker.Validate();
     start.Validate();
+    rewind_options.Validate();
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -67,6 +68,9 @@ std::string LabelSummary::Report() const {
       << points << " points; labeled " << labeled_marker_frames << " marker-frames ("
       << (marker_frames > 0 ? 100.0 * labeled_marker_frames / marker_frames : 0.0)
       << " %), tracked frames " << tracked_frames << " (backwards " << backward_frames << ")\n";
+  out << "mc-label: rewind " << rewind_windows << " poorly tracked windows, " << rewind_frames_run
+      << " frames labeled again backwards, " << rewind_frames_relabeled << " relabeled ("
+      << rewind_seconds << " s)\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches, losses " << losses
       << ", outlier labels dropped " << dropped << ", re-acquired " << reacquired << ", exchanged "
       << exchanged << ", swaps fixed " << swaps_fixed << "; predictor wins";
@@ -217,6 +221,18 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     if (t == settle_at || (t == T - 1 && settle_at >= 0)) run_backward(t);
   }
   summary.start_seconds = start_seconds;
+
+  if (options.rewind) {
+    const auto rewind_begin = std::chrono::steady_clock::now();
+    Rewinder rewinder(model, options.rewind_options, options.tracker, &backward, max_points);
+    const RewindSummary rewound =
+        rewinder.Run(points, rewinder.FindPoorWindows(points, arrays), &arrays);
+    summary.rewind_windows = rewound.windows;
+    summary.rewind_frames_run = rewound.frames_run;
+    summary.rewind_frames_relabeled = rewound.frames_relabeled;
+    summary.rewind_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - rewind_begin).count();
+  }
 
   int64_t tracked = 0;
   for (int64_t t = 0; t < T; ++t) tracked += arrays.tracked[t];

@@ -10,7 +10,8 @@
 // resumes. Every start also runs the tracker backwards from the start frame
 // over the frames no pass has labeled yet (those before the first start, and
 // a lost window), so that a late start or a loss costs only the frames the
-// backward pass cannot reach either.
+// backward pass cannot reach either. Last, the windows the forward pass
+// tracked poorly are labeled again backwards (the rewind, rewind.h).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -20,6 +21,7 @@
 #include "core/kinematics/model.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
+#include "tools/mc-label/rewind.h"
 #include "tools/mc-label/start.h"
 #include "tools/mc-label/tracker.h"
 
@@ -43,6 +45,10 @@ struct LabelOptions {
   std::string up_axis;
   StartMode start_mode = StartMode::kAuto;
   bool backward = true;  // label the frames before a start backwards from it
+  // Label the windows the forward pass tracked poorly again backwards and
+  // keep per frame the better pass (rewind.h).
+  bool rewind = true;
+  RewindOptions rewind_options;
   TrackerOptions tracker;
   StartOptions start;
   int threads = 1;
@@ -60,7 +66,11 @@ struct LabelSummary {
   int64_t labeled_marker_frames = 0;
   int64_t tracked_frames = 0;   // frames with a tracking pose
   int64_t backward_frames = 0;  // of those, labeled by a backward pass
-  int starts = 0;               // accepted start searches
+  int rewind_windows = 0;       // poorly tracked windows labeled again backwards
+  int64_t rewind_frames_run = 0;
+  int64_t rewind_frames_relabeled = 0;  // frames whose labels the rewind replaced
+  double rewind_seconds = 0;
+  int starts = 0;  // accepted start searches
   int start_attempts = 0;
   int losses = 0;       // times tracking was lost
   int64_t dropped = 0;  // labels removed by the outlier test

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   double gate_mm = options.tracker.gate_m * 1e3;
   double max_gate_mm = options.tracker.max_gate_m * 1e3;
   double outlier_mm = options.tracker.outlier_min_m * 1e3;
-  bool no_backward = false, no_swap_check = false;
+  bool no_backward = false, no_rewind = false, no_swap_check = false;
   app.add_option("input", options.input_path, "The points file (*.m3d.h5)")->required();
   app.add_option("--model", options.model_path, "Subject model YAML (mc.model)")->required();
   app.add_option("--markers", options.markers_path,
@@ -50,6 +50,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-backward", no_backward,
                "Do not label the frames before a start backwards from it");
+  app.add_flag("--no-rewind", no_rewind,
+               "Do not label the windows the forward pass tracked poorly (markers left unlabeled "
+               "beside free points) again backwards from the frame after each");
   app.add_flag("--no-swap-check", no_swap_check,
                "Do not test exchanging the labels of ambiguous marker pairs in the joint space");
   return mc::RunTool(app, argc, argv, &common, [&] {
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
     options.tracker.max_gate_m = max_gate_mm * 1e-3;
     options.tracker.outlier_min_m = outlier_mm * 1e-3;
     options.backward = !no_backward;
+    options.rewind = !no_rewind;
     if (no_swap_check) options.tracker.swap_extra_cost = 0;
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);
