@@ -1,0 +1,154 @@
+// The rewind (tools/mc-label/rewind.h): windows the forward pass tracked
+// poorly are labeled again backwards and merged frame by frame.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/truth.h"
+#include "formats/subject/model_file.h"
+#include "tests/tools/mc-label/label_trial.h"
+#include "tools/mc-label/label.h"
+#include "tools/mc-label/rewind.h"
+
+namespace mc {
+namespace {
+
+using test::ModelPath;
+using test::TrialSpec;
+
+// Correct labels of the `chosen` markers in frames [begin, end), of the
+// visible ones (a point of the marker in the frame).
+struct ChainScore {
+  int64_t visible = 0, correct = 0;
+};
+ChainScore ScoreChain(const LabelsData& labels, const PointsData& points, const TruthData& truth,
+                      const std::vector<char>& chosen, int64_t begin, int64_t end) {
+  ChainScore score;
+  for (int64_t t = begin; t < end; ++t) {
+    const IndexRange range = points.Points(t);
+    for (int64_t p = range.begin; p < range.end; ++p) {
+      const int marker = truth.point_marker[p];
+      if (marker < 0 || !chosen[marker]) continue;
+      ++score.visible;
+      score.correct += labels.point_index[labels.Slot(t, marker)] == p - range.begin;
+    }
+  }
+  return score;
+}
+
+// Whether some frame has one point under two labels.
+bool SomePointLabeledTwice(const LabelsData& labels) {
+  for (int t = 0; t < labels.num_frames; ++t) {
+    std::vector<int32_t> taken;
+    for (int m = 0; m < labels.num_markers(); ++m) {
+      const int32_t p = labels.point_index[labels.Slot(t, m)];
+      if (p < 0) continue;
+      for (int32_t q : taken) {
+        if (q == p) return true;
+      }
+      taken.push_back(p);
+    }
+  }
+  return false;
+}
+
+// A whole arm hidden for a second comes back while the tracker carries it
+// in the pose it was hidden in: forwards, its shoulder is re-acquired at
+// once and the other six markers only ~6 frames later (their points far
+// from the held arm). Their points can be followed back from there, so the
+// rewind labels those frames from the side where the arm is labeled.
+TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.duration_s = 4;
+  test::SynthesizePoints(spec, dir, "t");
+  const Model model = ReadModelFile(ModelPath("human41"));
+  std::vector<char> arm(model.num_markers(), 0);
+  for (const char* name : {"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}) {
+    const int m = model.FindMarker(name);
+    ASSERT_GE(m, 0) << name;
+    arm[m] = 1;
+  }
+  constexpr int64_t kHideBegin = 40, kHideEnd = 70;  // 1 s at 30 Hz
+  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 0, [&](int64_t t, int marker) {
+    return !(t >= kHideBegin && t < kHideEnd && marker >= 0 && arm[marker]);
+  });
+  const PointsData points = ReadPointsFile(dir.File("t.m3d.h5"));
+  const TruthData truth = *ReadTruth(dir.File("t.m3d.h5"));
+
+  LabelOptions no_rewind;
+  no_rewind.rewind = false;
+  const test::LabeledTrial before = LabelAndScore(dir, "t", ModelPath("human41"), "", no_rewind);
+  const test::LabeledTrial after = LabelAndScore(dir, "t", ModelPath("human41"), "");
+  const ChainScore arm_before =
+      ScoreChain(before.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
+  const ChainScore arm_after =
+      ScoreChain(after.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
+  std::printf(
+      "arm back from hiding, 15 frames: %lld / %lld correct without the rewind, %lld with "
+      "(rewind: %d windows, %lld frames run, %lld relabeled)\n  without: %s\n  with:    %s\n",
+      static_cast<long long>(arm_before.correct), static_cast<long long>(arm_before.visible),
+      static_cast<long long>(arm_after.correct), after.summary.rewind_windows,
+      static_cast<long long>(after.summary.rewind_frames_run),
+      static_cast<long long>(after.summary.rewind_frames_relabeled),
+      test::Describe(before.score).c_str(), test::Describe(after.score).c_str());
+
+  // The trial shows what the rewind is for: forwards the arm comes back late.
+  ASSERT_LE(arm_before.correct, arm_before.visible - 20);
+  EXPECT_EQ(before.summary.rewind_frames_relabeled, 0);
+  // With it, the arm is labeled from its return on (measured: 105 of 105;
+  // 69 without).
+  EXPECT_GE(arm_after.correct, arm_after.visible - 3);
+  EXPECT_GT(after.summary.rewind_frames_relabeled, 0);
+  EXPECT_GT(after.score.correct, before.score.correct) << test::Describe(after.score);
+  EXPECT_LE(after.score.wrong, before.score.wrong);
+  EXPECT_LE(after.score.swap_max_frames, 3);
+  // No new ghost labels (a lone marker of the hidden arm may take one
+  // forwards, tools/mc-label/README.md).
+  const int64_t ghosts_before = test::LabelsOnGhosts(before.labels, dir.File("t.m3d.h5"));
+  EXPECT_LE(test::LabelsOnGhosts(after.labels, dir.File("t.m3d.h5")), ghosts_before);
+  EXPECT_FALSE(SomePointLabeledTwice(after.labels));
+  // The re-acquired flag keeps its forward meaning in the frames the rewind
+  // changed: each arm marker is flagged once, at its first frame back.
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (!arm[m]) continue;
+    int flagged = 0;
+    for (int64_t t = kHideEnd; t < kHideEnd + 15; ++t) {
+      flagged += (after.labels.flags[after.labels.Slot(t, m)] & kLabelReacquired) != 0;
+    }
+    EXPECT_EQ(flagged, 1) << model.marker(m).name;
+  }
+}
+
+// The evaluation value that merges two passes' labels of one frame.
+TEST(LabelRewind, EvaluationPrefersMoreLabelsThenAClearlyLowerResidual) {
+  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.002, 19, 0.0005));
+  EXPECT_FALSE(Rewinder::FirstIsBetter(19, 0.0005, 20, 0.002));
+  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.0004, 20, 0.0012));
+  // Within a factor of two the labeling already kept stays (ambiguous
+  // pairs on ball joints fit either way).
+  EXPECT_FALSE(Rewinder::FirstIsBetter(20, 0.0003, 20, 0.0004));
+  EXPECT_FALSE(Rewinder::FirstIsBetter(0, std::nan(""), 0, std::nan("")));
+}
+
+TEST(LabelRewind, OptionsNameTheBrokenField) {
+  RewindOptions options;
+  options.Validate();
+  options.agree_frames = 0;
+  try {
+    options.Validate();
+    FAIL() << "agree_frames 0 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agree_frames"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace mc
