@@ -43,9 +43,10 @@ struct RewindOptions {
   int join_frames = 3;
   // The backward run goes on past a window's first frame until its labels
   // equal the forward pass's in agree_frames frames in a row, at most
-  // max_lead_frames past it.
+  // max_lead_frames past it (measured on CMU 131_01 and 85_02: 8 and 20
+  // label alike, 3 loses 131_01 human115/20 frames, 0 more).
   int agree_frames = 2;
-  int max_lead_frames = 20;
+  int max_lead_frames = 8;
 
   // Throws std::invalid_argument naming the field and the rule it breaks.
   void Validate() const;
