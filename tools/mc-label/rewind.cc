@@ -117,7 +117,8 @@ void Rewinder::MarkPoorFrames(const PointsData& points, const TrialLabels& label
         }
       }
     } else {
-      for (int m = 0; m < M; ++m) tracing_[m] &= point_of_marker[m] >= 0 ? 1 : 0;
+      // No free point here: every trace ends (labeled markers restart below).
+      std::fill(tracing_.begin(), tracing_.end(), 0);
     }
     // A labeled marker starts a trace where it was re-acquired (the step:
     // its motion from the frame after, extrapolated backwards).
@@ -219,7 +220,6 @@ void Rewinder::RewindFrom(const PointsData& points, int64_t seed, int64_t first,
     const TrackStep step =
         tracker_->Step(points.position.data() + range.begin, static_cast<int>(range.size()), run);
     ++summary->frames_run;
-    summary->ik_iterations += step.ik_iterations;
     if (step.lost) break;
     run_rms_ = step.rms_residual_m;
     const bool same =

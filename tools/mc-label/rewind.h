@@ -60,7 +60,6 @@ struct RewindSummary {
   int windows = 0;
   int64_t frames_run = 0;        // frames the backward runs labeled
   int64_t frames_relabeled = 0;  // of those, frames where the rewind's labels were kept
-  int64_t ik_iterations = 0;
 };
 
 class Rewinder {
