@@ -63,6 +63,9 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   std::fprintf(stderr, "%s %s/%d %d s: %s", c.clip, c.model, c.markers, c.seconds,
                eval.out.c_str());
   EXPECT_GE(JsonValue(eval.out, "correct_rate"), c.min_correct);
+  // Of the marker-frames with a point (a marker whose blobs merged has none):
+  // the target in every case.
+  EXPECT_GE(JsonValue(eval.out, "correct_rate_with_point"), 0.999);
   EXPECT_LE(JsonValue(eval.out, "swap_max_frames"), c.max_swap_frames);
 }
 
@@ -101,12 +104,14 @@ INSTANTIATE_TEST_SUITE_P(Cmu13102, RetargetedMotion,
 // off with the upper arm's twist free (one elbow marker), and no local step
 // fitted it again; the relabeling's try from rest now resets the region's
 // labeled links too (52d8061): 99.63 % (1 wrong, 17 unlabeled, swap 1 frame;
-// the rest a right elbow marker the IK leaves out for 16 frames).
+// the rest a right elbow marker the IK leaves out for 16 frames). The
+// rewind (rewind.h) labels those frames again backwards: 99.84 %, 0 wrong,
+// 8 unlabeled (7 without a point: 99.98 % of those with one), no swap.
 // Asserted: what is reached.
 INSTANTIATE_TEST_SUITE_P(Reacquisition, RetargetedMotion,
                          ::testing::Values(Case{"human41", 20, 0.999, 3, "cmu_131_02", 10},
                                            Case{"human115", 20, 0.999, 3, "cmu_131_02", 10},
-                                           Case{"human115", 20, 0.996, 3, "cmu_131_01", 10}),
+                                           Case{"human115", 20, 0.998, 3, "cmu_131_01", 10}),
                          [](const ::testing::TestParamInfo<Case>& info) {
                            return std::string(info.param.clip) + "_" + CaseName(info);
                          });

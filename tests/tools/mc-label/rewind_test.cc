@@ -61,9 +61,10 @@ bool SomePointLabeledTwice(const LabelsData& labels) {
 
 // A whole arm hidden for a second comes back while the tracker carries it
 // in the pose it was hidden in: forwards, its shoulder is re-acquired at
-// once and the other six markers only ~6 frames later (their points far
-// from the held arm). Their points can be followed back from there, so the
-// rewind labels those frames from the side where the arm is labeled.
+// once and some of the other six markers a few frames later (their points
+// far from the held arm; 6 frames before the reach tries, 1-2 since). Their
+// points can be followed back from there, so the rewind labels those frames
+// from the side where the arm is labeled.
 TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
   test::TempDir dir;
   TrialSpec spec;
@@ -100,12 +101,12 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
       static_cast<long long>(after.summary.rewind_frames_relabeled),
       test::Describe(before.score).c_str(), test::Describe(after.score).c_str());
 
-  // The trial shows what the rewind is for: forwards the arm comes back late.
-  ASSERT_LE(arm_before.correct, arm_before.visible - 20);
+  // The trial shows what the rewind is for: forwards the arm comes back late
+  // (measured: 101 of 105 correct; 69 before the forward pass's reach tries).
+  ASSERT_LT(arm_before.correct, arm_before.visible);
   EXPECT_EQ(before.summary.rewind_frames_relabeled, 0);
-  // With it, the arm is labeled from its return on (measured: 105 of 105;
-  // 69 without).
-  EXPECT_GE(arm_after.correct, arm_after.visible - 3);
+  // With it, the arm is labeled from its return on (measured: 105 of 105).
+  EXPECT_EQ(arm_after.correct, arm_after.visible);
   EXPECT_GT(after.summary.rewind_frames_relabeled, 0);
   EXPECT_GT(after.score.correct, before.score.correct) << test::Describe(after.score);
   EXPECT_LE(after.score.wrong, before.score.wrong);

@@ -215,9 +215,10 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
   // Measured (4 s): 40 markers 99.6 % (4746/4765; 4737 before the swap
   // check's exchanges were undone where they break a rigid link's fit),
   // 20 markers 99.45 % (2364/2377; 2363 before 52d8061), longest swaps 1 and
-  // 2 frames; the target (99.9 %) is not met yet
+  // 2 frames; with the rewind 99.85 % (4758/4765) and 99.75 % (2371/2377),
+  // longest swaps 0 and 1; the target (99.9 %) is not met yet
   // (tools/mc-label/README.md).
-  EXPECT_GE(s.correct_rate, markers == 40 ? 0.995 : 0.994) << test::Describe(s);
+  EXPECT_GE(s.correct_rate, markers == 40 ? 0.998 : 0.997) << test::Describe(s);
   EXPECT_LE(s.swap_max_frames, 3);
   EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
 }
@@ -228,7 +229,8 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
 // frame 47), and the right foot, later the right arm, stayed unlabeled for
 // 8-12 frames at a time (96.6 %). The reach tries (a free point the hidden
 // chain could reach from its labeled parent, tracker.h) find them again
-// within 1-2 frames: 98.8 %, longest swap 2 frames.
+// within 1-2 frames: 98.8 %, longest swap 2 frames. The rewind (rewind.h)
+// labels the frames the forward pass still missed again backwards.
 TEST(LabelFastMotion, FastLimbsAreReacquiredOverTenSeconds) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
   test::TempDir dir;
@@ -239,13 +241,19 @@ TEST(LabelFastMotion, FastLimbsAreReacquiredOverTenSeconds) {
   test::SynthesizePoints(spec, dir, "t");
   const std::string model_path = dir.File("clip.yaml");
   test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  LabelOptions forward_only;
+  forward_only.rewind = false;
+  const test::LabeledTrial forward = LabelAndScore(dir, "t", model_path, "", forward_only);
   const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
   const LabelScore& s = trial.score;
-  std::printf("cmu_131_01 20 markers, 10 s: %s\n", test::Describe(s).c_str());
-  // Measured 98.83 % (mc-label 52d8061; 96.6 % at 0370efe); the target
-  // (99.9 %) is not met: the right elbow marker stays unlabeled for 12
-  // frames (99-110), hand pairs swap for 2.
-  EXPECT_GE(s.correct_rate, 0.988) << test::Describe(s);
+  std::printf("cmu_131_01 20 markers, 10 s: %s\n  forward pass only: %s\n",
+              test::Describe(s).c_str(), test::Describe(forward.score).c_str());
+  // Measured: forwards 98.83 % (mc-label 52d8061; 96.6 % at 0370efe), with
+  // the rewind 99.59 %; the target (99.9 %) is not met: the right elbow
+  // marker stays unlabeled for frames at a time, hand pairs swap for 2.
+  EXPECT_GE(forward.score.correct_rate, 0.988) << test::Describe(forward.score);
+  EXPECT_GE(s.correct_rate, 0.995) << test::Describe(s);
+  EXPECT_GT(s.correct, forward.score.correct + 30);
   EXPECT_LE(s.swap_max_frames, 3);
   EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
 }
