@@ -72,9 +72,25 @@ TEST_F(LabelBadInput, ModelWithFewerThanThreeMarkers) {
   EXPECT_CONTAINS(error.problem(), "at least 3");
 }
 
+// Keeps the first `frames` frames of `data`.
+void KeepFirstFrames(PointsData* data, int64_t frames) {
+  data->trial.frame_index.resize(frames);
+  data->offsets.resize(frames + 1);
+  const int64_t points = data->offsets.back();
+  data->position.resize(points);
+  data->residual_px.resize(points);
+  data->ray_distance_m.resize(points);
+  data->ray_offsets.resize(points + 1);
+  const int64_t rays = data->ray_offsets.back();
+  data->ray_camera.resize(rays);
+  data->ray_centroid.resize(rays);
+}
+
 TEST_F(LabelBadInput, SubjectThatNeverAppears) {
   const std::string noise = dir_.File("noise.m3d.h5");
   Rewrite(input_, noise, [](PointsData* d) {
+    // 10 frames: a search in every one (each costs ~3 s under ASan).
+    KeepFirstFrames(d, 10);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1.5, 1.5);
     for (Eigen::Vector3d& x : d->position) x = Eigen::Vector3d(u(rng), u(rng), 1 + u(rng) / 1.5);
