@@ -118,6 +118,50 @@ inline void EditTrial(const std::string& path, const std::string& input_path, in
   CopyWithoutTruth(path, input_path);
 }
 
+// The hidden-arm trial: a 4 s human41 trial dir/name whose left arm's 7
+// markers are hidden in frames [begin, end) (1 s at 30 Hz by default).
+// Returns which of `model`'s markers are the arm's.
+inline std::vector<char> SynthesizeHiddenLeftArm(const TempDir& dir, const std::string& name,
+                                                 const Model& model, int64_t begin = 40,
+                                                 int64_t end = 70) {
+  TrialSpec spec;
+  spec.duration_s = 4;
+  SynthesizePoints(spec, dir, name);
+  std::vector<char> arm(model.num_markers(), 0);
+  for (const char* marker : {"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}) {
+    const int m = model.FindMarker(marker);
+    EXPECT_GE(m, 0) << marker;
+    if (m >= 0) arm[m] = 1;
+  }
+  EditTrial(dir.File(name + ".m3d.h5"), dir.File(name + ".input.m3d.h5"), 0,
+            [&](int64_t t, int marker) {
+              return !(t >= begin && t < end && marker >= 0 && arm[marker]);
+            });
+  return arm;
+}
+
+// Of the points of the `chosen` markers in frames [begin, end) (truth
+// point_marker), how many carry their own marker's label.
+struct ChosenMarkersScore {
+  int64_t points = 0, correct = 0;
+};
+inline ChosenMarkersScore ScoreChosenMarkers(const LabelsData& labels, const PointsData& points,
+                                             const TruthData& truth,
+                                             const std::vector<char>& chosen, int64_t begin,
+                                             int64_t end) {
+  ChosenMarkersScore score;
+  for (int64_t t = begin; t < end; ++t) {
+    const IndexRange range = points.Points(t);
+    for (int64_t p = range.begin; p < range.end; ++p) {
+      const int marker = truth.point_marker[p];
+      if (marker < 0 || !chosen[marker]) continue;
+      ++score.points;
+      score.correct += labels.point_index[labels.Slot(t, marker)] == p - range.begin;
+    }
+  }
+  return score;
+}
+
 // Labels pointing at ghost points (truth point_marker -1).
 inline int64_t LabelsOnGhosts(const LabelsData& labels, const std::string& points_path) {
   const PointsData points = ReadPointsFile(points_path);

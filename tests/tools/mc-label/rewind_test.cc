@@ -21,27 +21,6 @@ namespace mc {
 namespace {
 
 using test::ModelPath;
-using test::TrialSpec;
-
-// Correct labels of the `chosen` markers in frames [begin, end), of the
-// visible ones (a point of the marker in the frame).
-struct ChainScore {
-  int64_t visible = 0, correct = 0;
-};
-ChainScore ScoreChain(const LabelsData& labels, const PointsData& points, const TruthData& truth,
-                      const std::vector<char>& chosen, int64_t begin, int64_t end) {
-  ChainScore score;
-  for (int64_t t = begin; t < end; ++t) {
-    const IndexRange range = points.Points(t);
-    for (int64_t p = range.begin; p < range.end; ++p) {
-      const int marker = truth.point_marker[p];
-      if (marker < 0 || !chosen[marker]) continue;
-      ++score.visible;
-      score.correct += labels.point_index[labels.Slot(t, marker)] == p - range.begin;
-    }
-  }
-  return score;
-}
 
 // Whether some frame has one point under two labels.
 bool SomePointLabeledTwice(const LabelsData& labels) {
@@ -67,20 +46,10 @@ bool SomePointLabeledTwice(const LabelsData& labels) {
 // from the side where the arm is labeled.
 TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
   test::TempDir dir;
-  TrialSpec spec;
-  spec.duration_s = 4;
-  test::SynthesizePoints(spec, dir, "t");
   const Model model = ReadModelFile(ModelPath("human41"));
-  std::vector<char> arm(model.num_markers(), 0);
-  for (const char* name : {"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}) {
-    const int m = model.FindMarker(name);
-    ASSERT_GE(m, 0) << name;
-    arm[m] = 1;
-  }
   constexpr int64_t kHideBegin = 40, kHideEnd = 70;  // 1 s at 30 Hz
-  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 0, [&](int64_t t, int marker) {
-    return !(t >= kHideBegin && t < kHideEnd && marker >= 0 && arm[marker]);
-  });
+  const std::vector<char> arm =
+      test::SynthesizeHiddenLeftArm(dir, "t", model, kHideBegin, kHideEnd);
   const PointsData points = ReadPointsFile(dir.File("t.m3d.h5"));
   const TruthData truth = *ReadTruth(dir.File("t.m3d.h5"));
 
@@ -88,14 +57,14 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
   no_rewind.rewind = false;
   const test::LabeledTrial before = LabelAndScore(dir, "t", ModelPath("human41"), "", no_rewind);
   const test::LabeledTrial after = LabelAndScore(dir, "t", ModelPath("human41"), "");
-  const ChainScore arm_before =
-      ScoreChain(before.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
-  const ChainScore arm_after =
-      ScoreChain(after.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
+  const test::ChosenMarkersScore arm_before =
+      test::ScoreChosenMarkers(before.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
+  const test::ChosenMarkersScore arm_after =
+      test::ScoreChosenMarkers(after.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
   std::printf(
       "arm back from hiding, 15 frames: %lld / %lld correct without the rewind, %lld with "
       "(rewind: %d windows, %lld frames run, %lld relabeled)\n  without: %s\n  with:    %s\n",
-      static_cast<long long>(arm_before.correct), static_cast<long long>(arm_before.visible),
+      static_cast<long long>(arm_before.correct), static_cast<long long>(arm_before.points),
       static_cast<long long>(arm_after.correct), after.summary.rewind_windows,
       static_cast<long long>(after.summary.rewind_frames_run),
       static_cast<long long>(after.summary.rewind_frames_relabeled),
@@ -103,10 +72,10 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
 
   // The trial shows what the rewind is for: forwards the arm comes back late
   // (measured: 101 of 105 correct; 69 before the forward pass's reach tries).
-  ASSERT_LT(arm_before.correct, arm_before.visible);
+  ASSERT_LT(arm_before.correct, arm_before.points);
   EXPECT_EQ(before.summary.rewind_frames_relabeled, 0);
   // With it, the arm is labeled from its return on (measured: 105 of 105).
-  EXPECT_EQ(arm_after.correct, arm_after.visible);
+  EXPECT_EQ(arm_after.correct, arm_after.points);
   EXPECT_GT(after.summary.rewind_frames_relabeled, 0);
   EXPECT_GT(after.score.correct, before.score.correct) << test::Describe(after.score);
   EXPECT_LE(after.score.wrong, before.score.wrong);

@@ -113,39 +113,23 @@ TEST(LabelTracking, AutoStartMidMotion) {
 // rest; tools/mc-label/README.md).
 TEST(LabelTracking, HiddenArmDoesNotDerailTheRest) {
   test::TempDir dir;
-  TrialSpec spec;
-  spec.duration_s = 4;
-  test::SynthesizePoints(spec, dir, "t");
   const Model model = ReadModelFile(ModelPath("human41"));
-  std::vector<char> arm(model.num_markers(), 0);
-  for (const char* name : {"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}) {
-    const int m = model.FindMarker(name);
-    ASSERT_GE(m, 0) << name;
-    arm[m] = 1;
-  }
   constexpr int64_t kHideBegin = 40, kHideEnd = 70;  // 1 s at 30 Hz
-  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 0, [&](int64_t t, int marker) {
-    return !(t >= kHideBegin && t < kHideEnd && marker >= 0 && arm[marker]);
-  });
+  const std::vector<char> arm =
+      test::SynthesizeHiddenLeftArm(dir, "t", model, kHideBegin, kHideEnd);
   const test::LabeledTrial trial = LabelAndScore(dir, "t", ModelPath("human41"), "");
   std::printf("left arm hidden 1 s: %s, re-acquired %lld\n", test::Describe(trial.score).c_str(),
               static_cast<long long>(trial.summary.reacquired));
   // The rest of the body: every point of a non-arm marker carries its label.
   const PointsData points = ReadPointsFile(dir.File("t.m3d.h5"));
   const TruthData truth = *ReadTruth(dir.File("t.m3d.h5"));
-  int64_t others = 0, others_correct = 0;
-  for (int t = 0; t < trial.labels.num_frames; ++t) {
-    const IndexRange range = points.Points(t);
-    for (int64_t p = range.begin; p < range.end; ++p) {
-      const int marker = truth.point_marker[p];
-      if (marker < 0 || arm[marker]) continue;
-      ++others;
-      others_correct += trial.labels.point_index[trial.labels.Slot(t, marker)] == p - range.begin;
-    }
-  }
+  std::vector<char> others(arm.size());
+  for (size_t m = 0; m < arm.size(); ++m) others[m] = !arm[m];
+  const test::ChosenMarkersScore rest =
+      test::ScoreChosenMarkers(trial.labels, points, truth, others, 0, trial.labels.num_frames);
   std::printf("  the other markers: %lld of %lld points labeled correctly\n",
-              static_cast<long long>(others_correct), static_cast<long long>(others));
-  EXPECT_GE(others_correct, 0.999 * others);
+              static_cast<long long>(rest.correct), static_cast<long long>(rest.points));
+  EXPECT_GE(rest.correct, 0.999 * rest.points);
   EXPECT_LE(trial.score.swap_max_frames, 3);
   // Every arm marker is labeled again, with the re-acquired flag, within 10
   // frames of its return, and correctly from then on (the whole-trial score).
