@@ -118,6 +118,23 @@ inline void EditTrial(const std::string& path, const std::string& input_path, in
   CopyWithoutTruth(path, input_path);
 }
 
+// A trial dir/name of a BVH clip driving its own skeleton with the CMU BVH
+// marker set models/cmu_bvh.markers<markers>.yaml; returns the path of the
+// skeleton's model (written from the points file's /model).
+inline std::string SynthesizeOnBvhSkeleton(const TempDir& dir, const std::string& name,
+                                           const std::string& bvh_path, int markers,
+                                           double seconds) {
+  TrialSpec spec;
+  spec.model = bvh_path;
+  spec.markers =
+      (SourceDir() / "models" / ("cmu_bvh.markers" + std::to_string(markers) + ".yaml")).string();
+  spec.duration_s = seconds;
+  SynthesizePoints(spec, dir, name);
+  const std::string model_path = dir.File(name + ".model.yaml");
+  WriteTextFile(model_path, ReadPointsFile(dir.File(name + ".input.m3d.h5")).trial.model_yaml);
+  return model_path;
+}
+
 // The hidden-arm trial: a 4 s human41 trial dir/name whose left arm's 7
 // markers are hidden in frames [begin, end) (1 s at 30 Hz by default).
 // Returns which of `model`'s markers are the arm's.

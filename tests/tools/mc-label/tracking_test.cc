@@ -150,13 +150,8 @@ TEST(LabelTracking, HiddenArmDoesNotDerailTheRest) {
 TEST(LabelTracking, RealHumanMotionFromTheClipsFirstFrame) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
   test::TempDir dir;
-  TrialSpec spec;
-  spec.model = shared_path.string();
-  spec.markers = (test::SourceDir() / "models" / "cmu_bvh.markers40.yaml").string();
-  spec.duration_s = 5;
-  test::SynthesizePoints(spec, dir, "t");
-  const std::string model_path = dir.File("clip.yaml");
-  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const std::string model_path =
+      test::SynthesizeOnBvhSkeleton(dir, "t", shared_path.string(), 40, 5);
   const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
   const LabelScore& s = trial.score;
   std::printf("cmu_131_02 40 markers: %s\n", test::Describe(s).c_str());
@@ -182,15 +177,8 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
   const int markers = GetParam();
   test::TempDir dir;
-  TrialSpec spec;
-  spec.model = shared_path.string();
-  spec.markers =
-      (test::SourceDir() / "models" / ("cmu_bvh.markers" + std::to_string(markers) + ".yaml"))
-          .string();
-  spec.duration_s = 4;
-  test::SynthesizePoints(spec, dir, "t");
-  const std::string model_path = dir.File("clip.yaml");
-  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const std::string model_path =
+      test::SynthesizeOnBvhSkeleton(dir, "t", shared_path.string(), markers, 4);
   const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
   const LabelScore& s = trial.score;
   std::printf("cmu_131_01 %d markers: %s, swaps fixed %lld, relabeled %lld\n", markers,
@@ -218,13 +206,8 @@ TEST_P(LabelFastMotion, SwapsStayShort) {
 TEST(LabelFastMotion, FastLimbsAreReacquiredOverTenSeconds) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_01.bvh");
   test::TempDir dir;
-  TrialSpec spec;
-  spec.model = shared_path.string();
-  spec.markers = (test::SourceDir() / "models" / "cmu_bvh.markers20.yaml").string();
-  spec.duration_s = 10;
-  test::SynthesizePoints(spec, dir, "t");
-  const std::string model_path = dir.File("clip.yaml");
-  test::WriteTextFile(model_path, ReadPointsFile(dir.File("t.input.m3d.h5")).trial.model_yaml);
+  const std::string model_path =
+      test::SynthesizeOnBvhSkeleton(dir, "t", shared_path.string(), 20, 10);
   LabelOptions forward_only;
   forward_only.rewind = false;
   const test::LabeledTrial forward = LabelAndScore(dir, "t", model_path, "", forward_only);
