@@ -48,6 +48,8 @@ constexpr double kMarkerRadiusM = 0.007;
 
 struct Scene {
   std::unique_ptr<TriangulationRig> rig;
+  // The same without the search outside the volume (its cost, side by side).
+  std::unique_ptr<TriangulationRig> rig_inside_only;
   CentroidsData centroids;  // the frames, as a centroids file would hold them
   std::vector<std::vector<std::span<const Centroid>>> spans;  // per frame, per camera
 };
@@ -66,6 +68,8 @@ void FinishScene(const Calibration& calibration, PairSearch search, Scene* scene
             : std::clamp(options.outlier_sigma * noise_px[c], 0.05, options.max_residual_px));
   }
   scene->rig = std::make_unique<TriangulationRig>(calibration.cameras, params);
+  params.count_outside_volume = false;
+  scene->rig_inside_only = std::make_unique<TriangulationRig>(calibration.cameras, params);
   const int64_t frames = scene->centroids.num_frames();
   scene->spans.resize(frames);
   for (int64_t f = 0; f < frames; ++f) {
@@ -154,19 +158,20 @@ const Scene& GetScene(int markers, PairSearch search) {
   return it->second;
 }
 
-void BM_Triangulate(benchmark::State& state, PairSearch search) {
+void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outside = true) {
   const int markers = static_cast<int>(state.range(0));
   const Scene& scene = GetScene(markers, search);
+  const TriangulationRig& rig = count_outside ? *scene.rig : *scene.rig_inside_only;
   TriangulationWorkspace workspace;
   FramePoints out;
   FrameCounts counts;
   for (const auto& frame : scene.spans) {  // grow the workspace
-    TriangulateFrame(*scene.rig, frame, &workspace, &out);
+    TriangulateFrame(rig, frame, &workspace, &out);
   }
   const int64_t frames = static_cast<int64_t>(scene.spans.size());
   int64_t frame = 0;
   for (auto _ : state) {
-    TriangulateFrame(*scene.rig, scene.spans[frame % frames], &workspace, &out);
+    TriangulateFrame(rig, scene.spans[frame % frames], &workspace, &out);
     benchmark::DoNotOptimize(out.points.data());
     counts.Add(out.counts);
     ++frame;
@@ -178,6 +183,9 @@ void BM_Triangulate(benchmark::State& state, PairSearch search) {
 
 void BM_Epipolar(benchmark::State& state) { BM_Triangulate(state, PairSearch::kEpipolar); }
 void BM_BruteForce(benchmark::State& state) { BM_Triangulate(state, PairSearch::kBruteForce); }
+void BM_EpipolarInsideOnly(benchmark::State& state) {
+  BM_Triangulate(state, PairSearch::kEpipolar, false);
+}
 
 // 0 stands for the virtual studio's trial (40 markers on a moving body).
 void Sizes(benchmark::internal::Benchmark* b) {
@@ -187,6 +195,7 @@ void Sizes(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_Epipolar)->Apply(Sizes);
 BENCHMARK(BM_BruteForce)->Apply(Sizes);
+BENCHMARK(BM_EpipolarInsideOnly)->Apply(Sizes);
 
 // Keeps each run's CPU time per frame (µs) and counters for the table.
 class Collector : public benchmark::ConsoleReporter {
@@ -277,6 +286,16 @@ void PrintTable(const Collector& collector) {
              (has_brute ? Fixed(b.us / e.us, 1) + "×" : "-") + " | " + Fixed(e.pair_tests, 0) +
              " / " + (has_brute ? Fixed(b.pair_tests, 0) : "-") + " | " +
              (has_brute ? Fixed(100 * Agreement(markers), 1) + " %" : "-") + " |\n";
+  }
+  const auto inside_only = collector.results.find("BM_EpipolarInsideOnly");
+  if (inside_only != collector.results.end()) {
+    table += "cost of counting the points outside the volume (epipolar with / without):";
+    for (const auto& [markers, e] : epipolar->second) {
+      if (!inside_only->second.count(markers)) continue;
+      table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +
+               Fixed(e.us / inside_only->second.at(markers).us, 3) + "×";
+    }
+    table += "\n";
   }
   table += "growth exponent of µs/frame from 40 to 320 markers: epipolar " +
            Fixed(Exponent(epipolar->second, 40, 320), 2);

@@ -32,6 +32,12 @@ MaybeProblem FindProblem(const PointsData& data) {
                                   "an index into /camera_ids"));
   MC_RETURN_IF_PROBLEM(CheckRange("/points/ray_centroid", data.ray_centroid, 0,
                                   std::numeric_limits<int32_t>::max(), "a centroid index"));
+  if (!data.outside_volume.empty()) {
+    MC_RETURN_IF_PROBLEM(CheckCount("/points/outside_volume", data.outside_volume.size(),
+                                    data.trial.frame_index.size(), "one per frame"));
+    MC_RETURN_IF_PROBLEM(CheckRange("/points/outside_volume", data.outside_volume, 0,
+                                    std::numeric_limits<int32_t>::max(), "a count"));
+  }
   return std::nullopt;
 }
 
@@ -54,6 +60,10 @@ void WritePoints(h5::File& file, const PointsData& data, const Provenance& prove
   WriteArray<int64_t>(file, "/points/ray_offsets", data.ray_offsets, {data.ray_offsets.size()});
   WriteArray<int32_t>(file, "/points/ray_camera", data.ray_camera, {rays});
   WriteArray<int32_t>(file, "/points/ray_centroid", data.ray_centroid, {rays});
+  if (!data.outside_volume.empty()) {
+    WriteArray<int32_t>(file, "/points/outside_volume", data.outside_volume,
+                        {data.outside_volume.size()});
+  }
   if (truth != nullptr) {
     WriteTruth(file, *truth,
                {static_cast<int64_t>(data.trial.frame_index.size()), std::nullopt, points});
@@ -80,6 +90,9 @@ PointsData ReadPoints(const h5::File& file) {
   data.ray_camera = file.ReadDataset<int32_t>("/points/ray_camera", {h5::kAnyDim});
   int64_t rays = static_cast<int64_t>(data.ray_camera.size());
   data.ray_centroid = file.ReadDataset<int32_t>("/points/ray_centroid", {rays});
+  if (file.Exists("/points/outside_volume")) {
+    data.outside_volume = file.ReadDataset<int32_t>("/points/outside_volume", {data.num_frames()});
+  }
   ThrowIfProblem(file, FindProblem(data));
   return data;
 }

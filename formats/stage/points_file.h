@@ -29,6 +29,9 @@ struct PointsData {
   std::vector<int32_t> ray_camera;        // R, index into camera_ids
   std::vector<int32_t> ray_centroid;      // R, index within that camera-frame's centroids
   std::vector<std::string> camera_ids;    // C, the centroids file's cameras
+  // T: points mc-triangulate dropped in each frame because they lay outside
+  // the capture volume; empty when not counted (no volume, older files).
+  std::vector<int32_t> outside_volume;
 
   int64_t num_frames() const { return static_cast<int64_t>(trial.frame_index.size()); }
   int64_t num_points() const { return static_cast<int64_t>(position.size()); }

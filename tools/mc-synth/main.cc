@@ -28,6 +28,11 @@ int main(int argc, char** argv) {
                  "mc-calibrate cameras --floor)");
   app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
       ->capture_default_str();
+  std::string placement = "fit";
+  app.add_option("--placement", placement,
+                 "Where a BVH clip goes in the volume: fit (its mean root at the centre if the "
+                 "path fits, else its path's box centred), centre, mean, none (as recorded)")
+      ->capture_default_str();
   app.add_option("--motion-bvh", options.motion_bvh,
                  "A BVH clip whose motion drives the --model YAML, mapped by --retarget");
   app.add_option("--retarget", options.retarget,
@@ -84,6 +89,10 @@ int main(int argc, char** argv) {
   return mc::RunTool(app, argc, argv, &common, [&] {
     if (!mc::ParseMotionKind(motion, &options.motion)) {
       throw mc::UsageError("--motion must be walk, turn, arms, squat or mix, not '" + motion + "'");
+    }
+    if (!mc::ParsePlacement(placement, &options.placement)) {
+      throw mc::UsageError("--placement must be fit, centre, mean or none, not '" + placement +
+                           "'");
     }
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);

@@ -26,6 +26,7 @@
 #include "formats/stage/truth.h"
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
+#include "tools/mc-synth/placement.h"
 #include "tools/mc-synth/retarget.h"
 #include "tools/mc-synth/static_markers.h"
 #include "tools/mc-synth/wand_wave.h"
@@ -43,30 +44,9 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 struct Subject {
   Model model;
   Eigen::MatrixXd motion;  // frames x DOF at the studio rate
+  bool placed = false;     // a recorded motion, placed in the volume
+  PlacementSummary placement;
 };
-
-// Shifts a recorded motion so that it plays in the middle of the volume with
-// its lowest marker touching the floor. The shift is a world vector; the
-// root's translation coordinates are in its joint frame (a BVH root's is
-// turned from Y-up to the Z-up world), so it is turned into that frame.
-void PlaceInVolume(const Model& model, const Eigen::Vector3d& volume_min,
-                   const Eigen::Vector3d& volume_max, double marker_radius,
-                   Eigen::MatrixXd* motion) {
-  KinematicsData data(model);
-  Eigen::Vector3d mean_root = Eigen::Vector3d::Zero();
-  double lowest = std::numeric_limits<double>::infinity();
-  for (int f = 0; f < motion->rows(); ++f) {
-    ForwardKinematics(model, motion->row(f).transpose(), &data);
-    mean_root += data.link_origin_in_world[0] / static_cast<double>(motion->rows());
-    for (const auto& x : data.marker_in_world) lowest = std::min(lowest, x.z());
-  }
-  const Eigen::Vector2d centre = 0.5 * (volume_min + volume_max).head<2>();
-  Eigen::Vector3d shift(centre.x() - mean_root.x(), centre.y() - mean_root.y(), 0);
-  if (std::isfinite(lowest)) shift.z() = volume_min.z() + marker_radius - lowest;
-  const Eigen::Vector3d in_joint =
-      model.link(0).parent_from_joint.RotationMatrix().transpose() * shift;
-  for (int k = 0; k < 3; ++k) motion->col(k).array() += in_joint[k];
-}
 
 Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Vector3d& volume_min,
                     const Eigen::Vector3d& volume_max) {
@@ -133,8 +113,10 @@ Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Ve
                     << retarget.mapped_links << " links, root scale " << retarget.scale << ", "
                     << retarget.clamped << " coordinate-frames clamped to limits";
     }
-    PlaceInVolume(subject.model, volume_min, volume_max, options.studio.marker_diameter_m / 2,
-                  &motion);
+    subject.placement =
+        PlaceInVolume(subject.model, volume_min, volume_max, options.studio.marker_diameter_m / 2,
+                      options.placement, &motion);
+    subject.placed = true;
     subject.motion = std::move(motion);
   } else {
     ProceduralMotionOptions motion;
@@ -147,6 +129,8 @@ Subject LoadSubject(const SynthOptions& options, double rate_hz, const Eigen::Ve
         0.6, 0.2 * std::min(volume_max.x() - volume_min.x(), volume_max.y() - volume_min.y()));
     motion.seed = options.studio.seed;
     subject.motion = ProceduralMotion(subject.model, motion);
+    subject.placement = CheckInVolume(subject.model, subject.motion, volume_min, volume_max);
+    subject.placed = true;
   }
   return subject;
 }
@@ -291,6 +275,7 @@ std::string SynthSummary::Report() const {
       << ", missing camera-frames: " << missing_camera_frames << "\n";
   out << "  points: " << points << " (" << ghost_points
       << " ghosts), labeled marker-frames: " << labeled_marker_frames;
+  if (placement_checked) out << "\n  " << placement.Describe();
   return out.str();
 }
 
@@ -313,6 +298,19 @@ SynthSummary RunSynth(const SynthOptions& options) {
     volume_max = calibration.volume_max;
   }
   Subject subject = LoadSubject(options, rate_hz, volume_min, volume_max);
+  if (subject.placed) {
+    summary.placement = subject.placement;
+    summary.placement_checked = true;
+    if (subject.placement.Fits()) {
+      MC_LOG(kDebug) << "mc-synth: " << subject.placement.Describe();
+    } else {
+      MC_LOG(kWarning) << "mc-synth: the subject leaves the capture volume ("
+                       << volume_min.transpose() << ") to (" << volume_max.transpose()
+                       << ") m: " << subject.placement.Describe()
+                       << "; mc-triangulate drops points outside it by default (try --placement "
+                          "centre, a rig with a larger capture_volume, or a shorter --duration)";
+    }
+  }
   const Model& model = subject.model;
   const Model truth_model = PerturbMarkers(model, options.studio.skin_slide_m, options.studio.seed);
   const Studio studio(truth_model, calibration.cameras, options.studio, volume_min, volume_max);

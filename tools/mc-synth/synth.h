@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tools/mc-synth/motion.h"
+#include "tools/mc-synth/placement.h"
 #include "tools/mc-synth/render.h"
 #include "tools/mc-synth/studio.h"
 
@@ -23,6 +24,8 @@ struct SynthOptions {
   // trial for mc-calibrate cameras --floor).
   std::string static_markers;
   double bvh_meters_per_unit = 0.056;  // CMU's cgspeed BVH units
+  // Where a BVH clip's motion is put in the volume (placement.h).
+  Placement placement = Placement::kFit;
   // Recorded motion for a YAML model: a BVH file whose poses are retargeted
   // onto the model by the mc.retarget map `retarget` (tools/mc-synth/retarget.h,
   // models/cmu_bvh_to_human41.retarget.yaml). Both or neither.
@@ -59,6 +62,8 @@ struct SynthSummary {
   int64_t points = 0;
   int64_t ghost_points = 0;
   int64_t labeled_marker_frames = 0;
+  bool placement_checked = false;  // a subject's motion (not a wand or floor trial)
+  PlacementSummary placement;
   double seconds = 0;
   std::string Report() const;  // a short human summary for stderr
 };

@@ -226,7 +226,7 @@ TriangulationRig::TriangulationRig(std::vector<Camera> cameras, const Triangulat
 }
 
 bool TriangulationRig::MakeRay(int c, double x, double y, double radius_px, int centroid,
-                               RayObservation* ray) const {
+                               RayObservation* ray, bool clip_to_volume) const {
   const CameraData& data = cameras_[c];
   const CameraIntrinsics& k = data.camera.intrinsics;
   const Eigen::Vector2d distorted((x - k.cx) / k.fx, (y - k.cy) / k.fy);
@@ -251,7 +251,7 @@ bool TriangulationRig::MakeRay(int c, double x, double y, double radius_px, int 
   ray->radius_px = std::isfinite(radius_px) && radius_px > 0 ? radius_px : 0.0;
   ray->camera = c;
   ray->centroid = centroid;
-  if (params_.has_volume) {
+  if (params_.has_volume && clip_to_volume) {
     const Eigen::Vector3d grow = Eigen::Vector3d::Constant(params_.ray_tolerance_m);
     double entry = 0, exit = 0;
     if (!ClipToBox(data.center, ray->direction, params_.volume_min - grow,
@@ -342,14 +342,50 @@ class FrameTriangulation {
         params_(rig.params()),
         ws_(*ws),
         out_(*out),
+        volume_(params_.has_volume),
         tolerance_(params_.ray_tolerance_m),
         residual_limit_m_(params_.ResidualLimitM()) {}
 
   void Run(std::span<const std::span<const Centroid>> centroids) {
     out_.points.clear();
     out_.rays.clear();
+    out_.outside.clear();
     out_.counts = FrameCounts();
-    BuildRays(centroids);
+    BuildRays(centroids, nullptr);
+    out_.counts.rays = static_cast<int64_t>(ws_.rays.size());
+    SearchCandidates();
+    out_.counts.candidates = static_cast<int64_t>(ws_.candidates.size());
+    Select();
+    DropGhosts();
+    if (params_.has_volume && params_.count_outside_volume) FindPointsOutsideVolume(centroids);
+  }
+
+ private:
+  using Candidate = TriangulationWorkspace::Candidate;
+
+  // Rays of the centroids (all, or those `skip` does not mark), clipped to
+  // the volume while it is in force.
+  void BuildRays(std::span<const std::span<const Centroid>> centroids, const uint8_t* skip) {
+    MC_CHECK(static_cast<int>(centroids.size()) == rig_.num_cameras())
+        << "centroids of " << centroids.size() << " cameras for a rig of " << rig_.num_cameras();
+    ws_.rays.clear();
+    ws_.camera_begin.resize(rig_.num_cameras() + 1);
+    for (int c = 0, index = 0; c < rig_.num_cameras(); ++c) {
+      ws_.camera_begin[c] = static_cast<int>(ws_.rays.size());
+      const std::span<const Centroid> list = centroids[c];
+      for (int k = 0; k < static_cast<int>(list.size()); ++k, ++index) {
+        if (skip != nullptr && skip[index]) continue;
+        ws_.rays.emplace_back();
+        if (!rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k, &ws_.rays.back(), volume_)) {
+          ws_.rays.pop_back();
+        }
+      }
+    }
+    ws_.camera_begin[rig_.num_cameras()] = static_cast<int>(ws_.rays.size());
+  }
+
+  // Virtual markers of every camera pair's meeting rays into ws_.candidates.
+  void SearchCandidates() {
     BuildGrids();
     const int num_rays = static_cast<int>(ws_.rays.size());
     ws_.seeded.assign(num_rays, 0);
@@ -363,31 +399,43 @@ class FrameTriangulation {
     } else {
       for (const TriangulationRig::PairData& pair : rig_.pairs()) SearchPairBruteForce(pair);
     }
-    out_.counts.candidates = static_cast<int64_t>(ws_.candidates.size());
-    Select();
-    DropGhosts();
   }
 
- private:
-  using Candidate = TriangulationWorkspace::Candidate;
-
-  void BuildRays(std::span<const std::span<const Centroid>> centroids) {
-    MC_CHECK(static_cast<int>(centroids.size()) == rig_.num_cameras())
-        << "centroids of " << centroids.size() << " cameras for a rig of " << rig_.num_cameras();
-    ws_.rays.clear();
-    ws_.camera_begin.resize(rig_.num_cameras() + 1);
-    for (int c = 0; c < rig_.num_cameras(); ++c) {
-      ws_.camera_begin[c] = static_cast<int>(ws_.rays.size());
-      const std::span<const Centroid> list = centroids[c];
-      for (int k = 0; k < static_cast<int>(list.size()); ++k) {
-        ws_.rays.emplace_back();
-        if (!rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k, &ws_.rays.back())) {
-          ws_.rays.pop_back();
-        }
+  // The points the volume dropped, so that a subject who left it is never
+  // lost silently: the centroids no point took are triangulated again with
+  // the volume bounding nothing, and the points of kOutsideMinRays rays or
+  // more that lie outside it are counted (out_.outside). The points written
+  // are those of the pass inside the volume, unchanged.
+  void FindPointsOutsideVolume(std::span<const std::span<const Centroid>> centroids) {
+    const int num_cameras = rig_.num_cameras();
+    ws_.centroid_begin.resize(num_cameras + 1);
+    ws_.centroid_begin[0] = 0;
+    for (int c = 0; c < num_cameras; ++c) {
+      ws_.centroid_begin[c + 1] = ws_.centroid_begin[c] + static_cast<int>(centroids[c].size());
+    }
+    const int num_centroids = ws_.centroid_begin[num_cameras];
+    if (num_centroids - static_cast<int>(out_.rays.size()) < kOutsideMinRays) return;
+    ws_.taken.assign(num_centroids, 0);
+    for (const RayRef& ray : out_.rays)
+      ws_.taken[ws_.centroid_begin[ray.camera] + ray.centroid] = 1;
+    volume_ = false;
+    BuildRays(centroids, ws_.taken.data());
+    int cameras_with_rays = 0;
+    for (int c = 0; c < num_cameras; ++c) {
+      cameras_with_rays += ws_.camera_begin[c + 1] > ws_.camera_begin[c];
+    }
+    if (cameras_with_rays >= std::max(kOutsideMinRays, params_.min_cameras)) {
+      SearchCandidates();
+      Select();
+      for (int index : ws_.accepted) {
+        const Candidate& c = ws_.candidates[index];
+        if (c.ray_count < std::max(kOutsideMinRays, params_.min_cameras)) continue;
+        if (InBox(c.position, params_.volume_min, params_.volume_max)) continue;
+        out_.outside.push_back(c.position);
       }
     }
-    ws_.camera_begin[rig_.num_cameras()] = static_cast<int>(ws_.rays.size());
-    out_.counts.rays = static_cast<int64_t>(ws_.rays.size());
+    out_.counts.outside_volume = static_cast<int64_t>(out_.outside.size());
+    volume_ = true;
   }
 
   // A grid per camera with about two cells per ray, over its rays' bounds.
@@ -611,10 +659,7 @@ class FrameTriangulation {
       settled = worst < 0 && ws_.gathered == ws_.kept;
     }
     if (!settled) return;
-    if (params_.has_volume && !InBox(x, params_.volume_min, params_.volume_max)) {
-      ++out_.counts.outside_volume;
-      return;
-    }
+    if (volume_ && !InBox(x, params_.volume_min, params_.volume_max)) return;
     Candidate candidate;
     candidate.position = x;
     Summarize(ws_.gathered, &candidate);
@@ -753,7 +798,7 @@ class FrameTriangulation {
         Eigen::Vector3d x = candidate.position;
         ws_.dropped.clear();
         if (!RefineRobustly(&ws_.gathered, &x)) continue;
-        if (params_.has_volume && !InBox(x, params_.volume_min, params_.volume_max)) continue;
+        if (volume_ && !InBox(x, params_.volume_min, params_.volume_max)) continue;
         candidate.position = x;
         Summarize(ws_.gathered, &candidate);
         candidate.ray_count = static_cast<int>(ws_.gathered.size());
@@ -875,6 +920,7 @@ class FrameTriangulation {
   const TriangulationParams& params_;
   TriangulationWorkspace& ws_;
   FramePoints& out_;
+  bool volume_;  // the volume bounds the search (off while looking outside it)
   const double tolerance_;
   const double residual_limit_m_;
   const double min_sin2_ = std::pow(std::sin(params_.min_ray_angle_rad), 2);

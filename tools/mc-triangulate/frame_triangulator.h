@@ -45,6 +45,10 @@ struct TriangulationParams {
   Eigen::Vector3d volume_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d volume_max = Eigen::Vector3d::Zero();
   PairSearch pair_search = PairSearch::kEpipolar;
+  // With a volume: search the rays no point took for points outside it, to
+  // count what the volume dropped (FrameCounts::outside_volume). Off only to
+  // measure its cost.
+  bool count_outside_volume = true;
 
   // The distance limit in force at the refined point.
   double ResidualLimitM() const { return max_residual_m > 0 ? max_residual_m : ray_tolerance_m; }
@@ -116,10 +120,11 @@ class TriangulationRig {
   const std::vector<PairData>& pairs() const { return pairs_; }
 
   // The observation of centroid (x, y) of camera `c` (a blob of radius
-  // `radius_px`, 0 when not known); false when its undistortion fails or its
-  // ray misses the volume (grown by the tolerance).
-  bool MakeRay(int c, double x, double y, double radius_px, int centroid,
-               RayObservation* ray) const;
+  // `radius_px`, 0 when not known); false when its undistortion fails or,
+  // with `clip_to_volume`, its ray misses the volume (grown by the
+  // tolerance). Without it the ray reaches from near the camera to infinity.
+  bool MakeRay(int c, double x, double y, double radius_px, int centroid, RayObservation* ray,
+               bool clip_to_volume = true) const;
 
  private:
   TriangulationParams params_;
@@ -145,10 +150,13 @@ struct RayRef {
 
 // What TriangulateFrame counts, for summaries and the benchmark.
 struct FrameCounts {
-  int64_t rays = 0;            // centroids that became rays
-  int64_t pair_tests = 0;      // exact closest-point tests of two rays
-  int64_t candidates = 0;      // virtual markers that gathered enough rays
-  int64_t outside_volume = 0;  // candidates dropped outside the volume
+  int64_t rays = 0;        // centroids that became rays
+  int64_t pair_tests = 0;  // exact closest-point tests of two rays
+  int64_t candidates = 0;  // virtual markers that gathered enough rays
+  // Points dropped outside the volume: found again, after the points inside
+  // took their rays, among the rays left (the volume not bounding the
+  // search), with at least kOutsideMinRays rays.
+  int64_t outside_volume = 0;
   int64_t ghosts_dropped = 0;  // accepted points all of whose rays others explain better
   int64_t points = 0;
 
@@ -162,9 +170,15 @@ struct FrameCounts {
   }
 };
 
+// Rays a point outside the volume needs to be counted as dropped (two rays
+// of stray blobs meet by chance too often to count).
+inline constexpr int kOutsideMinRays = 3;
+
 struct FramePoints {
   std::vector<TriangulatedPoint> points;
   std::vector<RayRef> rays;
+  // Where the points dropped outside the volume lay (counts.outside_volume).
+  std::vector<Eigen::Vector3d> outside;
   FrameCounts counts;
 };
 
@@ -208,8 +222,10 @@ struct TriangulationWorkspace {
   std::vector<double> marker_radius;               // scratch of the ghost test
   std::vector<const RayObservation*> ray_pointers;
   std::vector<double> residual_px, residual_m;
-  std::vector<int> heap;      // candidates by quality
-  std::vector<int> accepted;  // candidate per accepted point
+  std::vector<int> heap;            // candidates by quality
+  std::vector<int> accepted;        // candidate per accepted point
+  std::vector<int> centroid_begin;  // C + 1 offsets into taken
+  std::vector<uint8_t> taken;       // per centroid of the frame: a point holds it
 };
 
 // Reconstructs the points of one frame. `centroids[c]` are camera c's

@@ -126,8 +126,18 @@ void TriangulateSummary::Add(const FramePoints& frame) {
   points += frame.counts.points;
   pair_tests += frame.counts.pair_tests;
   candidates += frame.counts.candidates;
-  outside_volume += frame.counts.outside_volume;
   ghosts_dropped += frame.counts.ghosts_dropped;
+  const int64_t outside = frame.counts.outside_volume;
+  outside_volume += outside;
+  frames_with_outside += outside > 0;
+  if (outside > most_outside_in_frame) {
+    most_outside_in_frame = outside;
+    most_outside_frame = frames - 1;
+  }
+  for (const Eigen::Vector3d& x : frame.outside) {
+    outside_min = outside_min.cwiseMin(x);
+    outside_max = outside_max.cwiseMax(x);
+  }
   rays_used += static_cast<int64_t>(frame.rays.size());
   for (const TriangulatedPoint& p : frame.points) {
     if (static_cast<int>(points_by_rays.size()) <= p.ray_count) {
@@ -149,8 +159,13 @@ std::string TriangulateSummary::Report() const {
     if (points_by_rays[k] > 0) out << " " << k << ":" << points_by_rays[k];
   }
   out << "\n  candidates: " << candidates << " from " << pair_tests << " pair tests, "
-      << outside_volume << " outside the volume" << (has_volume ? "" : " (no volume)") << ", "
-      << ghosts_dropped << " ghosts dropped\n";
+      << ghosts_dropped << " ghosts dropped; ";
+  if (has_volume) {
+    out << outside_volume << " points outside the volume dropped (" << std::setprecision(2)
+        << 100 * OutsideShare() << " %, in " << frames_with_outside << " frames)\n";
+  } else {
+    out << "no volume\n";
+  }
   out << "  calibration: " << calibration_source << "\n";
   out << "  camera noise / ray limit (px):" << std::setprecision(3);
   for (size_t c = 0; c < camera_noise_px.size(); ++c) {
@@ -160,6 +175,27 @@ std::string TriangulateSummary::Report() const {
   out << "  " << std::setprecision(3) << seconds << " s (" << std::setprecision(1)
       << (frames > 0 ? 1e6 * seconds / frames : 0.0) << " us per frame), noise estimate "
       << std::setprecision(3) << noise_seconds << " s";
+  return out.str();
+}
+
+double TriangulateSummary::OutsideShare() const {
+  const int64_t all = points + outside_volume;
+  return all > 0 ? static_cast<double>(outside_volume) / all : 0.0;
+}
+
+std::string TriangulateSummary::VolumeWarning() const {
+  if (outside_volume == 0) return "";
+  if (OutsideShare() <= kOutsideWarnShare && most_outside_in_frame < kOutsideWarnPerFrame) {
+    return "";
+  }
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << outside_volume
+      << " points lay outside the capture volume and were dropped (" << 100 * OutsideShare()
+      << " % of the trial's points, in " << frames_with_outside << " of " << frames
+      << " frames; frame row " << most_outside_frame << " lost " << most_outside_in_frame
+      << "); they lay within " << FormatVector(outside_min) << " to " << FormatVector(outside_max)
+      << " m. If the subject was there, triangulate again with --volume none or a larger box "
+         "(--volume xmin,ymin,zmin,xmax,ymax,zmax), or enlarge capture_volume in the calibration";
   return out.str();
 }
 
@@ -344,6 +380,7 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
   points.offsets.reserve(num_frames + 1);
   points.offsets.push_back(0);
   points.ray_offsets.push_back(0);
+  if (params.has_volume) points.outside_volume.reserve(num_frames);
   Progress progress("triangulating", num_frames);
   ForEachFrame(
       rig, centroids, num_frames, options.threads, [](int64_t k) { return k; },
@@ -360,10 +397,16 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
           points.ray_offsets.push_back(static_cast<int64_t>(points.ray_camera.size()));
         }
         points.offsets.push_back(static_cast<int64_t>(points.position.size()));
+        if (params.has_volume) {
+          points.outside_volume.push_back(static_cast<int32_t>(frame.counts.outside_volume));
+        }
       },
       &progress);
   summary->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string warning = summary->VolumeWarning();
+  if (!warning.empty())
+    MC_LOG(kWarning) << Name(options.input_path, "centroids") << ": " << warning;
   return points;
 }
 

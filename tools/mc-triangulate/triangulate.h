@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -62,9 +63,17 @@ struct TriangulateSummary {
   std::vector<int64_t> points_by_rays;  // [k]: points with k rays
   int64_t pair_tests = 0;
   int64_t candidates = 0;
-  int64_t outside_volume = 0;
   int64_t ghosts_dropped = 0;
   bool has_volume = false;
+  // Points dropped because they lay outside the volume (FrameCounts::
+  // outside_volume), the frames that lost any, the most one frame lost, and
+  // the box around all of them (m, world).
+  int64_t outside_volume = 0;
+  int64_t frames_with_outside = 0;
+  int64_t most_outside_in_frame = 0;
+  int64_t most_outside_frame = -1;  // row of the frame that lost the most
+  Eigen::Vector3d outside_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d outside_max = -outside_min;
   std::vector<double> camera_noise_px;  // per camera: estimated noise (NaN: too few rays)
   std::vector<double> camera_limit_px;  // per camera: the reprojection limit used
   std::string calibration_source;       // the --calib path, or "<input>: /calibration"
@@ -73,7 +82,16 @@ struct TriangulateSummary {
 
   void Add(const FramePoints& frame);
   std::string Report() const;  // a few human lines for stderr
+  // The share of the points (kept and dropped) that lay outside the volume.
+  double OutsideShare() const;
+  // A warning when the volume dropped more than kOutsideWarnShare of the
+  // points, or kOutsideWarnPerFrame points of one frame (a limb's markers):
+  // how many, where, what to do. Empty otherwise.
+  std::string VolumeWarning() const;
 };
+
+inline constexpr double kOutsideWarnShare = 0.005;
+inline constexpr int kOutsideWarnPerFrame = 3;
 
 // The calibration's cameras in the order of the centroids' cameras. Throws
 // InputError naming the file and dataset for a camera the calibration lacks,

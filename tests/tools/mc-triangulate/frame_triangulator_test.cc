@@ -188,15 +188,40 @@ TEST_F(FrameTriangulatorTest, PointsOutsideTheVolumeAreDropped) {
   TriangulationParams open;  // no volume
   out = Run(frame, open);
   ASSERT_EQ(out.points.size(), 2u);
+  EXPECT_EQ(out.counts.outside_volume, 0);  // no volume drops nothing
+  EXPECT_TRUE(out.outside.empty());
   TriangulationParams tall = test::VolumeParams(calibration_);
   tall.volume_max.z() = 2.2;  // the point is 0.2 m above this one: its rays miss it
-  out = Run(frame, tall);
-  EXPECT_EQ(out.points.size(), 1u);
   TriangulationParams ceiling = test::VolumeParams(calibration_);
   ceiling.volume_max.z() = 2.398;  // rays pass within the tolerance, the point is outside
-  out = Run(frame, ceiling);
-  EXPECT_EQ(out.points.size(), 1u);
-  EXPECT_GE(out.counts.outside_volume, 1);
+  for (const TriangulationParams& params : {test::VolumeParams(calibration_), tall, ceiling}) {
+    out = Run(frame, params);
+    ASSERT_EQ(out.points.size(), 1u);
+    EXPECT_EQ(test::MarkerOf(out, out.points[0], frame), 0);
+    // The dropped point is counted, and where it lay is known.
+    ASSERT_EQ(out.counts.outside_volume, 1) << params.volume_max.z();
+    ASSERT_EQ(out.outside.size(), 1u);
+    EXPECT_LT((out.outside[0] - points[1]).norm(), 1e-6);
+  }
+}
+
+TEST_F(FrameTriangulatorTest, PointsInsideTheVolumeDoNotDependOnTheSearchOutsideIt) {
+  // Two markers inside, one outside seen by every camera: the points written
+  // are those a triangulation of the inside markers alone gives.
+  const std::vector<Eigen::Vector3d> inside = {{0.0, 0.0, 1.0}, {0.2, -0.1, 1.3}};
+  std::vector<Eigen::Vector3d> all = inside;
+  all.push_back({0.4, 0.1, 2.5});
+  const FramePoints alone =
+      Run(ProjectPoints(calibration_, inside, 0.0, 8), test::VolumeParams(calibration_));
+  const FramePoints with =
+      Run(ProjectPoints(calibration_, all, 0.0, 8), test::VolumeParams(calibration_));
+  ASSERT_EQ(alone.points.size(), 2u);
+  ASSERT_EQ(with.points.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT((alone.points[k].position - with.points[k].position).norm(), 1e-4);
+  }
+  EXPECT_EQ(alone.counts.outside_volume, 0);
+  EXPECT_EQ(with.counts.outside_volume, 1);
 }
 
 TEST_F(FrameTriangulatorTest, ADuplicateBlobBesideAMarkerStaysUnused) {
