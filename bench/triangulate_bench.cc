@@ -48,7 +48,7 @@ constexpr double kMarkerRadiusM = 0.007;
 
 struct Scene {
   std::unique_ptr<TriangulationRig> rig;
-  // The same without the search outside the volume (its cost, side by side).
+  // The same with the search bounded by the volume itself (no margin).
   std::unique_ptr<TriangulationRig> rig_inside_only;
   CentroidsData centroids;  // the frames, as a centroids file would hold them
   std::vector<std::vector<std::span<const Centroid>>> spans;  // per frame, per camera
@@ -68,7 +68,7 @@ void FinishScene(const Calibration& calibration, PairSearch search, Scene* scene
             : std::clamp(options.outlier_sigma * noise_px[c], 0.05, options.max_residual_px));
   }
   scene->rig = std::make_unique<TriangulationRig>(calibration.cameras, params);
-  params.count_outside_volume = false;
+  params.search_margin_m = 0;
   scene->rig_inside_only = std::make_unique<TriangulationRig>(calibration.cameras, params);
   const int64_t frames = scene->centroids.num_frames();
   scene->spans.resize(frames);
@@ -289,7 +289,7 @@ void PrintTable(const Collector& collector) {
   }
   const auto inside_only = collector.results.find("BM_EpipolarInsideOnly");
   if (inside_only != collector.results.end()) {
-    table += "cost of counting the points outside the volume (epipolar with / without):";
+    table += "cost of the search margin beyond the volume (epipolar, default margin / none):";
     for (const auto& [markers, e] : epipolar->second) {
       if (!inside_only->second.count(markers)) continue;
       table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +

@@ -185,6 +185,9 @@ TriangulationRig::TriangulationRig(std::vector<Camera> cameras, const Triangulat
       << params.camera_max_residual_px.size() << " residual limits for " << cameras.size()
       << " cameras";
   for (double limit : params.camera_max_residual_px) MC_CHECK(limit > 0) << "limit " << limit;
+  MC_CHECK(params.search_margin_m >= 0) << "search_margin_m " << params.search_margin_m;
+  search_min_ = params.volume_min - Eigen::Vector3d::Constant(params.search_margin_m);
+  search_max_ = params.volume_max + Eigen::Vector3d::Constant(params.search_margin_m);
   MC_CHECK(!params.has_volume || (params.volume_min.array() <= params.volume_max.array()).all())
       << "volume min above max";
   for (Camera& camera : cameras) {
@@ -254,8 +257,8 @@ bool TriangulationRig::MakeRay(int c, double x, double y, double radius_px, int 
   if (params_.has_volume && clip_to_volume) {
     const Eigen::Vector3d grow = Eigen::Vector3d::Constant(params_.ray_tolerance_m);
     double entry = 0, exit = 0;
-    if (!ClipToBox(data.center, ray->direction, params_.volume_min - grow,
-                   params_.volume_max + grow, &entry, &exit)) {
+    if (!ClipToBox(data.center, ray->direction, search_min_ - grow, search_max_ + grow, &entry,
+                   &exit)) {
       return false;
     }
     ray->entry_m = std::max(entry, kMinDepthM);
@@ -357,7 +360,8 @@ class FrameTriangulation {
     out_.counts.candidates = static_cast<int64_t>(ws_.candidates.size());
     Select();
     DropGhosts();
-    if (params_.has_volume && params_.count_outside_volume) FindPointsOutsideVolume(centroids);
+    if (params_.has_volume) FindPointsFartherOut(centroids);
+    out_.counts.outside_volume = static_cast<int64_t>(out_.outside.size());
   }
 
  private:
@@ -401,12 +405,12 @@ class FrameTriangulation {
     }
   }
 
-  // The points the volume dropped, so that a subject who left it is never
-  // lost silently: the centroids no point took are triangulated again with
-  // the volume bounding nothing, and the points of kOutsideMinRays rays or
-  // more that lie outside it are counted (out_.outside). The points written
-  // are those of the pass inside the volume, unchanged.
-  void FindPointsOutsideVolume(std::span<const std::span<const Centroid>> centroids) {
+  // The points farther outside the volume than the search reaches, so that a
+  // subject who left it is never lost silently: the centroids no accepted
+  // point took are triangulated again with nothing bounding the search, and
+  // the points of kOutsideMinRays rays or more outside the volume are
+  // counted (out_.outside). The points written are unchanged.
+  void FindPointsFartherOut(std::span<const std::span<const Centroid>> centroids) {
     const int num_cameras = rig_.num_cameras();
     ws_.centroid_begin.resize(num_cameras + 1);
     ws_.centroid_begin[0] = 0;
@@ -414,27 +418,34 @@ class FrameTriangulation {
       ws_.centroid_begin[c + 1] = ws_.centroid_begin[c] + static_cast<int>(centroids[c].size());
     }
     const int num_centroids = ws_.centroid_begin[num_cameras];
-    if (num_centroids - static_cast<int>(out_.rays.size()) < kOutsideMinRays) return;
     ws_.taken.assign(num_centroids, 0);
-    for (const RayRef& ray : out_.rays)
-      ws_.taken[ws_.centroid_begin[ray.camera] + ray.centroid] = 1;
+    int taken = 0;
+    for (int index : ws_.accepted) {
+      const Candidate& c = ws_.candidates[index];
+      for (int k = 0; k < c.ray_count; ++k) {
+        const RayObservation& ray = ws_.rays[ws_.candidate_rays[c.ray_begin + k]];
+        ws_.taken[ws_.centroid_begin[ray.camera] + ray.centroid] = 1;
+        ++taken;
+      }
+    }
+    const int min_rays = std::max(kOutsideMinRays, params_.min_cameras);
+    if (num_centroids - taken < min_rays) return;
     volume_ = false;
     BuildRays(centroids, ws_.taken.data());
     int cameras_with_rays = 0;
     for (int c = 0; c < num_cameras; ++c) {
       cameras_with_rays += ws_.camera_begin[c + 1] > ws_.camera_begin[c];
     }
-    if (cameras_with_rays >= std::max(kOutsideMinRays, params_.min_cameras)) {
+    if (cameras_with_rays >= min_rays) {
       SearchCandidates();
       Select();
       for (int index : ws_.accepted) {
         const Candidate& c = ws_.candidates[index];
-        if (c.ray_count < std::max(kOutsideMinRays, params_.min_cameras)) continue;
+        if (c.ray_count < min_rays) continue;
         if (InBox(c.position, params_.volume_min, params_.volume_max)) continue;
         out_.outside.push_back(c.position);
       }
     }
-    out_.counts.outside_volume = static_cast<int64_t>(out_.outside.size());
     volume_ = true;
   }
 
@@ -659,7 +670,7 @@ class FrameTriangulation {
       settled = worst < 0 && ws_.gathered == ws_.kept;
     }
     if (!settled) return;
-    if (volume_ && !InBox(x, params_.volume_min, params_.volume_max)) return;
+    if (volume_ && !InBox(x, rig_.search_min(), rig_.search_max())) return;
     Candidate candidate;
     candidate.position = x;
     Summarize(ws_.gathered, &candidate);
@@ -798,7 +809,7 @@ class FrameTriangulation {
         Eigen::Vector3d x = candidate.position;
         ws_.dropped.clear();
         if (!RefineRobustly(&ws_.gathered, &x)) continue;
-        if (volume_ && !InBox(x, params_.volume_min, params_.volume_max)) continue;
+        if (volume_ && !InBox(x, rig_.search_min(), rig_.search_max())) continue;
         candidate.position = x;
         Summarize(ws_.gathered, &candidate);
         candidate.ray_count = static_cast<int>(ws_.gathered.size());
@@ -849,6 +860,14 @@ class FrameTriangulation {
       }
       if (ghost) {
         ++out_.counts.ghosts_dropped;
+        continue;
+      }
+      // Searched beyond the volume: dropped there, counted when it is more
+      // than two rays meeting by chance.
+      if (params_.has_volume && !InBox(c.position, params_.volume_min, params_.volume_max)) {
+        if (c.ray_count >= std::max(kOutsideMinRays, params_.min_cameras)) {
+          out_.outside.push_back(c.position);
+        }
         continue;
       }
       TriangulatedPoint point;

@@ -45,10 +45,12 @@ struct TriangulationParams {
   Eigen::Vector3d volume_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d volume_max = Eigen::Vector3d::Zero();
   PairSearch pair_search = PairSearch::kEpipolar;
-  // With a volume: search the rays no point took for points outside it, to
-  // count what the volume dropped (FrameCounts::outside_volume). Off only to
-  // measure its cost.
-  bool count_outside_volume = true;
+  // With a volume, points are searched for up to this far beyond it: there
+  // they compete for rays and explain ghosts like any other point (a marker
+  // just outside would otherwise leave rays that pair into ghosts inside),
+  // and are then dropped and counted. The rays no point took are searched
+  // once more without any bound, to count what lies farther out.
+  double search_margin_m = 0.5;
 
   // The distance limit in force at the refined point.
   double ResidualLimitM() const { return max_residual_m > 0 ? max_residual_m : ray_tolerance_m; }
@@ -118,16 +120,20 @@ class TriangulationRig {
   int num_cameras() const { return static_cast<int>(cameras_.size()); }
   const CameraData& camera(int c) const { return cameras_[c]; }
   const std::vector<PairData>& pairs() const { return pairs_; }
+  // The box the search covers: the volume grown by params.search_margin_m.
+  const Eigen::Vector3d& search_min() const { return search_min_; }
+  const Eigen::Vector3d& search_max() const { return search_max_; }
 
   // The observation of centroid (x, y) of camera `c` (a blob of radius
   // `radius_px`, 0 when not known); false when its undistortion fails or,
-  // with `clip_to_volume`, its ray misses the volume (grown by the
+  // with `clip_to_volume`, its ray misses the search box (grown by the
   // tolerance). Without it the ray reaches from near the camera to infinity.
   bool MakeRay(int c, double x, double y, double radius_px, int centroid, RayObservation* ray,
                bool clip_to_volume = true) const;
 
  private:
   TriangulationParams params_;
+  Eigen::Vector3d search_min_ = Eigen::Vector3d::Zero(), search_max_ = Eigen::Vector3d::Zero();
   std::vector<CameraData> cameras_;
   std::vector<PairData> pairs_;
 };

@@ -46,6 +46,9 @@ inline void SynthesizePoints(const TrialSpec& spec, const TempDir& dir, const st
   synth.markers = spec.markers;
   ParseMotionKind(spec.motion, &synth.motion);
   synth.duration_s = spec.duration_s;
+  // The placement these trials were measured with (a clip's mean root at the
+  // centre), so that the labeling figures stay comparable across versions.
+  synth.placement = Placement::kMean;
   synth.studio.ghost_point_rate = spec.ghost_points;
   synth.studio.centroid_noise_px = spec.centroid_noise_px;
   synth.studio.body_occlusion = spec.occlusion;

@@ -292,6 +292,73 @@ TEST(SynthTool, DrivesARealBvhClip) {
   EXPECT_NEAR(lowest, 0.007, 1e-6) << "the marker radius (14 mm markers)";
 }
 
+// The largest distance (m) by which a truth marker leaves [lo, hi].
+double FarthestOutside(const TruthData& truth, const Eigen::Vector3d& lo,
+                       const Eigen::Vector3d& hi) {
+  double farthest = 0;
+  for (size_t k = 0; k + 2 < truth.marker_position.size(); k += 3) {
+    const Eigen::Vector3d x(truth.marker_position[k], truth.marker_position[k + 1],
+                            truth.marker_position[k + 2]);
+    if (!x.allFinite()) continue;
+    farthest = std::max(farthest, (lo - x).cwiseMax(x - hi).maxCoeff());
+  }
+  return farthest;
+}
+
+TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
+  MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
+  test::TempDir dir;
+  const std::string markers = (test::SourceDir() / "models/cmu_bvh.markers40.yaml").string();
+  const Calibration studio =
+      ReadCalibrationFile((test::SourceDir() / "models/studio10.yaml").string());
+  const std::string clip = "--model " + shared_path.string() + " --markers " + markers;
+  // The whole of 131_02 fits studio10 once its path is centred (the mean
+  // root at the centre, the placement of earlier versions, leaves 4 frames
+  // 0.14 m beyond y min).
+  test::CommandResult run =
+      test::RunCommand(Synth(clip + " --duration 0 --labels " + dir.File("fit.labels.h5")));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
+  std::optional<TruthData> truth = ReadTruth(dir.File("fit.labels.h5"));
+  ASSERT_TRUE(truth.has_value());
+  EXPECT_LE(FarthestOutside(*truth, studio.volume_min, studio.volume_max), 0.0);
+  run = test::RunCommand(
+      Synth(clip + " --duration 0 --placement mean --labels " + dir.File("mean.labels.h5")));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("frames leave the volume"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("below y min"), std::string::npos) << run.err;
+  truth = ReadTruth(dir.File("mean.labels.h5"));
+  ASSERT_TRUE(truth.has_value());
+  EXPECT_GT(FarthestOutside(*truth, studio.volume_min, studio.volume_max), 0.05);
+
+  // A rig whose volume is too small for the clip: it is centred and the
+  // warning says by how much it leaves on which sides.
+  Calibration small = studio;
+  small.volume_min = Eigen::Vector3d(-0.8, -0.8, 0);
+  small.volume_max = Eigen::Vector3d(0.8, 0.8, 2.0);
+  const std::string rig = dir.File("small.yaml");
+  WriteCalibrationFile(rig, small);
+  run = test::RunCommand(
+      Synth(clip + " --duration 0 --rig " + rig + " --labels " + dir.File("small.labels.h5")));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("placed by 'centre'"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
+  truth = ReadTruth(dir.File("small.labels.h5"));
+  ASSERT_TRUE(truth.has_value());
+  // Centred: it leaves by about as much on both sides of the axis it overflows.
+  double beyond_min_x = 0, beyond_max_x = 0;
+  for (size_t k = 0; k + 2 < truth->marker_position.size(); k += 3) {
+    beyond_min_x = std::max(beyond_min_x, small.volume_min.x() - truth->marker_position[k]);
+    beyond_max_x = std::max(beyond_max_x, truth->marker_position[k] - small.volume_max.x());
+  }
+  EXPECT_NEAR(beyond_min_x, beyond_max_x, 1e-6);
+  auto bad = test::RunCommand(Synth(clip + " --placement middle --labels " + dir.File("x.h5")));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--placement must be fit, centre, mean or none"), std::string::npos)
+      << bad.err;
+}
+
 TEST(SynthTool, DrivesHuman41WithARetargetedBvhClip) {
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
   test::TempDir dir;
