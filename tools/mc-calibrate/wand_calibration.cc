@@ -269,6 +269,27 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
   calibration.up_axis = options.refine_path.empty() ? "z" : previous.up_axis;
   calibration.frame_rate_hz = centroids.trial.frame_rate_hz;
   calibration.cameras = bundle.cameras;
+  if (!calibration.has_capture_volume) {
+    // Where the cameras see together, not only where the wand went.
+    std::vector<Eigen::Vector3d> wand_markers;
+    for (const auto& pose : bundle.wand_poses) {
+      wand_markers.push_back(pose.head<3>());
+      wand_markers.push_back(pose.head<3>() + wand.length_m() * pose.tail<3>());
+    }
+    CaptureVolumeOptions volume_options = options.volume;
+    volume_options.floor_known = !options.floor_trial_path.empty();
+    summary.volume = CaptureVolumeFromCameras(bundle.cameras, wand_markers, volume_options);
+    calibration.has_capture_volume = summary.volume.found;
+    calibration.volume_min = summary.volume.min;
+    calibration.volume_max = summary.volume.max;
+    if (summary.volume.found) {
+      MC_LOG(kInfo) << "mc-calibrate cameras: " << summary.volume.Describe() << " (seen by "
+                    << volume_options.min_views << "+ cameras)";
+    } else {
+      MC_LOG(kWarning) << "mc-calibrate cameras: " << summary.volume.Describe()
+                       << "; mc-triangulate then searches without bounds (slower)";
+    }
+  }
   WriteCalibrationFile(options.output_path, calibration);
   if (!options.report_path.empty()) {
     yaml::WriteTextFileAtomically(options.report_path, summary.report.Json());

@@ -14,6 +14,7 @@
 
 #include "formats/calibration/calibration_file.h"
 #include "tools/mc-calibrate/calibration_report.h"
+#include "tools/mc-calibrate/capture_volume.h"
 #include "tools/mc-calibrate/floor_alignment.h"
 #include "tools/mc-calibrate/initial_poses.h"
 #include "tools/mc-calibrate/wand_bundle_adjustment.h"
@@ -48,6 +49,7 @@ struct CameraCalibrationOptions {
   EndOrderingOptions end_ordering;  // two-marker wands
   WandBundleAdjustmentOptions adjustment;
   CalibrationReportOptions report;
+  CaptureVolumeOptions volume;  // the capture_volume written (floor_known is set here)
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks.
@@ -59,6 +61,7 @@ struct CameraCalibrationSummary {
   InitialPosesSummary initial;
   FloorAlignmentSummary floor;  // when a floor trial was given
   CalibrationReport report;
+  CaptureVolume volume;  // the capture_volume written (not with --refine of a calibration with one)
   Calibration calibration;
 };
 

@@ -111,6 +111,24 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   EXPECT_LT(floor_summary.floor.fit_rms_mm, 0.5);
   EXPECT_LT(floor_e.centre_mm, 1.5);
   EXPECT_LT(floor_e.angle_deg, 0.03);
+  // The capture volume written is where 3+ cameras see: on the floor, holding
+  // the wand's whole path and the studio's walking area, short of the cameras.
+  std::printf("[floor] %s\n", floor_summary.volume.Describe().c_str());
+  ASSERT_TRUE(floored.has_capture_volume);
+  EXPECT_EQ(floored.volume_min.z(), 0.0);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LE(floored.volume_min[k], floor_summary.volume.wand_min[k]) << k;
+    EXPECT_GE(floored.volume_max[k], floor_summary.volume.wand_max[k]) << k;
+  }
+  EXPECT_LE(floored.volume_min.head<2>().maxCoeff(), -1.5);
+  EXPECT_GE(floored.volume_max.head<2>().minCoeff(), 1.5);
+  EXPECT_GE(floored.volume_max.z(), 2.0);
+  for (const Camera& camera : truth.cameras) {
+    const Eigen::Vector3d centre = camera.CenterInWorld();
+    const bool camera_inside = (centre.array() > floored.volume_min.array()).all() &&
+                               (centre.array() < floored.volume_max.array()).all();
+    EXPECT_FALSE(camera_inside) << camera.id << " lies inside the volume";
+  }
 
   // mc-triangulate with the recovered calibration: as accurate as the truth.
   const std::string triangulate = test::ToolPath("mc-triangulate");
