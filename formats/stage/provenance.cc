@@ -79,6 +79,9 @@ Provenance ReadProvenance(const h5::File& file) {
   if (file.HasAttribute("/", "history")) {
     provenance.history = file.ReadStringListAttribute("/", "history");
   }
+  if (file.HasAttribute("/", "notes")) {
+    provenance.notes = file.ReadStringListAttribute("/", "notes");
+  }
   provenance.created_utc = file.ReadStringAttribute("/", "created_utc");
   return provenance;
 }

@@ -25,6 +25,9 @@ struct Provenance {
   // ("mc-centroid 0.1.0 at 2024-05-01T12:00:00Z: mc-centroid in.h5 -o out.h5");
   // a stage fills it from its inputs with CarryHistory.
   std::vector<std::string> history;
+  // What this stage did or found that a reader of the file should know, one
+  // line each ("placement: ...", "warning: ..."); stored only when not empty.
+  std::vector<std::string> notes;
   // When the file was written (UTC, ISO 8601 "2024-05-01T12:00:00Z"). Writers
   // set it themselves, ignoring this field; ReadProvenance fills it.
   std::string created_utc;

@@ -112,6 +112,7 @@ void WriteHeader(h5::File& file, FileKind kind, const Provenance& provenance,
   file.WriteStringAttribute("/", "command_line", provenance.command_line);
   file.WriteStringListAttribute("/", "inputs", provenance.inputs);
   file.WriteStringListAttribute("/", "history", provenance.history);
+  if (!provenance.notes.empty()) file.WriteStringListAttribute("/", "notes", provenance.notes);
   file.WriteStringAttribute("/", "created_utc", UtcNowIso8601());
   file.WriteNumberAttribute<double>("/", "frame_rate_hz", trial.frame_rate_hz);
   file.WriteString("/calibration", trial.calibration_yaml);

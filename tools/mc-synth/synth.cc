@@ -478,7 +478,13 @@ SynthSummary RunSynth(const SynthOptions& options) {
 
   // Each file's truth: the shared part, plus the blob-to-marker map where the
   // file holds those blobs (centroids) or points.
-  const Provenance provenance = MakeProvenance(options);
+  Provenance provenance = MakeProvenance(options);
+  if (summary.placement_checked) {
+    provenance.notes.push_back("placement: " + summary.placement.Describe());
+    if (!summary.placement.Fits()) {
+      provenance.notes.push_back("warning: the subject leaves the capture volume");
+    }
+  }
   TruthData shared_truth = truth;
   shared_truth.centroid_marker.clear();
   shared_truth.point_marker.clear();

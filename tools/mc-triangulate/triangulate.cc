@@ -429,10 +429,12 @@ TriangulateSummary RunTriangulate(const TriangulateOptions& options) {
   // The calibration used goes forward as its text, comments and all.
   if (!options.calibration_path.empty()) points.trial.calibration_yaml = calibration_text;
 
-  WritePointsFile(
-      options.output_path, points,
+  Provenance provenance =
       StageProvenance("mc-triangulate", options.command_line,
-                      {options.input_path, options.calibration_path}, {options.input_path}));
+                      {options.input_path, options.calibration_path}, {options.input_path});
+  const std::string volume_warning = summary.VolumeWarning();
+  if (!volume_warning.empty()) provenance.notes.push_back("warning: " + volume_warning);
+  WritePointsFile(options.output_path, points, provenance);
   return summary;
 }
 

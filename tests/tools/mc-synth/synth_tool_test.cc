@@ -12,6 +12,7 @@
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/pose_file.h"
+#include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
 #include "tests/support/test_support.h"
@@ -331,6 +332,12 @@ TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
   truth = ReadTruth(dir.File("mean.labels.h5"));
   ASSERT_TRUE(truth.has_value());
   EXPECT_GT(FarthestOutside(*truth, studio.volume_min, studio.volume_max), 0.05);
+  // What the placement did goes into the provenance.
+  const std::vector<std::string> notes = ReadProvenance(dir.File("mean.labels.h5")).notes;
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_EQ(notes[0].rfind("placement: placed by 'mean'", 0), 0u) << notes[0];
+  EXPECT_EQ(notes[1].rfind("warning: the subject leaves the capture volume", 0), 0u) << notes[1];
+  EXPECT_EQ(ReadProvenance(dir.File("fit.labels.h5")).notes.size(), 1u);
 
   // A rig whose volume is too small for the clip: it is centred and the
   // warning says by how much it leaves on which sides.

@@ -168,6 +168,17 @@ TEST_F(TriangulateToolTest, VolumeOptionBoundsThePoints) {
             0);
   const PointsData half = ReadPointsFile(out);
   for (const Eigen::Vector3d& x : half.position) EXPECT_LE(x.x(), 0.0);
+  // The points of the other half are counted per frame, and the warning the
+  // log gave is in the provenance.
+  ASSERT_EQ(static_cast<int64_t>(half.outside_volume.size()), half.num_frames());
+  int64_t dropped = 0;
+  for (int32_t n : half.outside_volume) dropped += n;
+  EXPECT_GT(dropped, half.num_points() / 4);
+  const std::vector<std::string> notes = ReadProvenance(out).notes;
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("warning: " + std::to_string(dropped) + " points lay outside"),
+            std::string::npos)
+      << notes[0];
   ASSERT_EQ(Triangulate("-q " + c2d_ + " -o " + File("open.m3d.h5") + " --volume none").exit_code,
             0);
   EXPECT_GT(ReadPointsFile(File("open.m3d.h5")).num_points(), half.num_points());
