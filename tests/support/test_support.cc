@@ -21,6 +21,11 @@ std::filesystem::path SharedDataDir() {
   return std::filesystem::canonical(dir, ec);
 }
 
+bool SharedDataRequired() {
+  const char* env = std::getenv("MC_SHARED_DATA_REQUIRED");
+  return env != nullptr && std::string(env) == "1";
+}
+
 TempDir::TempDir() {
   std::random_device device;
   std::filesystem::path base = std::filesystem::temp_directory_path();

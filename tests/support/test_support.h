@@ -28,6 +28,10 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// MC_SHARED_DATA_REQUIRED=1 in the environment: a test whose shared data is
+// missing fails instead of skipping (MC_REQUIRE_SHARED_DATA).
+bool SharedDataRequired();
+
 // Writes `text` to `path` (overwriting).
 void WriteTextFile(const std::string& path, const std::string& text);
 
@@ -44,11 +48,17 @@ CommandResult RunCommand(const std::string& command);
 
 }  // namespace mc::test
 
-// Skips the current test with a clear message when ../shared/data is absent.
-#define MC_REQUIRE_SHARED_DATA(relative_path)                                               \
-  std::filesystem::path shared_path = ::mc::test::SharedDataDir();                          \
-  if (shared_path.empty() || !std::filesystem::exists(shared_path / (relative_path))) {     \
-    GTEST_SKIP() << "../shared/data/" << (relative_path)                                    \
-                 << " is absent: this test needs the shared real data beside the checkout"; \
-  }                                                                                         \
+// Skips the current test with a clear message when ../shared/data is absent;
+// fails it instead when MC_SHARED_DATA_REQUIRED=1 (.ci/run sets it), so that
+// CI can never pass by skipping the tests on real data.
+#define MC_REQUIRE_SHARED_DATA(relative_path)                                                  \
+  std::filesystem::path shared_path = ::mc::test::SharedDataDir();                             \
+  if (shared_path.empty() || !std::filesystem::exists(shared_path / (relative_path))) {        \
+    if (::mc::test::SharedDataRequired()) {                                                    \
+      FAIL() << "../shared/data/" << (relative_path)                                           \
+             << " is absent and MC_SHARED_DATA_REQUIRED is set: this run must test real data"; \
+    }                                                                                          \
+    GTEST_SKIP() << "../shared/data/" << (relative_path)                                       \
+                 << " is absent: this test needs the shared real data beside the checkout";    \
+  }                                                                                            \
   shared_path /= (relative_path)

@@ -85,7 +85,10 @@ TEST(TrcConformance, BtkGaitHasUnnamedPointsAndAgreesWithItsC3d) {
   EXPECT_GT(trc.unnamed_offsets.back(), 0);
   const std::filesystem::path c3d_path =
       shared_path.parent_path().parent_path() / "c3d-conformance" / "btk_Gait.c3d";
-  if (!std::filesystem::exists(c3d_path)) GTEST_SKIP() << c3d_path << " is absent";
+  if (!std::filesystem::exists(c3d_path)) {
+    if (test::SharedDataRequired()) FAIL() << c3d_path << " is absent (MC_SHARED_DATA_REQUIRED)";
+    GTEST_SKIP() << c3d_path << " is absent";
+  }
   const C3dFile c3d = ReadC3dFile(c3d_path.string());
   ASSERT_EQ(c3d.num_frames, trc.num_frames());
   ASSERT_EQ(c3d.num_points, trc.num_markers());
@@ -203,6 +206,29 @@ TEST(TrcWrite, RoundTripReproducesEveryDouble) {
     ASSERT_EQ(static_cast<float>(f.position[k] * f.meters_per_unit),
               static_cast<float>(data.position_m[k]));
   }
+}
+
+}  // namespace
+}  // namespace mc
+
+namespace mc {
+namespace {
+
+// MC_REQUIRE_SHARED_DATA: skipped without the data, failed when CI requires
+// it (.ci/run sets MC_SHARED_DATA_REQUIRED=1). This binary runs one of its
+// own shared-data tests with the data pointed away.
+TEST(SharedDataGuard, FailsInsteadOfSkippingWhenTheDataIsRequired) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string run =
+      "MC_SHARED_DATA=/nonexistent/shared-data " + self +
+      " --gtest_filter=TrcConformance.BtkGaitHasUnnamedPointsAndAgreesWithItsC3d";
+  const test::CommandResult skipped = test::RunCommand("MC_SHARED_DATA_REQUIRED=0 " + run);
+  EXPECT_EQ(skipped.exit_code, 0) << skipped.out;
+  EXPECT_NE(skipped.out.find("is absent: this test needs the shared real data"), std::string::npos)
+      << skipped.out;
+  const test::CommandResult failed = test::RunCommand("MC_SHARED_DATA_REQUIRED=1 " + run);
+  EXPECT_NE(failed.exit_code, 0) << failed.out;
+  EXPECT_NE(failed.out.find("MC_SHARED_DATA_REQUIRED is set"), std::string::npos) << failed.out;
 }
 
 }  // namespace
