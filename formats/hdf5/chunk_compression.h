@@ -2,16 +2,34 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace mc::h5 {
 
 // Compresses one chunk in-process for Dataset::WriteChunk into a dataset whose
-// only filter is deflate (H5Pset_deflate): zlib's compress2 writes exactly the
-// stream HDF5's deflate filter reads back, so any HDF5 reader (h5py, h5dump,
-// MATLAB) reads the chunk. Returns the filter mask to pass to WriteChunk: 0
+// only filter is deflate (H5Pset_deflate): a zlib stream (libdeflate's, several
+// times faster than zlib's compress2 at the same level), which HDF5's deflate
+// filter reads back, so any HDF5 reader (h5py, h5dump, MATLAB) reads the chunk.
+// Thread-safe. Returns the filter mask to pass to WriteChunk: 0
 // when `out` holds the compressed chunk, 1 (deflate skipped for this chunk)
 // when compression would not make it smaller and `out` holds the raw bytes.
 uint32_t DeflateChunk(const void* data, size_t size, int level, std::vector<uint8_t>* out);
+
+// Inflates the zlib stream of a deflate-filtered chunk (what HDF5's deflate
+// filter and DeflateChunk write) into exactly out.size() bytes, with
+// libdeflate (several times faster than zlib) and without HDF5, so threads
+// decode chunks at once. Thread-safe. False when the stream is damaged or
+// does not hold exactly out.size() bytes.
+bool InflateChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out);
+
+// Decodes one stored chunk through a dataset's filter pipeline (`filters`,
+// H5Z filter ids in pipeline order; bit i of `filter_mask` set: filter i
+// was skipped for this chunk) into exactly out.size() bytes. Handles the
+// pipelines frames files use: none, deflate (1), LZ4 (32004). Thread-safe.
+enum class ChunkDecode { kOk, kDamaged, kUnsupported };
+ChunkDecode DecodeChunk(std::span<const int> filters, uint32_t filter_mask,
+                        std::span<const uint8_t> chunk, std::span<uint8_t> out);
+bool CanDecodeChunks(std::span<const int> filters);
 
 }  // namespace mc::h5

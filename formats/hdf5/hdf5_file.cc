@@ -433,6 +433,35 @@ std::optional<ChunkInfo> Dataset::ChunkAt(const Dims& offset) const {
   return info;
 }
 
+bool Dataset::ReadChunk(const Dims& offset, std::vector<uint8_t>* bytes,
+                        uint32_t* filter_mask) const {
+  const std::optional<ChunkInfo> info = ChunkAt(offset);
+  if (!info.has_value()) return false;
+  bytes->resize(static_cast<size_t>(info->size));
+  uint32_t mask = 0;
+  if (H5Dread_chunk(id(), H5P_DEFAULT, offset.data(), &mask, bytes->data()) < 0) {
+    ThrowWithStack(file_name_, path_, "cannot read the chunk at " + ShapeText(offset),
+                   kRebuildRemedy);
+  }
+  *filter_mask = mask;
+  return true;
+}
+
+std::vector<int> Dataset::FilterIds() const {
+  std::vector<int> ids;
+  const hid_t create = H5Dget_create_plist(id());
+  if (create < 0) return ids;
+  const int count = H5Pget_nfilters(create);
+  for (int i = 0; i < count; ++i) {
+    unsigned flags = 0, config = 0;
+    size_t values = 0;
+    ids.push_back(static_cast<int>(H5Pget_filter2(create, static_cast<unsigned>(i), &flags, &values,
+                                                  nullptr, 0, nullptr, &config)));
+  }
+  H5Pclose(create);
+  return ids;
+}
+
 // ---------------------------------------------------------------------------
 // File
 

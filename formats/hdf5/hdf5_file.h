@@ -174,6 +174,13 @@ class Dataset {
   void WriteChunk(const Dims& offset, const void* bytes, size_t size, uint32_t filter_mask = 0);
   // Where the chunk at `offset` is stored; nullopt when it was never written.
   std::optional<ChunkInfo> ChunkAt(const Dims& offset) const;
+  // Reads the stored bytes of the chunk at `offset` as they are in the file
+  // (H5Dread_chunk: no filter run) into *bytes, and its filter mask. False
+  // when the chunk was never written; throws InputError when it cannot be
+  // read. The caller decodes (chunk_compression.h), e.g. on another thread.
+  bool ReadChunk(const Dims& offset, std::vector<uint8_t>* bytes, uint32_t* filter_mask) const;
+  // The ids of the dataset's filters, in pipeline order (empty: none).
+  std::vector<int> FilterIds() const;
 
   // Untyped forms of the above.
   void WriteRaw(const NumberType& type, const void* values, size_t count);

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 
 #include "core/util/atomic_file.h"
@@ -14,6 +15,7 @@
 #include "core/util/parallel.h"
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/stage_internal.h"
 
 namespace mc {
@@ -31,7 +33,6 @@ static_assert(std::endian::native == std::endian::little, "frames files are litt
 constexpr size_t kPendingFrames = 1024;
 constexpr hsize_t kSmallChunk = 4096;
 // The HDF5 LZ4 filter's registered id (hdf5-filter-plugin's libh5lz4.so).
-constexpr H5Z_filter_t kLz4FilterId = 32004;
 
 std::string CameraGroup(const std::string& id) { return "/cameras/" + id; }
 
@@ -75,7 +76,7 @@ h5::Dataset CreateLz4Images(h5::File& file, const std::string& path, int bytes_p
   const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
   hid_t dataset = -1;
   if (space >= 0 && create >= 0 && H5Pset_chunk(create, 3, chunk) >= 0 &&
-      H5Pset_filter(create, kLz4FilterId, H5Z_FLAG_OPTIONAL, 0, nullptr) >= 0) {
+      H5Pset_filter(create, h5::kLz4FilterId, H5Z_FLAG_OPTIONAL, 0, nullptr) >= 0) {
     dataset = H5Dcreate2(file.id(), path.c_str(),
                          bytes_per_pixel == 1 ? H5T_NATIVE_UINT8 : H5T_NATIVE_UINT16, space,
                          H5P_DEFAULT, create, H5P_DEFAULT);
@@ -104,7 +105,7 @@ void RequireFilters(const h5::File& file, const h5::Dataset& images) {
                                            nullptr, sizeof(name), name, &config);
     if (id < 0 || H5Zfilter_avail(id) > 0) continue;
     H5Pclose(create);
-    if (id == kLz4FilterId) {
+    if (id == h5::kLz4FilterId) {
       throw InputError(file.name(), images.path(),
                        "is compressed with the HDF5 LZ4 filter (id 32004), which HDF5 cannot "
                        "load here",
@@ -376,6 +377,14 @@ struct FramesReader::Impl {
   TrialInfo trial;
   std::vector<FrameCameraInfo> cameras;
   std::vector<h5::Dataset> images;
+  // Per camera: the images' filter pipeline, and whether it is decoded here
+  // (one image per chunk, filters chunk_compression.h handles) rather than
+  // by HDF5.
+  std::vector<std::vector<int>> filters;
+  std::vector<uint8_t> decode_here;
+  // HDF5 runs one call at a time: ReadImage's calls into it take turns here,
+  // and decoding runs outside.
+  mutable std::mutex hdf5;
   std::vector<std::vector<uint8_t>> status;
   std::vector<std::vector<int64_t>> device_timestamp, host_timestamp;
   std::vector<int> sparse_threshold;
@@ -434,7 +443,14 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
                        "bit depth " + std::to_string(camera.bit_depth) + " does not fit " +
                            std::to_string(8 * size) + "-bit images of " + h5::ShapeText(dims));
     }
-    RequireFilters(file, images);
+    std::vector<int> filters = images.FilterIds();
+    const h5::Dims chunk = images.ChunkDims();
+    const bool decode_here = h5::CanDecodeChunks(filters) && chunk.size() == 3 && chunk[0] == 1 &&
+                             chunk[1] == dims[1] && chunk[2] == dims[2];
+    // An LZ4 chunk decoded here needs no plugin; anything HDF5 decodes does.
+    if (!decode_here) RequireFilters(file, images);
+    impl->filters.push_back(std::move(filters));
+    impl->decode_here.push_back(decode_here);
     impl->sparse_threshold.push_back(
         file.HasAttribute(group, "sparse_threshold")
             ? file.ReadNumberAttribute<int32_t>(group, "sparse_threshold")
@@ -502,6 +518,10 @@ int64_t FramesReader::host_timestamp_ns(int64_t frame, int camera) const {
   return impl_->host_timestamp[camera][frame];
 }
 bool FramesReader::complete() const { return impl_->complete; }
+bool FramesReader::parallel_decode() const {
+  return std::all_of(impl_->decode_here.begin(), impl_->decode_here.end(),
+                     [](uint8_t here) { return here != 0; });
+}
 int FramesReader::sparse_threshold(int camera) const { return impl_->sparse_threshold[camera]; }
 
 ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
@@ -513,17 +533,42 @@ ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
     std::memset(pixels, 0, info.image_bytes());
     return ImageReadStatus::kMissing;
   }
-  try {
-    impl_->images[camera].ReadRowsRaw(PixelType(info.bytes_per_pixel()),
-                                      static_cast<hsize_t>(frame), 1, pixels);
-  } catch (const InputError& error) {
+  const auto damaged = [&](const std::string& why) {
     std::memset(pixels, 0, info.image_bytes());
     if (problem != nullptr) {
       *problem = impl_->file.name() + ": " + CameraGroup(info.id) + "/images: frame " +
                  std::to_string(frame) + " (frame_index " + std::to_string(frame_index(frame)) +
-                 ") cannot be decoded: " + error.problem();
+                 ") cannot be decoded: " + why;
     }
     return ImageReadStatus::kDamaged;
+  };
+  try {
+    if (!impl_->decode_here[camera]) {
+      const std::lock_guard<std::mutex> lock(impl_->hdf5);
+      impl_->images[camera].ReadRowsRaw(PixelType(info.bytes_per_pixel()),
+                                        static_cast<hsize_t>(frame), 1, pixels);
+      return ImageReadStatus::kOk;
+    }
+    // The stored chunk under HDF5's turn, decoded outside it (in parallel
+    // when several threads read); one buffer per thread, grown once.
+    thread_local std::vector<uint8_t> chunk;
+    uint32_t filter_mask = 0;
+    bool written = false;
+    {
+      const std::lock_guard<std::mutex> lock(impl_->hdf5);
+      written = impl_->images[camera].ReadChunk({static_cast<hsize_t>(frame), 0, 0}, &chunk,
+                                                &filter_mask);
+    }
+    if (!written) {  // as HDF5 reads a chunk never written: the fill value
+      std::memset(pixels, 0, info.image_bytes());
+      return ImageReadStatus::kOk;
+    }
+    const h5::ChunkDecode decoded =
+        h5::DecodeChunk(impl_->filters[camera], filter_mask, chunk,
+                        {static_cast<uint8_t*>(pixels), info.image_bytes()});
+    if (decoded != h5::ChunkDecode::kOk) return damaged("its stored chunk is corrupt");
+  } catch (const InputError& error) {
+    return damaged(error.problem());
   }
   return ImageReadStatus::kOk;
 }

@@ -165,9 +165,15 @@ class FramesReader {
 
   // Reads one image into `pixels` (cameras()[camera].image_bytes() bytes). A
   // damaged chunk affects only this frame and camera: kDamaged, with the
-  // reason in *problem when given.
+  // reason in *problem when given. Safe to call from several threads: their
+  // calls into HDF5 take turns, and chunks of the pipelines frames files use
+  // (none, deflate, LZ4; one image per chunk) are decoded outside HDF5, at
+  // once (libdeflate, liblz4; no LZ4 plugin needed then).
   ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
                             std::string* problem = nullptr) const;
+  // Whether every camera's images are decoded outside HDF5 (then reading
+  // from several threads is faster than from one).
+  bool parallel_decode() const;
 
  private:
   struct Impl;

@@ -306,6 +306,9 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const bool serial_reads = !source->parallel_reads();
   const bool pipelined = serial_reads && workers > 1;
   const int searchers = pipelined ? workers - 1 : workers;
+  MC_LOG(kDebug) << "mc-centroid: " << workers << " threads, "
+                 << (serial_reads ? "images read by one thread (HDF5 decodes them)"
+                                  : "images read and decoded by every thread");
   size_t max_bytes = 0;
   for (const FrameCameraInfo& camera : cameras)
     max_bytes = std::max(max_bytes, camera.image_bytes());

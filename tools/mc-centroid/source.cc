@@ -31,7 +31,7 @@ class FramesFileSource : public FrameSource {
                             std::string* problem) const override {
     return reader_.ReadImage(frame, camera, pixels, problem);
   }
-  bool parallel_reads() const override { return false; }
+  bool parallel_reads() const override { return reader_.parallel_decode(); }
   std::vector<std::string> inputs() const override { return {path_}; }
   std::optional<Provenance> provenance() const override { return provenance_; }
 

@@ -30,10 +30,12 @@ class FrameSource {
   // throws InputError when the input as a whole is broken.
   virtual ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
                                     std::string* problem) const = 0;
-  // Whether reads from several threads run at once. HDF5 (a frames file)
-  // runs one call at a time, and threads taking turns at it read at about
-  // half the speed of one thread here (each turn waits for the scheduler),
-  // so a frames file is read by one thread; image files decode in parallel.
+  // Whether reads from several threads run at once: image files, and frames
+  // files whose chunks the reader decodes itself (FramesReader::
+  // parallel_decode: only the raw chunk reads take turns in HDF5). HDF5
+  // decoding runs one call at a time, and threads taking turns at it read at
+  // about half the speed of one thread here, so other frames files are read
+  // by one thread.
   virtual bool parallel_reads() const = 0;
   // The paths read, for the output's provenance.
   virtual std::vector<std::string> inputs() const = 0;

@@ -2,14 +2,8 @@
 
 // What the recorder does to an image before it is written: zero the pixels
 // under a threshold (--sparse T: marker images are dark, and the sensor noise
-// under T is what keeps them from compressing), and LZ4 it in the chunk
-// layout of the HDF5 LZ4 filter (id 32004, hdf5-filter-plugin), so that any
-// HDF5 reader with the plugin decodes it:
-//
-//   8 bytes  original size (big-endian)
-//   4 bytes  block size (big-endian)
-//   per block: 4 bytes compressed size (big-endian), then the LZ4 block, or
-//              the raw block when the compressed size equals the block size.
+// under T is what keeps them from compressing); the LZ4 chunks themselves are
+// formats/hdf5/lz4_chunk.h.
 
 #include <cstddef>
 #include <cstdint>
@@ -21,24 +15,5 @@ namespace mc {
 // Sets every pixel below `threshold` to 0, in place (`bytes_per_pixel` 1 or
 // 2, native byte order). Pixels at or above it are untouched.
 void ZeroPixelsBelow(void* pixels, size_t count, int bytes_per_pixel, int threshold);
-
-// Encodes images of at most `max_bytes` into one buffer allocated once.
-class Lz4ChunkEncoder {
- public:
-  explicit Lz4ChunkEncoder(size_t max_bytes);
-
-  // The chunk of `data` (valid until the next Encode). Sets *filter_mask to 0
-  // when it is LZ4-encoded, or to 1 when LZ4 would not make it smaller: the
-  // chunk is then `data` itself, to be stored with the filter skipped.
-  std::span<const uint8_t> Encode(const void* data, size_t size, uint32_t* filter_mask);
-
- private:
-  size_t max_bytes_;
-  std::vector<uint8_t> buffer_;
-};
-
-// Decodes a chunk of that layout (tests, tools that read without HDF5).
-// False when it is malformed or does not decode to exactly out.size() bytes.
-bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out);
 
 }  // namespace mc

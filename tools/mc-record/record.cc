@@ -21,6 +21,7 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "formats/calibration/calibration_file.h"
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/stage_provenance.h"
 #include "formats/yaml/yaml_fields.h"
 #include "tools/mc-record/camera_capture.h"
@@ -162,7 +163,7 @@ class WriterLoop {
   const std::vector<std::unique_ptr<CameraDevice>>* devices_;
   Clock::duration flush_interval_;
   int sparse_threshold_;
-  std::vector<Lz4ChunkEncoder> encoders_;  // per camera, with --compression lz4
+  std::vector<h5::Lz4ChunkEncoder> encoders_;  // per camera, with --compression lz4
   std::vector<CameraFrame> frames_;
   std::vector<int64_t> missing_, first_missing_;
   std::atomic<int64_t> written_{0}, flushed_{0};

@@ -5,6 +5,8 @@
 // decoder; without the plugin, a reader names the filter and the package.
 
 #include "tools/mc-record/chunk_encoding.h"
+#include "formats/hdf5/lz4_chunk.h"
+#include "formats/stage/centroids_file.h"
 
 #include <gtest/gtest.h>
 
@@ -68,7 +70,7 @@ TEST(ChunkEncoding, ZeroPixelsBelowKeepsEveryPixelAtOrAboveTheThreshold) {
 }
 
 TEST(ChunkEncoding, Lz4ChunksHaveTheFilterLayoutAndDecodeExactly) {
-  Lz4ChunkEncoder encoder(kWidth * kHeight);
+  h5::Lz4ChunkEncoder encoder(kWidth * kHeight);
   std::vector<uint8_t> image = MarkerImage(1);
   uint32_t mask = 7;
   std::span<const uint8_t> chunk = encoder.Encode(image.data(), image.size(), &mask);
@@ -79,12 +81,12 @@ TEST(ChunkEncoding, Lz4ChunksHaveTheFilterLayoutAndDecodeExactly) {
   EXPECT_EQ(BigEndian(chunk.data() + 8, 4), image.size());        // one block
   EXPECT_EQ(BigEndian(chunk.data() + 12, 4), chunk.size() - 16);  // its compressed size
   std::vector<uint8_t> decoded(image.size());
-  ASSERT_TRUE(Lz4DecodeChunk(chunk, decoded));
+  ASSERT_TRUE(h5::Lz4DecodeChunk(chunk, decoded));
   EXPECT_EQ(decoded, image);
   // Damaged or cut chunks are refused, never overrun.
   std::vector<uint8_t> cut(chunk.begin(), chunk.end() - 5);
-  EXPECT_FALSE(Lz4DecodeChunk(cut, decoded));
-  EXPECT_FALSE(Lz4DecodeChunk(chunk, std::span<uint8_t>(decoded).first(100)));
+  EXPECT_FALSE(h5::Lz4DecodeChunk(cut, decoded));
+  EXPECT_FALSE(h5::Lz4DecodeChunk(chunk, std::span<uint8_t>(decoded).first(100)));
 
   // Noise does not compress: the image itself, to be stored with the filter skipped.
   std::vector<uint8_t> noise = RandomImage(2);
@@ -109,7 +111,7 @@ std::vector<std::vector<uint8_t>> WriteLz4File(const std::string& path, int spar
       FramesWriter::Create(path, {{"cam01", kWidth, kHeight, 8}, {"cam02", kWidth, kHeight, 8}},
                            trial, provenance, options);
   std::vector<std::vector<uint8_t>> stored;  // frame-major: t * 2 + c; empty when missing
-  std::vector<Lz4ChunkEncoder> encoders(2, Lz4ChunkEncoder(kWidth * kHeight));
+  std::vector<h5::Lz4ChunkEncoder> encoders(2, h5::Lz4ChunkEncoder(kWidth * kHeight));
   for (int t = 0; t < 3; ++t) {
     std::vector<std::vector<uint8_t>> images = {MarkerImage(10 + t),
                                                 t == 1 ? RandomImage(20) : MarkerImage(30 + t)};
@@ -184,19 +186,29 @@ TEST(ChunkEncoding, FramesReaderAndH5pyReadLz4FramesThroughTheHdf5Plugin) {
   }
 }
 
-TEST(ChunkEncoding, WithoutThePluginAReaderNamesTheFilterAndThePackage) {
+TEST(ChunkEncoding, WithoutThePluginTheFramesReaderStillDecodesLz4) {
+  // The frames reader decodes LZ4 chunks itself (formats/hdf5/lz4_chunk.h):
+  // mc-centroid needs no plugin, and gives what it gives with the plugin.
   test::TempDir dir;
   const std::string path = dir.File("lz4.frames.h5");
   WriteLz4File(path, 0);
   // HDF5 looks for plugins only in HDF5_PLUGIN_PATH when it is set.
-  const test::CommandResult centroid =
+  const test::CommandResult without =
       test::RunCommand("HDF5_PLUGIN_PATH=" + dir.File("no-plugins") + " " +
-                       test::ToolPath("mc-centroid") + " " + path + " -o " + dir.File("c.c2d.h5"));
-  EXPECT_EQ(centroid.exit_code, 1) << centroid.err;
-  EXPECT_CONTAINS(centroid.err, path);
-  EXPECT_CONTAINS(centroid.err, "/cameras/cam01/images");
-  EXPECT_CONTAINS(centroid.err, "LZ4 filter (id 32004)");
-  EXPECT_CONTAINS(centroid.err, "hdf5-filter-plugin");
+                       test::ToolPath("mc-centroid") + " " + path + " -o " + dir.File("a.c2d.h5"));
+  ASSERT_EQ(without.exit_code, 0) << without.err;
+  const test::CommandResult with =
+      test::RunCommand(test::ToolPath("mc-centroid") + " " + path + " -o " + dir.File("b.c2d.h5"));
+  ASSERT_EQ(with.exit_code, 0) << with.err;
+  const CentroidsData a = ReadCentroidsFile(dir.File("a.c2d.h5"));
+  const CentroidsData b = ReadCentroidsFile(dir.File("b.c2d.h5"));
+  EXPECT_EQ(a.offsets, b.offsets);
+  ASSERT_EQ(a.centroids.size(), b.centroids.size());
+  EXPECT_GT(a.centroids.size(), 0u);
+  for (size_t i = 0; i < a.centroids.size(); ++i) {
+    EXPECT_EQ(a.centroids[i].x, b.centroids[i].x) << i;
+    EXPECT_EQ(a.centroids[i].y, b.centroids[i].y) << i;
+  }
 }
 
 }  // namespace

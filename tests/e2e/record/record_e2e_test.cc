@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/frames_file.h"
 #include "tests/e2e/record/fake_camera_bed.h"
 #include "tests/support/expect_error.h"

@@ -1,8 +1,11 @@
 #include "formats/stage/frames_file.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/wait.h>
 #include <unistd.h>
+#include <atomic>
+#include <thread>
 
 #include <cstdio>
 #include <filesystem>
@@ -261,6 +264,41 @@ TEST(FramesFile, AWriterKilledBeforeItsFirstFrameLeavesAnEmptyReadableFile) {
   FramesReader reader = FramesReader::Open(leftovers[0]);
   EXPECT_EQ(reader.num_frames(), 0);
   EXPECT_EQ(reader.num_cameras(), 2);
+}
+
+TEST(FramesFile, ThreadsReadAtOnceAndGetTheSameImages) {
+  // Deflate chunks are decoded outside HDF5 (FramesReader::parallel_decode);
+  // the raw files too. Two threads read every image at once, crosswise.
+  for (FrameCompression compression : {FrameCompression::kDeflate, FrameCompression::kNone}) {
+    test::TempDir dir;
+    const std::string path = dir.File("trial.frames.h5");
+    FramesWriterOptions options;
+    options.compression = compression;
+    FramesWriter writer = FramesWriter::Create(path, TwoCameras(), FramesTrial(),
+                                               test::SampleProvenance("mc-synth"), options);
+    WriteFrames(&writer, 0, 10);
+    writer.Close();
+    const FramesReader reader = FramesReader::Open(path);
+    EXPECT_TRUE(reader.parallel_decode());
+    const std::vector<FrameCameraInfo> cameras = TwoCameras();
+    std::atomic<int> wrong{0};
+    const auto read_all = [&](bool backwards) {
+      for (int k = 0; k < 20 * 50; ++k) {
+        const int item = backwards ? 19 - k % 20 : k % 20;
+        const int t = item / 2, c = item % 2;
+        if (Missing(t, c)) continue;
+        std::vector<uint8_t> pixels(cameras[c].image_bytes());
+        if (reader.ReadImage(t, c, pixels.data()) != ImageReadStatus::kOk ||
+            pixels != MakeImage(cameras[c], t, c)) {
+          ++wrong;
+        }
+      }
+    };
+    std::thread other(read_all, true);
+    read_all(false);
+    other.join();
+    EXPECT_EQ(wrong.load(), 0);
+  }
 }
 
 TEST(FramesFile, ADamagedChunkIsReportedForThatFrameAndCameraOnly) {

@@ -1,0 +1,40 @@
+#pragma once
+
+// Images as chunks in the layout of the HDF5 LZ4 filter (id 32004,
+// hdf5-filter-plugin), so that any HDF5 reader with the plugin decodes them,
+// and FramesReader decodes them itself (outside HDF5's lock, in parallel):
+//
+//   8 bytes  original size (big-endian)
+//   4 bytes  block size (big-endian)
+//   per block: 4 bytes compressed size (big-endian), then the LZ4 block, or
+//              the raw block when the compressed size equals the block size.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace mc::h5 {
+
+inline constexpr int kLz4FilterId = 32004;
+
+// Encodes images of at most `max_bytes` into one buffer allocated once.
+class Lz4ChunkEncoder {
+ public:
+  explicit Lz4ChunkEncoder(size_t max_bytes);
+
+  // The chunk of `data` (valid until the next Encode). Sets *filter_mask to 0
+  // when it is LZ4-encoded, or to 1 when LZ4 would not make it smaller: the
+  // chunk is then `data` itself, to be stored with the filter skipped.
+  std::span<const uint8_t> Encode(const void* data, size_t size, uint32_t* filter_mask);
+
+ private:
+  size_t max_bytes_;
+  std::vector<uint8_t> buffer_;
+};
+
+// Decodes a chunk of that layout. False when it is malformed or does not
+// decode to exactly out.size() bytes.
+bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out);
+
+}  // namespace mc::h5
