@@ -13,7 +13,8 @@ target_include_directories(mc_test_allocation_counter PUBLIC ${PROJECT_SOURCE_DI
 
 # Test directories mirror the source tree.
 foreach(dir core/util core/geometry core/kinematics models
-            formats/yaml formats/hdf5 formats/stage formats/subject formats/calibration formats/c3d formats/trc)
+            formats/yaml formats/hdf5 formats/stage formats/subject formats/calibration formats/c3d formats/trc
+            formats/opensim)
   add_subdirectory(${dir})
 endforeach()
 mc_add_subdirectories(tools)

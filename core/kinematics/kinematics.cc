@@ -32,9 +32,63 @@ Eigen::Matrix3d RotationMatrixFromRotationVector(const Eigen::Vector3d& w) {
   return r;
 }
 
+// The motion of a coupled joint (model.h: coupled axes before and after its
+// own) from the frame (rotation, origin), which it moves to the link frame,
+// and the twist of a unit increment of its coordinate: a point p of the link
+// moves by angular x (p - origin') + linear, origin' the link origin.
+// Every axis i contributes f_i'(q) times its own twist (chain rule).
+struct CoupledTwist {
+  Eigen::Vector3d angular = Eigen::Vector3d::Zero();
+  Eigen::Vector3d linear = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_moment = Eigen::Vector3d::Zero();  // sum of d_i w_i x o_i
+};
+
+void ApplyAxis(bool rotation, const Eigen::Vector3d& axis, double value, double derivative,
+               Eigen::Matrix3d* frame_rotation, Eigen::Vector3d* frame_origin,
+               CoupledTwist* twist) {
+  const Eigen::Vector3d axis_out = *frame_rotation * axis;
+  if (rotation) {
+    if (twist != nullptr) {
+      twist->angular += derivative * axis_out;
+      twist->angular_moment += derivative * axis_out.cross(*frame_origin);
+    }
+    *frame_rotation = *frame_rotation * Eigen::AngleAxisd(value, axis).toRotationMatrix();
+  } else {
+    if (twist != nullptr) twist->linear += derivative * axis_out;
+    *frame_origin += value * axis_out;
+  }
+}
+
+void CoupledJointMotion(const Link& link, double q, Eigen::Matrix3d* frame_rotation,
+                        Eigen::Vector3d* frame_origin, CoupledTwist* twist) {
+  double value, derivative;
+  for (const CoupledAxis& coupled : link.joint.coupled_before) {
+    coupled.function.Evaluate(q, &value, &derivative);
+    ApplyAxis(coupled.rotation, coupled.axis, value, derivative, frame_rotation, frame_origin,
+              twist);
+  }
+  ApplyAxis(link.joint.type == JointType::kHinge, link.joint.axis, q, 1.0, frame_rotation,
+            frame_origin, twist);
+  for (const CoupledAxis& coupled : link.joint.coupled_after) {
+    coupled.function.Evaluate(q, &value, &derivative);
+    ApplyAxis(coupled.rotation, coupled.axis, value, derivative, frame_rotation, frame_origin,
+              twist);
+  }
+  if (twist != nullptr) {
+    // sum d_i w_i x (p - o_i) = angular x (p - origin') + angular x origin' - moment
+    twist->linear += twist->angular.cross(*frame_origin) - twist->angular_moment;
+  }
+}
+
 // T(q) of a joint as a rotation matrix and a translation (the joint frame).
 void JointMotion(const Link& link, const double* q, Eigen::Matrix3d* rotation,
                  Eigen::Vector3d* translation) {
+  if (link.joint.coupled()) {
+    rotation->setIdentity();
+    translation->setZero();
+    CoupledJointMotion(link, q[0], rotation, translation, nullptr);
+    return;
+  }
   switch (link.joint.type) {
     case JointType::kFree:
       *translation = Eigen::Vector3d(q[0], q[1], q[2]);
@@ -98,6 +152,14 @@ KinematicsData::KinematicsData(const Model& model)
       dof_rotational(model.num_dof(), 0),
       marker_in_world(model.num_markers(), Eigen::Vector3d::Zero()) {
   for (int i = 0; i < model.num_dof(); ++i) dof_rotational[i] = model.dof(i).rotational;
+  for (const Link& link : model.links()) {
+    if (!link.joint.coupled()) continue;
+    if (dof_coupled.empty()) {
+      dof_coupled.assign(model.num_dof(), 0);
+      dof_linear_in_world.assign(model.num_dof(), Eigen::Vector3d::Zero());
+    }
+    dof_coupled[link.first_dof] = 1;
+  }
   // FK and the Jacobians assume unit axes; a non-unit one is a model-reader bug.
   for (const Link& link : model.links()) {
     const JointType type = link.joint.type;
@@ -110,6 +172,15 @@ KinematicsData::KinematicsData(const Model& model)
           << "link '" << link.name << "': second joint axis is not a unit vector";
     }
   }
+}
+
+Eigen::Vector3d KinematicsData::DofMotion(int d, const Eigen::Vector3d& point_in_world) const {
+  const Eigen::Vector3d& axis = dof_axis_in_world[d];
+  if (!dof_coupled.empty() && dof_coupled[d]) {
+    return axis.cross(point_in_world - dof_point_in_world[d]) + dof_linear_in_world[d];
+  }
+  if (dof_rotational[d]) return axis.cross(point_in_world - dof_point_in_world[d]);
+  return axis;
 }
 
 Rigid3d JointTransform(const Link& link, const double* q_link) {
@@ -148,11 +219,21 @@ void ForwardKinematicsOf(const Model& model, const Eigen::Ref<const Eigen::Vecto
       world_from_joint_rotation =
           rotated ? parent_from_joint.toRotationMatrix() : Eigen::Matrix3d::Identity();
     }
+    Eigen::Matrix3d& world_from_link = data->world_from_link_rotation[i];
+    Eigen::Vector3d& link_origin = data->link_origin_in_world[i];
+    if (link.joint.coupled()) {
+      world_from_link = world_from_joint_rotation;
+      link_origin = joint_origin_in_world;
+      CoupledTwist twist;
+      CoupledJointMotion(link, q[link.first_dof], &world_from_link, &link_origin, &twist);
+      data->dof_axis_in_world[link.first_dof] = twist.angular;
+      data->dof_point_in_world[link.first_dof] = link_origin;
+      data->dof_linear_in_world[link.first_dof] = twist.linear;
+      continue;
+    }
     Eigen::Matrix3d joint_rotation;
     Eigen::Vector3d joint_translation;
     JointMotion(link, q.data() + link.first_dof, &joint_rotation, &joint_translation);
-    Eigen::Matrix3d& world_from_link = data->world_from_link_rotation[i];
-    Eigen::Vector3d& link_origin = data->link_origin_in_world[i];
     world_from_link = world_from_joint_rotation * joint_rotation;
     link_origin = joint_origin_in_world + world_from_joint_rotation * joint_translation;
 
@@ -333,6 +414,11 @@ void PointJacobianCompact(const Model& model, const KinematicsData& data, int li
                           const Eigen::Vector3d& point_in_world, Eigen::Ref<Jacobian3X> jacobian) {
   const std::vector<int>& support = model.LinkSupport(link);
   CheckJacobianColumns(jacobian, static_cast<int>(support.size()));
+  if (!data.dof_coupled.empty()) {
+    for (size_t a = 0; a < support.size(); ++a)
+      jacobian.col(a) = data.DofMotion(support[a], point_in_world);
+    return;
+  }
   for (size_t a = 0; a < support.size(); ++a) {
     const int d = support[a];
     const Eigen::Vector3d& axis = data.dof_axis_in_world[d];
@@ -363,6 +449,10 @@ void FullPointJacobian(const Model& model, const KinematicsData& data, int link,
   CheckJacobianColumns(jacobian, model.num_dof());
   jacobian.setZero();
   const std::vector<int>& support = model.LinkSupport(link);
+  if (!data.dof_coupled.empty()) {
+    for (const int d : support) jacobian.col(d) = data.DofMotion(d, point_in_world);
+    return;
+  }
   for (const int d : support) {
     const Eigen::Vector3d& axis = data.dof_axis_in_world[d];
     if (data.dof_rotational[d]) {

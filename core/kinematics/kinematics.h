@@ -26,6 +26,16 @@ struct KinematicsData {
   std::vector<Eigen::Vector3d> dof_point_in_world;
   // Copied from the model's Dof records so that Jacobian loops stay in cache.
   std::vector<char> dof_rotational;
+  // Models with coupled joints (model.h) only, else empty: per DOF, 1 when its
+  // motion is the general twist dof_axis_in_world x (p - dof_point_in_world)
+  // + dof_linear_in_world (a coupled joint's coordinate; the axis is then the
+  // total angular velocity, not a unit vector, and may be zero).
+  std::vector<char> dof_coupled;
+  std::vector<Eigen::Vector3d> dof_linear_in_world;
+
+  // The velocity of the world point `point_in_world` (on a link DOF d moves)
+  // for a unit increment of DOF d: one Jacobian column.
+  Eigen::Vector3d DofMotion(int d, const Eigen::Vector3d& point_in_world) const;
 
   std::vector<Eigen::Vector3d> marker_in_world;
 };

@@ -64,6 +64,7 @@ void MarkerIkOptions::Validate() const {
   CheckFinite(prior_translation_weight, "prior_translation_weight", false);
   CheckFinite(default_rotation_weight, "default_rotation_weight", false);
   CheckFinite(default_translation_weight, "default_translation_weight", false);
+  for (double weight : dof_prior_weight) CheckFinite(weight, "dof_prior_weight", false);
 }
 
 const char* ToString(MarkerIkStatus status) {
@@ -412,6 +413,10 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
   MC_CHECK(q->size() == n && prior_pose.size() == n)
       << "q and the prior pose need " << n << " coordinates";
   MC_CHECK(q->allFinite() && prior_pose.allFinite()) << "q or the prior pose is not finite";
+  MC_CHECK(options_.dof_prior_weight.empty() ||
+           static_cast<int>(options_.dof_prior_weight.size()) == n)
+      << "MarkerIkOptions.dof_prior_weight has " << options_.dof_prior_weight.size()
+      << " entries, the model " << n << " DOF";
 
   // Copy the prior first: it may alias *q.
   ws_.prior_pose_ = prior_pose;
@@ -438,7 +443,9 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
     ws_.factor_.SetRowStart(k, ws_.observed_[k] ? 0 : ws_.own_joint_start_[k]);
     const bool rotational = ws_.current_.dof_rotational[k];
     ws_.prior_weight_[k] =
-        rotational ? options_.prior_rotation_weight : options_.prior_translation_weight;
+        !options_.dof_prior_weight.empty()
+            ? options_.dof_prior_weight[k]
+            : (rotational ? options_.prior_rotation_weight : options_.prior_translation_weight);
     ws_.default_weight_[k] = ws_.observed_[k] ? 0
                                               : (rotational ? options_.default_rotation_weight
                                                             : options_.default_translation_weight);

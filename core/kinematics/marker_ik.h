@@ -74,6 +74,10 @@ struct MarkerIkOptions {
   // near 0 for exact synthetic data when no bias is wanted.
   double prior_rotation_weight = 1e-4;
   double prior_translation_weight = 1e-4;
+  // Per DOF instead of the two above when not empty (num_dof entries, >= 0):
+  // OpenSim's IK coordinate tasks are such weights with the task's value in
+  // the prior pose (the cost is the same sum w (q - value)^2).
+  std::vector<double> dof_prior_weight;
   // Pull towards the model's default pose, unobserved DOF only. With the
   // defaults an unobserved DOF moves ~1% of the way to the default per frame.
   double default_rotation_weight = 1e-6;

@@ -1,5 +1,6 @@
 #include "core/kinematics/model.h"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace mc {
@@ -41,6 +42,11 @@ bool IsRotationalCoordinate(JointType type, int i) {
 }
 
 }  // namespace
+
+const char* DefaultCoordinateName(JointType type, int k) {
+  const char* const* names = CoordinateNames(type);
+  return names != nullptr && k >= 0 && k < JointDofCount(type) ? names[k] : "";
+}
 
 int JointDofCount(JointType type) {
   switch (type) {
@@ -100,6 +106,20 @@ int Model::AddLink(Link link) {
   if (index > 0 && (link.parent < 0 || link.parent >= index)) {
     throw std::invalid_argument("link '" + link.name +
                                 "' must have a parent that was added before it (only one root)");
+  }
+  if (link.joint.coupled()) {
+    if (link.joint.type != JointType::kHinge && link.joint.type != JointType::kSlider) {
+      throw std::invalid_argument("link '" + link.name +
+                                  "': only hinge and slider joints can have coupled axes");
+    }
+    for (const auto* list : {&link.joint.coupled_before, &link.joint.coupled_after}) {
+      for (const CoupledAxis& coupled : *list) {
+        if (!(std::abs(coupled.axis.norm() - 1) < 1e-9)) {
+          throw std::invalid_argument("link '" + link.name +
+                                      "': a coupled axis is not a unit vector");
+        }
+      }
+    }
   }
   link.first_dof = num_dof();
   link.num_dof = JointDofCount(link.joint.type);

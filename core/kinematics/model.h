@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/geometry/rigid3.h"
+#include "core/kinematics/coordinate_function.h"
 
 namespace mc {
 
@@ -17,6 +18,19 @@ enum class JointType { kFree, kBall, kUniversal, kHinge, kSlider, kFixed };
 int JointDofCount(JointType type);
 const char* ToString(JointType type);  // "free", "ball", ...
 bool ParseJointType(const std::string& text, JointType* type);
+// The name AddLink gives coordinate k of a joint type ("tx", "rx", "angle",
+// ...): DOF names are "<link>.<that>" unless a reader renames them.
+const char* DefaultCoordinateName(JointType type, int k);
+
+// A joint axis without a coordinate of its own: it turns (rotation) or moves
+// (translation) by function(q) of the joint's coordinate q. OpenSim's
+// CustomJoint axes that follow another axis' coordinate (the knee's
+// translations as splines of its flexion) become these.
+struct CoupledAxis {
+  bool rotation = false;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit, in the frame it acts in
+  CoordinateFunction function;
+};
 
 struct Joint {
   JointType type = JointType::kFixed;
@@ -25,6 +39,14 @@ struct Joint {
   // Universal: the second axis, applied after the first (in the frame the
   // first rotation produced).
   Eigen::Vector3d axis2 = Eigen::Vector3d::UnitX();
+  // Hinge and slider only: coupled axes driven by the joint's coordinate,
+  // applied in order before its own motion (each in the frame the previous
+  // one produced) and after it:
+  //   T(q) = A_1(f_1(q)) ... A_m(f_m(q)) * Own(q) * B_1(g_1(q)) ... B_n(g_n(q)).
+  // Empty for every joint that is not coupled (and then nothing changes).
+  std::vector<CoupledAxis> coupled_before;
+  std::vector<CoupledAxis> coupled_after;
+  bool coupled() const { return !coupled_before.empty() || !coupled_after.empty(); }
 };
 
 // A body segment's shape for occlusion (mc-synth): a capsule between two
@@ -78,6 +100,8 @@ struct Dof {
 //   hinge     [angle] (rad);                        T = Rot(axis, angle)
 //   slider    [d] (m);                              T = Trans(d * axis)
 //   fixed     nothing.
+// A hinge or slider with coupled axes (Joint::coupled_before/after) has the
+// same one coordinate; its axes' motions follow it through their functions.
 // world_from_link = world_from_parent * parent_from_joint * T(q).
 //
 // Tangent space (velocities, increments, Jacobian columns) has the same size:

@@ -153,7 +153,11 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
   for (int k = 0; k < model.num_dof(); ++k) {
     if (weight_[dof_link_[k]] == 0) continue;  // in no used marker's support
     const Eigen::Vector3d& axis = data.dof_axis_in_world[k];
-    if (data.dof_rotational[k]) {
+    if (!data.dof_coupled.empty() && data.dof_coupled[k]) {  // a twist (kinematics.h)
+      angular_[k] = axis;
+      linear_[k] =
+          (data.dof_point_in_world[k] - reference).cross(axis) + data.dof_linear_in_world[k];
+    } else if (data.dof_rotational[k]) {
       angular_[k] = axis;
       linear_[k] = (data.dof_point_in_world[k] - reference).cross(axis);
     } else {

@@ -1,1 +1,1 @@
-mc_add_library(mc_formats_calibration DEPS mc_geometry mc_formats_yaml)
+mc_add_library(mc_formats_calibration DEPS mc_geometry mc_formats_yaml mc_formats_xml)

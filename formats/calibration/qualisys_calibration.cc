@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "core/util/error.h"
-#include "formats/calibration/simple_xml.h"
+#include "formats/xml/simple_xml.h"
 #include "formats/yaml/yaml_fields.h"
 
 namespace mc {
@@ -160,7 +160,9 @@ bool LooksLikeXml(const std::string& text) {
 
 Calibration ParseQualisysCalibration(const std::string& text, const std::string& source_name,
                                      const QualisysImportOptions& options) {
-  const std::unique_ptr<XmlElement> root = ParseXml(text, source_name);
+  const std::unique_ptr<XmlElement> root = ParseXml(
+      text, source_name,
+      "the file is not well-formed XML: export the calibration again (QTM: Calibration > Export)");
   if (root->name != "calibration") {
     throw InputError(source_name, Place(*root),
                      "the root element is <" + root->name + ">, not <calibration>",

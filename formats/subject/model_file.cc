@@ -35,6 +35,11 @@ std::vector<std::string> LinkKeys(JointType type) {
   if (type != JointType::kFixed) {
     keys.push_back("default");
     keys.push_back("limits");
+    keys.push_back("coordinates");
+  }
+  if (type == JointType::kHinge || type == JointType::kSlider) {
+    keys.push_back("coupled_before");
+    keys.push_back("coupled_after");
   }
   keys.push_back("capsule");
   return keys;
@@ -42,9 +47,9 @@ std::vector<std::string> LinkKeys(JointType type) {
 
 // Every key a link may have with some joint type (the first pass, before the
 // joint type is known).
-const std::vector<std::string> kAllLinkKeys = {"name", "parent", "joint",   "offset", "orientation",
-                                               "axis", "axis2",  "default", "limits", "capsule"};
-
+const std::vector<std::string> kAllLinkKeys = {
+    "name",    "parent", "joint",       "offset",         "orientation",   "axis",   "axis2",
+    "default", "limits", "coordinates", "coupled_before", "coupled_after", "capsule"};
 std::string LineOf(const YAML::Mark& mark) {
   return "line " + std::to_string(mark.line < 0 ? 1 : mark.line + 1);
 }
@@ -69,6 +74,76 @@ Eigen::Vector3d ReadAxis(const yaml::Value& value, const std::string& link_name)
                "give the joint axis of link '" + link_name + "' a direction, e.g. [0, 1, 0]");
   }
   return axis / norm;
+}
+
+const std::vector<std::string> kCoupledKeys = {"motion", "axis", "function"};
+const std::vector<std::string> kFunctionKeys = {"polynomial", "spline_x", "spline_y", "scale"};
+
+std::vector<double> ReadDoubles(const yaml::Value& value) {
+  std::vector<double> out;
+  for (const yaml::Value& item : value.AsSequence()) out.push_back(item.AsDouble());
+  return out;
+}
+
+// A coupled axis (core/kinematics/model.h): {motion: rotation | translation,
+// axis: [x, y, z], function: {polynomial: [c0, c1, ...]} or {spline_x: [...],
+// spline_y: [...]}, optional scale}. Functions are in SI units (rad, m).
+std::vector<CoupledAxis> ReadCoupledAxes(const yaml::Value& list, const std::string& link_name) {
+  std::vector<CoupledAxis> axes;
+  for (const yaml::Value& item : list.AsSequence()) {
+    const yaml::Map map = item.AsMap(kCoupledKeys);
+    CoupledAxis coupled;
+    const yaml::Value motion = map.Required("motion", "add 'motion: rotation' or 'translation'");
+    const std::string motion_text = motion.AsString();
+    if (motion_text != "rotation" && motion_text != "translation") {
+      motion.Fail("motion '" + motion_text + "' of a coupled axis of link '" + link_name +
+                      "' is neither 'rotation' nor 'translation'",
+                  "write 'motion: rotation' or 'motion: translation'");
+    }
+    coupled.rotation = motion_text == "rotation";
+    coupled.axis = ReadAxis(map.Required("axis", "add 'axis: [x, y, z]'"), link_name);
+    const yaml::Value function_value =
+        map.Required("function", "add 'function: {polynomial: [...]}' or a spline");
+    const yaml::Map function = function_value.AsMap(kFunctionKeys);
+    const double scale = function.Has("scale") ? function.Get("scale").AsDouble() : 1.0;
+    try {
+      if (function.Has("polynomial")) {
+        coupled.function =
+            CoordinateFunction::Polynomial(ReadDoubles(function.Get("polynomial")), scale);
+      } else {
+        coupled.function = CoordinateFunction::Spline(
+            ReadDoubles(function.Required("spline_x", "add 'polynomial' or 'spline_x'/'spline_y'")),
+            ReadDoubles(function.Required("spline_y", "add 'spline_y'")), scale);
+      }
+    } catch (const std::invalid_argument& e) {
+      function_value.Fail(std::string("the function of a coupled axis of link '") + link_name +
+                              "' is invalid: " + e.what(),
+                          "correct the function's values");
+    }
+    axes.push_back(std::move(coupled));
+  }
+  return axes;
+}
+
+std::string CoupledAxesToYaml(const std::vector<CoupledAxis>& axes) {
+  std::string out;
+  for (const CoupledAxis& coupled : axes) {
+    const CoordinateFunction& f = coupled.function;
+    out += std::string("      - {motion: ") + (coupled.rotation ? "rotation" : "translation") +
+           ", axis: " + yaml::FormatVector3(coupled.axis) + ", function: {";
+    if (f.kind() == CoordinateFunction::Kind::kPolynomial) {
+      out += "polynomial: " + yaml::FormatDoubles(f.coefficients().data(),
+                                                  static_cast<int>(f.coefficients().size()));
+    } else {
+      out += "spline_x: " +
+             yaml::FormatDoubles(f.knots_x().data(), static_cast<int>(f.knots_x().size())) +
+             ", spline_y: " +
+             yaml::FormatDoubles(f.knots_y().data(), static_cast<int>(f.knots_y().size()));
+    }
+    if (f.scale() != 1.0) out += ", scale: " + yaml::FormatDouble(f.scale());
+    out += "}}\n";
+  }
+  return out;
 }
 
 // Rotation vector <-> unit quaternion directly, without a matrix in between:
@@ -364,6 +439,12 @@ Model ParseModel(const std::string& text, const std::string& source) {
                    "a universal joint needs two different axes");
       }
     }
+    if (map.Has("coupled_before")) {
+      link.joint.coupled_before = ReadCoupledAxes(map.Get("coupled_before"), entry.name);
+    }
+    if (map.Has("coupled_after")) {
+      link.joint.coupled_after = ReadCoupledAxes(map.Get("coupled_after"), entry.name);
+    }
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();
     if (map.Has("offset")) offset = map.Get("offset").AsVector3();
     Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
@@ -388,6 +469,27 @@ Model ParseModel(const std::string& text, const std::string& source) {
       map.self().Fail(e.what(), "correct link '" + entry.name + "'");
     }
     ReadLinkDetails(entry, index, angle_scale, &model);
+    if (map.Has("coordinates")) {
+      // Names of the coordinates (OpenSim's), instead of "<link>.<rx>".
+      const yaml::Value value = map.Get("coordinates");
+      const std::vector<yaml::Value> names = value.AsSequence();
+      const Link& added = model.link(index);
+      if (static_cast<int>(names.size()) != added.num_dof) {
+        value.Fail(value.what() + " has " + std::to_string(names.size()) + " names; the " +
+                       joint_text + " joint has " + std::to_string(added.num_dof) + " coordinates",
+                   "write one name per coordinate");
+      }
+      for (int k = 0; k < added.num_dof; ++k) {
+        const std::string name = names[k].AsName();
+        for (int d = 0; d < model.num_dof(); ++d) {
+          if (model.dof(d).name == name) {
+            names[k].Fail("coordinate name '" + name + "' is used twice",
+                          "give every coordinate its own name");
+          }
+        }
+        model.mutable_dof(added.first_dof + k).name = name;
+      }
+    }
   }
 
   if (top.Has("markers")) {
@@ -476,6 +578,24 @@ std::string ModelToYaml(const Model& model) {
         out += (k > 0 ? ", " : "") + yaml::FormatDoubles(pair, 2);
       }
       out += "]\n";
+    }
+    bool renamed = false;
+    for (int k = 0; k < link.num_dof; ++k) {
+      renamed |= model.dof(link.first_dof + k).name !=
+                 link.name + "." + DefaultCoordinateName(link.joint.type, k);
+    }
+    if (renamed) {
+      out += "    coordinates: [";
+      for (int k = 0; k < link.num_dof; ++k) {
+        out += (k > 0 ? ", " : "") + yaml::FormatString(model.dof(link.first_dof + k).name);
+      }
+      out += "]\n";
+    }
+    if (!link.joint.coupled_before.empty()) {
+      out += "    coupled_before:\n" + CoupledAxesToYaml(link.joint.coupled_before);
+    }
+    if (!link.joint.coupled_after.empty()) {
+      out += "    coupled_after:\n" + CoupledAxesToYaml(link.joint.coupled_after);
     }
     const Capsule& capsule = link.capsule;
     if (capsule.radius != 0 || !capsule.start.isZero(0) || !capsule.end.isZero(0)) {

@@ -18,6 +18,7 @@
 #include "formats/stage/frames_file.h"
 #include "formats/subject/model_file.h"
 #include "tools/mc-export/bvh_writer.h"
+#include "tools/mc-export/opensim_export.h"
 #include "tools/mc-export/tables.h"
 
 namespace mc {
@@ -137,7 +138,10 @@ ExportFormat TargetFormat(const ExportOptions& options) {
   if (options.format == "trc") return ExportFormat::kTrc;
   if (options.format == "c3d") return ExportFormat::kC3d;
   if (options.format == "csv") return ExportFormat::kCsv;
-  throw UsageError("--format must be bvh, trc, c3d or csv, not '" + options.format + "'");
+  if (options.format == "mot") return ExportFormat::kMot;
+  if (options.format == "osim-markers") return ExportFormat::kOsimMarkerSet;
+  throw UsageError("--format must be bvh, trc, c3d, csv, mot or osim-markers, not '" +
+                   options.format + "'");
 }
 
 const char* ToString(ExportFormat format) {
@@ -150,6 +154,10 @@ const char* ToString(ExportFormat format) {
       return "c3d";
     case ExportFormat::kCsv:
       return "csv";
+    case ExportFormat::kMot:
+      return "mot";
+    case ExportFormat::kOsimMarkerSet:
+      return "osim-markers";
   }
   return "?";
 }
@@ -165,6 +173,8 @@ ExportFormat FormatFromPath(const std::string& path) {
   if (extension == ".trc") return ExportFormat::kTrc;
   if (extension == ".c3d") return ExportFormat::kC3d;
   if (extension == ".csv") return ExportFormat::kCsv;
+  if (extension == ".mot") return ExportFormat::kMot;
+  if (extension == ".xml") return ExportFormat::kOsimMarkerSet;
   throw UsageError("cannot tell the format from '" + path +
                    "': name the output *.bvh, *.trc *.c3d or *.csv, or give --format");
 }
@@ -231,6 +241,10 @@ ExportSummary RunExport(const ExportOptions& options) {
   ExportSummary summary;
   summary.format = TargetFormat(options);
   summary.output_path = options.output_path;
+  if (summary.format == ExportFormat::kMot || summary.format == ExportFormat::kOsimMarkerSet) {
+    RunOpenSimExport(options, &summary);
+    return summary;
+  }
   const FileKind kind = ReadFileKind(options.input_path);
   summary.input_kind = KindFormat(kind);
 

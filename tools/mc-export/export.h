@@ -28,12 +28,14 @@
 
 namespace mc {
 
-enum class ExportFormat { kBvh, kTrc, kC3d, kCsv };
+// kMot, kOsimMarkerSet: OpenSim's motion and MarkerSet files (opensim_export.h).
+enum class ExportFormat { kBvh, kTrc, kC3d, kCsv, kMot, kOsimMarkerSet };
 
 struct ExportOptions {
   std::string input_path;   // a stage file (*.pose.h5, *.labels.h5, ...)
   std::string output_path;  // *.bvh, *.trc, *.c3d or *.csv
-  // "bvh", "trc", "c3d", "csv"; empty: from output_path's extension.
+  // "bvh", "trc", "c3d", "csv", "mot", "osim-markers" (.xml); empty: from
+  // output_path's extension.
   std::string format;
   // "A:B": the file's frames (rows, 0-based) A <= t < B; either end may be
   // left out ("10:", ":100"); empty: all frames.

@@ -19,7 +19,11 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", options.output_path, "The pose file to write (*.pose.h5)")
       ->required();
   app.add_option("--model", options.model_path,
-                 "Subject model YAML (mc.model); default: the model in the labels file");
+                 "Subject model YAML (mc.model) or OpenSim model (*.osim); default: the model in "
+                 "the labels file");
+  app.add_option("--ik-setup", options.ik_setup_path,
+                 "OpenSim IK setup (Setup_IK.xml): marker task weights, coordinate tasks, "
+                 "time range");
   app.add_option("--marker-weight", options.marker_weights,
                  "NAME=W sets marker NAME's weight to W (0 ignores it); repeatable");
   app.add_option("--prior-weight", options.prior_weight,

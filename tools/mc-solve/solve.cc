@@ -17,10 +17,12 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
+#include "formats/opensim/any_model.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/pose_file.h"
 #include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
+#include "tools/mc-solve/ik_setup_apply.h"
 
 namespace mc {
 namespace {
@@ -148,11 +150,13 @@ struct Worker {
         targets(model.num_markers(), 3),
         first(model),
         second(model),
-        held(model.num_dof()) {}
+        held(model.num_dof()),
+        prior(model.num_dof()) {}
   MarkerIkWorkspace workspace;
   MarkerPositions targets;
   Candidate first, second;
-  Eigen::VectorXd held;  // the last pose, kept while a restart is tried
+  Eigen::VectorXd held;   // the last pose, kept while a restart is tried
+  Eigen::VectorXd prior;  // --ik-setup: the warm start with the coordinate tasks' values
   std::array<double, kMedianWindow> recent{}, sorted{};
 };
 
@@ -166,11 +170,27 @@ struct Solver {
   const std::vector<int>& column;  // model marker -> file column, -1 absent
   PoseData* pose;
   std::vector<int>* iterations;  // per frame
+  const IkSetupPlan* plan;       // --ik-setup, else nullptr
+
+  // SolveMarkerIk from *q with the prior at *q, or with --ik-setup at *q but
+  // for the coordinate tasks' values.
+  void SolveFrom(const MarkerIkOptions& options, Worker* worker, Candidate* candidate) const {
+    if (plan == nullptr) {
+      SolveMarkerIk(model, options, worker->targets, &candidate->q, &worker->workspace,
+                    &candidate->summary);
+      return;
+    }
+    worker->prior = candidate->q;
+    for (int d = 0; d < model.num_dof(); ++d) {
+      if (plan->has_task[d]) worker->prior[d] = plan->task_value[d];
+    }
+    SolveMarkerIk(model, options, worker->targets, worker->prior, &candidate->q, &worker->workspace,
+                  &candidate->summary);
+  }
 
   // Solves from candidate->q (warm start and prior) and records residuals.
   void Solve(Worker* worker, Candidate* candidate) const {
-    SolveMarkerIk(model, ik, worker->targets, &candidate->q, &worker->workspace,
-                  &candidate->summary);
+    SolveFrom(ik, worker, candidate);
     const KinematicsData& fk = worker->workspace.kinematics();
     for (int m = 0; m < model.num_markers(); ++m) {
       candidate->residual[m] =
@@ -186,8 +206,7 @@ struct Solver {
   // distant minimum; the solve with the user's options follows.
   void Restart(Worker* worker, Candidate* candidate, int* iters) const {
     placer.Place(worker->targets, &candidate->q);
-    SolveMarkerIk(model, restart_ik, worker->targets, &candidate->q, &worker->workspace,
-                  &candidate->summary);
+    SolveFrom(restart_ik, worker, candidate);
     *iters += candidate->summary.iterations;
   }
 
@@ -415,11 +434,16 @@ std::string SolveSummary::Report() const {
 
 SolveSummary RunSolve(const SolveOptions& options) {
   options.Validate();
-  const LabelsData labels = ReadLabelsFile(options.input_path);
+  LabelsData labels = ReadLabelsFile(options.input_path);
+  IkSetup setup;
+  if (!options.ik_setup_path.empty()) {
+    setup = ReadIkSetupFile(options.ik_setup_path);
+    SelectTimeRange(setup, options.ik_setup_path, &labels);
+  }
 
   Model model;
   if (!options.model_path.empty()) {
-    model = ReadModelFile(options.model_path);
+    model = ReadAnyModelFile(options.model_path);
   } else if (!labels.trial.model_yaml.empty()) {
     model = ParseModelYaml(labels.trial.model_yaml, options.input_path + ": /model");
   } else {
@@ -428,6 +452,14 @@ SolveSummary RunSolve(const SolveOptions& options) {
   }
   const std::string& model_source =
       options.model_path.empty() ? options.input_path : options.model_path;
+  IkSetupPlan plan;
+  if (!options.ik_setup_path.empty()) {
+    plan = ApplyIkSetup(setup, options.ik_setup_path, options.prior_weight, &model);
+    for (const std::string& name : plan.markers_without_task) {
+      MC_LOG(kInfo) << options.ik_setup_path << ": model marker '" << name
+                    << "' has no marker task: not used";
+    }
+  }
   for (const std::string& text : options.marker_weights) {
     std::string name;
     double weight = 0;
@@ -479,10 +511,14 @@ SolveSummary RunSolve(const SolveOptions& options) {
   ik.prior_rotation_weight = options.prior_weight;
   ik.prior_translation_weight = options.prior_weight;
   ik.max_iterations = options.max_iterations;
+  ik.dof_prior_weight = plan.dof_prior_weight;
   ik.Validate();
   MarkerIkOptions restart_ik = ik;
   restart_ik.prior_rotation_weight = std::max(ik.prior_rotation_weight, kRestartPriorWeight);
   restart_ik.prior_translation_weight = std::max(ik.prior_translation_weight, kRestartPriorWeight);
+  for (double& weight : restart_ik.dof_prior_weight) {
+    weight = std::max(weight, kRestartPriorWeight);
+  }
 
   const int64_t T = labels.num_frames;
   const int dof = model.num_dof();
@@ -506,7 +542,9 @@ SolveSummary RunSolve(const SolveOptions& options) {
       static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(options.threads, chunks)));
   std::vector<std::unique_ptr<Worker>> workers;
   for (int w = 0; w < threads; ++w) workers.push_back(std::make_unique<Worker>(model));
-  const Solver solver{model, ik, restart_ik, options, placer, labels, column, &pose, &iterations};
+  const Solver solver{
+      model,  ik,     restart_ik, options,     placer,
+      labels, column, &pose,      &iterations, options.ik_setup_path.empty() ? nullptr : &plan};
   const auto start = std::chrono::steady_clock::now();
   ParallelFor(0, chunks, threads, [&](int64_t chunk, int worker) {
     const int64_t begin = chunk * kSolveChunkFrames;

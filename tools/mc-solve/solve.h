@@ -25,9 +25,14 @@ inline constexpr int kSolveWarmupFrames = 8;
 struct SolveOptions {
   std::string input_path;   // *.labels.h5
   std::string output_path;  // *.pose.h5
-  // A subject model YAML (mc.model); empty: the model embedded in the labels
-  // file (/model).
+  // A subject model YAML (mc.model) or an OpenSim model (*.osim); empty: the model embedded in the
+  // labels file (/model).
   std::string model_path;
+  // --ik-setup: an OpenSim IK setup (Setup_IK.xml): its marker tasks'
+  // weights (markers without an applied task get 0), its coordinate tasks as
+  // per-DOF priors towards their values, its time range selects the frames
+  // (ik_setup_apply.h). --marker-weight still overrides single markers.
+  std::string ik_setup_path;
   // "NAME=W": marker NAME's weight becomes W (>= 0; 0 ignores the marker).
   std::vector<std::string> marker_weights;
   // The motion prior towards the previous frame's pose (MarkerIkOptions'

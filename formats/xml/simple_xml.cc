@@ -1,4 +1,4 @@
-#include "formats/calibration/simple_xml.h"
+#include "formats/xml/simple_xml.h"
 
 #include <cctype>
 #include <cstdint>
@@ -29,9 +29,6 @@ const std::string* XmlElement::Attribute(const std::string& attribute) const {
 
 namespace {
 
-constexpr const char* kRemedy =
-    "the file is not well-formed XML: export the calibration again (QTM: Calibration > Export)";
-
 bool IsNameStart(char c) {
   return std::isalpha(static_cast<unsigned char>(c)) || c == '_' || c == ':' ||
          static_cast<unsigned char>(c) >= 0x80;
@@ -42,7 +39,8 @@ bool IsNameChar(char c) {
 
 class Parser {
  public:
-  Parser(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+  Parser(const std::string& text, const std::string& source, const std::string& remedy)
+      : text_(text), source_(source), remedy_(remedy) {}
 
   std::unique_ptr<XmlElement> Document() {
     if (StartsWith("\xEF\xBB\xBF")) pos_ = 3;  // a UTF-8 byte order mark
@@ -57,7 +55,7 @@ class Parser {
 
  private:
   [[noreturn]] void Fail(const std::string& problem) const {
-    throw InputError(source_, "line " + std::to_string(line_), problem, kRemedy);
+    throw InputError(source_, "line " + std::to_string(line_), problem, remedy_);
   }
   bool AtEnd() const { return pos_ >= text_.size(); }
   bool StartsWith(const char* prefix) const {
@@ -206,7 +204,7 @@ class Parser {
         Fail("<" + element->name + "> has the attribute '" + attribute + "' twice");
       }
     }
-    // Content: child elements, comments, text (ignored), until the end tag.
+    // Content: child elements, comments, text, until the end tag.
     for (;;) {
       if (AtEnd()) {
         line_ = element->line;
@@ -234,9 +232,9 @@ class Parser {
       } else if (text_[pos_] == '<') {
         element->children.push_back(Element());
       } else if (text_[pos_] == '&') {
-        std::string ignored;
-        Entity(&ignored);
+        Entity(&element->text);
       } else {
+        element->text += text_[pos_];
         Advance();
       }
     }
@@ -244,6 +242,7 @@ class Parser {
 
   const std::string& text_;
   const std::string& source_;
+  const std::string& remedy_;
   size_t pos_ = 0;
   int line_ = 1;
   int depth_ = 0;
@@ -251,8 +250,9 @@ class Parser {
 
 }  // namespace
 
-std::unique_ptr<XmlElement> ParseXml(const std::string& text, const std::string& source_name) {
-  return Parser(text, source_name).Document();
+std::unique_ptr<XmlElement> ParseXml(const std::string& text, const std::string& source_name,
+                                     const std::string& remedy) {
+  return Parser(text, source_name, remedy).Document();
 }
 
 }  // namespace mc

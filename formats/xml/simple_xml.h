@@ -1,8 +1,9 @@
 #pragma once
 
-// A small, strict XML reader for the calibration exports of other systems
-// (Qualisys' .qca.txt): elements, attributes, comments, the XML declaration
-// and character data (kept only as whitespace-insensitive text). No DTDs, no
+// A small, strict XML reader for the files of other systems (Qualisys'
+// .qca.txt calibrations, OpenSim's .osim models and setup files): elements,
+// attributes, comments, the XML declaration and character data (each
+// element's own text, entities decoded). No DTDs, no
 // namespaces, no CDATA; entities: the five predefined ones and numeric
 // character references. Anything else, and every nesting error, is an
 // InputError naming the file and the line.
@@ -19,6 +20,9 @@ struct XmlElement {
   int line = 0;  // where its start tag begins
   std::map<std::string, std::string> attributes;
   std::vector<std::unique_ptr<XmlElement>> children;
+  // The element's character data outside its children, concatenated
+  // (whitespace kept: callers trim or split).
+  std::string text;
 
   // The first child named `name`, or nullptr.
   const XmlElement* Child(const std::string& name) const;
@@ -27,7 +31,10 @@ struct XmlElement {
   const std::string* Attribute(const std::string& name) const;
 };
 
-// The root element of `text`; `source_name` stands for the file in errors.
-std::unique_ptr<XmlElement> ParseXml(const std::string& text, const std::string& source_name);
+// The root element of `text`; `source_name` stands for the file in errors,
+// `remedy` is what they tell the user to do.
+std::unique_ptr<XmlElement> ParseXml(
+    const std::string& text, const std::string& source_name,
+    const std::string& remedy = "the file is not well-formed XML: repair it or write it again");
 
 }  // namespace mc

@@ -1,0 +1,1 @@
+mc_add_test(formats_opensim DEPS mc_formats_opensim mc_formats_trc mc_formats_subject)

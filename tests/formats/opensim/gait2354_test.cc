@@ -1,0 +1,100 @@
+// OpenSim's gait2354 example (../shared/data/opensim-gait2354): the scaled
+// model read from its .osim, driven by OpenSim's own IK result, must put the
+// markers where the trial measured them (as well as OpenSim's IK fitted them:
+// tests/e2e/opensim_ik_test.cc compares our IK with OpenSim's).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/kinematics/kinematics.h"
+#include "formats/opensim/mot_file.h"
+#include "formats/opensim/osim_model.h"
+#include "formats/subject/model_file.h"
+#include "formats/trc/trc.h"
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+TEST(Gait2354Test, ReadsTheScaledModel) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  const Model model = ReadOsimModel((shared_path / "subject01_simbody.osim").string());
+  EXPECT_EQ(model.name, "subject01");
+  EXPECT_EQ(model.num_dof(), 23);
+  EXPECT_EQ(model.num_markers(), 39);
+  const Motion mot = ReadMotFile((shared_path / "subject01_walk1_ik.mot").string());
+  for (const std::string& column : mot.columns) {
+    bool found = false;
+    for (const Dof& dof : model.dofs()) found |= dof.name == column;
+    EXPECT_TRUE(found) << column;
+  }
+  // The knee's translations follow its angle through scaled splines.
+  const Link& tibia = model.link(model.FindLink("tibia_r"));
+  EXPECT_EQ(tibia.joint.type, JointType::kHinge);
+  EXPECT_EQ(tibia.joint.coupled_before.size(), 2u);
+  EXPECT_EQ(model.dof(tibia.first_dof).name, "knee_angle_r");
+  // The YAML model file stores all of it.
+  const Model again = ParseModelYaml(ModelToYaml(model), "again.yaml");
+  ASSERT_EQ(again.num_dof(), model.num_dof());
+  Eigen::VectorXd q = Eigen::VectorXd::LinSpaced(model.num_dof(), -0.5, 0.4);
+  KinematicsData a(model), b(again);
+  ForwardKinematics(model, q, &a);
+  ForwardKinematics(again, q, &b);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    EXPECT_LT((a.marker_in_world[m] - b.marker_in_world[m]).norm(), 1e-12);
+  }
+  for (int d = 0; d < model.num_dof(); ++d) EXPECT_EQ(again.dof(d).name, model.dof(d).name);
+}
+
+// OpenSim's IK poses through our forward kinematics against the measured
+// markers: if a joint convention were wrong the errors would be centimetres.
+TEST(Gait2354Test, OpenSimPosesPutTheMarkersOnTheTrial) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  const Model model = ReadOsimModel((shared_path / "subject01_simbody.osim").string());
+  const Motion mot = ReadMotFile((shared_path / "subject01_walk1_ik.mot").string());
+  const TrcFile trc = ReadTrcFile((shared_path / "subject01_walk1.trc").string());
+  KinematicsData data(model);
+  double sum = 0;
+  int count = 0;
+  double worst = 0;
+  for (size_t f = 0; f < mot.time_s.size(); ++f) {
+    Eigen::VectorXd q = model.DefaultPose();
+    for (size_t c = 0; c < mot.columns.size(); ++c) {
+      int d = 0;
+      while (model.dof(d).name != mot.columns[c]) ++d;
+      q[d] = mot.values(f, c) * (model.dof(d).rotational ? kPi / 180 : 1.0);
+    }
+    ForwardKinematics(model, q, &data);
+    int frame = 0;  // the TRC's times are rounded to milliseconds
+    for (int i = 0; i < trc.num_frames(); ++i) {
+      if (std::abs(trc.times_s[i] - mot.time_s[f]) < std::abs(trc.times_s[frame] - mot.time_s[f])) {
+        frame = i;
+      }
+    }
+    for (int m = 0; m < model.num_markers(); ++m) {
+      int t = 0;
+      while (t < trc.num_markers() && trc.marker_names[t] != model.marker(m).name) ++t;
+      if (t == trc.num_markers()) continue;
+      const double* p = &trc.position[(frame * trc.num_markers() + t) * 3];
+      const Eigen::Vector3d measured =
+          WorldFromGround() * (Eigen::Vector3d(p[0], p[1], p[2]) * trc.meters_per_unit);
+      const double e = (data.marker_in_world[m] - measured).norm();
+      sum += e * e;
+      ++count;
+      worst = std::max(worst, e);
+    }
+  }
+  const double rms = std::sqrt(sum / count);
+  std::printf("OpenSim's poses: marker RMS %.2f mm, max %.2f mm over %d\n", rms * 1e3, worst * 1e3,
+              count);
+  // 22.0 mm RMS, 85 mm at worst (the acromia, weight 0.5): OpenSim's own fit
+  // of this trial; a wrong joint convention adds centimetres.
+  EXPECT_LT(rms, 0.023);
+  EXPECT_LT(worst, 0.09);
+}
+
+}  // namespace
+}  // namespace mc
