@@ -21,6 +21,7 @@
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "formats/trc/trc.h"
+#include "tools/mc-import/osim_import.h"
 
 namespace mc {
 namespace {
@@ -311,9 +312,9 @@ void ImportOptions::Validate() const {
   if (input_path.empty()) throw UsageError("give the file to import (*.c3d, *.trc or *.bvh)");
   if (output_path.empty()) throw UsageError("give the output file with -o");
   const std::string ext = Extension(input_path);
-  if (ext != ".c3d" && ext != ".trc" && ext != ".bvh") {
+  if (ext != ".c3d" && ext != ".trc" && ext != ".bvh" && ext != ".osim") {
     throw UsageError("the input '" + input_path +
-                     "' must end in .c3d, .trc or .bvh (any case): mc-import reads those");
+                     "' must end in .c3d, .trc, .bvh or .osim (any case): mc-import reads those");
   }
   if (input_path == output_path) throw UsageError("-o must not be the input file");
   if (as_points && ext == ".bvh") {
@@ -348,6 +349,11 @@ void ImportOptions::Validate() const {
 
 std::string ImportSummary::Report() const {
   std::ostringstream out;
+  if (output_kind == "model") {
+    out << "mc-import: osim -> model file, " << num_coordinates << " coordinates, " << num_markers
+        << " markers";
+    return out.str();
+  }
   out << "mc-import: " << input_format << " -> " << output_kind << " file, " << num_frames
       << " frames at " << frame_rate_hz << " Hz";
   if (output_kind == "labels") {
@@ -377,6 +383,10 @@ ImportSummary RunImport(const ImportOptions& options) {
   summary.input_format = ext.substr(1);
   if (ext == ".bvh") {
     ImportBvh(options, &summary);
+    return summary;
+  }
+  if (ext == ".osim") {
+    ImportOsim(options, &summary);
     return summary;
   }
   Trajectories data = ext == ".c3d" ? FromC3d(options) : FromTrc(options);

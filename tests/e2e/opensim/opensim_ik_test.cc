@@ -1,0 +1,126 @@
+// mc-solve on OpenSim's own example must give OpenSim's answer: the scaled
+// gait2354 model, subject01_walk1.trc and the pipeline's IK setup, compared
+// with subject01_walk1_ik.mot (OpenSim's InverseKinematics output).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/kinematics/kinematics.h"
+#include "formats/opensim/ik_setup.h"
+#include "formats/opensim/mot_file.h"
+#include "formats/opensim/osim_model.h"
+#include "formats/stage/pose_file.h"
+#include "formats/trc/trc.h"
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void RunTool(const std::string& command) {
+  const test::CommandResult result = test::RunCommand(command);
+  ASSERT_EQ(result.exit_code, 0) << command << "\n" << result.err;
+}
+
+TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  const std::string osim = (shared_path / "subject01_simbody.osim").string();
+  const std::string setup_path = (shared_path / "subject01_Setup_IK.xml").string();
+  const std::string trc_path = (shared_path / "subject01_walk1.trc").string();
+  test::TempDir dir;
+  const std::string labels = dir.File("walk.labels.h5"), pose_path = dir.File("walk.pose.h5"),
+                    mot_path = dir.File("walk.mot");
+  RunTool(test::ToolPath("mc-import") + " -q " + trc_path + " -o " + labels);
+  RunTool(test::ToolPath("mc-solve") + " -q " + labels + " --model " + osim + " --ik-setup " +
+          setup_path + " -o " + pose_path);
+  RunTool(test::ToolPath("mc-export") + " -q " + pose_path + " -o " + mot_path);
+
+  const Motion ours = ReadMotFile(mot_path);
+  const Motion theirs = ReadMotFile((shared_path / "subject01_walk1_ik.mot").string());
+  ASSERT_EQ(ours.time_s.size(), theirs.time_s.size());  // the setup's 0.4-1.6 s
+  for (size_t f = 0; f < ours.time_s.size(); ++f) {
+    EXPECT_NEAR(ours.time_s[f], theirs.time_s[f], 1e-6);
+  }
+  ASSERT_EQ(ours.columns.size(), theirs.columns.size());
+  double worst_rotation_deg = 0, worst_translation_mm = 0;
+  for (size_t c = 0; c < theirs.columns.size(); ++c) {
+    const std::string& name = theirs.columns[c];
+    const int k = ours.ColumnIndex(name);
+    ASSERT_GE(k, 0) << name;
+    const double rms = std::sqrt((ours.values.col(k) - theirs.values.col(c)).squaredNorm() /
+                                 static_cast<double>(ours.time_s.size()));
+    const bool translation =
+        name.size() > 3 && name[name.size() - 3] == '_' && name[name.size() - 2] == 't';
+    std::printf("%-18s RMS difference %.4f %s\n", name.c_str(), translation ? rms * 1e3 : rms,
+                translation ? "mm" : "deg");
+    if (translation) {
+      worst_translation_mm = std::max(worst_translation_mm, rms * 1e3);
+    } else {
+      worst_rotation_deg = std::max(worst_rotation_deg, rms);
+    }
+  }
+  // The targets are 1 deg and 1 mm; measured 0.035 deg and 0.010 mm
+  // (lumbar_rotation, pelvis_ty): the bounds guard against a regression.
+  EXPECT_LT(worst_rotation_deg, 0.1);
+  EXPECT_LT(worst_translation_mm, 0.1);
+
+  // Marker errors per frame (RMS over the markers the setup uses) of our
+  // poses and of OpenSim's through the same kinematics.
+  const Model model = ReadOsimModel(osim);
+  const IkSetup setup = ReadIkSetupFile(setup_path);
+  const TrcFile trc = ReadTrcFile(trc_path);
+  const PoseData pose = ReadPoseFile(pose_path);
+  ASSERT_EQ(pose.num_frames, static_cast<int>(theirs.time_s.size()));
+  std::vector<char> used(model.num_markers(), 0);
+  for (const IkMarkerTask& task : setup.marker_tasks) {
+    const int m = model.FindMarker(task.name);
+    if (m >= 0 && task.apply && task.weight > 0) used[m] = 1;
+  }
+  KinematicsData data(model);
+  double sum_difference = 0, sum_ours = 0, sum_theirs = 0;
+  for (int f = 0; f < pose.num_frames; ++f) {
+    Eigen::VectorXd q = model.DefaultPose();
+    for (size_t c = 0; c < theirs.columns.size(); ++c) {
+      int d = 0;
+      while (model.dof(d).name != theirs.columns[c]) ++d;
+      q[d] = theirs.values(f, c) * (model.dof(d).rotational ? kPi / 180 : 1.0);
+    }
+    ForwardKinematics(model, q, &data);
+    int frame = 0;  // TRC times are rounded to milliseconds
+    for (int i = 0; i < trc.num_frames(); ++i) {
+      if (std::abs(trc.times_s[i] - theirs.time_s[f]) <
+          std::abs(trc.times_s[frame] - theirs.time_s[f])) {
+        frame = i;
+      }
+    }
+    double squares = 0;
+    int count = 0;
+    for (int m = 0; m < model.num_markers(); ++m) {
+      int t = 0;
+      while (t < trc.num_markers() && trc.marker_names[t] != model.marker(m).name) ++t;
+      if (!used[m] || t == trc.num_markers()) continue;
+      const double* p = &trc.position[(frame * trc.num_markers() + t) * 3];
+      const Eigen::Vector3d measured =
+          WorldFromGround() * (Eigen::Vector3d(p[0], p[1], p[2]) * trc.meters_per_unit);
+      squares += (data.marker_in_world[m] - measured).squaredNorm();
+      ++count;
+    }
+    const double theirs_rms = std::sqrt(squares / count);
+    const double ours_rms = pose.residual_rms_m[f];
+    sum_difference += (ours_rms - theirs_rms) * (ours_rms - theirs_rms);
+    sum_ours += ours_rms * ours_rms;
+    sum_theirs += theirs_rms * theirs_rms;
+  }
+  const double difference_mm = std::sqrt(sum_difference / pose.num_frames) * 1e3;
+  std::printf(
+      "per-frame RMS marker error: ours %.3f mm, OpenSim's %.3f mm, RMS difference "
+      "%.4f mm\n",
+      std::sqrt(sum_ours / pose.num_frames) * 1e3, std::sqrt(sum_theirs / pose.num_frames) * 1e3,
+      difference_mm);
+  EXPECT_LT(difference_mm, 0.5);  // the target
+}
+
+}  // namespace
+}  // namespace mc
