@@ -26,3 +26,15 @@ target_compile_options(simbody_bench PRIVATE -UNDEBUG)
 # project are too).
 set_target_properties(simbody_bench PROPERTIES CXX_STANDARD 17)
 set_target_properties(simbody_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# On OpenSim's own example (../shared/data/opensim-gait2354): opensim_ik_bench.cc.
+if(TARGET mc_formats_opensim AND TARGET mc_formats_trc)
+  add_executable(opensim_ik_bench opensim_ik_bench.cc model_to_simbody.cc)
+  target_include_directories(opensim_ik_bench PRIVATE ${Simbody_INCLUDE_DIR})
+  target_link_libraries(opensim_ik_bench PRIVATE mc_kinematics mc_formats_opensim mc_formats_trc
+                                                 ${Simbody_LIBRARIES})
+  target_compile_definitions(opensim_ik_bench PRIVATE MC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(opensim_ik_bench PRIVATE -UNDEBUG)
+  set_target_properties(opensim_ik_bench PROPERTIES CXX_STANDARD 17 RUNTIME_OUTPUT_DIRECTORY
+                                                    ${PROJECT_BINARY_DIR}/bin)
+endif()

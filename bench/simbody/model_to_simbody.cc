@@ -1,6 +1,7 @@
 #include "bench/simbody/model_to_simbody.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -19,6 +20,114 @@ SimTK::Rotation ToRotation(const Eigen::Quaterniond& q) {
 
 SimTK::Transform ToTransform(const Rigid3d& x) {
   return SimTK::Transform(ToRotation(x.rotation), ToVec3(x.translation));
+}
+
+// A coupled axis' function (core/kinematics/coordinate_function.h) as the
+// SimTK::Function a FunctionBased mobilizer takes, as OpenSim hands its
+// SimmSplines to Simbody. `identity`: the joint's own coordinate; `zero`: an
+// unused axis.
+class AxisFunction : public SimTK::Function {
+ public:
+  enum class Kind { kIdentity, kZero, kCoupled };
+  AxisFunction(Kind kind, const CoordinateFunction* function = nullptr)
+      : kind_(kind), function_(function) {}
+  SimTK::Real calcValue(const SimTK::Vector& x) const override {
+    switch (kind_) {
+      case Kind::kIdentity:
+        return x[0];
+      case Kind::kZero:
+        return 0;
+      case Kind::kCoupled:
+        return function_->Value(x[0]);
+    }
+    return 0;
+  }
+  SimTK::Real calcDerivative(const SimTK::Array_<int>& components,
+                             const SimTK::Vector& x) const override {
+    if (kind_ == Kind::kZero) return 0;
+    if (components.size() == 1) return kind_ == Kind::kIdentity ? 1 : function_->Derivative(x[0]);
+    if (kind_ == Kind::kIdentity || components.size() > 2) return 0;
+    const double h = 1e-6;  // the second derivative (accelerations only)
+    return (function_->Derivative(x[0] + h) - function_->Derivative(x[0] - h)) / (2 * h);
+  }
+  int getArgumentSize() const override { return 1; }
+  int getMaxDerivativeOrder() const override { return 2; }
+
+ private:
+  Kind kind_;
+  const CoordinateFunction* function_;
+};
+
+// Completes `axes` (unit, independent) to three independent ones.
+void CompleteAxes(std::vector<Eigen::Vector3d>* axes) {
+  for (const Eigen::Vector3d& candidate :
+       {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}) {
+    if (axes->size() == 3) return;
+    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < axes->size(); ++i) m.col(i) = (*axes)[i];
+    m.col(axes->size()) = candidate;
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(m);
+    if (svd.singularValues()[static_cast<int>(axes->size())] > 1e-6) axes->push_back(candidate);
+  }
+}
+
+// A coupled hinge or slider as a FunctionBased mobilizer (X_FM = translation
+// sum_i f_i a_i, then rotations R1 R2 R3 about the axes in turn): the link's
+// translations must all come before its rotations (as OpenSim's CustomJoint
+// has them), at most three of each.
+SimTK::MobilizedBody FunctionBasedBody(SimTK::MobilizedBody& parent, const Link& link,
+                                       const SimTK::Body::Rigid& body_info) {
+  struct Step {
+    bool rotation;
+    Eigen::Vector3d axis;
+    const CoordinateFunction* function;  // nullptr: the coordinate itself
+  };
+  std::vector<Step> steps;
+  for (const CoupledAxis& c : link.joint.coupled_before)
+    steps.push_back({c.rotation, c.axis, &c.function});
+  steps.push_back({link.joint.type == JointType::kHinge, link.joint.axis, nullptr});
+  for (const CoupledAxis& c : link.joint.coupled_after)
+    steps.push_back({c.rotation, c.axis, &c.function});
+  std::vector<Eigen::Vector3d> rotation_axes, translation_axes;
+  std::vector<const SimTK::Function*> rotations, translations;
+  bool rotated = false;
+  for (const Step& step : steps) {
+    if (!step.rotation && rotated) {
+      throw std::invalid_argument("link '" + link.name +
+                                  "': a coupled translation after a rotation has no "
+                                  "FunctionBased mobilizer here");
+    }
+    rotated |= step.rotation;
+    const SimTK::Function* f = new AxisFunction(
+        step.function ? AxisFunction::Kind::kCoupled : AxisFunction::Kind::kIdentity,
+        step.function);
+    (step.rotation ? rotation_axes : translation_axes).push_back(step.axis);
+    (step.rotation ? rotations : translations).push_back(f);
+  }
+  if (rotations.size() > 3 || translations.size() > 3) {
+    throw std::invalid_argument("link '" + link.name +
+                                "': more than three coupled rotations or "
+                                "translations");
+  }
+  const size_t used_rotations = rotation_axes.size(), used_translations = translation_axes.size();
+  CompleteAxes(&rotation_axes);
+  CompleteAxes(&translation_axes);
+  if (rotation_axes.size() != 3 || translation_axes.size() != 3) {
+    throw std::invalid_argument("link '" + link.name + "': dependent coupled axes");
+  }
+  for (size_t i = used_rotations; i < 3; ++i)
+    rotations.push_back(new AxisFunction(AxisFunction::Kind::kZero));
+  for (size_t i = used_translations; i < 3; ++i) {
+    translations.push_back(new AxisFunction(AxisFunction::Kind::kZero));
+  }
+  std::vector<const SimTK::Function*> functions = rotations;
+  functions.insert(functions.end(), translations.begin(), translations.end());
+  std::vector<SimTK::Vec3> axes;
+  for (const Eigen::Vector3d& a : rotation_axes) axes.push_back(ToVec3(a));
+  for (const Eigen::Vector3d& a : translation_axes) axes.push_back(ToVec3(a));
+  const std::vector<std::vector<int>> indices(6, std::vector<int>{0});
+  return SimTK::MobilizedBody::FunctionBased(parent, ToTransform(link.parent_from_joint), body_info,
+                                             SimTK::Transform(), 1, functions, indices, axes);
 }
 
 // A: Simbody's mobilizer axes onto ours (see the header).
@@ -59,6 +168,10 @@ SimbodyModel::SimbodyModel(const Model& model) : model_(model), matter_(system_)
     const SimTK::Transform x_pf = ToTransform(
         Rigid3d(link.parent_from_joint.rotation * a, link.parent_from_joint.translation));
     const SimTK::Transform x_bm(ToRotation(a), SimTK::Vec3(0));
+    if (link.joint.coupled()) {
+      bodies_.push_back(FunctionBasedBody(parent, link, body_info));
+      continue;
+    }
     switch (link.joint.type) {
       case JointType::kFree:
         bodies_.push_back(SimTK::MobilizedBody::Free(parent, x_pf, body_info, x_bm));

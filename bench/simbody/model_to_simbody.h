@@ -28,6 +28,9 @@ namespace mc {
 //   hinge     -> MobilizedBody::Pin    (about z)
 //   slider    -> MobilizedBody::Slider (along x)
 //   fixed     -> MobilizedBody::Weld
+//   hinge or slider with coupled axes -> MobilizedBody::FunctionBased (the
+//             mobilizer OpenSim builds for a CustomJoint), the coupled
+//             functions wrapped as SimTK::Function
 // Simbody's mobilizers move along fixed axes of their F and M frames, ours
 // along the joint's axes: F = parent_from_joint * A and M = A, with A the
 // rotation taking Simbody's axes onto ours (z -> hinge axis, x -> slider axis,
