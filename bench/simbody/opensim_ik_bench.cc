@@ -36,6 +36,7 @@
 #include "core/kinematics/marker_ik.h"
 #include "formats/opensim/ik_setup.h"
 #include "formats/opensim/mot_file.h"
+#include "formats/opensim/opensim_trial.h"
 #include "formats/opensim/osim_model.h"
 #include "formats/trc/trc.h"
 
@@ -82,33 +83,10 @@ Trial Load(const std::string& dir) {
   const Motion mot = ReadMotFile(dir + "/subject01_walk1_ik.mot");
   trial.opensim.resize(static_cast<int>(mot.time_s.size()), model.num_dof());
   for (size_t f = 0; f < mot.time_s.size(); ++f) {
-    int frame = 0;
-    for (int i = 0; i < trc.num_frames(); ++i) {
-      if (std::abs(trc.times_s[i] - mot.time_s[f]) < std::abs(trc.times_s[frame] - mot.time_s[f])) {
-        frame = i;
-      }
-    }
-    MarkerPositions targets(model.num_markers(), 3);
-    targets.setConstant(std::numeric_limits<double>::quiet_NaN());
-    for (int m = 0; m < model.num_markers(); ++m) {
-      for (int t = 0; t < trc.num_markers(); ++t) {
-        if (trc.marker_names[t] != model.marker(m).name) continue;
-        const double* p = &trc.position[(frame * trc.num_markers() + t) * 3];
-        targets.row(m) =
-            (WorldFromGround() * (Eigen::Vector3d(p[0], p[1], p[2]) * trc.meters_per_unit))
-                .transpose();
-      }
-    }
-    trial.targets.push_back(targets);
+    trial.targets.push_back(TrcMarkers(trc, NearestTrcFrame(trc, mot.time_s[f]), model));
     trial.time_s.push_back(mot.time_s[f]);
-    Eigen::VectorXd q = model.DefaultPose();
-    for (size_t c = 0; c < mot.columns.size(); ++c) {
-      for (int d = 0; d < model.num_dof(); ++d) {
-        if (model.dof(d).name == mot.columns[c]) {
-          q[d] = mot.values(f, c) * (model.dof(d).rotational ? kPi / 180 : 1.0);
-        }
-      }
-    }
+    Eigen::VectorXd q;
+    MotionRowToPose(mot, static_cast<int>(f), model, &q);
     trial.opensim.row(f) = q.transpose();
   }
   return trial;

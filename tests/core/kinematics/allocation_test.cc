@@ -85,5 +85,41 @@ TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
   }
 }
 
+// The same with spline-coupled knees (an OpenSim knee) and per-DOF prior
+// weights (coordinate tasks).
+TEST_F(AllocationTest, CoupledMarkerIkAllocatesNothing) {
+  std::mt19937 rng(71);
+  Model model = test::HumanLikeModel(rng, 3);
+  for (const char* knee : {"knee_l", "knee_r"}) {
+    CoupledAxis coupled;
+    coupled.axis = Eigen::Vector3d::UnitY();
+    coupled.function =
+        CoordinateFunction::Spline({-2, -1, 0, 1, 2}, {-0.42, -0.41, -0.40, -0.40, -0.41});
+    model.mutable_link(model.FindLink(knee)).joint.coupled_before = {coupled};
+  }
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary summary;
+  MarkerIkOptions options;
+  options.dof_prior_weight.assign(model.num_dof(), 1e-4);
+  Eigen::VectorXd truth = 0.5 * test::RandomPose(model, rng);
+  KinematicsData data(model);
+  MarkerPositions targets(model.num_markers(), 3);
+  Eigen::VectorXd q = truth;
+  for (int frame = 0; frame < 5; ++frame) {
+    truth = Integrate(model, truth, 0.05 * test::RandomPose(model, rng));
+    ForwardKinematics(model, truth, &data);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      targets.row(m) = data.marker_in_world[m].transpose();
+    }
+    test::AllocationCounter counter;
+    SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
+    const long count = counter.Stop();
+    EXPECT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    if (frame > 0) {
+      EXPECT_EQ(count, 0) << "frame " << frame;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mc

@@ -11,6 +11,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/normal_equations.h"
+#include "tests/core/kinematics/test_models.h"
 
 namespace mc {
 namespace {
@@ -29,18 +30,6 @@ CoordinateFunction KneeY() {
   return CoordinateFunction::Spline(
       {-2.0944, -1.22173, -0.523599, -0.349066, -0.174533, 0.159149, 2.0944},
       {-0.4226, -0.4082, -0.399, -0.3976, -0.3966, -0.395264, -0.396}, 1.1);
-}
-
-Link MakeLink(const std::string& name, int parent, JointType type,
-              const Eigen::Vector3d& offset = Eigen::Vector3d::Zero(),
-              const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
-  Link link;
-  link.name = name;
-  link.parent = parent;
-  link.joint.type = type;
-  link.joint.axis = axis;
-  link.parent_from_joint.translation = offset;
-  return link;
 }
 
 CoupledAxis Coupled(bool rotation, const Eigen::Vector3d& axis, CoordinateFunction f) {
@@ -116,24 +105,24 @@ TEST(JointKinematicsTest, EveryJointTypeByHand) {
   // hinge about z by 90°: x -> y
   Eigen::VectorXd q1(1);
   q1 << a;
-  EXPECT_TRUE(fk(MakeLink("h", -1, JointType::kHinge, offset), q1)
+  EXPECT_TRUE(fk(test::MakeLink("h", -1, JointType::kHinge, offset), q1)
                   .isApprox(offset + Eigen::Vector3d(0, 0.5, 0), 1e-12));
   // slider along y by 0.25
   q1 << 0.25;
-  EXPECT_TRUE(fk(MakeLink("s", -1, JointType::kSlider, offset, Eigen::Vector3d::UnitY()), q1)
+  EXPECT_TRUE(fk(test::MakeLink("s", -1, JointType::kSlider, offset, Eigen::Vector3d::UnitY()), q1)
                   .isApprox(offset + Eigen::Vector3d(0.5, 0.25, 0), 1e-12));
   // fixed
-  EXPECT_TRUE(fk(MakeLink("f", -1, JointType::kFixed, offset), Eigen::VectorXd(0))
+  EXPECT_TRUE(fk(test::MakeLink("f", -1, JointType::kFixed, offset), Eigen::VectorXd(0))
                   .isApprox(offset + point, 1e-12));
   // ball: rotation vector (0, 0, pi/2)
   Eigen::VectorXd q3(3);
   q3 << 0, 0, a;
-  EXPECT_TRUE(fk(MakeLink("b", -1, JointType::kBall, offset), q3)
+  EXPECT_TRUE(fk(test::MakeLink("b", -1, JointType::kBall, offset), q3)
                   .isApprox(offset + Eigen::Vector3d(0, 0.5, 0), 1e-12));
   // universal z then x: Rz(90°) Rx(90°) x = Rz(90°) x = y
   Eigen::VectorXd q2(2);
   q2 << a, a;
-  Link universal = MakeLink("u", -1, JointType::kUniversal, offset);
+  Link universal = test::MakeLink("u", -1, JointType::kUniversal, offset);
   EXPECT_TRUE(fk(universal, q2).isApprox(offset + Eigen::Vector3d(0, 0.5, 0), 1e-12));
   // universal x then z: Rx(90°) Rz(90°) x = Rx(90°) y = z
   universal.joint.axis = Eigen::Vector3d::UnitX();
@@ -142,10 +131,10 @@ TEST(JointKinematicsTest, EveryJointTypeByHand) {
   // free: translation (1, 2, 3) then rotation vector (pi/2, 0, 0): x stays x
   Eigen::VectorXd q6(6);
   q6 << 1, 2, 3, a, 0, 0;
-  EXPECT_TRUE(fk(MakeLink("r", -1, JointType::kFree, offset), q6)
+  EXPECT_TRUE(fk(test::MakeLink("r", -1, JointType::kFree, offset), q6)
                   .isApprox(offset + Eigen::Vector3d(1.5, 2, 3), 1e-12));
   // coupled hinge (the knee): translate by (0.1 q, 2 q) in the joint frame, then turn
-  Link knee = MakeLink("k", -1, JointType::kHinge, offset);
+  Link knee = test::MakeLink("k", -1, JointType::kHinge, offset);
   knee.joint.coupled_before = {
       Coupled(false, Eigen::Vector3d::UnitX(), CoordinateFunction::Polynomial({0, 0.1})),
       Coupled(false, Eigen::Vector3d::UnitY(), CoordinateFunction::Polynomial({0, 2}))};
@@ -171,10 +160,10 @@ TEST(JointKinematicsTest, EveryJointTypeByHand) {
 
 TEST(CoupledJointTest, OnlyHingesAndSlidersTakeCoupledAxes) {
   Model model;
-  Link ball = MakeLink("b", -1, JointType::kBall);
+  Link ball = test::MakeLink("b", -1, JointType::kBall);
   ball.joint.coupled_after = {Coupled(true, Eigen::Vector3d::UnitX(), KneeX())};
   EXPECT_THROW(model.AddLink(ball), std::invalid_argument);
-  Link hinge = MakeLink("h", -1, JointType::kHinge);
+  Link hinge = test::MakeLink("h", -1, JointType::kHinge);
   hinge.joint.coupled_after = {Coupled(true, Eigen::Vector3d::UnitX(), KneeX())};
   hinge.joint.coupled_after[0].axis = Eigen::Vector3d(1, 1, 0);
   EXPECT_THROW(model.AddLink(hinge), std::invalid_argument);
@@ -185,21 +174,21 @@ TEST(CoupledJointTest, OnlyHingesAndSlidersTakeCoupledAxes) {
 // slider, a hinge ankle.
 Model CoupledLeg() {
   Model model;
-  model.AddLink(MakeLink("pelvis", -1, JointType::kFree));
-  model.AddLink(MakeLink("femur", 0, JointType::kBall, Eigen::Vector3d(-0.07, -0.07, 0.08)));
-  Link knee = MakeLink("tibia", 1, JointType::kHinge);
+  model.AddLink(test::MakeLink("pelvis", -1, JointType::kFree));
+  model.AddLink(test::MakeLink("femur", 0, JointType::kBall, Eigen::Vector3d(-0.07, -0.07, 0.08)));
+  Link knee = test::MakeLink("tibia", 1, JointType::kHinge);
   knee.joint.coupled_before = {Coupled(false, Eigen::Vector3d::UnitX(), KneeX()),
                                Coupled(false, Eigen::Vector3d::UnitY(), KneeY())};
   knee.joint.coupled_after = {Coupled(true, Eigen::Vector3d(0.2, 1, 0.1),
                                       CoordinateFunction::Polynomial({0.05, 0.3, -0.1}))};
   model.AddLink(knee);
-  Link slide = MakeLink("shank", 2, JointType::kSlider, Eigen::Vector3d(0, -0.1, 0),
-                        Eigen::Vector3d::UnitY());
+  Link slide = test::MakeLink("shank", 2, JointType::kSlider, Eigen::Vector3d(0, -0.1, 0),
+                              Eigen::Vector3d::UnitY());
   slide.joint.coupled_after = {
       Coupled(true, Eigen::Vector3d::UnitZ(), CoordinateFunction::Polynomial({0, 2}))};
   model.AddLink(slide);
-  model.AddLink(MakeLink("talus", 3, JointType::kHinge, Eigen::Vector3d(0, -0.3, 0),
-                         Eigen::Vector3d(-0.1, -0.2, 1).normalized()));
+  model.AddLink(test::MakeLink("talus", 3, JointType::kHinge, Eigen::Vector3d(0, -0.3, 0),
+                               Eigen::Vector3d(-0.1, -0.2, 1).normalized()));
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-0.1, 0.1);
   for (int l = 0; l < model.num_links(); ++l) {

@@ -18,18 +18,6 @@ Eigen::Matrix3d Rot(const Eigen::Vector3d& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
 }
 
-Link MakeLink(const std::string& name, int parent, JointType type,
-              const Eigen::Vector3d& offset = Eigen::Vector3d::Zero(),
-              const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
-  Link link;
-  link.name = name;
-  link.parent = parent;
-  link.joint.type = type;
-  link.joint.axis = axis;
-  link.parent_from_joint.translation = offset;
-  return link;
-}
-
 int AddMarker(Model* model, const std::string& name, int link, const Eigen::Vector3d& offset) {
   Marker marker;
   marker.name = name;
@@ -41,8 +29,8 @@ int AddMarker(Model* model, const std::string& name, int link, const Eigen::Vect
 TEST(ForwardKinematicsTest, PlanarTwoLinkArm) {
   const double l1 = 0.5, l2 = 0.3;
   Model model;
-  model.AddLink(MakeLink("upper", -1, JointType::kHinge));
-  model.AddLink(MakeLink("lower", 0, JointType::kHinge, Eigen::Vector3d(l1, 0, 0)));
+  model.AddLink(test::MakeLink("upper", -1, JointType::kHinge));
+  model.AddLink(test::MakeLink("lower", 0, JointType::kHinge, Eigen::Vector3d(l1, 0, 0)));
   AddMarker(&model, "tip", 1, Eigen::Vector3d(l2, 0, 0));
   KinematicsData data(model);
   const double a = 0.7, b = -1.1;
@@ -67,7 +55,7 @@ TEST(ForwardKinematicsTest, PlanarTwoLinkArm) {
 
 TEST(ForwardKinematicsTest, UniversalJoint) {
   Model model;
-  Link link = MakeLink("u", -1, JointType::kUniversal);
+  Link link = test::MakeLink("u", -1, JointType::kUniversal);
   link.joint.axis = Eigen::Vector3d::UnitZ();
   link.joint.axis2 = Eigen::Vector3d::UnitX();
   model.AddLink(link);
@@ -90,9 +78,9 @@ TEST(ForwardKinematicsTest, UniversalJoint) {
 
 TEST(ForwardKinematicsTest, SliderUnderAHinge) {
   Model model;
-  model.AddLink(MakeLink("base", -1, JointType::kHinge, Eigen::Vector3d(1, 2, 3)));
-  model.AddLink(MakeLink("rail", 0, JointType::kSlider, Eigen::Vector3d(0.5, 0, 0),
-                         Eigen::Vector3d::UnitX()));
+  model.AddLink(test::MakeLink("base", -1, JointType::kHinge, Eigen::Vector3d(1, 2, 3)));
+  model.AddLink(test::MakeLink("rail", 0, JointType::kSlider, Eigen::Vector3d(0.5, 0, 0),
+                               Eigen::Vector3d::UnitX()));
   AddMarker(&model, "m", 1, Eigen::Vector3d(0, 0, 0.1));
   KinematicsData data(model);
   ForwardKinematics(model, Eigen::Vector2d(kPi / 2, 0.25), &data);
@@ -106,7 +94,7 @@ TEST(ForwardKinematicsTest, SliderUnderAHinge) {
 
 TEST(ForwardKinematicsTest, FreeRootTranslationAndRotationVector) {
   Model model;
-  model.AddLink(MakeLink("root", -1, JointType::kFree));
+  model.AddLink(test::MakeLink("root", -1, JointType::kFree));
   AddMarker(&model, "m", 0, Eigen::Vector3d(1, 0, 0));
   KinematicsData data(model);
   Eigen::VectorXd q(6);
@@ -126,10 +114,10 @@ TEST(ForwardKinematicsTest, FreeRootTranslationAndRotationVector) {
 
 TEST(ForwardKinematicsTest, RotatedJointFrame) {
   Model model;
-  Link root = MakeLink("root", -1, JointType::kFixed, Eigen::Vector3d(0, 0, 1));
+  Link root = test::MakeLink("root", -1, JointType::kFixed, Eigen::Vector3d(0, 0, 1));
   root.parent_from_joint.rotation = Eigen::Quaterniond(Rot(Eigen::Vector3d::UnitZ(), kPi / 2));
   model.AddLink(root);
-  Link child = MakeLink("child", 0, JointType::kHinge, Eigen::Vector3d(1, 0, 0));
+  Link child = test::MakeLink("child", 0, JointType::kHinge, Eigen::Vector3d(1, 0, 0));
   child.parent_from_joint.rotation = Eigen::Quaterniond(Rot(Eigen::Vector3d::UnitX(), kPi / 2));
   model.AddLink(child);
   AddMarker(&model, "m", 1, Eigen::Vector3d(1, 0, 0));
@@ -256,8 +244,8 @@ TEST(JacobianTest, MatchesCentralDifferencesOnRandomTrees) {
 
 TEST(JacobianTest, BallJointAtNinetyDegreesPitchKeepsRankThree) {
   Model model;
-  model.AddLink(MakeLink("root", -1, JointType::kFree));
-  model.AddLink(MakeLink("ball", 0, JointType::kBall, Eigen::Vector3d(0, 0.3, 0)));
+  model.AddLink(test::MakeLink("root", -1, JointType::kFree));
+  model.AddLink(test::MakeLink("ball", 0, JointType::kBall, Eigen::Vector3d(0, 0.3, 0)));
   const int m0 = AddMarker(&model, "a", 1, Eigen::Vector3d(0.1, 0, 0));
   const int m1 = AddMarker(&model, "b", 1, Eigen::Vector3d(0, 0.1, 0.05));
   Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_dof());
@@ -335,7 +323,7 @@ TEST(IntegrateTest, OutputVariantsAllowAliasing) {
 
 TEST(IntegrateTest, RotationVectorsStayContinuousThroughPi) {
   Model model;
-  model.AddLink(MakeLink("root", -1, JointType::kFree));
+  model.AddLink(test::MakeLink("root", -1, JointType::kFree));
   Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
   Eigen::VectorXd v = Eigen::VectorXd::Zero(6);
   v[5] = 0.5;  // a turn on the spot about z, 0.5 rad per step
@@ -367,8 +355,8 @@ TEST(RotationVectorNearTest, PicksTheNearestEquivalent) {
 TEST(ExportTest, EulerRoundTripForEveryOrder) {
   std::mt19937 rng(17);
   Model model;
-  model.AddLink(MakeLink("root", -1, JointType::kFree));
-  Link ball = MakeLink("ball", 0, JointType::kBall, Eigen::Vector3d(0, 0.2, 0));
+  model.AddLink(test::MakeLink("root", -1, JointType::kFree));
+  Link ball = test::MakeLink("ball", 0, JointType::kBall, Eigen::Vector3d(0, 0.2, 0));
   ball.parent_from_joint.rotation = test::RandomRotation(rng, 1.0);
   model.AddLink(ball);
   for (EulerOrder order : {EulerOrder::kXYZ, EulerOrder::kXZY, EulerOrder::kYXZ, EulerOrder::kYZX,
@@ -404,7 +392,7 @@ TEST(ExportTest, EulerRoundTripForEveryOrder) {
 
 TEST(ExportTest, SetLinkLocalRotationKeepsTheCurveContinuous) {
   Model model;
-  model.AddLink(MakeLink("root", -1, JointType::kBall));
+  model.AddLink(test::MakeLink("root", -1, JointType::kBall));
   Eigen::VectorXd q(3);
   q << 0, 0, 3.0;
   SetLinkLocalRotation(model, 0, Rot(Eigen::Vector3d::UnitZ(), 3.3), &q);
@@ -416,9 +404,9 @@ TEST(ExportTest, SetLinkLocalRotationKeepsTheCurveContinuous) {
 
 TEST(ClampToLimitsTest, ClampsAndCounts) {
   Model model;
-  model.AddLink(MakeLink("a", -1, JointType::kUniversal));
-  model.AddLink(
-      MakeLink("b", 0, JointType::kSlider, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX()));
+  model.AddLink(test::MakeLink("a", -1, JointType::kUniversal));
+  model.AddLink(test::MakeLink("b", 0, JointType::kSlider, Eigen::Vector3d::Zero(),
+                               Eigen::Vector3d::UnitX()));
   model.mutable_dof(0).lower = -0.5;
   model.mutable_dof(0).upper = 0.5;
   model.mutable_dof(2).lower = 0;

@@ -12,6 +12,20 @@
 
 namespace mc::test {
 
+// A link with a joint of `type` at `offset` in its parent (axis for hinges,
+// sliders and a universal joint's first axis).
+inline Link MakeLink(const std::string& name, int parent, JointType type,
+                     const Eigen::Vector3d& offset = Eigen::Vector3d::Zero(),
+                     const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
+  Link link;
+  link.name = name;
+  link.parent = parent;
+  link.joint.type = type;
+  link.joint.axis = axis;
+  link.parent_from_joint.translation = offset;
+  return link;
+}
+
 inline Eigen::Vector3d RandomUnit(std::mt19937& rng) {
   std::normal_distribution<double> normal;
   Eigen::Vector3d v(normal(rng), normal(rng), normal(rng));

@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "core/kinematics/kinematics.h"
 #include "formats/opensim/ik_setup.h"
 #include "formats/opensim/mot_file.h"
+#include "formats/opensim/opensim_trial.h"
 #include "formats/opensim/osim_model.h"
 #include "formats/stage/pose_file.h"
 #include "formats/trc/trc.h"
@@ -17,29 +19,40 @@
 namespace mc {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 void RunTool(const std::string& command) {
   const test::CommandResult result = test::RunCommand(command);
   ASSERT_EQ(result.exit_code, 0) << command << "\n" << result.err;
 }
 
-TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
-  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
-  const std::string osim = (shared_path / "subject01_simbody.osim").string();
-  const std::string setup_path = (shared_path / "subject01_Setup_IK.xml").string();
-  const std::string trc_path = (shared_path / "subject01_walk1.trc").string();
+// One OpenSim pipeline's IK step: its files in a directory of ../shared/data.
+struct Pipeline {
+  const char* osim;
+  const char* trc;
+  const char* setup;
+  const char* mot;  // OpenSim's result
+};
+
+// Runs mc-import, mc-solve and mc-export on the pipeline's trial and compares
+// with OpenSim's result; the bounds are per coordinate RMS (deg, mm) and the
+// per-frame RMS marker error difference (mm).
+void CheckPipeline(const std::filesystem::path& shared_path, const Pipeline& pipeline,
+                   double rotation_bound_deg, double translation_bound_mm, double marker_bound_mm) {
+  const std::string osim = (shared_path / pipeline.osim).string();
+  const std::string setup_path = (shared_path / pipeline.setup).string();
+  const std::string trc_path = (shared_path / pipeline.trc).string();
   test::TempDir dir;
   const std::string labels = dir.File("walk.labels.h5"), pose_path = dir.File("walk.pose.h5"),
                     mot_path = dir.File("walk.mot");
-  RunTool(test::ToolPath("mc-import") + " -q " + trc_path + " -o " + labels);
-  RunTool(test::ToolPath("mc-solve") + " -q " + labels + " --model " + osim + " --ik-setup " +
-          setup_path + " -o " + pose_path);
-  RunTool(test::ToolPath("mc-export") + " -q " + pose_path + " -o " + mot_path);
+  ASSERT_NO_FATAL_FAILURE(
+      RunTool(test::ToolPath("mc-import") + " -q " + trc_path + " -o " + labels));
+  ASSERT_NO_FATAL_FAILURE(RunTool(test::ToolPath("mc-solve") + " -q " + labels + " --model " +
+                                  osim + " --ik-setup " + setup_path + " -o " + pose_path));
+  ASSERT_NO_FATAL_FAILURE(
+      RunTool(test::ToolPath("mc-export") + " -q " + pose_path + " -o " + mot_path));
 
   const Motion ours = ReadMotFile(mot_path);
-  const Motion theirs = ReadMotFile((shared_path / "subject01_walk1_ik.mot").string());
-  ASSERT_EQ(ours.time_s.size(), theirs.time_s.size());  // the setup's 0.4-1.6 s
+  const Motion theirs = ReadMotFile((shared_path / pipeline.mot).string());
+  ASSERT_EQ(ours.time_s.size(), theirs.time_s.size());  // the setup's time range
   for (size_t f = 0; f < ours.time_s.size(); ++f) {
     EXPECT_NEAR(ours.time_s[f], theirs.time_s[f], 1e-6);
   }
@@ -61,10 +74,8 @@ TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
       worst_rotation_deg = std::max(worst_rotation_deg, rms);
     }
   }
-  // The targets are 1 deg and 1 mm; measured 0.035 deg and 0.010 mm
-  // (lumbar_rotation, pelvis_ty): the bounds guard against a regression.
-  EXPECT_LT(worst_rotation_deg, 0.1);
-  EXPECT_LT(worst_translation_mm, 0.1);
+  EXPECT_LT(worst_rotation_deg, rotation_bound_deg);
+  EXPECT_LT(worst_translation_mm, translation_bound_mm);
 
   // Marker errors per frame (RMS over the markers the setup uses) of our
   // poses and of OpenSim's through the same kinematics.
@@ -81,30 +92,15 @@ TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
   KinematicsData data(model);
   double sum_difference = 0, sum_ours = 0, sum_theirs = 0;
   for (int f = 0; f < pose.num_frames; ++f) {
-    Eigen::VectorXd q = model.DefaultPose();
-    for (size_t c = 0; c < theirs.columns.size(); ++c) {
-      int d = 0;
-      while (model.dof(d).name != theirs.columns[c]) ++d;
-      q[d] = theirs.values(f, c) * (model.dof(d).rotational ? kPi / 180 : 1.0);
-    }
+    Eigen::VectorXd q;
+    MotionRowToPose(theirs, f, model, &q);
     ForwardKinematics(model, q, &data);
-    int frame = 0;  // TRC times are rounded to milliseconds
-    for (int i = 0; i < trc.num_frames(); ++i) {
-      if (std::abs(trc.times_s[i] - theirs.time_s[f]) <
-          std::abs(trc.times_s[frame] - theirs.time_s[f])) {
-        frame = i;
-      }
-    }
+    const MarkerPositions measured = TrcMarkers(trc, NearestTrcFrame(trc, theirs.time_s[f]), model);
     double squares = 0;
     int count = 0;
     for (int m = 0; m < model.num_markers(); ++m) {
-      int t = 0;
-      while (t < trc.num_markers() && trc.marker_names[t] != model.marker(m).name) ++t;
-      if (!used[m] || t == trc.num_markers()) continue;
-      const double* p = &trc.position[(frame * trc.num_markers() + t) * 3];
-      const Eigen::Vector3d measured =
-          WorldFromGround() * (Eigen::Vector3d(p[0], p[1], p[2]) * trc.meters_per_unit);
-      squares += (data.marker_in_world[m] - measured).squaredNorm();
+      if (!used[m] || !measured.row(m).allFinite()) continue;
+      squares += (data.marker_in_world[m] - measured.row(m).transpose()).squaredNorm();
       ++count;
     }
     const double theirs_rms = std::sqrt(squares / count);
@@ -119,7 +115,33 @@ TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
       "%.4f mm\n",
       std::sqrt(sum_ours / pose.num_frames) * 1e3, std::sqrt(sum_theirs / pose.num_frames) * 1e3,
       difference_mm);
-  EXPECT_LT(difference_mm, 0.5);  // the target
+  EXPECT_LT(difference_mm, marker_bound_mm);
+}
+
+// The targets are 1 deg, 1 mm and 0.5 mm; measured 0.035 deg and
+// 0.010 mm (lumbar_rotation, pelvis_ty) and 0.004 mm: the bounds guard
+// against a regression.
+TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  CheckPipeline(shared_path,
+                {"subject01_simbody.osim", "subject01_walk1.trc", "subject01_Setup_IK.xml",
+                 "subject01_walk1_ik.mot"},
+                0.1, 0.1, 0.05);
+}
+
+// opensim-models' Gait10dof18musc pipeline (a planar model: CustomJoint
+// pelvis, PinJoints, spline-coupled knees, WeldJoints with rotated frames) on
+// the same walk: its OutputReference/subject01.osim, IK/walk_Setup_IK.xml and
+// OutputReference/IK/subject01_walk_IK.mot, with ExperimentalData/
+// subject01_walk.trc (the same file as gait2354's subject01_walk1.trc), in
+// ../shared/data/opensim-gait10dof18musc when the data carry them. Measured
+// 0.011 deg and 0.012 mm at worst.
+TEST(OpenSimIkTest, Gait10dofWalkMatchesOpenSimsResult) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait10dof18musc");
+  CheckPipeline(
+      shared_path,
+      {"subject01.osim", "subject01_walk.trc", "walk_Setup_IK.xml", "subject01_walk_IK.mot"}, 0.1,
+      0.1, 0.05);
 }
 
 }  // namespace

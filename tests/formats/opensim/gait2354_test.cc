@@ -9,6 +9,7 @@
 
 #include "core/kinematics/kinematics.h"
 #include "formats/opensim/mot_file.h"
+#include "formats/opensim/opensim_trial.h"
 #include "formats/opensim/osim_model.h"
 #include "formats/subject/model_file.h"
 #include "formats/trc/trc.h"
@@ -16,8 +17,6 @@
 
 namespace mc {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 TEST(Gait2354Test, ReadsTheScaledModel) {
   MC_REQUIRE_SHARED_DATA("opensim-gait2354");
@@ -61,27 +60,13 @@ TEST(Gait2354Test, OpenSimPosesPutTheMarkersOnTheTrial) {
   int count = 0;
   double worst = 0;
   for (size_t f = 0; f < mot.time_s.size(); ++f) {
-    Eigen::VectorXd q = model.DefaultPose();
-    for (size_t c = 0; c < mot.columns.size(); ++c) {
-      int d = 0;
-      while (model.dof(d).name != mot.columns[c]) ++d;
-      q[d] = mot.values(f, c) * (model.dof(d).rotational ? kPi / 180 : 1.0);
-    }
+    Eigen::VectorXd q;
+    ASSERT_EQ(MotionRowToPose(mot, static_cast<int>(f), model, &q), 23);
     ForwardKinematics(model, q, &data);
-    int frame = 0;  // the TRC's times are rounded to milliseconds
-    for (int i = 0; i < trc.num_frames(); ++i) {
-      if (std::abs(trc.times_s[i] - mot.time_s[f]) < std::abs(trc.times_s[frame] - mot.time_s[f])) {
-        frame = i;
-      }
-    }
+    const MarkerPositions measured = TrcMarkers(trc, NearestTrcFrame(trc, mot.time_s[f]), model);
     for (int m = 0; m < model.num_markers(); ++m) {
-      int t = 0;
-      while (t < trc.num_markers() && trc.marker_names[t] != model.marker(m).name) ++t;
-      if (t == trc.num_markers()) continue;
-      const double* p = &trc.position[(frame * trc.num_markers() + t) * 3];
-      const Eigen::Vector3d measured =
-          WorldFromGround() * (Eigen::Vector3d(p[0], p[1], p[2]) * trc.meters_per_unit);
-      const double e = (data.marker_in_world[m] - measured).norm();
+      if (!measured.row(m).allFinite()) continue;
+      const double e = (data.marker_in_world[m] - measured.row(m).transpose()).norm();
       sum += e * e;
       ++count;
       worst = std::max(worst, e);

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "core/kinematics/kinematics.h"
+#include "core/kinematics/marker_ik.h"
 #include "core/util/error.h"
 #include "formats/opensim/ik_setup.h"
 #include "formats/opensim/marker_set_xml.h"
@@ -144,6 +145,40 @@ TEST(OsimModelTest, EveryPredefinedJointTypeHasItsCoordinates) {
   ForwardKinematics(model, ours, &data);
   // Ry(90 deg) takes x to -z.
   EXPECT_LT((data.marker_in_world[0] - WorldFromGround() * Eigen::Vector3d(1, 2, 2)).norm(), 1e-12);
+}
+
+TEST(OsimModelTest, LockedCoordinateStaysAtItsDefaultInIk) {
+  std::string text = TwoBodies();
+  text.replace(text.find("<range>-1 1</range>"), 0, "<locked>true</locked>");
+  text.replace(text.find("<default_value>0</default_value>"), 32,
+               "<default_value>0.2</default_value>");
+  const Model model = ParseOsimModel(text, "locked.osim");
+  EXPECT_EQ(model.dof(0).lower, 0.2);
+  EXPECT_EQ(model.dof(0).upper, 0.2);
+  // Three markers on b; the pose they come from has p = 0.5.
+  Model marked = model;
+  for (int i = 1; i <= 2; ++i) {
+    Marker marker;
+    marker.name = "m" + std::to_string(i);
+    marker.link = marked.FindLink("b");
+    marker.marker_in_link = Eigen::Vector3d(0.1 * i, 0.2, -0.1 * i);
+    marked.AddMarker(marker);
+  }
+  Eigen::VectorXd truth(2);
+  truth << 0.5, 0.3;
+  KinematicsData data(marked);
+  ForwardKinematics(marked, truth, &data);
+  MarkerPositions targets(marked.num_markers(), 3);
+  for (int m = 0; m < marked.num_markers(); ++m) {
+    targets.row(m) = data.marker_in_world[m].transpose();
+  }
+  Eigen::VectorXd q = marked.DefaultPose();
+  MarkerIkWorkspace workspace(marked);
+  MarkerIkSummary summary;
+  SolveMarkerIk(marked, MarkerIkOptions(), targets, &q, &workspace, &summary);
+  EXPECT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_EQ(q[0], 0.2);
+  EXPECT_TRUE(std::isfinite(q[1]));
 }
 
 std::string ErrorOf(const std::string& text) {
