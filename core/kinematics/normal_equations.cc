@@ -150,10 +150,11 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
   }
   // A unit increment of DOF k moves p by angular x p + linear: for a rotation
   // about u through o that is u x (p - o), so angular = u, linear = o x u.
+  const bool any_coupled = !data.dof_coupled.empty();
   for (int k = 0; k < model.num_dof(); ++k) {
     if (weight_[dof_link_[k]] == 0) continue;  // in no used marker's support
     const Eigen::Vector3d& axis = data.dof_axis_in_world[k];
-    if (!data.dof_coupled.empty() && data.dof_coupled[k]) {  // a twist (kinematics.h)
+    if (any_coupled && data.dof_coupled[k]) {  // a twist (kinematics.h)
       angular_[k] = axis;
       linear_[k] =
           (data.dof_point_in_world[k] - reference).cross(axis) + data.dof_linear_in_world[k];
