@@ -20,8 +20,9 @@
 // Debian's Simbody is built without NDEBUG (DESIGN.md 7): 1.3-2x slower than
 // a Release build of Simbody; the ratio is against that build.
 //
-//   build/bin/opensim_ik_bench [data_dir] [repeats]
-//   (data_dir default ../shared/data/opensim-gait2354 beside the checkout)
+//   build/bin/opensim_ik_bench [data_dir [model.osim trial.trc Setup_IK.xml result.mot [repeats]]]
+//   (data_dir default ../shared/data/opensim-gait2354 beside the checkout,
+//   the files default to that pipeline's)
 
 #include <time.h>
 
@@ -60,11 +61,16 @@ struct Trial {
   Eigen::MatrixXd opensim;  // OpenSim's poses, frames x DOF (rad, m)
 };
 
-Trial Load(const std::string& dir) {
+struct Files {
+  std::string osim = "subject01_simbody.osim", trc = "subject01_walk1.trc",
+              setup = "subject01_Setup_IK.xml", mot = "subject01_walk1_ik.mot";
+};
+
+Trial Load(const std::string& dir, const Files& files) {
   Trial trial;
-  trial.model = ReadOsimModel(dir + "/subject01_simbody.osim");
+  trial.model = ReadOsimModel(dir + "/" + files.osim);
   Model& model = trial.model;
-  const IkSetup setup = ReadIkSetupFile(dir + "/subject01_Setup_IK.xml");
+  const IkSetup setup = ReadIkSetupFile(dir + "/" + files.setup);
   for (int m = 0; m < model.num_markers(); ++m) model.mutable_marker(m).weight = 0;
   for (const IkMarkerTask& task : setup.marker_tasks) {
     const int m = model.FindMarker(task.name);
@@ -79,8 +85,8 @@ Trial Load(const std::string& dir) {
       trial.task_value.push_back(task.use_default_value ? model.dof(d).default_value : task.value);
     }
   }
-  const TrcFile trc = ReadTrcFile(dir + "/subject01_walk1.trc");
-  const Motion mot = ReadMotFile(dir + "/subject01_walk1_ik.mot");
+  const TrcFile trc = ReadTrcFile(dir + "/" + files.trc);
+  const Motion mot = ReadMotFile(dir + "/" + files.mot);
   trial.opensim.resize(static_cast<int>(mot.time_s.size()), model.num_dof());
   for (size_t f = 0; f < mot.time_s.size(); ++f) {
     trial.targets.push_back(TrcMarkers(trc, NearestTrcFrame(trc, mot.time_s[f]), model));
@@ -205,17 +211,18 @@ Run RunSimbody(const Trial& trial, SimbodyModel* simbody, double accuracy, int r
 int main(int argc, char** argv) {
   const std::string dir =
       argc > 1 ? argv[1] : std::string(MC_SOURCE_DIR) + "/../shared/data/opensim-gait2354";
-  const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 20;
-  const mc::Trial trial = mc::Load(dir);
+  mc::Files files;
+  if (argc > 5) files = {argv[2], argv[3], argv[4], argv[5]};
+  const int repeats = argc > 6 ? std::max(1, std::atoi(argv[6])) : 20;
+  const mc::Trial trial = mc::Load(dir, files);
   mc::SimbodyModel simbody(trial.model);
   std::vector<Eigen::VectorXd> poses;
   for (int f = 0; f < trial.opensim.rows(); f += 8)
     poses.push_back(trial.opensim.row(f).transpose());
   const double fk = mc::MaxMarkerDifference(trial.model, &simbody, poses);
-  std::printf(
-      "gait2354 (subject01_walk1, %zu frames, %d DOF, %d markers): Simbody FK vs ours "
-      "%.2g m\n",
-      trial.targets.size(), trial.model.num_dof(), trial.model.num_markers(), fk);
+  std::printf("%s (%zu frames, %d DOF, %d markers): Simbody FK vs ours %.2g m\n",
+              files.osim.c_str(), trial.targets.size(), trial.model.num_dof(),
+              trial.model.num_markers(), fk);
   if (!(fk < 1e-9)) {
     std::fprintf(stderr, "Simbody's model disagrees with ours: no timing\n");
     return 1;
