@@ -11,17 +11,21 @@ int main(int argc, char** argv) {
       "(mm, the "
       "file's Z-up world), or "
       "any stage file as CSV (one row per frame, named columns, SI units, the file's world "
-      "frame). The format follows the output's extension unless --format names it.",
+      "frame); for OpenSim a pose file as a motion (*.mot, degrees) and a model's markers as a "
+      "MarkerSet (*.xml). The format follows the output's extension unless --format names it.",
       "mc-export"};
   mc::CommonOptions common;
   mc::AddCommonOptions(app, &common);
   mc::ExportOptions options;
   app.add_option("input", options.input_path, "The stage file to export (*.pose.h5, ...)")
       ->required();
-  app.add_option("-o,--output", options.output_path, "The output: *.bvh, *.trc, *.c3d or *.csv")
+  app.add_option("-o,--output", options.output_path,
+                 "The output: *.bvh, *.trc, *.c3d, *.csv, *.mot (OpenSim motion) or *.xml (OpenSim "
+                 "MarkerSet)")
       ->required();
-  app.add_option("--format,--to", options.format,
-                 "bvh, trc, c3d or csv (default: from the extension; needed with -o -)");
+  app.add_option(
+      "--format,--to", options.format,
+      "bvh, trc, c3d, csv, mot or osim-markers (default: from the extension; needed with -o -)");
   app.add_option("--frames", options.frames,
                  "A:B exports the file's rows A to B-1 (0-based; '10:' and ':100' work too); "
                  "default all");

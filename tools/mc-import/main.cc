@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   mc::CommonOptions common;
   mc::AddCommonOptions(app, &common);
   mc::ImportOptions options;
-  app.add_option("input", options.input_path, "The file to import (*.c3d, *.trc, *.bvh)")
+  app.add_option("input", options.input_path,
+                 "The file to import (*.c3d, *.trc, *.bvh; *.osim: an OpenSim model -> model YAML)")
       ->required();
   app.add_option("-o,--output", options.output_path,
                  "The stage file to write (*.labels.h5, with --as-points *.m3d.h5, for BVH "

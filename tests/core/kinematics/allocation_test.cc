@@ -56,13 +56,12 @@ TEST_F(AllocationTest, KinematicsHotPathsAllocateNothing) {
   EXPECT_EQ(counter.Stop(), 0);
 }
 
-TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
-  std::mt19937 rng(67);
-  Model model = test::HumanLikeModel(rng, 3);
-  model.mutable_dof(model.link(model.FindLink("knee_l")).first_dof).upper = 0.2;
+// Five warm-started solves of a moving pose (one marker missing per frame
+// when drop_markers): after the first, none allocates.
+void ExpectWarmStartedIkAllocatesNothing(const Model& model, const MarkerIkOptions& options,
+                                         bool drop_markers, std::mt19937& rng) {
   MarkerIkWorkspace workspace(model);
   MarkerIkSummary summary;
-  MarkerIkOptions options;
   Eigen::VectorXd truth = 0.5 * test::RandomPose(model, rng);
   KinematicsData data(model);
   MarkerPositions targets(model.num_markers(), 3);
@@ -73,7 +72,7 @@ TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
     for (int m = 0; m < model.num_markers(); ++m) {
       targets.row(m) = data.marker_in_world[m].transpose();
     }
-    targets.row(frame).setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (drop_markers) targets.row(frame).setConstant(std::numeric_limits<double>::quiet_NaN());
     // The first solve may size the summary's message; later ones reuse it.
     test::AllocationCounter counter;
     SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
@@ -83,6 +82,13 @@ TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
       EXPECT_EQ(count, 0) << "frame " << frame;
     }
   }
+}
+
+TEST_F(AllocationTest, WarmStartedMarkerIkAllocatesNothing) {
+  std::mt19937 rng(67);
+  Model model = test::HumanLikeModel(rng, 3);
+  model.mutable_dof(model.link(model.FindLink("knee_l")).first_dof).upper = 0.2;
+  ExpectWarmStartedIkAllocatesNothing(model, MarkerIkOptions(), true, rng);
 }
 
 // The same with spline-coupled knees (an OpenSim knee) and per-DOF prior
@@ -97,28 +103,9 @@ TEST_F(AllocationTest, CoupledMarkerIkAllocatesNothing) {
         CoordinateFunction::Spline({-2, -1, 0, 1, 2}, {-0.42, -0.41, -0.40, -0.40, -0.41});
     model.mutable_link(model.FindLink(knee)).joint.coupled_before = {coupled};
   }
-  MarkerIkWorkspace workspace(model);
-  MarkerIkSummary summary;
   MarkerIkOptions options;
   options.dof_prior_weight.assign(model.num_dof(), 1e-4);
-  Eigen::VectorXd truth = 0.5 * test::RandomPose(model, rng);
-  KinematicsData data(model);
-  MarkerPositions targets(model.num_markers(), 3);
-  Eigen::VectorXd q = truth;
-  for (int frame = 0; frame < 5; ++frame) {
-    truth = Integrate(model, truth, 0.05 * test::RandomPose(model, rng));
-    ForwardKinematics(model, truth, &data);
-    for (int m = 0; m < model.num_markers(); ++m) {
-      targets.row(m) = data.marker_in_world[m].transpose();
-    }
-    test::AllocationCounter counter;
-    SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
-    const long count = counter.Stop();
-    EXPECT_TRUE(summary.IsSolutionUsable()) << summary.message;
-    if (frame > 0) {
-      EXPECT_EQ(count, 0) << "frame " << frame;
-    }
-  }
+  ExpectWarmStartedIkAllocatesNothing(model, options, false, rng);
 }
 
 }  // namespace
