@@ -48,6 +48,25 @@ TEST(Gait2354Test, ReadsTheScaledModel) {
   for (int d = 0; d < model.num_dof(); ++d) EXPECT_EQ(again.dof(d).name, model.dof(d).name);
 }
 
+// The generic (unscaled) model of the same pipeline reads too, with the
+// same tree and coordinates.
+TEST(Gait2354Test, ReadsTheGenericModel) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  const Model generic = ReadOsimModel((shared_path / "gait2354_simbody.osim").string());
+  const Model scaled = ReadOsimModel((shared_path / "subject01_simbody.osim").string());
+  ASSERT_EQ(generic.num_dof(), scaled.num_dof());
+  ASSERT_EQ(generic.num_links(), scaled.num_links());
+  for (int d = 0; d < generic.num_dof(); ++d) {
+    EXPECT_EQ(generic.dof(d).name, scaled.dof(d).name);
+  }
+  // Scaling stretched the knee's spline (MultiplierFunction scale 1.14724).
+  const Link& generic_knee = generic.link(generic.FindLink("tibia_r"));
+  const Link& scaled_knee = scaled.link(scaled.FindLink("tibia_r"));
+  EXPECT_NEAR(scaled_knee.joint.coupled_before[1].function.Value(-1) /
+                  generic_knee.joint.coupled_before[1].function.Value(-1),
+              1.14724, 1e-9);
+}
+
 // OpenSim's IK poses through our forward kinematics against the measured
 // markers: if a joint convention were wrong the errors would be centimetres.
 TEST(Gait2354Test, OpenSimPosesPutTheMarkersOnTheTrial) {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
@@ -223,6 +224,40 @@ TEST(OsimModelTest, UnsupportedInputNamesTheElementAndLine) {
   std::string units = TwoBodies();
   units.replace(units.find("meters"), 6, "millimeters");
   EXPECT_NE(ErrorOf(units).find("<length_units>"), std::string::npos);
+}
+
+// Damaged files (bytes deleted, replaced, chunks repeated) give an
+// InputError or a model, never a crash or another exception.
+TEST(OsimModelTest, DamagedFilesNeverCrash) {
+  const std::string original = TwoBodies();
+  std::mt19937 rng(5);
+  const char replacements[] = "<>/\"= 0123456789.-eE\nabcxyz";
+  int errors = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    std::string text = original;
+    const int edits = 1 + static_cast<int>(rng() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const size_t at = rng() % text.size();
+      switch (rng() % 3) {
+        case 0:
+          text.erase(at, 1 + rng() % 8);
+          break;
+        case 1:
+          text[at] = replacements[rng() % (sizeof(replacements) - 1)];
+          break;
+        default:
+          text.insert(at, text.substr(rng() % text.size(), rng() % 40));
+      }
+    }
+    try {
+      const Model model = ParseOsimModel(text, "damaged.osim");
+      KinematicsData data(model);
+      ForwardKinematics(model, model.DefaultPose(), &data);
+    } catch (const InputError&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 100);
 }
 
 TEST(OsimModelTest, MarkerSetXmlReadsBackIntoTheModel) {
