@@ -1,6 +1,7 @@
 #include "tools/mc-solve/solve.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -11,6 +12,7 @@
 #include <memory>
 #include <sstream>
 
+#include "core/geometry/rotation.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
@@ -49,31 +51,74 @@ void ParseMarkerWeight(const std::string& text, std::string* name, double* weigh
   }
 }
 
+// The root of an OpenSim model (formats/opensim): three sliders, then three
+// hinges about distinct coordinate axes (+x, +y, +z in some order), each
+// joint frame at the previous link's origin, unrotated: OpenSim's
+// ground_pelvis CustomJoint. The sixth link is the pelvis.
+bool IsChainRoot(const Model& model, EulerOrder* order) {
+  if (model.num_links() < 6) return false;
+  int axes[3];
+  for (int l = 0; l < 6; ++l) {
+    const Link& link = model.link(l);
+    const JointType type = l < 3 ? JointType::kSlider : JointType::kHinge;
+    if (link.parent != l - 1 || link.joint.type != type || link.joint.coupled()) return false;
+    if (l > 0 && (!link.parent_from_joint.translation.isZero(0) ||
+                  link.parent_from_joint.rotation.vec() != Eigen::Vector3d::Zero())) {
+      return false;
+    }
+    if (l >= 3) {
+      Eigen::Index axis;
+      if (link.joint.axis.maxCoeff(&axis) != 1.0) return false;  // +x, +y or +z exactly
+      axes[l - 3] = static_cast<int>(axis);
+    }
+  }
+  Eigen::Matrix3d sliders;
+  for (int l = 0; l < 3; ++l) sliders.col(l) = model.link(l).joint.axis;
+  if (std::abs(sliders.determinant()) < 1e-6) return false;
+  for (EulerOrder candidate : {EulerOrder::kXYZ, EulerOrder::kXZY, EulerOrder::kYXZ,
+                               EulerOrder::kYZX, EulerOrder::kZXY, EulerOrder::kZYX}) {
+    if (EulerAxis(candidate, 0) == axes[0] && EulerAxis(candidate, 1) == axes[1] &&
+        EulerAxis(candidate, 2) == axes[2]) {
+      *order = candidate;
+      return true;
+    }
+  }
+  return false;  // an axis repeats
+}
+
 // Places the model's default pose on the measured markers: the rigid motion
 // (Kabsch) that best carries the default-pose markers of the root and its
 // children onto their measurements (all present markers when those are fewer
-// than 3) moves the root. Nothing to do when the root is not a free joint.
+// than 3) moves the root. The root is a free joint, or OpenSim's chain of
+// three sliders and three hinges (IsChainRoot); otherwise nothing is placed.
 class RigidPlacer {
  public:
   explicit RigidPlacer(const Model& model) : default_pose_(model.DefaultPose()) {
     KinematicsData data(model);
     ForwardKinematics(model, default_pose_, &data);
     root_free_ = model.num_links() > 0 && model.link(0).joint.type == JointType::kFree;
+    chain_root_ = !root_free_ && IsChainRoot(model, &chain_order_);
+    root_link_ = chain_root_ ? 5 : 0;
     default_markers_ = data.marker_in_world;
-    if (root_free_) {
-      world_from_root_ = Rigid3d(data.world_from_link_rotation[0], data.link_origin_in_world[0]);
+    if (root_free_ || chain_root_) {
+      world_from_root_ =
+          Rigid3d(data.world_from_link_rotation[root_link_], data.link_origin_in_world[root_link_]);
       joint_from_parent_ = model.link(0).parent_from_joint.Inverse();
+    }
+    if (chain_root_) {
+      for (int l = 0; l < 3; ++l) chain_sliders_.col(l) = model.link(l).joint.axis;
     }
     for (int m = 0; m < model.num_markers(); ++m) {
       const int link = model.marker(m).link;
-      (link == 0 || model.link(link).parent == 0 ? root_markers_ : other_markers_).push_back(m);
+      (link == root_link_ || model.link(link).parent == root_link_ ? root_markers_ : other_markers_)
+          .push_back(m);
     }
   }
 
   // *q = the default pose with the root placed on `targets`.
   void Place(const MarkerPositions& targets, Eigen::VectorXd* q) const {
     *q = default_pose_;
-    if (!root_free_) return;
+    if (!root_free_ && !chain_root_) return;
     Eigen::Matrix3d rotation;
     Eigen::Vector3d translation;
     if (!Fit(targets, root_markers_, nullptr, &rotation, &translation) &&
@@ -83,6 +128,13 @@ class RigidPlacer {
     // world_from_root' = motion * world_from_root = parent_from_joint * T(q).
     const Rigid3d motion(rotation, translation);
     const Rigid3d joint_motion = joint_from_parent_ * motion * world_from_root_;
+    if (chain_root_) {
+      // joint_motion = Trans(sum d_i slider_i) * R(order, angles).
+      q->segment<3>(0) = chain_sliders_.lu().solve(joint_motion.translation);
+      q->segment<3>(3) = MatrixToEulerNear(joint_motion.RotationMatrix(), chain_order_,
+                                           default_pose_.segment<3>(3));
+      return;
+    }
     q->segment<3>(0) = joint_motion.translation;
     q->segment<3>(3) = RotationVectorNear(joint_motion.rotation, default_pose_.segment<3>(3));
   }
@@ -130,6 +182,10 @@ class RigidPlacer {
 
   Eigen::VectorXd default_pose_;
   bool root_free_ = false;
+  bool chain_root_ = false;  // IsChainRoot
+  EulerOrder chain_order_ = EulerOrder::kXYZ;
+  Eigen::Matrix3d chain_sliders_ = Eigen::Matrix3d::Identity();
+  int root_link_ = 0;  // the link the fit moves
   std::vector<Eigen::Vector3d> default_markers_;
   Rigid3d world_from_root_, joint_from_parent_;
   std::vector<int> root_markers_, other_markers_;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 
@@ -35,11 +36,15 @@ struct Pipeline {
 // Runs mc-import, mc-solve and mc-export on the pipeline's trial and compares
 // with OpenSim's result; the bounds are per coordinate RMS (deg, mm) and the
 // per-frame RMS marker error difference (mm).
+// With `moved_trc` (the trial turned and moved in the ground), only the
+// coordinates below the pelvis are compared.
 void CheckPipeline(const std::filesystem::path& shared_path, const Pipeline& pipeline,
-                   double rotation_bound_deg, double translation_bound_mm, double marker_bound_mm) {
+                   double rotation_bound_deg, double translation_bound_mm, double marker_bound_mm,
+                   const std::string& moved_trc = "") {
   const std::string osim = (shared_path / pipeline.osim).string();
   const std::string setup_path = (shared_path / pipeline.setup).string();
-  const std::string trc_path = (shared_path / pipeline.trc).string();
+  const std::string trc_path =
+      moved_trc.empty() ? (shared_path / pipeline.trc).string() : moved_trc;
   test::TempDir dir;
   const std::string labels = dir.File("walk.labels.h5"), pose_path = dir.File("walk.pose.h5"),
                     mot_path = dir.File("walk.mot");
@@ -62,6 +67,7 @@ void CheckPipeline(const std::filesystem::path& shared_path, const Pipeline& pip
     const std::string& name = theirs.columns[c];
     const int k = ours.ColumnIndex(name);
     ASSERT_GE(k, 0) << name;
+    if (!moved_trc.empty() && name.rfind("pelvis_", 0) == 0) continue;
     const double rms = std::sqrt((ours.values.col(k) - theirs.values.col(c)).squaredNorm() /
                                  static_cast<double>(ours.time_s.size()));
     const bool translation =
@@ -77,6 +83,7 @@ void CheckPipeline(const std::filesystem::path& shared_path, const Pipeline& pip
   EXPECT_LT(worst_rotation_deg, rotation_bound_deg);
   EXPECT_LT(worst_translation_mm, translation_bound_mm);
 
+  if (!moved_trc.empty()) return;
   // Marker errors per frame (RMS over the markers the setup uses) of our
   // poses and of OpenSim's through the same kinematics.
   const Model model = ReadOsimModel(osim);
@@ -127,6 +134,37 @@ TEST(OpenSimIkTest, Gait2354WalkMatchesOpenSimsResult) {
                 {"subject01_simbody.osim", "subject01_walk1.trc", "subject01_Setup_IK.xml",
                  "subject01_walk1_ik.mot"},
                 0.1, 0.1, 0.05);
+}
+
+// The same trial turned by 150 degrees about the vertical and moved by
+// (4, 0, -2) m: mc-solve's first frame starts from the default pose placed
+// rigidly on the pelvis markers (OpenSim's slider-slider-slider-hinge-hinge-
+// hinge root), so the joints below the pelvis come out the same.
+TEST(OpenSimIkTest, Gait2354WalkTurnedAndMovedGivesTheSameJoints) {
+  MC_REQUIRE_SHARED_DATA("opensim-gait2354");
+  const TrcFile trc = ReadTrcFile((shared_path / "subject01_walk1.trc").string());
+  TrcWriteData moved;
+  moved.marker_names = trc.marker_names;
+  moved.num_frames = trc.num_frames();
+  moved.frame_rate_hz = trc.data_rate_hz;
+  moved.first_frame = trc.frame_numbers[0];
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(150 * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitY())
+          .toRotationMatrix();
+  for (size_t i = 0; i < trc.position.size(); i += 3) {
+    const Eigen::Vector3d p =
+        turn * Eigen::Vector3d(trc.position[i], trc.position[i + 1], trc.position[i + 2]) *
+            trc.meters_per_unit +
+        Eigen::Vector3d(4, 0, -2);
+    moved.position_m.insert(moved.position_m.end(), {p.x(), p.y(), p.z()});
+  }
+  test::TempDir dir;
+  const std::string moved_path = dir.File("moved.trc");
+  WriteTrcFile(moved_path, moved);
+  CheckPipeline(shared_path,
+                {"subject01_simbody.osim", "subject01_walk1.trc", "subject01_Setup_IK.xml",
+                 "subject01_walk1_ik.mot"},
+                0.1, 0.1, 0.05, moved_path);
 }
 
 // opensim-models' Gait10dof18musc pipeline (a planar model: CustomJoint
