@@ -15,6 +15,7 @@
 #include "formats/opensim/ik_setup.h"
 #include "formats/opensim/marker_set_xml.h"
 #include "formats/opensim/mot_file.h"
+#include "tests/support/expect_error.h"
 
 namespace mc {
 namespace {
@@ -183,12 +184,7 @@ TEST(OsimModelTest, LockedCoordinateStaysAtItsDefaultInIk) {
 }
 
 std::string ErrorOf(const std::string& text) {
-  try {
-    ParseOsimModel(text, "bad.osim");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::ExpectInputError([&] { ParseOsimModel(text, "bad.osim"); }).what();
 }
 
 TEST(OsimModelTest, UnsupportedInputNamesTheElementAndLine) {
@@ -226,29 +222,14 @@ TEST(OsimModelTest, UnsupportedInputNamesTheElementAndLine) {
   EXPECT_NE(ErrorOf(units).find("<length_units>"), std::string::npos);
 }
 
-// Damaged files (bytes deleted, replaced, chunks repeated) give an
+// Damaged files (runs erased, characters inserted or replaced, truncated) give an
 // InputError or a model, never a crash or another exception.
 TEST(OsimModelTest, DamagedFilesNeverCrash) {
   const std::string original = TwoBodies();
   std::mt19937 rng(5);
-  const char replacements[] = "<>/\"= 0123456789.-eE\nabcxyz";
   int errors = 0;
   for (int trial = 0; trial < 400; ++trial) {
-    std::string text = original;
-    const int edits = 1 + static_cast<int>(rng() % 4);
-    for (int e = 0; e < edits; ++e) {
-      const size_t at = rng() % text.size();
-      switch (rng() % 3) {
-        case 0:
-          text.erase(at, 1 + rng() % 8);
-          break;
-        case 1:
-          text[at] = replacements[rng() % (sizeof(replacements) - 1)];
-          break;
-        default:
-          text.insert(at, text.substr(rng() % text.size(), rng() % 40));
-      }
-    }
+    const std::string text = test::DamageText(original, "<>/\"= 0123456789.-eE\nabcxyz", 4, rng);
     try {
       const Model model = ParseOsimModel(text, "damaged.osim");
       KinematicsData data(model);
