@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "core/util/error.h"
+#include "core/util/log.h"
 #include "formats/opensim/any_model.h"
 #include "formats/opensim/marker_set_xml.h"
 #include "formats/opensim/mot_file.h"
@@ -43,6 +44,15 @@ void WriteMot(const ExportOptions& options, ExportSummary* summary) {
         options.input_path, "/pose/q",
         "has " + std::to_string(dof) + " coordinates, its model " + std::to_string(model.num_dof()),
         "the file is inconsistent: solve the trial again");
+  }
+  for (const Link& link : model.links()) {
+    if (link.joint.type == JointType::kBall || link.joint.type == JointType::kFree) {
+      MC_LOG(kWarning) << options.input_path << ": link '" << link.name << "' has a "
+                       << ToString(link.joint.type)
+                       << " joint: its .mot columns are rotation-vector components (in degrees), "
+                          "which no OpenSim coordinate matches; .mot suits models read from .osim";
+      break;
+    }
   }
   Motion motion;
   motion.in_degrees = true;
