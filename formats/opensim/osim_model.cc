@@ -446,7 +446,7 @@ class OsimReader {
                                       parent_frame.body_from_frame * start_offset;
     if (chain.empty() || child_offset) {
       Pending fixed;
-      fixed.link.name = chain.empty() ? child_frame.body : joint_name + ".child";
+      fixed.link.name = child_offset ? joint_name + ".child" : child_frame.body;
       fixed.link.joint.type = JointType::kFixed;
       if (chain.empty()) {
         // A weld: the child body sits at the joint frame.

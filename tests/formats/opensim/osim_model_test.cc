@@ -183,6 +183,26 @@ TEST(OsimModelTest, LockedCoordinateStaysAtItsDefaultInIk) {
   EXPECT_TRUE(std::isfinite(q[1]));
 }
 
+// A weld whose child frame is offset and turned in the child body: the body
+// sits at the inverse of that offset from the joint frame.
+TEST(OsimModelTest, WeldWithAnOffsetChildFrame) {
+  const std::string text = Document(
+      "<WeldJoint name=\"w\"><socket_parent_frame>/ground</socket_parent_frame>"
+      "<socket_child_frame>a_offset</socket_child_frame><frames><PhysicalOffsetFrame "
+      "name=\"a_offset\"><socket_parent>/bodyset/a</socket_parent><translation>0.1 0 0"
+      "</translation><orientation>0 0 1.5707963267948966</orientation></PhysicalOffsetFrame>"
+      "</frames></WeldJoint>",
+      "<MarkerSet><objects><Marker name=\"m\"><socket_parent_frame>/bodyset/a"
+      "</socket_parent_frame><location>0.1 0 0</location></Marker></objects></MarkerSet>",
+      "<Body name=\"a\"/>");
+  const Model model = ParseOsimModel(text, "weld.osim");
+  ASSERT_GE(model.FindLink("a"), 0);
+  KinematicsData data(model);
+  ForwardKinematics(model, model.DefaultPose(), &data);
+  // The marker is the child frame's origin: at the ground's origin.
+  EXPECT_LT(data.marker_in_world[0].norm(), 1e-12);
+}
+
 std::string ErrorOf(const std::string& text) {
   return test::ExpectInputError([&] { ParseOsimModel(text, "bad.osim"); }).what();
 }
