@@ -444,16 +444,15 @@ class OsimReader {
     const int parent_link = LinkOfBody(parent_frame.body, joint);
     const Rigid3d parent_from_joint = (parent_link < 0 ? WorldFromGround() : Rigid3d()) *
                                       parent_frame.body_from_frame * start_offset;
-    if (chain.empty() || child_offset) {
+    if (chain.empty()) {
+      // A weld (or a joint of constants): one fixed link at the joint frame.
       Pending fixed;
-      fixed.link.name = child_offset ? joint_name + ".child" : child_frame.body;
+      fixed.link.name = joint_name + ".child";
       fixed.link.joint.type = JointType::kFixed;
-      if (chain.empty()) {
-        // A weld: the child body sits at the joint frame.
-        fixed.link.parent_from_joint = Rigid3d();
-      }
       chain.push_back(std::move(fixed));
     }
+    // The chain's last link is the child frame: the body's own link unless
+    // the body is offset from it (then a fixed link follows, below).
     if (!child_offset) chain.back().link.name = child_frame.body;
     int parent = parent_link;
     for (size_t i = 0; i < chain.size(); ++i) {
