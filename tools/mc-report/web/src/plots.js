@@ -39,7 +39,13 @@ class Chart {
     this.rate = rateHz;
     this.width = Math.max(400, container.clientWidth || 900);
     this.height = height;
-    this.svg = el('svg', { width: this.width, height, viewBox: `0 0 ${this.width} ${height}`, class: 'chart' }, container);
+    // The cursor is an HTML element over the SVG, moved by a transform: the
+    // compositor moves it without repainting the chart (with software
+    // rendering, repainting six charts per frame halved the playback rate).
+    this.box = document.createElement('div');
+    this.box.className = 'chart-box';
+    container.appendChild(this.box);
+    this.svg = el('svg', { width: this.width, height, viewBox: `0 0 ${this.width} ${height}`, class: 'chart' }, this.box);
     this.plotW = this.width - MARGIN.left - MARGIN.right;
     this.plotH = height - MARGIN.top - MARGIN.bottom;
     this.yLabel = yLabel;
@@ -133,15 +139,16 @@ class Chart {
   }
 
   addCursor() {
-    this.cursor = el('line', { y1: MARGIN.top, y2: MARGIN.top + this.plotH, class: 'cursor' }, this.svg);
+    this.cursor = document.createElement('div');
+    this.cursor.className = 'cursor';
+    this.cursor.style.top = `${MARGIN.top}px`;
+    this.cursor.style.height = `${this.plotH}px`;
+    this.box.appendChild(this.cursor);
     this.setCursor(0);
   }
 
   setCursor(frame) {
-    if (!this.cursor) return;
-    const x = this.x(frame);
-    this.cursor.setAttribute('x1', x);
-    this.cursor.setAttribute('x2', x);
+    if (this.cursor) this.cursor.style.transform = `translateX(${this.x(frame).toFixed(1)}px)`;
   }
 }
 

@@ -32,7 +32,7 @@ export class Viewer {
     const width = container.clientWidth || 800;
     const height = Math.round(Math.min(560, Math.max(360, width * 0.55)));
 
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    this.renderer = new THREE.WebGLRenderer({ antialias: false });
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     this.renderer.setSize(width, height);
     container.appendChild(this.renderer.domElement);
