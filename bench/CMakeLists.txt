@@ -36,7 +36,7 @@ mc_add_bench(label_bench DEPS mc_label_lib mc_synth_lib mc_kinematics mc_formats
 
 # Benchmarks with dependencies of their own: mc-solve against Simbody's
 # Assembler (simbody/), mc-record from fake GigE cameras (record/).
-foreach(dir simbody record)
+foreach(dir simbody record report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

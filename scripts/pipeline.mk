@@ -18,7 +18,8 @@
 #
 # Goals: all (the default: exports), centroids, points, labels, pose, exports
 # (each: every trial up to that stage, then the summary), report (the summary
-# only), list (the trials found). Variables on the command line: DIR (required),
+# only), list (the trials found), reports (a TRIAL.report.html per trial and
+# DIR/index.html: see "Reports" at the end). Variables on the command line: DIR (required),
 # TRIALS (a subset: "trial01 trial03"), CONFIG, any setting of the config.
 #
 # Recipes run inside DIR with file names relative to it and the tools found
@@ -229,3 +230,26 @@ $(DIR)/%.bvh: $(DIR)/%.pose.h5 $(CONFIG_DEP)
 
 $(DIR)/%.c3d: $(DIR)/%.labels.h5 $(CONFIG_DEP)
 	$(call stage,c3d,mc-export $*.labels.h5 -o $*.c3d $(threads) $(call setting,$*,C3D_ARGS))
+
+# ---- Reports: TRIAL.report.html (mc-report) from every stage file of the
+# trial (the one it starts from and those the pipeline makes), then
+# DIR/index.html linking each with one line of figures:
+#   make -f scripts/pipeline.mk -j4 -k DIR=session/ reports
+# With -k a trial whose report fails is left out of the index; the run still
+# fails. Not part of `all`: the tool needs node and npm to build.
+report_inputs = $(DIR)/$(1).$(call source_of,$(1)).h5 $(foreach e,c2d m3d labels pose,$(call stage_file,$(1),$(e)))
+.PHONY: reports build-reports
+reports:
+	@$(MAKE) -f $(PIPELINE_MK) --no-print-directory -s build-reports; status=$$?; \
+	$(MAKE) -f $(PIPELINE_MK) --no-print-directory -s $(DIR)/index.html; exit $$status
+build-reports: $(foreach t,$(TRIALS),$(DIR)/$(t).report.html)
+
+$(DIR)/%.report.html: $$(call report_inputs,$$*) $(CONFIG_DEP)
+	$(call stage,report,mc-report $(notdir $(call report_inputs,$*)) -o $*.report.html)
+
+# The index lists the reports that exist (a failed trial's is absent).
+$(DIR)/index.html: $(wildcard $(foreach t,$(TRIALS),$(DIR)/$(t).report.html))
+	@if [[ -z "$(notdir $^)" ]]; then echo "index: no TRIAL.report.html in $(DIR) to list" >&2; exit 1; fi
+	@echo "[index] mc-report --index -o index.html ($(words $^) reports)"
+	@cd $(DIR) && PATH=$(tool_dir):$$PATH mc-report -q --index --title "Trials in $(notdir $(abspath $(DIR)))" \
+	  -o index.html $(notdir $^)

@@ -169,6 +169,32 @@ std::string PlotSection(const TrialFigures& f, const char* section, const char* 
   return html + "</section>\n";
 }
 
+// The figures an index of reports lists (index_page.h reads them back):
+// key=value pairs separated by ';' in one <meta> of the head.
+std::string SummaryMeta(const TrialInputs& inputs, const TrialFigures& f) {
+  std::string content = "trial=" + inputs.trial_name;
+  const auto add = [&](const char* key, const std::string& value) {
+    content += std::string(";") + key + "=" + value;
+  };
+  add("frames", std::to_string(f.num_frames));
+  add("rate_hz", Format("%g", f.frame_rate_hz));
+  add("duration_s", Format("%.2f", f.num_frames / f.frame_rate_hz));
+  add("cameras", std::to_string(f.num_cameras));
+  add("markers", inputs.labels ? std::to_string(inputs.labels->num_markers()) : "");
+  add("measured_pct", inputs.labels ? Format("%.1f", 100 * f.measured_fraction) : "");
+  add("gaps", inputs.labels ? std::to_string(f.gaps) : "");
+  std::vector<float> rms;
+  for (float v : f.ik_rms_mm) {
+    if (std::isfinite(v)) rms.push_back(v);
+  }
+  std::sort(rms.begin(), rms.end());
+  add("ik_rms_median_mm", rms.empty() ? "" : Format("%.2f", rms[rms.size() / 2]));
+  add("failed_poses", inputs.pose ? std::to_string(f.failed_poses) : "");
+  add("warnings", std::to_string(f.warnings.size()));
+  add("not_drawn", std::to_string(f.missing.size()));
+  return "<meta name=\"mc-report-summary\" content=\"" + HtmlEscape(content) + "\">\n";
+}
+
 }  // namespace
 
 std::string HtmlEscape(std::string_view text) {
@@ -226,6 +252,7 @@ std::string RenderReportPage(const TrialInputs& inputs, const TrialFigures& figu
   html.reserve(data_json.size() + blob_base64.size() + script.size() + 65536);
   html += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   html += "<meta name=\"generator\" content=\"mc-report " + std::string(kVersion) + "\">\n";
+  html += SummaryMeta(inputs, figures);
   html += "<title>" + HtmlEscape(inputs.trial_name) + " · mc-report</title>\n</head>\n<body>\n";
   html += "<header><h1>" + HtmlEscape(inputs.trial_name) +
           "</h1><p class=\"subtitle\">trial report by mc-report " + kVersion + "</p></header>\n";

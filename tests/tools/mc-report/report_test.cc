@@ -19,6 +19,7 @@
 #include "tests/tools/mc-report/report_test_trial.h"
 #include "tools/mc-report/blob_writer.h"
 #include "tools/mc-report/html_page.h"
+#include "tools/mc-report/index_page.h"
 #include "tools/mc-report/report.h"
 #include "tools/mc-report/trial_figures.h"
 #include "tools/mc-report/trial_inputs.h"
@@ -291,6 +292,51 @@ TEST_F(ReportTest, UsageErrorsExit2) {
   EXPECT_NE(twice.err.find("give at most one file of each stage"), std::string::npos) << twice.err;
   EXPECT_EQ(test::RunCommand(ReportCommand({trial_->labels, "-o", trial_->labels})).exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST_F(ReportTest, IndexListsEachReportWithItsFigures) {
+  std::filesystem::create_directories(dir_->File("session/reports"));
+  const std::string full = dir_->File("session/reports/walk.report.html");
+  const std::string part = dir_->File("session/reports/part.report.html");
+  ASSERT_EQ(test::RunCommand(ReportCommand({trial_->labels, trial_->pose, "-o", full})).exit_code,
+            0);
+  ASSERT_EQ(test::RunCommand(ReportCommand({trial_->m3d, "-o", part})).exit_code, 0);
+  const std::map<std::string, std::string> fields = ReadReportSummaryLine(full);
+  EXPECT_EQ(fields.at("trial"), "walk");
+  EXPECT_EQ(fields.at("frames"), "30");
+  EXPECT_EQ(fields.at("markers"), "40");
+  EXPECT_EQ(fields.at("cameras"), "10");
+  EXPECT_EQ(fields.at("failed_poses"), "0");
+
+  const std::string index = dir_->File("session/index.html");
+  const test::CommandResult run = test::RunCommand(
+      ReportCommand({"--index", full, part, "-o", index, "--title", "Session <1>"}));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string page = ReadText(index);
+  EXPECT_NE(page.find("<a href=\"reports/walk.report.html\">walk</a></td><td>30</td><td>1.00</td>"
+                      "<td>10</td><td>40</td>"),
+            std::string::npos)
+      << page;
+  // A points file alone: no markers, no pose figures.
+  EXPECT_NE(page.find("<a href=\"reports/walk.report.html\">"), std::string::npos);
+  EXPECT_NE(page.find("<a href=\"reports/part.report.html\">walk</a></td><td>30</td><td>1.00</td>"
+                      "<td>10</td><td>–</td><td>–</td>"),
+            std::string::npos)
+      << page;
+  EXPECT_NE(page.find("<h1>Session &lt;1&gt;</h1>"), std::string::npos);
+
+  // A page mc-report did not write: exit 1, the index not written.
+  const std::string other = dir_->File("session/other.html");
+  test::WriteTextFile(other, "<html><head><title>x</title></head></html>\n");
+  const std::string index2 = dir_->File("session/index2.html");
+  const test::CommandResult bad =
+      test::RunCommand(ReportCommand({"--index", full, other, "-o", index2}));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find(other + ": <head>: no <meta name=\"mc-report-summary\">: not a page "
+                                 "written by mc-report"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(index2));
 }
 
 }  // namespace
