@@ -65,6 +65,10 @@ function buildControls(viewer, data) {
     let t = startFrame + Math.floor((now - startTime) / 1000 * rate);
     if (t >= data.frames) { startFrame = 0; startTime = now; t = 0; }
     if (t !== viewer.frame) {
+      // Falling behind (frames skipped): draw fewer pixels while playing
+      // rather than fewer frames (software WebGL; a GPU never gets here).
+      skipped = 0.9 * skipped + 0.1 * (t - viewer.frame > 1 && t > viewer.frame ? 1 : 0);
+      if (skipped > 0.3 && viewer.resolution > 0.5) { viewer.setResolution(viewer.resolution - 0.25); skipped = 0; }
       const begin = performance.now();
       viewer.setFrame(t);
       report.stepTimes.push(performance.now() - begin);
@@ -72,13 +76,17 @@ function buildControls(viewer, data) {
     }
     requestAnimationFrame(tick);
   }
+  let skipped = 0;
   function start() {
     if (playing) return;
     playing = true; play.textContent = 'Pause';
     startTime = performance.now(); startFrame = viewer.frame >= data.frames - 1 ? 0 : viewer.frame;
     requestAnimationFrame(tick);
   }
-  function stop() { playing = false; play.textContent = 'Play'; }
+  function stop() {
+    playing = false; play.textContent = 'Play'; skipped = 0;
+    if (viewer.resolution !== 1) viewer.setResolution(1);
+  }
   play.addEventListener('click', () => (playing ? stop() : start()));
   speed.addEventListener('change', () => { if (playing) { stop(); start(); } });
   report.play = start;

@@ -6,7 +6,8 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { MISSING_MM, linkColor } from './data.js';
 
-const MARKER_RADIUS_M = 0.02;
+const MARKER_RADIUS_M = 0.012;  // a 24 mm sphere: a little larger than real markers
+const MIN_MARKER_PX = 9;
 
 function upVector(axis) {
   const sign = axis.startsWith('-') ? -1 : 1;
@@ -22,6 +23,29 @@ function boxEdges(min, max) {
   return edges.flatMap(([a, b]) => [...c[a], ...c[b]]);
 }
 
+// A white disc (or ring) on transparent: the marker sprite's alpha.
+function discTexture(ring) {
+  const n = 64, data = new Uint8Array(n * n * 4);
+  for (let y = 0; y < n; ++y) for (let x = 0; x < n; ++x) {
+    const r = Math.hypot(x + 0.5 - n / 2, y + 0.5 - n / 2) / (n / 2);
+    const inside = ring ? r <= 1 && r >= 0.62 : r <= 1;
+    data.set([255, 255, 255, inside ? 255 : 0], 4 * (y * n + x));
+  }
+  const texture = new THREE.DataTexture(data, n, n);
+  texture.needsUpdate = true;
+  return texture;
+}
+
+function markerPoints(count, material) {
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * count), 3));
+  geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * count), 3));
+  geometry.setDrawRange(0, 0);
+  const points = new THREE.Points(geometry, material);
+  points.frustumCulled = false;
+  return points;
+}
+
 export class Viewer {
   constructor(container, data) {
     this.data = data;
@@ -33,6 +57,7 @@ export class Viewer {
     const height = Math.round(Math.min(560, Math.max(360, width * 0.55)));
 
     this.renderer = new THREE.WebGLRenderer({ antialias: false });
+    this.resolution = 1;
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     this.renderer.setSize(width, height);
     container.appendChild(this.renderer.domElement);
@@ -107,19 +132,25 @@ export class Viewer {
     this.scene.add(new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: '#5fa8d3' })));
   }
 
+  // Markers are point sprites (one draw call for all, a disc or a ring cut
+  // out by the texture's alpha): with software WebGL, 40 instanced spheres
+  // cost ~15x more per frame than the rest of the scene together.
   addMarkers(markers) {
     const count = markers.names.length;
     this.markerCount = count;
     this.markerColors = markers.link.map((l) => linkColor(l));
-    const sphere = new THREE.SphereGeometry(MARKER_RADIUS_M, 16, 12);
-    this.measuredMesh = new THREE.InstancedMesh(sphere, new THREE.MeshBasicMaterial(), count);
-    this.predictedMesh = new THREE.InstancedMesh(sphere, new THREE.MeshBasicMaterial({ wireframe: true }), count);
-    for (let m = 0; m < count; ++m) {
-      const color = new THREE.Color(this.markerColors[m]);
-      this.measuredMesh.setColorAt(m, color);
-      this.predictedMesh.setColorAt(m, color);
-    }
-    this.scene.add(this.measuredMesh, this.predictedMesh);
+    this.markerRgb = this.markerColors.map((c) => new THREE.Color(c));
+    // Point size in three's units (pixels = size * height / 2 / depth): the
+    // marker's true size, but at least MIN_MARKER_PX across from the start view.
+    const height = this.renderer.domElement.clientHeight || 500;
+    const depth = this.camera.position.distanceTo(this.controls.target);
+    this.markerSize = Math.max(2 * MARKER_RADIUS_M / Math.tan(THREE.MathUtils.degToRad(this.camera.fov / 2)),
+      MIN_MARKER_PX * depth / (height / 2));
+    const sprite = (ring) => new THREE.PointsMaterial({ size: this.markerSize, sizeAttenuation: true,
+      map: discTexture(ring), alphaTest: 0.5, transparent: false, vertexColors: true });
+    this.measured = markerPoints(count, sprite(false));
+    this.predicted = markerPoints(count, sprite(true));
+    this.scene.add(this.measured, this.predicted);
   }
 
   addSkeleton() {
@@ -144,8 +175,8 @@ export class Viewer {
   }
 
   addSelection() {
-    this.ring = new THREE.Mesh(new THREE.SphereGeometry(MARKER_RADIUS_M * 1.9, 16, 12),
-      new THREE.MeshBasicMaterial({ color: '#ffffff', wireframe: true }));
+    this.ring = markerPoints(1, new THREE.PointsMaterial({ size: 2 * (this.markerSize || 0.1), sizeAttenuation: true,
+      map: discTexture(true), alphaTest: 0.5, color: '#ffffff' }));
     this.ring.visible = false;
     this.trajectory = new THREE.LineSegments(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: '#ffffff' }));
     this.trajectory.visible = false;
@@ -166,20 +197,25 @@ export class Viewer {
   setFrame(frame) {
     const t = Math.max(0, Math.min(this.data.frames - 1, frame | 0));
     this.frame = t;
-    const matrix = new THREE.Matrix4();
-    const hidden = new THREE.Matrix4().makeScale(0, 0, 0);
-    if (this.measuredMesh) {
-      for (let m = 0; m < this.markerCount; ++m) {
-        const p = this.markerPosition(t, m);
-        const state = this.markerState(t, m);
-        matrix.makeTranslation(p ? p.x : 0, p ? p.y : 0, p ? p.z : 0);
-        this.measuredMesh.setMatrixAt(m, state === 1 ? matrix : hidden);
-        this.predictedMesh.setMatrixAt(m, state === 2 ? matrix : hidden);
-      }
-      this.measuredMesh.instanceMatrix.needsUpdate = true;
-      this.predictedMesh.instanceMatrix.needsUpdate = true;
-      this.measuredMesh.computeBoundingSphere();
-      this.predictedMesh.computeBoundingSphere();
+    if (this.measured) {
+      const fill = (points, wanted) => {
+        const pos = points.geometry.attributes.position.array, col = points.geometry.attributes.color.array;
+        let n = 0;
+        for (let m = 0; m < this.markerCount; ++m) {
+          if (this.markerState(t, m) !== wanted) continue;
+          const p = this.markerPosition(t, m);
+          if (!p) continue;
+          pos[3 * n] = p.x; pos[3 * n + 1] = p.y; pos[3 * n + 2] = p.z;
+          const c = this.markerRgb[m];
+          col[3 * n] = c.r; col[3 * n + 1] = c.g; col[3 * n + 2] = c.b;
+          ++n;
+        }
+        points.geometry.setDrawRange(0, n);
+        points.geometry.attributes.position.needsUpdate = true;
+        points.geometry.attributes.color.needsUpdate = true;
+      };
+      fill(this.measured, 1);
+      fill(this.predicted, 2);
     }
     if (this.skeleton) {
       const src = this.data.skeleton.position;
@@ -238,7 +274,11 @@ export class Viewer {
     if (this.selected < 0 || !this.markerCount) { this.ring.visible = false; return; }
     const p = this.markerState(this.frame, this.selected) ? this.markerPosition(this.frame, this.selected) : null;
     this.ring.visible = !!p;
-    if (p) this.ring.position.copy(p);
+    if (p) {
+      this.ring.geometry.attributes.position.array.set([p.x, p.y, p.z]);
+      this.ring.geometry.attributes.position.needsUpdate = true;
+      this.ring.geometry.setDrawRange(0, 1);
+    }
   }
 
   // Where each marker of the current frame lands in the canvas (CSS px).
@@ -266,6 +306,14 @@ export class Viewer {
       if (d < bestDistance) { best = p.marker; bestDistance = d; }
     }
     return best;
+  }
+
+  // The drawing buffer's pixels per CSS pixel (x devicePixelRatio): 1, or
+  // less while playback cannot keep up.
+  setResolution(scale) {
+    this.resolution = scale;
+    this.renderer.setPixelRatio((window.devicePixelRatio || 1) * scale);
+    this.resize();
   }
 
   resize() {
