@@ -45,6 +45,13 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   out << text;
 }
 
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 std::string ToolPath(const std::string& name) {
   const char* env = std::getenv("MC_BIN_DIR");
   return std::string(env ? env : MC_BIN_DIR) + "/" + name;

@@ -30,6 +30,8 @@ class TempDir {
 
 // Writes `text` to `path` (overwriting).
 void WriteTextFile(const std::string& path, const std::string& text);
+// The whole file (empty when it cannot be read).
+std::string ReadTextFile(const std::string& path);
 
 // The path of a built tool (bin/mc-synth, ...).
 std::string ToolPath(const std::string& name);

@@ -27,13 +27,6 @@
 namespace mc {
 namespace {
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 int Count(const std::string& text, const std::string& what) {
   int n = 0;
   for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -68,7 +61,7 @@ TEST_F(ReportTest, FullTrialPageHasEverySectionAndOnlyItsOwnScriptEnds) {
   EXPECT_EQ(summary.num_cameras, 10);
   EXPECT_TRUE(summary.missing.empty()) << summary.Message(options.output_path);
 
-  const std::string page = ReadText(options.output_path);
+  const std::string page = test::ReadTextFile(options.output_path);
   EXPECT_EQ(static_cast<int64_t>(page.size()), summary.page_bytes);
   EXPECT_TRUE(page.starts_with("<!DOCTYPE html>"));
   EXPECT_EQ(Count(page, "data-missing"), 0);
@@ -187,7 +180,7 @@ TEST(ReportPageTest, MarkerNamesCannotBreakOutOfThePage) {
   options.input_paths = {labels};
   options.output_path = dir.File("names.html");
   RunReport(options);
-  const std::string page = ReadText(options.output_path);
+  const std::string page = test::ReadTextFile(options.output_path);
   EXPECT_EQ(Count(page, "</script>"), 3);
   EXPECT_EQ(Count(page, "<!--"), 0);
   EXPECT_NE(page.find("\\u003c/script>\\u003cb>x"), std::string::npos);  // in the data JSON
@@ -238,7 +231,7 @@ TEST_F(ReportTest, SectionsWithoutTheirDataSayWhatIsMissing) {
   const test::CommandResult run = test::RunCommand(ReportCommand({trial_->labels, "-o", out}));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.err.find("not drawn: skeleton: needs a pose file"), std::string::npos) << run.err;
-  const std::string page = ReadText(out);
+  const std::string page = test::ReadTextFile(out);
   for (const char* section :
        {"skeleton", "ik_residual", "joint_angles", "centroids", "reprojection"}) {
     EXPECT_EQ(Count(page, std::string("data-missing=\"") + section + "\""), 1) << section;
@@ -312,7 +305,7 @@ TEST_F(ReportTest, IndexListsEachReportWithItsFigures) {
   const test::CommandResult run = test::RunCommand(
       ReportCommand({"--index", full, part, "-o", index, "--title", "Session <1>"}));
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const std::string page = ReadText(index);
+  const std::string page = test::ReadTextFile(index);
   EXPECT_NE(page.find("<a href=\"reports/walk.report.html\">walk</a></td><td>30</td><td>1.00</td>"
                       "<td>10</td><td>40</td>"),
             std::string::npos)
