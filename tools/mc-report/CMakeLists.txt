@@ -25,7 +25,7 @@ add_custom_command(
   VERBATIM)
 add_custom_target(mc_report_bundle DEPENDS ${bundle} ${bundle_header})
 
-mc_add_tool(mc-report DEPS mc_formats_stage mc_formats_subject mc_formats_calibration
+mc_add_tool(mc-report DEPS mc_formats_stage mc_formats_subject mc_formats_calibration mc_formats_yaml
             mc_kinematics mc_util ZLIB::ZLIB)
 add_dependencies(mc_report_lib mc_report_bundle)
 # web_bundle.cc assembles the bundle's bytes in (.incbin); it includes the

@@ -123,8 +123,13 @@ std::string CamerasTable(const TrialFigures& f) {
   if (f.num_cameras == 0) return "";
   std::string html =
       "<table class=\"cameras\"><tr><th>camera</th><th>image (px)</th><th>focal (px)</th>"
-      "<th>position (m)</th><th>reprojection RMS (px)</th><th>rays</th><th>frames missing</th>"
-      "</tr>\n";
+      "<th>position (m)</th><th>reprojection RMS (px)</th><th>rays</th><th>frames missing</th>";
+  if (f.calibration_report) {
+    html +=
+        "<th>calibration RMS (px)</th><th>coverage</th><th>wand samples</th><th>ray accuracy "
+        "(mm)</th>";
+  }
+  html += "</tr>\n";
   for (int c = 0; c < f.num_cameras; ++c) {
     std::string image = "–", focal = "–", position = "–";
     if (f.calibration) {
@@ -144,7 +149,22 @@ std::string CamerasTable(const TrialFigures& f) {
             (c < static_cast<int>(f.camera_missing_frames.size())
                  ? std::to_string(f.camera_missing_frames[c])
                  : "–") +
-            "</td></tr>\n";
+            "</td>";
+    if (f.calibration_report) {
+      const CalibrationReportCamera* found = nullptr;
+      for (const CalibrationReportCamera& r : f.calibration_report->cameras) {
+        if (r.id == f.camera_ids[c]) found = &r;
+      }
+      const auto number = [](const char* format, double v) {
+        return std::isfinite(v) ? Format(format, v) : std::string("–");
+      };
+      html += found ? "<td>" + number("%.3f", found->rms_px) + "</td><td>" +
+                          number("%.0f %%", 100 * found->coverage) + "</td><td>" +
+                          std::to_string(found->samples) + "</td><td>" +
+                          number("%.2f", found->ray_accuracy_mm) + "</td>"
+                    : "<td colspan=\"4\">not in the calibration report</td>";
+    }
+    html += "</tr>\n";
   }
   return html + "</table>\n";
 }
@@ -274,6 +294,15 @@ std::string RenderReportPage(const TrialInputs& inputs, const TrialFigures& figu
   html += PlotSection(figures, kSectionJointAngles, "Joint angles");
   html += PlotSection(figures, kSectionCentroids, "Centroids per camera");
   html += PlotSection(figures, kSectionReprojection, "Reprojection residuals");
+  if (figures.calibration_report) {
+    html +=
+        "<section class=\"plot-section\" id=\"section-calibration\">\n<h2>Calibration report</h2>\n"
+        "<p>" +
+        HtmlEscape(figures.calibration_report->path) +
+        Format(": reprojection RMS %.3f px over all cameras.</p>\n",
+               figures.calibration_report->rms_px) +
+        "<div class=\"plot\" data-plot=\"calibration\"></div>\n</section>\n";
+  }
   html += "<section id=\"section-cameras\">\n<h2>Cameras</h2>\n" + CamerasTable(figures);
   if (figures.missing.contains(kSectionCameras)) {
     html += "<p class=\"missing\" data-missing=\"cameras\">No calibration: " +

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("inputs", inputs, "Stage files of one trial (with --index: report pages)")
       ->required();
   app.add_option("-o,--output", output, "The HTML page to write")->required();
+  std::string calibration_report;
+  app.add_option("--calibration-report", calibration_report,
+                 "A calibration report (mc-calibrate cameras --report) for the camera figures");
   app.add_flag("--index", index, "Write an index page of the given report pages");
   app.add_option("--title", index_options.title, "The index page's title")->capture_default_str();
   return mc::RunTool(app, argc, argv, &common, [&] {
@@ -40,6 +43,7 @@ int main(int argc, char** argv) {
     mc::ReportOptions options;
     options.input_paths = inputs;
     options.output_path = output;
+    options.calibration_report_path = calibration_report;
     const mc::ReportSummary summary = mc::RunReport(options);
     if (!common.quiet) std::fprintf(stderr, "%s\n", summary.Message(output).c_str());
   });

@@ -1,5 +1,6 @@
 #include "tools/mc-report/report.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -45,7 +46,21 @@ std::string ReportSummary::Message(const std::string& output_path) const {
 ReportSummary RunReport(const ReportOptions& options) {
   options.Validate();
   const TrialInputs inputs = ReadTrialInputs(options.input_paths);
-  const TrialFigures figures = ComputeTrialFigures(inputs);
+  TrialFigures figures = ComputeTrialFigures(inputs);
+  if (!options.calibration_report_path.empty()) {
+    figures.calibration_report = ReadCalibrationReportFile(options.calibration_report_path);
+    for (const std::string& w : figures.calibration_report->warnings) {
+      figures.warnings.push_back("calibration report: " + w);
+    }
+    for (const CalibrationReportCamera& camera : figures.calibration_report->cameras) {
+      if (std::find(figures.camera_ids.begin(), figures.camera_ids.end(), camera.id) ==
+          figures.camera_ids.end()) {
+        figures.warnings.push_back("the calibration report " + options.calibration_report_path +
+                                   " names camera " + camera.id +
+                                   ", which the trial does not have");
+      }
+    }
+  }
   BlobWriter blob;
   const std::string data_json = BuildViewerData(inputs, figures, &blob);
   const std::string compressed = ZlibCompress(blob.bytes());

@@ -12,6 +12,9 @@ namespace mc {
 struct ReportOptions {
   std::vector<std::string> input_paths;  // stage files of one trial, any kinds, one of each
   std::string output_path;               // the HTML page
+  // Optional: a calibration report (mc-calibrate cameras --report) whose
+  // per-camera figures join the camera table and get a plot.
+  std::string calibration_report_path;
 
   // Throws UsageError naming the field that breaks a rule.
   void Validate() const;

@@ -11,6 +11,7 @@
 
 #include "core/kinematics/model.h"
 #include "formats/calibration/calibration_file.h"
+#include "tools/mc-report/calibration_report_file.h"
 #include "tools/mc-report/trial_inputs.h"
 
 namespace mc {
@@ -64,6 +65,7 @@ struct TrialFigures {
   std::vector<double> camera_reprojection_rms_px;
   std::vector<int64_t> camera_rays;
 
+  std::optional<CalibrationReportData> calibration_report;  // when given
   std::vector<std::string> warnings;
   // Section -> what it lacks (a sentence naming the file it needs).
   std::map<std::string, std::string> missing;

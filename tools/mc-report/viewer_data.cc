@@ -257,6 +257,22 @@ std::string BuildViewerData(const TrialInputs& inputs, const TrialFigures& figur
         ",\"camera_rays\":" +
         JsonArray(figures.camera_rays, [](int64_t n) { return std::to_string(n); });
   }
+  if (figures.calibration_report) {
+    // In the trial's camera order; NaN (null) for cameras the report lacks.
+    std::vector<double> rms, coverage;
+    for (const std::string& id : figures.camera_ids) {
+      double r = NAN, k = NAN;
+      for (const CalibrationReportCamera& camera : figures.calibration_report->cameras) {
+        if (camera.id == id) r = camera.rms_px, k = 100 * camera.coverage;
+      }
+      rms.push_back(r);
+      coverage.push_back(k);
+    }
+    json += ",\"calibration_report\":{\"rms_px\":" +
+            JsonArray(rms, [](double v) { return JsonNumber(v, 4); }) +
+            ",\"coverage_pct\":" + JsonArray(coverage, [](double v) { return JsonNumber(v, 4); }) +
+            "}";
+  }
   json += ",\"missing\":{";
   bool first = true;
   for (const auto& [section, text] : figures.missing) {

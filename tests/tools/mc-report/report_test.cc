@@ -287,6 +287,43 @@ TEST_F(ReportTest, UsageErrorsExit2) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST_F(ReportTest, CalibrationReportJoinsTheCameraTable) {
+  const std::string json = dir_->File("studio.report.json");
+  test::WriteTextFile(json, R"({"format": "mc.calibration_report", "format_version": 1,
+    "rms_px": 0.25, "future_member": {"a": 1},
+    "cameras": [{"id": "cam01", "sightings": 600, "samples": 500, "outliers": 2, "rms_px": 0.21,
+                 "coverage": 0.8, "ray_accuracy_mm": 0.31, "grid": [[1, 2]]},
+                {"id": "cam02", "samples": 0, "rms_px": null, "coverage": 0},
+                {"id": "camX", "samples": 10, "rms_px": 0.5, "coverage": 0.1}],
+    "warnings": ["cam03 moved"]})");
+  const std::string out = dir_->File("calibrated.html");
+  const test::CommandResult run =
+      test::RunCommand(ReportCommand({trial_->labels, "--calibration-report", json, "-o", out}));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string page = test::ReadTextFile(out);
+  EXPECT_EQ(Count(page, "data-plot=\"calibration\""), 1);
+  EXPECT_NE(page.find("<td>0.210</td><td>80 %</td><td>500</td><td>0.31</td>"), std::string::npos);
+  EXPECT_NE(page.find("<td>–</td><td>0 %</td><td>0</td><td>–</td>"), std::string::npos);  // null
+  EXPECT_EQ(Count(page, "not in the calibration report"), 8);  // cam03..cam10
+  EXPECT_NE(page.find("calibration report: cam03 moved"), std::string::npos);
+  EXPECT_NE(page.find("names camera camX, which the trial does not have"), std::string::npos);
+  EXPECT_NE(page.find("\"calibration_report\":{\"rms_px\":[0.21,null,"), std::string::npos);
+
+  // Not JSON, or another format: exit 1, the file named, nothing written.
+  const std::string bad_out = dir_->File("calibrated_bad.html");
+  const std::string broken = dir_->File("broken.json");
+  test::WriteTextFile(broken, "{\"format\": \"mc.calibration_report\", \"cameras\": [\n");
+  const std::string other = dir_->File("other.json");
+  test::WriteTextFile(other, R"({"format": "mc.subject_report", "format_version": 1})");
+  for (const std::string& input : {broken, other}) {
+    const test::CommandResult bad = test::RunCommand(
+        ReportCommand({trial_->labels, "--calibration-report", input, "-o", bad_out}));
+    EXPECT_EQ(bad.exit_code, 1) << bad.err;
+    EXPECT_NE(bad.err.find(input + ": "), std::string::npos) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(bad_out));
+  }
+}
+
 TEST_F(ReportTest, IndexListsEachReportWithItsFigures) {
   std::filesystem::create_directories(dir_->File("session/reports"));
   const std::string full = dir_->File("session/reports/walk.report.html");

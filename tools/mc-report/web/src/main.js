@@ -154,6 +154,13 @@ function buildPlots(viewer, data) {
       barPlot(c, { labels: data.camera_ids, values: data.camera_reprojection_rms_px.map((v) => (v === null ? NaN : v)), yLabel: 'RMS (px)' });
     }
   }
+  if ((c = plotContainer('calibration')) && data.calibration_report) {
+    const nulls = (values) => values.map((v) => (v === null ? NaN : v));
+    c.append(h('p', { class: 'caption' }, 'Per camera: reprojection RMS of the wand calibration'));
+    barPlot(c, { labels: data.camera_ids, values: nulls(data.calibration_report.rms_px), yLabel: 'RMS (px)' });
+    c.append(h('p', { class: 'caption' }, 'Per camera: share of the image grid the wand covered'));
+    barPlot(c, { labels: data.camera_ids, values: nulls(data.calibration_report.coverage_pct), yLabel: 'coverage (%)' });
+  }
   viewer.onFrame((t) => { for (const chart of charts) if (chart) chart.setCursor(t); });
   return charts;
 }
@@ -198,10 +205,13 @@ async function main() {
       return times;
     },
   });
-  requestAnimationFrame(() => requestAnimationFrame(() => {
-    report.readyMs = performance.now();
-    report.ready = true;
-  }));
+  requestAnimationFrame(() => {
+    timings.first_frame_ms = performance.now();
+    requestAnimationFrame(() => {
+      report.readyMs = performance.now();
+      report.ready = true;
+    });
+  });
 }
 
 main().catch((error) => {
