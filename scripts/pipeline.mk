@@ -18,8 +18,7 @@
 #
 # Goals: all (the default: exports), centroids, points, labels, pose, exports
 # (each: every trial up to that stage, then the summary), report (the summary
-# only), list (the trials found), reports (a TRIAL.report.html per trial and
-# DIR/index.html: see "Reports" at the end). Variables on the command line: DIR (required),
+# only), list (the trials found). Variables on the command line: DIR (required),
 # TRIALS (a subset: "trial01 trial03"), CONFIG, any setting of the config.
 #
 # Recipes run inside DIR with file names relative to it and the tools found

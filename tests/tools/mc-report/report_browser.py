@@ -48,6 +48,7 @@ class Browser:
         args = [chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
                 "--enable-unsafe-swiftshader", "--user-data-dir=" + self.user_dir, "--remote-debugging-pipe",
                 "--no-first-run", "--no-default-browser-check", "--hide-scrollbars", "--mute-audio",
+                "--disable-dev-shm-usage",
                 "--force-device-scale-factor=1", "--window-size=%d,%d" % VIEWPORT, "about:blank"]
         # pass_fds keeps 3 and 4 open in the child: subprocess closes the
         # others after preexec_fn has moved the pipe ends there.
