@@ -173,6 +173,24 @@ TEST(ReportFiguresTest, GapsWorstMarkersAndWarnings) {
   EXPECT_NE(figures.missing.at(kSectionLabelResidual).find("subject model"), std::string::npos);
 }
 
+TEST(ReportFramesTest, AFramesFileGivesItsTrialAndProvenance) {
+  test::TempDir dir;
+  SynthOptions synth;
+  synth.duration_s = 0.2;
+  synth.frames_path = dir.File("short.frames.h5");
+  synth.labels_path = dir.File("short.labels.h5");
+  RunSynth(synth);
+  ReportOptions options;
+  options.input_paths = {synth.frames_path, synth.labels_path};
+  options.output_path = dir.File("short.html");
+  const ReportSummary summary = RunReport(options);
+  EXPECT_EQ(summary.trial_name, "short");
+  EXPECT_EQ(summary.num_frames, 6);
+  const std::string page = test::ReadTextFile(options.output_path);
+  EXPECT_NE(page.find("frames file (*.frames.h5, mc-record or mc-synth)"), std::string::npos);
+  EXPECT_NE(page.find("\"markers\":"), std::string::npos);
+}
+
 TEST(ReportPageTest, MarkerNamesCannotBreakOutOfThePage) {
   test::TempDir dir;
   const std::string labels = HandMadeLabels(dir, {"A&B", "<!--", "</script><b>x"});
