@@ -193,6 +193,16 @@ TrialFigures ComputeTrialFigures(const TrialInputs& inputs) {
     figures.warnings.push_back(std::to_string(figures.dropped_frames) +
                                " frames dropped in the recording (gaps in /frame_index)");
   }
+  // The warnings the stages recorded in their provenance (notes "warning: ...").
+  for (const InputFile& file : inputs.files) {
+    for (const std::string& note : file.provenance.notes) {
+      constexpr std::string_view kWarning = "warning: ";
+      if (note.rfind(kWarning, 0) != 0) continue;
+      const std::string creator =
+          file.provenance.creator.empty() ? file.path : file.provenance.creator;
+      figures.warnings.push_back(creator + ": " + note.substr(kWarning.size()));
+    }
+  }
   if (!inputs.trial.calibration_yaml.empty()) {
     figures.calibration =
         ParseCalibrationYaml(inputs.trial.calibration_yaml, first + ": /calibration");

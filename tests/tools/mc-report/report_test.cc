@@ -142,6 +142,7 @@ std::string HandMadeLabels(const test::TempDir& dir, const std::vector<std::stri
   labels.unlabeled_offsets.assign(11, 0);
   const std::string path = dir.File("hand.labels.h5");
   Provenance provenance;
+  provenance.notes = {"placement: placed by 'mean'", "warning: 12 points lay outside the volume"};
   provenance.creator = "report_test";
   WriteLabelsFile(path, labels, provenance);
   return path;
@@ -169,6 +170,9 @@ TEST(ReportFiguresTest, GapsWorstMarkersAndWarnings) {
   EXPECT_TRUE(has("marker C is never measured"));
   EXPECT_TRUE(has("1 frames dropped"));
   EXPECT_FALSE(has("marker A"));
+  // A stage's own warnings come from its provenance notes; other notes do not warn.
+  EXPECT_TRUE(has(": 12 points lay outside the volume"));
+  EXPECT_FALSE(has("placement"));
   // No model in the file: no labeling residual, and it says why.
   EXPECT_NE(figures.missing.at(kSectionLabelResidual).find("subject model"), std::string::npos);
 }
