@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
+#include <string_view>
 
 #include "core/geometry/camera.h"
 #include "core/kinematics/kinematics.h"
