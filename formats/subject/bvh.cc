@@ -253,7 +253,7 @@ class BvhParser {
           Fail(TokenPlace(t), OpenName(open) + " has no OFFSET before its End Site",
                "write 'OFFSET x y z' right after the '{'");
         }
-        if (!AtEnd() && Peek().line == t.line && Peek().text == "Site") Next("Site");
+        if (!AtEnd() && Peek().line == t.line && EqualsNoCase(Peek().text, "Site")) Next("Site");
         if (joint.end_site) {
           Fail(TokenPlace(t), "a second End Site in joint '" + joint.name + "'",
                "a joint has at most one End Site");
@@ -482,24 +482,48 @@ Eigen::Matrix3d UpRotation(const BvhImportOptions& options) {
   return Eigen::Matrix3d::Identity();
 }
 
+// The model's joint type of BVH joint i (ModelFromBvh's rule).
+JointType ExpectedJointType(const std::vector<BvhTranslationKind>& kinds, int i) {
+  return i == 0 || kinds[i] == BvhTranslationKind::kAnimated ? JointType::kFree : JointType::kBall;
+}
+
 void CheckStructure(const BvhFile& bvh, const Model& model) {
   const int n = static_cast<int>(bvh.joints.size());
   if (model.num_links() != n) {
     throw std::invalid_argument("the model has " + std::to_string(model.num_links()) +
                                 " links but the BVH skeleton " + std::to_string(n) + " joints");
   }
+  if (bvh.motion.rows() != bvh.num_frames || bvh.motion.cols() != bvh.num_channels) {
+    throw std::invalid_argument("the BVH motion matrix is not num_frames x num_channels");
+  }
+  const std::vector<BvhTranslationKind> kinds = BvhTranslationKinds(bvh);
   for (int i = 0; i < n; ++i) {
     const Link& link = model.link(i);
-    const JointType expected = i == 0 ? JointType::kFree : JointType::kBall;
-    if (link.parent != bvh.joints[i].parent || link.joint.type != expected) {
+    if (link.parent != bvh.joints[i].parent || link.joint.type != ExpectedJointType(kinds, i)) {
       throw std::invalid_argument("link " + std::to_string(i) + " ('" + link.name +
                                   "') does not match BVH joint '" + bvh.joints[i].name +
                                   "' (parent or joint type): use the model ModelFromBvh made");
     }
   }
-  if (bvh.motion.rows() != bvh.num_frames || bvh.motion.cols() != bvh.num_channels) {
-    throw std::invalid_argument("the BVH motion matrix is not num_frames x num_channels");
+}
+
+// BvhRestTranslation of every joint, given BvhTranslationKinds(bvh).
+std::vector<Eigen::Vector3d> RestTranslations(const BvhFile& bvh,
+                                              const std::vector<BvhTranslationKind>& kinds) {
+  std::vector<Eigen::Vector3d> rest;
+  for (size_t i = 0; i < bvh.joints.size(); ++i) {
+    const bool folded = kinds[i] == BvhTranslationKind::kConstant && bvh.motion.rows() > 0;
+    rest.push_back(folded ? BvhJointTranslation(bvh, static_cast<int>(i), 0)
+                          : bvh.joints[i].offset);
   }
+  return rest;
+}
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string text;
+  for (size_t i = 0; i < names.size() && i < 6; ++i) text += (i > 0 ? ", " : "") + names[i];
+  if (names.size() > 6) text += ", ... (" + std::to_string(names.size()) + " in all)";
+  return text;
 }
 
 }  // namespace
@@ -527,6 +551,64 @@ BvhFile ParseBvh(const std::string& text, const std::string& source_name) {
 }
 
 BvhFile ReadBvhFile(const std::string& path) { return ParseBvh(yaml::ReadTextFile(path), path); }
+
+std::vector<BvhTranslationKind> BvhTranslationKinds(const BvhFile& bvh) {
+  std::vector<BvhTranslationKind> kinds;
+  for (const BvhJoint& joint : bvh.joints) {
+    BvhTranslationKind kind = BvhTranslationKind::kNone;
+    for (size_t c = 0; c < joint.channels.size(); ++c) {
+      if (IsRotation(joint.channels[c])) continue;
+      if (kind == BvhTranslationKind::kNone) kind = BvhTranslationKind::kConstant;
+      const int column = joint.first_channel + static_cast<int>(c);
+      if (column >= bvh.motion.cols()) continue;
+      for (int f = 1; f < bvh.motion.rows(); ++f) {
+        // Exporters print a constant with the same digits: any change is motion.
+        if (bvh.motion(f, column) != bvh.motion(0, column)) kind = BvhTranslationKind::kAnimated;
+      }
+    }
+    kinds.push_back(kind);
+  }
+  return kinds;
+}
+
+Eigen::Vector3d BvhRestTranslation(const BvhFile& bvh, int joint) {
+  return RestTranslations(bvh, BvhTranslationKinds(bvh))[joint];
+}
+
+std::vector<std::string> BvhTranslationNotes(const BvhFile& bvh) {
+  const std::vector<BvhTranslationKind> kinds = BvhTranslationKinds(bvh);
+  const std::vector<Eigen::Vector3d> rest = RestTranslations(bvh, kinds);
+  std::vector<std::string> folded, differing, animated;
+  for (size_t i = 1; i < kinds.size(); ++i) {
+    const std::string& name = bvh.joints[i].name;
+    if (kinds[i] == BvhTranslationKind::kAnimated) animated.push_back(name);
+    if (kinds[i] != BvhTranslationKind::kConstant) continue;
+    folded.push_back(name);
+    if ((rest[i] - bvh.joints[i].offset).norm() > 0) {
+      differing.push_back(name);
+    }
+  }
+  std::vector<std::string> notes;
+  if (!folded.empty()) {
+    std::string note = std::to_string(folded.size()) +
+                       " joints have position channels that are constant over the clip, folded "
+                       "into their offsets (" +
+                       JoinNames(folded) + ")";
+    if (!differing.empty()) {
+      note += "; for " + std::to_string(differing.size()) +
+              " of them the value differs from the OFFSET and is used (" + JoinNames(differing) +
+              ")";
+    }
+    notes.push_back(note);
+  }
+  if (!animated.empty()) {
+    notes.push_back(std::to_string(animated.size()) +
+                    " joints below the root have animated position channels and get translation "
+                    "coordinates (free joints): " +
+                    JoinNames(animated));
+  }
+  return notes;
+}
 
 std::string BvhImportOptions::Check() const {
   if (!(meters_per_unit > 0) || !std::isfinite(meters_per_unit)) {
@@ -577,6 +659,8 @@ Model ModelFromBvh(const BvhFile& bvh, const BvhImportOptions& options) {
   Model model;
   std::set<std::string> used;
   const int n = static_cast<int>(bvh.joints.size());
+  const std::vector<BvhTranslationKind> kinds = BvhTranslationKinds(bvh);
+  const std::vector<Eigen::Vector3d> rest = RestTranslations(bvh, kinds);
   for (int i = 0; i < n; ++i) {
     const BvhJoint& joint = bvh.joints[i];
     Link link;
@@ -595,16 +679,15 @@ Model ModelFromBvh(const BvhFile& bvh, const BvhImportOptions& options) {
                                          : Eigen::Vector3d(joint.offset * scale);
       link.parent_from_joint = Rigid3d(up, up * offset);
     } else {
-      // A ball joint: position channels of a non-root joint are ignored.
-      link.joint.type = JointType::kBall;
-      link.parent_from_joint = Rigid3d(Eigen::Matrix3d::Identity(), joint.offset * scale);
+      // Constant position channels are folded into the fixed translation;
+      // animated ones make the joint free (its q translation moves it).
+      link.joint.type = ExpectedJointType(kinds, i);
+      link.parent_from_joint = Rigid3d(Eigen::Matrix3d::Identity(), rest[i] * scale);
     }
     // Capsule: from the origin to the farthest child (or End Site).
     Eigen::Vector3d end = joint.end_site ? joint.end_site_offset : Eigen::Vector3d::Zero();
     for (int c = i + 1; c < n; ++c) {
-      if (bvh.joints[c].parent == i && bvh.joints[c].offset.norm() > end.norm()) {
-        end = bvh.joints[c].offset;
-      }
+      if (bvh.joints[c].parent == i && rest[c].norm() > end.norm()) end = rest[c];
     }
     const double length = end.norm() * scale;
     if (length > 1e-12) {
@@ -630,10 +713,14 @@ Eigen::MatrixXd PoseFromBvhMotion(const BvhFile& bvh, const Model& model, double
     for (int i = 0; i < n; ++i) {
       const Link& link = model.link(i);
       int rotation_dof = link.first_dof;
-      if (i == 0) {
-        if (root_moves) {
+      if (link.joint.type == JointType::kFree) {
+        if (i == 0 && root_moves) {
           poses.block<1, 3>(f, link.first_dof) =
               (BvhJointTranslation(bvh, 0, f) * meters_per_unit).transpose();
+        } else if (i > 0) {
+          poses.block<1, 3>(f, link.first_dof) =
+              ((BvhJointTranslation(bvh, i, f) - bvh.joints[i].offset) * meters_per_unit)
+                  .transpose();
         }
         rotation_dof += 3;
       }
@@ -649,12 +736,13 @@ Eigen::MatrixXd PoseFromBvhMotion(const BvhFile& bvh, const Model& model, double
 Eigen::MatrixXd PoseFromBvhMotion(const BvhFile& bvh, const Model& model) {
   CheckStructure(bvh, model);
   const bool root_moves = HasPositionChannels(bvh.joints[0]);
+  const std::vector<Eigen::Vector3d> rest = RestTranslations(bvh, BvhTranslationKinds(bvh));
   double model_length = 0;
   double bvh_length = 0;
   for (int i = 0; i < static_cast<int>(bvh.joints.size()); ++i) {
     if (i == 0 && root_moves) continue;  // its OFFSET is not in the model
     model_length += model.link(i).parent_from_joint.translation.norm();
-    bvh_length += bvh.joints[i].offset.norm();
+    bvh_length += rest[i].norm();
   }
   if (!(bvh_length > 0) || !(model_length > 0)) {
     throw std::invalid_argument(

@@ -72,21 +72,42 @@ struct BvhImportOptions {
   std::string Check() const;
 };
 
-// The skeleton as a Model: the root joint free, every other joint ball (even
-// with fewer than three rotation channels). Links are named after the joints
-// (made unique with a "_2", "_3", ... suffix when the file repeats a name).
-// parent_from_joint is the scaled OFFSET (for the root only when it has no
-// position channels; with them, the root's whole translation is in q). Position channels of a
-// non-root joint are ignored: its offset is fixed and only its rotation moves (a ball joint). A
-// link's capsule runs from its origin to its farthest child's offset (or its End Site), radius
-// capsule_radius_fraction of that length; no capsule when the length is zero. No markers. Throws
-// std::invalid_argument for invalid options.
+// How the model holds a joint's position channels (BvhTranslationKinds):
+//   kNone      no position channel: the OFFSET is the joint's fixed translation.
+//   kConstant  position channels whose values never change over the clip (or
+//              a clip of no frames): folded into the fixed translation (the
+//              OFFSET with each channel's value in its place).
+//   kAnimated  position channels that move: the joint gets translation
+//              coordinates (a free joint), so the pose reproduces the file.
+// The root is a free joint in every case.
+enum class BvhTranslationKind { kNone, kConstant, kAnimated };
+std::vector<BvhTranslationKind> BvhTranslationKinds(const BvhFile& bvh);
+// The joint's fixed translation in the model (file units, parent frame): its
+// OFFSET, or for kConstant the channels' constant values in their components.
+Eigen::Vector3d BvhRestTranslation(const BvhFile& bvh, int joint);
+// What an importer should say once about non-root position channels (empty
+// when there are none): which were folded into offsets (and whether they
+// differed from the OFFSET), which became translation coordinates.
+std::vector<std::string> BvhTranslationNotes(const BvhFile& bvh);
+
+// The skeleton as a Model: the root joint free; every other joint ball (even
+// with fewer than three rotation channels), or free when its position channels
+// are animated (kAnimated). Links are named after the joints (made unique with
+// a "_2", "_3", ... suffix when the file repeats a name). parent_from_joint is
+// the scaled BvhRestTranslation (for the root only when it has no position
+// channels; with them, the root's whole translation is in q). A non-root free
+// joint's translation coordinates are the displacement from that rest
+// translation (zero q is the BVH rest pose). A link's capsule runs from its
+// origin to its farthest child's offset (or its End Site), radius
+// capsule_radius_fraction of that length; no capsule when the length is zero.
+// No markers. Throws std::invalid_argument for invalid options.
 Model ModelFromBvh(const BvhFile& bvh, const BvhImportOptions& options = {});
 
 // The motion as poses of ModelFromBvh(bvh, options): a num_frames x num_dof
 // matrix, one q per row. The root's translation is BvhJointTranslation times
 // meters_per_unit when the root has position channels (zero otherwise: its
-// OFFSET is then in parent_from_joint); every joint's rotation
+// OFFSET is then in parent_from_joint); an animated non-root joint's is
+// (BvhJointTranslation - OFFSET) times meters_per_unit; every joint's rotation
 // vector is Log(product of its rotation channels), unwrapped from frame to
 // frame (of the equivalent rotation vectors, the one nearest the previous
 // frame's), so that curves do not flip where |r| passes pi.

@@ -1,6 +1,7 @@
 #include "tools/mc-export/bvh_writer.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -39,6 +40,18 @@ std::string RotationChannels(EulerOrder order) {
   }
   return text;
 }
+
+}  // namespace
+
+bool Translates(const Link& link) {
+  return link.joint.type == JointType::kFree || link.joint.type == JointType::kSlider;
+}
+
+bool WritesPosition(const Model& model, int link, const BvhWriteOptions& options) {
+  return link > 0 && !options.rotation_only && Translates(model.link(link));
+}
+
+namespace {
 
 // A leaf's End Site in its own frame (model units, metres).
 Eigen::Vector3d EndSite(const Link& link) {
@@ -80,7 +93,9 @@ struct Writer {
     }
     text += "\n";
     Indent(depth + 1);
-    text += depth == 0 ? "CHANNELS 6 Xposition Yposition Zposition " : "CHANNELS 3 ";
+    text += depth == 0 || WritesPosition(model, link, options)
+                ? "CHANNELS 6 Xposition Yposition Zposition "
+                : "CHANNELS 3 ";
     text += RotationChannels(options.rotation_order) + "\n";
     const std::vector<int>& children = model.Children(link);
     if (children.empty()) {
@@ -114,6 +129,34 @@ Eigen::Matrix3d BvhFromWorld(const std::string& up_axis) {
   throw std::invalid_argument("up axis must be 'y' or 'z', not '" + up_axis + "'");
 }
 
+std::string DroppedTranslations(const Model& model, const Eigen::MatrixXd& q) {
+  std::string joints;
+  int count = 0;
+  double worst = 0;
+  for (int l = 1; l < model.num_links(); ++l) {
+    const Link& link = model.link(l);
+    if (!Translates(link)) continue;
+    const int n = link.joint.type == JointType::kFree ? 3 : 1;
+    double largest = 0;
+    for (Eigen::Index t = 0; t < q.rows(); ++t) {
+      largest = std::max(largest, q.row(t).segment(link.first_dof, n).norm());
+    }
+    worst = std::max(worst, largest);
+    if (++count <= 6) {
+      char buffer[64];
+      std::snprintf(buffer, sizeof(buffer), " (up to %.3g m)", largest);
+      joints += (count > 1 ? ", " : "") + link.name + buffer;
+    }
+  }
+  if (count == 0) return "";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.3g", worst);
+  return "--rotation-only drops the translation of " + std::to_string(count) +
+         " joints below the root: " + joints + (count > 6 ? ", ..." : "") +
+         "; they sit at their offsets, so the BVH is up to " + buffer +
+         " m off the pose file (leave --rotation-only out to keep their position channels)";
+}
+
 std::vector<std::string> BvhJointNames(const Model& model) {
   std::vector<std::string> names;
   std::set<std::string> used;
@@ -135,13 +178,6 @@ std::string BvhText(const Model& model, const Eigen::MatrixXd& q, double frame_t
   if (q.cols() != model.num_dof()) {
     throw std::invalid_argument("the poses have " + std::to_string(q.cols()) +
                                 " coordinates, the model " + std::to_string(model.num_dof()));
-  }
-  for (int l = 1; l < model.num_links(); ++l) {
-    if (model.link(l).joint.type == JointType::kSlider) {
-      throw std::invalid_argument("link '" + model.link(l).name +
-                                  "' has a slider joint: BVH joints below the root carry "
-                                  "rotations only");
-    }
   }
   const Eigen::Matrix3d bvh_from_world = BvhFromWorld(options.up_axis);
   const std::vector<std::string> names = BvhJointNames(model);
@@ -169,6 +205,14 @@ std::string BvhText(const Model& model, const Eigen::MatrixXd& q, double frame_t
     const Eigen::Vector3d position = bvh_from_world * origin * options.units_per_meter;
     for (int i = 0; i < 3; ++i) put(position[i]);
     for (int link : writer.order) {
+      if (WritesPosition(model, link, options)) {
+        // The joint's translation in the parent frame, where the OFFSET was.
+        const Link& l = model.link(link);
+        const Eigen::Vector3d translation =
+            (l.parent_from_joint * JointTransform(l, qt.data() + l.first_dof)).translation;
+        const Eigen::Vector3d written = bvh_from_world * translation * options.units_per_meter;
+        for (int i = 0; i < 3; ++i) put(written[i]);
+      }
       // Conjugated: every joint frame turned into the BVH world's axes.
       const Eigen::Matrix3d rotation =
           bvh_from_world * LinkLocalRotation(model, link, qt) * bvh_from_world.transpose();

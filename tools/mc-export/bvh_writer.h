@@ -6,7 +6,12 @@
 // root link) with OFFSET 0 0 0 and six channels (Xposition Yposition
 // Zposition, then three rotations), and three rotation channels on every
 // other joint whatever its DOF (a hinge or universal joint's rotation is
-// written as Euler angles too). A joint's OFFSET is its link's
+// written as Euler angles too); a joint below the root that translates (free
+// or slider, e.g. a BVH joint with animated position channels that mc-import
+// made free) gets six, Xposition Yposition Zposition first: its translation
+// in the parent frame (the OFFSET is then the rest pose, zero q), unless
+// rotation_only drops them (the joint then sits at its OFFSET; the caller
+// warns). A joint's OFFSET is its link's
 // parent_from_joint translation; a parent_from_joint rotation is folded into
 // the joint's rotation channels, so the file reproduces the model's world
 // positions exactly. Every leaf gets an End Site (the far end of its capsule,
@@ -41,7 +46,16 @@ struct BvhWriteOptions {
   EulerOrder rotation_order = EulerOrder::kZXY;
   double units_per_meter = 100.0;  // centimetres
   std::string up_axis = "z";       // the model world's up axis: "z" or "y"
+  // Three rotation channels on every joint below the root, for consumers that
+  // need them: the translations of free and slider joints there are dropped.
+  bool rotation_only = false;
 };
+
+// Whether the joint can translate (free or slider), and whether BvhText gives
+// the link position channels (a translating joint below the root, without
+// rotation_only).
+bool Translates(const Link& link);
+bool WritesPosition(const Model& model, int link, const BvhWriteOptions& options);
 
 // bvh_from_world for a world whose up axis is `up_axis` ("z" or "y"); throws
 // std::invalid_argument for anything else.
@@ -51,10 +65,14 @@ Eigen::Matrix3d BvhFromWorld(const std::string& up_axis);
 // model.num_dof() columns, every value finite) at `frame_time_s` seconds per
 // frame. Joint names are the link names with white space and braces replaced
 // by '_' and made unique with "_2", "_3", ... Throws std::invalid_argument
-// for a model BVH cannot hold (a slider joint below the root, whose
-// translation no rotation channel carries) and for a q of the wrong width.
+// for a q of the wrong width.
 std::string BvhText(const Model& model, const Eigen::MatrixXd& q, double frame_time_s,
                     const BvhWriteOptions& options);
+
+// What rotation_only loses (empty when nothing): the joints below the root
+// whose translation it drops, each with its largest displacement from the
+// rest pose in `q` (metres).
+std::string DroppedTranslations(const Model& model, const Eigen::MatrixXd& q);
 
 // The joint names BvhText gives the model's links, by link index.
 std::vector<std::string> BvhJointNames(const Model& model);

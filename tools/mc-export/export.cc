@@ -187,6 +187,9 @@ void ExportOptions::Validate() const {
           frames + "'");
     }
   }
+  if (rotation_only && target != ExportFormat::kBvh) {
+    throw UsageError("--rotation-only is for BVH output");
+  }
   EulerOrder order;
   if (!ParseEulerOrder(rotation_order, &order)) {
     throw UsageError("--rotation-order must be one of XYZ, XZY, YXZ, YZX, ZXY, ZYX, not '" +
@@ -275,6 +278,11 @@ ExportSummary RunExport(const ExportOptions& options) {
     ParseEulerOrder(options.rotation_order, &write.rotation_order);
     write.units_per_meter = UnitsPerMeter(options.units.empty() ? "cm" : options.units);
     write.up_axis = options.up;
+    write.rotation_only = options.rotation_only;
+    const std::string dropped = options.rotation_only ? DroppedTranslations(model, q) : "";
+    if (!dropped.empty()) {
+      MC_LOG(kWarning) << options.input_path << ": " << dropped;
+    }
     try {
       text = BvhText(model, q, 1.0 / pose.trial.frame_rate_hz, write);
     } catch (const std::invalid_argument& error) {
@@ -282,6 +290,8 @@ ExportSummary RunExport(const ExportOptions& options) {
                        "export this model's poses to CSV instead");
     }
     summary.columns = 6 + 3 * (model.num_links() - 1);
+    for (int l = 1; l < model.num_links(); ++l)
+      summary.columns += 3 * WritesPosition(model, l, write);
     frame_index = &pose.trial.frame_index;
   } else if (summary.format == ExportFormat::kTrc) {
     if (kind != FileKind::kLabels) WrongKind(options, kind, "TRC is made from a mc.labels file");

@@ -46,6 +46,9 @@ struct ExportOptions {
   // convention) or "y". BVH and TRC are written Y-up; CSV and C3D keep the
   // world frame and refuse "y".
   std::string up = "z";
+  // BVH: three rotation channels on every joint below the root (free and
+  // slider joints there lose their translation, with a warning).
+  bool rotation_only = false;
 
   // Throws UsageError naming the option and the rule it breaks.
   void Validate() const;

@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
                  "and TRC are Y-up: with z, world (x, y, z) is written as (x, z, -y); CSV and C3D "
                  "keep the world frame")
       ->capture_default_str();
+  app.add_flag("--rotation-only", options.rotation_only,
+               "BVH: only rotation channels below the root (joints that translate, e.g. BVH "
+               "joints with animated position channels, lose their translation, with a warning)");
   return mc::RunTool(app, argc, argv, &common, [&] {
     const mc::ExportSummary summary = mc::RunExport(options);
     MC_LOG(kInfo) << summary.Message();

@@ -80,10 +80,9 @@ void ExpectBvhError(const std::string& text, const std::string& needle,
 
 // --- An independent reference of the BVH convention, straight from the
 // channel lists and the raw numbers: a joint's rotation is the product of its
-// channel rotations in channel order; a child's position is the parent's plus
-// the parent's rotation times the child's offset; the root's position is its
-// position channels (where present, else its offset). Non-root position
-// channels are left out, as the model leaves them out. ---
+// channel rotations in channel order; its translation in the parent frame is
+// its OFFSET with each position channel's value in its place; a child's
+// position is the parent's plus the parent's rotation times that translation. ---
 struct ReferencePose {
   std::vector<Eigen::Vector3d> position;  // file units, BVH world (Y-up)
   std::vector<Eigen::Matrix3d> rotation;
@@ -107,7 +106,7 @@ ReferencePose Reference(const BvhFile& bvh, int frame) {
         if (axis == 1) r << c, 0, s, 0, 1, 0, -s, 0, c;
         if (axis == 2) r << c, -s, 0, s, c, 0, 0, 0, 1;
         local = local * r;
-      } else if (joint.parent < 0) {
+      } else {
         translation[axis] = value;
       }
     }
@@ -116,7 +115,7 @@ ReferencePose Reference(const BvhFile& bvh, int frame) {
       pose.rotation.push_back(local);
     } else {
       const Eigen::Matrix3d& parent_rotation = pose.rotation[joint.parent];
-      pose.position.push_back(pose.position[joint.parent] + parent_rotation * joint.offset);
+      pose.position.push_back(pose.position[joint.parent] + parent_rotation * translation);
       pose.rotation.push_back(parent_rotation * local);
     }
   }
@@ -308,14 +307,165 @@ TEST(Bvh, ForwardKinematicsFollowsTheBvhConvention) {
   }
 }
 
-TEST(Bvh, PositionChannelsOfAChildJointAreIgnored) {
-  // Chest's position channels now move it away from its OFFSET; the model
-  // keeps the offset (a ball joint), which the reference does too.
+TEST(Bvh, ConstantPositionChannelsAreFoldedIntoTheOffset) {
+  // kBvh's Chest repeats its OFFSET in its position channels: a ball joint at
+  // the offset, and one note saying so.
+  {
+    const BvhFile bvh = ParseBvh(kBvh, kFile);
+    EXPECT_EQ(BvhTranslationKinds(bvh)[1], BvhTranslationKind::kConstant);
+    EXPECT_EQ(BvhTranslationKinds(bvh)[2], BvhTranslationKind::kNone);
+    const Model model = ModelFromBvh(bvh);
+    EXPECT_EQ(model.link(1).joint.type, JointType::kBall);
+    const std::vector<std::string> notes = BvhTranslationNotes(bvh);
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("1 joints have position channels that are constant"), std::string::npos)
+        << notes[0];
+    EXPECT_NE(notes[0].find("Chest"), std::string::npos);
+    EXPECT_EQ(notes[0].find("differs"), std::string::npos) << notes[0];
+  }
+  // A constant that is not the OFFSET: the channels' value is the translation
+  // (the file's pose), and the note says it differs.
   const std::string text = ReplaceAll(kBvh, " 0 10 0 ", " 7 3 -2 ");
   const BvhFile bvh = ParseBvh(text, kFile);
-  EXPECT_EQ(bvh.motion(0, 7), 3);
-  EXPECT_EQ(BvhJointTranslation(bvh, 1, 0), Eigen::Vector3d(7, 3, -2));  // the BVH value
+  EXPECT_EQ(BvhJointTranslation(bvh, 1, 0), Eigen::Vector3d(7, 3, -2));
+  EXPECT_EQ(BvhRestTranslation(bvh, 1), Eigen::Vector3d(7, 3, -2));
+  const Model model = ModelFromBvh(bvh);
+  EXPECT_EQ(model.link(1).joint.type, JointType::kBall);
+  EXPECT_LT(
+      (model.link(1).parent_from_joint.translation - Eigen::Vector3d(0.07, 0.03, -0.02)).norm(),
+      1e-15);
+  const std::vector<std::string> notes = BvhTranslationNotes(bvh);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("differs from the OFFSET"), std::string::npos) << notes[0];
   ExpectModelFollowsReference(bvh, BvhImportOptions{}, {0, 1, 2}, 1e-12);
+  // Without it the Chest would be 0.1 m and more away from the file's pose:
+  // the reference (and the test) can tell the difference.
+  const ReferencePose with = Reference(bvh, 0);
+  const ReferencePose without = Reference(ParseBvh(kBvh, kFile), 0);
+  EXPECT_GT((with.position[1] - without.position[1]).norm() * 0.01, 0.1);
+}
+
+// The layout of many game-studio and dataset exports: a static root and the
+// body's motion in a child "Hips" joint's position channels, and every joint
+// with six channels, some animated.
+const std::string kStaticRootBvh =
+    "HIERARCHY\n"
+    "ROOT Root\n"
+    "{\n"
+    "  OFFSET 0 0 0\n"
+    "  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    "  JOINT Hips\n"
+    "  {\n"
+    "    OFFSET 0 100 0\n"
+    "    CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+    "    JOINT Spine\n"
+    "    {\n"
+    "      OFFSET 0 20 0\n"
+    "      CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation\n"
+    "      End Site\n"
+    "      {\n"
+    "        OFFSET 0 30 0\n"
+    "      }\n"
+    "    }\n"
+    "    JOINT Leg\n"
+    "    {\n"
+    "      OFFSET 10 0 0\n"
+    "      CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n"
+    "      End Site\n"
+    "      {\n"
+    "        OFFSET 0 -40 0\n"
+    "      }\n"
+    "    }\n"
+    "  }\n"
+    "}\n"
+    "MOTION\n"
+    "Frames: 3\n"
+    "Frame Time: 0.0083333333333333332\n"
+    "0 0 0 0 0 0  50 95 -120 10 20 30  0 21 1 5 -5 60  10 0 0 -30 40 10\n"
+    "0 0 0 0 0 0  80 97 -60 -15 170 5  2 22 -1 -95 10 0  10 0 0 120 -20 -170\n"
+    "0 0 0 0 0 0  110 99 0 20 -160 -30  -3 18 0 30 80 -45  10 0 0 0 0 0\n";
+
+TEST(Bvh, AnimatedPositionChannelsBecomeTranslationCoordinates) {
+  const BvhFile bvh = ParseBvh(kStaticRootBvh, kFile);
+  EXPECT_DOUBLE_EQ(bvh.frame_time_s, 1.0 / 120);
+  const std::vector<BvhTranslationKind> kinds = BvhTranslationKinds(bvh);
+  EXPECT_EQ(kinds, (std::vector<BvhTranslationKind>{
+                       BvhTranslationKind::kConstant, BvhTranslationKind::kAnimated,
+                       BvhTranslationKind::kAnimated, BvhTranslationKind::kConstant}));
+  for (const char* up : {"y", "z"}) {
+    SCOPED_TRACE(up);
+    BvhImportOptions options;
+    options.world_up = up;
+    const Model model = ModelFromBvh(bvh, options);
+    EXPECT_EQ(model.link(1).joint.type, JointType::kFree);
+    EXPECT_EQ(model.link(2).joint.type, JointType::kFree);
+    EXPECT_EQ(model.link(3).joint.type, JointType::kBall);
+    EXPECT_EQ(model.num_dof(), 6 + 6 + 6 + 3);
+    EXPECT_EQ(model.dof(6).name, "Hips.tx");
+    EXPECT_FALSE(model.dof(6).rotational);
+    // The rest pose (zero q) is the OFFSET.
+    EXPECT_LT((model.link(1).parent_from_joint.translation - Eigen::Vector3d(0, 1, 0)).norm(),
+              1e-15);
+    const Eigen::MatrixXd q = PoseFromBvhMotion(bvh, model, 0.01);
+    EXPECT_LT((q.row(1).segment<3>(6).transpose() - Eigen::Vector3d(0.8, -0.03, -0.6)).norm(),
+              1e-12);
+    ExpectModelFollowsReference(bvh, options, {0, 1, 2}, 1e-12);
+    // The scale recovered from the model's offsets is the one used.
+    EXPECT_LT((PoseFromBvhMotion(bvh, model) - q).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  const std::vector<std::string> notes = BvhTranslationNotes(bvh);
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_NE(notes[0].find("(Leg)"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("2 joints below the root have animated position channels"),
+            std::string::npos)
+      << notes[1];
+  EXPECT_NE(notes[1].find("Hips, Spine"), std::string::npos) << notes[1];
+  // A model of the old shape (ball joints) is refused, not silently used.
+  Model balls = ModelFromBvh(ParseBvh(kBvh, kFile));
+  EXPECT_THROW(PoseFromBvhMotion(bvh, balls, 0.01), std::invalid_argument);
+}
+
+TEST(Bvh, PartialPositionChannelsKeepTheOtherOffsetComponents) {
+  // Only Yposition on Spine, animated: x and z stay at the OFFSET.
+  std::string text = ReplaceFirst(kStaticRootBvh,
+                                  "CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation "
+                                  "Zrotation",
+                                  "CHANNELS 4 Yposition Yrotation Xrotation Zrotation");
+  text = ReplaceFirst(text, "  0 21 1 5", "  21 5");
+  text = ReplaceFirst(text, "  2 22 -1 -95", "  22 -95");
+  text = ReplaceFirst(text, "  -3 18 0 30", "  18 30");
+  const BvhFile bvh = ParseBvh(text, kFile);
+  EXPECT_EQ(BvhJointTranslation(bvh, 2, 1), Eigen::Vector3d(0, 22, 0));
+  ExpectModelFollowsReference(bvh, BvhImportOptions{}, {0, 1, 2}, 1e-12);
+}
+
+TEST(Bvh, SyntaxVariantsOfTheWild) {
+  const BvhFile reference = ParseBvh(kStaticRootBvh, kFile);
+  std::string no_final_newline = kStaticRootBvh;
+  no_final_newline.pop_back();
+  const std::string variants[] = {
+      ReplaceAll(ReplaceAll(kStaticRootBvh, "  ", "\t"), "\n", "\r\n"),  // tabs, CRLF
+      ReplaceAll(no_final_newline, "\n", "\r\n"),                        // CRLF, no final one
+      ReplaceAll(kStaticRootBvh, "End Site", "End site"),                // lower-case site
+      ReplaceAll(kStaticRootBvh, "End Site\n      {", "End Site {"),     // brace on the line
+      ReplaceAll(kStaticRootBvh, "End Site\n", "End Site  \t\n"),        // trailing blanks
+      ReplaceAll(kStaticRootBvh, "Frame Time: 0.0083333333333333332",
+                 "Frame Time:\t0.00833333333333333321768510160"),  // many digits, a tab
+      ReplaceAll(kStaticRootBvh, "Frames: 3", "Frames:3"),
+      ReplaceAll(kStaticRootBvh, "  50 95 -120", "\t50.000000\t95.0000\t-1.2e2"),
+  };
+  for (const std::string& text : variants) {
+    SCOPED_TRACE(text.substr(text.find("End"), 40));
+    const BvhFile bvh = ParseBvh(text, kFile);
+    ASSERT_EQ(bvh.joints.size(), reference.joints.size());
+    for (size_t j = 0; j < bvh.joints.size(); ++j) {
+      EXPECT_EQ(bvh.joints[j].channels, reference.joints[j].channels);
+      EXPECT_EQ(bvh.joints[j].end_site, reference.joints[j].end_site);
+      EXPECT_EQ(bvh.joints[j].end_site_offset, reference.joints[j].end_site_offset);
+    }
+    EXPECT_EQ(bvh.motion, reference.motion);
+    EXPECT_NEAR(bvh.frame_time_s, reference.frame_time_s, 1e-18);
+  }
 }
 
 TEST(Bvh, ThreeChannelRoot) {

@@ -21,7 +21,9 @@
 
 #include "core/geometry/rotation.h"
 #include "formats/stage/pose_file.h"
+#include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
+#include "tests/support/bvh_clips.h"
 #include "tests/tools/mc-export/export_test_util.h"
 #include "tools/mc-export/bvh_writer.h"
 #include "tools/mc-export/export.h"
@@ -158,6 +160,79 @@ TEST(BlenderTest, ImportedBoneHeadsMatchForwardKinematics) {
                 c.model.num_links(), static_cast<int>(c.q.rows()), worst);
   }
   std::printf("blender: %zu imports in %.1f s\n", cases.size(), seconds);
+}
+
+// BVH files whose joints below the root carry position channels (the
+// layouts of game-studio, MotionBuilder and squash-and-stretch exports, made
+// by tests/support/bvh_clips.h): the pose mc-import makes of each
+// (ModelFromBvh + PoseFromBvhMotion, what ImportBvh calls) puts every joint
+// where Blender's own import of the file puts its bone head, within 0.1 mm in
+// every frame; and the BVH mc-export writes of that pose (BvhText, three
+// rotation orders) imports in Blender to the same positions.
+TEST(BlenderTest, PositionChannelsBelowTheRootMatchBlendersImport) {
+  if (!BlenderOnPath()) {
+    GTEST_SKIP() << "blender is not on PATH: this test imports BVH files in a real client "
+                    "(install it with scripts/install-deps or apt-get install blender)";
+  }
+  test::TempDir dir;
+  struct Clip {
+    std::string name;
+    Model model;
+    Eigen::MatrixXd q;
+    std::vector<std::string> bvh_paths;  // the original, then the exports
+  };
+  std::vector<Clip> clips;
+  const std::pair<const char*, test::BvhClipLayout> layouts[] = {
+      {"game_studio", test::BvhClipLayout::kGameStudio},
+      {"motion_builder", test::BvhClipLayout::kMotionBuilder},
+      {"animated_everywhere", test::BvhClipLayout::kAnimatedEverywhere}};
+  std::string args;
+  for (const auto& [name, layout] : layouts) {
+    Clip clip;
+    clip.name = name;
+    const std::string path = dir.File(clip.name + ".bvh");
+    test::WriteTextFile(path, test::MakeBvhClip(layout, 45, 3));
+    const BvhFile bvh = ReadBvhFile(path);
+    clip.model = ModelFromBvh(bvh);
+    clip.q = PoseFromBvhMotion(bvh, clip.model, 0.01);
+    clip.bvh_paths.push_back(path);
+    for (EulerOrder order : {EulerOrder::kZXY, EulerOrder::kXYZ, EulerOrder::kYZX}) {
+      BvhWriteOptions options;
+      options.rotation_order = order;
+      const std::string exported = dir.File(clip.name + "_" + ToString(order) + ".bvh");
+      test::WriteTextFile(exported, BvhText(clip.model, clip.q, bvh.frame_time_s, options));
+      clip.bvh_paths.push_back(exported);
+    }
+    for (const std::string& bvh_path : clip.bvh_paths)
+      args += " " + bvh_path + " " + bvh_path + ".csv 0.01";
+    clips.push_back(std::move(clip));
+  }
+  const std::string script =
+      (test::SourceDir() / "tests/tools/mc-export/blender_bvh_positions.py").string();
+  const test::CommandResult r = test::RunCommand(
+      "blender -b --factory-startup --python-exit-code 3 --python " + script + " --" + args);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+
+  // Both worlds are Z-up with BVH +Y turned to +Z by Rx(+90 deg): no conversion.
+  for (const Clip& clip : clips) {
+    const auto origins = test::LinkOrigins(clip.model, clip.q);
+    for (const std::string& bvh_path : clip.bvh_paths) {
+      const auto positions = ReadPositions(bvh_path + ".csv");
+      double worst = 0;
+      for (Eigen::Index t = 0; t < clip.q.rows(); ++t) {
+        for (int l = 0; l < clip.model.num_links(); ++l) {
+          const auto found = positions.find({static_cast<int>(t) + 1, clip.model.link(l).name});
+          ASSERT_NE(found, positions.end())
+              << bvh_path << ": Blender has no bone " << clip.model.link(l).name;
+          worst = std::max(worst, (found->second - origins[t][l]).norm());
+        }
+      }
+      EXPECT_LT(worst, 1e-4) << bvh_path;
+      std::printf("blender: %-45s %2d bones x %2d frames: worst %.3g m\n",
+                  std::filesystem::path(bvh_path).filename().c_str(), clip.model.num_links(),
+                  static_cast<int>(clip.q.rows()), worst);
+    }
+  }
 }
 
 }  // namespace

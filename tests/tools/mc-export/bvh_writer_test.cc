@@ -13,6 +13,7 @@
 
 #include "core/geometry/rotation.h"
 #include "formats/subject/bvh.h"
+#include "tests/support/bvh_clips.h"
 #include "tests/tools/mc-export/export_test_util.h"
 
 namespace mc {
@@ -229,17 +230,87 @@ TEST(BvhWriterTest, RefusesWhatBvhCannotHold) {
   root.name = "base";
   root.joint.type = JointType::kFree;
   model.AddLink(root);
-  Link slide;
-  slide.name = "slide";
-  slide.parent = 0;
-  slide.joint.type = JointType::kSlider;
-  model.AddLink(slide);
-  EXPECT_THROW(BvhText(model, Eigen::MatrixXd::Zero(2, model.num_dof()), 0.01, {}),
-               std::invalid_argument);
   Model ok = test::RepoModel("human20");
   EXPECT_THROW(BvhText(ok, Eigen::MatrixXd::Zero(2, ok.num_dof() + 1), 0.01, {}),
                std::invalid_argument);
   EXPECT_THROW(BvhFromWorld("x"), std::invalid_argument);
+}
+
+// BVH joints with position channels (mc-import makes the animated ones free
+// joints) are written back with position channels: the file reproduces the
+// imported pose, for every order and both up axes.
+TEST(BvhWriterTest, TranslatingJointsBelowTheRootGetPositionChannels) {
+  for (test::BvhClipLayout layout :
+       {test::BvhClipLayout::kGameStudio, test::BvhClipLayout::kAnimatedEverywhere}) {
+    const BvhFile bvh = ParseBvh(test::MakeBvhClip(layout, 20), "clip.bvh");
+    for (const char* up : {"z", "y"}) {
+      BvhImportOptions import;
+      import.world_up = up;
+      const Model model = ModelFromBvh(bvh, import);
+      const Eigen::MatrixXd q = PoseFromBvhMotion(bvh, model, import.meters_per_unit);
+      int translating = 0;
+      for (int l = 1; l < model.num_links(); ++l) translating += Translates(model.link(l));
+      EXPECT_GE(translating, 5);
+      for (EulerOrder order : {EulerOrder::kZXY, EulerOrder::kXYZ, EulerOrder::kYZX}) {
+        BvhWriteOptions options;
+        options.rotation_order = order;
+        options.up_axis = up;
+        const std::string text = BvhText(model, q, 1.0 / 30, options);
+        const BvhFile back = ParseBvh(text, "export.bvh");
+        EXPECT_EQ(back.num_channels, 6 + 3 * (model.num_links() - 1) + 3 * translating);
+        EXPECT_LT(RoundTripError(model, q, text, options), 1e-6) << ToString(order) << " up " << up;
+        // The re-imported model has the same joints translating.
+        const Model again = ModelFromBvh(back, import);
+        for (int l = 1; l < model.num_links(); ++l) {
+          EXPECT_EQ(again.link(l).joint.type, model.link(l).joint.type) << model.link(l).name;
+        }
+      }
+      // --rotation-only: three channels below the root, the translating
+      // joints at their offsets, and the warning says how far off that is.
+      BvhWriteOptions options;
+      options.up_axis = up;
+      options.rotation_only = true;
+      const std::string text = BvhText(model, q, 1.0 / 30, options);
+      EXPECT_EQ(ParseBvh(text, "export.bvh").num_channels, 6 + 3 * (model.num_links() - 1));
+      const double error = RoundTripError(model, q, text, options);
+      EXPECT_GT(error, 0.01);
+      const std::string warning = DroppedTranslations(model, q);
+      EXPECT_NE(warning.find("drops the translation of " + std::to_string(translating) +
+                             " joints below the root"),
+                std::string::npos)
+          << warning;
+      EXPECT_NE(warning.find("Spine (up to"), std::string::npos) << warning;
+    }
+  }
+  // Constant position channels were folded: nothing to drop, nothing to say.
+  const Model folded =
+      ModelFromBvh(ParseBvh(test::MakeBvhClip(test::BvhClipLayout::kMotionBuilder, 3), "mb.bvh"));
+  EXPECT_EQ(DroppedTranslations(folded, Eigen::MatrixXd::Zero(1, folded.num_dof())), "");
+}
+
+TEST(BvhWriterTest, SliderBelowTheRootIsWrittenAsPositionChannels) {
+  Model model;
+  Link root;
+  root.name = "base";
+  root.joint.type = JointType::kFree;
+  model.AddLink(root);
+  Link slide;
+  slide.name = "slide";
+  slide.parent = 0;
+  slide.joint.type = JointType::kSlider;
+  slide.joint.axis = Eigen::Vector3d(0.6, 0, 0.8);
+  slide.parent_from_joint.translation = Eigen::Vector3d(0.1, 0.2, 0.3);
+  model.AddLink(slide);
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(3, model.num_dof());
+  q(1, 6) = 0.25;
+  q(2, 6) = -0.5;
+  q(2, 3) = 1.0;  // the root turned: the slide moves with it
+  const BvhWriteOptions options;
+  const std::string text = BvhText(model, q, 0.01, options);
+  EXPECT_NE(text.find("JOINT slide\n  {\n    OFFSET 10 30 -20\n    CHANNELS 6 Xposition"),
+            std::string::npos)
+      << text;
+  EXPECT_LT(RoundTripError(model, q, text, options), 1e-9);
 }
 
 TEST(BvhWriterTest, AxisConversionIsRxMinus90) {
