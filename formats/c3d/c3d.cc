@@ -607,12 +607,20 @@ C3dFile ParseC3d(const std::vector<uint8_t>& bytes, const std::string& source,
   if (num_frames > 0 && frame_bytes > 0) {
     const int64_t available = in.size() > data_begin ? (in.size() - data_begin) / frame_bytes : 0;
     if (available < num_frames) {
-      throw InputError(source, "frame " + std::to_string(first + available),
-                       "the file ends inside frame " + std::to_string(first + available) +
-                           " of frames " + std::to_string(first) + " to " + std::to_string(last) +
-                           " (" + std::to_string(available) + " of " + std::to_string(num_frames) +
-                           " frames are complete)",
-                       "the file is truncated; export it again");
+      const std::string where = "the file ends inside frame " + std::to_string(first + available) +
+                                " of frames " + std::to_string(first) + " to " +
+                                std::to_string(last) + " (" + std::to_string(available) + " of " +
+                                std::to_string(num_frames) + " frames are complete)";
+      if (!options.allow_truncated || available == 0) {
+        throw InputError(source, "frame " + std::to_string(first + available), where,
+                         available == 0 ? "the file is truncated; export it again"
+                                        : "the file is truncated; export it again, or read its "
+                                          "complete frames (mc-import --allow-truncated)");
+      }
+      file.warnings.push_back(where + ": read the " + std::to_string(available) +
+                              " complete frames, " + std::to_string(num_frames - available) +
+                              " frames are missing");
+      num_frames = available;
     }
   }
   file.num_frames = static_cast<int>(num_frames);

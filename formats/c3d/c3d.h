@@ -13,7 +13,8 @@
 // header wins: it defines the data layout), fewer labels than points (the rest
 // are named POINT<n>). Each fallback adds a line to C3dFile::warnings.
 // Anything that would read past the end of the file or of a parameter throws
-// InputError naming the byte, the parameter or the frame.
+// InputError naming the byte, the parameter or the frame (except, with
+// C3dReadOptions::allow_truncated, point data cut short after whole frames).
 
 #include <cstdint>
 #include <string>
@@ -90,6 +91,10 @@ struct C3dFile {
 struct C3dReadOptions {
   // Treat points at exactly (0, 0, 0) as missing (some writers mark gaps so).
   bool zero_is_missing = true;
+  // A file that ends inside its point data (a damaged recording): read the
+  // complete frames, with a warning saying how many are missing, instead of
+  // refusing it. A file without one complete frame is refused either way.
+  bool allow_truncated = false;
 };
 
 // Reads a whole file; throws InputError (file, "byte N" / "parameter G:N" /

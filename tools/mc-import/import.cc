@@ -70,6 +70,7 @@ void CleanNames(bool strip_prefix, Trajectories* data) {
 Trajectories FromC3d(const ImportOptions& options) {
   C3dReadOptions read_options;
   read_options.zero_is_missing = options.zero_is_missing;
+  read_options.allow_truncated = options.allow_truncated;
   const C3dFile c3d = ReadC3dFile(options.input_path, read_options);
   Trajectories out;
   out.warnings = c3d.warnings;
@@ -278,6 +279,9 @@ void ImportBvh(const ImportOptions& options, ImportSummary* summary) {
   bvh_options.meters_per_unit = options.bvh_meters_per_unit;
   bvh_options.world_up = options.bvh_world_up;
   const Model model = ModelFromBvh(bvh, bvh_options);
+  for (const std::string& note : BvhTranslationNotes(bvh)) {
+    MC_LOG(kInfo) << options.input_path << ": " << note;
+  }
   const Eigen::MatrixXd q = PoseFromBvhMotion(bvh, model, options.bvh_meters_per_unit);
   if (!(bvh.frame_time_s > 0) || !std::isfinite(bvh.frame_time_s)) {
     throw InputError(options.input_path, "Frame Time", "the frame time must be > 0",
@@ -341,6 +345,7 @@ void ImportOptions::Validate() const {
   if (!file_up.empty() && ext == ".bvh") {
     throw UsageError("--file-up is for C3D and TRC files (BVH: --bvh-world-up)");
   }
+  if (allow_truncated && ext != ".c3d") throw UsageError("--allow-truncated is for C3D files");
   if (bvh_world_up != "z" && bvh_world_up != "y") {
     throw UsageError("--bvh-world-up must be z or y");
   }

@@ -42,6 +42,9 @@ struct ImportOptions {
   double ghost_margin_m = 0.3;
   bool keep_non_markers = false;  // C3D: keep angles, forces, virtual points as markers
   bool zero_is_missing = true;    // a point at exactly 0,0,0 is missing
+  // C3D: a file that ends inside its point data gives its complete frames
+  // (with a warning saying how many are missing) instead of an error.
+  bool allow_truncated = false;
   // The up axis of the input file's frame: "y" or "z"; empty: the format's
   // convention, y for TRC (OpenSim, and mc-export writes TRC Y-up), z for C3D.
   // A Y-up file is turned into the toolchain's Z-up world by

@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   bool keep_zeros = false;
   app.add_flag("--keep-zeros", keep_zeros,
                "Read a point at exactly 0,0,0 as a position (default: missing)");
+  app.add_flag("--allow-truncated", options.allow_truncated,
+               "C3D: read the complete frames of a file that ends inside its point data (a "
+               "damaged recording), with a warning saying how many are missing");
   app.add_option("--file-up", options.file_up,
                  "C3D/TRC: the file's up axis, y or z (default: y for TRC, z for C3D); a Y-up "
                  "file is rotated into the Z-up world");

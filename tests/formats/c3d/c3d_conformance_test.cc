@@ -220,6 +220,68 @@ TEST(C3dMalformed, EveryTruncationIsAnErrorNamingTheByteOrFrame) {
   EXPECT_CONTAINS(e.what(), "truncated");
 }
 
+// A truncated copy of every conformance and marker file, cut inside a frame
+// about a third of the way through: refused by default (the message points to
+// allow_truncated), and with allow_truncated its complete frames, equal to the
+// whole file's, and a warning counting the missing ones.
+TEST(C3dMalformed, TruncatedCopiesGiveTheirCompleteFrames) {
+  MC_REQUIRE_SHARED_DATA("c3d-conformance");
+  std::vector<std::filesystem::path> paths;
+  for (const auto& dir : {shared_path, shared_path.parent_path() / "markers"}) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      std::string ext = entry.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+      if (ext == ".c3d") paths.push_back(entry.path());
+    }
+  }
+  std::sort(paths.begin(), paths.end());
+  ASSERT_GE(paths.size(), 20u);
+  int cut_files = 0;
+  for (const auto& path : paths) {
+    SCOPED_TRACE(path.filename().string());
+    const std::vector<uint8_t> whole = Bytes(path);
+    const C3dFile full = ParseC3d(whole, "whole.c3d");
+    if (full.num_frames < 3 || full.num_points == 0) continue;  // nothing to cut between
+    const int64_t frame_bytes = (full.num_points * 4 + int64_t{full.header_analog_per_frame}) *
+                                (full.float_storage ? 4 : 2);
+    const int64_t data_begin = (full.data_start - 1) * int64_t{512};
+    const int complete = full.num_frames / 3;
+    const size_t length = data_begin + complete * frame_bytes + frame_bytes / 2;
+    ASSERT_LT(length, whole.size());
+    const std::vector<uint8_t> cut(whole.begin(), whole.begin() + length);
+    const InputError e = test::ExpectInputError([&] { ParseC3d(cut, "cut.c3d"); });
+    EXPECT_EQ(e.place(), "frame " + std::to_string(full.first_frame + complete));
+    EXPECT_CONTAINS(e.what(), "--allow-truncated");
+    C3dReadOptions options;
+    options.allow_truncated = true;
+    const C3dFile f = ParseC3d(cut, "cut.c3d", options);
+    ASSERT_EQ(f.num_frames, complete);
+    EXPECT_EQ(f.first_frame, full.first_frame);
+    EXPECT_EQ(f.labels, full.labels);
+    ASSERT_EQ(f.position.size(), static_cast<size_t>(complete) * full.num_points * 3);
+    for (size_t k = 0; k < f.position.size(); ++k) {
+      ASSERT_TRUE(f.position[k] == full.position[k] ||
+                  (std::isnan(f.position[k]) && std::isnan(full.position[k])))
+          << "value " << k;
+    }
+    EXPECT_TRUE(HasWarning(f, std::to_string(full.num_frames - complete) + " frames are missing"))
+        << (f.warnings.empty() ? "" : f.warnings.back());
+    ++cut_files;
+  }
+  EXPECT_GE(cut_files, 20);
+  // Not one complete frame: refused even so.
+  const std::vector<uint8_t> cube = Bytes(shared_path / "btk_MyCube.c3d");
+  const C3dFile full = ParseC3d(cube, "cube.c3d");
+  C3dReadOptions options;
+  options.allow_truncated = true;
+  const size_t data_begin = (full.data_start - 1) * 512;
+  const InputError e = test::ExpectInputError([&] {
+    ParseC3d(std::vector<uint8_t>(cube.begin(), cube.begin() + data_begin + 10), "cube.c3d",
+             options);
+  });
+  EXPECT_EQ(e.place(), "frame 1");
+}
+
 TEST(C3dMalformed, DamagedBytesNeverCrash) {
   MC_REQUIRE_SHARED_DATA("c3d-conformance/c3dorg_sample01_Eb015vi.c3d");
   const std::vector<uint8_t> whole = Bytes(shared_path);

@@ -23,6 +23,7 @@
 #include "formats/subject/bvh.h"
 #include "formats/subject/model_file.h"
 #include "formats/trc/trc.h"
+#include "tests/support/bvh_clips.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
@@ -492,6 +493,85 @@ TEST(Import, BvhBecomesAPoseWithItsSkeletonAsTheModel) {
   const Model stored = ParseModelYaml(pose.trial.model_yaml, "/model");
   ASSERT_EQ(stored.num_dof(), model.num_dof());
   for (int d = 0; d < model.num_dof(); ++d) EXPECT_EQ(pose.coordinate_names[d], stored.dof(d).name);
+}
+
+// The damaged recording: a real C3D cut inside frame 30 (29 complete
+// frames of 810). mc-import refuses it and points to --allow-truncated, which
+// gives those 29 frames, equal to the whole file's, and says 781 are missing.
+TEST(Import, TruncatedC3dGivesItsCompleteFramesWithAllowTruncated) {
+  MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
+  const std::string tool = test::ToolPath("mc-import");
+  ASSERT_TRUE(std::filesystem::exists(tool)) << tool << " is not built";
+  test::TempDir dir;
+  std::ifstream in(shared_path, std::ios::binary);
+  const std::vector<char> whole((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  const C3dFile full = ReadC3dFile(shared_path.string());
+  const int64_t frame_bytes =
+      (full.num_points * 4 + int64_t{full.header_analog_per_frame}) * (full.float_storage ? 4 : 2);
+  const int64_t length = (full.data_start - 1) * int64_t{512} + 29 * frame_bytes + 7;
+  const std::string cut = dir.File("cut.c3d");
+  std::ofstream(cut, std::ios::binary).write(whole.data(), length);
+
+  const test::CommandResult refused =
+      test::RunCommand(tool + " " + cut + " -o " + dir.File("a.labels.h5"));
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_CONTAINS(refused.err, "29 of 810 frames are complete");
+  EXPECT_CONTAINS(refused.err, "--allow-truncated");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("a.labels.h5")));
+
+  const test::CommandResult r =
+      test::RunCommand(tool + " " + cut + " --allow-truncated -o " + dir.File("b.labels.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "read the 29 complete frames, 781 frames are missing");
+  const LabelsData labels = ReadLabelsFile(dir.File("b.labels.h5"));
+  ASSERT_EQ(labels.num_frames, 29);
+  ImportOptions options;
+  options.input_path = shared_path.string();
+  options.output_path = dir.File("whole.labels.h5");
+  RunImport(options);
+  const LabelsData reference = ReadLabelsFile(options.output_path);
+  ASSERT_EQ(labels.marker_names, reference.marker_names);
+  for (size_t k = 0; k < labels.position.size(); ++k) {
+    ASSERT_TRUE(labels.position[k] == reference.position[k] ||
+                (std::isnan(labels.position[k]) && std::isnan(reference.position[k])));
+  }
+  options.input_path = "x.trc";
+  options.allow_truncated = true;
+  EXPECT_THROW(options.Validate(), UsageError);
+}
+
+// A BVH whose body motion is in a child Hips under a static root: the pose
+// file reproduces it (Hips gets translation coordinates), mc-import says so
+// once, and mc-export --rotation-only warns of what it drops.
+TEST(Import, BvhPositionChannelsBelowTheRootThroughTheTools) {
+  const std::string tool = test::ToolPath("mc-import");
+  const std::string exporter = test::ToolPath("mc-export");
+  ASSERT_TRUE(std::filesystem::exists(tool)) << tool << " is not built";
+  if (!std::filesystem::exists(exporter)) GTEST_SKIP() << exporter << " is not built";
+  test::TempDir dir;
+  test::WriteTextFile(dir.File("clip.bvh"),
+                      test::MakeBvhClip(test::BvhClipLayout::kGameStudio, 30));
+  const test::CommandResult r =
+      test::RunCommand(tool + " " + dir.File("clip.bvh") + " -o " + dir.File("clip.pose.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "5 joints below the root have animated position channels");
+  EXPECT_CONTAINS(r.err, "11 joints have position channels that are constant");
+  const PoseData pose = ReadPoseFile(dir.File("clip.pose.h5"));
+  const Model model = ParseModelYaml(pose.trial.model_yaml, "/model");
+  EXPECT_EQ(model.link(model.FindLink("Hips")).joint.type, JointType::kFree);
+  EXPECT_EQ(model.link(model.FindLink("LeftArm")).joint.type, JointType::kBall);
+
+  const test::CommandResult dropped = test::RunCommand(
+      exporter + " " + dir.File("clip.pose.h5") + " --rotation-only -o " + dir.File("rot.bvh"));
+  ASSERT_EQ(dropped.exit_code, 0) << dropped.err;
+  EXPECT_CONTAINS(dropped.err, "--rotation-only drops the translation of 5 joints");
+  const test::CommandResult kept =
+      test::RunCommand(exporter + " " + dir.File("clip.pose.h5") + " -o " + dir.File("back.bvh"));
+  ASSERT_EQ(kept.exit_code, 0) << kept.err;
+  EXPECT_EQ(kept.err.find("drops"), std::string::npos) << kept.err;
+  const BvhFile back = ReadBvhFile(dir.File("back.bvh"));
+  EXPECT_EQ(back.num_channels, 6 + 3 * 16 + 3 * 5);
 }
 
 TEST(Import, OptionsAreValidated) {
