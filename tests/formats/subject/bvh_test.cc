@@ -205,6 +205,20 @@ TEST(Bvh, ReadsTheHierarchyAndMotion) {
   EXPECT_DOUBLE_EQ(bvh.motion(2, 14), 3);    // +3
 }
 
+// The same skeleton, motion and frame time.
+void ExpectSameBvh(const BvhFile& bvh, const BvhFile& reference) {
+  ASSERT_EQ(bvh.joints.size(), reference.joints.size());
+  for (size_t j = 0; j < bvh.joints.size(); ++j) {
+    EXPECT_EQ(bvh.joints[j].name, reference.joints[j].name);
+    EXPECT_EQ(bvh.joints[j].channels, reference.joints[j].channels);
+    EXPECT_EQ(bvh.joints[j].offset, reference.joints[j].offset);
+    EXPECT_EQ(bvh.joints[j].end_site, reference.joints[j].end_site);
+    EXPECT_EQ(bvh.joints[j].end_site_offset, reference.joints[j].end_site_offset);
+  }
+  EXPECT_EQ(bvh.motion, reference.motion);
+  EXPECT_NEAR(bvh.frame_time_s, reference.frame_time_s, 1e-18);
+}
+
 TEST(Bvh, LineEndsTabsAndLayoutDoNotMatter) {
   const BvhFile reference = ParseBvh(kBvh, kFile);
   std::string no_final_newline = kBvh;
@@ -220,18 +234,7 @@ TEST(Bvh, LineEndsTabsAndLayoutDoNotMatter) {
       ReplaceAll(ReplaceAll(kBvh, "\n", "\r\n"), "Frame Time: 0.0333333\r\n",
                  "Frame Time: 0.0333333\r\n\r\n"),  // a blank line before the rows
   };
-  for (const std::string& text : variants) {
-    const BvhFile bvh = ParseBvh(text, kFile);
-    ASSERT_EQ(bvh.joints.size(), reference.joints.size());
-    for (size_t j = 0; j < bvh.joints.size(); ++j) {
-      EXPECT_EQ(bvh.joints[j].name, reference.joints[j].name);
-      EXPECT_EQ(bvh.joints[j].channels, reference.joints[j].channels);
-      EXPECT_EQ(bvh.joints[j].offset, reference.joints[j].offset);
-      EXPECT_EQ(bvh.joints[j].end_site_offset, reference.joints[j].end_site_offset);
-    }
-    EXPECT_EQ(bvh.motion, reference.motion);
-    EXPECT_EQ(bvh.frame_time_s, reference.frame_time_s);
-  }
+  for (const std::string& text : variants) ExpectSameBvh(ParseBvh(text, kFile), reference);
 }
 
 TEST(Bvh, MixedRotationOrdersComposeInChannelOrder) {
@@ -456,15 +459,7 @@ TEST(Bvh, SyntaxVariantsOfTheWild) {
   };
   for (const std::string& text : variants) {
     SCOPED_TRACE(text.substr(text.find("End"), 40));
-    const BvhFile bvh = ParseBvh(text, kFile);
-    ASSERT_EQ(bvh.joints.size(), reference.joints.size());
-    for (size_t j = 0; j < bvh.joints.size(); ++j) {
-      EXPECT_EQ(bvh.joints[j].channels, reference.joints[j].channels);
-      EXPECT_EQ(bvh.joints[j].end_site, reference.joints[j].end_site);
-      EXPECT_EQ(bvh.joints[j].end_site_offset, reference.joints[j].end_site_offset);
-    }
-    EXPECT_EQ(bvh.motion, reference.motion);
-    EXPECT_NEAR(bvh.frame_time_s, reference.frame_time_s, 1e-18);
+    ExpectSameBvh(ParseBvh(text, kFile), reference);
   }
 }
 
