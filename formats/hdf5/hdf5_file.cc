@@ -13,6 +13,7 @@
 #include "core/util/error.h"
 #include "core/util/std_streams.h"
 #include "formats/hdf5/hdf5_error.h"
+#include "formats/hdf5/image_check.h"
 
 namespace mc::h5 {
 namespace {
@@ -519,6 +520,11 @@ File File::OpenFromMemory(std::span<const uint8_t> bytes, const std::string& nam
   if (!signed_image) {
     throw InputError(name, "", "is not an HDF5 file (no HDF5 signature)",
                      "give the bytes of a file written by this toolchain");
+  }
+  if (const std::optional<DamagedPlace> damaged = FindDamagedGlobalHeap(bytes)) {
+    throw InputError(name, "byte " + std::to_string(damaged->byte),
+                     "damaged HDF5 file: " + damaged->problem,
+                     "the file is damaged; write it again");
   }
   PropertyListHandle fapl = MakeFileAccess();
   H5Pset_fapl_core(fapl.get(), 1 << 20, false);

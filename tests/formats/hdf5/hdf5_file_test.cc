@@ -4,12 +4,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -18,6 +20,7 @@
 #include "core/util/error.h"
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_error.h"
+#include "formats/hdf5/image_check.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
@@ -450,3 +453,40 @@ TEST(Hdf5File, CopiesObjectsAndAttributes) {
 
 }  // namespace
 }  // namespace mc::h5
+
+namespace mc {
+namespace {
+
+// Found by fuzzing (fuzz/regressions/stage_hdf5): a global heap collection
+// whose free-space record has size 0 makes HDF5 1.10.8 loop forever on the
+// first string read; the image check refuses it first, naming the byte.
+TEST(Hdf5File, DamagedGlobalHeapIsRefusedNotHung) {
+  h5::File file = h5::File::CreateInMemory("strings");
+  file.WriteStringAttribute("/", "format", "mc.pose");
+  file.WriteStringAttribute("/", "creator", "test");
+  std::vector<uint8_t> image = file.ToBytes();
+  file.Close();
+  EXPECT_FALSE(h5::FindDamagedGlobalHeap(image).has_value());
+  EXPECT_EQ(h5::File::OpenFromMemory(image, "ok.h5").ReadStringAttribute("/", "format"), "mc.pose");
+  // The collection's last record is its free space: give it size 0.
+  const std::string signature = "GCOL\x01";
+  const auto gcol = std::search(image.begin(), image.end(), signature.begin(), signature.end());
+  ASSERT_NE(gcol, image.end());
+  size_t object = (gcol - image.begin()) + 16;
+  while (image[object] != 0 || image[object + 1] != 0) {
+    uint64_t size = 0;
+    for (int i = 7; i >= 0; --i) size = (size << 8) | image[object + 8 + i];
+    object += 16 + (size + 7) / 8 * 8;
+  }
+  for (int i = 0; i < 8; ++i) image[object + 8 + i] = 0;
+  const std::optional<h5::DamagedPlace> damaged = h5::FindDamagedGlobalHeap(image);
+  ASSERT_TRUE(damaged.has_value());
+  EXPECT_EQ(damaged->byte, static_cast<int64_t>(object));
+  const InputError e = test::ExpectInputError([&] { h5::File::OpenFromMemory(image, "bad.h5"); });
+  EXPECT_EQ(e.file(), "bad.h5");
+  EXPECT_EQ(e.place(), "byte " + std::to_string(object));
+  EXPECT_CONTAINS(e.what(), "free-space record of 0 bytes");
+}
+
+}  // namespace
+}  // namespace mc
