@@ -19,6 +19,9 @@ function(mc_add_fuzz_target name)
     add_test(NAME fuzz_replay.${name}
              COMMAND fuzz_replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
                      ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+    # Leaks inside HDF5's own error paths are known (lsan.supp); ours are not.
+    set_tests_properties(fuzz_replay.${name} PROPERTIES ENVIRONMENT
+                         "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   endif()
 endfunction()
 
