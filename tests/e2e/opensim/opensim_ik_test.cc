@@ -175,7 +175,13 @@ TEST(OpenSimIkTest, Gait2354WalkTurnedAndMovedGivesTheSameJoints) {
 // ../shared/data/opensim-gait10dof18musc when the data carry them. Measured
 // 0.011 deg and 0.012 mm at worst.
 TEST(OpenSimIkTest, Gait10dofWalkMatchesOpenSimsResult) {
-  MC_REQUIRE_SHARED_DATA("opensim-gait10dof18musc");
+  // Not yet part of ../shared/data (its origin is in tests/data/MANIFEST.md):
+  // skipped without it even where the shared data are required.
+  const std::filesystem::path shared_path = test::SharedDataDir() / "opensim-gait10dof18musc";
+  if (test::SharedDataDir().empty() || !std::filesystem::exists(shared_path)) {
+    GTEST_SKIP() << "../shared/data/opensim-gait10dof18musc is absent (optional data, see "
+                    "tests/data/MANIFEST.md)";
+  }
   CheckPipeline(
       shared_path,
       {"subject01.osim", "subject01_walk.trc", "walk_Setup_IK.xml", "subject01_walk_IK.mot"}, 0.1,
