@@ -45,11 +45,12 @@ include(MocapHelpers)
 
 configure_file(core/util/version.h.in ${PROJECT_BINARY_DIR}/generated/mocap/version.h)
 
-# Layers only point down: util -> geometry -> kinematics -> formats -> tools.
+# Layers only point down: util -> geometry -> kinematics -> formats -> pipeline -> tools.
 add_subdirectory(core/util)
 add_subdirectory(core/geometry)
 add_subdirectory(core/kinematics)
 add_subdirectory(formats)
+add_subdirectory(pipeline)
 mc_add_subdirectories(tools)
 if(MC_BUILD_TESTS)
   add_subdirectory(tests)

@@ -1,5 +1,5 @@
 // mc-label's tracking loop per frame (predict -> label -> solve, with the
-// refine, outlier and re-acquisition stages; tools/mc-label/tracker.h), on
+// refine, outlier and re-acquisition stages; pipeline/labeling/tracker.h), on
 // one core, models/human41 with 20, 40, 80 and 160 markers, the exact
 // assignment against the paper's local label exchanges in the same run.
 //
@@ -25,7 +25,7 @@
 
 #include "core/kinematics/kinematics.h"
 #include "formats/subject/model_file.h"
-#include "tools/mc-label/tracker.h"
+#include "pipeline/labeling/tracker.h"
 #include "tools/mc-synth/motion.h"
 
 namespace mc {

@@ -3,8 +3,8 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/subject/subject_calibration.h"
 #include "tools/mc-calibrate/subcommand.h"
-#include "tools/mc-calibrate/subject_calibration.h"
 
 namespace mc {
 

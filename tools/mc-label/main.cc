@@ -3,7 +3,7 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
-#include "tools/mc-label/label.h"
+#include "tools/mc-label/run_label.h"
 
 int main(int argc, char** argv) {
   CLI::App app{

@@ -4,7 +4,7 @@
 // scale Jacobian matches finite differences; unobservable segments are
 // reported; bad input is refused with clear errors.
 
-#include "tools/mc-calibrate/subject_calibration.h"
+#include "pipeline/subject/subject_calibration.h"
 
 #include <gtest/gtest.h>
 
@@ -21,13 +21,13 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/model.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/subject/subject_bundle.h"
+#include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_gauge.h"
+#include "pipeline/subject/subject_segments.h"
+#include "pipeline/subject/subject_template.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
-#include "tools/mc-calibrate/subject_bundle.h"
-#include "tools/mc-calibrate/subject_frames.h"
-#include "tools/mc-calibrate/subject_gauge.h"
-#include "tools/mc-calibrate/subject_segments.h"
-#include "tools/mc-calibrate/subject_template.h"
 
 namespace mc {
 namespace {

@@ -11,9 +11,9 @@
 
 #include "core/kinematics/kinematics.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/tracker.h"
 #include "tests/support/allocation_counter.h"
 #include "tests/support/test_support.h"
-#include "tools/mc-label/tracker.h"
 #include "tools/mc-synth/motion.h"
 
 namespace mc {

@@ -1,7 +1,7 @@
 // The labeling solvers against brute force, the gate, and the predictor's
 // extrapolation weights.
 
-#include "tools/mc-label/assignment.h"
+#include "pipeline/labeling/assignment.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "tools/mc-label/predictor.h"
+#include "pipeline/labeling/predictor.h"
 
 namespace mc {
 namespace {

@@ -17,7 +17,7 @@
 #include "formats/stage/truth.h"
 #include "tests/support/test_support.h"
 #include "tools/mc-eval/score_labels.h"
-#include "tools/mc-label/label.h"
+#include "tools/mc-label/run_label.h"
 #include "tools/mc-synth/synth.h"
 
 namespace mc::test {

@@ -1,4 +1,4 @@
-// The rewind (tools/mc-label/rewind.h): windows the forward pass tracked
+// The rewind (pipeline/labeling/rewind.h): windows the forward pass tracked
 // poorly are labeled again backwards and merged frame by frame.
 
 #include <gtest/gtest.h>
@@ -13,9 +13,9 @@
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/label.h"
+#include "pipeline/labeling/rewind.h"
 #include "tests/tools/mc-label/label_trial.h"
-#include "tools/mc-label/label.h"
-#include "tools/mc-label/rewind.h"
 
 namespace mc {
 namespace {

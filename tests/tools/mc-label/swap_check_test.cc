@@ -1,4 +1,4 @@
-// The swap check (tools/mc-label/swap_check.h): a pair of hand labels
+// The swap check (pipeline/labeling/swap_check.h): a pair of hand labels
 // exchanged on the 20-marker human41 set is found as ambiguous and exchanged
 // back in the joint space; right labels stay; unambiguous pairs are not tried.
 // Two markers of one rigid link exchanged are found by their residual and
@@ -13,8 +13,8 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/swap_check.h"
 #include "tests/support/test_support.h"
-#include "tools/mc-label/swap_check.h"
 
 namespace mc {
 namespace {

@@ -23,8 +23,8 @@
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
 #include "formats/stage/points_file.h"
-#include "tools/mc-label/tracker.h"
-#include "tools/mc-label/trial_labels.h"
+#include "pipeline/labeling/tracker.h"
+#include "pipeline/labeling/trial_labels.h"
 
 namespace mc {
 

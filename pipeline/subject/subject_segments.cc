@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_segments.h"
+#include "pipeline/subject/subject_segments.h"
 
 #include <cctype>
 

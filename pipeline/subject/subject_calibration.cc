@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_calibration.h"
+#include "pipeline/subject/subject_calibration.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,8 +8,8 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
-#include "tools/mc-calibrate/subject_gauge.h"
-#include "tools/mc-calibrate/subject_segments.h"
+#include "pipeline/subject/subject_gauge.h"
+#include "pipeline/subject/subject_segments.h"
 
 namespace mc {
 namespace {

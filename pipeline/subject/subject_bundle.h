@@ -25,7 +25,7 @@
 
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/model.h"
-#include "tools/mc-calibrate/subject_segments.h"
+#include "pipeline/subject/subject_segments.h"
 
 namespace mc {
 

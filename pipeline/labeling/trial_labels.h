@@ -11,7 +11,7 @@
 #include <limits>
 #include <vector>
 
-#include "tools/mc-label/tracker.h"
+#include "pipeline/labeling/tracker.h"
 
 namespace mc {
 

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "core/kinematics/model.h"
-#include "tools/mc-calibrate/subject_bundle.h"
-#include "tools/mc-calibrate/subject_frames.h"
-#include "tools/mc-calibrate/subject_template.h"
+#include "pipeline/subject/subject_bundle.h"
+#include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_template.h"
 
 namespace mc {
 

@@ -28,9 +28,9 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
-#include "tools/mc-label/assignment.h"
-#include "tools/mc-label/predictor.h"
-#include "tools/mc-label/swap_check.h"
+#include "pipeline/labeling/assignment.h"
+#include "pipeline/labeling/predictor.h"
+#include "pipeline/labeling/swap_check.h"
 
 namespace mc {
 

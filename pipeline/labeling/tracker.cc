@@ -1,4 +1,4 @@
-#include "tools/mc-label/tracker.h"
+#include "pipeline/labeling/tracker.h"
 
 #include <algorithm>
 #include <cmath>

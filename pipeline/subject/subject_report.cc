@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "core/util/json_text.h"
-#include "tools/mc-calibrate/subject_calibration.h"
+#include "pipeline/subject/subject_calibration.h"
 
 namespace mc {
 namespace {

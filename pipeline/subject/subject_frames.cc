@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_frames.h"
+#include "pipeline/subject/subject_frames.h"
 
 #include <Eigen/SVD>
 #include <algorithm>

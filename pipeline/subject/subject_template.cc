@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_template.h"
+#include "pipeline/subject/subject_template.h"
 
 #include <cctype>
 #include <filesystem>

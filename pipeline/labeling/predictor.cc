@@ -1,4 +1,4 @@
-#include "tools/mc-label/predictor.h"
+#include "pipeline/labeling/predictor.h"
 
 #include <Eigen/Dense>
 

@@ -1,7 +1,7 @@
 #pragma once
 
-// mc-label: unlabeled 3D points (a points file) and a subject model -> a labels
-// file, by the seed paper's predict -> label -> solve loop (tracker.h), started
+// Labeling: unlabeled 3D points (a points file) and a subject model -> labeled
+// markers, by the seed paper's predict -> label -> solve loop (tracker.h), started
 // automatically from any pose (start.h).
 //
 // The trial is tracked forwards. Tracking starts at the first frame where the
@@ -21,9 +21,9 @@
 #include "core/kinematics/model.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
-#include "tools/mc-label/rewind.h"
-#include "tools/mc-label/start.h"
-#include "tools/mc-label/tracker.h"
+#include "pipeline/labeling/rewind.h"
+#include "pipeline/labeling/start.h"
+#include "pipeline/labeling/tracker.h"
 
 namespace mc {
 
@@ -32,6 +32,8 @@ enum class StartMode {
   kDefault,  // the model's default pose, centred on the points (the seed paper)
 };
 bool ParseStartMode(const std::string& text, StartMode* mode);
+// "x", "y", "z", "-x", "-y", "-z" -> the unit vector; false for other text.
+bool ParseUpAxis(const std::string& text, Eigen::Vector3d* up);
 
 struct LabelOptions {
   std::string input_path;    // *.m3d.h5 (mc.points)
@@ -93,11 +95,5 @@ struct LabelSummary {
 // when no frame's points fit the model.
 LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eigen::Vector3d& up,
                          const LabelOptions& options, LabelsData* labels);
-
-// Reads the files, labels, writes the labels file atomically with the model
-// (and calibration) copied in. Throws InputError naming the file for bad
-// input: not a points file, no calibration and no --up/--calib, a model with
-// fewer than 3 markers, a trial where the subject never appears.
-LabelSummary RunLabel(const LabelOptions& options);
 
 }  // namespace mc

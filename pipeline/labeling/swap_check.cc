@@ -1,4 +1,4 @@
-#include "tools/mc-label/swap_check.h"
+#include "pipeline/labeling/swap_check.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tools/mc-label/rewind.h"
+#include "pipeline/labeling/rewind.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tools/mc-label/start.h"
+#include "pipeline/labeling/start.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -9,7 +9,7 @@
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/parallel.h"
-#include "tools/mc-label/assignment.h"
+#include "pipeline/labeling/assignment.h"
 
 namespace mc {
 namespace {

@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_bundle.h"
+#include "pipeline/subject/subject_bundle.h"
 
 #include <ceres/ceres.h>
 

@@ -1,4 +1,4 @@
-#include "tools/mc-calibrate/subject_gauge.h"
+#include "pipeline/subject/subject_gauge.h"
 
 #include <Eigen/Geometry>
 

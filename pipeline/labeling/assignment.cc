@@ -1,4 +1,4 @@
-#include "tools/mc-label/assignment.h"
+#include "pipeline/labeling/assignment.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,5 @@
+# Subject calibration: a template's marker offsets and segment lengths fitted to trials
+# (mc-calibrate subject; mc-label --auto-calibrate).
+find_package(Ceres REQUIRED)
+mc_add_library(mc_pipeline_subject DEPS mc_kinematics mc_geometry mc_formats_subject
+               mc_formats_yaml mc_util Ceres::ceres)
