@@ -6,22 +6,43 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
 #include "formats/yaml/yaml_fields.h"
 #include "mocap/version.h"
+#include "pipeline/labeling/points_up.h"
 
 namespace mc {
 
 SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& options) {
-  if (options.trial_paths.empty()) throw UsageError("give at least one --trial labels file");
+  if (options.trial_paths.empty() && options.points_paths.empty()) {
+    throw UsageError("give at least one --trial labels file or --points points file");
+  }
   if (options.output_path.empty()) throw UsageError("-o/--output is required");
-  for (const std::string& trial : options.trial_paths) {
-    std::error_code error;
-    if (std::filesystem::equivalent(trial, options.output_path, error)) {
-      throw UsageError("-o " + options.output_path + " would overwrite the trial " + trial);
+  if (!options.labels_out_paths.empty() &&
+      options.labels_out_paths.size() != options.points_paths.size()) {
+    throw UsageError("give one --labels-out per --points trial (" +
+                     std::to_string(options.points_paths.size()) + " --points, " +
+                     std::to_string(options.labels_out_paths.size()) + " --labels-out)");
+  }
+  std::vector<std::string> inputs = options.trial_paths;
+  inputs.insert(inputs.end(), options.points_paths.begin(), options.points_paths.end());
+  std::vector<std::string> outputs = options.labels_out_paths;
+  outputs.push_back(options.output_path);
+  if (!options.report_path.empty()) outputs.push_back(options.report_path);
+  for (const std::string& input : inputs) {
+    for (const std::string& output : outputs) {
+      std::error_code error;
+      if (std::filesystem::equivalent(input, output, error)) {
+        throw UsageError("the output " + output + " would overwrite the input " + input);
+      }
     }
   }
   options.calibration.Validate();
+  SubjectFromPointsOptions from_points = options.from_points;
+  from_points.calibration = options.calibration;
+  if (!options.points_paths.empty()) from_points.Validate();
   const SubjectTemplate subject_template =
       LoadSubjectTemplate(options.template_path, options.markers_path, options.bvh_meters_per_unit);
   std::vector<TrialMarkers> trials;
@@ -33,12 +54,39 @@ SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& optio
                    << trials.back().absent_markers.size() << " marker(s) absent, "
                    << trials.back().ignored_markers.size() << " ignored";
   }
-  SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options.calibration);
+  std::vector<PointsData> points_data;
+  std::vector<std::string> calibration_yaml(options.points_paths.size());
+  std::vector<PointsTrial> points_trials;
+  for (size_t i = 0; i < options.points_paths.size(); ++i) {
+    points_data.push_back(ReadPointsFile(options.points_paths[i]));
+  }
+  for (size_t i = 0; i < options.points_paths.size(); ++i) {
+    PointsTrial trial;
+    trial.path = options.points_paths[i];
+    trial.points = &points_data[i];
+    trial.up = ResolveUpAxis(points_data[i], trial.path, options.up_axis, options.calibration_path,
+                             &calibration_yaml[i]);
+    points_trials.push_back(trial);
+  }
+
+  SubjectCalibrationResult result;
+  SubjectFromPointsResult from;
+  if (points_trials.empty()) {
+    result = CalibrateSubject(subject_template, trials, options.calibration);
+  } else {
+    from = CalibrateSubjectFromPoints(subject_template, trials, points_trials, from_points);
+    result.model = from.model;
+    result.summary = from.summary.calibration;
+  }
   result.model.name =
       options.model_name.empty() ? subject_template.model.name + "_calibrated" : options.model_name;
   std::string header =
       "# Subject model calibrated by mc-calibrate " + std::string(kVersion) + " (subject) from";
-  for (const std::string& path : options.trial_paths) header += " " + path;
+  for (const std::string& path : inputs) header += " " + path;
+  if (!points_trials.empty()) {
+    header += " (unlabeled points: " + std::to_string(from.summary.rounds.size()) + " labelings, " +
+              (from.summary.converged ? "converged" : "not converged") + ")";
+  }
   header += "\n# template: " + options.template_path +
             (options.markers_path.empty() ? "" : ", markers: " + options.markers_path) + "\n";
   if (!options.command_line.empty()) header += "# command: " + options.command_line + "\n";
@@ -48,11 +96,29 @@ SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& optio
                 1e3 * result.summary.all_frames_rms_m, result.summary.frames_candidates,
                 result.summary.frames_used, 1e3 * result.summary.all_frames_max_m);
   header += line;
-  // The report first: a model under the final name means the run finished.
+  // The report and labels first: a model under the final name means the run finished.
   if (!options.report_path.empty()) {
-    yaml::WriteTextFileAtomically(options.report_path, result.summary.ToJson());
+    yaml::WriteTextFileAtomically(options.report_path, points_trials.empty()
+                                                           ? result.summary.ToJson()
+                                                           : from.summary.ToJson());
+  }
+  for (size_t i = 0; i < options.labels_out_paths.size(); ++i) {
+    LabelsData& labels = from.labels[i];
+    labels.trial.model_yaml = ModelToYaml(result.model);
+    labels.trial.calibration_yaml = calibration_yaml[i];
+    std::vector<std::string> sources = {options.points_paths[i], options.template_path,
+                                        options.markers_path, options.calibration_path};
+    WriteLabelsFile(
+        options.labels_out_paths[i], labels,
+        StageProvenance("mc-calibrate", options.command_line, sources, {options.points_paths[i]}));
   }
   yaml::WriteTextFileAtomically(options.output_path, header + ModelToYaml(result.model));
+  if (!points_trials.empty()) {
+    SubjectCalibrationSummary summary = result.summary;
+    summary.seconds = from.summary.seconds;
+    MC_LOG(kInfo) << from.summary.Report();
+    return summary;
+  }
   return result.summary;
 }
 
@@ -75,8 +141,22 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
                   "Template: a model YAML (mc.model) or a BVH skeleton (*.bvh)")
       ->required();
   app->add_option("--trial", o.trial_paths,
-                  "A labeled trial (*.labels.h5: mc-label, or mc-import of C3D/TRC); repeatable")
-      ->required();
+                  "A labeled trial (*.labels.h5: mc-label, or mc-import of C3D/TRC); repeatable");
+  app->add_option("--points", o.points_paths,
+                  "An unlabeled trial (*.m3d.h5: mc-triangulate, or mc-import --as-points): the "
+                  "labels are found with the subject (scale first, then label, calibrate and "
+                  "label again until the labels stop changing); repeatable, mixes with --trial");
+  app->add_option("--labels-out", o.labels_out_paths,
+                  "Write each --points trial's final labels (with the calibrated model) here, in "
+                  "the order of --points");
+  app->add_option("--up", o.up_axis,
+                  "The world's up axis (x, y, z, -x, -y, -z) of --points files that carry no "
+                  "calibration");
+  app->add_option("--calib", o.calibration_path,
+                  "Calibration YAML for --points files that carry none (gives the up axis)");
+  app->add_option("--max-rounds", o.from_points.max_rounds,
+                  "With --points: labelings at most (label, calibrate, label again, ...)")
+      ->capture_default_str();
   app->add_option("-o,--output", o.output_path, "The calibrated model to write (mc.model YAML)")
       ->required();
   app->add_option("--markers", o.markers_path,
@@ -118,9 +198,12 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
     options->calibration.bundle.marker_sigma_m = *marker_sigma_mm * 1e-3;
     options->calibration.offset_prior_sigma_m = *offset_prior_mm * 1e-3;
     options->calibration.bundle.threads = context->common->threads;
+    options->from_points.threads = context->common->threads;
     options->command_line = context->command_line;
     const SubjectCalibrationSummary summary = RunCalibrateSubject(*options);
-    MC_LOG(kInfo) << summary.Report();
+    if (options->points_paths.empty()) {
+      MC_LOG(kInfo) << summary.Report();
+    }
   };
   return command;
 }

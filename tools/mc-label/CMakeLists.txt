@@ -1,1 +1,1 @@
-mc_add_tool(mc-label DEPS mc_pipeline_labeling mc_kinematics mc_formats_stage mc_formats_subject mc_formats_calibration)
+mc_add_tool(mc-label DEPS mc_pipeline_labeling mc_pipeline_subject mc_formats_yaml mc_kinematics mc_formats_stage mc_formats_subject mc_formats_calibration)

@@ -21,8 +21,12 @@ int main(int argc, char** argv) {
   double max_gate_mm = options.tracker.max_gate_m * 1e3;
   double outlier_mm = options.tracker.outlier_min_m * 1e3;
   bool no_backward = false, no_rewind = false, no_swap_check = false;
+  mc::AutoCalibrateOptions auto_calibrate;
   app.add_option("input", options.input_path, "The points file (*.m3d.h5)")->required();
-  app.add_option("--model", options.model_path, "Subject model YAML (mc.model)")->required();
+  app.add_option(
+         "--model", options.model_path,
+         "Subject model YAML (mc.model); with --auto-calibrate a template (model YAML or BVH)")
+      ->required();
   app.add_option("--markers", options.markers_path,
                  "Marker set YAML (mc.markerset) replacing the model's markers");
   app.add_option("-o,--output", options.output_path, "The labels file to write (*.labels.h5)")
@@ -55,6 +59,18 @@ int main(int argc, char** argv) {
                "beside free points) again backwards from the frame after each");
   app.add_flag("--no-swap-check", no_swap_check,
                "Do not test exchanging the labels of ambiguous marker pairs in the joint space");
+  app.add_flag("--auto-calibrate", auto_calibrate.enabled,
+               "--model (with --markers) is a template, not this subject's model: first find the "
+               "subject from this trial's unlabeled points (scale first, then label, calibrate "
+               "and label again until the labels stop changing; mc-calibrate subject --points), "
+               "then label the trial with it");
+  app.add_option("--subject-out", auto_calibrate.subject_output_path,
+                 "With --auto-calibrate: also write the calibrated subject model (YAML) here");
+  app.add_option("--calibration-report", auto_calibrate.report_path,
+                 "With --auto-calibrate: also write the calibration's JSON report here");
+  app.add_option("--max-rounds", auto_calibrate.from_points.max_rounds,
+                 "With --auto-calibrate: labelings at most")
+      ->capture_default_str();
   return mc::RunTool(app, argc, argv, &common, [&] {
     if (!mc::ParseStartMode(start, &options.start_mode)) {
       throw mc::UsageError("--start must be auto or default (got '" + start + "')");
@@ -70,7 +86,12 @@ int main(int argc, char** argv) {
     if (no_swap_check) options.tracker.swap_extra_cost = 0;
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);
-    const mc::LabelSummary summary = mc::RunLabel(options);
+    if (!auto_calibrate.enabled &&
+        (!auto_calibrate.subject_output_path.empty() || !auto_calibrate.report_path.empty())) {
+      throw mc::UsageError("--subject-out and --calibration-report need --auto-calibrate");
+    }
+    auto_calibrate.from_points.calibration.bundle.threads = common.threads;
+    const mc::LabelSummary summary = mc::RunLabel(options, auto_calibrate);
     MC_LOG(kInfo) << summary.Report();
   });
 }

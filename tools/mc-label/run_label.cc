@@ -1,20 +1,39 @@
 #include "tools/mc-label/run_label.h"
 
+#include <filesystem>
 #include <string>
 
 #include "core/util/error.h"
-#include "formats/calibration/calibration_file.h"
+#include "core/util/log.h"
 #include "formats/stage/stage_provenance.h"
 #include "formats/subject/model_file.h"
+#include "formats/yaml/yaml_fields.h"
+#include "pipeline/labeling/points_up.h"
 
 namespace mc {
 
-LabelSummary RunLabel(const LabelOptions& options) {
+LabelSummary RunLabel(const LabelOptions& options, const AutoCalibrateOptions& auto_calibrate) {
   options.Validate();
   const PointsData points = ReadPointsFile(options.input_path);
+  for (const std::string& output :
+       {auto_calibrate.subject_output_path, auto_calibrate.report_path}) {
+    std::error_code error;
+    if (!output.empty() && (output == options.output_path ||
+                            std::filesystem::equivalent(output, options.input_path, error))) {
+      throw UsageError("the output " + output + " would overwrite another file of the command");
+    }
+  }
 
-  Model model = ReadModelFile(options.model_path);
-  if (!options.markers_path.empty()) ReadMarkerSetFile(options.markers_path, &model);
+  Model model;
+  SubjectTemplate subject_template;
+  if (auto_calibrate.enabled) {
+    subject_template = LoadSubjectTemplate(options.model_path, options.markers_path,
+                                           auto_calibrate.bvh_meters_per_unit);
+    model = subject_template.model;
+  } else {
+    model = ReadModelFile(options.model_path);
+    if (!options.markers_path.empty()) ReadMarkerSetFile(options.markers_path, &model);
+  }
   const std::string& marker_source =
       options.markers_path.empty() ? options.model_path : options.markers_path;
   int weighted = 0;
@@ -27,29 +46,38 @@ LabelSummary RunLabel(const LabelOptions& options) {
                      "add markers to the model");
   }
 
-  // The world's up axis: --up, else the calibration (--calib or the file's).
-  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  std::string calibration_yaml = points.trial.calibration_yaml;
-  if (!options.calibration_path.empty()) {
-    calibration_yaml = CalibrationToYaml(ReadCalibrationFile(options.calibration_path));
-  }
-  if (!options.up_axis.empty()) {
-    ParseUpAxis(options.up_axis, &up);
-  } else if (!calibration_yaml.empty()) {
-    const std::string source = options.calibration_path.empty()
-                                   ? options.input_path + ": /calibration"
-                                   : options.calibration_path;
-    up = ParseCalibrationYaml(calibration_yaml, source).UpVector();
-  } else {
-    throw InputError(options.input_path, "/calibration",
-                     "the points file carries no camera calibration (no calibration provenance), "
-                     "so the world's up axis is unknown",
-                     "pass the calibration the points were triangulated with (--calib "
-                     "CALIB.yaml), or the up axis (--up z) for points from another system");
-  }
+  std::string calibration_yaml;
+  const Eigen::Vector3d up = ResolveUpAxis(points, options.input_path, options.up_axis,
+                                           options.calibration_path, &calibration_yaml);
 
   LabelsData labels;
-  const LabelSummary summary = LabelPoints(model, points, up, options, &labels);
+  LabelSummary summary;
+  if (auto_calibrate.enabled) {
+    SubjectFromPointsOptions from_points = auto_calibrate.from_points;
+    from_points.label = options;
+    from_points.threads = options.threads;
+    SubjectFromPointsResult calibrated = CalibrateSubjectFromPoints(
+        subject_template, {}, {PointsTrial{options.input_path, &points, up}}, from_points);
+    MC_LOG(kInfo) << calibrated.summary.Report();
+    model = std::move(calibrated.model);
+    model.name += "_calibrated";
+    labels = std::move(calibrated.labels[0]);
+    summary = calibrated.summary.last_labeling[0];
+    summary.seconds = calibrated.summary.seconds;
+    if (!auto_calibrate.report_path.empty()) {
+      yaml::WriteTextFileAtomically(auto_calibrate.report_path, calibrated.summary.ToJson());
+    }
+    if (!auto_calibrate.subject_output_path.empty()) {
+      yaml::WriteTextFileAtomically(
+          auto_calibrate.subject_output_path,
+          "# Subject model calibrated by mc-label --auto-calibrate from the unlabeled points of " +
+              options.input_path + "\n# template: " + options.model_path +
+              (options.markers_path.empty() ? "" : ", markers: " + options.markers_path) +
+              "\n# command: " + options.command_line + "\n" + ModelToYaml(model));
+    }
+  } else {
+    summary = LabelPoints(model, points, up, options, &labels);
+  }
   labels.trial.model_yaml = ModelToYaml(model);
   labels.trial.calibration_yaml = calibration_yaml;
 

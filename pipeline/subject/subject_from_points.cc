@@ -1,0 +1,361 @@
+#include "pipeline/subject/subject_from_points.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "core/kinematics/kinematics.h"
+#include "core/util/error.h"
+#include "core/util/json_text.h"
+#include "core/util/log.h"
+
+namespace mc {
+namespace {
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+// The labeler's settings of round r: the loose schedule first, then label's.
+LabelOptions RoundLabelOptions(const SubjectFromPointsOptions& options, int round) {
+  LabelOptions label = options.label;
+  const size_t r = static_cast<size_t>(round);
+  if (r < options.loose_accept_gate_m.size()) {
+    label.start.accept_gate_m = std::max(label.start.accept_gate_m, options.loose_accept_gate_m[r]);
+  }
+  if (r < options.loose_gate_m.size()) {
+    label.tracker.gate_m = std::max(label.tracker.gate_m, options.loose_gate_m[r]);
+    label.tracker.max_gate_m = std::max(label.tracker.max_gate_m, 2 * label.tracker.gate_m);
+  }
+  if (r < options.loose_outlier_m.size()) {
+    label.tracker.outlier_min_m = std::max(label.tracker.outlier_min_m, options.loose_outlier_m[r]);
+  }
+  label.threads = options.threads;
+  return label;
+}
+
+int LooseRounds(const SubjectFromPointsOptions& options) {
+  return static_cast<int>(std::max({options.loose_accept_gate_m.size(), options.loose_gate_m.size(),
+                                    options.loose_outlier_m.size()}));
+}
+
+// The confident labels of a labeling as a calibration trial.
+TrialMarkers ConfidentMarkers(const LabelsData& labels, int num_markers, const std::string& path,
+                              double min_confidence, int64_t* count) {
+  TrialMarkers trial;
+  trial.path = path;
+  trial.num_frames = labels.num_frames;
+  trial.num_markers = num_markers;
+  trial.positions.setConstant(static_cast<int64_t>(labels.num_frames) * num_markers, 3, NAN);
+  for (int64_t i = 0; i < static_cast<int64_t>(labels.num_frames) * num_markers; ++i) {
+    if (labels.point_index[i] < 0 || !(labels.confidence[i] >= min_confidence)) continue;
+    trial.positions.row(i) = Eigen::Map<const Eigen::RowVector3d>(&labels.position[3 * i]);
+    ++*count;
+  }
+  return trial;
+}
+
+int64_t CountLabeled(const LabelsData& labels) {
+  return std::count_if(labels.point_index.begin(), labels.point_index.end(),
+                       [](int32_t p) { return p >= 0; });
+}
+
+// Marker-frames whose point differs between two labelings of one trial
+// (labeled in either).
+int64_t CountChanged(const LabelsData& a, const LabelsData& b) {
+  int64_t changed = 0;
+  for (size_t i = 0; i < a.point_index.size(); ++i) {
+    if ((a.point_index[i] >= 0 || b.point_index[i] >= 0) && a.point_index[i] != b.point_index[i])
+      ++changed;
+  }
+  return changed;
+}
+
+std::string Mm(double metres) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.1f", 1e3 * metres);
+  return text;
+}
+
+}  // namespace
+
+void SubjectFromPointsOptions::Validate() const {
+  calibration.Validate();
+  if (max_rounds < 2) throw UsageError("--max-rounds must be at least 2 (label, calibrate, label)");
+  if (!(converged_fraction >= 0 && converged_fraction < 1)) {
+    throw UsageError("converged_fraction must be in [0, 1)");
+  }
+  if (!(min_confidence >= 0 && min_confidence < 1)) {
+    throw UsageError("min_confidence must be in [0, 1)");
+  }
+  for (const std::vector<double>* schedule :
+       {&loose_accept_gate_m, &loose_gate_m, &loose_outlier_m}) {
+    for (double v : *schedule) {
+      if (!(std::isfinite(v) && v > 0)) throw UsageError("the loose schedules' gates must be > 0");
+    }
+  }
+  if (threads < 1) throw UsageError("--threads must be at least 1");
+  try {
+    label.tracker.Validate();
+    label.start.Validate();
+    label.rewind_options.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+double RobustUpExtent(const Eigen::Vector3d* points, int num_points, const Eigen::Vector3d& up) {
+  if (num_points < 4) return 0;
+  // The horizontal median (per axis of the plane), then heights of the
+  // points near it.
+  Eigen::Vector3d a = up.unitOrthogonal(), b = up.cross(a);
+  std::vector<double> pa(num_points), pb(num_points);
+  for (int i = 0; i < num_points; ++i) pa[i] = a.dot(points[i]), pb[i] = b.dot(points[i]);
+  const double ma = Median(pa), mb = Median(pb);
+  std::vector<double> heights;
+  for (int i = 0; i < num_points; ++i) {
+    if (std::hypot(pa[i] - ma, pb[i] - mb) <= 1.2) heights.push_back(up.dot(points[i]));
+  }
+  if (heights.size() < 4) return 0;
+  std::sort(heights.begin(), heights.end());
+  return heights[heights.size() - 2] - heights[1];
+}
+
+double CloudHeight(const PointsData& points, const Eigen::Vector3d& up, int min_points) {
+  std::vector<double> extents;
+  for (int64_t t = 0; t < points.num_frames(); ++t) {
+    const IndexRange r = points.Points(t);
+    if (r.size() < std::max(4, min_points)) continue;
+    extents.push_back(
+        RobustUpExtent(points.position.data() + r.begin, static_cast<int>(r.size()), up));
+  }
+  return Median(extents);
+}
+
+double TemplateHeight(const Model& model) {
+  KinematicsData data(model);
+  ForwardKinematics(model, model.DefaultPose(), &data);
+  std::vector<Eigen::Vector3d> markers;
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (model.marker(m).weight > 0) markers.push_back(data.marker_in_world[m]);
+  }
+  return RobustUpExtent(markers.data(), static_cast<int>(markers.size()), Eigen::Vector3d::UnitZ());
+}
+
+Model ScaledModel(const Model& model, double s) {
+  Model out = model;
+  for (int l = 1; l < model.num_links(); ++l) {
+    Link& link = out.mutable_link(l);
+    link.parent_from_joint.translation *= s;
+  }
+  for (int l = 0; l < model.num_links(); ++l) {
+    Capsule& capsule = out.mutable_link(l).capsule;
+    capsule.start *= s, capsule.end *= s, capsule.radius *= s;
+  }
+  for (int m = 0; m < model.num_markers(); ++m) out.mutable_marker(m).marker_in_link *= s;
+  return out;
+}
+
+SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subject_template,
+                                                   const std::vector<TrialMarkers>& labeled_trials,
+                                                   const std::vector<PointsTrial>& points_trials,
+                                                   const SubjectFromPointsOptions& options) {
+  options.Validate();
+  if (points_trials.empty()) throw UsageError("give at least one --points trial");
+  const auto begin_time = std::chrono::steady_clock::now();
+  SubjectFromPointsSummary summary;
+  const Model& raw = subject_template.model;
+  int weighted = 0;
+  for (const Marker& marker : raw.markers()) weighted += marker.weight > 0;
+
+  // 1. Scale first.
+  SubjectTemplate scaled = subject_template;
+  summary.template_height_m = TemplateHeight(raw);
+  {
+    std::vector<double> heights;
+    for (const PointsTrial& trial : points_trials) {
+      const double h =
+          CloudHeight(*trial.points, trial.up, static_cast<int>(std::ceil(0.5 * weighted)));
+      const double ratio = summary.template_height_m > 0 ? h / summary.template_height_m : 0;
+      if (!(ratio > 0.5 && ratio < 2.0)) {
+        char problem[400];
+        std::snprintf(
+            problem, sizeof(problem),
+            "the points stand %.3g units tall (median over the frames with at least "
+            "half of the %d markers' count of points), the template's markers %.3g m: "
+            "%s",
+            h, weighted, summary.template_height_m,
+            h == 0 ? "no frame has enough points" : "not a subject of this template in metres");
+        throw InputError(trial.path, "/points", problem,
+                         "check that the points are in metres (mc-import converts C3D and TRC "
+                         "units) and belong to a subject the template can be scaled to (0.5-2x)");
+      }
+      heights.push_back(h);
+    }
+    summary.cloud_height_m = Median(heights);
+    summary.scale = options.scale_first ? summary.cloud_height_m / summary.template_height_m : 1.0;
+    scaled.model = ScaledModel(raw, summary.scale);
+  }
+
+  // 2-4. Label, calibrate, label again.
+  Model model = scaled.model;
+  std::vector<LabelsData> previous;
+  SubjectFromPointsResult result;
+  const int loose = LooseRounds(options);
+  for (int round = 0;; ++round) {
+    const auto round_begin = std::chrono::steady_clock::now();
+    const LabelOptions label = RoundLabelOptions(options, round);
+    CalibrationRound info;
+    info.round = round;
+    info.accept_gate_m = label.start.accept_gate_m;
+    info.gate_m = label.tracker.gate_m;
+    info.outlier_m = label.tracker.outlier_min_m;
+    std::vector<LabelsData> labels(points_trials.size());
+    summary.last_labeling.clear();
+    for (size_t i = 0; i < points_trials.size(); ++i) {
+      LabelOptions trial_label = label;
+      trial_label.input_path = points_trials[i].path;
+      try {
+        summary.last_labeling.push_back(LabelPoints(model, *points_trials[i].points,
+                                                    points_trials[i].up, trial_label, &labels[i]));
+      } catch (const InputError& e) {
+        throw InputError(
+            e.file(), e.place(),
+            "no subject fits (round " + std::to_string(round) + " of labeling with " +
+                (round == 0 ? "the scaled template" : "the subject calibrated so far") +
+                "): " + e.problem(),
+            "check that the points show one subject carrying the marker set's markers "
+            "(in metres), and that the template's links and rough offsets match it");
+      }
+      info.labeled += CountLabeled(labels[i]);
+    }
+    if (!previous.empty()) {
+      info.changed = 0;
+      for (size_t i = 0; i < labels.size(); ++i)
+        info.changed += CountChanged(previous[i], labels[i]);
+    }
+    const bool strict = round >= loose;
+    const bool converged =
+        strict && info.changed >= 0 &&
+        info.changed <= options.converged_fraction * std::max<int64_t>(1, info.labeled);
+    if (converged || round + 1 >= options.max_rounds) {
+      summary.converged = converged;
+      info.seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
+      summary.rounds.push_back(info);
+      MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
+                     << " changed; " << (converged ? "converged" : "stopped at --max-rounds");
+      previous = std::move(labels);
+      break;
+    }
+    std::vector<TrialMarkers> trials = labeled_trials;
+    for (size_t i = 0; i < labels.size(); ++i) {
+      trials.push_back(ConfidentMarkers(labels[i], raw.num_markers(), points_trials[i].path,
+                                        options.min_confidence, &info.calibrated_on));
+    }
+    // From the template itself, not the scaled one: the priors are then those
+    // of a calibration from labels (the data leave some offsets and lengths
+    // to them; PiG walk: 32 mm RMS between the two for the same labels).
+    SubjectCalibrationResult calibrated =
+        CalibrateSubject(subject_template, trials, options.calibration);
+    info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
+    model = std::move(calibrated.model);
+    summary.calibration = std::move(calibrated.summary);
+    info.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
+    MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
+                   << " changed, calibrated on " << info.calibrated_on << " labels, RMS "
+                   << Mm(info.calibration_rms_m) << " mm";
+    summary.rounds.push_back(info);
+    previous = std::move(labels);
+  }
+
+  // Markers the labeler (almost) never found: their offsets stay the template's.
+  for (int m = 0; m < raw.num_markers(); ++m) {
+    if (raw.marker(m).weight <= 0) continue;
+    bool found = false;
+    for (const LabelsData& labels : previous) {
+      int64_t count = 0;
+      for (int t = 0; t < labels.num_frames; ++t)
+        count += labels.point_index[t * raw.num_markers() + m] >= 0;
+      found = found || count >= options.found_fraction * labels.num_frames;
+    }
+    if (!found) summary.markers_not_found.push_back(raw.marker(m).name);
+  }
+  model.name = raw.name;
+  result.model = std::move(model);
+  result.labels = std::move(previous);
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin_time).count();
+  result.summary = std::move(summary);
+  return result;
+}
+
+std::string SubjectFromPointsSummary::Report() const {
+  std::ostringstream out;
+  char line[240];
+  std::snprintf(line, sizeof(line),
+                "from unlabeled points: template height %.3f m, points %.3f m: scaled by %.3f "
+                "first\n",
+                template_height_m, cloud_height_m, scale);
+  out << line;
+  for (const CalibrationRound& r : rounds) {
+    std::snprintf(
+        line, sizeof(line),
+        "  round %d (gates: start %s, track %s, outlier %s mm): %lld marker-frames "
+        "labeled, %s changed%s%s; %.1f s\n",
+        r.round, Mm(r.accept_gate_m).c_str(), Mm(r.gate_m).c_str(), Mm(r.outlier_m).c_str(),
+        static_cast<long long>(r.labeled), r.changed < 0 ? "-" : std::to_string(r.changed).c_str(),
+        std::isfinite(r.calibration_rms_m) ? ", calibrated: RMS " : "",
+        std::isfinite(r.calibration_rms_m) ? (Mm(r.calibration_rms_m) + " mm").c_str() : "",
+        r.seconds);
+    out << line;
+  }
+  out << "  "
+      << (converged ? "converged: the labels stopped changing"
+                    : "NOT converged within the rounds allowed (--max-rounds)")
+      << " after " << rounds.size() << " labelings\n";
+  if (!markers_not_found.empty()) {
+    out << "  markers never found (offsets held at the template's):";
+    for (const std::string& name : markers_not_found) out << " " << name;
+    out << "\n";
+  }
+  out << calibration.Report();
+  return out.str();
+}
+
+std::string SubjectFromPointsSummary::ToJson() const {
+  std::string json = calibration.ToJson();
+  const size_t end = json.rfind('}');
+  std::ostringstream out;
+  out << ",\n  \"from_points\": {\"template_height_m\": " << JsonNumber(template_height_m)
+      << ", \"cloud_height_m\": " << JsonNumber(cloud_height_m)
+      << ", \"scale\": " << JsonNumber(scale)
+      << ", \"converged\": " << (converged ? "true" : "false")
+      << ", \"seconds\": " << JsonNumber(seconds) << ",\n    \"markers_not_found\": [";
+  for (size_t i = 0; i < markers_not_found.size(); ++i)
+    out << (i ? ", " : "") << JsonString(markers_not_found[i]);
+  out << "],\n    \"rounds\": [";
+  for (size_t i = 0; i < rounds.size(); ++i) {
+    const CalibrationRound& r = rounds[i];
+    out << (i ? ",\n" : "\n") << "      {\"round\": " << r.round
+        << ", \"accept_gate_m\": " << JsonNumber(r.accept_gate_m)
+        << ", \"gate_m\": " << JsonNumber(r.gate_m)
+        << ", \"outlier_m\": " << JsonNumber(r.outlier_m) << ", \"labeled\": " << r.labeled
+        << ", \"changed\": " << (r.changed < 0 ? "null" : std::to_string(r.changed))
+        << ", \"calibrated_on\": " << r.calibrated_on
+        << ", \"calibration_rms_m\": " << JsonNumber(r.calibration_rms_m)
+        << ", \"seconds\": " << JsonNumber(r.seconds) << "}";
+  }
+  out << "\n    ]}\n";
+  // Trim the calibration's closing brace (and the newline before it).
+  size_t cut = end;
+  while (cut > 0 && (json[cut - 1] == '\n' || json[cut - 1] == ' ')) --cut;
+  return json.substr(0, cut) + out.str() + "}\n";
+}
+
+}  // namespace mc

@@ -1,0 +1,122 @@
+#pragma once
+
+// A new subject from unlabeled points (issue 20): a template model and
+// marker set, and trials of unlabeled points (a static pose, a range of
+// motion, any ordinary trial); labels and subject are found together.
+//
+//   1. Scale first: the template is scaled as a whole so that its standing
+//      height (the up-extent of its markers in the default pose) matches the
+//      point cloud's (the median over frames of each frame's robust extent).
+//   2. Label with the current model (pipeline/labeling), the first rounds
+//      with wide gates, a lenient start and a high outlier limit: the
+//      template's segments may be 15 % and its markers 5 cm off.
+//   3. Calibrate (subject_calibration.h) on the confident labels (and on
+//      any labeled trials given as well), from the template itself (its
+//      priors those of a calibration from labels).
+//   4. Repeat 2-3, the gates shrinking to the labeler's own, until the
+//      labels stop changing; the last labeling is with the final model.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/kinematics/model.h"
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "pipeline/labeling/label.h"
+#include "pipeline/subject/subject_calibration.h"
+#include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_template.h"
+
+namespace mc {
+
+// One trial of unlabeled points.
+struct PointsTrial {
+  std::string path;  // for messages
+  const PointsData* points = nullptr;
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // the world's up direction
+};
+
+struct SubjectFromPointsOptions {
+  SubjectCalibrationOptions calibration;
+  // The labeler's settings of the last rounds (the first rounds widen its
+  // gates by the schedule below).
+  LabelOptions label;
+  // Per loose round: the start's acceptance gate and the tracker's gate and
+  // outlier limit are max(label's, these) (m); the rounds after them use
+  // label's own.
+  std::vector<double> loose_accept_gate_m = {0.06, 0.035};
+  std::vector<double> loose_gate_m = {0.1, 0.07};
+  std::vector<double> loose_outlier_m = {0.04, 0.02};
+  bool scale_first = true;
+  int max_rounds = 8;
+  // Converged: at most this fraction of the labeled marker-frames changed
+  // point from one round with the labeler's own gates to the next.
+  double converged_fraction = 0.001;
+  // Labels under this confidence (the tracker's, 0..1) are not calibrated on.
+  double min_confidence = 0.05;
+  // A marker labeled in under this fraction of the frames of every trial is
+  // reported as not found.
+  double found_fraction = 0.05;
+  int threads = 1;
+
+  // Throws UsageError naming the option and the rule it breaks.
+  void Validate() const;
+};
+
+struct CalibrationRound {
+  int round = 0;
+  double accept_gate_m = 0, gate_m = 0, outlier_m = 0;  // the labeler's
+  int64_t labeled = 0;                                  // marker-frames labeled, all points trials
+  int64_t changed = -1;       // marker-frames whose point changed from the last round (-1: first)
+  int64_t calibrated_on = 0;  // confident labels handed to the calibration
+  double calibration_rms_m = NAN;  // of the calibration after it (NaN: none, the last round)
+  double seconds = 0;
+};
+
+struct SubjectFromPointsSummary {
+  double template_height_m = 0;  // up-extent of the template's markers, default pose
+  double cloud_height_m = 0;     // the points' (median per-frame robust extent)
+  double scale = 1;              // applied to the template first
+  std::vector<CalibrationRound> rounds;
+  bool converged = false;
+  std::vector<std::string> markers_not_found;  // never (or rarely) labeled
+  std::vector<LabelSummary> last_labeling;     // per points trial
+  SubjectCalibrationSummary calibration;       // the last calibration
+  double seconds = 0;
+
+  std::string Report() const;  // lines for stderr
+  // The calibration's JSON report with a "from_points" object added.
+  std::string ToJson() const;
+};
+
+struct SubjectFromPointsResult {
+  Model model;                     // calibrated (name: the template's)
+  std::vector<LabelsData> labels;  // per points trial, labeled with `model` (no model copied in)
+  SubjectFromPointsSummary summary;
+};
+
+// Throws InputError naming the trial when its points are in the wrong unit
+// (the cloud is not 0.5-2 times the template's height), when no subject fits
+// (the labeler never starts), or when the calibration finds no usable frame.
+SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subject_template,
+                                                   const std::vector<TrialMarkers>& labeled_trials,
+                                                   const std::vector<PointsTrial>& points_trials,
+                                                   const SubjectFromPointsOptions& options);
+
+// The up-extent of a frame's points, robust to a stray point: from the
+// second lowest to the second highest, of the points within 1.2 m
+// (horizontally) of their median. 0 for fewer than 4 points.
+double RobustUpExtent(const Eigen::Vector3d* points, int num_points, const Eigen::Vector3d& up);
+
+// The median of RobustUpExtent over the frames with at least min_points.
+double CloudHeight(const PointsData& points, const Eigen::Vector3d& up, int min_points);
+
+// The template's markers' up-extent (RobustUpExtent) in its default pose,
+// the model's own up being +z.
+double TemplateHeight(const Model& model);
+
+// `model` scaled as a whole by s: every segment and every marker offset.
+Model ScaledModel(const Model& model, double s);
+
+}  // namespace mc
