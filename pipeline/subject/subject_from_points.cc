@@ -81,6 +81,104 @@ std::string Mm(double metres) {
   return text;
 }
 
+// One run of the alternation (steps 2-4) from the scaled template with the
+// loose schedule of `options`: into *model, *previous (the last labels) and
+// *summary's rounds, last labeling, calibration and converged.
+void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& scaled,
+               const std::vector<TrialMarkers>& labeled_trials,
+               const std::vector<PointsTrial>& points_trials,
+               const SubjectFromPointsOptions& options, Model* model_out,
+               std::vector<LabelsData>* previous_out, SubjectFromPointsSummary* summary_out) {
+  const Model& raw = subject_template.model;
+  Model model = scaled.model;
+  std::vector<LabelsData> previous;
+  SubjectFromPointsSummary& summary = *summary_out;
+  const int loose = LooseRounds(options);
+  for (int round = 0;; ++round) {
+    const auto round_begin = std::chrono::steady_clock::now();
+    const LabelOptions label = RoundLabelOptions(options, round);
+    CalibrationRound info;
+    info.round = round;
+    info.accept_gate_m = label.start.accept_gate_m;
+    info.gate_m = label.tracker.gate_m;
+    info.outlier_m = label.tracker.outlier_min_m;
+    std::vector<LabelsData> labels(points_trials.size());
+    summary.last_labeling.clear();
+    for (size_t i = 0; i < points_trials.size(); ++i) {
+      LabelOptions trial_label = label;
+      trial_label.input_path = points_trials[i].path;
+      try {
+        summary.last_labeling.push_back(LabelPoints(model, *points_trials[i].points,
+                                                    points_trials[i].up, trial_label, &labels[i]));
+      } catch (const InputError& e) {
+        throw InputError(
+            e.file(), e.place(),
+            "no subject fits (round " + std::to_string(round) + " of labeling with " +
+                (round == 0 ? "the scaled template" : "the subject calibrated so far") +
+                "): " + e.problem(),
+            "check that the points show one subject carrying the marker set's markers "
+            "(in metres), and that the template's links and rough offsets match it");
+      }
+      info.labeled += CountLabeled(labels[i]);
+    }
+    if (!previous.empty()) {
+      info.changed = 0;
+      for (size_t i = 0; i < labels.size(); ++i)
+        info.changed += CountChanged(previous[i], labels[i]);
+    }
+    // Converged only once a calibration at the template's own priors made
+    // the model that labeled this round.
+    const bool strict = round > loose;
+    const bool converged =
+        strict && info.changed >= 0 &&
+        info.changed <= options.converged_fraction * std::max<int64_t>(1, info.labeled);
+    if (converged || round + 1 >= options.max_rounds) {
+      summary.converged = converged;
+      info.seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
+      summary.rounds.push_back(info);
+      MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
+                     << " changed; " << (converged ? "converged" : "stopped at --max-rounds");
+      previous = std::move(labels);
+      break;
+    }
+    std::vector<TrialMarkers> trials = labeled_trials;
+    for (size_t i = 0; i < labels.size(); ++i) {
+      trials.push_back(ConfidentMarkers(labels[i], raw.num_markers(), points_trials[i].path,
+                                        options.min_confidence, &info.calibrated_on));
+    }
+    // While the labels are loose, a short fit: run to convergence on them,
+    // a wrong label's marker is moved to where it fits (PiG walk seed 2: 100
+    // iterations on round 0's labels gave a model that labels 88.8 %, 20 one
+    // that labels 99.9 %).
+    SubjectCalibrationOptions calibration = options.calibration;
+    if (round < loose) {
+      calibration.bundle.max_iterations =
+          std::min(calibration.bundle.max_iterations, options.loose_max_iterations);
+      calibration.max_frames = std::min(calibration.max_frames, options.loose_max_frames);
+    }
+    // The loose rounds' priors sit at the scaled template (nearer the
+    // subject: wrong labels pull less far); the later ones at the template
+    // itself, as a calibration from labels (whose priors the data leave some
+    // offsets to: PiG walk, 32 mm RMS between the two for the same labels).
+    SubjectCalibrationResult calibrated =
+        CalibrateSubject(round < loose ? scaled : subject_template, trials, calibration);
+    info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
+    model = std::move(calibrated.model);
+    summary.calibration = std::move(calibrated.summary);
+    info.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
+    MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
+                   << " changed, calibrated on " << info.calibrated_on << " labels, RMS "
+                   << Mm(info.calibration_rms_m) << " mm";
+    summary.rounds.push_back(info);
+    previous = std::move(labels);
+  }
+
+  *model_out = std::move(model);
+  *previous_out = std::move(previous);
+}
+
 }  // namespace
 
 void SubjectFromPointsOptions::Validate() const {
@@ -99,6 +197,9 @@ void SubjectFromPointsOptions::Validate() const {
     }
   }
   if (threads < 1) throw UsageError("--threads must be at least 1");
+  if (loose_max_iterations < 1 || loose_max_frames < 1) {
+    throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
+  }
   try {
     label.tracker.Validate();
     label.start.Validate();
@@ -202,77 +303,11 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
   }
 
   // 2-4. Label, calibrate, label again.
-  Model model = scaled.model;
-  std::vector<LabelsData> previous;
   SubjectFromPointsResult result;
-  const int loose = LooseRounds(options);
-  for (int round = 0;; ++round) {
-    const auto round_begin = std::chrono::steady_clock::now();
-    const LabelOptions label = RoundLabelOptions(options, round);
-    CalibrationRound info;
-    info.round = round;
-    info.accept_gate_m = label.start.accept_gate_m;
-    info.gate_m = label.tracker.gate_m;
-    info.outlier_m = label.tracker.outlier_min_m;
-    std::vector<LabelsData> labels(points_trials.size());
-    summary.last_labeling.clear();
-    for (size_t i = 0; i < points_trials.size(); ++i) {
-      LabelOptions trial_label = label;
-      trial_label.input_path = points_trials[i].path;
-      try {
-        summary.last_labeling.push_back(LabelPoints(model, *points_trials[i].points,
-                                                    points_trials[i].up, trial_label, &labels[i]));
-      } catch (const InputError& e) {
-        throw InputError(
-            e.file(), e.place(),
-            "no subject fits (round " + std::to_string(round) + " of labeling with " +
-                (round == 0 ? "the scaled template" : "the subject calibrated so far") +
-                "): " + e.problem(),
-            "check that the points show one subject carrying the marker set's markers "
-            "(in metres), and that the template's links and rough offsets match it");
-      }
-      info.labeled += CountLabeled(labels[i]);
-    }
-    if (!previous.empty()) {
-      info.changed = 0;
-      for (size_t i = 0; i < labels.size(); ++i)
-        info.changed += CountChanged(previous[i], labels[i]);
-    }
-    const bool strict = round >= loose;
-    const bool converged =
-        strict && info.changed >= 0 &&
-        info.changed <= options.converged_fraction * std::max<int64_t>(1, info.labeled);
-    if (converged || round + 1 >= options.max_rounds) {
-      summary.converged = converged;
-      info.seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
-      summary.rounds.push_back(info);
-      MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
-                     << " changed; " << (converged ? "converged" : "stopped at --max-rounds");
-      previous = std::move(labels);
-      break;
-    }
-    std::vector<TrialMarkers> trials = labeled_trials;
-    for (size_t i = 0; i < labels.size(); ++i) {
-      trials.push_back(ConfidentMarkers(labels[i], raw.num_markers(), points_trials[i].path,
-                                        options.min_confidence, &info.calibrated_on));
-    }
-    // From the template itself, not the scaled one: the priors are then those
-    // of a calibration from labels (the data leave some offsets and lengths
-    // to them; PiG walk: 32 mm RMS between the two for the same labels).
-    SubjectCalibrationResult calibrated =
-        CalibrateSubject(subject_template, trials, options.calibration);
-    info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
-    model = std::move(calibrated.model);
-    summary.calibration = std::move(calibrated.summary);
-    info.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - round_begin).count();
-    MC_LOG(kDebug) << "round " << round << ": " << info.labeled << " labeled, " << info.changed
-                   << " changed, calibrated on " << info.calibrated_on << " labels, RMS "
-                   << Mm(info.calibration_rms_m) << " mm";
-    summary.rounds.push_back(info);
-    previous = std::move(labels);
-  }
+  Model model;
+  std::vector<LabelsData> previous;
+  Alternate(subject_template, scaled, labeled_trials, points_trials, options, &model, &previous,
+            &summary);
 
   // Markers the labeler (almost) never found: their offsets stay the template's.
   for (int m = 0; m < raw.num_markers(); ++m) {

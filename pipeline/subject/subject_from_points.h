@@ -11,8 +11,9 @@
 //      with wide gates, a lenient start and a high outlier limit: the
 //      template's segments may be 15 % and its markers 5 cm off.
 //   3. Calibrate (subject_calibration.h) on the confident labels (and on
-//      any labeled trials given as well), from the template itself (its
-//      priors those of a calibration from labels).
+//      any labeled trials given as well): after a loose round briefly and
+//      with the priors at the scaled template, after the others at the
+//      template itself (its priors those of a calibration from labels).
 //   4. Repeat 2-3, the gates shrinking to the labeler's own, until the
 //      labels stop changing; the last labeling is with the final model.
 
@@ -48,6 +49,9 @@ struct SubjectFromPointsOptions {
   std::vector<double> loose_accept_gate_m = {0.06, 0.035};
   std::vector<double> loose_gate_m = {0.1, 0.07};
   std::vector<double> loose_outlier_m = {0.04, 0.02};
+  // The calibrations after loose rounds: at most these iterations and frames.
+  int loose_max_iterations = 20;
+  int loose_max_frames = 100;
   bool scale_first = true;
   int max_rounds = 8;
   // Converged: at most this fraction of the labeled marker-frames changed

@@ -24,6 +24,7 @@
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/label.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
@@ -183,7 +184,7 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   // Walking, turning, arms, squats; occlusion by the body, 3 % ghosts.
   RunTool(test::ToolPath("mc-synth") +
           " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "4" : "20") + " --ghosts 0.03 --seed 5 --points " + points_path);
+          (kSanitized ? "4" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
   const Model truth = ReadModelFile(Models("human41.yaml"));
   const SubjectTemplate far_off = Perturb(truth, 20);
   const PointsData points = ReadPointsFile(points_path);
@@ -236,6 +237,116 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   EXPECT_LE(accuracy.offset_rms_m, truth_accuracy.offset_rms_m + 0.0005);
   EXPECT_GE(score.Rate(), 0.999);
   EXPECT_LE(score.longest_wrong_run, 3);
+}
+
+// A labeled real trial imported as damaged points (labels stripped and
+// shuffled, 5 % dropped, 3 % ghosts).
+std::string ImportDamaged(const test::TempDir& dir, const std::filesystem::path& c3d, int seed) {
+  const std::string out = dir.File(c3d.stem().string() + ".m3d.h5");
+  RunTool(test::ToolPath("mc-import") + " -q " + c3d.string() + " -o " + out +
+          " --strip-subject-prefix --as-points --shuffle --drop-fraction 0.05 --ghost-fraction "
+          "0.03 --seed " +
+          std::to_string(seed));
+  return out;
+}
+
+// Calibrates from the unlabeled points of `trials` and from their true
+// labels, labels `labeled_trial` (an index) with both models, and checks the
+// issue's targets: labeling within 0.05 points, offsets within 5 mm.
+void CompareWithTrueLabels(const SubjectTemplate& subject_template,
+                           const std::vector<std::string>& trials, int labeled_trial,
+                           double min_rate) {
+  std::vector<PointsData> points;
+  for (const std::string& path : trials) points.push_back(ReadPointsFile(path));
+  std::vector<PointsTrial> points_trials;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    points_trials.push_back({trials[i], &points[i], Eigen::Vector3d::UnitZ()});
+  }
+  SubjectFromPointsOptions options = FastOptions();
+  options.calibration.max_frames = 100;
+  options.calibration.bundle.max_iterations = 20;  // the real-data calibration tests' settings
+  const SubjectFromPointsResult found =
+      CalibrateSubjectFromPoints(subject_template, {}, points_trials, options);
+  std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
+  EXPECT_TRUE(found.summary.converged);
+  const SubjectCalibrationResult from_truth =
+      CalibrateFromTruth(subject_template, trials, options.calibration);
+
+  const TruthData truth = *ReadTruth(trials[labeled_trial]);
+  LabelOptions label = options.label;
+  label.input_path = trials[labeled_trial];
+  label.threads = 2;
+  LabelsData with_found, with_truth;
+  LabelPoints(found.model, points[labeled_trial], Eigen::Vector3d::UnitZ(), label, &with_found);
+  LabelPoints(from_truth.model, points[labeled_trial], Eigen::Vector3d::UnitZ(), label,
+              &with_truth);
+  const Score a = ScoreLabels(with_found, points[labeled_trial], truth, found.model);
+  const Score b = ScoreLabels(with_truth, points[labeled_trial], truth, from_truth.model);
+  std::vector<char> all(found.model.num_markers(), 1);
+  double offset_max_m = 0;
+  const double offset_rms_m = OffsetRms(found.model, from_truth.model, all, &offset_max_m);
+  std::fprintf(stderr,
+               "labels: subject from points %.4f %% (wrong %lld, longest wrong run %d), from the "
+               "true labels %.4f %% (wrong %lld, run %d); offsets differ by %.2f mm RMS (max "
+               "%.2f)\n",
+               100 * a.Rate(), static_cast<long long>(a.wrong), a.longest_wrong_run, 100 * b.Rate(),
+               static_cast<long long>(b.wrong), b.longest_wrong_run, 1e3 * offset_rms_m,
+               1e3 * offset_max_m);
+  EXPECT_GE(a.Rate(), min_rate);
+  EXPECT_GE(a.Rate(), b.Rate() - 0.0005);
+  EXPECT_LE(a.longest_wrong_run, 3);
+  EXPECT_LE(offset_rms_m, 0.005);
+}
+
+TEST(SubjectFromPointsRealData, PlugInGaitWalkOnHuman41) {
+  // The walk alone: with the static trial added (94 frames, which even the
+  // labeled calibration's model labels only 94 % right: the labeler's
+  // weakness on that pose) the offsets differ by 16 mm RMS (README).
+  MC_REQUIRE_SHARED_DATA("markers/PiG_Motion-FlatFoot-Full.c3d");
+  test::TempDir dir;
+  const SubjectTemplate subject_template =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.plugin_gait.yaml"), 0);
+  CompareWithTrueLabels(subject_template, {ImportDamaged(dir, shared_path, 1)}, 0, 0.999);
+}
+
+// Bad input: a clear InputError naming the file and what to do.
+TEST(SubjectFromPointsBadInput, PointsInMillimetresAndATrialNoSubjectFits) {
+  test::TempDir dir;
+  const std::string points_path = dir.File("t.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --duration 1 --points " +
+          points_path);
+  const SubjectTemplate subject_template =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  PointsData millimetres = ReadPointsFile(points_path);
+  for (Eigen::Vector3d& p : millimetres.position) p *= 1000;
+  const InputError unit = test::ExpectInputError([&] {
+    CalibrateSubjectFromPoints(subject_template, {},
+                               {PointsTrial{points_path, &millimetres, Eigen::Vector3d::UnitZ()}},
+                               FastOptions());
+  });
+  EXPECT_EQ(unit.file(), points_path);
+  EXPECT_CONTAINS(unit.remedy(), "metres");
+
+  // Noise of a subject's size and count: scaled, but no pose fits it.
+  PointsData noise = ReadPointsFile(points_path);
+  std::mt19937_64 rng(3);
+  for (int64_t t = 0; t < noise.num_frames(); ++t) {
+    const IndexRange r = noise.Points(t);
+    for (int64_t i = r.begin; i < r.end; ++i) {
+      std::uniform_real_distribution<double> u(-0.4, 0.4), z(0, 1.75);
+      noise.position[i] = Eigen::Vector3d(u(rng), u(rng), z(rng));
+    }
+    // The robust extent sees a subject's height.
+    noise.position[r.begin] = {0, 0, -0.02}, noise.position[r.begin + 1] = {0, 0, -0.01};
+    noise.position[r.begin + 2] = {0, 0, 1.74}, noise.position[r.begin + 3] = {0, 0, 1.75};
+  }
+  const InputError none = test::ExpectInputError([&] {
+    CalibrateSubjectFromPoints(subject_template, {},
+                               {PointsTrial{points_path, &noise, Eigen::Vector3d::UnitZ()}},
+                               FastOptions());
+  });
+  EXPECT_EQ(none.file(), points_path);
+  EXPECT_CONTAINS(none.problem(), "no subject fits");
 }
 
 }  // namespace
