@@ -1,0 +1,60 @@
+#!/bin/bash
+# A new subject from unlabeled points (issue 20), side by side with the
+# calibration from the true labels: each real trial imported as damaged
+# points (labels stripped, shuffled, 5 % dropped, 3 % ghosts) per seed;
+#   points:  mc-calibrate subject TEMPLATE --points (no labels), its labels (--labels-out);
+#   labels:  mc-calibrate subject TEMPLATE --trial (the undamaged file's labels),
+#            then mc-label with that model;
+# both scored by mc-eval against the files' own labels; offsets compared.
+#
+#   tests/e2e/label_real/figures_from_points.sh [BUILD_DIR] [SEEDS] [TRIALS]
+#   (default build, "1 2 3 4 5", "pig_walk cmu_85_02")
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../../.." && pwd)
+bin=$(cd "${1:-$root/build}" && pwd)/bin
+seeds=${2:-"1 2 3 4 5"}
+trials=${3:-"pig_walk cmu_85_02"}
+data=${MC_SHARED_DATA:-$root/../shared/data}
+models=$root/models
+work=$(mktemp -d "${TMPDIR:-/tmp}/from_points.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
+settings=(--max-frames 100 --max-iterations 20 --threads 1)
+
+offsets() {  # a.json b.json -> RMS difference of the markers' offsets (mm)
+  /usr/bin/python3 -c "
+import json, math, sys
+a = json.load(open('$1'))['markers']; b = json.load(open('$2'))['markers']
+d = [math.dist(x['offset_m'], y['offset_m']) for x, y in zip(a, b)]
+print('%.1f' % (1e3 * math.sqrt(sum(e * e for e in d) / len(d))))"
+}
+rate() { "$bin/mc-eval" --json "$1" 2>/dev/null | /usr/bin/python3 -c "
+import json, sys; j = json.load(sys.stdin); print('%.3f%% %d %d' % (100 * j['correct_rate'], j['wrong'], j['swap_max_frames']))"; }
+
+run() {  # name template markers c3d bvh_units
+  local name=$1 template=$2 markers=$3 c3d=$4
+  [[ " $trials " == *" $name "* ]] || return 0
+  import "$c3d" "$name.labels.h5"
+  "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.labels.h5" \
+    -o "$name.lab.yaml" --report "$name.lab.json" "${settings[@]}"
+  for seed in $seeds; do
+    import "$c3d" "$name.m3d.h5" --as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03
+    local t0=$(date +%s.%N)
+    if "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
+      -o "$name.pts.yaml" --report "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; then
+      local t1=$(date +%s.%N)
+      "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
+      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  %.1f s\n' "$name" "$seed" \
+        "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
+        "$(offsets "$name.pts.json" "$name.lab.json")" \
+        "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.pts.json'))['from_points']['rounds']))")" \
+        "$(echo "$t1 - $t0" | bc)"
+    else
+      printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 300 err.txt)"
+    fi
+  done
+}
+echo "trial     seed  points: correct wrong longest-swap  labels: (same)  offsets  rounds  seconds"
+run pig_walk "$models/human41.yaml" "$models/human41.plugin_gait.yaml" PiG_Motion-FlatFoot-Full.c3d
+run cmu_85_02 "$data/motion/cmu_131_01.bvh" "$models/cmu_bvh.markers41.yaml" cmu_85_02.c3d
