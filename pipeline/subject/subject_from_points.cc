@@ -26,6 +26,7 @@ LabelOptions RoundLabelOptions(const SubjectFromPointsOptions& options, int roun
   const size_t r = static_cast<size_t>(round);
   if (r < options.loose_accept_gate_m.size()) {
     label.start.accept_gate_m = std::max(label.start.accept_gate_m, options.loose_accept_gate_m[r]);
+    label.start.min_fraction = std::max(label.start.min_fraction, options.loose_min_fraction);
   }
   if (r < options.loose_gate_m.size()) {
     label.tracker.gate_m = std::max(label.tracker.gate_m, options.loose_gate_m[r]);
@@ -108,8 +109,17 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       LabelOptions trial_label = label;
       trial_label.input_path = points_trials[i].path;
       try {
-        summary.last_labeling.push_back(LabelPoints(model, *points_trials[i].points,
-                                                    points_trials[i].up, trial_label, &labels[i]));
+        try {
+          summary.last_labeling.push_back(LabelPoints(
+              model, *points_trials[i].points, points_trials[i].up, trial_label, &labels[i]));
+        } catch (const InputError&) {
+          // No frame explains loose_min_fraction of the markers: the
+          // labeler's own fraction.
+          if (trial_label.start.min_fraction <= options.label.start.min_fraction) throw;
+          trial_label.start.min_fraction = options.label.start.min_fraction;
+          summary.last_labeling.push_back(LabelPoints(
+              model, *points_trials[i].points, points_trials[i].up, trial_label, &labels[i]));
+        }
       } catch (const InputError& e) {
         throw InputError(
             e.file(), e.place(),
@@ -197,6 +207,9 @@ void SubjectFromPointsOptions::Validate() const {
     }
   }
   if (threads < 1) throw UsageError("--threads must be at least 1");
+  if (!(loose_min_fraction > 0 && loose_min_fraction <= 1)) {
+    throw UsageError("loose_min_fraction must be in (0, 1]");
+  }
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
   }

@@ -49,6 +49,12 @@ struct SubjectFromPointsOptions {
   std::vector<double> loose_accept_gate_m = {0.06, 0.035};
   std::vector<double> loose_gate_m = {0.1, 0.07};
   std::vector<double> loose_outlier_m = {0.04, 0.02};
+  // ... and a start must explain this fraction of the markers within its
+  // (wide) gate, not the labeler's 0.6: a wide gate lets a wrong pose
+  // explain 60 %, and the calibration then fits the labels it gives (PiG
+  // walk seed 3: 88.9 % right with 0.6, 100 % with 0.8). When no frame
+  // reaches it, the labeler's own fraction.
+  double loose_min_fraction = 0.8;
   // The calibrations after loose rounds: at most these iterations and frames.
   int loose_max_iterations = 20;
   int loose_max_frames = 100;
