@@ -68,6 +68,12 @@ BVH_ARGS =
 C3D_ARGS =
 EXPORTS = bvh c3d
 LOG_DIR = logs
+# A new subject (tools/mc-calibrate/README.md, "From unlabeled points"):
+# with MODEL = TRIAL.subject.yaml and no such file, it is made from TRIAL's
+# unlabeled points and this template (and marker set) first.
+SUBJECT_TEMPLATE =
+SUBJECT_MARKERS =
+SUBJECT_ARGS =
 
 CONFIG = $(DIR)/pipeline.conf
 ifeq ($(origin CONFIG),command line)
@@ -220,6 +226,15 @@ $(DIR)/%.labels.h5: $(DIR)/%.m3d.h5 $$(if $$(call model_of,$$*),$$(call in_dir,$
 	  echo "label: no subject model: set MODEL = SUBJECT.yaml in $(CONFIG) (or $*.MODEL for this trial)" \
 	    | tee $(log_dir)/$*.label.failed >&2; exit 1; fi
 	$(call stage,label,mc-label $*.m3d.h5 --model $(call model_of,$*) -o $*.labels.h5 $(threads) $(call setting,$*,LABEL_ARGS))
+
+# The subject from the calibration trial's unlabeled points (MODEL =
+# TRIAL.subject.yaml): mc-calibrate subject --points, the labels of that
+# trial made again by the labels rule with the model found.
+$(DIR)/%.subject.yaml: $(DIR)/%.m3d.h5 $$(if $$(SUBJECT_TEMPLATE),$$(call in_dir,$$(SUBJECT_TEMPLATE))) $(CONFIG_DEP)
+	@if [[ -z "$(SUBJECT_TEMPLATE)" ]]; then mkdir -p $(log_dir); \
+	  echo "subject: $*.subject.yaml is absent: set SUBJECT_TEMPLATE = TEMPLATE.yaml (and SUBJECT_MARKERS) in $(CONFIG) to make it from $*'s points" \
+	    | tee $(log_dir)/$*.subject.failed >&2; exit 1; fi
+	$(call stage,subject,mc-calibrate subject $(SUBJECT_TEMPLATE) $(if $(SUBJECT_MARKERS),--markers $(SUBJECT_MARKERS)) --points $*.m3d.h5 -o $*.subject.yaml --report $*.subject.json $(threads) $(SUBJECT_ARGS))
 
 $(DIR)/%.pose.h5: $(DIR)/%.labels.h5 $(CONFIG_DEP)
 	$(call stage,solve,mc-solve $*.labels.h5 -o $*.pose.h5 $(threads) $(call setting,$*,SOLVE_ARGS))
