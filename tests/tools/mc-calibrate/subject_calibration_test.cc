@@ -28,6 +28,7 @@
 #include "pipeline/subject/subject_template.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
+#include "tests/tools/mc-calibrate/perturbed_template.h"
 
 namespace mc {
 namespace {
@@ -92,25 +93,10 @@ TrialMarkers Observe(const Model& model, const Eigen::MatrixXd& motion, double n
   return trial;
 }
 
-// The truth's template: every segment ending at a moving joint scaled by a
-// factor in [0.9, 1.1], every marker moved by up to 3 cm per axis. Segments
-// ending at a fixed joint keep their length: no data can tell where a rigid
-// attachment sits (the test checks that the report says so).
+// The truth's template: segments +-10 %, markers up to 3 cm per axis (fixed
+// joints' segments kept: the test checks that the report says so).
 SubjectTemplate Perturb(const Model& truth, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> factor(0.9, 1.1), shift(-0.03, 0.03);
-  SubjectTemplate result;
-  result.model = truth;
-  for (int l = 1; l < truth.num_links(); ++l) {
-    if (truth.link(l).joint.type == JointType::kFixed) continue;
-    result.model.mutable_link(l).parent_from_joint.translation *= factor(rng);
-  }
-  for (int m = 0; m < truth.num_markers(); ++m) {
-    result.model.mutable_marker(m).marker_in_link +=
-        Eigen::Vector3d(shift(rng), shift(rng), shift(rng));
-  }
-  result.offset_known.assign(truth.num_markers(), 1);
-  return result;
+  return test::PerturbedTemplate(truth, seed, 0.1, 0.03);
 }
 
 TEST(SubjectSegments, ScaleJacobianMatchesFiniteDifferences) {

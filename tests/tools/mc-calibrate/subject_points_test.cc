@@ -27,6 +27,7 @@
 #include "pipeline/labeling/label.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
+#include "tests/tools/mc-calibrate/perturbed_template.h"
 
 namespace mc {
 namespace {
@@ -46,24 +47,10 @@ void RunTool(const std::string& command) {
   ASSERT_EQ(run.exit_code, 0) << command << "\n" << run.err;
 }
 
-// The truth's template for the targets: every segment ending at a
-// moving joint scaled by a factor in [0.85, 1.15], every marker moved by up
+// The truth's template for the targets: segments +-15 %, markers up
 // to 4 cm per axis.
 SubjectTemplate Perturb(const Model& truth, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> factor(0.85, 1.15), shift(-0.04, 0.04);
-  SubjectTemplate result;
-  result.model = truth;
-  for (int l = 1; l < truth.num_links(); ++l) {
-    if (truth.link(l).joint.type == JointType::kFixed) continue;
-    result.model.mutable_link(l).parent_from_joint.translation *= factor(rng);
-  }
-  for (int m = 0; m < truth.num_markers(); ++m) {
-    result.model.mutable_marker(m).marker_in_link +=
-        Eigen::Vector3d(shift(rng), shift(rng), shift(rng));
-  }
-  result.offset_known.assign(truth.num_markers(), 1);
-  return result;
+  return test::PerturbedTemplate(truth, seed, 0.15, 0.04);
 }
 
 // A labeling scored against the points' truth: the marker of every point.
