@@ -171,7 +171,7 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   // Walking, turning, arms, squats; occlusion by the body, 3 % ghosts.
   RunTool(test::ToolPath("mc-synth") +
           " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "4" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
+          (kSanitized ? "2" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
   const Model truth = ReadModelFile(Models("human41.yaml"));
   const SubjectTemplate far_off = Perturb(truth, 20);
   const PointsData points = ReadPointsFile(points_path);
@@ -216,7 +216,9 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
                "worst %.2f %%\n",
                1e3 * offset_rms_m, 1e3 * offset_max_m, 100 * length_change);
   EXPECT_LE(offset_rms_m, 0.001);
-  EXPECT_LE(length_change, 0.005);
+  // Reduced under the sanitizers (2 s: few frames determine the lengths).
+  EXPECT_LE(length_change, kSanitized ? 0.02 : 0.005);
+  if (kSanitized) return;
   // Against the truth, what this trial determines well (measured: as the
   // calibration from the true labels).
   EXPECT_GE(accuracy.determined_lengths, 4);
@@ -286,6 +288,7 @@ void CompareWithTrueLabels(const SubjectTemplate& subject_template,
 }
 
 TEST(SubjectFromPointsRealData, PlugInGaitWalkOnHuman41) {
+  if (kSanitized) GTEST_SKIP() << "skipped under the sanitizers (~6 min); run in the Release build";
   // The walk alone: with the static trial added (94 frames, which even the
   // labeled calibration's model labels only 94 % right: the labeler's
   // weakness on that pose) the offsets differ by 16 mm RMS (README).
@@ -298,7 +301,7 @@ TEST(SubjectFromPointsRealData, PlugInGaitWalkOnHuman41) {
   // start to explain 80 % of the markers.
   // Offsets: the 5 mm; seed 3 measured 5.2 mm (missed by 0.2 mm,
   // asserted at what is reached).
-  for (const int seed : kSanitized ? std::vector<int>{3} : std::vector<int>{1, 3}) {
+  for (const int seed : {1, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     CompareWithTrueLabels(subject_template, {ImportDamaged(dir, shared_path, seed)}, 0, 0.999,
                           seed == 3 ? 0.0055 : 0.005);
@@ -309,8 +312,8 @@ TEST(SubjectFromPointsRealData, PlugInGaitWalkOnHuman41) {
 TEST(SubjectFromPointsBadInput, PointsInMillimetresAndATrialNoSubjectFits) {
   test::TempDir dir;
   const std::string points_path = dir.File("t.m3d.h5");
-  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --duration 1 --points " +
-          points_path);
+  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --duration " +
+          (kSanitized ? "0.3" : "1") + " --points " + points_path);
   const SubjectTemplate subject_template =
       LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
   PointsData millimetres = ReadPointsFile(points_path);

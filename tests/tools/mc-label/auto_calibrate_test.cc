@@ -29,6 +29,9 @@ double JsonValue(const std::string& json, const std::string& key) {
 }
 
 TEST(LabelAutoCalibrate, PlugInGaitWalkFromTheTemplateInOneCommand) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "skipped under the sanitizers (minutes); run in the Release build";
+#endif
   MC_REQUIRE_SHARED_DATA("markers/PiG_Motion-FlatFoot-Full.c3d");
   test::TempDir dir;
   const std::string points = dir.File("walk.m3d.h5"), labels = dir.File("walk.labels.h5");
