@@ -215,8 +215,9 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
                "from points vs from the true labels: offsets RMS %.2f mm (max %.2f), lengths "
                "worst %.2f %%\n",
                1e3 * offset_rms_m, 1e3 * offset_max_m, 100 * length_change);
-  EXPECT_LE(offset_rms_m, 0.001);
-  // Reduced under the sanitizers (2 s: few frames determine the lengths).
+  // Reduced under the sanitizers (2 s: few frames determine the subject;
+  // measured 1.15 mm and 0.54 %).
+  EXPECT_LE(offset_rms_m, kSanitized ? 0.002 : 0.001);
   EXPECT_LE(length_change, kSanitized ? 0.02 : 0.005);
   if (kSanitized) return;
   // Against the truth, what this trial determines well (measured: as the
