@@ -2,47 +2,24 @@
 
 #include <cstdio>
 
+#include "core/util/markup_text.h"
+
 namespace mc {
-namespace {
-
-std::string Escaped(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
-}  // namespace
 
 std::string MarkerSetToOsimXml(const Model& model) {
   std::string out =
       "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n"
       "\t<MarkerSet name=\"" +
-      Escaped(model.name.empty() ? "markerset" : model.name + "_markers") + "\">\n\t\t<objects>\n";
+      MarkupEscape(model.name.empty() ? "markerset" : model.name + "_markers") +
+      "\">\n\t\t<objects>\n";
   char buffer[128];
   for (const Marker& marker : model.markers()) {
     const std::string& body = model.link(marker.link).name;
     const std::string frame = body == "ground" ? "/ground" : "/bodyset/" + body;
     std::snprintf(buffer, sizeof(buffer), "%.17g %.17g %.17g", marker.marker_in_link.x(),
                   marker.marker_in_link.y(), marker.marker_in_link.z());
-    out += "\t\t\t<Marker name=\"" + Escaped(marker.name) + "\">\n" +
-           "\t\t\t\t<socket_parent_frame>" + Escaped(frame) + "</socket_parent_frame>\n" +
+    out += "\t\t\t<Marker name=\"" + MarkupEscape(marker.name) + "\">\n" +
+           "\t\t\t\t<socket_parent_frame>" + MarkupEscape(frame) + "</socket_parent_frame>\n" +
            "\t\t\t\t<location>" + buffer + "</location>\n" +
            "\t\t\t\t<fixed>false</fixed>\n\t\t\t</Marker>\n";
   }

@@ -1,5 +1,7 @@
 #include "tools/mc-report/html_page.h"
 
+#include "core/util/markup_text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -217,29 +219,7 @@ std::string SummaryMeta(const TrialInputs& inputs, const TrialFigures& f) {
 
 }  // namespace
 
-std::string HtmlEscape(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+std::string HtmlEscape(std::string_view text) { return MarkupEscape(text); }
 
 std::string ScriptEscape(std::string_view text) {
   std::string out;
