@@ -21,6 +21,14 @@ std::filesystem::path SharedDataDir() {
   return std::filesystem::canonical(dir, ec);
 }
 
+std::string Models(const std::string& name) { return (SourceDir() / "models" / name).string(); }
+
+double JsonValue(const std::string& json, const std::string& key) {
+  const size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return -1;
+  return std::stod(json.substr(at + key.size() + 3));
+}
+
 bool SharedDataRequired() {
   const char* env = std::getenv("MC_SHARED_DATA_REQUIRED");
   return env != nullptr && std::string(env) == "1";

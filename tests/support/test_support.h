@@ -37,6 +37,13 @@ void WriteTextFile(const std::string& path, const std::string& text);
 // The whole file (empty when it cannot be read).
 std::string ReadTextFile(const std::string& path);
 
+// models/<name> in the source tree ("human41.yaml", "studio10.yaml").
+std::string Models(const std::string& name);
+
+// The number after "key": in a JSON text (mc-eval --json, the calibration
+// reports); -1 when the key is absent.
+double JsonValue(const std::string& json, const std::string& key);
+
 // The path of a built tool (bin/mc-synth, ...).
 std::string ToolPath(const std::string& name);
 

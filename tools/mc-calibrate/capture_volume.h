@@ -20,10 +20,10 @@ namespace mc {
 struct CaptureVolumeOptions {
   int min_views = 3;
   double min_depth_m = 0.3;
-  double reach = 1.25;         // of the farthest wand marker's depth
-  double cell_m = 0.1;         // sampling step
+  double reach = 1.25;          // of the farthest wand marker's depth
+  double cell_m = 0.1;          // sampling step
   double slab_coverage = 0.98;  // share of a slab's cells seen for its face to move out
-  bool floor_known = false;    // a floor trial set the world: nothing below z = 0
+  bool floor_known = false;     // a floor trial set the world: nothing below z = 0
 };
 
 struct CaptureVolume {

@@ -19,20 +19,14 @@
 namespace mc {
 namespace {
 
-std::string Models(const std::string& name) {
-  return (test::SourceDir() / "models" / name).string();
-}
+using test::JsonValue;
+using test::Models;
 
 std::string Markers(const std::string& name) {
   return (test::SharedDataDir() / "markers" / name).string();
 }
 
 // The number after "key": in mc-eval's JSON line.
-double JsonValue(const std::string& json, const std::string& key) {
-  const size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return -1;
-  return std::stod(json.substr(at + key.size() + 3));
-}
 
 void RunTool(const std::string& command) {
   const test::CommandResult run = test::RunCommand(command);

@@ -16,15 +16,8 @@
 namespace mc {
 namespace {
 
-std::string Models(const std::string& name) {
-  return (test::SourceDir() / "models" / name).string();
-}
-
-double JsonValue(const std::string& json, const std::string& key) {
-  const size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return -1;
-  return std::stod(json.substr(at + key.size() + 3));
-}
+using test::JsonValue;
+using test::Models;
 
 struct Case {
   const char* model;

@@ -32,15 +32,13 @@
 namespace mc {
 namespace {
 
+using test::Models;
+
 #if defined(__SANITIZE_ADDRESS__)
 constexpr bool kSanitized = true;
 #else
 constexpr bool kSanitized = false;
 #endif
-
-std::string Models(const std::string& name) {
-  return (test::SourceDir() / "models" / name).string();
-}
 
 void RunTool(const std::string& command) {
   const test::CommandResult run = test::RunCommand(command);

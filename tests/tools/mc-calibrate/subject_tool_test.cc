@@ -19,9 +19,8 @@
 namespace mc {
 namespace {
 
-std::string Models(const std::string& name) {
-  return (test::SourceDir() / "models" / name).string();
-}
+using test::JsonValue;
+using test::Models;
 
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
@@ -31,11 +30,6 @@ std::string ReadText(const std::string& path) {
 }
 
 // The number after "key": in a JSON text (the report's top-level figures).
-double JsonValue(const std::string& json, const std::string& key) {
-  const size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return -1;
-  return std::stod(json.substr(at + key.size() + 3));
-}
 
 test::CommandResult Calibrate(const std::string& arguments) {
   return test::RunCommand(test::ToolPath("mc-calibrate") + " subject " + arguments +

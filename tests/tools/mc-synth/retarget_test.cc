@@ -24,9 +24,7 @@
 namespace mc {
 namespace {
 
-std::string Models(const std::string& name) {
-  return (test::SourceDir() / "models" / name).string();
-}
+using test::Models;
 
 struct Clip {
   Model model;
