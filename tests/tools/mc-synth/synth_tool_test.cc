@@ -307,6 +307,11 @@ double FarthestOutside(const TruthData& truth, const Eigen::Vector3d& lo,
 }
 
 TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Three runs over the whole clip take ~75 s under the sanitizers; the
+  // placement code runs there in DrivesARealBvhClip.
+  GTEST_SKIP() << "skipped under the sanitizers (too slow); run in the Release build";
+#endif
   MC_REQUIRE_SHARED_DATA("motion/cmu_131_02.bvh");
   test::TempDir dir;
   const std::string markers = (test::SourceDir() / "models/cmu_bvh.markers40.yaml").string();
