@@ -6,6 +6,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/std_streams.h"
 #include "mocap/version.h"
@@ -69,6 +70,11 @@ int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
     body();
     return 0;
   } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: usage error: %s\nRun '%s --help' for the options.\n", name.c_str(),
+                 e.what(), name.c_str());
+    return 2;
+  } catch (const OptionsError& e) {
+    // An Options struct's Validate(): its fields come from the command line.
     std::fprintf(stderr, "%s: usage error: %s\nRun '%s --help' for the options.\n", name.c_str(),
                  e.what(), name.c_str());
     return 2;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/util/error.h"
+#include "core/util/json_object.h"
 #include "core/util/log.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/labels_file.h"
@@ -10,7 +11,6 @@
 #include "formats/stage/pose_file.h"
 #include "formats/stage/provenance.h"
 #include "formats/subject/model_file.h"
-#include "tools/mc-eval/json_writer.h"
 #include "tools/mc-eval/report.h"
 #include "tools/mc-eval/truth_source.h"
 

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "tools/mc-eval/json_writer.h"
+#include "core/util/json_object.h"
 #include "tools/mc-eval/score_centroids.h"
 #include "tools/mc-eval/score_labels.h"
 #include "tools/mc-eval/score_points.h"

@@ -10,6 +10,7 @@
 
 #include "core/geometry/camera.h"
 #include "core/kinematics/kinematics.h"
+#include "core/util/statistics.h"
 #include "formats/subject/model_file.h"
 
 namespace mc {
@@ -126,8 +127,7 @@ void PointFigures(const PointsData& points, TrialFigures* figures) {
                      points.residual_px.begin() + range.end);
     std::erase_if(residuals, [](float r) { return !std::isfinite(r); });
     if (residuals.empty()) continue;
-    std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
-    figures->point_residual_px[t] = residuals[residuals.size() / 2];
+    figures->point_residual_px[t] = MedianInPlace(std::span<float>(residuals));
   }
 }
 

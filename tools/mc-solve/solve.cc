@@ -2,7 +2,6 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -10,8 +9,10 @@
 #include <cstdlib>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
+#include "core/geometry/rigid_fit.h"
 #include "core/geometry/rotation.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
@@ -19,6 +20,7 @@
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
+#include "core/util/statistics.h"
 #include "formats/opensim/any_model.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/pose_file.h"
@@ -141,42 +143,24 @@ class RigidPlacer {
 
  private:
   // Kabsch over the present markers of `first` (and `second`); false when
-  // fewer than 3 are present or they are collinear.
+  // fewer than 3 are present or they are collinear. Runs only on restarts.
   bool Fit(const MarkerPositions& targets, const std::vector<int>& first,
            const std::vector<int>* second, Eigen::Matrix3d* rotation,
            Eigen::Vector3d* translation) const {
-    int n = 0;
-    Eigen::Vector3d source_sum = Eigen::Vector3d::Zero(), target_sum = Eigen::Vector3d::Zero();
-    auto each = [&](auto&& body) {
-      for (int m : first) {
-        if (targets.row(m).allFinite()) body(m);
-      }
-      if (second != nullptr) {
-        for (int m : *second) {
-          if (targets.row(m).allFinite()) body(m);
-        }
+    std::vector<Eigen::Vector3d> source, target;
+    auto add = [&](const std::vector<int>& markers) {
+      for (int m : markers) {
+        if (!targets.row(m).allFinite()) continue;
+        source.push_back(default_markers_[m]);
+        target.push_back(targets.row(m).transpose());
       }
     };
-    each([&](int m) {
-      ++n;
-      source_sum += default_markers_[m];
-      target_sum += targets.row(m).transpose();
-    });
-    if (n < 3) return false;
-    const Eigen::Vector3d source_mean = source_sum / n, target_mean = target_sum / n;
-    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-    each([&](int m) {
-      covariance += (default_markers_[m] - source_mean) *
-                    (targets.row(m).transpose() - target_mean).transpose();
-    });
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
-                                                Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Vector3d& s = svd.singularValues();
-    if (!(s(1) > 1e-9 * std::max(s(0), 1e-300))) return false;  // collinear
-    Eigen::Matrix3d fix = Eigen::Matrix3d::Identity();
-    fix(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    *rotation = svd.matrixV() * fix * svd.matrixU().transpose();
-    *translation = target_mean - *rotation * source_mean;
+    add(first);
+    if (second != nullptr) add(*second);
+    const std::optional<RigidFit> fit = FitRigid(source, target);
+    if (!fit) return false;
+    *rotation = fit->rotation;
+    *translation = fit->translation;
     return true;
   }
 
@@ -213,7 +197,7 @@ struct Worker {
   Candidate first, second;
   Eigen::VectorXd held;   // the last pose, kept while a restart is tried
   Eigen::VectorXd prior;  // --ik-setup: the warm start with the coordinate tasks' values
-  std::array<double, kMedianWindow> recent{}, sorted{};
+  RunningMedian<kMedianWindow> recent_rms;  // of the frames since the last restart
 };
 
 struct Solver {
@@ -284,7 +268,8 @@ struct Solver {
     bool restart = true;  // next frame starts from the placed default pose
     bool have_pose = false;
     Eigen::VectorXd& q = worker->first.q;
-    int num_recent = 0, next_recent = 0;
+    RunningMedian<kMedianWindow>& recent_rms = worker->recent_rms;
+    recent_rms.Clear();
     for (int64_t t = warm_begin; t < end; ++t) {
       const bool keep = t >= begin;
       LoadTargets(t, worker);
@@ -313,16 +298,9 @@ struct Solver {
         if (!have_pose) status |= kPoseFailed;
         if (have_pose && restart) q = worker->held;
         restart = true;
-        num_recent = next_recent = 0;
+        recent_rms.Clear();
       } else {
-        double median = kNaN;
-        if (num_recent >= kMinMedianFrames) {
-          std::copy(worker->recent.begin(), worker->recent.begin() + num_recent,
-                    worker->sorted.begin());
-          std::nth_element(worker->sorted.begin(), worker->sorted.begin() + num_recent / 2,
-                           worker->sorted.begin() + num_recent);
-          median = worker->sorted[num_recent / 2];
-        }
+        const double median = recent_rms.size() >= kMinMedianFrames ? recent_rms.Median() : kNaN;
         auto jumped = [&](const Candidate& c) {
           const double rms = c.summary.rms_residual_m;
           return rms > options.flip_min_rms_m &&
@@ -351,11 +329,9 @@ struct Solver {
         restart = (status & kPoseFailed) != 0;
         have_pose = !restart;
         if (!restart) {
-          worker->recent[next_recent] = best->summary.rms_residual_m;
-          next_recent = (next_recent + 1) % kMedianWindow;
-          num_recent = std::min(num_recent + 1, kMedianWindow);
+          recent_rms.Add(best->summary.rms_residual_m);
         } else {
-          num_recent = next_recent = 0;
+          recent_rms.Clear();
         }
       }
       if (!keep) continue;

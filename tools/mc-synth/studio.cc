@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/kinematics/kinematics.h"
+#include "core/util/options_check.h"
 
 namespace mc {
 namespace {
@@ -49,24 +50,22 @@ std::mt19937_64 FrameRng(uint64_t seed, int frame, uint64_t stream) {
   return std::mt19937_64(seq);
 }
 
-void Require(bool ok, const std::string& field, const std::string& rule) {
-  if (!ok) throw std::invalid_argument("StudioOptions." + field + " " + rule);
-}
-
 }  // namespace
 
 void StudioOptions::Validate() const {
-  Require(centroid_noise_px >= 0, "centroid_noise_px", "must be >= 0");
-  Require(marker_diameter_m > 0, "marker_diameter_m", "must be > 0");
-  Require(dropout_rate >= 0 && dropout_rate < 1, "dropout_rate", "must be in [0, 1)");
-  Require(ghost_rate >= 0, "ghost_rate", "must be >= 0");
-  Require(ghost_point_rate >= 0, "ghost_point_rate", "must be >= 0");
-  Require(merge_factor >= 0, "merge_factor", "must be >= 0");
-  Require(missing_camera_frame_rate >= 0 && missing_camera_frame_rate < 1,
+  Require(centroid_noise_px >= 0, "StudioOptions", "centroid_noise_px", "must be >= 0");
+  Require(marker_diameter_m > 0, "StudioOptions", "marker_diameter_m", "must be > 0");
+  Require(dropout_rate >= 0 && dropout_rate < 1, "StudioOptions", "dropout_rate",
+          "must be in [0, 1)");
+  Require(ghost_rate >= 0, "StudioOptions", "ghost_rate", "must be >= 0");
+  Require(ghost_point_rate >= 0, "StudioOptions", "ghost_point_rate", "must be >= 0");
+  Require(merge_factor >= 0, "StudioOptions", "merge_factor", "must be >= 0");
+  Require(missing_camera_frame_rate >= 0 && missing_camera_frame_rate < 1, "StudioOptions",
           "missing_camera_frame_rate", "must be in [0, 1)");
-  Require(skin_slide_m >= 0, "skin_slide_m", "must be >= 0");
-  Require(label_noise_m >= 0, "label_noise_m", "must be >= 0");
-  Require(min_cameras >= 2, "min_cameras", "must be >= 2 (one ray fixes no 3D point)");
+  Require(skin_slide_m >= 0, "StudioOptions", "skin_slide_m", "must be >= 0");
+  Require(label_noise_m >= 0, "StudioOptions", "label_noise_m", "must be >= 0");
+  Require(min_cameras >= 2, "StudioOptions", "min_cameras",
+          "must be >= 2 (one ray fixes no 3D point)");
 }
 
 Model PerturbMarkers(const Model& model, double sd_m, uint64_t seed) {

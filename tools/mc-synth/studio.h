@@ -24,7 +24,7 @@ struct StudioOptions {
   int min_cameras = 2;                     // cameras a marker needs to become a point and a label
   uint64_t seed = 1;
 
-  // Throws std::invalid_argument naming the field and the rule it breaks.
+  // Throws OptionsError naming the field and the rule it breaks.
   void Validate() const;
 };
 

@@ -256,11 +256,7 @@ void SynthOptions::Validate() const {
     throw UsageError(
         "no output: give at least one of --frames, --centroids, --points, --labels, --pose");
   }
-  try {
-    studio.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
+  studio.Validate();  // OptionsError: a usage error
 }
 
 std::string SynthSummary::Report() const {

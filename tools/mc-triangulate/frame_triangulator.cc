@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/util/error.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
@@ -901,9 +902,7 @@ class FrameTriangulation {
       ws_.marker_radius.push_back(ray.radius_px * depth / camera.camera.intrinsics.fx);
     }
     if (ws_.marker_radius.empty()) return;
-    const auto middle = ws_.marker_radius.begin() + ws_.marker_radius.size() / 2;
-    std::nth_element(ws_.marker_radius.begin(), middle, ws_.marker_radius.end());
-    const double marker_radius_m = *middle;
+    const double marker_radius_m = MedianInPlace(std::span<double>(ws_.marker_radius));
     for (int c = 0; c < rig_.num_cameras(); ++c) {
       if (ws_.grids[c].nx == 0) continue;
       if (c < 32 && (cameras_with_ray & (1u << c))) continue;

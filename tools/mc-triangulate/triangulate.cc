@@ -13,6 +13,7 @@
 #include "core/util/log.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
+#include "core/util/statistics.h"
 #include "core/util/std_streams.h"
 #include "formats/stage/stage_provenance.h"
 
@@ -321,8 +322,7 @@ std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const Centr
   for (int c = 0; c < rig.num_cameras(); ++c) {
     std::vector<double>& v = squares[c];
     if (static_cast<int>(v.size()) < kNoiseMinSamples) continue;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    noise[c] = std::sqrt(v[v.size() / 2] / std::log(4.0));
+    noise[c] = std::sqrt(MedianInPlace(std::span<double>(v)) / std::log(4.0));
   }
   return noise;
 }

@@ -1,13 +1,18 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
+#include "core/util/statistics.h"
 #include "core/util/tool_main.h"
 #include "tests/support/test_support.h"
 
@@ -130,8 +135,64 @@ TEST(RunTool, MapsOutcomesToExitCodes) {
   EXPECT_EQ(RunWith({"mc-test"}, [] {}), 0);
   EXPECT_EQ(RunWith({"mc-test"}, [] { throw InputError("a.h5", "", "bad"); }), 1);
   EXPECT_EQ(RunWith({"mc-test"}, [] { throw UsageError("no input"); }), 2);
+  EXPECT_EQ(RunWith({"mc-test"}, [] { Require(false, "TestOptions", "ratio", "must be > 0"); }), 2);
   EXPECT_EQ(RunWith({"mc-test", "--no-such-flag"}, [] {}), 2);
   EXPECT_EQ(RunWith({"mc-test", "--threads", "0"}, [] {}), 2);
+}
+
+TEST(Median, OddCountsGiveTheMiddleAndEvenCountsTheUpperMiddle) {
+  EXPECT_EQ(Median({3.0, 1.0, 2.0}), 2.0);
+  EXPECT_EQ(Median({4.0, 1.0, 3.0, 2.0}), 3.0);  // not 2.5: the callers' figures use this
+  EXPECT_EQ(Median({7.0}), 7.0);
+  EXPECT_TRUE(std::isnan(Median({})));
+  EXPECT_EQ(Median({}, 0.0), 0.0);
+  std::vector<float> values = {5.0f, -1.0f, 2.0f, 9.0f, 0.5f, 3.0f};
+  EXPECT_EQ(MedianInPlace(std::span<float>(values)), 3.0f);
+}
+
+TEST(Median, MatchesTheSortedMiddleOnRandomData) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int n = 1; n < 40; ++n) {
+    std::vector<double> values(n);
+    for (double& v : values) v = normal(rng);
+    std::vector<double> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(Median(values), sorted[n / 2]) << n;
+  }
+}
+
+TEST(RunningMedian, IsTheMedianOfTheLastNValuesAndStartsOverOnClear) {
+  RunningMedian<5> running;
+  EXPECT_EQ(running.size(), 0);
+  EXPECT_TRUE(std::isnan(running.Median()));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uniform(0, 1);
+  std::vector<double> all;
+  for (int i = 0; i < 23; ++i) {
+    if (i == 13) {
+      running.Clear();
+      all.clear();
+      EXPECT_EQ(running.size(), 0);
+    }
+    all.push_back(uniform(rng));
+    running.Add(all.back());
+    const std::vector<double> window(all.end() - std::min<size_t>(all.size(), 5), all.end());
+    EXPECT_EQ(running.size(), static_cast<int>(window.size()));
+    EXPECT_EQ(running.Median(), Median(window)) << i;
+  }
+}
+
+TEST(OptionsCheck, RequireNamesTheStructTheFieldAndTheRule) {
+  EXPECT_NO_THROW(Require(true, "TrackerOptions", "outlier_ratio", "must be > 0"));
+  try {
+    Require(false, "TrackerOptions", "outlier_ratio", "must be > 0");
+    FAIL() << "no throw";
+  } catch (const OptionsError& e) {
+    EXPECT_STREQ(e.what(), "TrackerOptions.outlier_ratio must be > 0");
+  }
+  // Callers that catch std::invalid_argument keep working.
+  EXPECT_THROW(Require(false, "A", "b", "c"), std::invalid_argument);
 }
 
 }  // namespace

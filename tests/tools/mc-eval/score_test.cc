@@ -11,7 +11,6 @@
 #include "formats/subject/model_file.h"
 #include "tests/tools/mc-eval/eval_test_data.h"
 #include "tools/mc-eval/eval_common.h"
-#include "tools/mc-eval/json_writer.h"
 #include "tools/mc-eval/report.h"
 #include "tools/mc-eval/score_centroids.h"
 #include "tools/mc-eval/score_labels.h"
@@ -635,17 +634,6 @@ TEST(ScorePose, JointsWithOtherCoordinatesAreAClearError) {
 }
 
 // ---------------------------------------------------------------- output
-
-TEST(Json, EscapesStringsAndWritesNaNAsNull) {
-  EXPECT_EQ(JsonEscape("a\"b\\c\nd\te\x01"), "a\\\"b\\\\c\\nd\\te\\u0001");
-  JsonObject json;
-  json.Add("kind", "points").Add("rms_mm", 0.152).Add("frames", 300).Add("none", kNaN);
-  json.AddBool("ok", true).Add("third", 1.0 / 3);
-  EXPECT_EQ(json.str(),
-            "{\"kind\": \"points\", \"rms_mm\": 0.152, \"frames\": 300, \"none\": null, "
-            "\"ok\": true, \"third\": 0.33333333333333331}");
-  EXPECT_EQ(std::strtod("0.33333333333333331", nullptr), 1.0 / 3);
-}
 
 TEST(Report, TableLinesCarryUnits) {
   const TruthData truth = MakeTruth(3, 2, 2);

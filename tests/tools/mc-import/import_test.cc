@@ -16,6 +16,7 @@
 #include <set>
 
 #include "core/util/error.h"
+#include "core/util/statistics.h"
 #include "formats/c3d/c3d.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
@@ -310,10 +311,7 @@ TEST(Import, EveryConformanceFileImports) {
       for (double v : labels.position) {
         if (!std::isnan(v)) values.push_back(std::abs(v));
       }
-      if (!values.empty()) {
-        std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-        EXPECT_LT(values[values.size() / 2], 10.0);
-      }
+      if (!values.empty()) EXPECT_LT(Median(values), 10.0);
       ++imported;
     }
   }

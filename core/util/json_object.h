@@ -1,7 +1,7 @@
 #pragma once
 
-// A flat JSON object written by hand: mc-eval prints one object per run, with
-// string, integer, floating-point and boolean members in insertion order.
+// A JSON object written by hand, members in insertion order: mc-eval prints
+// one per run; the calibration reports nest them (AddJson).
 
 #include <cstdint>
 #include <string>
@@ -19,10 +19,15 @@ class JsonObject {
   JsonObject& Add(std::string_view key, const char* value) {
     return Add(key, std::string_view(value));
   }
+  // The shortest of 15 or 17 significant digits that reads back exactly.
   JsonObject& Add(std::string_view key, double value);
+  // `significant_digits` as JsonNumber (printf %g).
+  JsonObject& Add(std::string_view key, double value, int significant_digits);
   JsonObject& Add(std::string_view key, int64_t value);
   JsonObject& Add(std::string_view key, int value) { return Add(key, static_cast<int64_t>(value)); }
   JsonObject& AddBool(std::string_view key, bool value);
+  // `json` as it is: a nested object's str(), an array, null.
+  JsonObject& AddJson(std::string_view key, std::string_view json);
 
   // The object, without a trailing newline.
   std::string str() const { return "{" + body_ + "}"; }

@@ -1,4 +1,4 @@
-#include "tools/mc-eval/json_writer.h"
+#include "core/util/json_object.h"
 
 #include <cmath>
 #include <cstdio>
@@ -34,6 +34,18 @@ JsonObject& JsonObject::Add(std::string_view key, double value) {
     }
     body_ += buffer;
   }
+  return *this;
+}
+
+JsonObject& JsonObject::Add(std::string_view key, double value, int significant_digits) {
+  Key(key);
+  body_ += JsonNumber(value, significant_digits);
+  return *this;
+}
+
+JsonObject& JsonObject::AddJson(std::string_view key, std::string_view json) {
+  Key(key);
+  body_ += json;
   return *this;
 }
 
