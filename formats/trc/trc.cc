@@ -77,7 +77,11 @@ TrcFile ParseTrc(const std::string& text, const std::string& source,
     while (std::getline(in, line)) lines.push_back(line);
   }
   TrcFile file;
-  if (lines.size() < 4 || Fields(lines[0]).empty() || Fields(lines[0])[0] != "PathFileType") {
+  // The first word, not the first tab field: some writers put spaces between
+  // PathFileType and its version ("PathFileType  4\t(X/Y/Z)...").
+  std::string first_word;
+  if (!lines.empty()) std::istringstream(lines[0]) >> first_word;
+  if (lines.size() < 4 || first_word != "PathFileType") {
     throw InputError(source, "line 1",
                      "not a TRC file (the first line does not start with PathFileType)",
                      "give a TRC marker file");

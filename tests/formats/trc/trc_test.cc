@@ -141,6 +141,17 @@ TEST(TrcRead, ZerosAndShortRowsAreMissingAndTheHeaderCountIsAWarning) {
   EXPECT_DOUBLE_EQ(ParseTrc(kSmall, "small.trc", keep_zeros).X(1, 0, 0), 0.0);
 }
 
+TEST(TrcRead, PathFileTypeMayBeFollowedBySpaces) {
+  // An OpenCap-era writer: "PathFileType  4\t(X/Y/Z)\tpath", CRLF line ends.
+  std::string text = kSmall;
+  text.replace(0, text.find('\n'), "PathFileType  4\t(X/Y/Z) C:\\data\\small.trc\r");
+  const TrcFile f = ParseTrc(text, "spaces.trc");
+  ASSERT_EQ(f.num_frames(), 3);
+  EXPECT_DOUBLE_EQ(f.X(1, 1, 0), 4.5);
+  EXPECT_THROW(ParseTrc("PathFileTypes\t4\n" + text.substr(text.find('\n') + 1), "x.trc"),
+               InputError);
+}
+
 TEST(TrcRead, ErrorsNameTheLineAndColumn) {
   const std::string text = kSmall;
   auto with = [&](const std::string& from, const std::string& to) {
