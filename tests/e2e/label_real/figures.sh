@@ -15,6 +15,7 @@ models=$root/models
 work=$(mktemp -d "${TMPDIR:-/tmp}/label_real.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 cd "$work"
+source "$root/tests/e2e/label_real/relabel_lib.sh"
 
 import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
 
@@ -34,13 +35,11 @@ import PiG_Motion-FlatFoot-Full.c3d pig_walk.labels.h5
 printf '%-9s %-10s %4s %9s %6s %9s %6s %6s %9s\n' trial model seed correct wrong unlabeled swaps max_run wr_unseen
 score() {  # trial model seed labels
   if [ ! -f "$4" ]; then printf '%-9s %-10s %4s %9s\n' "$1" "$2" "$3" "failed: $(sed -n 's/.*\/points: \([^(]*([^;]*; [^)]*\)).*/\1/p' err.txt | head -1)"; return; fi
-  "$bin/mc-eval" --json "$4" 2>/dev/null | /usr/bin/python3 -c "
-import json, sys; j = json.load(sys.stdin)
-print('%-9s %-10s %4s %8.3f%% %6d %9d %6d %6d %9d' % ('$1', '$2', '$3', 100 * j['correct_rate'], j['wrong'],
-      j['unlabeled'], j['swaps'], j['swap_max_frames'], j['wrong_unseen']))"
+  local f; read -ra f <<< "$(relabel_eval "$4")"
+  printf '%-9s %-10s %4s %8s%% %6d %9d %6d %6d %9d\n' "$1" "$2" "$3" "${f[@]:0:6}"
 }
 for seed in $seeds; do
-  damage=(--as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03)
+  read -ra damage <<< "$(relabel_damage_args "$seed")"
   import cmu_85_02.c3d cmu.m3d.h5 "${damage[@]}"
   import PiG_Motion-FlatFoot-Full.c3d pig.m3d.h5 "${damage[@]}"
   rm -f *.out.h5

@@ -1,0 +1,54 @@
+# OpenCap validation lab set (thigh and shank clusters, elbow and wrist pairs), the virtual hip joint centres left out: nimblephysics data/grf/Subject4
+# Links from the marker names (human41's links); offsets from human41.plugin_gait.yaml /
+# human41.markers40.yaml where the name and link match, else left out (mc-calibrate
+# subject places them from the trial's own labels).
+format: mc.markerset
+format_version: 1
+markers:
+  - {name: C7, link: chest, offset: [-0.06, 0, 0.2]}
+  - {name: L.ASIS, link: pelvis}
+  - {name: L.PSIS, link: pelvis}
+  - {name: L_5meta, link: ankle_l}
+  - {name: L_Shoulder, link: clavicle_l}
+  - {name: L_Sternum, link: chest}
+  - {name: L_ankle, link: knee_l}
+  - {name: L_calc, link: ankle_l}
+  - {name: L_elbow_lat, link: shoulder_l}
+  - {name: L_elbow_med, link: shoulder_l}
+  - {name: L_forearm, link: elbow_l}
+  - {name: L_humerus, link: shoulder_l}
+  - {name: L_knee, link: hip_l}
+  - {name: L_sh2, link: knee_l}
+  - {name: L_sh3, link: knee_l}
+  - {name: L_shank_antsup, link: knee_l}
+  - {name: L_thigh1, link: hip_l}
+  - {name: L_thigh2, link: hip_l}
+  - {name: L_thigh3, link: hip_l}
+  - {name: L_thigh4, link: hip_l}
+  - {name: L_toe, link: ankle_l}
+  - {name: L_wrist_radius, link: elbow_l}
+  - {name: L_wrist_ulna, link: elbow_l}
+  - {name: R_Shoulder, link: clavicle_r}
+  - {name: R_Sternum, link: chest}
+  - {name: R_elbow_lat, link: shoulder_r}
+  - {name: R_elbow_med, link: shoulder_r}
+  - {name: R_forearm, link: elbow_r}
+  - {name: R_humerus, link: shoulder_r}
+  - {name: R_wrist_radius, link: elbow_r}
+  - {name: R_wrist_ulna, link: elbow_r}
+  - {name: r.ASIS, link: pelvis}
+  - {name: r.PSIS, link: pelvis}
+  - {name: r_5meta, link: ankle_r}
+  - {name: r_ankle, link: knee_r}
+  - {name: r_calc, link: ankle_r}
+  - {name: r_knee, link: hip_r}
+  - {name: r_sh2, link: knee_r}
+  - {name: r_sh3, link: knee_r}
+  - {name: r_sh4, link: knee_r}
+  - {name: r_shank_antsup, link: knee_r}
+  - {name: r_thigh1, link: hip_r}
+  - {name: r_thigh2, link: hip_r}
+  - {name: r_thigh3, link: hip_r}
+  - {name: r_thigh4, link: hip_r}
+  - {name: r_thigh5, link: hip_r}
+  - {name: r_toe, link: ankle_r}
