@@ -83,7 +83,7 @@ while IFS=$'\t' read -r -u 3 id file source commit path licence system markerset
     t0=$(date +%s.%N)
     if ! "$bin/mc-label" -q trial.m3d.h5 --model subject.yaml --up z -o out.labels.h5 2> err.txt; then
       printf '%-18s %4s  mc-label fails: %s\n' "$id" "$seed" "$(relabel_failure err.txt)"
-      rates+=(0); wrong_all+=" mc-label-failed(seed$seed)"; continue
+      rates+=(0); wrong_all+=" failed:$seed"; continue
     fi
     t=$(echo "$(date +%s.%N) - $t0" | bc)
     read -r correct wrong unlab _ smax _ with_pt <<< "$(relabel_eval out.labels.h5)"
@@ -99,13 +99,18 @@ import sys
 id_, frames, rate, nmark, wrun, swap, rms, t, wrong = sys.argv[1:10]
 r = [float(x) for x in sys.argv[10:]]
 best = {}
-for item in wrong.split():
+failed = []
+for item in wrong.replace(',', ' ').split():
+    if item.startswith('failed:'):
+        failed.append(item[7:])
+        continue
     m, _, n = item.rpartition(':')
-    if m: best[m] = max(best.get(m, 0), int(n))
-    else: best[item] = 0
-who = ','.join('%s:%d' % kv for kv in sorted(best.items(), key=lambda kv: -kv[1])) or '-'
+    best[m] = max(best.get(m, 0), int(n))
+who = ','.join('%s:%d' % kv for kv in sorted(best.items(), key=lambda kv: (-kv[1], kv[0]))) or '-'
+note = 'mc-label stops on seed %s (counted as 0 %%)' % ', '.join(failed) if failed else ''
 print('\t'.join([id_, frames, rate, nmark, str(len(r)), '%.3f' % (sum(r) / len(r)), '%.3f' % min(r), '%.3f' % max(r),
-                 str(sum(x >= 99.9 for x in r)), wrun, swap, who, rms, '%.1f' % (float(t) / len(r)), '']))
+                 str(sum(x >= 99.9 for x in r)), wrun, swap, who, rms,
+                 '%.1f' % (float(t) / max(1, len(r) - len(failed))), note]))
 EOF
   printf '%-18s  calibration rms %s mm; longest wrong run %s, longest swap %s\n' "$id" "$rms" "$wrun" "$swap"
 done 3< "$here/devset.tsv"

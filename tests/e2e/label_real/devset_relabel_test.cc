@@ -1,0 +1,77 @@
+// A regression guard from issue 21's development set that needs no
+// ../shared/data: BTKData's shd01.c3d (tests/data/devset, Vicon Plug-in Gait
+// upper body, 27 markers, 250 Hz, fast arm motion) with its labels stripped,
+// shuffled, 5 % dropped and 3 % ghosts added, labeled with human41 calibrated
+// from the trial's own labels on the links-only marker set
+// devset_markers/pig_upper27.yaml, scored by mc-eval. devset.sh prints this and
+// every other trial of the set.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "tests/support/test_support.h"
+
+namespace mc {
+namespace {
+
+using test::JsonValue;
+using test::Models;
+
+void RunTool(const std::string& command) {
+  const test::CommandResult run = test::RunCommand(command);
+  ASSERT_EQ(run.exit_code, 0) << command << "\n" << run.err;
+}
+
+TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
+  const std::string c3d = (test::SourceDir() / "tests/data/devset/shd01.c3d").string();
+  const std::string markers =
+      (test::SourceDir() / "tests/e2e/label_real/devset_markers/pig_upper27.yaml").string();
+#if defined(__SANITIZE_ADDRESS__)
+  const std::vector<int> seeds = {1, 2};  // the sanitizers: the same steps, fewer seeds
+#else
+  const std::vector<int> seeds = {1, 2, 3, 4, 5};
+#endif
+  test::TempDir dir;
+  const std::string labels = dir.File("trial.labels.h5");
+  const std::string model = dir.File("subject.yaml");
+  RunTool(test::ToolPath("mc-import") + " -q " + c3d + " -o " + labels + " --strip-subject-prefix");
+  RunTool(test::ToolPath("mc-calibrate") + " -q subject " + Models("human41.yaml") + " --markers " +
+          markers + " --trial " + labels + " -o " + model +
+          " --max-frames 100 --max-iterations 20 --threads 2");
+  double with_point = 0, correct = 0, swap_max = 0;
+  for (const int seed : seeds) {
+    const std::string points = dir.File("s" + std::to_string(seed) + ".m3d.h5");
+    const std::string out = dir.File("s" + std::to_string(seed) + ".labels.h5");
+    RunTool(test::ToolPath("mc-import") + " -q " + c3d + " -o " + points +
+            " --strip-subject-prefix --as-points --shuffle --drop-fraction 0.05"
+            " --ghost-fraction 0.03 --seed " +
+            std::to_string(seed));
+    RunTool(test::ToolPath("mc-label") + " -q " + points + " --model " + model + " --up z -o " +
+            out);
+    const test::CommandResult eval = test::RunCommand(test::ToolPath("mc-eval") + " --json " + out);
+    ASSERT_EQ(eval.exit_code, 0) << eval.err;
+    std::fprintf(stderr, "seed %d: %s\n", seed, eval.out.c_str());
+    with_point += JsonValue(eval.out, "marker_frames_with_point");
+    correct += JsonValue(eval.out, "correct_with_point");
+    swap_max = std::max(swap_max, JsonValue(eval.out, "swap_max_frames"));
+  }
+  std::fprintf(stderr,
+               "pooled: correct %.3f %% of the marker-frames with a point, longest swap %.0f\n",
+               100 * correct / with_point, swap_max);
+  // Today's figures (mc-label 8481b47, RelWithDebInfo), a guard, not a tuned
+  // threshold: seeds 1-5 give 99.918, 99.573 or 99.672, 99.637, 99.654,
+  // 99.623 % (pooled 99.68-99.70 %; ~20 marker-frames unlabeled a seed),
+  // longest swap 2 or 0 frames: seed 2 flips with the calibrated model's last
+  // digits (the threaded calibration's sums differ from run to run) between
+  // the head's four markers wrong for 2 frames and none. Issue 21's target,
+  // 99.9 % on every seed, is missed on 4 of 5.
+  EXPECT_GE(correct / with_point, 0.996);
+  EXPECT_LE(swap_max, 2);
+}
+
+}  // namespace
+}  // namespace mc
