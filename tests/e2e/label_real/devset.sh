@@ -12,6 +12,8 @@
 #   (default build, "1 2 3 4 5", every trial; the files under $MC_DEVSET, default
 #   ../shared/data/devset, or tests/data/; a trial whose file is absent is skipped)
 #   DEVSET_SUMMARY=out.tsv also writes one summary row per trial there.
+#   DEVSET_FETCH_FROM=DIR first writes each absent file from a clone of its source repo
+#   (DIR/owner+name/repo, a bare mirror, or DIR/name/.git) at the table's commit.
 #
 # Per seed: correct % of the marker-frames with a point (the issue's figure), of
 # all visible marker-frames, wrong, unlabeled, mc-eval's longest swap, the longest
@@ -51,6 +53,15 @@ while IFS=$'\t' read -r -u 3 id file source commit path licence system markerset
   [[ -z "$id" || "$id" == \#* || "$id" == id ]] && continue
   [[ -n "$only" && " $only " != *" $id "* ]] && continue
   case "$file" in tests/data/*) src=$root/$file ;; *) src=$devset/$file ;; esac
+  if [ ! -f "$src" ] && [ -n "${DEVSET_FETCH_FROM:-}" ]; then  # a clone or bare mirror of the source repo
+    for g in "$DEVSET_FETCH_FROM/${source/\//+}/repo" "$DEVSET_FETCH_FROM/${source/\//+}/repo/.git" \
+      "$DEVSET_FETCH_FROM/${source#*/}/.git"; do
+      if [ -d "$g" ] && mkdir -p "$(dirname "$src")" && git --git-dir="$g" show "$commit:$path" > "$src.part" 2>/dev/null; then
+        mv "$src.part" "$src"; break
+      fi
+      rm -f "$src.part"
+    done
+  fi
   if [ ! -f "$src" ]; then note_row "$id" "$frames" "$rate" "$nmark" "skipped: $src absent (fetch it: $source $commit $path)"; continue; fi
   up=(); [ "$file_up" != - ] && up=(--file-up "$file_up")
   rm -f ./*.h5 ./*.yaml ./*.json ./*.trc

@@ -1,4 +1,4 @@
-# Plug-in Gait full body, 39 markers (no RBAK offset change): pyCGM SampleData/Test_Files/Movement_trial.c3d
+# Plug-in Gait full body, 39 markers (UPA and FRM included): pyCGM SampleData/Test_Files/Movement_trial.c3d
 # Links from the marker names (human41's links); offsets from human41.plugin_gait.yaml /
 # human41.markers40.yaml where the name and link match, else left out (mc-calibrate
 # subject places them from the trial's own labels).
