@@ -69,10 +69,12 @@ while IFS=$'\t' read -r -u 3 id file source commit path licence system markerset
     note_row "$id" "$frames" "$rate" "$nmark" "mc-import fails: $(head -c 200 err.txt | tr '\n' ' ')"; continue
   fi
   if [ "$exclude" != - ]; then  # the trial without the excluded markers, as a Y-up TRC
-    "$bin/mc-export" -q full.labels.h5 -o full.trc
-    /usr/bin/python3 "$here/devset_drop_markers.py" full.trc trial.trc "$exclude"
+    if ! { "$bin/mc-export" -q full.labels.h5 -o full.trc &&
+      /usr/bin/python3 "$here/devset_drop_markers.py" full.trc trial.trc "$exclude" &&
+      "$bin/mc-import" -q trial.trc -o full.labels.h5; } 2> err.txt; then
+      note_row "$id" "$frames" "$rate" "$nmark" "leaving out $exclude fails: $(head -c 200 err.txt | tr '\n' ' ')"; continue
+    fi
     src=$work/trial.trc; up=()
-    "$bin/mc-import" -q "$src" -o full.labels.h5
   fi
   nmark=$(/usr/bin/python3 -c "import h5py; print(len(h5py.File('full.labels.h5')['labels/marker_names']))")
   if [ "$markerset" = cmu41 ]; then
