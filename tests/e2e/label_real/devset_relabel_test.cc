@@ -27,14 +27,16 @@ void RunTool(const std::string& command) {
 }
 
 TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
+#if defined(__SANITIZE_ADDRESS__)
+  // 170 s under ASan+UBSan with two seeds (the calibration ~55 s, each
+  // labeling of 237 frames ~60 s, on the shared 2-core machine); the stages'
+  // own tests cover them under the sanitizers, this one guards the figure.
+  GTEST_SKIP() << "skipped under the sanitizers (too slow); run in the Release build";
+#endif
   const std::string c3d = (test::SourceDir() / "tests/data/devset/shd01.c3d").string();
   const std::string markers =
       (test::SourceDir() / "tests/e2e/label_real/devset_markers/pig_upper27.yaml").string();
-#if defined(__SANITIZE_ADDRESS__)
-  const std::vector<int> seeds = {1, 2};  // the sanitizers: the same steps, fewer seeds
-#else
   const std::vector<int> seeds = {1, 2, 3, 4, 5};
-#endif
   test::TempDir dir;
   const std::string labels = dir.File("trial.labels.h5");
   const std::string model = dir.File("subject.yaml");
