@@ -198,7 +198,10 @@ BoardBundleSummary AdjustBoardBundle(const BoardBundleOptions& options, BoardBun
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_SCHUR;
     solver.max_num_iterations = options.max_iterations;
-    solver.num_threads = std::max(1, options.threads);
+    // One thread: Ceres's threaded Schur elimination adds into the reduced
+    // matrix in whatever order the threads reach it, so two runs of the same
+    // calibration differed in their last digits (measured no slower here).
+    solver.num_threads = 1;
     solver.function_tolerance = 1e-10;
     solver.parameter_tolerance = 1e-10;
     solver.gradient_tolerance = 1e-12;

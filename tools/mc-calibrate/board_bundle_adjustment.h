@@ -29,7 +29,6 @@ struct BoardBundleOptions {
   double outlier_sigmas = 5.0;  // drop beyond this many robust (MAD) SDs of the residual length
   int max_rounds = 4;
   int max_iterations = 100;
-  int threads = 1;
 
   void Check() const;  // UsageError naming the field
 };

@@ -52,8 +52,17 @@ void AdjustWandBundle(const Wand& wand, const WandBundleAdjustmentOptions& optio
            bundle->fixed_camera < static_cast<int>(bundle->cameras.size()));
   WandBundleAdjustmentSummary local;
   const int C = static_cast<int>(bundle->cameras.size());
-  std::vector<Eigen::Matrix<double, 6, 1>> camera_blocks(C);
-  std::vector<Eigen::Matrix<double, 9, 1>> intrinsics_blocks(C);
+  // One buffer, every camera's pose and then every camera's intrinsics: Ceres
+  // orders the blocks of an elimination group by address (a std::set of
+  // pointers) and sums the Schur complement in that order, so blocks in two
+  // separate allocations made the last digits depend on the heap's layout.
+  std::vector<double> block_storage(static_cast<size_t>(C) * (6 + 9));
+  std::vector<Eigen::Map<Eigen::Matrix<double, 6, 1>>> camera_blocks;
+  std::vector<Eigen::Map<Eigen::Matrix<double, 9, 1>>> intrinsics_blocks;
+  for (int c = 0; c < C; ++c) {
+    camera_blocks.emplace_back(block_storage.data() + 6 * c);
+    intrinsics_blocks.emplace_back(block_storage.data() + 6 * C + 9 * c);
+  }
   for (int c = 0; c < C; ++c) {
     camera_blocks[c] = CameraPoseToBlock(bundle->cameras[c].world_from_camera);
     intrinsics_blocks[c] = bundle->cameras[c].intrinsics.ToVector();
@@ -124,7 +133,10 @@ void AdjustWandBundle(const Wand& wand, const WandBundleAdjustmentOptions& optio
     solver.linear_solver_type = ceres::DENSE_SCHUR;
     solver.linear_solver_ordering.reset(ordering);
     solver.max_num_iterations = options.max_iterations;
-    solver.num_threads = std::max(1, options.threads);
+    // One thread: Ceres's threaded Schur elimination adds into the reduced
+    // matrix in whatever order the threads reach it, so two runs of the same
+    // calibration differed in their last digits (measured no slower here).
+    solver.num_threads = 1;
     solver.function_tolerance = 1e-14;
     solver.gradient_tolerance = 1e-14;
     solver.parameter_tolerance = 1e-12;

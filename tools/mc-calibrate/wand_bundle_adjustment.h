@@ -29,7 +29,6 @@ struct WandBundleAdjustmentOptions {
   double min_outlier_threshold_px = 0.1;  // never drop residuals below this
   int max_rounds = 5;
   int max_iterations = 200;  // per round
-  int threads = 1;
 
   // Throws UsageError naming the field and the rule it breaks.
   void Validate() const;

@@ -236,7 +236,6 @@ CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& op
   WandBundle bundle =
       MakeBundle(wand, sightings, std::move(cameras), summary.initial.reference_camera);
   WandBundleAdjustmentOptions adjustment = options.adjustment;
-  adjustment.threads = options.threads;
   WandBundleAdjustmentSummary adjustment_summary;
   AdjustWandBundle(wand, adjustment, &bundle, &adjustment_summary);
   CameraMoves moves;

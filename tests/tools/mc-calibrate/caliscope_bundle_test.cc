@@ -119,7 +119,6 @@ TEST(Caliscope, ResidualsOfOneRigidBoardGrowWithTheBoardsSpeed) {
   MC_REQUIRE_SHARED_DATA("calibration/caliscope");
   const Caliscope c = ReadCaliscope(shared_path);
   BoardBundleOptions options;
-  options.threads = 2;
   BoardBundle bundle =
       MakeBoardBundle(c.calibration.cameras, c.observations, c.triangulated, nullptr);
   AdjustBoardBundle(options, &bundle);
@@ -170,7 +169,6 @@ TEST(Caliscope, BundleAdjustmentFromPerturbedCamerasConvergesBack) {
   MC_REQUIRE_SHARED_DATA("calibration/caliscope");
   const Caliscope c = ReadCaliscope(shared_path);
   BoardBundleOptions options;
-  options.threads = 2;
   int left_out = 0;
   BoardBundle reference =
       MakeBoardBundle(c.calibration.cameras, c.observations, c.triangulated, &left_out);
