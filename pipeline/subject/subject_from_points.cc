@@ -10,6 +10,7 @@
 #include "core/util/error.h"
 #include "core/util/json_text.h"
 #include "core/util/log.h"
+#include "pipeline/labeling/start.h"
 
 namespace mc {
 namespace {
@@ -82,6 +83,127 @@ std::string Mm(double metres) {
   return text;
 }
 
+// Frames [begin, end) of `points` (positions only: the labeler reads no rays).
+PointsData PointsWindow(const PointsData& points, int64_t begin, int64_t end) {
+  PointsData window;
+  window.trial = points.trial;
+  window.trial.frame_index.assign(points.trial.frame_index.begin() + begin,
+                                  points.trial.frame_index.begin() + end);
+  window.offsets.assign(1, 0);
+  for (int64_t t = begin; t < end; ++t) {
+    const IndexRange r = points.Points(t);
+    window.position.insert(window.position.end(), points.position.begin() + r.begin,
+                           points.position.begin() + r.end);
+    window.offsets.push_back(static_cast<int64_t>(window.position.size()));
+  }
+  const size_t n = window.position.size();
+  window.residual_px.assign(n, 0.0f);
+  window.ray_distance_m.assign(n, 0.0f);
+  window.ray_offsets.assign(n + 1, 0);
+  window.camera_ids = points.camera_ids;
+  return window;
+}
+
+// Labels `windows` short windows spread evenly over the trial, each by its
+// own start (the round-0 labeling, see start_windows): one LabelsData for
+// the whole trial, unlabeled outside the windows. Throws the labeler's
+// InputError when no window starts.
+LabelSummary LabelWindows(const Model& model, const PointsTrial& trial, const LabelOptions& label,
+                          int windows, int window_frames, LabelsData* labels,
+                          std::vector<std::pair<int, int>>* labeled_windows) {
+  const PointsData& points = *trial.points;
+  const int64_t T = points.num_frames();
+  const int M = model.num_markers();
+  labels->trial = points.trial;
+  labels->marker_names.clear();
+  for (const Marker& marker : model.markers()) labels->marker_names.push_back(marker.name);
+  labels->num_frames = static_cast<int>(T);
+  labels->position.assign(static_cast<size_t>(T) * M * 3, NAN);
+  labels->confidence.assign(static_cast<size_t>(T) * M, NAN);
+  labels->flags.assign(static_cast<size_t>(T) * M, 0);
+  labels->point_index.assign(static_cast<size_t>(T) * M, -1);
+  labels->unlabeled_offsets.assign(T + 1, 0);
+  labels->unlabeled_position.clear();
+  labels->tracking_pose.clear();
+  labels->tracking_dof = 0;
+  LabelSummary total;
+  std::string first_error;
+  int started = 0;
+  const int64_t length = std::min<int64_t>(window_frames, T);
+  const int count = static_cast<int>(std::min<int64_t>(windows, std::max<int64_t>(1, T / length)));
+  // A window is labeled only when the subject is found in its first frame:
+  // the labeler would search frame after frame (a search is most of a
+  // window's cost), and a pose that does not start is as well left out.
+  int max_points = 1, weighted = 0;
+  for (int64_t t = 0; t < T; ++t) max_points = std::max<int>(max_points, points.Points(t).size());
+  for (const Marker& marker : model.markers()) weighted += marker.weight > 0;
+  const int min_points = std::max(label.tracker.ik.min_markers,
+                                  static_cast<int>(std::ceil(label.start.min_fraction * weighted)));
+  StartSearch search(model, label.start, trial.up, label.threads, max_points);
+  double screen_seconds = 0;
+  for (int w = 0; w < count; ++w) {
+    // Window w centred in the w-th of `count` equal parts of the trial.
+    const int64_t begin =
+        std::max<int64_t>(0, std::min(T - length, (2 * w + 1) * T / (2 * count) - length / 2));
+    {
+      const IndexRange r = points.Points(begin);
+      if (r.size() < min_points) continue;
+      const auto screen_begin = std::chrono::steady_clock::now();
+      const StartResult found =
+          search.Find(points.position.data() + r.begin, static_cast<int>(r.size()));
+      screen_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - screen_begin).count();
+      ++total.start_attempts;
+      if (!found.accepted) {
+        if (first_error.empty()) {
+          first_error = "at best " + std::to_string(found.explained) + " of " +
+                        std::to_string(weighted) + " markers explained in a window's first frame";
+        }
+        continue;
+      }
+    }
+    const PointsData window = PointsWindow(points, begin, begin + length);
+    LabelsData part;
+    LabelSummary summary;
+    try {
+      summary = LabelPoints(model, window, trial.up, label, &part);
+    } catch (const InputError& e) {
+      if (first_error.empty()) first_error = e.problem();
+      continue;
+    }
+    ++started;
+    labeled_windows->emplace_back(static_cast<int>(begin), static_cast<int>(begin + length));
+    for (int64_t t = 0; t < length; ++t) {
+      for (int m = 0; m < M; ++m) {
+        const int64_t from = t * M + m, to = (begin + t) * M + m;
+        labels->point_index[to] = part.point_index[from];
+        labels->confidence[to] = part.confidence[from];
+        labels->flags[to] = part.flags[from];
+        for (int k = 0; k < 3; ++k) labels->position[3 * to + k] = part.position[3 * from + k];
+      }
+    }
+    total.frames = T;
+    total.markers = summary.markers;
+    total.dof = summary.dof;
+    total.points += summary.points;
+    total.labeled_marker_frames += summary.labeled_marker_frames;
+    total.tracked_frames += summary.tracked_frames;
+    total.starts += summary.starts;
+    total.start_attempts += summary.start_attempts;
+    total.losses += summary.losses;
+    total.seconds += summary.seconds;
+    total.start_seconds += summary.start_seconds;
+  }
+  total.seconds += screen_seconds;
+  total.start_seconds += screen_seconds;
+  if (started == 0) {
+    throw InputError(trial.path, "/points", "no window of the trial starts: " + first_error,
+                     "check that the points show one subject carrying the marker set's markers (in "
+                     "metres)");
+  }
+  return total;
+}
+
 // One run of the alternation (steps 2-4) from the scaled template with the
 // loose schedule of `options`: into *model, *previous (the last labels) and
 // *summary's rounds, last labeling, calibration and converged.
@@ -104,21 +226,30 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     info.gate_m = label.tracker.gate_m;
     info.outlier_m = label.tracker.outlier_min_m;
     std::vector<LabelsData> labels(points_trials.size());
+    std::vector<std::vector<std::pair<int, int>>> windows(points_trials.size());
     summary.last_labeling.clear();
     for (size_t i = 0; i < points_trials.size(); ++i) {
       LabelOptions trial_label = label;
       trial_label.input_path = points_trials[i].path;
       try {
         try {
-          summary.last_labeling.push_back(LabelPoints(
-              model, *points_trials[i].points, points_trials[i].up, trial_label, &labels[i]));
+          summary.last_labeling.push_back(
+              round < loose && options.start_windows > 0
+                  ? LabelWindows(model, points_trials[i], trial_label, options.start_windows,
+                                 options.start_window_frames, &labels[i], &windows[i])
+                  : LabelPoints(model, *points_trials[i].points, points_trials[i].up, trial_label,
+                                &labels[i]));
         } catch (const InputError&) {
           // No frame explains loose_min_fraction of the markers: the
           // labeler's own fraction.
           if (trial_label.start.min_fraction <= options.label.start.min_fraction) throw;
           trial_label.start.min_fraction = options.label.start.min_fraction;
-          summary.last_labeling.push_back(LabelPoints(
-              model, *points_trials[i].points, points_trials[i].up, trial_label, &labels[i]));
+          summary.last_labeling.push_back(
+              round < loose && options.start_windows > 0
+                  ? LabelWindows(model, points_trials[i], trial_label, options.start_windows,
+                                 options.start_window_frames, &labels[i], &windows[i])
+                  : LabelPoints(model, *points_trials[i].points, points_trials[i].up, trial_label,
+                                &labels[i]));
         }
       } catch (const InputError& e) {
         throw InputError(
@@ -130,6 +261,8 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
             "(in metres), and that the template's links and rough offsets match it");
       }
       info.labeled += CountLabeled(labels[i]);
+      info.label_seconds += summary.last_labeling.back().seconds;
+      info.start_seconds += summary.last_labeling.back().start_seconds;
     }
     if (!previous.empty()) {
       info.changed = 0;
@@ -171,8 +304,55 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     // subject: wrong labels pull less far); the later ones at the template
     // itself, as a calibration from labels (whose priors the data leave some
     // offsets to: PiG walk, 32 mm RMS between the two for the same labels).
+    const auto calibration_begin = std::chrono::steady_clock::now();
     SubjectCalibrationResult calibrated =
         CalibrateSubject(round < loose ? scaled : subject_template, trials, calibration);
+    if (round < loose && options.start_windows > 0) {
+      // Windows that started wrong (CMU 85_02: the body turned 180 degrees,
+      // left for right and front for back, explains as many markers within
+      // round 0's gate) disagree with the calibration on all of them: keep
+      // the windows that fit it best and calibrate again on those.
+      const std::vector<FrameCandidate> fits = SolveFramePoses(
+          calibrated.model, trials, FramePoseOptions{options.calibration.min_marker_fraction, ""},
+          options.threads);
+      const int first = static_cast<int>(labeled_trials.size());
+      std::vector<double> window_rms;
+      std::vector<std::pair<int, int>> window_of;  // (trial, window)
+      for (size_t i = 0; i < windows.size(); ++i) {
+        for (size_t w = 0; w < windows[i].size(); ++w) {
+          std::vector<double> frame_rms;
+          for (const FrameCandidate& c : fits) {
+            if (c.trial == first + static_cast<int>(i) && c.frame >= windows[i][w].first &&
+                c.frame < windows[i][w].second)
+              frame_rms.push_back(c.rms_residual_m);
+          }
+          if (frame_rms.empty()) continue;
+          window_rms.push_back(Median(frame_rms));
+          window_of.emplace_back(static_cast<int>(i), static_cast<int>(w));
+          MC_LOG(kDebug) << "round " << round << ", window at frame " << windows[i][w].first
+                         << ": RMS " << Mm(window_rms.back()) << " mm";
+        }
+      }
+      const double keep_below = options.window_keep_ratio * Median(window_rms);
+      int kept = 0;
+      for (size_t k = 0; k < window_rms.size(); ++k) {
+        if (window_rms[k] <= keep_below) {
+          ++kept;
+          continue;
+        }
+        const auto [i, w] = window_of[k];
+        TrialMarkers& trial = trials[first + i];
+        for (int t = windows[i][w].first; t < windows[i][w].second; ++t)
+          trial.positions.middleRows(static_cast<int64_t>(t) * trial.num_markers, trial.num_markers)
+              .setConstant(NAN);
+      }
+      MC_LOG(kDebug) << "round " << round << ": " << kept << " of " << window_rms.size()
+                     << " windows kept (RMS <= " << Mm(keep_below) << " mm)";
+      if (kept > 0 && kept < static_cast<int>(window_rms.size()))
+        calibrated = CalibrateSubject(scaled, trials, calibration);
+    }
+    info.calibration_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - calibration_begin).count();
     info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
     model = std::move(calibrated.model);
     summary.calibration = std::move(calibrated.summary);
@@ -209,6 +389,9 @@ void SubjectFromPointsOptions::Validate() const {
   if (threads < 1) throw UsageError("--threads must be at least 1");
   if (!(loose_min_fraction > 0 && loose_min_fraction <= 1)) {
     throw UsageError("loose_min_fraction must be in (0, 1]");
+  }
+  if (start_windows < 0 || start_window_frames < 1) {
+    throw UsageError("start_windows must be >= 0 and start_window_frames >= 1");
   }
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
@@ -345,7 +528,7 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
 
 std::string SubjectFromPointsSummary::Report() const {
   std::ostringstream out;
-  char line[240];
+  char line[400];
   std::snprintf(line, sizeof(line),
                 "from unlabeled points: template height %.3f m, points %.3f m: scaled by %.3f "
                 "first\n",
@@ -355,12 +538,13 @@ std::string SubjectFromPointsSummary::Report() const {
     std::snprintf(
         line, sizeof(line),
         "  round %d (gates: start %s, track %s, outlier %s mm): %lld marker-frames "
-        "labeled, %s changed%s%s; %.1f s\n",
+        "labeled, %s changed%s%s; %.1f s (labeling %.1f, of which starts %.1f; "
+        "calibration %.1f)\n",
         r.round, Mm(r.accept_gate_m).c_str(), Mm(r.gate_m).c_str(), Mm(r.outlier_m).c_str(),
         static_cast<long long>(r.labeled), r.changed < 0 ? "-" : std::to_string(r.changed).c_str(),
         std::isfinite(r.calibration_rms_m) ? ", calibrated: RMS " : "",
         std::isfinite(r.calibration_rms_m) ? (Mm(r.calibration_rms_m) + " mm").c_str() : "",
-        r.seconds);
+        r.seconds, r.label_seconds, r.start_seconds, r.calibration_seconds);
     out << line;
   }
   out << "  "
@@ -397,7 +581,10 @@ std::string SubjectFromPointsSummary::ToJson() const {
         << ", \"changed\": " << (r.changed < 0 ? "null" : std::to_string(r.changed))
         << ", \"calibrated_on\": " << r.calibrated_on
         << ", \"calibration_rms_m\": " << JsonNumber(r.calibration_rms_m)
-        << ", \"seconds\": " << JsonNumber(r.seconds) << "}";
+        << ", \"seconds\": " << JsonNumber(r.seconds)
+        << ", \"label_seconds\": " << JsonNumber(r.label_seconds)
+        << ", \"start_seconds\": " << JsonNumber(r.start_seconds)
+        << ", \"calibration_seconds\": " << JsonNumber(r.calibration_seconds) << "}";
   }
   out << "\n    ]}\n";
   // Trim the calibration's closing brace (and the newline before it).

@@ -9,7 +9,12 @@
 //      point cloud's (the median over frames of each frame's robust extent).
 //   2. Label with the current model (pipeline/labeling), the first rounds
 //      with wide gates, a lenient start and a high outlier limit: the
-//      template's segments may be 15 % and its markers 5 cm off.
+//      template's segments may be 15 % and its markers 5 cm off. These loose
+//      rounds label only short windows spread over the trial, each from its
+//      own start (a track with a rough model and wide gates drifts into
+//      wrong labels that fit each other), and keep for their calibration
+//      the windows that fit it best (a start turned by half a turn
+//      disagrees with the others).
 //   3. Calibrate (subject_calibration.h) on the confident labels (and on
 //      any labeled trials given as well): after a loose round briefly and
 //      with the priors at the scaled template, after the others at the
@@ -55,6 +60,22 @@ struct SubjectFromPointsOptions {
   // walk seed 3: 88.9 % right with 0.6, 100 % with 0.8). When no frame
   // reaches it, the labeler's own fraction.
   double loose_min_fraction = 0.8;
+  // The loose rounds label only short windows spread over each trial,
+  // each from its own start search (in the window's first frame), not the
+  // whole trial tracked: with the template's errors and wide gates a track
+  // drifts within tens of frames into labels that are all wrong yet fit
+  // each other (CMU 85_02, damage seed 5: 771 of 17,600 round-0 labels
+  // right; the alternation then converged to 96.9 %). 0 windows: the whole
+  // trial tracked.
+  int start_windows = 24;
+  int start_window_frames = 10;
+  // A loose round's calibration is repeated on the windows whose median IK
+  // residual with it is at most this times the median window's: a window
+  // that started wrong (CMU 85_02: the body turned by half a turn, left for
+  // right and front for back, explains as many markers within the loose
+  // gate; 7 of 16 windows of seed 1) fits the calibration on all of them
+  // worse than the right ones (seeds 1 and 5: the 9 kept all right).
+  double window_keep_ratio = 1.0;
   // The calibrations after loose rounds: at most these iterations and frames.
   int loose_max_iterations = 20;
   int loose_max_frames = 100;
@@ -82,6 +103,9 @@ struct CalibrationRound {
   int64_t calibrated_on = 0;  // confident labels handed to the calibration
   double calibration_rms_m = NAN;  // of the calibration after it (NaN: none, the last round)
   double seconds = 0;
+  double label_seconds = 0;        // of which labeling (all points trials)
+  double start_seconds = 0;        // of that, start searches
+  double calibration_seconds = 0;  // and the calibration after it
 };
 
 struct SubjectFromPointsSummary {

@@ -21,6 +21,7 @@ trap 'rm -rf "$work"' EXIT
 cd "$work"
 import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
 settings=(--max-frames 100 --max-iterations 20 --threads 1)
+TIMEFORMAT='%R %U'  # the calibration's wall and CPU seconds (bash's time)
 
 offsets() {  # a.json b.json -> RMS difference of the markers' offsets (mm)
   /usr/bin/python3 -c "
@@ -40,21 +41,19 @@ run() {  # name template markers c3d bvh_units
     -o "$name.lab.yaml" --report "$name.lab.json" "${settings[@]}"
   for seed in $seeds; do
     import "$c3d" "$name.m3d.h5" --as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03
-    local t0=$(date +%s.%N)
-    if "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
-      -o "$name.pts.yaml" --report "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; then
-      local t1=$(date +%s.%N)
+    if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
+      -o "$name.pts.yaml" --report "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
-      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  %.1f s\n' "$name" "$seed" \
+      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
         "$(offsets "$name.pts.json" "$name.lab.json")" \
         "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.pts.json'))['from_points']['rounds']))")" \
-        "$(echo "$t1 - $t0" | bc)"
+        $(cat seconds.txt)
     else
       printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 300 err.txt)"
     fi
   done
 }
-echo "trial     seed  points: correct wrong longest-swap  labels: (same)  offsets  rounds  seconds"
+echo "trial     seed  points: correct wrong longest-swap  labels: (same)  offsets  rounds  seconds (the --points calibration)"
 run pig_walk "$models/human41.yaml" "$models/human41.plugin_gait.yaml" PiG_Motion-FlatFoot-Full.c3d
 run cmu_85_02 "$data/motion/cmu_131_01.bvh" "$models/cmu_bvh.markers41.yaml" cmu_85_02.c3d
