@@ -231,25 +231,22 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     for (size_t i = 0; i < points_trials.size(); ++i) {
       LabelOptions trial_label = label;
       trial_label.input_path = points_trials[i].path;
+      const auto label_trial = [&] {
+        return round < loose && options.start_windows > 0
+                   ? LabelWindows(model, points_trials[i], trial_label, options.start_windows,
+                                  options.start_window_frames, &labels[i], &windows[i])
+                   : LabelPoints(model, *points_trials[i].points, points_trials[i].up, trial_label,
+                                 &labels[i]);
+      };
       try {
         try {
-          summary.last_labeling.push_back(
-              round < loose && options.start_windows > 0
-                  ? LabelWindows(model, points_trials[i], trial_label, options.start_windows,
-                                 options.start_window_frames, &labels[i], &windows[i])
-                  : LabelPoints(model, *points_trials[i].points, points_trials[i].up, trial_label,
-                                &labels[i]));
+          summary.last_labeling.push_back(label_trial());
         } catch (const InputError&) {
           // No frame explains loose_min_fraction of the markers: the
           // labeler's own fraction.
           if (trial_label.start.min_fraction <= options.label.start.min_fraction) throw;
           trial_label.start.min_fraction = options.label.start.min_fraction;
-          summary.last_labeling.push_back(
-              round < loose && options.start_windows > 0
-                  ? LabelWindows(model, points_trials[i], trial_label, options.start_windows,
-                                 options.start_window_frames, &labels[i], &windows[i])
-                  : LabelPoints(model, *points_trials[i].points, points_trials[i].up, trial_label,
-                                &labels[i]));
+          summary.last_labeling.push_back(label_trial());
         }
       } catch (const InputError& e) {
         throw InputError(
