@@ -35,6 +35,26 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C HL)
+# mc_hdf5: HDF5 for the project's libraries. An executable whose target
+# property MC_STATIC_HDF5 is ON links Debian's libhdf5.a instead of the shared
+# library: the shared one pulls in ~35 more libraries (curl, gnutls, krb5,
+# ldap, ...), and loading them cost ~11 ms CPU of every process, a third of
+# mc-export's whole run (README, Performance). Only executables that never
+# need HDF5 filter plugins get it (a plugin links the shared library).
+option(MC_STATIC_HDF5 "Link libhdf5.a into the executables marked MC_STATIC_HDF5" ON)
+get_filename_component(mc_hdf5_dir "${HDF5_C_LIBRARY_hdf5}" DIRECTORY)
+find_file(MC_HDF5_STATIC_LIBRARY libhdf5.a PATHS "${mc_hdf5_dir}" NO_DEFAULT_PATH)
+add_library(mc_hdf5 INTERFACE)
+if(MC_STATIC_HDF5 AND MC_HDF5_STATIC_LIBRARY AND HDF5_C_LIBRARY_sz)
+  set(mc_static "$<BOOL:$<TARGET_PROPERTY:MC_STATIC_HDF5>>")
+  target_include_directories(mc_hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
+  target_compile_definitions(mc_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+  target_link_libraries(mc_hdf5 INTERFACE
+    "$<${mc_static}:${MC_HDF5_STATIC_LIBRARY};${HDF5_C_LIBRARY_sz};ZLIB::ZLIB;${CMAKE_DL_LIBS};m>"
+    "$<$<NOT:${mc_static}>:HDF5::HDF5>")
+else()
+  target_link_libraries(mc_hdf5 INTERFACE HDF5::HDF5)
+endif()
 find_package(CLI11 CONFIG REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -63,6 +83,13 @@ if(MC_FUZZ)
 endif()
 add_subdirectory(pipeline)
 mc_add_subdirectories(tools)
+# The stages after the centroids run once per trial on small files: their
+# per-process start-up is most of their time (mc_hdf5 above).
+foreach(tool mc-triangulate mc-label mc-solve mc-export)
+  if(TARGET ${tool})
+    set_property(TARGET ${tool} PROPERTY MC_STATIC_HDF5 ON)
+  endif()
+endforeach()
 if(MC_BUILD_TESTS)
   add_subdirectory(tests)
   add_subdirectory(fuzz)  # the harnesses as replay tests of their corpus

@@ -12,6 +12,7 @@
 
 #include "core/util/error.h"
 #include "core/util/std_streams.h"
+#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_error.h"
 #include "formats/hdf5/image_check.h"
 
@@ -59,6 +60,18 @@ PropertyListHandle MakeDatasetCreate() {
   // No modification times: the same inputs give the same bytes.
   H5Pset_obj_track_times(dcpl.get(), 0);
   return dcpl;
+}
+
+// A transfer property list whose conversion buffers fit `elements` values of
+// text (vlen pointers): HDF5's default allocates and zeroes two 1 MiB
+// buffers for every converting read or write, which cost the small stages
+// more than the text itself (page faults on a fresh process).
+PropertyListHandle TextTransfer(hsize_t elements) {
+  PropertyListHandle dxpl(H5Pcreate(H5P_DATASET_XFER));
+  MC_CHECK(dxpl.valid()) << TakeErrorStack();
+  const size_t bytes = std::clamp<size_t>(elements * 2 * sizeof(hvl_t), 256, size_t{1} << 20);
+  H5Pset_buffer(dxpl.get(), bytes, nullptr, nullptr);
+  return dxpl;
 }
 
 DatatypeHandle VariableUtf8Type() {
@@ -334,6 +347,8 @@ void Dataset::WriteRaw(const NumberType& type, const void* values, size_t count)
   MC_CHECK(count == ElementCount())
       << path_ << ": " << count << " values for shape " << ShapeText(dims());
   if (count == 0) return;
+  if (WriteBulkChunks(id(), NativeTypeId(type), values, count)) return;
+  H5Eclear2(H5E_DEFAULT);  // what the fast path met; H5Dwrite reports for itself
   if (H5Dwrite(id(), NativeTypeId(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
     ThrowWithStack(file_name_, path_, "cannot write the dataset", "check free disk space");
   }
@@ -345,6 +360,8 @@ void Dataset::ReadRaw(const NumberType& type, void* values, size_t count) const 
   MC_CHECK(count == ElementCount())
       << path_ << ": " << count << " values for shape " << ShapeText(dims());
   if (count == 0) return;
+  if (ReadBulkChunks(id(), NativeTypeId(type), values, count)) return;
+  H5Eclear2(H5E_DEFAULT);  // what the fast path met; H5Dread reports for itself
   if (H5Dread(id(), NativeTypeId(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
     ThrowWithStack(file_name_, path_, "cannot read the dataset", kRebuildRemedy);
   }
@@ -819,8 +836,8 @@ void File::WriteString(const std::string& path, std::string_view text) {
   PropertyListHandle dcpl = MakeDatasetCreate();
   DatasetHandle dataset(
       H5Dcreate2(id(), path.c_str(), type.get(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
-  if (!dataset ||
-      H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()) < 0) {
+  if (!dataset || H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, TextTransfer(1).get(),
+                           pointers.data()) < 0) {
     ThrowWithStack(name_, path, "cannot write the text", "check free disk space");
   }
 }
@@ -837,7 +854,7 @@ void File::WriteStringList(const std::string& path, const std::vector<std::strin
       H5Dcreate2(id(), path.c_str(), type.get(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
   bool written =
       dataset.valid() && (count == 0 || H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL,
-                                                 H5P_DEFAULT, pointers.data()) >= 0);
+                                                 TextTransfer(count).get(), pointers.data()) >= 0);
   if (!written) ThrowWithStack(name_, path, "cannot write the text list", "check free disk space");
 }
 
@@ -855,7 +872,7 @@ std::string File::ReadString(const std::string& path) const {
   return ReadStringValues(
       type.get(), space.get(),
       [id](hid_t memory, void* buffer) {
-        return H5Dread(id, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+        return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(1).get(), buffer);
       },
       name_, path)[0];
 }
@@ -872,10 +889,11 @@ std::vector<std::string> File::ReadStringList(const std::string& path) const {
                      kRebuildRemedy);
   }
   hid_t id = dataset.id();
+  const hsize_t count = dataset.ElementCount();
   return ReadStringValues(
       type.get(), space.get(),
-      [id](hid_t memory, void* buffer) {
-        return H5Dread(id, memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+      [id, count](hid_t memory, void* buffer) {
+        return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(count).get(), buffer);
       },
       name_, path);
 }

@@ -1,16 +1,21 @@
 // In-process chunk coding: what DeflateChunk and Lz4ChunkEncoder write,
 // InflateChunk / Lz4DecodeChunk / DecodeChunk read back exactly, and damaged
 // or mis-sized chunks are refused; a raw chunk read through Dataset::ReadChunk
-// is the stored stream.
+// is the stored stream. Whole-dataset reads and writes of shuffled, deflated
+// bulk arrays (bulk_chunks.h) store and read what HDF5's own filter pipeline
+// does.
 
 #include "formats/hdf5/chunk_compression.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstring>
 #include <random>
 #include <vector>
 
+#include "core/util/error.h"
+#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/hdf5/lz4_chunk.h"
 #include "tests/support/test_support.h"
@@ -106,6 +111,132 @@ TEST(ChunkCompression, ReadChunkGivesTheStoredStreamAndItsMask) {
   EXPECT_EQ(stored, chunk);
   EXPECT_EQ(mask, written_mask);
   EXPECT_FALSE(dataset.ReadChunk({1, 0, 0}, &stored, &mask));  // never written
+}
+
+TEST(BulkChunks, ShuffleIsHdf5sByteTransposeAndUnshuffleUndoesIt) {
+  // Three 4-byte elements and two trailing bytes (copied as they are).
+  const std::vector<uint8_t> in = {0, 1, 2, 3, 10, 11, 12, 13, 20, 21, 22, 23, 98, 99};
+  std::vector<uint8_t> shuffled(in.size()), back(in.size());
+  ShuffleBytes(in.data(), in.size(), 4, shuffled.data());
+  EXPECT_EQ(shuffled, (std::vector<uint8_t>{0, 10, 20, 1, 11, 21, 2, 12, 22, 3, 13, 23, 98, 99}));
+  UnshuffleBytes(shuffled.data(), shuffled.size(), 4, back.data());
+  EXPECT_EQ(back, in);
+}
+
+// Values whose bytes differ (so a wrong shuffle or a wrong row shows).
+template <typename T>
+std::vector<T> Noise(size_t count, uint32_t seed) {
+  std::mt19937 random(seed);
+  std::vector<T> values(count);
+  for (T& value : values) {
+    const uint64_t bits = (uint64_t{random()} << 32) | random();
+    if constexpr (std::is_floating_point_v<T>) {
+      value = static_cast<T>(static_cast<double>(bits % 100000) * 0.001 - 50.0);
+    } else {
+      std::memcpy(&value, &bits, sizeof(T));
+    }
+  }
+  return values;
+}
+
+// Writes through the in-process path and reads with HDF5's filter pipeline
+// (H5Dread), and the other way round; several chunks, an edge chunk, rows of
+// several values, with and without the shuffle, and a chunk that deflate does
+// not shrink (stored raw with the filter's mask bit).
+template <typename T>
+void CheckBothWays(File& file, const std::string& name, const Dims& dims, hsize_t chunk_rows,
+                   bool shuffle, bool incompressible) {
+  hsize_t count = 1;
+  for (hsize_t d : dims) count *= d;
+  std::vector<T> values = Noise<T>(count, 7);
+  if (!incompressible) {
+    for (size_t i = 0; i < values.size(); i += 3) values[i] = T{};
+  }
+  DatasetOptions options;
+  options.deflate_level = 1;
+  options.shuffle = shuffle;
+  options.chunk = dims;
+  options.chunk[0] = chunk_rows;
+  const hid_t memory = NativeTypeId(NumberTypeOf<T>());
+  // In-process writer, HDF5 reader.
+  file.WriteDataset<T>("/ours/" + name, values, dims, options);
+  Dataset ours = file.OpenDataset("/ours/" + name);
+  std::vector<T> read(count);
+  ASSERT_GE(H5Dread(ours.id(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, read.data()), 0);
+  EXPECT_EQ(read, values) << name << ": written in-process, read by HDF5";
+  // HDF5 writer, in-process reader.
+  Dataset theirs = file.CreateDataset<T>("/theirs/" + name, dims, options);
+  ASSERT_GE(H5Dwrite(theirs.id(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  std::vector<T> fast(count);
+  ASSERT_TRUE(ReadBulkChunks(theirs.id(), memory, fast.data(), count)) << name;
+  EXPECT_EQ(fast, values) << name << ": written by HDF5, read in-process";
+  EXPECT_EQ(theirs.Read<T>(), values) << name;
+}
+
+TEST(BulkChunks, StoreAndReadWhatHdf5sFiltersDo) {
+  test::TempDir dir;
+  File file = File::Create(dir.File("bulk.h5"));
+  CheckBothWays<float>(file, "float_rows", {1000}, 300, true, false);
+  CheckBothWays<double>(file, "xyz", {257, 3}, 64, true, false);
+  CheckBothWays<int64_t>(file, "offsets", {5001}, 5001, true, false);
+  CheckBothWays<uint8_t>(file, "status", {99, 10}, 40, true, false);
+  CheckBothWays<uint32_t>(file, "flags_plain_deflate", {777}, 100, false, false);
+  CheckBothWays<uint64_t>(file, "incompressible", {512, 2}, 128, true, true);
+}
+
+TEST(BulkChunks, OtherLayoutsAndDamagedChunksAreLeftToHdf5) {
+  test::TempDir dir;
+  const std::string path = dir.File("bulk.h5");
+  const std::vector<float> values = Noise<float>(4000, 3);
+  {
+    File file = File::Create(path);
+    DatasetOptions deflated;
+    deflated.deflate_level = 1;
+    deflated.chunk = {1000};
+    file.WriteDataset<float>("/deflated", values, {4000}, deflated);
+    file.WriteDataset<float>("/plain", values, {4000});
+    file.Close();
+  }
+  {
+    File file = File::Open(path);
+    const hid_t memory = NativeTypeId(NumberTypeOf<float>());
+    std::vector<float> read(4000);
+    // Not chunked: HDF5's own read.
+    EXPECT_FALSE(ReadBulkChunks(file.OpenDataset("/plain").id(), memory, read.data(), 4000));
+    // A memory type other than the stored one: HDF5 converts.
+    std::vector<double> wide(4000);
+    EXPECT_FALSE(ReadBulkChunks(file.OpenDataset("/deflated").id(),
+                                NativeTypeId(NumberTypeOf<double>()), wide.data(), 4000));
+    EXPECT_EQ(file.ReadDataset<double>("/deflated", {4000})[17], static_cast<double>(values[17]));
+  }
+  // Damage the second chunk's stream: the in-process read refuses it, and the
+  // read through HDF5 says the file is damaged (not garbage values).
+  haddr_t address = 0;
+  {
+    File file = File::Open(path);
+    std::optional<ChunkInfo> info = file.OpenDataset("/deflated").ChunkAt({1000});
+    ASSERT_TRUE(info.has_value());
+    address = info->address;
+  }
+  {
+    std::FILE* f = std::fopen(path.c_str(), "r+b");
+    ASSERT_NE(f, nullptr);
+    std::fseek(f, static_cast<long>(address) + 2, SEEK_SET);
+    const uint8_t garbage[16] = {0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff,
+                                 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff};
+    std::fwrite(garbage, 1, sizeof(garbage), f);
+    std::fclose(f);
+  }
+  File file = File::Open(path);
+  std::vector<float> read(4000);
+  EXPECT_FALSE(ReadBulkChunks(file.OpenDataset("/deflated").id(),
+                              NativeTypeId(NumberTypeOf<float>()), read.data(), 4000));
+  try {
+    file.ReadDataset<float>("/deflated", {4000});
+    ADD_FAILURE() << "a damaged chunk was read";
+  } catch (const mc::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("/deflated"), std::string::npos) << error.what();
+  }
 }
 
 }  // namespace

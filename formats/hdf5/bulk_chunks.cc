@@ -1,0 +1,181 @@
+#include "formats/hdf5/bulk_chunks.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "formats/hdf5/chunk_compression.h"
+#include "formats/hdf5/handle.h"
+
+namespace mc::h5 {
+namespace {
+
+constexpr int kMaxRank = 3;
+
+struct BulkLayout {
+  int rank = 0;
+  hsize_t dims[kMaxRank] = {};
+  hsize_t chunk_rows = 0;
+  size_t row_bytes = 0;
+  size_t element_size = 0;
+  bool shuffle = false;  // filter 0 is the shuffle, filter 1 the deflate
+  int level = 0;
+  size_t chunk_bytes() const { return static_cast<size_t>(chunk_rows) * row_bytes; }
+  // The filter-mask bit that says the deflate was skipped for a chunk.
+  uint32_t deflate_bit() const { return shuffle ? 2u : 1u; }
+};
+
+// The layout when the dataset is chunked along its first axis only (whole
+// rows per chunk), filtered by [shuffle,] deflate, and stored as
+// `memory_type`; nullopt otherwise.
+std::optional<BulkLayout> FindBulkLayout(hid_t dataset, hid_t memory_type) {
+  BulkLayout layout;
+  DatatypeHandle stored(H5Dget_type(dataset));
+  if (!stored || H5Tequal(stored.get(), memory_type) <= 0) return std::nullopt;
+  layout.element_size = H5Tget_size(memory_type);
+  if (layout.element_size == 0) return std::nullopt;
+  DataspaceHandle space(H5Dget_space(dataset));
+  if (!space) return std::nullopt;
+  layout.rank = H5Sget_simple_extent_ndims(space.get());
+  if (layout.rank < 1 || layout.rank > kMaxRank) return std::nullopt;
+  H5Sget_simple_extent_dims(space.get(), layout.dims, nullptr);
+  PropertyListHandle dcpl(H5Dget_create_plist(dataset));
+  if (!dcpl || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return std::nullopt;
+  hsize_t chunk[kMaxRank] = {};
+  if (H5Pget_chunk(dcpl.get(), layout.rank, chunk) != layout.rank) return std::nullopt;
+  layout.row_bytes = layout.element_size;
+  for (int i = 1; i < layout.rank; ++i) {
+    if (chunk[i] != layout.dims[i]) return std::nullopt;
+    layout.row_bytes *= layout.dims[i];
+  }
+  layout.chunk_rows = chunk[0];
+  if (layout.chunk_rows == 0 || layout.row_bytes == 0 || layout.dims[0] == 0) return std::nullopt;
+  const int filters = H5Pget_nfilters(dcpl.get());
+  if (filters < 1 || filters > 2) return std::nullopt;
+  for (int i = 0; i < filters; ++i) {
+    unsigned flags = 0, config = 0, values[8] = {};
+    size_t value_count = 8;
+    const H5Z_filter_t id = H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags,
+                                           &value_count, values, 0, nullptr, &config);
+    if (i == 0 && filters == 2) {
+      if (id != H5Z_FILTER_SHUFFLE) return std::nullopt;
+      layout.shuffle = true;
+    } else {
+      if (id != H5Z_FILTER_DEFLATE || value_count < 1 || values[0] < 1 || values[0] > 9) {
+        return std::nullopt;
+      }
+      layout.level = static_cast<int>(values[0]);
+    }
+  }
+  return layout;
+}
+
+}  // namespace
+
+void ShuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
+  const auto* from = static_cast<const uint8_t*>(in);
+  auto* to = static_cast<uint8_t*>(out);
+  const size_t elements = element_size > 1 ? size / element_size : 0;
+  if (elements <= 1) {
+    std::memcpy(to, from, size);
+    return;
+  }
+  for (size_t b = 0; b < element_size; ++b) {
+    uint8_t* plane = to + b * elements;
+    for (size_t i = 0; i < elements; ++i) plane[i] = from[i * element_size + b];
+  }
+  const size_t tail = elements * element_size;
+  std::memcpy(to + tail, from + tail, size - tail);
+}
+
+void UnshuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
+  const auto* from = static_cast<const uint8_t*>(in);
+  auto* to = static_cast<uint8_t*>(out);
+  const size_t elements = element_size > 1 ? size / element_size : 0;
+  if (elements <= 1) {
+    std::memcpy(to, from, size);
+    return;
+  }
+  for (size_t b = 0; b < element_size; ++b) {
+    const uint8_t* plane = from + b * elements;
+    for (size_t i = 0; i < elements; ++i) to[i * element_size + b] = plane[i];
+  }
+  const size_t tail = elements * element_size;
+  std::memcpy(to + tail, from + tail, size - tail);
+}
+
+bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count) {
+  const std::optional<BulkLayout> layout = FindBulkLayout(dataset, memory_type);
+  if (!layout || count * layout->element_size != layout->dims[0] * layout->row_bytes) return false;
+  const size_t chunk_bytes = layout->chunk_bytes();
+  std::vector<uint8_t> padded, shuffled(layout->shuffle ? chunk_bytes : 0), stored;
+  const auto* bytes = static_cast<const uint8_t*>(values);
+  for (hsize_t first = 0; first < layout->dims[0]; first += layout->chunk_rows) {
+    const size_t rows = static_cast<size_t>(std::min(layout->chunk_rows, layout->dims[0] - first));
+    const uint8_t* chunk = bytes + first * layout->row_bytes;
+    if (rows < layout->chunk_rows) {  // the edge chunk: rows past the end hold the fill value 0
+      padded.assign(chunk_bytes, 0);
+      std::memcpy(padded.data(), chunk, rows * layout->row_bytes);
+      chunk = padded.data();
+    }
+    if (layout->shuffle) {
+      ShuffleBytes(chunk, chunk_bytes, layout->element_size, shuffled.data());
+      chunk = shuffled.data();
+    }
+    const uint32_t skipped = DeflateChunk(chunk, chunk_bytes, layout->level, &stored);
+    const hsize_t offset[kMaxRank] = {first, 0, 0};
+    if (H5Dwrite_chunk(dataset, H5P_DEFAULT, skipped ? layout->deflate_bit() : 0u, offset,
+                       stored.size(), stored.data()) < 0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool ReadBulkChunks(hid_t dataset, hid_t memory_type, void* values, size_t count) {
+  const std::optional<BulkLayout> layout = FindBulkLayout(dataset, memory_type);
+  if (!layout || count * layout->element_size != layout->dims[0] * layout->row_bytes) return false;
+  const size_t chunk_bytes = layout->chunk_bytes();
+  std::vector<uint8_t> stored, inflated, unshuffled;
+  auto* bytes = static_cast<uint8_t*>(values);
+  for (hsize_t first = 0; first < layout->dims[0]; first += layout->chunk_rows) {
+    const size_t rows = static_cast<size_t>(std::min(layout->chunk_rows, layout->dims[0] - first));
+    const hsize_t offset[kMaxRank] = {first, 0, 0};
+    unsigned mask = 0;
+    haddr_t address = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info_by_coord(dataset, offset, &mask, &address, &size) < 0 ||
+        address == HADDR_UNDEF || size == 0 || size > chunk_bytes + chunk_bytes / 8 + 1024) {
+      return false;
+    }
+    stored.resize(static_cast<size_t>(size));
+    uint32_t read_mask = 0;
+    if (H5Dread_chunk(dataset, H5P_DEFAULT, offset, &read_mask, stored.data()) < 0) return false;
+    if ((read_mask & ~layout->deflate_bit()) != 0) return false;  // the shuffle skipped: unusual
+    uint8_t* destination = bytes + first * layout->row_bytes;
+    const bool whole = rows == layout->chunk_rows;
+    if (!whole) unshuffled.resize(chunk_bytes);
+    uint8_t* target = whole ? destination : unshuffled.data();
+    const bool deflated = (read_mask & layout->deflate_bit()) == 0;
+    if (!deflated && stored.size() != chunk_bytes) return false;
+    if (layout->shuffle) {
+      if (deflated) {
+        inflated.resize(chunk_bytes);
+        if (!InflateChunk(stored, inflated)) return false;
+      }
+      UnshuffleBytes(deflated ? inflated.data() : stored.data(), chunk_bytes, layout->element_size,
+                     target);
+    } else if (deflated) {
+      if (!InflateChunk(stored, std::span<uint8_t>(target, chunk_bytes))) return false;
+    } else {
+      std::memcpy(target, stored.data(), chunk_bytes);
+    }
+    if (!whole) std::memcpy(destination, unshuffled.data(), rows * layout->row_bytes);
+  }
+  return true;
+}
+
+}  // namespace mc::h5

@@ -1,0 +1,37 @@
+#pragma once
+
+// Whole-dataset reads and writes of the stage files' bulk arrays (chunked
+// along the first axis, byte shuffle + deflate, BulkOptions in
+// formats/stage) without HDF5's filter pipeline: the chunks are shuffled and
+// deflated in-process (libdeflate, several times faster than zlib) and
+// written with H5Dwrite_chunk, or read with H5Dread_chunk and inflated the
+// same way. The stored bytes are what HDF5's own filters read and write, so
+// h5py, h5dump and MATLAB read the files as before, and the values read are
+// the same bit for bit. Profiling the small stages (mc-triangulate ..
+// mc-export on a 10 s trial) found zlib and HDF5's per-chunk buffers
+// (1 MiB, zeroed) at 10-25 % of each process.
+
+#include <hdf5.h>
+
+#include <cstddef>
+
+namespace mc::h5 {
+
+// Writes all `count` values of `dataset` (memory type `memory_type`) when its
+// layout is one of those above and the memory type is the stored type; false
+// (nothing written) otherwise, and the caller writes through H5Dwrite.
+// Throws nothing; a failing H5Dwrite_chunk also returns false.
+bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count);
+
+// Reads all `count` values the same way; false when the layout does not fit
+// or any chunk is missing, oversized or does not decode: the caller then reads
+// through H5Dread, which reports what is wrong.
+bool ReadBulkChunks(hid_t dataset, hid_t memory_type, void* values, size_t count);
+
+// HDF5's byte shuffle (filter 2) of `size` bytes of elements of
+// `element_size` bytes, and its inverse; bytes past the last whole element
+// are copied as they are.
+void ShuffleBytes(const void* in, size_t size, size_t element_size, void* out);
+void UnshuffleBytes(const void* in, size_t size, size_t element_size, void* out);
+
+}  // namespace mc::h5
