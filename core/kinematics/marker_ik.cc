@@ -148,6 +148,8 @@ class MarkerIkSolver {
   double Cost(const Eigen::VectorXd& q, const KinematicsData& data) const;
   // J^T W J + priors and the half gradient at ws_.q_ / ws_.current_.
   void BuildNormalEquations();
+  // hessian_ and gradient_ from ws_.normal_: J^T W J (+ S with newton) + priors.
+  void AssembleHessian(bool newton);
   // Re-expresses the normal equations of limited rotation vectors in
   // coordinate steps dr instead of local increments.
   void ToCoordinateSteps();
@@ -174,6 +176,7 @@ class MarkerIkSolver {
   const Eigen::Ref<const MarkerPositions>& targets_;
   MarkerIkWorkspace& ws_;
   int num_present_ = 0;
+  bool newton_ = false;  // the Hessian assembled has the curvature term
 };
 
 double MarkerIkSolver::Cost(const Eigen::VectorXd& q, const KinematicsData& data) const {
@@ -239,8 +242,14 @@ void MarkerIkSolver::ToCoordinateSteps() {
 }
 
 void MarkerIkSolver::BuildNormalEquations() {
-  ws_.normal_.Build(model_, ws_.current_, targets_, ws_.present_);
+  ws_.normal_.Build(model_, ws_.current_, targets_, ws_.present_, options_.second_order);
+  AssembleHessian(options_.second_order);
+}
+
+void MarkerIkSolver::AssembleHessian(bool newton) {
+  newton_ = newton;
   ws_.hessian_.values() = ws_.normal_.hessian().values();
+  if (newton) ws_.hessian_.values() += ws_.normal_.curvature().values();
   ws_.gradient_ = ws_.normal_.gradient();
   TreeSymmetricMatrix& h = ws_.hessian_;
   ToCoordinateSteps();
@@ -492,6 +501,14 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
       for (int round = 0; solved && round < 3 && HoldOutwardSteps(); ++round) {
         previous_step = -1;
         solved = SolveDamped(mu);
+      }
+      if (!solved && newton_) {
+        // Not positive definite with the curvature term: Gauss-Newton for
+        // this linearisation.
+        AssembleHessian(false);
+        if (UpdateActiveSet()) previous_step = -1;
+        --iterations;
+        continue;
       }
       if (!solved) {
         mu = std::min(mu * nu, kMaxDamping);

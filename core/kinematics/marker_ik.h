@@ -82,6 +82,10 @@ struct MarkerIkOptions {
   // defaults an unobserved DOF moves ~1% of the way to the default per frame.
   double default_rotation_weight = 1e-6;
   double default_translation_weight = 1e-6;
+  // Newton steps: the normal equations get the residuals' curvature
+  // (MarkerNormalEquations::Build's second_order) whenever that keeps them
+  // positive definite (else that linearisation is solved Gauss-Newton).
+  bool second_order = false;
   // Fewer present markers (finite target, weight > 0) than this: no solve.
   int min_markers = 3;
 

@@ -97,21 +97,30 @@ void TreeSymmetricMatrix::SolveLtdl(Eigen::Ref<Eigen::VectorXd> x) const {
 
 MarkerNormalEquations::MarkerNormalEquations(const Model& model)
     : hessian_(model),
+      curvature_(model),
       gradient_(Eigen::VectorXd::Zero(model.num_dof())),
       weight_(model.num_links(), 0),
       first_moment_(model.num_links()),
       second_moment_(model.num_links()),
       residual_sum_(model.num_links()),
       residual_moment_(model.num_links()),
+      residual_outer_(model.num_links()),
       angular_(model.num_dof()),
       linear_(model.num_dof()),
-      dof_link_(model.num_dof()) {
+      dof_link_(model.num_dof()),
+      rotation_triple_(model.num_dof(), -1) {
   for (int k = 0; k < model.num_dof(); ++k) dof_link_[k] = model.dof(k).link;
+  for (const Link& link : model.links()) {
+    const JointType type = link.joint.type;
+    if (type != JointType::kBall && type != JointType::kFree) continue;
+    const int first = link.first_dof + (type == JointType::kFree ? 3 : 0);
+    for (int k = 0; k < 3; ++k) rotation_triple_[first + k] = first;
+  }
 }
 
 void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data,
                                   const Eigen::Ref<const MarkerPositions>& targets,
-                                  const std::vector<char>& use) {
+                                  const std::vector<char>& use, bool second_order) {
   MC_CHECK(static_cast<int>(weight_.size()) == model.num_links() &&
            hessian_.size() == model.num_dof() && targets.rows() == model.num_markers() &&
            static_cast<int>(use.size()) == model.num_markers())
@@ -124,6 +133,7 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
     second_moment_[l].setZero();
     residual_sum_[l].setZero();
     residual_moment_[l].setZero();
+    if (second_order) residual_outer_[l].setZero();
   }
   for (int m = 0; m < model.num_markers(); ++m) {
     if (!use[m]) continue;
@@ -138,6 +148,7 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
     second_moment_[l].noalias() += wp * p.transpose();
     residual_sum_[l] += w * residual;
     residual_moment_[l] += wp.cross(residual);
+    if (second_order) residual_outer_[l].noalias() += (w * residual) * p.transpose();
   }
   for (int l = num_links - 1; l > 0; --l) {
     const int parent = model.link(l).parent;
@@ -147,6 +158,7 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
     second_moment_[parent] += second_moment_[l];
     residual_sum_[parent] += residual_sum_[l];
     residual_moment_[parent] += residual_moment_[l];
+    if (second_order) residual_outer_[parent] += residual_outer_[l];
   }
   // A unit increment of DOF k moves p by angular x p + linear: for a rotation
   // about u through o that is u x (p - o), so angular = u, linear = o x u.
@@ -177,6 +189,9 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
     const double w = weight_[l];
     if (w == 0) {
       std::fill(hessian_.row(k), hessian_.row(k) + hessian_.row_length(k), 0.0);
+      if (second_order) {
+        std::fill(curvature_.row(k), curvature_.row(k) + curvature_.row_length(k), 0.0);
+      }
       gradient_[k] = 0;
       continue;
     }
@@ -194,6 +209,29 @@ void MarkerNormalEquations::Build(const Model& model, const KinematicsData& data
       row[p] = angular_[j].dot(a) + linear_[j].dot(b);
     }
     gradient_[k] = wk.dot(residual_moment_[l]) + vk.dot(residual_sum_[l]);
+    if (!second_order) continue;
+    // Moving ancestor j (or k itself) turns the marker velocity of DOF k,
+    // wk x p + vk, with the subtree: d/dj = wj x (wk x p + vk), so
+    //   S(k, j) = sum w r . (wj x (wk x p + vk)) = wj . e_k,
+    //   e_k = M^T wk - tr(M) wk + vk x R,  M = sum w r p^T, R = sum w r
+    // ((a x b).(c x d) = (a.c)(b.d) - (a.d)(b.c)). Within a rotation triple
+    // the second order of Exp is the symmetric part: (wj . e_k + wk . e_j) / 2.
+    const Eigen::Matrix3d& outer = residual_outer_[l];
+    const Eigen::Vector3d& sum = residual_sum_[l];
+    const double trace = outer.trace();
+    const Eigen::Vector3d e_k = outer.transpose() * wk - trace * wk + vk.cross(sum);
+    const int triple = rotation_triple_[k];
+    double* curvature = curvature_.row(k);
+    for (int p = 0; p < length; ++p) {
+      const int j = chain[p];
+      if (triple >= 0 && rotation_triple_[j] == triple && j != k) {
+        const Eigen::Vector3d& wj = angular_[j];
+        const Eigen::Vector3d e_j = outer.transpose() * wj - trace * wj + linear_[j].cross(sum);
+        curvature[p] = 0.5 * (wj.dot(e_k) + wk.dot(e_j));
+      } else {
+        curvature[p] = angular_[j].dot(e_k);
+      }
+    }
   }
 }
 

@@ -76,16 +76,26 @@ class MarkerNormalEquations {
  public:
   explicit MarkerNormalEquations(const Model& model);
 
+  // second_order: also the residuals' curvature term (curvature()),
+  //   S = sum_m w_m sum_c r_mc d^2 marker_in_world_mc / dv^2,
+  // so that H + S is the cost's full Hessian (Newton's method) rather than
+  // its Gauss-Newton part. Exact for hinges, sliders and local-increment
+  // rotations (balls, free joints); for coupled twists the twist's own
+  // derivative is left out.
   void Build(const Model& model, const KinematicsData& data,
-             const Eigen::Ref<const MarkerPositions>& targets, const std::vector<char>& use);
+             const Eigen::Ref<const MarkerPositions>& targets, const std::vector<char>& use,
+             bool second_order = false);
 
   TreeSymmetricMatrix& hessian() { return hessian_; }
   const TreeSymmetricMatrix& hessian() const { return hessian_; }
   Eigen::VectorXd& gradient() { return gradient_; }
   const Eigen::VectorXd& gradient() const { return gradient_; }
+  // S of the last Build with second_order (same sparsity as hessian()).
+  const TreeSymmetricMatrix& curvature() const { return curvature_; }
 
  private:
   TreeSymmetricMatrix hessian_;
+  TreeSymmetricMatrix curvature_;
   Eigen::VectorXd gradient_;
   // Per link, over the used markers of its subtree (positions relative to the
   // root origin, for conditioning): total weight, sum w p, sum w p p^T,
@@ -95,11 +105,16 @@ class MarkerNormalEquations {
   std::vector<Eigen::Matrix3d> second_moment_;
   std::vector<Eigen::Vector3d> residual_sum_;
   std::vector<Eigen::Vector3d> residual_moment_;
+  std::vector<Eigen::Matrix3d> residual_outer_;  // sum w r p^T (second_order)
   // Per DOF, the world twist of a unit increment: a point p moves by
   // angular x p + linear (p relative to the root origin).
   std::vector<Eigen::Vector3d> angular_;
   std::vector<Eigen::Vector3d> linear_;
   std::vector<int> dof_link_;
+  // Per DOF, the first DOF of its joint when it is one of a local-increment
+  // rotation triple (ball, free joint's rotation), else -1: second
+  // derivatives within such a triple are symmetrised (Exp's second order).
+  std::vector<int> rotation_triple_;
 };
 
 }  // namespace mc

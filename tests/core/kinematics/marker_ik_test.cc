@@ -410,6 +410,44 @@ TEST(MarkerIkTest, WarmStartedTrackingWithNoise) {
   EXPECT_LT(total_iterations, 8 * (frames + 1));
 }
 
+// Newton steps (second_order) reach the same optimum as Gauss-Newton, in
+// fewer iterations when the residuals are the noise and the prior vanishes:
+// one marker per link leaves redundant directions where the curvature term
+// is as large as J^T W J.
+TEST(MarkerIkTest, SecondOrderStepsReachTheSameOptimumSooner) {
+  std::mt19937 rng(36);
+  const Model model = test::HumanLikeModel(rng, 1);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary gauss_newton, newton;
+  std::normal_distribution<double> noise(0, 1e-3);
+  MarkerIkOptions options;
+  options.prior_rotation_weight = options.prior_translation_weight = 1e-10;
+  options.step_tolerance = 1e-10;
+  options.cost_tolerance = 1e-14;
+  options.max_iterations = 500;
+  int gauss_newton_iterations = 0, newton_iterations = 0;
+  for (int frame = 0; frame < 5; ++frame) {
+    const Eigen::VectorXd truth = HumanPose(model, rng);
+    MarkerPositions targets = MarkersAt(model, truth);
+    for (int m = 0; m < targets.rows(); ++m) {
+      for (int c = 0; c < 3; ++c) targets(m, c) += noise(rng);
+    }
+    const Eigen::VectorXd start = Perturbed(model, truth, 3 * kDegree, rng);
+    Eigen::VectorXd q_gauss_newton = start, q_newton = start;
+    options.second_order = false;
+    SolveMarkerIk(model, options, targets, &q_gauss_newton, &workspace, &gauss_newton);
+    options.second_order = true;
+    SolveMarkerIk(model, options, targets, &q_newton, &workspace, &newton);
+    EXPECT_TRUE(newton.IsSolutionUsable()) << newton.message;
+    EXPECT_NEAR(newton.final_cost, gauss_newton.final_cost, 1e-6 * gauss_newton.final_cost)
+        << gauss_newton.message << " / " << newton.message;
+    gauss_newton_iterations += gauss_newton.iterations;
+    newton_iterations += newton.iterations;
+  }
+  // Measured: 781 against 114.
+  EXPECT_LT(2 * newton_iterations, gauss_newton_iterations);
+}
+
 TEST(MarkerIkTest, RootTurningPastPiStaysContinuous) {
   std::mt19937 rng(37);
   const Model model = test::HumanLikeModel(rng, 3);

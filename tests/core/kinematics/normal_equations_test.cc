@@ -79,6 +79,62 @@ TEST(MarkerNormalEquationsTest, MatchesDenseJacobianProducts) {
   }
 }
 
+// The cost's full Hessian by central second differences along tangent
+// increments (Integrate): cost(q (+) v) = cost + 2 g.v + v^T (H + S) v + ...
+TEST(MarkerNormalEquationsTest, CurvatureTermCompletesTheHessian) {
+  std::mt19937 rng(47);
+  std::normal_distribution<double> noise(0, 0.05);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Model model = test::RandomTreeModel(rng, 12, 2);
+    const int n = model.num_dof();
+    const Eigen::VectorXd q = test::RandomPose(model, rng);
+    KinematicsData data(model);
+    ForwardKinematics(model, q, &data);
+    MarkerPositions targets(model.num_markers(), 3);
+    std::vector<char> use(model.num_markers(), 1);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      targets.row(m) = data.marker_in_world[m].transpose() +
+                       Eigen::RowVector3d(noise(rng), noise(rng), noise(rng));
+    }
+    use[3] = 0;
+    MarkerNormalEquations normal(model);
+    normal.Build(model, data, targets, use, /*second_order=*/true);
+    KinematicsData moved(model);
+    const auto cost = [&](const Eigen::VectorXd& v) {
+      ForwardKinematics(model, Integrate(model, q, v), &moved);
+      double sum = 0;
+      for (int m = 0; m < model.num_markers(); ++m) {
+        if (use[m]) {
+          sum += model.marker(m).weight *
+                 (moved.marker_in_world[m] - targets.row(m).transpose()).squaredNorm();
+        }
+      }
+      return sum;
+    };
+    const double h = 1e-4;
+    const double c0 = cost(Eigen::VectorXd::Zero(n));
+    Eigen::MatrixXd numeric(n, n);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        Eigen::VectorXd ei = Eigen::VectorXd::Zero(n), ej = Eigen::VectorXd::Zero(n);
+        ei[i] = h;
+        ej[j] = h;
+        const double second = i == j ? (cost(ei) + cost(-ei) - 2 * c0) / (h * h)
+                                     : (cost(ei + ej) + cost(-ei - ej) - cost(ei) - cost(-ei) -
+                                        cost(ej) - cost(-ej) + 2 * c0) /
+                                           (2 * h * h);
+        numeric(i, j) = numeric(j, i) = second / 2;
+      }
+    }
+    const Eigen::MatrixXd gauss_newton = normal.hessian().ToDense();
+    const Eigen::MatrixXd full = gauss_newton + normal.curvature().ToDense();
+    const double scale = numeric.cwiseAbs().maxCoeff();
+    EXPECT_LT((full - numeric).cwiseAbs().maxCoeff(), 1e-5 * scale) << "trial " << trial;
+    // ... and the term matters at these residuals (else the check is empty).
+    EXPECT_GT((gauss_newton - numeric).cwiseAbs().maxCoeff(), 1e-3 * scale) << "trial " << trial;
+  }
+}
+
 TEST(TreeSymmetricMatrixTest, LtdlSolvesLikeDenseLdlt) {
   std::mt19937 rng(47);
   std::uniform_real_distribution<double> uniform(-1, 1);
