@@ -39,6 +39,8 @@
 #include <vector>
 
 #include "core/util/log.h"
+#include "formats/hdf5/chunk_compression.h"
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/frames_file.h"
 #include "tools/mc-centroid/centroid.h"
 #include "tools/mc-centroid/detector.h"
@@ -196,8 +198,31 @@ const std::filesystem::path& Dir() {
 // frames as they are ("noisy": noise on every pixel, deflate shrinks them
 // ~3x) or with the pixels at or below the threshold zeroed ("sparse", as a
 // recorder's sparse mode stores them, ~100x smaller).
-std::string WriteBenchFile(bool sparse) {
-  const std::string path = (Dir() / (sparse ? "sparse.frames.h5" : "noisy.frames.h5")).string();
+// The encodings end to end runs from a file: 0 deflate (level 1, the
+// writers' default), 1 LZ4, 2 none.
+constexpr const char* kEncodingNames[] = {"deflate", "lz4", "none"};
+FrameCompression EncodingOf(int encoding) {
+  return encoding == 0 ? FrameCompression::kDeflate
+                       : (encoding == 1 ? FrameCompression::kLz4 : FrameCompression::kNone);
+}
+
+// The images as a writer stores them: sparse ones with the pixels at or
+// below the threshold zeroed.
+std::vector<std::vector<uint8_t>> StoredImages(bool sparse) {
+  const Frames& frames = TestFrames();
+  std::vector<std::vector<uint8_t>> images = frames.images;
+  if (sparse) {
+    for (auto& image : images) {
+      for (uint8_t& v : image) v = v > frames.level.threshold ? v : 0;
+    }
+  }
+  return images;
+}
+
+std::string WriteBenchFile(bool sparse, int encoding) {
+  const std::string path = (Dir() / (std::string(sparse ? "sparse." : "noisy.") +
+                                     kEncodingNames[encoding] + ".frames.h5"))
+                               .string();
   {
     std::vector<FrameCameraInfo> cameras;
     for (int c = 0; c < kFileCameras; ++c) {
@@ -209,18 +234,19 @@ std::string WriteBenchFile(bool sparse) {
     provenance.creator = "centroid_bench";
     FramesWriterOptions options;
     options.sync_on_flush = false;
+    options.compression = EncodingOf(encoding);
     FramesWriter writer = FramesWriter::Create(path, cameras, trial, provenance, options);
-    const Frames& frames = TestFrames();
-    std::vector<std::vector<uint8_t>> images = frames.images;
-    if (sparse) {
-      for (auto& image : images) {
-        for (uint8_t& v : image) v = v > frames.level.threshold ? v : 0;
-      }
-    }
+    const std::vector<std::vector<uint8_t>> images = StoredImages(sparse);
+    std::vector<h5::Lz4ChunkEncoder> encoders(kFileCameras, h5::Lz4ChunkEncoder(images[0].size()));
     std::vector<CameraFrame> frame(kFileCameras);
     for (int t = 0; t < kFileFrames; ++t) {
       for (int c = 0; c < kFileCameras; ++c) {
-        frame[c].pixels = images[(t * kFileCameras + c) % kFrames].data();
+        const std::vector<uint8_t>& image = images[(t * kFileCameras + c) % kFrames];
+        frame[c].pixels = image.data();
+        if (options.compression == FrameCompression::kLz4) {
+          frame[c].chunk =
+              encoders[c].Encode(image.data(), image.size(), &frame[c].chunk_filter_mask);
+        }
       }
       writer.WriteFrame(t, frame);
     }
@@ -229,15 +255,16 @@ std::string WriteBenchFile(bool sparse) {
   return path;
 }
 
-const std::string& BenchFramesFile(bool sparse) {
-  static const std::string noisy = WriteBenchFile(false);
-  static const std::string sparse_file = WriteBenchFile(true);
-  return sparse ? sparse_file : noisy;
+const std::string& BenchFramesFile(bool sparse, int encoding = 0) {
+  static std::map<std::pair<bool, int>, std::string> files;
+  std::string& path = files[{sparse, encoding}];
+  if (path.empty()) path = WriteBenchFile(sparse, encoding);
+  return path;
 }
 
-// Args: threads, sparse (0/1).
+// Args: threads, sparse (0/1), encoding (kEncodingNames).
 void BM_EndToEnd(benchmark::State& state) {
-  const std::string& input = BenchFramesFile(state.range(1) != 0);
+  const std::string& input = BenchFramesFile(state.range(1) != 0, static_cast<int>(state.range(2)));
   CentroidOptions options;
   options.input_path = input;
   options.output_path = (Dir() / "bench.c2d.h5").string();
@@ -249,6 +276,52 @@ void BM_EndToEnd(benchmark::State& state) {
   }
   state.counters["frames_per_s"] =
       benchmark::Counter(static_cast<double>(camera_frames), benchmark::Counter::kIsRate);
+}
+
+// The floor end to end is measured against: the same images' stored chunks
+// decoded from memory (DecodeChunk, what FramesReader runs on each chunk it
+// reads) and detected, one thread, no file. Args: sparse (0/1), encoding.
+void BM_DecodeDetectFromMemory(benchmark::State& state) {
+  const bool sparse = state.range(0) != 0;
+  const int encoding = static_cast<int>(state.range(1));
+  const std::vector<std::vector<uint8_t>> images = StoredImages(sparse);
+  std::vector<std::vector<uint8_t>> chunks(images.size());
+  std::vector<uint32_t> masks(images.size(), 0);
+  std::vector<int> filters;
+  h5::Lz4ChunkEncoder lz4(images[0].size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (encoding == 0) {
+      filters = {1};
+      masks[i] = h5::DeflateChunk(images[i].data(), images[i].size(), 1, &chunks[i]);
+    } else if (encoding == 1) {
+      filters = {h5::kLz4FilterId};
+      const std::span<const uint8_t> chunk =
+          lz4.Encode(images[i].data(), images[i].size(), &masks[i]);
+      chunks[i].assign(chunk.begin(), chunk.end());
+    } else {
+      chunks[i] = images[i];
+    }
+  }
+  const Frames& frames = TestFrames();
+  BlobDetector detector{DetectorOptions()};
+  std::vector<uint8_t> image(static_cast<size_t>(kWidth) * kHeight);
+  std::vector<Centroid> out;
+  DetectStats stats;
+  int64_t i = 0;
+  for (auto _ : state) {
+    const size_t k = static_cast<size_t>(i % kFrames);
+    if (h5::DecodeChunk(filters, masks[k], chunks[k], image) != h5::ChunkDecode::kOk) {
+      state.SkipWithError("a chunk did not decode");
+      return;
+    }
+    out.clear();
+    ImageView view{image.data(), kWidth, kHeight, 1, 8, 0};
+    detector.Detect(view, frames.level, nullptr, &out, &stats);
+    benchmark::DoNotOptimize(out.data());
+    ++i;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
 }
 
 // Arg: sparse (0/1).
@@ -273,12 +346,23 @@ BENCHMARK(BM_DetectOpenCvBaseline)->MinTime(1.0);
 BENCHMARK(BM_ReadPass)->MinTime(0.5);
 BENCHMARK(BM_ReadFramesFile)->Arg(0)->Arg(1)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_EndToEnd)
-    ->Args({1, 0})
-    ->Args({2, 0})
-    ->Args({1, 1})
-    ->Args({2, 1})
+    ->Args({1, 0, 0})
+    ->Args({2, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({2, 1, 0})
     ->UseRealTime()
     ->MinTime(2.0);
+// Every encoding, one thread, against decoding + detecting from memory; both
+// rates per CPU second of the process (all its threads), so that the load of
+// the shared machine does not enter the ratio.
+BENCHMARK(BM_EndToEnd)
+    ->ArgsProduct({{1}, {0, 1}, {0, 1, 2}})
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
+BENCHMARK(BM_DecodeDetectFromMemory)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->MeasureProcessCPUTime()
+    ->MinTime(1.0);
 
 // Keeps every run's frames/s to print the comparison at the end.
 class SummaryReporter : public benchmark::ConsoleReporter {
@@ -322,11 +406,27 @@ int main(int argc, char** argv) {
   for (const char* kind : {"noisy", "sparse"}) {
     const std::string s = std::string(kind) == "sparse" ? "1" : "0";
     const double read = reporter.Rate("BM_ReadFramesFile/" + s + "/min_time:1.000/real_time");
-    const double e2e1 = reporter.Rate("BM_EndToEnd/1/" + s + "/min_time:2.000/real_time");
-    const double e2e2 = reporter.Rate("BM_EndToEnd/2/" + s + "/min_time:2.000/real_time");
+    const double e2e1 = reporter.Rate("BM_EndToEnd/1/" + s + "/0/min_time:2.000/real_time");
+    const double e2e2 = reporter.Rate("BM_EndToEnd/2/" + s + "/0/min_time:2.000/real_time");
     if (read > 0) std::printf("  %-6s file: read alone     %10.0f camera-frames/s\n", kind, read);
     if (e2e1 > 0) std::printf("  %-6s file: --threads 1    %10.0f camera-frames/s\n", kind, e2e1);
     if (e2e2 > 0) std::printf("  %-6s file: --threads 2    %10.0f camera-frames/s\n", kind, e2e2);
+  }
+  std::printf(
+      "One thread, per CPU second: end to end from a file against decode (from memory) + "
+      "detect:\n");
+  for (int sparse = 0; sparse <= 1; ++sparse) {
+    for (int encoding = 0; encoding < 3; ++encoding) {
+      const std::string args = std::to_string(sparse) + "/" + std::to_string(encoding);
+      const double file = reporter.Rate("BM_EndToEnd/1/" + args + "/min_time:1.000/process_time");
+      const double memory =
+          reporter.Rate("BM_DecodeDetectFromMemory/" + args + "/min_time:1.000/process_time");
+      if (file > 0 && memory > 0) {
+        std::printf("  %-6s %-7s  file %8.0f, memory %8.0f camera-frames/s: %.2fx slower\n",
+                    sparse ? "sparse" : "noisy", mc::kEncodingNames[encoding], file, memory,
+                    memory / file);
+      }
+    }
   }
   return 0;
 }

@@ -556,8 +556,21 @@ ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
     bool written = false;
     {
       const std::lock_guard<std::mutex> lock(impl_->hdf5);
-      written = impl_->images[camera].ReadChunk({static_cast<hsize_t>(frame), 0, 0}, &chunk,
-                                                &filter_mask);
+      const h5::Dataset& images = impl_->images[camera];
+      const h5::Dims offset = {static_cast<hsize_t>(frame), 0, 0};
+      if (impl_->filters[camera].empty()) {
+        // Stored as is: straight into the caller's image, no copy (a whole
+        // image's copy was a third of reading uncompressed frames).
+        const std::optional<h5::ChunkInfo> stored = images.ChunkAt(offset);
+        if (stored.has_value() && stored->size == info.image_bytes()) {
+          uint32_t mask = 0;
+          if (H5Dread_chunk(images.id(), H5P_DEFAULT, offset.data(), &mask, pixels) < 0) {
+            return damaged("its stored chunk cannot be read");
+          }
+          return ImageReadStatus::kOk;
+        }
+      }
+      written = images.ReadChunk(offset, &chunk, &filter_mask);
     }
     if (!written) {  // as HDF5 reads a chunk never written: the fill value
       std::memset(pixels, 0, info.image_bytes());
