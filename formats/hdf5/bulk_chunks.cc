@@ -75,7 +75,11 @@ std::optional<BulkLayout> FindBulkLayout(hid_t dataset, hid_t memory_type) {
 
 }  // namespace
 
-void ShuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
+namespace {
+
+// Byte b of element i sits at i * element_size + b unshuffled and at
+// b * elements + i shuffled; `shuffle` picks the direction.
+void TransposeBytes(const void* in, size_t size, size_t element_size, void* out, bool shuffle) {
   const auto* from = static_cast<const uint8_t*>(in);
   auto* to = static_cast<uint8_t*>(out);
   const size_t elements = element_size > 1 ? size / element_size : 0;
@@ -83,28 +87,25 @@ void ShuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
     std::memcpy(to, from, size);
     return;
   }
+  const size_t source_stride = shuffle ? element_size : 1;
+  const size_t target_stride = shuffle ? 1 : element_size;
   for (size_t b = 0; b < element_size; ++b) {
-    uint8_t* plane = to + b * elements;
-    for (size_t i = 0; i < elements; ++i) plane[i] = from[i * element_size + b];
+    const uint8_t* source = from + b * (shuffle ? 1 : elements);
+    uint8_t* target = to + b * (shuffle ? elements : 1);
+    for (size_t i = 0; i < elements; ++i) target[i * target_stride] = source[i * source_stride];
   }
   const size_t tail = elements * element_size;
   std::memcpy(to + tail, from + tail, size - tail);
 }
 
+}  // namespace
+
+void ShuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
+  TransposeBytes(in, size, element_size, out, true);
+}
+
 void UnshuffleBytes(const void* in, size_t size, size_t element_size, void* out) {
-  const auto* from = static_cast<const uint8_t*>(in);
-  auto* to = static_cast<uint8_t*>(out);
-  const size_t elements = element_size > 1 ? size / element_size : 0;
-  if (elements <= 1) {
-    std::memcpy(to, from, size);
-    return;
-  }
-  for (size_t b = 0; b < element_size; ++b) {
-    const uint8_t* plane = from + b * elements;
-    for (size_t i = 0; i < elements; ++i) to[i * element_size + b] = plane[i];
-  }
-  const size_t tail = elements * element_size;
-  std::memcpy(to + tail, from + tail, size - tail);
+  TransposeBytes(in, size, element_size, out, false);
 }
 
 bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count) {
