@@ -324,6 +324,39 @@ void BM_DecodeDetectFromMemory(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
 }
 
+// What a writer pays per image to encode it (one thread) and the size ratio
+// it gets: the other half of choosing a frames layout (formats/SPEC.md).
+// Args: sparse (0/1), encoding (kEncodingNames; none is a copy).
+void BM_EncodeChunk(benchmark::State& state) {
+  const std::vector<std::vector<uint8_t>> images = StoredImages(state.range(0) != 0);
+  const int encoding = static_cast<int>(state.range(1));
+  h5::Lz4ChunkEncoder lz4(images[0].size());
+  std::vector<uint8_t> out;
+  int64_t i = 0;
+  double stored = 0, raw = 0;
+  for (auto _ : state) {
+    const std::vector<uint8_t>& image = images[i % kFrames];
+    uint32_t mask = 0;
+    size_t size = 0;
+    if (encoding == 0) {
+      mask = h5::DeflateChunk(image.data(), image.size(), 1, &out);
+      size = out.size();
+    } else if (encoding == 1) {
+      size = lz4.Encode(image.data(), image.size(), &mask).size();
+    } else {
+      out.assign(image.begin(), image.end());
+      size = out.size();
+    }
+    benchmark::DoNotOptimize(mask);
+    stored += static_cast<double>(size);
+    raw += static_cast<double>(image.size());
+    ++i;
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(i), benchmark::Counter::kIsRate);
+  state.counters["size_ratio"] = raw / std::max(1.0, stored);
+}
+
 // Arg: sparse (0/1).
 void BM_ReadFramesFile(benchmark::State& state) {
   const FramesReader reader = FramesReader::Open(BenchFramesFile(state.range(0) != 0));
@@ -359,6 +392,7 @@ BENCHMARK(BM_EndToEnd)
     ->ArgsProduct({{1}, {0, 1}, {0, 1, 2}})
     ->MeasureProcessCPUTime()
     ->MinTime(1.0);
+BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2}})->MinTime(0.5);
 BENCHMARK(BM_DecodeDetectFromMemory)
     ->ArgsProduct({{0, 1}, {0, 1, 2}})
     ->MeasureProcessCPUTime()
