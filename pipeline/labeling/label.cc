@@ -10,6 +10,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "pipeline/labeling/backward_run.h"
 #include "pipeline/labeling/trial_labels.h"
 
 namespace mc {
@@ -132,45 +133,30 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   constexpr int64_t kSettleFrames = 12;
   int64_t pending_from = 0;  // -1: nothing waits
   int64_t settle_at = -1;    // the frame whose pose seeds the pending pass
-  std::vector<int32_t> temp_points(M);
-  std::vector<uint8_t> temp_flags(M), from_backward(T, 0);
-  std::vector<float> temp_confidence(M);
-  std::vector<double> temp_q(D);
-  const FrameLabelsView temp{temp_points.data(), temp_flags.data(), temp_confidence.data(),
-                             temp_q.data()};
+  std::vector<uint8_t> from_backward(T, 0);
+  BackwardRun backward_run(model, &backward);
   auto run_backward = [&](int64_t seed_frame) {
     if (!options.backward || pending_from < 0 || pending_from >= seed_frame) return;
-    // Its history: the forward poses before the seed frame, mirrored
-    // through it (q_seed (+) (q_seed (-) q_seed-k) stands for q_seed+k), so
-    // that it starts with the motion's velocity instead of holding still.
-    const Eigen::Map<const Eigen::VectorXd> q_seed(&arrays.q[seed_frame * D], D);
-    std::vector<Eigen::VectorXd> history;
-    for (int64_t k = kSettleFrames / 2; k >= 1; --k) {
-      const int64_t past = seed_frame - k;
-      if (past < 0 || !arrays.tracked[past]) continue;
-      const Eigen::Map<const Eigen::VectorXd> q_past(&arrays.q[past * D], D);
-      history.push_back(Integrate(model, q_seed, Difference(model, q_past, q_seed)));
-    }
-    history.push_back(q_seed);
-    backward.Start(history);
-    for (int64_t b = seed_frame - 1; b >= pending_from && backward.tracking(); --b) {
-      const IndexRange r = points.Points(b);
-      const TrackStep back =
-          backward.Step(points.position.data() + r.begin, static_cast<int>(r.size()), temp);
-      if (back.lost) {
-        // The stretch that lost it is not trusted where it alone labeled.
-        for (int64_t c = b; c < std::min(seed_frame, b + options.tracker.lost_frames); ++c) {
-          if (from_backward[c]) arrays.Clear(c), from_backward[c] = 0;
-        }
-        break;
-      }
-      if (!arrays.tracked[b] || back.num_labeled >= arrays.Labeled(b)) {
-        if (!arrays.tracked[b]) from_backward[b] = 1;
-        arrays.Set(b, temp, back.rms_residual_m);
-        record(back, b);
-        ++summary.backward_frames;
-      }
-    }
+    // The frames after the seed are not tracked yet: its history is the
+    // forward poses before it, mirrored (backward_run.h).
+    backward_run.Run(
+        points, MirroredHistory(model, arrays, seed_frame, static_cast<int>(kSettleFrames / 2)),
+        seed_frame, pending_from, [&](int64_t b, const TrackStep& back) {
+          if (back.lost) {
+            // The stretch that lost it is not trusted where it alone labeled.
+            for (int64_t c = b; c < std::min(seed_frame, b + options.tracker.lost_frames); ++c) {
+              if (from_backward[c]) arrays.Clear(c), from_backward[c] = 0;
+            }
+            return false;
+          }
+          if (!arrays.tracked[b] || back.num_labeled >= arrays.Labeled(b)) {
+            if (!arrays.tracked[b]) from_backward[b] = 1;
+            arrays.Set(b, backward_run.view(), back.rms_residual_m);
+            record(back, b);
+            ++summary.backward_frames;
+          }
+          return true;
+        });
     pending_from = -1;
     settle_at = -1;
   };

@@ -51,10 +51,7 @@ Rewinder::Rewinder(const Model& model, const RewindOptions& options,
       tracing_(model.num_markers()),
       trace_point_(model.num_markers()),
       trace_step_(model.num_markers()),
-      run_points_(model.num_markers()),
-      run_flags_(model.num_markers()),
-      run_confidence_(model.num_markers()),
-      run_q_(model.num_dof()) {}
+      run_(model, tracker) {}
 
 bool Rewinder::FirstIsBetter(int labeled_a, double rms_a, int labeled_b, double rms_b) {
   if (labeled_a != labeled_b) return labeled_a > labeled_b;
@@ -197,33 +194,23 @@ RewindSummary Rewinder::Run(const PointsData& points, const std::vector<RewindWi
 void Rewinder::RewindFrom(const PointsData& points, int64_t seed, int64_t first,
                           TrialLabels* labels, RewindSummary* summary) {
   const int M = model_.num_markers();
-  const int D = model_.num_dof();
-  auto pose = [&](int64_t t) { return Eigen::Map<const Eigen::VectorXd>(&labels->q[t * D], D); };
-  // Its history: the forward poses after the seed, oldest (latest in time) first.
-  int64_t newest = seed;
-  while (newest + 1 < labels->num_frames() && newest - seed < kHistoryFrames &&
-         labels->tracked[newest + 1]) {
-    ++newest;
-  }
-  history_.resize(newest - seed + 1);
-  for (int64_t t = newest; t >= seed; --t) history_[newest - t] = pose(t);
-  tracker_->Start(history_);
-
-  const FrameLabelsView run{run_points_.data(), run_flags_.data(), run_confidence_.data(),
-                            run_q_.data()};
-  int agreeing = 0;
+  // Its history: the forward poses after the seed (backward_run.h).
+  FollowingHistory(*labels, seed, kHistoryFrames, &history_);
   // Frames no pass tracked stay so (a start search found nothing there, or
   // tracking was lost): the run stops at the first.
-  for (int64_t t = seed - 1; t >= 0 && t >= first - options_.max_lead_frames && labels->tracked[t];
-       --t) {
-    const IndexRange range = points.Points(t);
-    const TrackStep step =
-        tracker_->Step(points.position.data() + range.begin, static_cast<int>(range.size()), run);
+  int64_t last = seed;
+  while (last - 1 >= 0 && last - 1 >= first - options_.max_lead_frames &&
+         labels->tracked[last - 1]) {
+    --last;
+  }
+  const FrameLabelsView& run = run_.view();
+  int agreeing = 0;
+  run_.Run(points, history_, seed, last, [&](int64_t t, const TrackStep& step) {
     ++summary->frames_run;
-    if (step.lost) break;
+    if (step.lost) return false;
     run_rms_ = step.rms_residual_m;
     const bool same =
-        std::equal(run_points_.begin(), run_points_.end(), &labels->point_of_marker[t * M]);
+        std::equal(run.point_of_marker, run.point_of_marker + M, &labels->point_of_marker[t * M]);
     bool changed = false;
     if (!same) {
       changed = MergeAdditions(points, t, labels);
@@ -237,14 +224,16 @@ void Rewinder::RewindFrom(const PointsData& points, int64_t seed, int64_t first,
     if (changed) replaced_[t] = 1;
     if (t < first) {
       agreeing = same ? agreeing + 1 : 0;
-      if (agreeing >= options_.agree_frames) break;
+      if (agreeing >= options_.agree_frames) return false;
     }
-  }
+    return true;
+  });
 }
 
 bool Rewinder::MergeAdditions(const PointsData& points, int64_t t, TrialLabels* labels) {
   const int M = model_.num_markers();
   const int D = model_.num_dof();
+  const FrameLabelsView& run_view = run_.view();
   int32_t* point_of_marker = &labels->point_of_marker[t * M];
   const IndexRange range = points.Points(t);
   std::fill_n(point_taken_.begin(), range.size(), 0);
@@ -253,7 +242,7 @@ bool Rewinder::MergeAdditions(const PointsData& points, int64_t t, TrialLabels* 
   }
   int added = 0;
   for (int m = 0; m < M; ++m) {
-    const int32_t run = run_points_[m];
+    const int32_t run = run_view.point_of_marker[m];
     added_[m] = point_of_marker[m] < 0 && run >= 0 && !point_taken_[run];
     if (added_[m]) ++added, point_taken_[run] = 1;
     const int32_t p = added_[m] ? run : point_of_marker[m];
@@ -266,14 +255,11 @@ bool Rewinder::MergeAdditions(const PointsData& points, int64_t t, TrialLabels* 
   if (added == 0) return false;
   bool differs = false;
   for (int m = 0; m < M && !differs; ++m) {
-    differs = point_of_marker[m] >= 0 && run_points_[m] != point_of_marker[m];
+    differs = point_of_marker[m] >= 0 && run_view.point_of_marker[m] != point_of_marker[m];
   }
   if (!differs) {
     // The run labels what the forward pass did, and more.
-    labels->Set(t,
-                FrameLabelsView{run_points_.data(), run_flags_.data(), run_confidence_.data(),
-                                run_q_.data()},
-                run_rms_);
+    labels->Set(t, run_.view(), run_rms_);
     return true;
   }
   // The passes hold some markers differently (an ambiguous pair): the
@@ -285,20 +271,20 @@ bool Rewinder::MergeAdditions(const PointsData& points, int64_t t, TrialLabels* 
     if (point_of_marker[m] < 0) continue;
     for (int d : model_.LinkSupport(model_.marker(m).link)) dof_seen_[d] = 1;
   }
-  for (int d = 0; d < D; ++d) merged_q_[d] = dof_seen_[d] ? labels->q[t * D + d] : run_q_[d];
+  for (int d = 0; d < D; ++d) merged_q_[d] = dof_seen_[d] ? labels->q[t * D + d] : run_view.q[d];
   SolveMarkerIk(model_, tracker_options_.ik, targets_, merged_q_, &merged_q_, &ik_workspace_,
                 &ik_summary_);
   if (!ik_summary_.IsSolutionUsable() || ik_summary_.max_residual_m > limit_m_) {
-    merged_q_ = Eigen::Map<const Eigen::VectorXd>(run_q_.data(), D);
+    merged_q_ = Eigen::Map<const Eigen::VectorXd>(run_view.q, D);
     SolveMarkerIk(model_, tracker_options_.ik, targets_, merged_q_, &merged_q_, &ik_workspace_,
                   &ik_summary_);
   }
   if (!ik_summary_.IsSolutionUsable() || ik_summary_.max_residual_m > limit_m_) return false;
   for (int m = 0; m < M; ++m) {
     if (!added_[m]) continue;
-    point_of_marker[m] = run_points_[m];
-    labels->flags[t * M + m] = run_flags_[m];
-    labels->confidence[t * M + m] = run_confidence_[m];
+    point_of_marker[m] = run_view.point_of_marker[m];
+    labels->flags[t * M + m] = run_view.flags[m];
+    labels->confidence[t * M + m] = run_view.confidence[m];
   }
   std::copy_n(merged_q_.data(), D, &labels->q[t * D]);
   labels->rms_residual_m[t] = static_cast<float>(ik_summary_.rms_residual_m);

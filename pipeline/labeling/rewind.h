@@ -23,6 +23,7 @@
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
 #include "formats/stage/points_file.h"
+#include "pipeline/labeling/backward_run.h"
 #include "pipeline/labeling/tracker.h"
 #include "pipeline/labeling/trial_labels.h"
 
@@ -115,10 +116,7 @@ class Rewinder {
   // Per marker, while finding poor frames: the point followed back, its step.
   std::vector<uint8_t> tracing_;
   std::vector<Eigen::Vector3d> trace_point_, trace_step_;
-  std::vector<int32_t> run_points_;
-  std::vector<uint8_t> run_flags_;
-  std::vector<float> run_confidence_;
-  std::vector<double> run_q_;
+  BackwardRun run_;     // the backward runs, on tracker_
   double run_rms_ = 0;  // of the run's frame
   std::vector<Eigen::VectorXd> history_;
 };

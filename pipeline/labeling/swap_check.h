@@ -29,6 +29,12 @@
 namespace mc {
 
 struct SwapCheckOptions {
+  // Labeled pairs ambiguous at the prediction (each one's point inside the
+  // other's gate) are tried when the exchange costs at most this much more
+  // (normalised assignment cost, assignment.h). 0: no swap check. 2: any
+  // pair within each other's gates (measured: 0.5-1.5 left a 20-marker hand
+  // swapped on CMU 131_01).
+  double max_extra_cost = 2.0;
   // An exchange is kept when its IK cost is below this fraction of the
   // current labels' cost (both judged with the same prior).
   double keep_below_fraction = 0.8;
@@ -45,6 +51,11 @@ struct SwapCheckOptions {
   int max_pairs = 4;
   // ... and, besides those, pairs found by a residual (swap_check.h).
   int max_residual_pairs = 2;
+  // An exchange kept that moves a marker with two more labeled markers on
+  // its link is undone when the labeled markers' RMS residual then rises
+  // more than this factor: the link's rigid fit told the labelings apart.
+  double undo_rms_rise = 2.0;
+  // (Validated with TrackerOptions, as its `swap`.)
 };
 
 // Buffers sized once for a model: no allocation per call.

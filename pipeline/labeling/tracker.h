@@ -1,19 +1,30 @@
 #pragma once
 
-// The seed paper's tracking loop for one subject, frame by frame:
+// The seed paper's tracking loop for one subject, frame by frame (Step; each
+// phase is one private method, named in brackets):
 //   predict  every predictor of the set (polynomials of order K through the
 //            last F poses, predictor.h) gives a pose; forward kinematics
 //            gives its markers;
 //   label    each prediction is labeled (assignment.h) and the one with the
-//            lowest assignment cost wins ("multiple motion prediction");
+//            lowest assignment cost wins ("multiple motion prediction")
+//            [PredictAndLabel];
 //   solve    marker IK (core/kinematics) on the labeled markers, warm-started
-//            at the winning prediction and pulled towards it;
+//            at the winning prediction and pulled towards it; then labeled
+//            again around the solved pose and solved again while the labels
+//            change [SolveAndRefine];
+//   swaps    ambiguous labeled pairs tried exchanged (swap_check.h) [CheckSwaps];
 //   verify   a labeled marker whose residual exceeds the outlier limit (a
 //            multiple of the running median RMS residual) is a likely swap
-//            or ghost: the worst is unlabeled and the pose solved again;
+//            or ghost: the worst is unlabeled and the pose solved again
+//            [FrameFit::DropOutliers];
 //   extend   markers still unlabeled are matched to the points left over
 //            around the solved pose (re-acquisition), and kept only if the
-//            solve that includes them leaves their residual under the limit.
+//            solve that includes them leaves their residual under the limit;
+//            where a point is still left near an unlabeled marker, its
+//            neighbourhood is labeled again (relabel.h) [Extend];
+//   output   unseen DOF held, the running median, the frame's labels and
+//            the per-marker state [HoldUnseenDofAndUpdateMedian, Output].
+// The frame's labels and pose live in a FrameFit (frame_fit.h).
 // DOF that no labeled marker sees keep their last value (a hidden limb is
 // carried by the pose, not extrapolated away), and an unseen marker's gate
 // widens with the length of its gap, so that it is found again when it
@@ -29,7 +40,9 @@
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
 #include "pipeline/labeling/assignment.h"
+#include "pipeline/labeling/frame_fit.h"
 #include "pipeline/labeling/predictor.h"
+#include "pipeline/labeling/relabel.h"
 #include "pipeline/labeling/swap_check.h"
 
 namespace mc {
@@ -65,12 +78,7 @@ struct TrackerOptions {
   // shrinking from that distance; kept when it labels more markers within
   // the outlier limit. 0: never.
   double relabel_gate_m = 0.25;
-  // Swap check (swap_check.h) on labeled pairs ambiguous at the prediction:
-  // each one's point inside the other's gate, the exchange costing at most
-  // swap_extra_cost more (normalised assignment cost). 0: never.
-  // 2 (any pair within each other's gates; measured: 0.5-1.5 left a 20-marker
-  // hand swapped on CMU 131_01).
-  double swap_extra_cost = 2.0;
+  // The swap check (swap_check.h); swap.max_extra_cost 0: none.
   SwapCheckOptions swap;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
@@ -130,62 +138,68 @@ class Tracker {
   double OutlierLimit() const;
 
  private:
-  void Solve(const Eigen::VectorXd& prior, TrackStep* step);
-  void RelabelNeighbourhoods(const Eigen::Vector3d* points, int num_points, double limit,
-                             TrackStep* step);
-  // The markers labeled now, or -1 when the solve is unusable or a labeled
-  // residual exceeds limit.
-  int LabeledWithinLimit(double limit) const;
-  double LabeledRmsResidual() const;  // of the labeled markers; 0 none
+  // The phases of Step, in order.
+  // Predicts with every predictor and labels each prediction; the cheapest
+  // labeling wins (into fit_, exchanged_); returns its predictor.
+  int PredictAndLabel(const Eigen::Vector3d* points, int num_points, TrackStep* step);
+  // Solves the winning labels, then labels again around the solved pose
+  // and solves again while the labels change (refine_rounds).
+  void SolveAndRefine(const Eigen::Vector3d* points, int num_points,
+                      const Eigen::VectorXd& predicted_pose);
+  // The swap check around the winning prediction.
+  void CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
+                  TrackStep* step);
+  // Re-acquisition and the neighbourhood relabeling.
+  void Extend(const Eigen::Vector3d* points, int num_points, double limit, TrackStep* step);
+  // The DOF no labeled marker sees keep their last value; the frame's RMS
+  // residual joins the running median.
+  void HoldUnseenDofAndUpdateMedian(TrackStep* step);
+  // Writes the frame's labels and advances the per-marker state, the history
+  // and the lost count.
+  void Output(double limit, const FrameLabelsView& out, TrackStep* step);
+
+  // Labels fit_'s markers not fixed_ (taken_ points excluded when
+  // use_taken) around predicted_ within gate_; optionally the exchanged
+  // flags. The assignment input every phase shares.
+  AssignmentResult Assign(const Eigen::Vector3d* points, int num_points, bool use_taken,
+                          int* labels, uint8_t* exchanged = nullptr);
+  // Marks the points of labeled markers taken and the labeled or weightless
+  // markers fixed; returns how many weighted markers are unlabeled.
+  int MarkTaken(int num_points);
+  // Marker m's gate around a prediction that moved it speed_m since the
+  // last frame: the base gate, wider after a gap and for a fast marker; 0
+  // for markers without weight (they never label).
+  double Gate(int m, double speed_m) const;
+  double PredictionGate(int m, const Eigen::Vector3d& predicted) const {
+    return Gate(m, (predicted - last_markers_[m]).norm());
+  }
   // A ball joint whose subtree has several markers but one labeled now, the
   // others hidden for kLongHiddenFrames or more (an upper arm's elbow marker
   // while the forearm is hidden) leaves its twist free, and the prediction
   // extrapolates it without end: such joints start from and are pulled
-  // towards their last value instead (q_, prior_).
+  // towards their last value instead (prior_).
   void HoldThinlySeenBallJoints();
   static constexpr int kLongHiddenFrames = 10;
-  // Whether one link is the other or one of its ancestors.
-  bool OnOneChain(int link_a, int link_b) const;
-  // Whether the markers on `link` and its ancestors up to the nearest one
-  // with a labeled marker (link_labeled_) give more coordinates (3 each)
-  // than those links have DOF.
-  bool HiddenChainOverdetermined(int link) const;
-  // Whether marker m, on a link without labeled markers below a labeled
-  // ancestor, could reach `point` by turning the rotational joints between
-  // (at the pose before the relabeling, saved_origins_; within
-  // max(limit, kReachToleranceM)).
-  bool WithinReach(int m, const Eigen::Vector3d& point, double limit) const;
-  static constexpr double kReachToleranceM = 0.02;
-  static constexpr int kMaxReachTries = 6;  // per relabeling
-  void ComputeResiduals();
-  void SetTargets(const Eigen::Vector3d* points);
-  // Unlabels the worst marker while its residual exceeds limit (at most
-  // max_outlier_drops), solving again each time; returns how many.
-  int DropOutliers(double limit, TrackStep* step);
-  // Marker m's gate around a prediction: the base gate, wider after a gap
-  // and for a fast marker; 0 for markers without weight (they never label).
-  double PredictionGate(int m, const Eigen::Vector3d& predicted) const;
-  // The swap check around the winning prediction.
-  void CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
-                  TrackStep* step);
-  const KinematicsData& SolvedKinematics();
+  int DropOutliers(double limit) {
+    return fit_.DropOutliers(limit, options_.max_outlier_drops, prior_);
+  }
 
   const Model& model_;
   TrackerOptions options_;
   std::vector<std::vector<double>> weights_;
   PoseHistory history_;
   KinematicsData fk_;
-  MarkerIkWorkspace ik_workspace_;
+  FrameFit fit_;
   LabelAssigner assigner_;
   SwapChecker swap_checker_;
+  Relabeler relabeler_;
   MarkerIkWorkspace swap_workspace_;
   std::vector<Eigen::Vector3d> swap_predicted_;
   std::vector<double> swap_gate_;
-  // The labels before the swap check, and the RMS residual rise that undoes
-  // an exchange moving a marker of a rigidly fitted link.
+  // The labels and pose before the swap check.
   std::vector<int> labels_before_swap_;
   std::vector<uint8_t> exchanged_before_swap_;
-  static constexpr double kSwapResidualRise = 2.0;
+  Eigen::VectorXd q_before_swap_;
   bool tracking_ = false;
   int lost_count_ = 0;
   // Per marker.
@@ -196,47 +210,21 @@ class Tracker {
   std::vector<Eigen::Vector3d> last_markers_;       // at the last pose
   std::vector<std::vector<int>> candidate_labels_;  // per predictor
   std::vector<std::vector<uint8_t>> candidate_exchanged_;
-  std::vector<int> labels_, refined_, saved_labels_;
-  std::vector<double> saved_residual_;
-  // Relabeling: the ICP's labels before the outlier test, the best labeling
-  // found, each seed's search radius and every marker at the pose before.
-  static constexpr int kMaxHandOvers = 4;  // per relabeling
-  std::vector<int> icp_labels_, best_labels_;
-  std::vector<double> best_residual_, seed_radius_;
-  std::vector<Eigen::Vector3d> saved_markers_;
-  std::vector<Eigen::Vector3d> saved_origins_;  // per link
-  static constexpr uint8_t kNoSeed = 0, kNearSeed = 1, kReachSeed = 2;
-  std::vector<uint8_t> seed_kind_;  // per marker
-  Eigen::VectorXd best_q_;
-  Eigen::VectorXd region_motion_;  // a relabeling's pose (-) the pose before
-  MarkerIkStatus best_status_ = MarkerIkStatus::kTooFewMarkers;
-  std::vector<uint8_t> region_;
-  std::vector<std::vector<int>> link_neighbours_;  // per link: itself, parent, children
-  std::vector<std::vector<int>> link_subtree_;     // per link: itself and every descendant
-  std::vector<char> link_labeled_;
+  std::vector<int> refined_;
+  std::vector<uint8_t> exchanged_, fixed_, new_label_;
   // Per link, over its subtree: labeled, long hidden and weighted markers.
   std::vector<int> subtree_labeled_, subtree_hidden_long_, subtree_markers_;
-  std::vector<int> link_weighted_markers_;  // per link: markers with weight > 0
-  std::vector<char> link_seed_;             // links of the relabeling's seed markers
-  std::vector<char> link_in_region_;        // ... and the links it relabels
-  Eigen::VectorXd saved_q_;
-  std::vector<uint8_t> exchanged_, fixed_, new_label_;
-  std::vector<double> residual_;
-  MarkerPositions targets_;
   // Per point.
   std::vector<uint8_t> taken_;
   // Poses.
   std::vector<Eigen::VectorXd> predicted_pose_;
-  Eigen::VectorXd q_, prior_;
+  Eigen::VectorXd prior_;
   std::vector<char> dof_observed_;
-  Eigen::VectorXd rest_pose_, rest_prior_;
-  MarkerIkSummary ik_summary_;
   // Running median of the frames' RMS residuals.
   static constexpr int kMedianWindow = 15;
   std::array<double, kMedianWindow> recent_rms_{}, sorted_rms_{};
   int num_recent_ = 0, next_recent_ = 0;
   double median_rms_ = 0;
-  const Eigen::Vector3d* points_ = nullptr;
 };
 
 }  // namespace mc

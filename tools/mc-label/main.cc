@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     options.tracker.outlier_min_m = outlier_mm * 1e-3;
     options.backward = !no_backward;
     options.rewind = !no_rewind;
-    if (no_swap_check) options.tracker.swap_extra_cost = 0;
+    if (no_swap_check) options.tracker.swap.max_extra_cost = 0;
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);
     if (!auto_calibrate.enabled &&

@@ -18,15 +18,8 @@ cd "$work"
 
 import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
 
-# Subject calibration (the settings of tests/tools/mc-calibrate's real-data tests).
-import cmu_85_02.c3d cmu.labels.h5
-import PiG_Calibration-FlatFoot-Full.c3d pig_static.labels.h5
-import PiG_Motion-FlatFoot-Full.c3d pig_walk.labels.h5
-"$bin/mc-calibrate" -q subject "$data/motion/cmu_131_01.bvh" --markers "$models/cmu_bvh.markers41.yaml" \
-  --trial cmu.labels.h5 -o cmu85.yaml --max-frames 100 --max-iterations 20 --threads 2
-"$bin/mc-calibrate" -q subject "$models/human41.yaml" --markers "$models/human41.plugin_gait.yaml" \
-  --trial pig_static.labels.h5 --trial pig_walk.labels.h5 -o pig.yaml --max-frames 100 \
-  --max-iterations 20 --threads 2
+# Subject calibration: cmu85.yaml, pig.yaml.
+"$root/tests/e2e/label_real/calibrate_subjects.sh" "$bin" "$data" "$models"
 # The CMU template: the skeleton of another subject's BVH (what calibration starts from).
 "$bin/mc-import" -q "$data/motion/cmu_131_01.bvh" -o template.pose.h5 --bvh-meters-per-unit 0.056444
 /usr/bin/python3 -c "import h5py, sys; open('cmu_template.yaml', 'w').write(h5py.File('template.pose.h5')['model'][()].decode())"

@@ -2,7 +2,7 @@
 // exchanged on the 20-marker human41 set is found as ambiguous and exchanged
 // back in the joint space; right labels stay; unambiguous pairs are not tried.
 // Two markers of one rigid link exchanged are found by their residual and
-// exchanged back.
+// exchanged back. Also the neighbourhood relabeling's strategies (below).
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,9 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/relabel.h"
 #include "pipeline/labeling/swap_check.h"
+#include "pipeline/labeling/tracker.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -217,6 +219,231 @@ TEST(LabelSwapCheck, RightLabelsOfOneLinkAreNotTried) {
       checker.FindPairs(f.points.data(), f.gates.data(), f.labels.data(), f.points.data(),
                         std::numeric_limits<double>::infinity(), f.residual.data(), kLinkResidualM),
       0);
+}
+
+}  // namespace
+}  // namespace mc
+
+// The neighbourhood relabeling (pipeline/labeling/relabel.h), one strategy at
+// a time, on human41 with its 40 markers at a known pose: point m is marker
+// m's (and one ghost far away); a frame is set up as the tracker leaves it
+// before relabeling (some markers unlabeled, the pose solved on the others
+// from a prior that holds the unlabeled limb at a stale pose).
+namespace mc {
+namespace {
+
+struct RelabelScene {
+  RelabelScene()
+      : model(ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string())),
+        fit(model, TrackerOptions::DefaultIkOptions()) {
+    truth = model.DefaultPose();
+    Bend("knee_l", 0.5);
+    Bend("elbow_l", 0.6);
+    KinematicsData fk(model);
+    ForwardKinematics(model, truth, &fk);
+    points = fk.marker_in_world;
+    points.push_back(Eigen::Vector3d(3, 3, 3));  // a ghost
+    frames_unseen.assign(model.num_markers(), 0);
+    taken.assign(points.size(), 0);
+    fixed.assign(model.num_markers(), 0);
+    exchanged.assign(model.num_markers(), 0);
+    new_label.assign(model.num_markers(), 0);
+    prior = truth;
+  }
+  void Bend(const std::string& link_name, double angle, Eigen::VectorXd* q = nullptr) {
+    const Link& link = model.link(model.FindLink(link_name));
+    (q != nullptr ? *q : truth)[link.first_dof] += angle;
+  }
+  int Marker(const char* name) const { return model.FindMarker(name); }
+  // Every marker on its own point except `unlabeled`; the pose solved from
+  // (and towards) `held`; taken and fixed as the tracker marks them.
+  void Frame(const std::vector<const char*>& unlabeled, const Eigen::VectorXd& held) {
+    std::vector<int>& labels = fit.labels();
+    for (int m = 0; m < model.num_markers(); ++m) labels[m] = m;
+    for (const char* name : unlabeled) labels[Marker(name)] = -1;
+    Resolve(held);
+  }
+  void Resolve(const Eigen::VectorXd& held) {
+    prior = held;
+    fit.q() = held;
+    fit.SetTargets(points.data());
+    fit.Solve(prior);
+    std::fill(taken.begin(), taken.end(), 0);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      const int p = fit.labels()[m];
+      if (p >= 0) taken[p] = 1;
+      fixed[m] = p >= 0 ? 1 : 0;
+    }
+  }
+  RelabelFrame View() const {
+    RelabelFrame frame;
+    frame.points = points.data();
+    frame.num_points = static_cast<int>(points.size());
+    frame.limit_m = 0.008;
+    frame.frames_unseen = frames_unseen.data();
+    frame.taken = taken.data();
+    frame.fixed = fixed.data();
+    frame.prior = &prior;
+    return frame;
+  }
+  // Markers whose label is not their own point.
+  int Wrong() const {
+    int wrong = 0;
+    for (int m = 0; m < model.num_markers(); ++m) wrong += fit.labels()[m] != m;
+    return wrong;
+  }
+  double Turn(const char* link_name) const {
+    const Link& link = model.link(model.FindLink(link_name));
+    return (fit.q().segment(link.first_dof, link.num_dof) -
+            truth.segment(link.first_dof, link.num_dof))
+        .cwiseAbs()
+        .maxCoeff();
+  }
+
+  Model model;
+  FrameFit fit;
+  Eigen::VectorXd truth, prior;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<int> frames_unseen;
+  std::vector<uint8_t> taken, fixed, exchanged, new_label;
+  RelabelOptions options;
+};
+
+const std::vector<const char*> kLeftShankAndFoot = {"LSHN", "LANK", "LHEE", "LTOE", "LMT5"};
+
+TEST(LabelRelabel, NoSeedLeavesTheFrameAsItIs) {
+  RelabelScene s;
+  s.Frame({}, s.truth);
+  const Eigen::VectorXd q = s.fit.q();
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  EXPECT_FALSE(relabeler.Run(s.View(), &s.fit, s.exchanged.data(), s.new_label.data()));
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_EQ(s.fit.q(), q);
+}
+
+TEST(LabelRelabel, IcpLabelsALimbHeldAtAStalePose) {
+  RelabelScene s;
+  Eigen::VectorXd held = s.truth;
+  s.Bend("knee_l", -0.4, &held);  // the ankle ~17 cm off its point
+  s.Frame(kLeftShankAndFoot, held);
+  ASSERT_EQ(s.Wrong(), 5);
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  EXPECT_FALSE(relabeler.reach_only());
+  for (const char* name : kLeftShankAndFoot) EXPECT_TRUE(relabeler.region()[s.Marker(name)]);
+  EXPECT_FALSE(relabeler.region()[s.Marker("RHEE")]);
+  EXPECT_TRUE(relabeler.Icp());
+  relabeler.Finish(true, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_LT(s.Turn("knee_l"), 0.01);
+  for (const char* name : kLeftShankAndFoot) EXPECT_TRUE(s.new_label[s.Marker(name)]) << name;
+  EXPECT_FALSE(s.exchanged[s.Marker("LHEE")]);
+}
+
+TEST(LabelRelabel, LinkPairExchangesUndoASwapThatKeepsASeedOut) {
+  RelabelScene s;
+  // The heel and toe labels exchanged turn the foot; its third marker's
+  // point is then off its prediction and stays unlabeled.
+  s.Frame({"LMT5"}, s.truth);
+  std::swap(s.fit.labels()[s.Marker("LHEE")], s.fit.labels()[s.Marker("LTOE")]);
+  s.Resolve(s.truth);
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  EXPECT_TRUE(relabeler.LinkPairExchanges());
+  relabeler.Finish(true, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_TRUE(s.exchanged[s.Marker("LHEE")] && s.exchanged[s.Marker("LTOE")]);
+  EXPECT_TRUE(s.new_label[s.Marker("LMT5")]);
+}
+
+TEST(LabelRelabel, HandOversGiveAHiddenChainsPointToItsMarker) {
+  RelabelScene s;
+  Eigen::VectorXd held = s.truth;
+  s.Bend("knee_l", -0.3, &held);
+  s.Frame(kLeftShankAndFoot, held);
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  // An ICP that put the ankle marker on the heel's point and left the heel
+  // out.
+  std::vector<int> icp(s.model.num_markers());
+  for (int m = 0; m < s.model.num_markers(); ++m) icp[m] = m;
+  icp[s.Marker("LANK")] = s.Marker("LHEE");
+  icp[s.Marker("LHEE")] = -1;
+  EXPECT_TRUE(relabeler.HandOvers(icp));
+  relabeler.Finish(true, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_LT(s.Turn("knee_l"), 0.01);
+}
+
+TEST(LabelRelabel, ReachTriesFindAFastLimbFarFromItsHeldPose) {
+  RelabelScene s;
+  // The forearm swung on while it was held: its markers unseen for a frame,
+  // the elbow 1.5 rad from its held value (the wrist ~35 cm off).
+  Eigen::VectorXd held = s.truth;
+  s.Bend("elbow_l", -1.5, &held);
+  const std::vector<const char*> forearm = {"LFRM", "LWRA", "LWRB", "LFIN"};
+  s.Frame(forearm, held);
+  for (const char* name : forearm) s.frames_unseen[s.Marker(name)] = 1;
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  EXPECT_TRUE(relabeler.ReachTries());
+  relabeler.Finish(true, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_LT(s.Turn("elbow_l"), 0.02);
+}
+
+TEST(LabelRelabel, FromRestRestartsTheRegionAtTheModelsRestPose) {
+  RelabelScene s;
+  // The true leg at rest; held far from it (the strategy alone: the ICP
+  // from the held pose finds this leg too).
+  s.truth = s.model.DefaultPose();
+  KinematicsData fk(s.model);
+  ForwardKinematics(s.model, s.truth, &fk);
+  std::copy(fk.marker_in_world.begin(), fk.marker_in_world.end(), s.points.begin());
+  Eigen::VectorXd held = s.truth;
+  s.Bend("knee_l", 1.3, &held);
+  s.Bend("ankle_l", 0.6, &held);
+  s.Frame(kLeftShankAndFoot, held);
+  for (const char* name : kLeftShankAndFoot) s.frames_unseen[s.Marker(name)] = 10;
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  EXPECT_TRUE(relabeler.FromRest());
+  relabeler.Finish(true, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.Wrong(), 0);
+  EXPECT_LT(s.Turn("knee_l"), 0.01);
+}
+
+TEST(LabelRelabel, KeepBestKeepsMoreLabelsWithinTheLimitOnly) {
+  RelabelScene s;
+  s.Frame({"LMT5", "RMT5"}, s.truth);
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  ASSERT_TRUE(relabeler.Begin(s.View(), &s.fit));
+  EXPECT_FALSE(relabeler.KeepBest());  // as many as before
+  // One more, on a ghost: over the limit.
+  s.fit.labels()[s.Marker("LMT5")] = static_cast<int>(s.points.size()) - 1;
+  s.fit.SetTargets(s.points.data());
+  s.fit.Solve(s.prior);
+  EXPECT_FALSE(relabeler.KeepBest());
+  // One more, right.
+  s.fit.labels()[s.Marker("LMT5")] = s.Marker("LMT5");
+  s.fit.SetTargets(s.points.data());
+  s.fit.Solve(s.prior);
+  EXPECT_TRUE(relabeler.KeepBest());
+  EXPECT_FALSE(relabeler.KeepBest());  // no more than the best now
+  // Not kept: the frame as it was.
+  relabeler.Finish(false, s.exchanged.data(), s.new_label.data());
+  EXPECT_EQ(s.fit.labels()[s.Marker("LMT5")], -1);
+}
+
+TEST(LabelRelabel, RunRelabelsAndMarksTheNewLabels) {
+  RelabelScene s;
+  Eigen::VectorXd held = s.truth;
+  s.Bend("knee_l", -0.4, &held);
+  s.Frame(kLeftShankAndFoot, held);
+  Relabeler relabeler(s.model, s.options, static_cast<int>(s.points.size()));
+  EXPECT_TRUE(relabeler.Run(s.View(), &s.fit, s.exchanged.data(), s.new_label.data()));
+  EXPECT_EQ(s.Wrong(), 0);
+  for (const char* name : kLeftShankAndFoot) EXPECT_TRUE(s.new_label[s.Marker(name)]) << name;
 }
 
 }  // namespace
