@@ -9,7 +9,11 @@
 namespace mc {
 namespace {
 
-constexpr int kBuckets = 1024;       // power of two
+constexpr int kBuckets = 1024;  // power of two
+// Cells of twice the smallest gate: a marker's gate (up to ~3x the base
+// gate after a gap or for a fast marker) spans 2-4 cells per axis instead
+// of 3-8, and a wide gate no longer scans every point.
+constexpr double kCellGates = 2.0;
 constexpr int kMaxQueryCells = 343;  // beyond 7^3 cells a marker scans all points
 constexpr double kNoEdge = 1e6;      // cost of a pair that is not a candidate
 constexpr double kImprovement = 1e-12;
@@ -53,6 +57,7 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   GrowTo(&bucket_start_, kBuckets + 1);
   GrowTo(&bucket_count_, kBuckets);
   GrowTo(&bucket_points_, n);
+  GrowTo(&bucket_entries_, n);
   GrowTo(&point_bucket_, 3 * n);
   GrowTo(&owner_of_point_, n);
   GrowTo(&current_cost_, m);
@@ -88,6 +93,7 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     if (in.gate_m[m] > 0 && (in.fixed == nullptr || !in.fixed[m]))
       cell = std::min(cell, in.gate_m[m]);
   }
+  cell *= kCellGates;
   if (!std::isfinite(cell) || N == 0) {
     std::fill(cand_offsets_.begin(), cand_offsets_.begin() + M + 1, 0);
     return;
@@ -108,10 +114,13 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
   bucket_start_[0] = 0;
   for (int b = 0; b < kBuckets; ++b) bucket_start_[b + 1] = bucket_start_[b] + bucket_count_[b];
   std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
+  GrowTo(&bucket_entries_, N);
   for (int p = 0; p < N; ++p) {
     if (cells[3 * p] == std::numeric_limits<int>::min()) continue;
     const int b = Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]);
-    bucket_points_[bucket_start_[b] + bucket_count_[b]++] = p;
+    const int i = bucket_start_[b] + bucket_count_[b]++;
+    bucket_points_[i] = p;
+    bucket_entries_[i] = {in.points[p], {cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]}, p};
   }
 
   int begin = 0;
@@ -123,8 +132,8 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     }
     const Eigen::Vector3d& centre = in.predicted[m];
     const double gate2 = gate * gate;
-    auto consider = [&](int p) {
-      const double d2 = (in.points[p] - centre).squaredNorm();
+    auto consider_at = [&](int p, const Eigen::Vector3d& x) {
+      const double d2 = (x - centre).squaredNorm();
       if (d2 >= gate2) return;
       const double c = d2 / gate2;
       cand_point_.push_back(p);
@@ -135,6 +144,7 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
         std::swap(cand_point_[i], cand_point_[i - 1]);
       }
     };
+    auto consider = [&](int p) { consider_at(p, in.points[p]); };
     int lo[3], hi[3];
     int64_t query_cells = 1;
     for (int k = 0; k < 3; ++k) {
@@ -152,9 +162,9 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
           for (int z = lo[2]; z <= hi[2]; ++z) {
             const int b = Bucket(x, y, z);
             for (int i = bucket_start_[b]; i < bucket_start_[b + 1]; ++i) {
-              const int p = bucket_points_[i];
               // Another cell may share the bucket.
-              if (cells[3 * p] == x && cells[3 * p + 1] == y && cells[3 * p + 2] == z) consider(p);
+              const BucketEntry& e = bucket_entries_[i];
+              if (e.cell[0] == x && e.cell[1] == y && e.cell[2] == z) consider_at(e.point, e.x);
             }
           }
         }

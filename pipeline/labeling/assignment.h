@@ -75,6 +75,14 @@ class LabelAssigner {
   std::vector<double> cand_cost_;
   // Spatial hash of the points.
   std::vector<int> bucket_start_, bucket_count_, bucket_points_, point_bucket_;
+  // Each bucket's points with their positions and cells, contiguous: a
+  // query reads them in one pass.
+  struct BucketEntry {
+    Eigen::Vector3d x;
+    int cell[3];
+    int point;
+  };
+  std::vector<BucketEntry> bucket_entries_;
   // Local exchange.
   std::vector<int> owner_of_point_;
   std::vector<double> current_cost_;

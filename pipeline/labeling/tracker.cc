@@ -1,6 +1,7 @@
 #include "pipeline/labeling/tracker.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -177,19 +178,33 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
       << num_points << " points, sized for " << taken_.size();
   TrackStep step;
   fit_.ResetIterations();
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point last = Clock::now();
+  auto lap = [&](double* seconds) {
+    const Clock::time_point now = Clock::now();
+    *seconds += std::chrono::duration<double>(now - last).count();
+    last = now;
+  };
   const int best = PredictAndLabel(points, num_points, &step);
+  lap(&timings_.predict_label);
   const Eigen::VectorXd& predicted_pose = predicted_pose_[best];
   const double limit = OutlierLimit();
   SolveAndRefine(points, num_points, predicted_pose);
+  lap(&timings_.solve_refine);
   // Swaps: an ambiguous pair whose exchange the joint space prefers.
   if (options_.swap.max_extra_cost > 0 && fit_.usable()) {
     CheckSwaps(points, predicted_pose, &step);
   }
+  lap(&timings_.swaps);
   // Verify: unlabel the worst marker while its residual is over the limit.
   step.num_dropped += DropOutliers(limit);
+  lap(&timings_.verify);
   Extend(points, num_points, limit, &step);
+  lap(&timings_.extend);
   HoldUnseenDofAndUpdateMedian(&step);
   Output(limit, out, &step);
+  lap(&timings_.output);
+  ++timings_.frames;
   step.ik_iterations = fit_.iterations();
   return step;
 }

@@ -117,6 +117,19 @@ struct TrackStep {
   bool lost = false;  // tracking lost with this frame (the caller re-initialises)
 };
 
+// Seconds spent in each phase of Tracker::Step, summed since ResetTimings
+// (for benchmarks: bench/label_bench).
+struct TrackerTimings {
+  double predict_label = 0;  // predictions, their FK and assignments
+  double solve_refine = 0;   // the solve and the refine rounds
+  double swaps = 0;          // the swap check
+  double verify = 0;         // the outlier test
+  double extend = 0;         // re-acquisition and the neighbourhood relabeling
+  double output = 0;         // unseen DOF held, median, outputs, history
+  int64_t frames = 0;
+  double total() const { return predict_label + solve_refine + swaps + verify + extend + output; }
+};
+
 class Tracker {
  public:
   // max_points: the largest frame's point count (buffers are sized once).
@@ -136,6 +149,9 @@ class Tracker {
 
   // The outlier limit now (m).
   double OutlierLimit() const;
+
+  const TrackerTimings& timings() const { return timings_; }
+  void ResetTimings() { timings_ = TrackerTimings(); }
 
  private:
   // The phases of Step, in order.
@@ -225,6 +241,7 @@ class Tracker {
   std::array<double, kMedianWindow> recent_rms_{}, sorted_rms_{};
   int num_recent_ = 0, next_recent_ = 0;
   double median_rms_ = 0;
+  TrackerTimings timings_;
 };
 
 }  // namespace mc
