@@ -158,6 +158,41 @@ const Trial& CachedTrial(const std::string& name, int markers) {
   return it->second;
 }
 
+// One frame's labels, written by Tracker::Step.
+struct FrameOutputs {
+  explicit FrameOutputs(const Model& model)
+      : point_of_marker(model.num_markers()),
+        flags(model.num_markers()),
+        confidence(model.num_markers()),
+        q(model.num_dof()),
+        view{point_of_marker.data(), flags.data(), confidence.data(), q.data()} {}
+  std::vector<int32_t> point_of_marker;
+  std::vector<uint8_t> flags;
+  std::vector<float> confidence;
+  std::vector<double> q;
+  FrameLabelsView view;
+};
+
+// Labels scored against the trial's truth.
+struct LabelCount {
+  int64_t frames = 0, correct = 0, wrong = 0, marker_frames = 0;
+  // Frame t's labels of one subject, whose markers are the trial's first..
+  void Add(const Trial& trial, size_t t, const std::vector<int32_t>& point_of_marker, int first) {
+    const int M = static_cast<int>(point_of_marker.size());
+    for (int m = 0; m < M; ++m) {
+      const int p = point_of_marker[m];
+      if (p >= 0) (trial.point_marker[t][p] == first + m ? correct : wrong) += 1;
+    }
+    marker_frames += M;
+  }
+  void Report(benchmark::State* state) const {
+    state->counters["frames/s"] =
+        benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+    state->counters["labeled"] = static_cast<double>(correct) / std::max<int64_t>(1, marker_frames);
+    state->counters["wrong"] = static_cast<double>(wrong);
+  }
+};
+
 // Per-phase microseconds per frame.
 void PhaseCounters(const TrackerTimings& t, benchmark::State* state) {
   const double per_frame = 1e6 / std::max<int64_t>(1, t.frames);
@@ -176,29 +211,20 @@ void TrackTrial(benchmark::State& state, const Trial& trial, AssignmentMethod me
   TrackerOptions options;
   options.assignment = method;
   Tracker tracker(trial.model, options, trial.max_points);
-  std::vector<int32_t> point_of_marker(M);
-  std::vector<uint8_t> flags(M);
-  std::vector<float> confidence(M);
-  std::vector<double> q(trial.model.num_dof());
-  const FrameLabelsView view{point_of_marker.data(), flags.data(), confidence.data(), q.data()};
-  int64_t frames = 0, correct = 0, wrong = 0, marker_frames = 0;
+  FrameOutputs out(trial.model);
+  const FrameLabelsView& view = out.view;
+  const std::vector<int32_t>& point_of_marker = out.point_of_marker;
+  LabelCount count;
   tracker.ResetTimings();
   for (auto _ : state) {
     tracker.Start(trial.start);
     for (size_t t = 0; t < trial.points.size(); ++t) {
       tracker.Step(trial.points[t].data(), static_cast<int>(trial.points[t].size()), view);
-      for (int m = 0; m < M; ++m) {
-        const int p = point_of_marker[m];
-        if (p >= 0) (trial.point_marker[t][p] == m ? correct : wrong) += 1;
-      }
-      marker_frames += M;
+      count.Add(trial, t, point_of_marker, 0);
     }
-    frames += static_cast<int64_t>(trial.points.size());
+    count.frames += static_cast<int64_t>(trial.points.size());
   }
-  state.counters["frames/s"] =
-      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
-  state.counters["labeled"] = static_cast<double>(correct) / std::max<int64_t>(1, marker_frames);
-  state.counters["wrong"] = static_cast<double>(wrong);
+  count.Report(&state);
   state.counters["markers"] = M;
   state.counters["dof"] = trial.model.num_dof();
   PhaseCounters(tracker.timings(), &state);
@@ -237,12 +263,10 @@ void BM_TwoSubjects(benchmark::State& state) {
   TrackerOptions options;
   Tracker first(trial.model, options, trial.max_points);
   Tracker second(scene.second, options, trial.max_points);
-  std::vector<int32_t> point_of_marker(M);
-  std::vector<uint8_t> flags(M);
-  std::vector<float> confidence(M);
-  std::vector<double> q(trial.model.num_dof());
-  const FrameLabelsView view{point_of_marker.data(), flags.data(), confidence.data(), q.data()};
-  int64_t frames = 0, correct = 0, wrong = 0, marker_frames = 0;
+  FrameOutputs out(trial.model);
+  const FrameLabelsView& view = out.view;
+  const std::vector<int32_t>& point_of_marker = out.point_of_marker;
+  LabelCount count;
   for (auto _ : state) {
     first.Start(trial.start);
     second.Start(scene.start_second);
@@ -250,19 +274,12 @@ void BM_TwoSubjects(benchmark::State& state) {
       for (int s = 0; s < 2; ++s) {
         (s == 0 ? first : second)
             .Step(trial.points[t].data(), static_cast<int>(trial.points[t].size()), view);
-        for (int m = 0; m < M; ++m) {
-          const int p = point_of_marker[m];
-          if (p >= 0) (trial.point_marker[t][p] == s * M + m ? correct : wrong) += 1;
-        }
-        marker_frames += M;
+        count.Add(trial, t, point_of_marker, s * M);
       }
     }
-    frames += static_cast<int64_t>(trial.points.size());
+    count.frames += static_cast<int64_t>(trial.points.size());
   }
-  state.counters["frames/s"] =
-      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
-  state.counters["labeled"] = static_cast<double>(correct) / std::max<int64_t>(1, marker_frames);
-  state.counters["wrong"] = static_cast<double>(wrong);
+  count.Report(&state);
   state.counters["markers"] = 2 * M;
 }
 
