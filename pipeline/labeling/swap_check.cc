@@ -7,6 +7,11 @@
 #include "core/kinematics/kinematics.h"
 
 namespace mc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
 
 SwapChecker::SwapChecker(const Model& model)
     : num_markers_(model.num_markers()),
@@ -19,6 +24,8 @@ SwapChecker::SwapChecker(const Model& model)
   summary_.message.reserve(512);  // the solver's log line: no allocation per call
   const size_t M = num_markers_;
   pairs_.resize(std::max<size_t>(1, M * (M - 1) / 2));
+  labeled_point_.resize(M);
+  fit_poor_.resize(M);
 }
 
 int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_m,
@@ -26,11 +33,26 @@ int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_
                            double max_extra_cost, const double* residual_m,
                            double link_residual_m) {
   num_pairs_ = 0;
+  // Per marker, contiguous for the quick test below: its point (NaN when
+  // it has none) and whether its fit is poor.
+  for (int m = 0; m < num_markers_; ++m) {
+    const int p = point_of_marker[m];
+    labeled_point_[m] = p >= 0 ? points[p] : Eigen::Vector3d::Constant(kNaN);
+    fit_poor_[m] = residual_m != nullptr && residual_m[m] > link_residual_m;
+  }
   for (int a = 0; a < num_markers_; ++a) {
     const int pa = point_of_marker[a];
     if (pa < 0 || !(gate_m[a] > 0)) continue;
     const double ga2 = gate_m[a] * gate_m[a];
+    const Eigen::Vector3d& predicted_a = predicted[a];
     for (int b = a + 1; b < num_markers_; ++b) {
+      // Quick: without a poor fit on either side a pair needs b's point
+      // within a's gate (cross_a < 1 below); this rejects only what the
+      // full test rejects.
+      if (!fit_poor_[a] && !fit_poor_[b] &&
+          (labeled_point_[b] - predicted_a).squaredNorm() >= ga2) {
+        continue;
+      }
       const int pb = point_of_marker[b];
       if (pb < 0 || !(gate_m[b] > 0)) continue;
       // A pair on one link (its rigid fit tells, whatever the gates say:

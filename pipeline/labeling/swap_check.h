@@ -114,6 +114,8 @@ class SwapChecker {
   };
   std::vector<Pair> pairs_;
   std::vector<int> marker_link_;
+  std::vector<Eigen::Vector3d> labeled_point_;  // FindPairs: per marker
+  std::vector<uint8_t> fit_poor_;
   // Pairs found by a residual: their points closer than this.
   static constexpr double kMaxResidualPairDistanceM = 0.12;
   int num_markers_ = 0;
