@@ -14,12 +14,59 @@ namespace {
 
 using RowMajor3X = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
 
+// The parameter blocks Ceres works on, in one buffer in frame, marker, scale
+// order. Ceres orders the blocks of an elimination group by address (a
+// std::set of pointers) and adds up the Schur complement in that order: with
+// each pose its own heap allocation the last digits of a calibration depended
+// on the heap's layout (the length of argv[0] changed them).
+class BundleBlocks {
+ public:
+  BundleBlocks(const SubjectBundleState& state, int num_dof)
+      : num_frames_(static_cast<int>(state.poses.size())),
+        num_markers_(static_cast<int>(state.offsets.size())),
+        num_dof_(num_dof),
+        values_(static_cast<size_t>(num_frames_) * num_dof + 3 * state.offsets.size() +
+                state.scales.size()) {
+    for (int f = 0; f < num_frames_; ++f) {
+      Eigen::Map<Eigen::VectorXd>(pose(f), num_dof_) = state.poses[f];
+    }
+    for (int m = 0; m < num_markers_; ++m)
+      Eigen::Map<Eigen::Vector3d>(offset(m)) = state.offsets[m];
+    std::copy(state.scales.begin(), state.scales.end(), scale(0));
+  }
+
+  double* pose(int f) { return values_.data() + static_cast<size_t>(f) * num_dof_; }
+  double* offset(int m) { return pose(num_frames_) + 3 * m; }
+  double* scale(int s) { return offset(num_markers_) + s; }
+
+  // Writes the current values into `state` (same sizes: no allocation).
+  void CopyTo(SubjectBundleState* state) const {
+    const double* v = values_.data();
+    for (int f = 0; f < num_frames_; ++f, v += num_dof_) {
+      state->poses[f] = Eigen::Map<const Eigen::VectorXd>(v, num_dof_);
+    }
+    for (int m = 0; m < num_markers_; ++m, v += 3) {
+      state->offsets[m] = Eigen::Map<const Eigen::Vector3d>(v);
+    }
+    std::copy(v, v + state->scales.size(), state->scales.begin());
+  }
+
+ private:
+  int num_frames_, num_markers_, num_dof_;
+  std::vector<double> values_;
+};
+
 // Forward kinematics of every frame at the current evaluation point, shared
 // by all marker costs of that point.
 class FrameKinematics : public ceres::EvaluationCallback {
  public:
-  FrameKinematics(const SubjectBundleProblem& problem, const SubjectBundleState* state, int threads)
-      : problem_(problem), state_(state), threads_(threads), model_(*problem.base) {
+  FrameKinematics(const SubjectBundleProblem& problem, const BundleBlocks* blocks,
+                  SubjectBundleState* state, int threads)
+      : problem_(problem),
+        blocks_(blocks),
+        state_(state),
+        threads_(threads),
+        model_(*problem.base) {
     data_.reserve(problem.targets.size());
     for (size_t f = 0; f < problem.targets.size(); ++f) data_.emplace_back(model_);
   }
@@ -29,6 +76,7 @@ class FrameKinematics : public ceres::EvaluationCallback {
   }
 
   void Update() {
+    blocks_->CopyTo(state_);
     ApplySegmentScales(*problem_.base, *problem_.segments, state_->scales, &model_);
     for (int m = 0; m < model_.num_markers(); ++m) {
       model_.mutable_marker(m).marker_in_link = state_->offsets[m];
@@ -43,7 +91,8 @@ class FrameKinematics : public ceres::EvaluationCallback {
 
  private:
   const SubjectBundleProblem& problem_;
-  const SubjectBundleState* state_;
+  const BundleBlocks* blocks_;
+  SubjectBundleState* state_;  // the blocks' values, as the kinematics reads them
   int threads_;
   Model model_;
   std::vector<KinematicsData> data_;
@@ -271,7 +320,9 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
       << "the bundle state does not fit the problem";
 
   ceres::Problem::Options problem_options;
-  auto kinematics = std::make_unique<FrameKinematics>(problem, state, std::max(1, options.threads));
+  BundleBlocks blocks(*state, base.num_dof());
+  auto kinematics =
+      std::make_unique<FrameKinematics>(problem, &blocks, state, std::max(1, options.threads));
   problem_options.evaluation_callback = kinematics.get();
   ceres::Problem ceres_problem(problem_options);
   ceres::LossFunction* loss = new ceres::CauchyLoss(options.robust_scale);
@@ -286,14 +337,14 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
   }
   const double inverse_sigma = 1.0 / options.marker_sigma_m;
   for (int f = 0; f < num_frames; ++f) {
-    double* q = state->poses[f].data();
+    double* q = blocks.pose(f);
     ceres_problem.AddParameterBlock(q, base.num_dof(), manifold);
     ordering->AddElementToGroup(q, 0);
     for (int m = 0; m < base.num_markers(); ++m) {
       if (!UsesMarker(problem, f, m)) continue;
-      std::vector<double*> blocks = {q, state->offsets[m].data()};
+      std::vector<double*> marker_blocks = {q, blocks.offset(m)};
       for (const ChainScale& c : chains[m]) {
-        blocks.push_back(&state->scales[c.scale]);
+        marker_blocks.push_back(blocks.scale(c.scale));
         scale_used[c.scale] = 1;
       }
       marker_used[m] = 1;
@@ -301,24 +352,24 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
       ceres_problem.AddResidualBlock(
           new MarkerCost(kinematics.get(), base, f, m, problem.targets[f].row(m).transpose(),
                          inverse_sigma * weight, chains[m]),
-          loss, blocks);
+          loss, marker_blocks);
     }
     ceres_problem.AddResidualBlock(
         new PoseCost(base, problem.pose_priors[f], 1.0 / options.pose_prior_sigma), nullptr, q);
   }
   for (int m = 0; m < base.num_markers(); ++m) {
     if (!marker_used[m]) continue;
-    ordering->AddElementToGroup(state->offsets[m].data(), 1);
+    ordering->AddElementToGroup(blocks.offset(m), 1);
     ceres_problem.AddResidualBlock(
         new VectorPrior(problem.offset_priors[m].data(), 3, 1.0 / problem.offset_prior_sigma_m[m]),
-        nullptr, state->offsets[m].data());
+        nullptr, blocks.offset(m));
   }
   const double one = 1.0;
   for (int s = 0; s < problem.segments->num_scales(); ++s) {
     if (!scale_used[s]) continue;
-    ordering->AddElementToGroup(&state->scales[s], 1);
+    ordering->AddElementToGroup(blocks.scale(s), 1);
     ceres_problem.AddResidualBlock(new VectorPrior(&one, 1, 1.0 / options.scale_prior_sigma),
-                                   nullptr, &state->scales[s]);
+                                   nullptr, blocks.scale(s));
   }
 
   ceres::Solver::Options solver_options;
@@ -333,6 +384,7 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &ceres_problem, &ceres_summary);
+  blocks.CopyTo(state);
 
   SubjectBundleSummary summary;
   summary.iterations = static_cast<int>(ceres_summary.iterations.size());
