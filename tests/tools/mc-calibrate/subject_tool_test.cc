@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/kinematics/model.h"
 #include "formats/subject/model_file.h"
@@ -73,6 +75,51 @@ TEST(SubjectTool, CalibratesASynthesizedTrialAndPlacesMarkersWithoutOffsets) {
   EXPECT_GT(JsonValue(json, "all_frames_rms_m"), 0.0005);  // 1 mm noise per axis cannot vanish
   EXPECT_CONTAINS(json, "\"segments\"");
   EXPECT_CONTAINS(json, "\"undetermined\"");
+}
+
+// The model without its comment lines (they name the command line).
+std::string ModelValues(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line, values;
+  while (std::getline(in, line)) {
+    if (line.rfind('#', 0) != 0) values += line + "\n";
+  }
+  return values;
+}
+
+TEST(SubjectTool, TheSameTrialGivesTheSameModelWhateverThePathsAndThreads) {
+  // Ceres orders a group's parameter blocks by address: with blocks in
+  // separate heap allocations the length of argv[0] changed the last digits
+  // (and, through mc-label, a labeling). A real trial (tests/data, BTKData's
+  // shd01.c3d) on a links-only marker set, run through two tool paths of
+  // different lengths and with one and two threads.
+  test::TempDir dir;
+  const std::string labels = dir.File("t.labels.h5");
+  ASSERT_EQ(test::RunCommand(test::ToolPath("mc-import") + " -q " +
+                             (test::SourceDir() / "tests/data/devset/shd01.c3d").string() + " -o " +
+                             labels + " --strip-subject-prefix")
+                .exit_code,
+            0);
+  const std::filesystem::path long_dir = dir.path() / std::string(37, 'd');
+  std::filesystem::create_directories(long_dir);
+  std::filesystem::create_symlink(test::ToolPath("mc-calibrate"), long_dir / "mc-calibrate");
+  const std::string arguments =
+      " -q subject " + Models("human41.yaml") + " --markers " +
+      (test::SourceDir() / "tests/e2e/label_real/devset_markers/pig_upper27.yaml").string() +
+      " --trial " + labels + " --max-frames 30 --max-iterations 5";
+  std::vector<std::string> models;
+  for (const auto& [tool, threads] :
+       std::vector<std::pair<std::string, int>>{{test::ToolPath("mc-calibrate"), 2},
+                                                {(long_dir / "mc-calibrate").string(), 2},
+                                                {test::ToolPath("mc-calibrate"), 1}}) {
+    const std::string out = dir.File("m" + std::to_string(models.size()) + ".yaml");
+    const test::CommandResult run =
+        test::RunCommand(tool + arguments + " -o " + out + " --threads " + std::to_string(threads));
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    models.push_back(ModelValues(out));
+  }
+  EXPECT_EQ(models[0], models[1]) << "the tool's path changed the model";
+  EXPECT_EQ(models[0], models[2]) << "the thread count changed the model";
 }
 
 TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
