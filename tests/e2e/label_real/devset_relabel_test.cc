@@ -64,13 +64,13 @@ TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
   std::fprintf(stderr,
                "pooled: correct %.3f %% of the marker-frames with a point, longest swap %.0f\n",
                100 * correct / with_point, swap_max);
-  // Today's figures (mc-label 8481b47, RelWithDebInfo), a guard, not a tuned
-  // threshold: seeds 1-5 give 99.918, 99.573 or 99.672, 99.637, 99.654,
-  // 99.623 % (pooled 99.68-99.70 %; ~20 marker-frames unlabeled a seed),
-  // longest swap 2 or 0 frames: seed 2 flips with the calibrated model's last
-  // digits (the threaded calibration's sums differ from run to run) between
-  // the head's four markers wrong for 2 frames and none. Issue 21's target,
-  // 99.9 % on every seed, is missed on 4 of 5.
+  // Today's figures (RelWithDebInfo), a guard, not a tuned threshold: seeds
+  // 1-5 give 99.918, 99.573, 99.637, 99.654, 99.623 % (pooled 99.68 %; ~20
+  // marker-frames unlabeled a seed), longest swap 2 frames (seed 2: the head's
+  // four markers). Before fbd24c1 the calibrated model's last digits depended
+  // on the tool's path, and seed 1 went from 99.918 % to 94.3 % (the head
+  // turned, 26 frames) with them: the labeling is that sensitive (issue 21).
+  // Issue 21's target, 99.9 % on every seed, is missed on 4 of 5.
   EXPECT_GE(correct / with_point, 0.996);
   EXPECT_LE(swap_max, 2);
 }
