@@ -6,14 +6,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/util/options_check.h"
+#include "core/util/statistics.h"
 #include "formats/stage/labels_file.h"
 
 namespace mc {
 namespace {
-
-void Require(bool ok, const char* field, const std::string& rule) {
-  if (!ok) throw std::invalid_argument(std::string("RewindOptions::") + field + " " + rule);
-}
 
 // The backward run's history: the forward poses after the seed frame (they
 // are its past), at most this many.
@@ -27,12 +25,14 @@ constexpr double kTieRmsFraction = 0.5;
 }  // namespace
 
 void RewindOptions::Validate() const {
-  Require(free_point_m > 0 && std::isfinite(free_point_m), "free_point_m", "must be > 0");
-  Require(trace_gate_m >= 0 && std::isfinite(trace_gate_m), "trace_gate_m", "must be >= 0");
-  Require(max_seed_search_frames >= 1, "max_seed_search_frames", "must be >= 1");
-  Require(join_frames >= 0, "join_frames", "must be >= 0");
-  Require(agree_frames >= 1, "agree_frames", "must be >= 1");
-  Require(max_lead_frames >= 0, "max_lead_frames", "must be >= 0");
+  Require(free_point_m > 0 && std::isfinite(free_point_m), "RewindOptions", "free_point_m",
+          "must be > 0");
+  Require(trace_gate_m >= 0 && std::isfinite(trace_gate_m), "RewindOptions", "trace_gate_m",
+          "must be >= 0");
+  Require(max_seed_search_frames >= 1, "RewindOptions", "max_seed_search_frames", "must be >= 1");
+  Require(join_frames >= 0, "RewindOptions", "join_frames", "must be >= 0");
+  Require(agree_frames >= 1, "RewindOptions", "agree_frames", "must be >= 1");
+  Require(max_lead_frames >= 0, "RewindOptions", "max_lead_frames", "must be >= 0");
 }
 
 Rewinder::Rewinder(const Model& model, const RewindOptions& options,
@@ -174,10 +174,7 @@ RewindSummary Rewinder::Run(const PointsData& points, const std::vector<RewindWi
     if (std::isfinite(r)) rms.push_back(r);
   }
   double median_rms = 0;
-  if (!rms.empty()) {
-    std::nth_element(rms.begin(), rms.begin() + rms.size() / 2, rms.end());
-    median_rms = rms[rms.size() / 2];
-  }
+  if (!rms.empty()) median_rms = MedianInPlace(std::span(rms));
   limit_m_ = std::max(tracker_options_.outlier_min_m, tracker_options_.outlier_ratio * median_rms);
   // The last window first: a run that reaches past its window into the one
   // before leaves that window's seed frame labeled the better way.

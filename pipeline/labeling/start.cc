@@ -8,7 +8,9 @@
 #include <string>
 
 #include "core/kinematics/kinematics.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
+#include "core/util/statistics.h"
 #include "pipeline/labeling/assignment.h"
 
 namespace mc {
@@ -17,22 +19,20 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-void Require(bool ok, const char* field, const std::string& rule) {
-  if (!ok) throw std::invalid_argument(std::string("StartOptions::") + field + " " + rule);
-}
-
 }  // namespace
 
 void StartOptions::Validate() const {
-  Require(yaw_steps >= 1, "yaw_steps", "must be >= 1");
-  Require(!gate_schedule_m.empty(), "gate_schedule_m", "must not be empty");
+  Require(yaw_steps >= 1, "StartOptions", "yaw_steps", "must be >= 1");
+  Require(!gate_schedule_m.empty(), "StartOptions", "gate_schedule_m", "must not be empty");
   for (double g : gate_schedule_m)
-    Require(g > 0 && std::isfinite(g), "gate_schedule_m", "must be > 0");
+    Require(g > 0 && std::isfinite(g), "StartOptions", "gate_schedule_m", "must be > 0");
   for (double g : second_schedule_m)
-    Require(g > 0 && std::isfinite(g), "second_schedule_m", "must be > 0");
-  Require(accept_gate_m > 0 && std::isfinite(accept_gate_m), "accept_gate_m", "must be > 0");
-  Require(min_fraction >= 0 && min_fraction <= 1, "min_fraction", "must be in [0, 1]");
-  Require(centroid_radius_m > 0, "centroid_radius_m", "must be > 0");
+    Require(g > 0 && std::isfinite(g), "StartOptions", "second_schedule_m", "must be > 0");
+  Require(accept_gate_m > 0 && std::isfinite(accept_gate_m), "StartOptions", "accept_gate_m",
+          "must be > 0");
+  Require(min_fraction >= 0 && min_fraction <= 1, "StartOptions", "min_fraction",
+          "must be in [0, 1]");
+  Require(centroid_radius_m > 0, "StartOptions", "centroid_radius_m", "must be > 0");
   ik.Validate();
 }
 
@@ -98,8 +98,7 @@ StartResult StartSearch::Find(const Eigen::Vector3d* points, int num_points) {
     std::vector<double> c(usable.size());
     for (int k = 0; k < 3; ++k) {
       for (size_t i = 0; i < usable.size(); ++i) c[i] = usable[i][k];
-      std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
-      median[k] = c[c.size() / 2];
+      median[k] = MedianInPlace(std::span<double>(c));
     }
   }
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();

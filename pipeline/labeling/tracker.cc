@@ -8,16 +8,13 @@
 #include <string>
 
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 #include "formats/stage/labels_file.h"
 
 namespace mc {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-void Require(bool ok, const char* field, const std::string& rule) {
-  if (!ok) throw std::invalid_argument(std::string("TrackerOptions::") + field + " " + rule);
-}
 
 RelabelOptions RelabelSettings(const TrackerOptions& options) {
   RelabelOptions relabel;
@@ -38,37 +35,44 @@ int MaxHistory(const std::vector<PredictorSpec>& specs) {
 }  // namespace
 
 void TrackerOptions::Validate() const {
-  Require(!predictors.empty(), "predictors", "must name at least one predictor");
+  Require(!predictors.empty(), "TrackerOptions", "predictors", "must name at least one predictor");
   for (const PredictorSpec& s : predictors) {
-    Require(s.order >= 0 && s.order <= 4, "predictors", "orders must be 0..4 (" + s.Name() + ")");
-    Require(s.history >= s.order + 1 && s.history <= 32, "predictors",
+    Require(s.order >= 0 && s.order <= 4, "TrackerOptions", "predictors",
+            "orders must be 0..4 (" + s.Name() + ")");
+    Require(s.history >= s.order + 1 && s.history <= 32, "TrackerOptions", "predictors",
             "need K + 1 <= F <= 32 (" + s.Name() + ")");
   }
-  Require(gate_m > 0 && std::isfinite(gate_m), "gate_m", "must be > 0");
-  Require(gap_gate_growth_m >= 0 && std::isfinite(gap_gate_growth_m), "gap_gate_growth_m",
-          "must be >= 0");
-  Require(speed_gate_fraction >= 0 && std::isfinite(speed_gate_fraction), "speed_gate_fraction",
-          "must be >= 0");
-  Require(max_gate_m >= gate_m && std::isfinite(max_gate_m), "max_gate_m", "must be >= gate_m");
-  Require(outlier_min_m > 0 && std::isfinite(outlier_min_m), "outlier_min_m", "must be > 0");
-  Require(outlier_ratio >= 1 && std::isfinite(outlier_ratio), "outlier_ratio", "must be >= 1");
-  Require(max_outlier_drops >= 0, "max_outlier_drops", "must be >= 0");
-  Require(refine_rounds >= 0, "refine_rounds", "must be >= 0");
-  Require(relabel_gate_m >= 0 && std::isfinite(relabel_gate_m), "relabel_gate_m", "must be >= 0");
-  Require(lost_fraction >= 0 && lost_fraction <= 1, "lost_fraction", "must be in [0, 1]");
-  Require(lost_frames >= 1, "lost_frames", "must be >= 1");
-  Require(swap.max_extra_cost >= 0 && std::isfinite(swap.max_extra_cost), "swap.max_extra_cost",
-          "must be >= 0");
-  Require(swap.keep_below_fraction > 0 && swap.keep_below_fraction <= 1, "swap.keep_below_fraction",
-          "must be in (0, 1]");
-  Require(swap.link_residual_fraction > 0, "swap.link_residual_fraction", "must be > 0");
-  Require(swap.max_residual_pairs >= 0 && swap.max_residual_pairs <= SwapChecker::kMaxPairs,
-          "swap.max_residual_pairs",
-          "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
-  Require(swap.max_pairs >= 0 && swap.max_pairs <= SwapChecker::kMaxPairs, "swap.max_pairs",
-          "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
-  Require(swap.undo_rms_rise >= 1 && std::isfinite(swap.undo_rms_rise), "swap.undo_rms_rise",
+  Require(gate_m > 0 && std::isfinite(gate_m), "TrackerOptions", "gate_m", "must be > 0");
+  Require(gap_gate_growth_m >= 0 && std::isfinite(gap_gate_growth_m), "TrackerOptions",
+          "gap_gate_growth_m", "must be >= 0");
+  Require(speed_gate_fraction >= 0 && std::isfinite(speed_gate_fraction), "TrackerOptions",
+          "speed_gate_fraction", "must be >= 0");
+  Require(max_gate_m >= gate_m && std::isfinite(max_gate_m), "TrackerOptions", "max_gate_m",
+          "must be >= gate_m");
+  Require(outlier_min_m > 0 && std::isfinite(outlier_min_m), "TrackerOptions", "outlier_min_m",
+          "must be > 0");
+  Require(outlier_ratio >= 1 && std::isfinite(outlier_ratio), "TrackerOptions", "outlier_ratio",
           "must be >= 1");
+  Require(max_outlier_drops >= 0, "TrackerOptions", "max_outlier_drops", "must be >= 0");
+  Require(refine_rounds >= 0, "TrackerOptions", "refine_rounds", "must be >= 0");
+  Require(relabel_gate_m >= 0 && std::isfinite(relabel_gate_m), "TrackerOptions", "relabel_gate_m",
+          "must be >= 0");
+  Require(lost_fraction >= 0 && lost_fraction <= 1, "TrackerOptions", "lost_fraction",
+          "must be in [0, 1]");
+  Require(lost_frames >= 1, "TrackerOptions", "lost_frames", "must be >= 1");
+  Require(swap.max_extra_cost >= 0 && std::isfinite(swap.max_extra_cost), "TrackerOptions",
+          "swap.max_extra_cost", "must be >= 0");
+  Require(swap.keep_below_fraction > 0 && swap.keep_below_fraction <= 1, "TrackerOptions",
+          "swap.keep_below_fraction", "must be in (0, 1]");
+  Require(swap.link_residual_fraction > 0, "TrackerOptions", "swap.link_residual_fraction",
+          "must be > 0");
+  Require(swap.max_residual_pairs >= 0 && swap.max_residual_pairs <= SwapChecker::kMaxPairs,
+          "TrackerOptions", "swap.max_residual_pairs",
+          "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
+  Require(swap.max_pairs >= 0 && swap.max_pairs <= SwapChecker::kMaxPairs, "TrackerOptions",
+          "swap.max_pairs", "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
+  Require(swap.undo_rms_rise >= 1 && std::isfinite(swap.undo_rms_rise), "TrackerOptions",
+          "swap.undo_rms_rise", "must be >= 1");
   ik.Validate();
 }
 
@@ -126,7 +130,7 @@ void Tracker::Start(const std::vector<Eigen::VectorXd>& poses) {
   tracking_ = true;
   lost_count_ = 0;
   std::fill(frames_unseen_.begin(), frames_unseen_.end(), 0);
-  num_recent_ = next_recent_ = 0;
+  recent_rms_.Clear();
   median_rms_ = 0;
 }
 
@@ -329,13 +333,8 @@ void Tracker::HoldUnseenDofAndUpdateMedian(TrackStep* step) {
   step->num_labeled = labeled;
   step->rms_residual_m = labeled > 0 ? std::sqrt(sum_r2 / labeled) : kNaN;
   if (solved && labeled > 0) {
-    recent_rms_[next_recent_] = step->rms_residual_m;
-    next_recent_ = (next_recent_ + 1) % kMedianWindow;
-    num_recent_ = std::min(num_recent_ + 1, kMedianWindow);
-    std::copy(recent_rms_.begin(), recent_rms_.begin() + num_recent_, sorted_rms_.begin());
-    std::nth_element(sorted_rms_.begin(), sorted_rms_.begin() + num_recent_ / 2,
-                     sorted_rms_.begin() + num_recent_);
-    median_rms_ = sorted_rms_[num_recent_ / 2];
+    recent_rms_.Add(step->rms_residual_m);
+    median_rms_ = recent_rms_.Median();
   }
 }
 

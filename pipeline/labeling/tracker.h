@@ -39,6 +39,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
+#include "core/util/statistics.h"
 #include "pipeline/labeling/assignment.h"
 #include "pipeline/labeling/frame_fit.h"
 #include "pipeline/labeling/predictor.h"
@@ -238,8 +239,7 @@ class Tracker {
   std::vector<char> dof_observed_;
   // Running median of the frames' RMS residuals.
   static constexpr int kMedianWindow = 15;
-  std::array<double, kMedianWindow> recent_rms_{}, sorted_rms_{};
-  int num_recent_ = 0, next_recent_ = 0;
+  RunningMedian<kMedianWindow> recent_rms_;
   double median_rms_ = 0;
   TrackerTimings timings_;
 };

@@ -8,6 +8,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/statistics.h"
 #include "pipeline/subject/subject_gauge.h"
 #include "pipeline/subject/subject_segments.h"
 
@@ -82,8 +83,7 @@ void PlaceUnknownOffsets(const std::vector<char>& unknown, const std::vector<Tri
     for (int k = 0; k < 3; ++k) {
       std::vector<double> v;
       for (const Eigen::Vector3d& p : s) v.push_back(p[k]);
-      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-      median[k] = v[v.size() / 2];
+      median[k] = MedianInPlace(std::span<double>(v));
     }
     model->mutable_marker(m).marker_in_link = median;
   }

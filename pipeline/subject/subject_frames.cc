@@ -6,10 +6,13 @@
 #include <cstdlib>
 #include <limits>
 #include <map>
+#include <optional>
 
+#include "core/geometry/rigid_fit.h"
 #include "core/kinematics/marker_ik.h"
 #include "core/util/error.h"
 #include "core/util/parallel.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
@@ -26,35 +29,6 @@ int PresentMarkers(const Model& model, const Eigen::Ref<const MarkerPositions>& 
     n += model.marker(m).weight > 0 && targets.row(m).allFinite();
   }
   return n;
-}
-
-// Kabsch: the rotation and translation carrying `source` onto `target`
-// (least squares); false when fewer than 3 points or they are collinear.
-bool FitRigid(const std::vector<Eigen::Vector3d>& source,
-              const std::vector<Eigen::Vector3d>& target, Eigen::Matrix3d* rotation,
-              Eigen::Vector3d* translation) {
-  const int n = static_cast<int>(source.size());
-  if (n < 3) return false;
-  Eigen::Vector3d source_mean = Eigen::Vector3d::Zero(), target_mean = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    source_mean += source[i];
-    target_mean += target[i];
-  }
-  source_mean /= n;
-  target_mean /= n;
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    covariance += (source[i] - source_mean) * (target[i] - target_mean).transpose();
-  }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
-                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d& s = svd.singularValues();
-  if (!(s(1) > 1e-9 * std::max(s(0), 1e-300))) return false;
-  Eigen::Matrix3d fix = Eigen::Matrix3d::Identity();
-  fix(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  *rotation = svd.matrixV() * fix * svd.matrixU().transpose();
-  *translation = target_mean - *rotation * source_mean;
-  return true;
 }
 
 }  // namespace
@@ -129,17 +103,17 @@ Eigen::VectorXd PlaceDefaultPose(const Model& model,
       target.push_back(targets.row(m).transpose());
     }
   };
-  Eigen::Matrix3d rotation;
-  Eigen::Vector3d translation;
   gather(true);
-  if (!FitRigid(source, target, &rotation, &translation)) {
+  std::optional<RigidFit> fit = FitRigid(source, target);
+  if (!fit) {
     gather(false);
-    if (!FitRigid(source, target, &rotation, &translation)) return q;
+    fit = FitRigid(source, target);
+    if (!fit) return q;
   }
   // world_from_root' = motion * world_from_root = parent_from_joint * T(q).
   const Rigid3d world_from_root(data.world_from_link_rotation[0], data.link_origin_in_world[0]);
   const Rigid3d joint_motion =
-      model.link(0).parent_from_joint.Inverse() * Rigid3d(rotation, translation) * world_from_root;
+      model.link(0).parent_from_joint.Inverse() * fit->ToRigid3d() * world_from_root;
   q.segment<3>(0) = joint_motion.translation;
   q.segment<3>(3) = RotationVectorNear(joint_motion.rotation.toRotationMatrix(), q.segment<3>(3));
   return q;
@@ -219,8 +193,7 @@ std::vector<int> SelectCoverageFrames(const Model& model,
   if (candidates.empty()) return usable;
   std::vector<double> residuals;
   for (const FrameCandidate& c : candidates) residuals.push_back(c.rms_residual_m);
-  std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
-  const double limit = max_residual_ratio * residuals[residuals.size() / 2];
+  const double limit = max_residual_ratio * MedianInPlace(std::span<double>(residuals));
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
     if (candidates[i].rms_residual_m <= limit) usable.push_back(i);
   }

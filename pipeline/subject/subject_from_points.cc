@@ -10,16 +10,11 @@
 #include "core/util/error.h"
 #include "core/util/json_text.h"
 #include "core/util/log.h"
+#include "core/util/statistics.h"
 #include "pipeline/labeling/start.h"
 
 namespace mc {
 namespace {
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
 
 // The labeler's settings of round r: the loose schedule first, then label's.
 LabelOptions RoundLabelOptions(const SubjectFromPointsOptions& options, int round) {
@@ -324,13 +319,13 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
               frame_rms.push_back(c.rms_residual_m);
           }
           if (frame_rms.empty()) continue;
-          window_rms.push_back(Median(frame_rms));
+          window_rms.push_back(Median(frame_rms, 0.0));
           window_of.emplace_back(static_cast<int>(i), static_cast<int>(w));
           MC_LOG(kDebug) << "round " << round << ", window at frame " << windows[i][w].first
                          << ": RMS " << Mm(window_rms.back()) << " mm";
         }
       }
-      const double keep_below = options.window_keep_ratio * Median(window_rms);
+      const double keep_below = options.window_keep_ratio * Median(window_rms, 0.0);
       int kept = 0;
       for (size_t k = 0; k < window_rms.size(); ++k) {
         if (window_rms[k] <= keep_below) {
@@ -409,7 +404,7 @@ double RobustUpExtent(const Eigen::Vector3d* points, int num_points, const Eigen
   Eigen::Vector3d a = up.unitOrthogonal(), b = up.cross(a);
   std::vector<double> pa(num_points), pb(num_points);
   for (int i = 0; i < num_points; ++i) pa[i] = a.dot(points[i]), pb[i] = b.dot(points[i]);
-  const double ma = Median(pa), mb = Median(pb);
+  const double ma = Median(pa, 0.0), mb = Median(pb, 0.0);
   std::vector<double> heights;
   for (int i = 0; i < num_points; ++i) {
     if (std::hypot(pa[i] - ma, pb[i] - mb) <= 1.2) heights.push_back(up.dot(points[i]));
@@ -427,7 +422,7 @@ double CloudHeight(const PointsData& points, const Eigen::Vector3d& up, int min_
     extents.push_back(
         RobustUpExtent(points.position.data() + r.begin, static_cast<int>(r.size()), up));
   }
-  return Median(extents);
+  return Median(extents, 0.0);
 }
 
 double TemplateHeight(const Model& model) {
@@ -490,7 +485,7 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
       }
       heights.push_back(h);
     }
-    summary.cloud_height_m = Median(heights);
+    summary.cloud_height_m = Median(heights, 0.0);
     summary.scale = options.scale_first ? summary.cloud_height_m / summary.template_height_m : 1.0;
     scaled.model = ScaledModel(raw, summary.scale);
   }

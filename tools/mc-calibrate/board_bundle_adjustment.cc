@@ -10,6 +10,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
@@ -232,8 +233,7 @@ BoardBundleSummary AdjustBoardBundle(const BoardBundleOptions& options, BoardBun
     for (const auto& o : bundle->observations) {
       if (o.inlier) lengths.push_back(BoardResidual(*bundle, o).norm());
     }
-    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
-    const double sigma = lengths.empty() ? 0 : lengths[lengths.size() / 2] / 1.1774;
+    const double sigma = lengths.empty() ? 0 : MedianInPlace(std::span<double>(lengths)) / 1.1774;
     int dropped = 0;
     for (auto& o : bundle->observations) {
       const double e = BoardResidual(*bundle, o).norm();

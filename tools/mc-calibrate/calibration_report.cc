@@ -6,18 +6,12 @@
 #include <sstream>
 
 #include "core/util/json_text.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
 
 std::string Number(double value, int digits = 4) { return JsonNumber(value, digits); }
-
-double MedianOf(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 }  // namespace
 
@@ -72,15 +66,15 @@ CalibrationReport BuildCalibrationReport(const WandBundle& bundle, const Wand& w
     int covered = 0;
     for (int n : r.grid) covered += n > 0;
     r.coverage = static_cast<double>(covered) / r.grid.size();
-    r.median_depth_m = MedianOf(depths[c]);
+    r.median_depth_m = Median(depths[c], 0.0);
     const CameraIntrinsics& k = bundle.cameras[c].intrinsics;
     r.ray_accuracy_mm = 1000 * r.rms_px / (0.5 * (k.fx + k.fy)) * r.median_depth_m;
     if (r.samples > 0) camera_rms.push_back(r.rms_px);
   }
-  const double median_rms = MedianOf(camera_rms);
+  const double median_rms = Median(camera_rms, 0.0);
   std::vector<double> coverages;
   for (const CameraReport& r : report.cameras) coverages.push_back(r.coverage);
-  const double median_coverage = MedianOf(coverages);
+  const double median_coverage = Median(coverages, 0.0);
   for (const CameraReport& r : report.cameras) {
     if (r.coverage < options.min_coverage ||
         r.coverage < options.relative_coverage * median_coverage) {

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 
+#include "core/geometry/rigid_fit.h"
 #include "core/util/error.h"
 
 namespace mc {
@@ -85,24 +87,6 @@ std::vector<Eigen::Vector3d> FramePoints(const CentroidsData& trial, int64_t fra
 
 }  // namespace
 
-Rigid3d FitRigid(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-  MC_CHECK(a.size() == b.size() && a.size() >= 3);
-  Eigen::Vector3d mean_a = Eigen::Vector3d::Zero(), mean_b = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) {
-    mean_a += a[i];
-    mean_b += b[i];
-  }
-  mean_a /= static_cast<double>(a.size());
-  mean_b /= static_cast<double>(b.size());
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) covariance += (b[i] - mean_b) * (a[i] - mean_a).transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0 ? 1 : -1;
-  const Eigen::Matrix3d rotation = svd.matrixU() * d * svd.matrixV().transpose();
-  return Rigid3d(rotation, Eigen::Vector3d(mean_b - rotation * mean_a));
-}
-
 Rigid3d AlignToFloor(const CentroidsData& floor_trial, const std::string& trial_name,
                      const std::vector<Camera>& cameras, const FloorFrame& floor,
                      const FloorAlignmentOptions& options, FloorAlignmentSummary* summary) {
@@ -154,7 +138,9 @@ Rigid3d AlignToFloor(const CentroidsData& floor_trial, const std::string& trial_
     if (m == M) {
       std::vector<Eigen::Vector3d> chosen;
       for (int i : assignment) chosen.push_back(points[i]);
-      const double rms = FitRms(chosen, targets, FitRigid(chosen, targets));
+      const std::optional<RigidFit> fit = FitRigid(chosen, targets);
+      const double rms = fit ? FitRms(chosen, targets, fit->ToRigid3d())
+                             : std::numeric_limits<double>::infinity();  // collinear
       if (rms < best_rms) {
         best_rms = rms;
         best_assignment = assignment;
@@ -189,7 +175,7 @@ Rigid3d AlignToFloor(const CentroidsData& floor_trial, const std::string& trial_
   }
   std::vector<Eigen::Vector3d> chosen;
   for (int i : best_assignment) chosen.push_back(points[i]);
-  const Rigid3d world_from_current = FitRigid(chosen, targets);
+  const Rigid3d world_from_current = FitRigid(chosen, targets)->ToRigid3d();  // rms was finite
   if (summary) {
     summary->points_found = N;
     summary->markers_matched = M;

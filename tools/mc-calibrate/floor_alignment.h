@@ -38,7 +38,4 @@ Rigid3d AlignToFloor(const CentroidsData& floor_trial, const std::string& trial_
                      const std::vector<Camera>& cameras, const FloorFrame& floor,
                      const FloorAlignmentOptions& options, FloorAlignmentSummary* summary);
 
-// The rigid transform b_from_a that best maps points a onto points b (Kabsch).
-Rigid3d FitRigid(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
-
 }  // namespace mc

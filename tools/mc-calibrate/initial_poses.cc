@@ -11,6 +11,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
@@ -318,8 +319,7 @@ void EstimateInitialPoses(const Wand& wand, const std::vector<WandSighting>& sig
     throw InputError(trial_name, "", "the wand could not be triangulated from the first pair",
                      "check the wand file and the initial intrinsics");
   }
-  std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
-  const double scale = wand.length_m() / lengths[lengths.size() / 2];
+  const double scale = wand.length_m() / MedianInPlace(std::span<double>(lengths));
   (*cameras)[best_b].world_from_camera.translation *= scale;
   CheckSpread(SpreadRatio(pair_points), options, trial_name);
   local.reference_camera = best_a;

@@ -9,6 +9,7 @@
 
 #include "core/util/error.h"
 #include "core/util/json_text.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 namespace {
@@ -78,12 +79,6 @@ CalibrationRun RunOpenCv(const Board& board, int width, int height,
   return run;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 }  // namespace
 
 void IntrinsicsOptions::Check() const {
@@ -146,7 +141,7 @@ IntrinsicsSummary CalibrateIntrinsics(const Board& board, const std::string& cam
   };
   CalibrationRun run = calibrate(candidates);
   // One round of outlier views: a blurred or misdetected image spoils the fit.
-  const double limit = std::max(options.outlier_view_factor * Median(run.view_rms_px),
+  const double limit = std::max(options.outlier_view_factor * Median(run.view_rms_px, 0.0),
                                 options.min_outlier_view_rms_px);
   std::vector<int> kept;
   for (size_t v = 0; v < candidates.size(); ++v) {

@@ -11,6 +11,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/statistics.h"
 #include "tools/mc-calibrate/wand_reprojection_cost.h"
 
 namespace mc {
@@ -18,13 +19,6 @@ namespace {
 
 // A 2D Gaussian residual's norm has median sigma * sqrt(2 ln 2).
 constexpr double kMedianNormPerSigma = 1.1774100225154747;
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  return values[mid];
-}
 
 }  // namespace
 
@@ -159,7 +153,7 @@ void AdjustWandBundle(const Wand& wand, const WandBundleAdjustmentOptions& optio
     for (const WandObservation& o : bundle->observations) {
       if (!o.outlier) residuals.push_back(WandResidualPx(*bundle, wand, o));
     }
-    const double sigma = Median(residuals) / kMedianNormPerSigma;
+    const double sigma = Median(residuals, 0.0) / kMedianNormPerSigma;
     const double threshold =
         std::max(options.outlier_sigmas * sigma, options.min_outlier_threshold_px);
     local.outlier_threshold_px = threshold;
