@@ -142,8 +142,15 @@ class MarkerIkSolver {
 
   void Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Eigen::VectorXd* q,
            MarkerIkSummary* summary);
+  // EvaluateMarkerIkSystem.
+  void Evaluate(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, const Eigen::VectorXd& q,
+                MarkerIkSystem* system);
 
  private:
+  // Checks the inputs, copies the prior and q into the workspace, finds the
+  // present markers and observed DOF and sets the prior weights; returns
+  // whether there are enough markers to solve.
+  bool Prepare(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, const Eigen::VectorXd& q);
   // The cost of pose q whose forward kinematics is in data.
   double Cost(const Eigen::VectorXd& q, const KinematicsData& data) const;
   // J^T W J + priors and the half gradient at ws_.q_ / ws_.current_.
@@ -399,8 +406,8 @@ void MarkerIkSolver::Finish(MarkerIkStatus status, int iterations, double initia
   summary->message.assign(text);
 }
 
-void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Eigen::VectorXd* q,
-                         MarkerIkSummary* summary) {
+bool MarkerIkSolver::Prepare(const Eigen::Ref<const Eigen::VectorXd>& prior_pose,
+                             const Eigen::VectorXd& q) {
   options_.Validate();
   const int n = model_.num_dof();
   MC_CHECK(static_cast<int>(ws_.dof_link_.size()) == n &&
@@ -410,17 +417,17 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
   MC_CHECK(targets_.rows() == model_.num_markers())
       << "targets have " << targets_.rows() << " rows, the model " << model_.num_markers()
       << " markers";
-  MC_CHECK(q->size() == n && prior_pose.size() == n)
+  MC_CHECK(q.size() == n && prior_pose.size() == n)
       << "q and the prior pose need " << n << " coordinates";
-  MC_CHECK(q->allFinite() && prior_pose.allFinite()) << "q or the prior pose is not finite";
+  MC_CHECK(q.allFinite() && prior_pose.allFinite()) << "q or the prior pose is not finite";
   MC_CHECK(options_.dof_prior_weight.empty() ||
            static_cast<int>(options_.dof_prior_weight.size()) == n)
       << "MarkerIkOptions.dof_prior_weight has " << options_.dof_prior_weight.size()
       << " entries, the model " << n << " DOF";
 
-  // Copy the prior first: it may alias *q.
+  // Copy the prior first: it may alias q.
   ws_.prior_pose_ = prior_pose;
-  ws_.q_ = *q;
+  ws_.q_ = q;
 
   // Present markers, then observed links (a marker sees its link's ancestors).
   num_present_ = 0;
@@ -456,7 +463,25 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
         QuaternionFromRotationVector(ws_.prior_pose_.segment<3>(ws_.rotation_blocks_[b]))
             .conjugate();
   }
-  if (num_present_ < options_.min_markers) {
+  return num_present_ >= options_.min_markers;
+}
+
+void MarkerIkSolver::Evaluate(const Eigen::Ref<const Eigen::VectorXd>& prior_pose,
+                              const Eigen::VectorXd& q, MarkerIkSystem* system) {
+  system->enough_markers = Prepare(prior_pose, q);
+  ForwardKinematics(model_, ws_.q_, &ws_.current_);
+  system->cost = Cost(ws_.q_, ws_.current_);
+  BuildNormalEquations();
+  UpdateActiveSet();
+  system->gradient = ws_.gradient_;
+  system->hessian = ws_.hessian_.ToDense();
+  system->held = ws_.fixed_;
+}
+
+void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Eigen::VectorXd* q,
+                         MarkerIkSummary* summary) {
+  const int n = model_.num_dof();
+  if (!Prepare(prior_pose, *q)) {
     ForwardKinematics(model_, ws_.q_, &ws_.current_);
     const double cost = Cost(ws_.q_, ws_.current_);
     Finish(MarkerIkStatus::kTooFewMarkers, 0, cost, cost, summary);
@@ -561,6 +586,14 @@ void MarkerIkSolver::Run(const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Ei
   *q = ws_.q_;
   Finish(converged ? MarkerIkStatus::kConverged : MarkerIkStatus::kMaxIterations, iterations,
          initial_cost, cost, summary);
+}
+
+void EvaluateMarkerIkSystem(const Model& model, const MarkerIkOptions& options,
+                            const Eigen::Ref<const MarkerPositions>& targets,
+                            const Eigen::Ref<const Eigen::VectorXd>& prior_pose,
+                            const Eigen::VectorXd& q, MarkerIkWorkspace* workspace,
+                            MarkerIkSystem* system) {
+  MarkerIkSolver(model, options, targets, workspace).Evaluate(prior_pose, q, system);
 }
 
 void SolveMarkerIk(const Model& model, const Eigen::Ref<const MarkerPositions>& targets,

@@ -115,6 +115,20 @@ struct MarkerIkSummary {
   bool IsSolutionUsable() const { return status != MarkerIkStatus::kTooFewMarkers; }
 };
 
+// The system one iteration of SolveMarkerIk solves at a pose (for tests that
+// check it against the cost): the cost (m^2, as in MarkerIkOptions), half its
+// gradient and the Gauss-Newton Hessian (J^T W J + the priors' blocks) in the
+// solver's step coordinates: tangent increments for unlimited rotation
+// vectors (Integrate), coordinate steps for limited ones and scalar DOF; and
+// the DOF the active set holds (on a bound with the gradient pushing out).
+struct MarkerIkSystem {
+  bool enough_markers = false;  // at least min_markers present
+  double cost = 0;
+  Eigen::VectorXd gradient;
+  Eigen::MatrixXd hessian;
+  std::vector<char> held;
+};
+
 // Everything a solve needs, sized once for a model: no allocation per frame.
 // One per thread. It keeps the model's limits, default pose and joint types
 // from construction: build a new one when those change.
@@ -161,5 +175,13 @@ void SolveMarkerIk(const Model& model, const MarkerIkOptions& options,
                    const Eigen::Ref<const MarkerPositions>& targets,
                    const Eigen::Ref<const Eigen::VectorXd>& prior_pose, Eigen::VectorXd* q,
                    MarkerIkWorkspace* workspace, MarkerIkSummary* summary);
+
+// The system at q as given (not clamped to the limits; see MarkerIkSystem).
+// Allocates: for tests and diagnostics, not the per-frame loop.
+void EvaluateMarkerIkSystem(const Model& model, const MarkerIkOptions& options,
+                            const Eigen::Ref<const MarkerPositions>& targets,
+                            const Eigen::Ref<const Eigen::VectorXd>& prior_pose,
+                            const Eigen::VectorXd& q, MarkerIkWorkspace* workspace,
+                            MarkerIkSystem* system);
 
 }  // namespace mc

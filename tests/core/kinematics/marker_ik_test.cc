@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <vector>
 
 #include "core/kinematics/kinematics.h"
 #include "tests/core/kinematics/test_models.h"
@@ -451,6 +452,197 @@ TEST(MarkerIkTest, TargetsInAnyLayout) {
   q = start;
   SolveMarkerIk(model, MarkerIkOptions(), column_major, &q, &workspace, &summary);
   EXPECT_EQ(q, expected);
+}
+
+// The cost of MarkerIkOptions written from its definition, as a residual
+// vector r with cost |r|^2: markers sqrt(w) (marker - target), priors
+// sqrt(weight) (q (-) prior) per DOF, the default pull on unobserved DOF.
+// Limited rotation vectors compare coordinates, as the solver steps them.
+class CostFromDefinition {
+ public:
+  CostFromDefinition(const Model& model, const MarkerIkOptions& options,
+                     const MarkerPositions& targets, const Eigen::VectorXd& prior)
+      : model_(model),
+        options_(options),
+        targets_(targets),
+        prior_(prior),
+        coordinate_dof_(model.num_dof(), 0),
+        observed_(model.num_dof(), 0) {
+    for (const Link& link : model.links()) {
+      if (link.joint.type != JointType::kBall && link.joint.type != JointType::kFree) continue;
+      const int first = link.first_dof + (link.joint.type == JointType::kFree ? 3 : 0);
+      bool limited = false;
+      for (int k = 0; k < 3; ++k) {
+        limited |=
+            std::isfinite(model.dof(first + k).lower) || std::isfinite(model.dof(first + k).upper);
+      }
+      for (int k = 0; k < 3 && limited; ++k) coordinate_dof_[first + k] = 1;
+    }
+    std::vector<char> link_observed(model.num_links(), 0);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      if (Present(m)) link_observed[model.marker(m).link] = 1;
+    }
+    for (int l = model.num_links() - 1; l > 0; --l) {
+      if (link_observed[l]) link_observed[model.link(l).parent] = 1;
+    }
+    for (int k = 0; k < model.num_dof(); ++k) observed_[k] = link_observed[model.dof(k).link];
+  }
+
+  bool Present(int m) const { return model_.marker(m).weight > 0 && targets_.row(m).allFinite(); }
+  bool Observed(int k) const { return observed_[k]; }
+  bool Scalar(int k) const {  // a coordinate the solver steps and bounds directly
+    const JointType type = model_.link(model_.dof(k).link).joint.type;
+    const bool rotation_vector =
+        type == JointType::kBall || (type == JointType::kFree && k >= model_.link(0).first_dof + 3);
+    return !rotation_vector || coordinate_dof_[k];
+  }
+
+  Eigen::VectorXd Residuals(const Eigen::VectorXd& q) const {
+    const int n = model_.num_dof();
+    KinematicsData data(model_);
+    ForwardKinematics(model_, q, &data);
+    Eigen::VectorXd r(3 * model_.num_markers() + 2 * n);
+    r.setZero();
+    for (int m = 0; m < model_.num_markers(); ++m) {
+      if (!Present(m)) continue;
+      r.segment<3>(3 * m) = std::sqrt(model_.marker(m).weight) *
+                            (data.marker_in_world[m] - targets_.row(m).transpose());
+    }
+    const Eigen::VectorXd to_prior = Offset(prior_, q);
+    const Eigen::VectorXd to_default = Offset(model_.DefaultPose(), q);
+    for (int k = 0; k < n; ++k) {
+      const bool rotational = model_.dof(k).rotational;
+      const double prior_weight =
+          rotational ? options_.prior_rotation_weight : options_.prior_translation_weight;
+      const double default_weight =
+          rotational ? options_.default_rotation_weight : options_.default_translation_weight;
+      const int row = 3 * model_.num_markers() + 2 * k;
+      r[row] = std::sqrt(prior_weight) * to_prior[k];
+      if (!observed_[k]) r[row + 1] = std::sqrt(default_weight) * to_default[k];
+    }
+    return r;
+  }
+  double Cost(const Eigen::VectorXd& q) const { return Residuals(q).squaredNorm(); }
+
+  // q moved by h along step coordinate k.
+  Eigen::VectorXd Step(const Eigen::VectorXd& q, int k, double h) const {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(model_.num_dof());
+    v[k] = h;
+    Eigen::VectorXd moved = Integrate(model_, q, v);
+    if (coordinate_dof_[k]) moved = q + v;  // the other coordinates stay
+    return moved;
+  }
+
+ private:
+  // q (-) from: tangent differences, coordinate ones for limited rotation vectors.
+  Eigen::VectorXd Offset(const Eigen::VectorXd& from, const Eigen::VectorXd& q) const {
+    Eigen::VectorXd d = Difference(model_, from, q);
+    for (int k = 0; k < model_.num_dof(); ++k) {
+      if (coordinate_dof_[k]) d[k] = q[k] - from[k];
+    }
+    return d;
+  }
+
+  const Model& model_;
+  const MarkerIkOptions& options_;
+  const MarkerPositions& targets_;
+  const Eigen::VectorXd& prior_;
+  std::vector<char> coordinate_dof_, observed_;
+};
+
+// The system an iteration solves, against central differences of the cost:
+// the gradient against differences of the cost, the Gauss-Newton Hessian
+// against J^T J of the differenced residuals, on random trees without
+// limits, with limits around the pose (coordinate steps for limited ball
+// joints, nothing held) and with DOF on their bounds (held exactly when the
+// gradient pushes outward).
+TEST(MarkerIkSystemTest, GradientAndHessianMatchCentralDifferencesOfTheCost) {
+  std::mt19937 rng(61);
+  std::normal_distribution<double> noise(0, 0.01);
+  int num_held = 0, num_on_bound_free = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int kind = trial % 3;  // 0: no limits, 1: limits around q, 2: DOF on bounds
+    Model model = test::RandomTreeModel(rng, 14, 2);
+    const Eigen::VectorXd q = 0.7 * test::RandomPose(model, rng);
+    if (kind > 0) {
+      for (int k = model.link(0).first_dof + 6; k < model.num_dof(); ++k) {
+        model.mutable_dof(k).lower = q[k] - 0.3;
+        model.mutable_dof(k).upper = q[k] + 0.2;
+      }
+    }
+    MarkerPositions targets = MarkersAt(model, Perturbed(model, q, 5 * kDegree, rng));
+    std::uniform_int_distribution<int> link_pick(1, model.num_links() - 1);
+    const int hidden_a = link_pick(rng), hidden_b = link_pick(rng);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      const int link = model.marker(m).link;
+      if (link == hidden_a || link == hidden_b || m % 7 == 3) {
+        targets.row(m).setConstant(kNaN);
+      } else {
+        targets.row(m) += Eigen::RowVector3d(noise(rng), noise(rng), noise(rng));
+      }
+    }
+    const Eigen::VectorXd prior = Perturbed(model, q, 8 * kDegree, rng);
+    MarkerIkOptions options;
+    options.prior_rotation_weight = 1e-2;
+    options.prior_translation_weight = 3e-3;
+    options.default_rotation_weight = 4e-3;
+    options.default_translation_weight = 2e-3;
+
+    MarkerIkSystem system;
+    {
+      MarkerIkWorkspace workspace(model);
+      EvaluateMarkerIkSystem(model, options, targets, prior, q, &workspace, &system);
+    }
+    const CostFromDefinition cost(model, options, targets, prior);
+    std::vector<char> expect_held(model.num_dof(), 0);
+    if (kind == 2) {
+      // Every other bounded DOF on the bound its gradient pushes towards
+      // (held), the rest on the opposite bound (free); the bounds' values
+      // change neither the cost nor the system.
+      for (int k = model.link(0).first_dof + 6, i = 0; k < model.num_dof(); ++k, ++i) {
+        if (!cost.Scalar(k) || std::abs(system.gradient[k]) < 1e-9) continue;
+        const bool outward = i % 2 == 0;
+        if ((system.gradient[k] > 0) == outward) {
+          model.mutable_dof(k).lower = q[k];
+        } else {
+          model.mutable_dof(k).upper = q[k];
+        }
+        expect_held[k] = outward;
+        num_held += outward;
+        num_on_bound_free += !outward;
+      }
+      MarkerIkWorkspace workspace(model);
+      EvaluateMarkerIkSystem(model, options, targets, prior, q, &workspace, &system);
+    }
+    ASSERT_TRUE(system.enough_markers);
+    const int n = model.num_dof();
+    int unobserved = 0;
+    for (int k = 0; k < n; ++k) unobserved += !cost.Observed(k);
+    EXPECT_NEAR(system.cost, cost.Cost(q), 1e-12 * cost.Cost(q)) << trial;
+
+    const double h = 1e-6;
+    const Eigen::VectorXd residuals = cost.Residuals(q);
+    Eigen::MatrixXd jacobian(residuals.size(), n);
+    Eigen::VectorXd gradient(n);
+    for (int k = 0; k < n; ++k) {
+      const Eigen::VectorXd plus = cost.Step(q, k, h), minus = cost.Step(q, k, -h);
+      gradient[k] = (cost.Cost(plus) - cost.Cost(minus)) / (2 * h) / 2;  // the half gradient
+      jacobian.col(k) = (cost.Residuals(plus) - cost.Residuals(minus)) / (2 * h);
+    }
+    const Eigen::MatrixXd hessian = jacobian.transpose() * jacobian;
+    const double g_scale = std::max(1e-3, gradient.cwiseAbs().maxCoeff());
+    const double h_scale = hessian.cwiseAbs().maxCoeff();
+    EXPECT_LT((system.gradient - gradient).cwiseAbs().maxCoeff(), 1e-6 * g_scale)
+        << "trial " << trial << " (kind " << kind << ", " << n << " DOF, " << unobserved
+        << " unobserved)";
+    EXPECT_LT((system.hessian - hessian).cwiseAbs().maxCoeff(), 1e-6 * h_scale)
+        << "trial " << trial << " (kind " << kind << ")";
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(system.held[k], expect_held[k]) << "trial " << trial << " DOF " << k;
+    }
+  }
+  EXPECT_GT(num_held, 5);
+  EXPECT_GT(num_on_bound_free, 5);
 }
 
 TEST(MarkerIkOptionsTest, ValidateNamesTheFieldAndTheRule) {
