@@ -9,7 +9,7 @@
 // with 0.05 px centroid noise, blob radius from a 14 mm marker, blobs in
 // raster order as a detector reports them. The ray limits are those
 // mc-triangulate estimates from these frames (TriangulateCentroids'
-// EstimateCameraNoise with the default --outlier-sigma 4).
+// EstimateCameraNoise with the default --outlier-sigmas 4).
 //
 // Both methods run the same acceptance (virtual markers gathering rays,
 // refinement, selection, ghost test); they differ in how candidate pairs of

@@ -218,7 +218,7 @@ $(DIR)/%.c2d.h5: $(DIR)/%.frames.h5 $(CONFIG_DEP)
 	$(call stage,centroid,mc-centroid $*.frames.h5 -o $*.c2d.h5 $(threads) $(call setting,$*,CENTROID_ARGS))
 
 $(DIR)/%.m3d.h5: $(DIR)/%.c2d.h5 $$(if $$(call calib_of,$$*),$$(call in_dir,$$(call calib_of,$$*))) $(CONFIG_DEP)
-	$(call stage,triangulate,mc-triangulate $*.c2d.h5 -o $*.m3d.h5 $(threads) $(if $(call calib_of,$*),--calib $(call calib_of,$*)) $(call setting,$*,TRIANGULATE_ARGS))
+	$(call stage,triangulate,mc-triangulate $*.c2d.h5 -o $*.m3d.h5 $(threads) $(if $(call calib_of,$*),--calibration $(call calib_of,$*)) $(call setting,$*,TRIANGULATE_ARGS))
 
 $(DIR)/%.labels.h5: $(DIR)/%.m3d.h5 $$(if $$(call model_of,$$*),$$(call in_dir,$$(call model_of,$$*))) $(CONFIG_DEP)
 	@if [[ -z "$(call model_of,$*)" ]]; then mkdir -p $(log_dir); \

@@ -17,7 +17,7 @@
 #
 #   -c  compressions to compare; lz4:T is --compression lz4 --sparse T
 #   -t  how often (Hz) each fake camera looks for a software trigger
-#       (mc-fake-cameras --trigger-poll; Aravis's fake camera spins for the
+#       (mc-fake-cameras --trigger-poll-hz; Aravis's fake camera spins for the
 #       last millisecond of every poll period, so a high rate burns CPU)
 #   -n  render the trial with sensor noise on every pixel (mc-synth
 #       --noise-everywhere: realistic for compression, ~1 min to render)
@@ -64,7 +64,7 @@ for i in $(seq 0 9); do
   a=127.0.0.$((first + i))
   ip addr add "$a/32" dev lo && added+=("$a")
 done
-"$bin/mc-synth" -q --rig "$models/studio10.yaml" --duration 1 $noise --frames "$work/synth.frames.h5"
+"$bin/mc-synth" -q --rig "$models/studio10.yaml" --duration-s 1 $noise --frames-out "$work/synth.frames.h5"
 
 tick=$(getconf CLK_TCK)
 cores=$(nproc)
@@ -78,7 +78,7 @@ for k in $cameras_list; do
   for i in $(seq 1 "$k"); do
     args+=(--camera "$(printf cam%02d "$i")" --address "127.0.0.$((first + i - 1))")
   done
-  "$bin/mc-fake-cameras" "$work/synth.frames.h5" --trigger-poll "$poll" "${args[@]}" >"$work/fake.out" 2>"$work/fake.err" &
+  "$bin/mc-fake-cameras" "$work/synth.frames.h5" --trigger-poll-hz "$poll" "${args[@]}" >"$work/fake.out" 2>"$work/fake.err" &
   fake_pid=$!
   for _ in $(seq 100); do [ "$(wc -l <"$work/fake.out")" -ge "$k" ] && break; sleep 0.1; done
   idle_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
@@ -102,7 +102,7 @@ for k in $cameras_list; do
       load=$(cut -d' ' -f1 /proc/loadavg)
       fake_before=$(awk '{print $14 + $15}' "/proc/$fake_pid/stat")
       set +e
-      "$bin/mc-record" --config "$work/studio.yaml" -o "$work/t.frames.h5" --duration "$seconds" \
+      "$bin/mc-record" --config "$work/studio.yaml" -o "$work/t.frames.h5" --duration-s "$seconds" \
         --compression "$mode" --sparse "$sparse" 2>"$work/rec.err" &
       rec_pid=$!
       # Per-thread CPU ticks, sampled every 0.25 s until the recorder ends:

@@ -26,8 +26,8 @@ command -v chromium >/dev/null || { echo "report_bench: chromium is not on PATH 
 if [[ -z $dir ]]; then dir=$(mktemp -d); trap 'rm -rf "$dir"' EXIT; fi
 
 make_page() {  # name seconds
-  "$bin/mc-synth" -q --model human41 --rig studio10 --duration "$2" --seed 1 --ghosts 0.03 \
-    --centroids "$dir/$1.c2d.h5" --points "$dir/$1.m3d.h5" --labels "$dir/$1.labels.h5" --pose "$dir/$1.pose.h5"
+  "$bin/mc-synth" -q --model human41 --rig studio10 --duration-s "$2" --seed 1 --ghosts 0.03 \
+    --centroids-out "$dir/$1.c2d.h5" --points-out "$dir/$1.m3d.h5" --labels-out "$dir/$1.labels.h5" --pose-out "$dir/$1.pose.h5"
   local t0
   t0=$(date +%s%N)
   "$bin/mc-report" -q "$dir/$1".{c2d,m3d,labels,pose}.h5 -o "$dir/$1.html"

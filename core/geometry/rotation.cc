@@ -1,5 +1,7 @@
 #include "core/geometry/rotation.h"
 
+#include <Eigen/SVD>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -141,6 +143,17 @@ Eigen::Vector3d MatrixToEulerNear(const Eigen::Matrix3d& rotation, EulerOrder or
   first = Nearest(first, previous);
   second = Nearest(second, previous);
   return (first - previous).squaredNorm() <= (second - previous).squaredNorm() ? first : second;
+}
+
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d rotation = svd.matrixU() * svd.matrixV().transpose();
+  if (rotation.determinant() < 0) {
+    Eigen::Matrix3d u = svd.matrixU();
+    u.col(2) *= -1;
+    rotation = u * svd.matrixV().transpose();
+  }
+  return rotation;
 }
 
 }  // namespace mc

@@ -15,6 +15,12 @@ Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& rotation_vector);
 // Its inverse: a rotation vector with norm in [0, pi].
 Eigen::Vector3d LogSO3(const Eigen::Matrix3d& rotation);
 
+// The rotation nearest to `m` (Frobenius norm): U V^T of its SVD, with the
+// reflection fixed (U's last column negated) when det(U V^T) < 0. For a
+// matrix read from a file it removes the rounding; for a sum of rotations it
+// is their chordal mean.
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m);
+
 // Right Jacobian of SO(3): Exp(w + dw) ~= Exp(w) * Exp(Jr(w) * dw). Its
 // inverse maps a local (body-frame) increment back to rotation-vector space.
 Eigen::Matrix3d RightJacobianSO3(const Eigen::Vector3d& rotation_vector);

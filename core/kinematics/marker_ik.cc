@@ -9,6 +9,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 
 namespace mc {
 namespace {
@@ -21,9 +22,9 @@ constexpr double kMaxDamping = 1e16;
 
 void CheckFinite(double value, const char* field, bool positive) {
   if (!std::isfinite(value) || value < 0 || (positive && value == 0)) {
-    throw std::invalid_argument(std::string("MarkerIkOptions.") + field + " must be a finite " +
-                                (positive ? "positive" : "non-negative") + " number, got " +
-                                std::to_string(value));
+    ThrowOptionsError("MarkerIkOptions", field,
+                      std::string("must be a finite ") + (positive ? "positive" : "non-negative") +
+                          " number, got " + std::to_string(value));
   }
 }
 
@@ -50,12 +51,12 @@ void PriorBlock(const Eigen::Vector3d& x, Eigen::Matrix3d* block) {
 
 void MarkerIkOptions::Validate() const {
   if (max_iterations < 1) {
-    throw std::invalid_argument("MarkerIkOptions.max_iterations must be at least 1, got " +
-                                std::to_string(max_iterations));
+    ThrowOptionsError("MarkerIkOptions", "max_iterations",
+                      "must be at least 1, got " + std::to_string(max_iterations));
   }
   if (min_markers < 1) {
-    throw std::invalid_argument("MarkerIkOptions.min_markers must be at least 1, got " +
-                                std::to_string(min_markers));
+    ThrowOptionsError("MarkerIkOptions", "min_markers",
+                      "must be at least 1, got " + std::to_string(min_markers));
   }
   CheckFinite(step_tolerance, "step_tolerance", false);
   CheckFinite(cost_tolerance, "cost_tolerance", false);

@@ -85,7 +85,7 @@ struct MarkerIkOptions {
   // Fewer present markers (finite target, weight > 0) than this: no solve.
   int min_markers = 3;
 
-  // Throws std::invalid_argument naming the field and the rule it breaks.
+  // Throws OptionsError naming the field and the rule it breaks.
   void Validate() const;
 };
 

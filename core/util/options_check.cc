@@ -3,7 +3,10 @@
 namespace mc {
 
 void Require(bool ok, std::string_view options, std::string_view field, std::string_view rule) {
-  if (ok) return;
+  if (!ok) ThrowOptionsError(options, field, rule);
+}
+
+void ThrowOptionsError(std::string_view options, std::string_view field, std::string_view rule) {
   std::string message(options);
   message += '.';
   message += field;

@@ -3,10 +3,11 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#include <string>
+#include <vector>
 
 #include "core/util/error.h"
 #include "core/util/log.h"
-#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/std_streams.h"
 #include "mocap/version.h"
@@ -49,9 +50,21 @@ std::string CommandLineString(int argc, const char* const* argv) {
 
 int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
             const std::function<void()>& body) {
+  return RunTool(app, argc, argv, options, {}, body);
+}
+
+int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
+            std::span<const FlagAlias> aliases, const std::function<void()>& body) {
   const std::string name = app.get_name();
+  std::vector<std::string> warnings;
+  const std::vector<std::string> args = RewriteFlagAliases(argc, argv, aliases, &warnings);
+  for (const std::string& warning : warnings) {
+    std::fprintf(stderr, "%s: warning: %s\n", name.c_str(), warning.c_str());
+  }
+  std::vector<const char*> rewritten = {argc > 0 ? argv[0] : name.c_str()};
+  for (const std::string& arg : args) rewritten.push_back(arg.c_str());
   try {
-    app.parse(argc, argv);
+    app.parse(static_cast<int>(rewritten.size()), rewritten.data());
   } catch (const CLI::ParseError& e) {
     // --help and --version are "errors" with exit code 0 in CLI11.
     int code = app.exit(e);
@@ -70,11 +83,6 @@ int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
     body();
     return 0;
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "%s: usage error: %s\nRun '%s --help' for the options.\n", name.c_str(),
-                 e.what(), name.c_str());
-    return 2;
-  } catch (const OptionsError& e) {
-    // An Options struct's Validate(): its fields come from the command line.
     std::fprintf(stderr, "%s: usage error: %s\nRun '%s --help' for the options.\n", name.c_str(),
                  e.what(), name.c_str());
     return 2;

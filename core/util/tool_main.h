@@ -2,7 +2,10 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <span>
 #include <string>
+
+#include "core/util/flag_aliases.h"
 
 namespace mc {
 
@@ -24,5 +27,9 @@ std::string CommandLineString(int argc, const char* const* argv);
 // message on stderr), 2 a usage error. Never lets an exception escape.
 int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
             const std::function<void()>& body);
+// The same, with the tool's old flag spellings (flag_aliases.h), rewritten to
+// the new ones, with a warning, before parsing.
+int RunTool(CLI::App& app, int argc, char** argv, CommonOptions* options,
+            std::span<const FlagAlias> aliases, const std::function<void()>& body);
 
 }  // namespace mc

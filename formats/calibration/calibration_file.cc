@@ -1,9 +1,9 @@
 #include "formats/calibration/calibration_file.h"
 
-#include <Eigen/SVD>
 #include <cmath>
 #include <map>
 
+#include "core/geometry/rotation.h"
 #include "core/util/error.h"
 #include "formats/yaml/yaml_fields.h"
 
@@ -50,8 +50,7 @@ Eigen::Matrix3d ReadRotation(const yaml::Value& value, const std::string& camera
         "negate one camera axis consistently (x right, y down, z forward)");
   }
   // Project onto SO(3) so that rounding in the file does not accumulate.
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  return svd.matrixU() * svd.matrixV().transpose();
+  return NearestRotation(r);
 }
 
 Camera ReadCamera(const yaml::Value& item, int index,

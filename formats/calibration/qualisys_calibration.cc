@@ -1,12 +1,12 @@
 #include "formats/calibration/qualisys_calibration.h"
 
-#include <Eigen/SVD>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <string_view>
 
+#include "core/geometry/rotation.h"
 #include "core/util/error.h"
 #include "formats/xml/simple_xml.h"
 #include "formats/yaml/yaml_fields.h"
@@ -138,8 +138,7 @@ Camera ReadCamera(const XmlElement& element, int index, const std::string& sourc
                          yaml::FormatDouble(error) + ")",
                      "export the calibration again from QTM");
   }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  r = svd.matrixU() * svd.matrixV().transpose();
+  r = NearestRotation(r);
   const Eigen::Matrix3d flip = Eigen::Vector3d(1, -1, -1).asDiagonal();
   const Eigen::Vector3d centre(reader.Number(transform, "x"), reader.Number(transform, "y"),
                                reader.Number(transform, "z"));

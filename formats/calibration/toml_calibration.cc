@@ -1,6 +1,5 @@
 #include "formats/calibration/toml_calibration.h"
 
-#include <Eigen/SVD>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -278,8 +277,7 @@ Camera ReadCamera(const TomlTable& table, const std::string& source) {
                        "camera [" + table.name + "]: the rotation matrix is not a rotation",
                        "write an orthonormal matrix with determinant +1");
     }
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    rotation = svd.matrixU() * svd.matrixV().transpose();
+    rotation = NearestRotation(rotation);
   }
   const std::vector<double> t = Numbers(table, "translation", {3}, source);
   const Rigid3d camera_from_world(rotation, Eigen::Vector3d(t[0], t[1], t[2]));

@@ -1,4 +1,5 @@
 #include "formats/stage/frames_file.h"
+#include "core/util/options_check.h"
 
 #include <sys/mman.h>
 #include <unistd.h>
@@ -122,15 +123,22 @@ void RequireFilters(const h5::File& file, const h5::Dataset& images) {
 
 }  // namespace
 
-std::string FramesWriterOptions::Validate() const {
+void FramesWriterOptions::Validate() const {
+  constexpr const char* kName = "FramesWriterOptions";
   if (compression == FrameCompression::kDeflate && (deflate_level < 1 || deflate_level > 9)) {
-    return "deflate_level is " + std::to_string(deflate_level) + "; it must be 1 to 9";
+    ThrowOptionsError(
+        kName, "deflate_level",
+        "is " + std::to_string(deflate_level) + "; it must be 1 to 9 (--deflate-level)");
   }
   if (sparse_threshold < 0 || sparse_threshold > 65535) {
-    return "sparse_threshold is " + std::to_string(sparse_threshold) + "; it must be 0 to 65535";
+    ThrowOptionsError(
+        kName, "sparse_threshold",
+        "is " + std::to_string(sparse_threshold) + "; it must be 0 to 65535 (--sparse)");
   }
-  if (num_threads < 1) return "num_threads is " + std::to_string(num_threads) + "; it must be >= 1";
-  return "";
+  if (num_threads < 1) {
+    ThrowOptionsError(kName, "num_threads",
+                      "is " + std::to_string(num_threads) + "; it must be >= 1");
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -183,8 +191,7 @@ FramesWriter::~FramesWriter() = default;
 FramesWriter FramesWriter::Create(const std::string& path, std::vector<FrameCameraInfo> cameras,
                                   const TrialInfo& trial, const Provenance& provenance,
                                   const FramesWriterOptions& options) {
-  std::string invalid = options.Validate();
-  MC_CHECK(invalid.empty()) << "FramesWriterOptions: " << invalid;
+  options.Validate();
   MC_CHECK(trial.frame_index.empty()) << "FramesWriter appends frame_index frame by frame";
   CheckForWrite(FindCameraProblem(cameras), "FramesWriter");
   CheckForWrite(CheckTrial(trial), "FramesWriter");

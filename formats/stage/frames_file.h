@@ -68,8 +68,8 @@ struct FramesWriterOptions {
   // camera group; 0 (lossless) writes no attribute.
   int sparse_threshold = 0;
 
-  // Empty when valid, else which field breaks which rule.
-  std::string Validate() const;
+  // Throws OptionsError naming the field and the rule it breaks.
+  void Validate() const;
 };
 
 // One camera's part of one frame.

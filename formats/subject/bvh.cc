@@ -1,4 +1,5 @@
 #include "formats/subject/bvh.h"
+#include "core/util/options_check.h"
 
 #include <algorithm>
 #include <cctype>
@@ -610,17 +611,27 @@ std::vector<std::string> BvhTranslationNotes(const BvhFile& bvh) {
   return notes;
 }
 
-std::string BvhImportOptions::Check() const {
+void BvhImportOptions::Validate() const {
+  constexpr const char* kName = "BvhImportOptions";
   if (!(meters_per_unit > 0) || !std::isfinite(meters_per_unit)) {
-    return "BvhImportOptions.meters_per_unit must be a positive finite number (got " +
-           yaml::FormatDouble(meters_per_unit) + ")";
+    ThrowOptionsError(kName, "meters_per_unit",
+                      "must be a positive finite number (got " +
+                          yaml::FormatDouble(meters_per_unit) + ")");
   }
   if (world_up != "y" && world_up != "z") {
-    return "BvhImportOptions.world_up must be \"y\" or \"z\" (got \"" + world_up + "\")";
+    ThrowOptionsError(kName, "world_up", "must be \"y\" or \"z\" (got \"" + world_up + "\")");
   }
   if (!(capsule_radius_fraction >= 0) || !std::isfinite(capsule_radius_fraction)) {
-    return "BvhImportOptions.capsule_radius_fraction must be >= 0 (got " +
-           yaml::FormatDouble(capsule_radius_fraction) + ")";
+    ThrowOptionsError(kName, "capsule_radius_fraction",
+                      "must be >= 0 (got " + yaml::FormatDouble(capsule_radius_fraction) + ")");
+  }
+}
+
+std::string BvhImportOptions::Check() const {
+  try {
+    Validate();
+  } catch (const OptionsError& error) {
+    return error.what();
   }
   return "";
 }
@@ -650,8 +661,7 @@ Eigen::Vector3d BvhJointTranslation(const BvhFile& bvh, int joint, int frame) {
 }
 
 Model ModelFromBvh(const BvhFile& bvh, const BvhImportOptions& options) {
-  const std::string problem = options.Check();
-  if (!problem.empty()) throw std::invalid_argument(problem);
+  options.Validate();
   if (bvh.joints.empty()) throw std::invalid_argument("the BVH file has no joints");
   const double scale = options.meters_per_unit;
   const Eigen::Matrix3d up = UpRotation(options);

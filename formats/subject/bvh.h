@@ -68,7 +68,10 @@ struct BvhImportOptions {
   // Capsule radius as a fraction of the capsule's length.
   double capsule_radius_fraction = 0.15;
 
-  // Empty when valid, else which field breaks which rule.
+  // Throws OptionsError naming the field and the rule it breaks.
+  void Validate() const;
+  // Validate()'s message, or "" when valid. Deprecated: only until
+  // pipeline/subject/subject_template.cc calls Validate(); then remove.
   std::string Check() const;
 };
 

@@ -1,7 +1,7 @@
 #pragma once
 
 // Helpers for the bad-input tests: expect an InputError (optionally with the
-// file, the line and key words of the problem), find the line of a marked spot
+// file, the line and key words of the problem) or an OptionsError, find the line of a marked spot
 // in a test text, edit a test text, and damage a text at random.
 
 #include <gtest/gtest.h>
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 
 // EXPECT_THAT(text, HasSubstr(part)) without gmock.
 #define EXPECT_CONTAINS(text, part)                          \
@@ -29,6 +30,19 @@ InputError ExpectInputError(Body body) {
   }
   ADD_FAILURE() << "no InputError was thrown";
   return InputError("", "", "");
+}
+
+// Runs `body`, expects an OptionsError (an Options struct's Validate()),
+// returns its message ("" when none was thrown).
+template <typename Body>
+std::string ExpectOptionsError(Body body) {
+  try {
+    body();
+  } catch (const OptionsError& error) {
+    return error.what();
+  }
+  ADD_FAILURE() << "no OptionsError was thrown";
+  return "";
 }
 
 // 1 to max_edits random edits of `text` (erase a run, insert, overwrite,

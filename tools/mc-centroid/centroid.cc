@@ -11,6 +11,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "formats/stage/centroids_file.h"
@@ -187,50 +188,48 @@ void LearnMasks(const CentroidOptions& options, const FrameSource& source,
 
 void CentroidOptions::Validate() const {
   if (input_path.empty() == images.cameras.empty()) {
-    throw UsageError(input_path.empty()
-                         ? "no input: give a frames file, or image sequences with --images"
-                         : "give either a frames file or --images, not both");
+    throw OptionsError(input_path.empty()
+                           ? "no input: give a frames file, or image sequences with --images"
+                           : "give either a frames file or --images, not both");
   }
-  if (output_path.empty()) throw UsageError("no output: give -o OUTPUT.c2d.h5");
+  if (output_path.empty()) throw OptionsError("no output: give -o OUTPUT.c2d.h5");
   if (!images.cameras.empty()) {
-    if (!(images.frame_rate_hz > 0)) throw UsageError("--images needs --rate HZ (> 0)");
+    if (!(images.frame_rate_hz > 0)) throw OptionsError("--images needs --rate-hz HZ (> 0)");
     if (images.bit_depth != 0 && (images.bit_depth < 9 || images.bit_depth > 16))
-      throw UsageError("--bit-depth (of 16-bit image files) must be 9 to 16");
+      throw OptionsError("--bit-depth (of 16-bit image files) must be 9 to 16");
     for (size_t i = 0; i < images.cameras.size(); ++i) {
       if (images.cameras[i].camera_id.empty() || images.cameras[i].pattern.empty()) {
-        throw UsageError("--images needs ID=PATH (e.g. cam01=images/cam01)");
+        throw OptionsError("--images needs ID=PATH (e.g. cam01=images/cam01)");
       }
       for (size_t j = 0; j < i; ++j) {
         if (images.cameras[j].camera_id == images.cameras[i].camera_id) {
-          throw UsageError("--images names camera '" + images.cameras[i].camera_id + "' twice");
+          throw OptionsError("--images names camera '" + images.cameras[i].camera_id + "' twice");
         }
       }
     }
   } else if (images.frame_rate_hz != 0 || images.bit_depth != 0 ||
              !images.calibration_path.empty()) {
-    throw UsageError(
-        "--rate, --bit-depth and --calibration are for --images input only "
+    throw OptionsError(
+        "--rate-hz, --bit-depth and --calibration are for --images input only "
         "(a frames file carries them)");
   }
   if (!auto_threshold && threshold < 0 && camera_thresholds.empty()) {
-    throw UsageError("--threshold must be >= 0 DN");
+    throw OptionsError("--threshold must be >= 0 DN");
   }
-  if (threshold > 65535) throw UsageError("--threshold must be at most 65535 DN");
+  if (threshold > 65535) throw OptionsError("--threshold must be at most 65535 DN");
   for (const auto& [id, value] : camera_thresholds) {
     if (value < 0 || value > 65535 || id.empty()) {
-      throw UsageError("--threshold ID=N needs a camera id and 0 <= N <= 65535");
+      throw OptionsError("--threshold ID=N needs a camera id and 0 <= N <= 65535");
     }
   }
-  if (!(threshold_sigmas > 0)) throw UsageError("--threshold-sigmas must be > 0");
-  if (!(min_contrast_dn >= 0)) throw UsageError("--min-contrast must be >= 0 DN");
-  if (background_frames < 1) throw UsageError("--background-frames must be >= 1");
-  if (const std::string problem = detector.Validate(); !problem.empty()) {
-    throw UsageError(problem);
-  }
+  if (!(threshold_sigmas > 0)) throw OptionsError("--threshold-sigmas must be > 0");
+  if (!(min_contrast_dn >= 0)) throw OptionsError("--min-contrast must be >= 0 DN");
+  if (background_frames < 1) throw OptionsError("--background-frames must be >= 1");
+  detector.Validate();
   if (!(learn_mask_fraction >= 0 && learn_mask_fraction <= 1))
-    throw UsageError("--learn-mask-fraction must be in [0, 1]");
-  if (mask_margin_px < 0) throw UsageError("--mask-margin must be >= 0 px");
-  if (threads < 1) throw UsageError("--threads must be >= 1");
+    throw OptionsError("--learn-mask-fraction must be in [0, 1]");
+  if (mask_margin_px < 0) throw OptionsError("--mask-margin-px must be >= 0 px");
+  if (threads < 1) throw OptionsError("--threads must be >= 1");
 }
 
 std::string CentroidSummary::Report() const {

@@ -43,7 +43,7 @@ struct CentroidOptions {
   int threads = 1;
   std::string command_line;  // provenance
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -66,16 +67,21 @@ inline int FindBright(const uint16_t* row, int x, int end, uint16_t t) {
 
 }  // namespace
 
-std::string DetectorOptions::Validate() const {
-  if (min_area < 1) return "min_area must be >= 1 px, not " + std::to_string(min_area);
-  if (max_area < min_area) {
-    return "max_area (" + std::to_string(max_area) + ") must be >= min_area (" +
-           std::to_string(min_area) + ")";
+void DetectorOptions::Validate() const {
+  constexpr const char* kName = "DetectorOptions";
+  if (min_area < 1) {
+    ThrowOptionsError(kName, "min_area",
+                      "must be >= 1 px (--min-area-px), not " + std::to_string(min_area));
   }
-  if (!(min_roundness >= 0 && min_roundness <= 1)) return "min_roundness must be in [0, 1]";
-  if (!(refine_roundness >= 0 && refine_roundness <= 1))
-    return "refine_roundness must be in [0, 1]";
-  return "";
+  if (max_area < min_area) {
+    ThrowOptionsError(kName, "max_area",
+                      "(" + std::to_string(max_area) + ") must be >= min_area (" +
+                          std::to_string(min_area) + ") (--max-area-px)");
+  }
+  Require(min_roundness >= 0 && min_roundness <= 1, kName, "min_roundness",
+          "must be in [0, 1] (--min-roundness)");
+  Require(refine_roundness >= 0 && refine_roundness <= 1, kName, "refine_roundness",
+          "must be in [0, 1] (--refine-roundness)");
 }
 
 void DetectStats::Add(const DetectStats& o) {
@@ -90,8 +96,7 @@ void DetectStats::Add(const DetectStats& o) {
 }
 
 BlobDetector::BlobDetector(const DetectorOptions& options) : options_(options) {
-  const std::string problem = options.Validate();
-  MC_CHECK(problem.empty()) << problem;
+  options.Validate();
 }
 
 int32_t BlobDetector::Find(int32_t blob) {

@@ -60,8 +60,8 @@ struct DetectorOptions {
   bool split_merged = true;  // split merged markers
   bool fit_partial = true;   // refit blobs cut by the border, a mask or an occluder
 
-  // Empty when valid, else which field breaks which rule.
-  std::string Validate() const;
+  // Throws OptionsError naming the field and the rule it breaks.
+  void Validate() const;
 };
 
 // Counts of one or more Detect calls.

@@ -33,6 +33,13 @@ std::pair<std::string, int> ParseThreshold(const std::string& text) {
 
 }  // namespace
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--rate", "--rate-hz"},         {"--min-area", "--min-area-px"},
+    {"--max-area", "--max-area-px"}, {"--mask-margin", "--mask-margin-px"},
+    {"--write-mask", "--mask-out"},
+};
+
 int main(int argc, char** argv) {
   mc::CentroidOptions options;
   mc::CommonOptions common;
@@ -41,7 +48,7 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  mc-centroid trial.frames.h5 -o trial.c2d.h5\n"
       "  mc-centroid --images 'cam01=shots/cam01' --images 'cam02=shots/cam02/*.png' \\\n"
-      "              --rate 30 -o trial.c2d.h5",
+      "              --rate-hz 30 -o trial.c2d.h5",
       "mc-centroid");
   mc::AddCommonOptions(app, &common);
   std::vector<std::string> images, thresholds;
@@ -54,7 +61,7 @@ int main(int argc, char** argv) {
   app.add_option("--images", images,
                  "Instead of a frames file: CAMERA=DIR_OR_GLOB, one per camera (PGM, PNG, TIFF)")
       ->allow_extra_args(false);
-  app.add_option("--rate", options.images.frame_rate_hz, "Frame rate of --images (Hz)");
+  app.add_option("--rate-hz", options.images.frame_rate_hz, "Frame rate of --images (Hz)");
   app.add_option("--bit-depth", options.images.bit_depth,
                  "Significant bits of 16-bit --images files, 9-16 (default 16; 8-bit files: 8)");
   app.add_option("--calibration", options.images.calibration_path,
@@ -75,8 +82,8 @@ int main(int argc, char** argv) {
                  "Frames per camera to estimate the background from")
       ->capture_default_str();
   auto& detector = options.detector;
-  app.add_option("--min-area", detector.min_area, "Smallest blob (px)")->capture_default_str();
-  app.add_option("--max-area", detector.max_area, "Largest blob (px)")->capture_default_str();
+  app.add_option("--min-area-px", detector.min_area, "Smallest blob (px)")->capture_default_str();
+  app.add_option("--max-area-px", detector.max_area, "Largest blob (px)")->capture_default_str();
   app.add_option("--min-roundness", detector.min_roundness,
                  "Drop blobs less round than this (0..1)")
       ->capture_default_str();
@@ -93,12 +100,12 @@ int main(int argc, char** argv) {
   app.add_option("--learn-mask-fraction", options.learn_mask_fraction,
                  "Learned masks: fraction of the empty frames a pixel must be bright in (0: any)")
       ->capture_default_str();
-  app.add_option("--mask-margin", options.mask_margin_px, "Learned masks grow by this much (px)")
+  app.add_option("--mask-margin-px", options.mask_margin_px, "Learned masks grow by this much (px)")
       ->capture_default_str();
-  app.add_option("--write-mask", options.write_mask_path,
+  app.add_option("--mask-out", options.write_mask_path,
                  "Write the masks in use to this mc.masks YAML file");
 
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     for (const std::string& spec : images) {
       const size_t eq = spec.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {

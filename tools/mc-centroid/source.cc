@@ -138,7 +138,7 @@ class ImageSequenceSource : public FrameSource {
   explicit ImageSequenceSource(const ImageSequenceOptions& options) {
     if (options.cameras.empty()) throw UsageError("no image sequence given (--images ID=PATH)");
     if (!(options.frame_rate_hz > 0)) {
-      throw UsageError("image sequences need their frame rate: --rate HZ (> 0)");
+      throw UsageError("image sequences need their frame rate: --rate-hz HZ (> 0)");
     }
     size_t frames = 0;
     for (const ImageSequenceSpec& spec : options.cameras) {

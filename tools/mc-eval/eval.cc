@@ -5,6 +5,7 @@
 #include "core/util/error.h"
 #include "core/util/json_object.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
@@ -32,19 +33,19 @@ auto NamingFile(const std::string& file, Fn&& score) {
 }  // namespace
 
 void EvalOptions::Validate() const {
-  if (output_path.empty()) throw UsageError("give the stage file to score (OUTPUT.h5)");
+  if (output_path.empty()) throw OptionsError("give the stage file to score (OUTPUT.h5)");
   if (!(gate_px > 0) || !std::isfinite(gate_px)) {
-    throw UsageError("--gate-px must be a finite number > 0 (pixels)");
+    throw OptionsError("--gate-px must be a finite number > 0 (pixels)");
   }
   if (!(gate_mm > 0) || !std::isfinite(gate_mm)) {
-    throw UsageError("--gate-mm must be a finite number > 0 (millimetres)");
+    throw OptionsError("--gate-mm must be a finite number > 0 (millimetres)");
   }
   if (!against_path.empty() && !truth_path.empty()) {
-    throw UsageError("--against compares two labels files and takes no --truth");
+    throw OptionsError("--against compares two labels files and takes no --truth");
   }
 }
 
-std::string EvalSummary::Table() const {
+std::string EvalSummary::Report() const {
   std::string out = std::visit([](const auto& s) { return FormatTable(s); }, score);
   out += "  file " + output_path + "  " + (reference_how == "--against" ? "against " : "truth ") +
          reference_path;

@@ -20,7 +20,7 @@ struct EvalOptions {
   double gate_px = 2.0;      // centroid-to-projection gate
   double gate_mm = 15.0;     // point/label-to-marker gate (and label agreement)
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 
@@ -36,7 +36,7 @@ struct EvalSummary {
   std::variant<CentroidScore, PointScore, LabelScore, PoseScore, LabelAgreement> score;
 
   // A few human lines with units (stdout without --json).
-  std::string Table() const;
+  std::string Report() const;
   // One flat JSON object, one line without a newline: "kind", "file",
   // "truth" (or "against"), "gate_px"/"gate_mm", then the score's members
   // (report.h).

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   return mc::RunTool(app, argc, argv, &common, [&] {
     const mc::EvalSummary summary = mc::RunEval(options);
-    const std::string text = json ? summary.Json() + "\n" : summary.Table();
+    const std::string text = json ? summary.Json() + "\n" : summary.Report();
     std::fwrite(text.data(), 1, text.size(), stdout);
     std::fflush(stdout);
   });

@@ -13,6 +13,7 @@
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/std_streams.h"
 #include "formats/c3d/c3d.h"
 #include "formats/stage/frames_file.h"
@@ -180,9 +181,9 @@ ExportFormat FormatFromPath(const std::string& path) {
 }
 
 void ExportOptions::Validate() const {
-  if (input_path.empty()) throw UsageError("give the stage file to export (INPUT.h5)");
+  if (input_path.empty()) throw OptionsError("give the stage file to export (INPUT.h5)");
   if (output_path.empty()) {
-    throw UsageError("give the output file (-o OUTPUT.bvh|.trc|.c3d|.csv)");
+    throw OptionsError("give the output file (-o OUTPUT.bvh|.trc|.c3d|.csv)");
   }
   const ExportFormat target = TargetFormat(*this);
   if (!frames.empty()) {
@@ -191,39 +192,40 @@ void ExportOptions::Validate() const {
     if (colon == std::string::npos || !ParseFrameBound(frames.substr(0, colon), 0, &a) ||
         !ParseFrameBound(frames.substr(colon + 1), 1, &b) ||
         (colon + 1 < frames.size() && b <= a)) {
-      throw UsageError(
+      throw OptionsError(
           "--frames must be A:B with whole numbers 0 <= A < B (rows A to B-1; "
           "either may be left out), not '" +
           frames + "'");
     }
   }
   if (rotation_only && target != ExportFormat::kBvh) {
-    throw UsageError("--rotation-only is for BVH output");
+    throw OptionsError("--rotation-only is for BVH output");
   }
   EulerOrder order;
   if (!ParseEulerOrder(rotation_order, &order)) {
-    throw UsageError("--rotation-order must be one of XYZ, XZY, YXZ, YZX, ZXY, ZYX, not '" +
-                     rotation_order + "'");
+    throw OptionsError("--rotation-order must be one of XYZ, XZY, YXZ, YZX, ZXY, ZYX, not '" +
+                       rotation_order + "'");
   }
   if (!units.empty() && units != "m" && units != "cm" && units != "mm") {
-    throw UsageError("--units must be m, cm or mm, not '" + units + "'");
+    throw OptionsError("--length-unit must be m, cm or mm, not '" + units + "'");
   }
-  if (up != "y" && up != "z") throw UsageError("--up must be y or z, not '" + up + "'");
+  if (up != "y" && up != "z") throw OptionsError("--up must be y or z, not '" + up + "'");
   if (target == ExportFormat::kCsv && !units.empty() && units != "m") {
-    throw UsageError("CSV is written in SI units (m): --units " + units + " does not apply");
+    throw OptionsError("CSV is written in SI units (m): --length-unit " + units +
+                       " does not apply");
   }
   if (target == ExportFormat::kCsv && up != "z") {
-    throw UsageError("CSV keeps the file's world frame: --up does not apply");
+    throw OptionsError("CSV keeps the file's world frame: --up does not apply");
   }
   if (target == ExportFormat::kC3d && !units.empty() && units != "mm") {
-    throw UsageError("C3D is written in millimetres: --units " + units + " does not apply");
+    throw OptionsError("C3D is written in millimetres: --length-unit " + units + " does not apply");
   }
   if (target == ExportFormat::kC3d && up != "z") {
-    throw UsageError("C3D keeps the file's world frame (z up): --up does not apply");
+    throw OptionsError("C3D keeps the file's world frame (z up): --up does not apply");
   }
 }
 
-std::string ExportSummary::Message() const {
+std::string ExportSummary::Report() const {
   std::string text = "wrote " + output_path + " (" + ToString(format) + ", " +
                      std::to_string(frames_written) + " of " + std::to_string(frames_in_file) +
                      " frames of a " + input_kind + " file, from row " +

@@ -52,7 +52,7 @@ struct ExportOptions {
   // slider joints there lose their translation, with a warning).
   bool rotation_only = false;
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 
@@ -71,7 +71,7 @@ struct ExportSummary {
   // frames are evenly spaced, so a BVH with gaps plays them back shortened.
   int64_t frame_gaps = 0;
 
-  std::string Message() const;  // one human line
+  std::string Report() const;  // one human line
 };
 
 // The format an output path's extension names; throws UsageError otherwise.

@@ -4,6 +4,11 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-export/export.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--units", "--length-unit"},
+};
+
 int main(int argc, char** argv) {
   CLI::App app{
       "Writes a stage file for other programs: a pose file (*.pose.h5) as BVH (the model's "
@@ -33,7 +38,7 @@ int main(int argc, char** argv) {
                  "BVH: the Euler order of every joint's rotation channels (XYZ, XZY, YXZ, YZX, "
                  "ZXY, ZYX); ZXY writes 'Zrotation Xrotation Yrotation', R = Rz*Rx*Ry")
       ->capture_default_str();
-  app.add_option("--units", options.units,
+  app.add_option("--length-unit", options.units,
                  "BVH and TRC length unit: m, cm or mm (default: cm for BVH, mm for TRC); CSV "
                  "is always m, C3D mm");
   app.add_option("--up", options.up,
@@ -44,7 +49,7 @@ int main(int argc, char** argv) {
   app.add_flag("--rotation-only", options.rotation_only,
                "BVH: only rotation channels below the root (joints that translate, e.g. BVH "
                "joints with animated position channels, lose their translation, with a warning)");
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     const mc::ExportSummary summary = mc::RunExport(options);
     MC_LOG(kInfo) << summary.Message();
   });

@@ -10,6 +10,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "formats/stage/frames_file.h"
 
 namespace mc {
@@ -72,12 +73,15 @@ void SetRegister(ArvFakeCamera* camera, guint32 address, guint32 value) {
 
 }  // namespace
 
-std::string FakeCamerasOptions::Validate() const {
-  if (frames_path.empty()) return "frames_path is empty";
-  if (max_frames < 1) return "max_frames is " + std::to_string(max_frames) + "; it must be >= 1";
-  if (!(trigger_poll_hz > 0.0)) return "trigger_poll_hz must be > 0";
-  if (kill_after_frames < 0) return "kill_after_frames must be >= 0";
-  return "";
+void FakeCamerasOptions::Validate() const {
+  constexpr const char* kName = "FakeCamerasOptions";
+  Require(!frames_path.empty(), kName, "frames_path", "is empty: give the frames file");
+  if (max_frames < 1) {
+    ThrowOptionsError(kName, "max_frames",
+                      "is " + std::to_string(max_frames) + "; it must be >= 1 (--max-frames)");
+  }
+  Require(trigger_poll_hz > 0.0, kName, "trigger_poll_hz", "must be > 0 (--trigger-poll-hz)");
+  Require(kill_after_frames >= 0, kName, "kill_after_frames", "must be >= 0 (--kill-after)");
 }
 
 struct FakeCameras::Impl {
@@ -92,8 +96,7 @@ struct FakeCameras::Impl {
 };
 
 FakeCameras::FakeCameras(const FakeCamerasOptions& options) : impl_(std::make_unique<Impl>()) {
-  const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw UsageError("mc-fake-cameras: " + invalid);
+  options.Validate();
   FramesReader reader = FramesReader::Open(options.frames_path);
   std::vector<int> indices;
   if (options.cameras.empty()) {

@@ -34,7 +34,8 @@ struct FakeCamerasOptions {
   // many images.
   int64_t kill_after_frames = 0;
 
-  std::string Validate() const;
+  // Throws OptionsError naming the field and the rule it breaks.
+  void Validate() const;
 };
 
 // One served camera, as a recorder finds it.

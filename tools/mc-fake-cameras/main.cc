@@ -10,6 +10,11 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-fake-cameras/fake_cameras.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--trigger-poll", "--trigger-poll-hz"},
+};
+
 int main(int argc, char** argv) {
   mc::FakeCamerasOptions options;
   mc::CommonOptions common;
@@ -35,14 +40,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-frames", options.max_frames,
                  "Images kept in memory per camera; image n is frame n modulo this")
       ->capture_default_str();
-  app.add_option("--trigger-poll", options.trigger_poll_hz,
+  app.add_option("--trigger-poll-hz", options.trigger_poll_hz,
                  "How often (Hz) a camera looks for a software trigger")
       ->capture_default_str();
   app.add_option("--kill-after", options.kill_after_frames,
                  "SIGKILL this process after serving N images from one camera (0: never)")
       ->capture_default_str();
 
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     // Block the stop signals before Aravis starts its threads, so that only
     // sigwait below receives them.
     sigset_t stop;

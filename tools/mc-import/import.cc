@@ -13,6 +13,7 @@
 #include "core/kinematics/model.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "formats/c3d/c3d.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
@@ -313,42 +314,43 @@ void ImportBvh(const ImportOptions& options, ImportSummary* summary) {
 }  // namespace
 
 void ImportOptions::Validate() const {
-  if (input_path.empty()) throw UsageError("give the file to import (*.c3d, *.trc or *.bvh)");
-  if (output_path.empty()) throw UsageError("give the output file with -o");
+  if (input_path.empty()) throw OptionsError("give the file to import (*.c3d, *.trc or *.bvh)");
+  if (output_path.empty()) throw OptionsError("give the output file with -o");
   const std::string ext = Extension(input_path);
   if (ext != ".c3d" && ext != ".trc" && ext != ".bvh" && ext != ".osim") {
-    throw UsageError("the input '" + input_path +
-                     "' must end in .c3d, .trc, .bvh or .osim (any case): mc-import reads those");
+    throw OptionsError("the input '" + input_path +
+                       "' must end in .c3d, .trc, .bvh or .osim (any case): mc-import reads those");
   }
-  if (input_path == output_path) throw UsageError("-o must not be the input file");
+  if (input_path == output_path) throw OptionsError("-o must not be the input file");
   if (as_points && ext == ".bvh") {
-    throw UsageError("--as-points takes a C3D or TRC file (a BVH file holds no points)");
+    throw OptionsError("--as-points takes a C3D or TRC file (a BVH file holds no points)");
   }
-  if (shuffle && !as_points) throw UsageError("--shuffle needs --as-points");
+  if (shuffle && !as_points) throw OptionsError("--shuffle needs --as-points");
   if (!(drop_fraction >= 0 && drop_fraction < 1)) {
-    throw UsageError("--drop-fraction must be in [0, 1) (the probability that a point is dropped)");
+    throw OptionsError(
+        "--drop-fraction must be in [0, 1) (the probability that a point is dropped)");
   }
   if (!(ghost_fraction >= 0 && ghost_fraction <= 10)) {
-    throw UsageError("--ghost-fraction must be in [0, 10] (ghosts per point of the frame)");
+    throw OptionsError("--ghost-fraction must be in [0, 10] (ghosts per point of the frame)");
   }
   if (!(ghost_margin_m >= 0 && std::isfinite(ghost_margin_m))) {
-    throw UsageError("--ghost-margin must be a finite length >= 0 (metres)");
+    throw OptionsError("--ghost-margin-m must be a finite length >= 0 (metres)");
   }
   if ((drop_fraction > 0 || ghost_fraction > 0) && !as_points) {
-    throw UsageError("--drop-fraction and --ghost-fraction need --as-points");
+    throw OptionsError("--drop-fraction and --ghost-fraction need --as-points");
   }
   if (!(std::isfinite(bvh_meters_per_unit) && bvh_meters_per_unit > 0)) {
-    throw UsageError("--bvh-meters-per-unit must be a finite number > 0");
+    throw OptionsError("--bvh-unit-m must be a finite number > 0");
   }
   if (!file_up.empty() && file_up != "y" && file_up != "z") {
-    throw UsageError("--file-up must be y or z");
+    throw OptionsError("--file-up must be y or z");
   }
   if (!file_up.empty() && ext == ".bvh") {
-    throw UsageError("--file-up is for C3D and TRC files (BVH: --bvh-world-up)");
+    throw OptionsError("--file-up is for C3D and TRC files (BVH: --bvh-world-up)");
   }
-  if (allow_truncated && ext != ".c3d") throw UsageError("--allow-truncated is for C3D files");
+  if (allow_truncated && ext != ".c3d") throw OptionsError("--allow-truncated is for C3D files");
   if (bvh_world_up != "z" && bvh_world_up != "y") {
-    throw UsageError("--bvh-world-up must be z or y");
+    throw OptionsError("--bvh-world-up must be z or y");
   }
 }
 

@@ -57,7 +57,7 @@ struct ImportOptions {
   std::string bvh_world_up = "z";     // "z" or "y"
   std::string command_line;           // provenance
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 

@@ -6,6 +6,12 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-import/import.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--bvh-meters-per-unit", "--bvh-unit-m"},
+    {"--ghost-margin", "--ghost-margin-m"},
+};
+
 int main(int argc, char** argv) {
   CLI::App app{
       "Imports marker data of other systems. C3D or TRC -> a labels file (markers in metres, "
@@ -36,9 +42,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--ghost-fraction", options.ghost_fraction,
                  "With --as-points: add this many ghost points per point of the frame, uniform in "
-                 "the bounding box of the frame's points grown by --ghost-margin")
+                 "the bounding box of the frame's points grown by --ghost-margin-m")
       ->capture_default_str();
-  app.add_option("--ghost-margin", options.ghost_margin_m,
+  app.add_option("--ghost-margin-m", options.ghost_margin_m,
                  "With --ghost-fraction: metres added to the points' bounding box on every side")
       ->capture_default_str();
   app.add_flag("--keep-non-markers", options.keep_non_markers,
@@ -54,12 +60,12 @@ int main(int argc, char** argv) {
                  "file is rotated into the Z-up world");
   app.add_flag("--strip-subject-prefix", options.strip_subject_prefix,
                "Remove a 'Subject:' prefix from marker names (Vicon's 'Male:LFWT' -> 'LFWT')");
-  app.add_option("--bvh-meters-per-unit", options.bvh_meters_per_unit,
+  app.add_option("--bvh-unit-m", options.bvh_meters_per_unit,
                  "BVH: metres per file unit (CMU's cgspeed files: 0.056444)")
       ->capture_default_str();
   app.add_option("--bvh-world-up", options.bvh_world_up, "BVH: the model world's up axis, z or y")
       ->capture_default_str();
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     options.zero_is_missing = !keep_zeros;
     options.command_line = mc::CommandLineString(argc, argv);
     const mc::ImportSummary summary = mc::RunImport(options);

@@ -35,6 +35,14 @@ void InstallSignalHandlers() {
 
 }  // namespace
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--frames", "--frame-count"},
+    {"--duration", "--duration-s"},
+    {"--flush-interval", "--flush-interval-s"},
+    {"--camera-timeout", "--camera-timeout-s"},
+};
+
 int main(int argc, char** argv) {
   // After a failed write the file is closed where it stands (FramesWriter::
   // Keep), and under a file size limit (RLIMIT_FSIZE) even that close fails;
@@ -47,8 +55,8 @@ int main(int argc, char** argv) {
       "Records synchronized frames from GigE Vision cameras into a frames file.\n"
       "Examples:\n"
       "  mc-record --list\n"
-      "  mc-record --config studio.yaml -o trial.frames.h5 --frames 300\n"
-      "  mc-record --config studio.yaml -o trial.frames.h5 --duration 60 --compression deflate\n"
+      "  mc-record --config studio.yaml -o trial.frames.h5 --frame-count 300\n"
+      "  mc-record --config studio.yaml -o trial.frames.h5 --duration-s 60 --compression deflate\n"
       "  mc-record --config studio.yaml -o trial.frames.h5 --compression lz4 --sparse 12\n"
       "  mc-record --recover .trial.frames.h5.tmp-1234 -o trial.frames.h5\n"
       "Exit status: 0 all frames of all cameras, 1 error, 2 usage, 3 some camera lost frames.",
@@ -59,8 +67,9 @@ int main(int argc, char** argv) {
   app.add_flag("--list", list, "List the cameras found (id, vendor, model, serial, address)");
   app.add_option("--config", options.config_path, "The studio configuration (mc.record YAML)");
   app.add_option("-o,--output", options.output_path, "The frames file to write (*.frames.h5)");
-  app.add_option("--frames", options.frames, "Frames to record (0: until --duration or a signal)");
-  app.add_option("--duration", options.duration_s, "Seconds to record (0: until a signal)");
+  app.add_option("--frame-count", options.frames,
+                 "Frames to record (0: until --duration-s or a signal)");
+  app.add_option("--duration-s", options.duration_s, "Seconds to record (0: until a signal)");
   app.add_option("--compression", compression,
                  "none, deflate (in-process zlib) or lz4 (HDF5 LZ4 filter 32004; readers need "
                  "hdf5-filter-plugin)")
@@ -70,10 +79,10 @@ int main(int argc, char** argv) {
                  "0: off); stored in the file")
       ->capture_default_str();
   app.add_option("--deflate-level", options.writer.deflate_level, "1-9")->capture_default_str();
-  app.add_option("--flush-interval", options.flush_interval_s,
+  app.add_option("--flush-interval-s", options.flush_interval_s,
                  "Seconds between flushes; a killed recorder leaves the frames up to the last")
       ->capture_default_str();
-  app.add_option("--camera-timeout", options.camera_timeout_s,
+  app.add_option("--camera-timeout-s", options.camera_timeout_s,
                  "A camera silent this long (s) while images are due is lost")
       ->capture_default_str();
   app.add_option("--recover", recover,
@@ -82,7 +91,7 @@ int main(int argc, char** argv) {
   InstallSignalHandlers();
   int status = 0;
   bool frames_lost = false;
-  const int exit_code = mc::RunTool(app, argc, argv, &common, [&] {
+  const int exit_code = mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     if (list) {
       std::cout << mc::ListCamerasTable() << std::flush;
       return;

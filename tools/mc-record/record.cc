@@ -20,6 +20,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "formats/calibration/calibration_file.h"
 #include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/stage_provenance.h"
@@ -198,14 +199,16 @@ std::string StatusLine(const std::vector<std::unique_ptr<CameraCapture>>& captur
 
 void RequestRecordStop(int signal_number) { g_stop_signal.store(signal_number); }
 
-std::string RecordOptions::Validate() const {
-  if (config_path.empty()) return "no --config given";
-  if (output_path.empty()) return "no -o/--output given";
-  if (frames < 0) return "--frames must be >= 0";
-  if (duration_s < 0 || !std::isfinite(duration_s)) return "--duration must be >= 0";
-  if (!(flush_interval_s > 0)) return "--flush-interval must be > 0";
-  if (!(camera_timeout_s > 0)) return "--camera-timeout must be > 0";
-  return writer.Validate();
+void RecordOptions::Validate() const {
+  constexpr const char* kName = "RecordOptions";
+  Require(!config_path.empty(), kName, "config_path", "is empty: give --config");
+  Require(!output_path.empty(), kName, "output_path", "is empty: give -o/--output");
+  Require(frames >= 0, kName, "frames", "must be >= 0 (--frame-count)");
+  Require(duration_s >= 0 && std::isfinite(duration_s), kName, "duration_s",
+          "must be >= 0 (--duration-s)");
+  Require(flush_interval_s > 0, kName, "flush_interval_s", "must be > 0 (--flush-interval-s)");
+  Require(camera_timeout_s > 0, kName, "camera_timeout_s", "must be > 0 (--camera-timeout-s)");
+  writer.Validate();
 }
 
 bool RecordSummary::AnyMissing() const {
@@ -264,8 +267,7 @@ struct AravisSession {
 };
 
 RecordSummary RunRecord(const RecordOptions& options) {
-  const std::string invalid = options.Validate();
-  if (!invalid.empty()) throw UsageError(invalid);
+  options.Validate();
   AravisSession aravis;
   const RecordConfig config = ReadRecordConfig(options.config_path);
   FramesWriterOptions writer_options = options.writer;
@@ -338,7 +340,7 @@ RecordSummary RunRecord(const RecordOptions& options) {
 
   RecordSummary summary;
   summary.output_path = options.output_path;
-  summary.stop_reason = options.frames > 0 ? "--frames reached" : "--duration reached";
+  summary.stop_reason = options.frames > 0 ? "--frame-count reached" : "--duration-s reached";
   const bool draw_status = isatty(STDERR_FILENO) && LogEnabled(LogLevel::kInfo);
   std::vector<int64_t> last_images(captures.size(), 0);
   double last_bytes = 0;

@@ -19,8 +19,8 @@ namespace mc {
 struct RecordOptions {
   std::string config_path;
   std::string output_path;
-  int64_t frames = 0;     // frames to record; 0: --duration or until SIGINT/SIGTERM
-  double duration_s = 0;  // seconds to record; 0: --frames or until a signal
+  int64_t frames = 0;     // frames to record; 0: --duration-s or until SIGINT/SIGTERM
+  double duration_s = 0;  // seconds to record; 0: --frame-count or until a signal
   FramesWriterOptions writer;
   // Given on the command line: then the config's compression / sparse are ignored.
   bool compression_given = false, sparse_given = false;
@@ -29,7 +29,8 @@ struct RecordOptions {
   double status_interval_s = 1.0;
   std::string command_line;
 
-  std::string Validate() const;
+  // Throws OptionsError naming the field and the rule it breaks.
+  void Validate() const;
 };
 
 struct CameraRecordSummary {
@@ -55,14 +56,14 @@ struct RecordSummary {
   double writer_cpu_s = 0;    // the writer thread's CPU (zeroing, compressing, writing)
   double file_bytes = 0;      // the output's size on disk
   int64_t forced_frames = 0;  // frames written while a camera still lagged
-  std::string stop_reason;    // "--frames reached", "SIGINT", ...
+  std::string stop_reason;    // "--frame-count reached", "SIGINT", ...
   std::vector<CameraRecordSummary> cameras;
 
   bool AnyMissing() const;
   std::string Report() const;
 };
 
-// Records until --frames or --duration is reached, or RequestRecordStop().
+// Records until --frame-count or --duration-s is reached, or RequestRecordStop().
 // Throws InputError for a bad config, a camera that cannot be found or set up,
 // and a failed write (a full disk: the message names the leftover holding
 // the frames up to the last flush).

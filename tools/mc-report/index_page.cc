@@ -7,6 +7,7 @@
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 #include "mocap/version.h"
 #include "tools/mc-report/html_page.h"
 
@@ -29,12 +30,12 @@ std::string Unescape(std::string text) {
 }  // namespace
 
 void IndexOptions::Validate() const {
-  if (report_paths.empty()) throw UsageError("report_paths: give the report pages to list");
-  if (output_path.empty()) throw UsageError("output_path: give the index page to write (-o)");
+  if (report_paths.empty()) throw OptionsError("report_paths: give the report pages to list");
+  if (output_path.empty()) throw OptionsError("output_path: give the index page to write (-o)");
   for (const std::string& path : report_paths) {
     if (path == output_path) {
-      throw UsageError("output_path '" + output_path +
-                       "' is also a listed report; name another file");
+      throw OptionsError("output_path '" + output_path +
+                         "' is also a listed report; name another file");
     }
   }
 }

@@ -14,7 +14,7 @@ struct IndexOptions {
   std::string output_path;                // the index page
   std::string title = "Trials";
 
-  // Throws UsageError naming the field that breaks a rule.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 

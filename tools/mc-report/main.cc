@@ -45,6 +45,6 @@ int main(int argc, char** argv) {
     options.output_path = output;
     options.calibration_report_path = calibration_report;
     const mc::ReportSummary summary = mc::RunReport(options);
-    if (!common.quiet) std::fprintf(stderr, "%s\n", summary.Message(output).c_str());
+    if (!common.quiet) std::fprintf(stderr, "%s\n", summary.Report().c_str());
   });
 }

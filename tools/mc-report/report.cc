@@ -6,6 +6,7 @@
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 #include "tools/mc-report/blob_writer.h"
 #include "tools/mc-report/html_page.h"
 #include "tools/mc-report/trial_figures.h"
@@ -17,20 +18,21 @@ namespace mc {
 
 void ReportOptions::Validate() const {
   if (input_paths.empty()) {
-    throw UsageError("input_paths: give at least one stage file of the trial (*.pose.h5, ...)");
+    throw OptionsError("input_paths: give at least one stage file of the trial (*.pose.h5, ...)");
   }
-  if (output_path.empty()) throw UsageError("output_path: give the page to write (-o report.html)");
+  if (output_path.empty())
+    throw OptionsError("output_path: give the page to write (-o report.html)");
   if (output_path == "-")
-    throw UsageError("output_path: the report is a file; '-' is not supported");
+    throw OptionsError("output_path: the report is a file; '-' is not supported");
   for (const std::string& path : input_paths) {
-    if (path == "-") throw UsageError("input_paths: the report reads files, not stdin ('-')");
+    if (path == "-") throw OptionsError("input_paths: the report reads files, not stdin ('-')");
     if (path == output_path) {
-      throw UsageError("output_path '" + output_path + "' is also an input; name another file");
+      throw OptionsError("output_path '" + output_path + "' is also an input; name another file");
     }
   }
 }
 
-std::string ReportSummary::Message(const std::string& output_path) const {
+std::string ReportSummary::Report() const {
   char text[512];
   std::snprintf(text, sizeof(text),
                 "mc-report: %s: %lld frames, %d markers, %d cameras, %.1f %% labeled -> %s "
@@ -81,6 +83,7 @@ ReportSummary RunReport(const ReportOptions& options) {
 
   ReportSummary summary;
   summary.trial_name = inputs.trial_name;
+  summary.output_path = options.output_path;
   summary.num_frames = figures.num_frames;
   summary.num_markers = inputs.labels ? inputs.labels->num_markers() : 0;
   summary.num_cameras = figures.num_cameras;

@@ -16,12 +16,13 @@ struct ReportOptions {
   // per-camera figures join the camera table and get a plot.
   std::string calibration_report_path;
 
-  // Throws UsageError naming the field that breaks a rule.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 
 struct ReportSummary {
   std::string trial_name;
+  std::string output_path;  // the page written
   int64_t num_frames = 0;
   int num_markers = 0;
   int num_cameras = 0;
@@ -33,7 +34,7 @@ struct ReportSummary {
   std::vector<std::string> warnings;  // the summary's warnings
 
   // A line for stderr: what was written.
-  std::string Message(const std::string& output_path) const;
+  std::string Report() const;
 };
 
 // Reads the inputs, writes the page atomically (nothing under output_path on

@@ -4,6 +4,12 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-solve/solve.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--smooth-rotation-accel", "--smooth-rotation-accel-rad-s2"},
+    {"--smooth-translation-accel", "--smooth-translation-accel-m-s2"},
+};
+
 int main(int argc, char** argv) {
   CLI::App app{
       "Solves the subject's joint angles frame by frame from a labels file (*.labels.h5) by "
@@ -47,10 +53,10 @@ int main(int argc, char** argv) {
   app.add_option("--smooth-noise-mm", smooth_noise_mm,
                  "--smooth: marker noise (mm per coordinate) the fit assumes")
       ->capture_default_str();
-  app.add_option("--smooth-rotation-accel", smooth.rotation_accel,
+  app.add_option("--smooth-rotation-accel-rad-s2", smooth.rotation_accel,
                  "--smooth: expected joint angular acceleration (rad/s^2); smaller is smoother")
       ->capture_default_str();
-  app.add_option("--smooth-translation-accel", smooth.translation_accel,
+  app.add_option("--smooth-translation-accel-m-s2", smooth.translation_accel,
                  "--smooth: expected acceleration of translations (m/s^2)")
       ->capture_default_str();
   app.add_option("--smooth-window", smooth.window_frames, "--smooth: frames kept per window")
@@ -61,7 +67,7 @@ int main(int argc, char** argv) {
   app.add_option("--smooth-iterations", smooth.max_iterations,
                  "--smooth: Levenberg-Marquardt iterations per window at most")
       ->capture_default_str();
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     smooth.marker_noise_m = smooth_noise_mm * 1e-3;
     options.flip_min_rms_m = flip_min_rms_mm * 1e-3;
     options.threads = common.threads;

@@ -13,6 +13,7 @@
 
 #include "core/geometry/rotation.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "tools/mc-solve/smooth_costs.h"
 
@@ -166,19 +167,19 @@ WindowOutcome SolveWindow(const Model& model, const SmoothOptions& options,
 void SmoothOptions::Validate() const {
   auto positive = [](double value, const char* option) {
     if (!(value > 0) || !std::isfinite(value)) {
-      throw UsageError(std::string(option) + " must be a finite number > 0");
+      throw OptionsError(std::string(option) + " must be a finite number > 0");
     }
   };
   positive(marker_noise_m, "--smooth-noise-mm");
-  positive(rotation_accel, "--smooth-rotation-accel");
-  positive(translation_accel, "--smooth-translation-accel");
+  positive(rotation_accel, "--smooth-rotation-accel-rad-s2");
+  positive(translation_accel, "--smooth-translation-accel-m-s2");
   if (!(anchor_weight >= 0) || !std::isfinite(anchor_weight)) {
-    throw UsageError("the smoothing anchor weight must be a finite number >= 0");
+    throw OptionsError("the smoothing anchor weight must be a finite number >= 0");
   }
-  if (window_frames < 3) throw UsageError("--smooth-window must be at least 3 frames");
-  if (overlap_frames < 0) throw UsageError("--smooth-overlap must be >= 0 frames");
-  if (max_iterations < 1) throw UsageError("--smooth-iterations must be at least 1");
-  if (threads < 1) throw UsageError("--threads must be at least 1");
+  if (window_frames < 3) throw OptionsError("--smooth-window must be at least 3 frames");
+  if (overlap_frames < 0) throw OptionsError("--smooth-overlap must be >= 0 frames");
+  if (max_iterations < 1) throw OptionsError("--smooth-iterations must be at least 1");
+  if (threads < 1) throw OptionsError("--threads must be at least 1");
 }
 
 SmoothSummary SmoothPoses(const Model& model, const SmoothOptions& options,

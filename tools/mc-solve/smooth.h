@@ -60,7 +60,7 @@ struct SmoothOptions {
   int max_iterations = 20;  // Ceres Levenberg-Marquardt iterations per window
   int threads = 1;          // windows in parallel
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 

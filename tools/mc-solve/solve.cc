@@ -19,6 +19,7 @@
 #include "core/kinematics/model.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/statistics.h"
 #include "formats/opensim/any_model.h"
@@ -426,19 +427,19 @@ void Smooth(const Model& model, const SolveOptions& options, const LabelsData& l
 }  // namespace
 
 void SolveOptions::Validate() const {
-  if (input_path.empty()) throw UsageError("mc-solve: the input labels file is missing");
-  if (output_path.empty()) throw UsageError("mc-solve: -o OUTPUT.pose.h5 is missing");
+  if (input_path.empty()) throw OptionsError("mc-solve: the input labels file is missing");
+  if (output_path.empty()) throw OptionsError("mc-solve: -o OUTPUT.pose.h5 is missing");
   if (!(prior_weight >= 0) || !std::isfinite(prior_weight)) {
-    throw UsageError("--prior-weight must be a finite number >= 0");
+    throw OptionsError("--prior-weight must be a finite number >= 0");
   }
-  if (max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
+  if (max_iterations < 1) throw OptionsError("--max-iterations must be at least 1");
   if (!(flip_ratio >= 1) || !std::isfinite(flip_ratio)) {
-    throw UsageError("--flip-ratio must be a finite number >= 1");
+    throw OptionsError("--flip-ratio must be a finite number >= 1");
   }
   if (!(flip_min_rms_m >= 0) || !std::isfinite(flip_min_rms_m)) {
-    throw UsageError("--flip-min-rms-mm must be a finite number >= 0");
+    throw OptionsError("--flip-min-rms-mm must be a finite number >= 0");
   }
-  if (threads < 1) throw UsageError("--threads must be at least 1");
+  if (threads < 1) throw OptionsError("--threads must be at least 1");
   if (smooth) smooth_options.Validate();
   std::string name;
   double weight = 0;

@@ -52,7 +52,7 @@ struct SolveOptions {
   SmoothOptions smooth_options;
   std::string command_line;  // provenance
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
 };
 

@@ -7,12 +7,28 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-synth/synth.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--bvh-unit", "--bvh-unit-m"},
+    {"--duration", "--duration-s"},
+    {"--rate", "--rate-hz"},
+    {"--centroid-noise", "--centroid-noise-px"},
+    {"--marker-size", "--marker-size-m"},
+    {"--skin-slide", "--skin-slide-m"},
+    {"--label-noise", "--label-noise-m"},
+    {"--frames", "--frames-out"},
+    {"--centroids", "--centroids-out"},
+    {"--points", "--points-out"},
+    {"--labels", "--labels-out"},
+    {"--pose", "--pose-out"},
+};
+
 int main(int argc, char** argv) {
   mc::SynthOptions options;
   mc::CommonOptions common;
   CLI::App app(
       "Virtual studio: synthesizes a motion capture trial with ground truth in /truth.\n"
-      "Example: mc-synth --model human41 --rig studio10 --duration 5 --centroids t.c2d.h5",
+      "Example: mc-synth --model human41 --rig studio10 --duration-s 5 --centroids-out t.c2d.h5",
       "mc-synth");
   mc::AddCommonOptions(app, &common);
   std::string motion = "mix";
@@ -26,7 +42,7 @@ int main(int argc, char** argv) {
   app.add_option("--static-markers", options.static_markers,
                  "Floor frame YAML: the subject is its markers lying still (a floor trial for "
                  "mc-calibrate cameras --floor)");
-  app.add_option("--bvh-unit", options.bvh_meters_per_unit, "Metres per BVH unit")
+  app.add_option("--bvh-unit-m", options.bvh_meters_per_unit, "Metres per BVH unit")
       ->capture_default_str();
   std::string placement = "fit";
   app.add_option("--placement", placement,
@@ -40,18 +56,18 @@ int main(int argc, char** argv) {
                  "(models/cmu_bvh_to_human41.retarget.yaml)");
   app.add_option("--motion", motion, "Procedural motion: walk, turn, arms, squat, mix")
       ->capture_default_str();
-  app.add_option("--duration", options.duration_s,
+  app.add_option("--duration-s", options.duration_s,
                  "Seconds of motion (BVH: at most this much; 0 = whole clip)")
       ->capture_default_str();
   app.add_option("--rig", options.rig, "Camera calibration YAML or a rig name in models/")
       ->capture_default_str();
-  app.add_option("--rate", options.frame_rate_hz, "Frame rate in Hz (default: the rig's)");
+  app.add_option("--rate-hz", options.frame_rate_hz, "Frame rate in Hz (default: the rig's)");
   app.add_option("--seed", options.studio.seed, "Seed of every random choice")
       ->capture_default_str();
   auto& studio = options.studio;
-  app.add_option("--centroid-noise", studio.centroid_noise_px, "2D centroid noise SD (px)")
+  app.add_option("--centroid-noise-px", studio.centroid_noise_px, "2D centroid noise SD (px)")
       ->capture_default_str();
-  app.add_option("--marker-size", studio.marker_diameter_m, "Marker diameter (m)")
+  app.add_option("--marker-size-m", studio.marker_diameter_m, "Marker diameter (m)")
       ->capture_default_str();
   app.add_flag("!--no-occlusion", studio.body_occlusion, "Markers are never hidden by the body");
   app.add_option("--dropout", studio.dropout_rate, "Chance a visible marker view is lost")
@@ -67,9 +83,10 @@ int main(int argc, char** argv) {
   app.add_option("--missing-camera-frames", studio.missing_camera_frame_rate,
                  "Chance a whole camera-frame is lost")
       ->capture_default_str();
-  app.add_option("--skin-slide", studio.skin_slide_m, "SD of per-trial marker offset changes (m)")
+  app.add_option("--skin-slide-m", studio.skin_slide_m, "SD of per-trial marker offset changes (m)")
       ->capture_default_str();
-  app.add_option("--label-noise", studio.label_noise_m, "SD of the noise on --labels positions (m)")
+  app.add_option("--label-noise-m", studio.label_noise_m,
+                 "SD of the noise on --labels-out positions (m)")
       ->capture_default_str();
   app.add_option("--min-cameras", studio.min_cameras, "Cameras a marker needs to become a point")
       ->capture_default_str();
@@ -80,13 +97,13 @@ int main(int argc, char** argv) {
   app.add_flag("--noise-everywhere", render.noise_everywhere,
                "Noise on every pixel (slow), not only around blobs");
   app.add_option("--bit-depth", render.bit_depth, "8 or 16")->capture_default_str();
-  app.add_option("--frames", options.frames_path, "Write rendered images (frames file)");
-  app.add_option("--centroids", options.centroids_path, "Write 2D centroids (centroids file)");
-  app.add_option("--points", options.points_path, "Write unlabeled 3D points (points file)");
-  app.add_option("--labels", options.labels_path, "Write labeled markers (labels file)");
-  app.add_option("--pose", options.pose_path, "Write the true pose (pose file)");
+  app.add_option("--frames-out", options.frames_path, "Write rendered images (frames file)");
+  app.add_option("--centroids-out", options.centroids_path, "Write 2D centroids (centroids file)");
+  app.add_option("--points-out", options.points_path, "Write unlabeled 3D points (points file)");
+  app.add_option("--labels-out", options.labels_path, "Write labeled markers (labels file)");
+  app.add_option("--pose-out", options.pose_path, "Write the true pose (pose file)");
 
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     if (!mc::ParseMotionKind(motion, &options.motion)) {
       throw mc::UsageError("--motion must be walk, turn, arms, squat or mix, not '" + motion + "'");
     }

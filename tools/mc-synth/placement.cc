@@ -92,7 +92,7 @@ const char* ToString(Placement placement) {
   return "?";
 }
 
-std::string PlacementSummary::Describe() const {
+std::string PlacementSummary::Report() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << "placed by '" << ToString(used) << "', shifted ("
       << shift.x() << ", " << shift.y() << ", " << shift.z() << ") m; ";

@@ -45,7 +45,7 @@ struct PlacementSummary {
     return beyond_min.head<2>().isZero() && beyond_max.head<2>().isZero();
   }
   // "fits the volume" or where and by how much it leaves it.
-  std::string Describe() const;
+  std::string Report() const;
 };
 
 // Shifts `motion` (frames x DOF of `model`, whose root has translation

@@ -11,6 +11,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "formats/calibration/calibration_file.h"
@@ -241,20 +242,24 @@ std::string ResolveModelsPath(const std::string& name_or_path) {
 }
 
 void SynthOptions::Validate() const {
-  if (model.empty()) throw UsageError("--model must name a model YAML, a BVH file or a model name");
-  if (rig.empty()) throw UsageError("--rig must name a calibration YAML or a rig name");
-  if (!(duration_s >= 0)) throw UsageError("--duration must be >= 0 s");
-  if (!(frame_rate_hz >= 0)) throw UsageError("--rate must be > 0 Hz (or 0 for the rig's rate)");
-  if (!(bvh_meters_per_unit > 0)) throw UsageError("--bvh-unit must be > 0 m");
+  if (model.empty())
+    throw OptionsError("--model must name a model YAML, a BVH file or a model name");
+  if (rig.empty()) throw OptionsError("--rig must name a calibration YAML or a rig name");
+  if (!(duration_s >= 0)) throw OptionsError("--duration-s must be >= 0 s");
+  if (!(frame_rate_hz >= 0))
+    throw OptionsError("--rate-hz must be > 0 Hz (or 0 for the rig's rate)");
+  if (!(bvh_meters_per_unit > 0)) throw OptionsError("--bvh-unit-m must be > 0 m");
   if (motion_bvh.empty() != retarget.empty()) {
-    throw UsageError("--motion-bvh and --retarget go together (the clip and the map onto --model)");
+    throw OptionsError(
+        "--motion-bvh and --retarget go together (the clip and the map onto --model)");
   }
   if (render.bit_depth != 8 && render.bit_depth != 16)
-    throw UsageError("--bit-depth must be 8 or 16");
+    throw OptionsError("--bit-depth must be 8 or 16");
   if (frames_path.empty() && centroids_path.empty() && points_path.empty() && labels_path.empty() &&
       pose_path.empty()) {
-    throw UsageError(
-        "no output: give at least one of --frames, --centroids, --points, --labels, --pose");
+    throw OptionsError(
+        "no output: give at least one of --frames, --centroids-out, --points, --labels-out, "
+        "--pose-out");
   }
   studio.Validate();  // OptionsError: a usage error
 }
@@ -271,7 +276,7 @@ std::string SynthSummary::Report() const {
       << ", missing camera-frames: " << missing_camera_frames << "\n";
   out << "  points: " << points << " (" << ghost_points
       << " ghosts), labeled marker-frames: " << labeled_marker_frames;
-  if (placement_checked) out << "\n  " << placement.Describe();
+  if (placement_checked) out << "\n  " << placement.Report();
   return out.str();
 }
 
@@ -298,13 +303,13 @@ SynthSummary RunSynth(const SynthOptions& options) {
     summary.placement = subject.placement;
     summary.placement_checked = true;
     if (subject.placement.Fits()) {
-      MC_LOG(kDebug) << "mc-synth: " << subject.placement.Describe();
+      MC_LOG(kDebug) << "mc-synth: " << subject.placement.Report();
     } else {
       MC_LOG(kWarning) << "mc-synth: the subject leaves the capture volume ("
                        << volume_min.transpose() << ") to (" << volume_max.transpose()
-                       << ") m: " << subject.placement.Describe()
+                       << ") m: " << subject.placement.Report()
                        << "; mc-triangulate drops points outside it by default (try --placement "
-                          "centre, a rig with a larger capture_volume, or a shorter --duration)";
+                          "centre, a rig with a larger capture_volume, or a shorter --duration-s)";
     }
   }
   const Model& model = subject.model;
@@ -476,7 +481,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
   // file holds those blobs (centroids) or points.
   Provenance provenance = MakeProvenance(options);
   if (summary.placement_checked) {
-    provenance.notes.push_back("placement: " + summary.placement.Describe());
+    provenance.notes.push_back("placement: " + summary.placement.Report());
     if (!summary.placement.Fits()) {
       provenance.notes.push_back("warning: the subject leaves the capture volume");
     }

@@ -52,6 +52,12 @@ void ParseVolume(const std::string& text, mc::TriangulateOptions* options) {
 
 }  // namespace
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--calib", "--calibration"},
+    {"--outlier-sigma", "--outlier-sigmas"},
+};
+
 int main(int argc, char** argv) {
   mc::TriangulateOptions options;
   mc::CommonOptions common;
@@ -67,7 +73,7 @@ int main(int argc, char** argv) {
   std::string search = "epipolar";
   app.add_option("input", options.input_path, "Centroids file (*.c2d.h5)")->required();
   app.add_option("-o,--output", options.output_path, "Points file to write (*.m3d.h5)")->required();
-  app.add_option("--calib", options.calibration_path,
+  app.add_option("--calibration", options.calibration_path,
                  "Calibration YAML (mc.calibration); default: the one the input carries");
   app.add_option("--min-cameras", options.min_cameras,
                  "Rays of different cameras a point needs (>= 2)")
@@ -81,7 +87,7 @@ int main(int argc, char** argv) {
   app.add_option("--ray-tolerance-mm", options.ray_tolerance_mm,
                  "A ray joins a (virtual) marker when it passes this close (mm)")
       ->capture_default_str();
-  app.add_option("--outlier-sigma", options.outlier_sigma,
+  app.add_option("--outlier-sigmas", options.outlier_sigma,
                  "Drop rays whose reprojection error exceeds this many times their camera's "
                  "noise, estimated from the trial (0: only --max-residual-px)")
       ->capture_default_str();
@@ -92,7 +98,7 @@ int main(int argc, char** argv) {
   app.add_option("--search", search,
                  "Pair search: 'epipolar' (fast) or 'brute-force' (every pair; for comparisons)")
       ->capture_default_str();
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     ParseVolume(volume, &options);
     if (search == "epipolar") {
       options.pair_search = mc::PairSearch::kEpipolar;

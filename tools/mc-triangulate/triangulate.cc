@@ -11,6 +11,7 @@
 
 #include "core/util/error.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/progress.h"
 #include "core/util/statistics.h"
@@ -54,46 +55,46 @@ bool SamePath(const std::string& a, const std::string& b) {
 }  // namespace
 
 void TriangulateOptions::Validate() const {
-  if (input_path.empty()) throw UsageError("the input centroids file is missing");
-  if (output_path.empty()) throw UsageError("-o/--output must name the points file to write");
+  if (input_path.empty()) throw OptionsError("the input centroids file is missing");
+  if (output_path.empty()) throw OptionsError("-o/--output must name the points file to write");
   // "-" in and out is stdin to stdout, not one file.
   if (!IsStdStreamPath(input_path) && SamePath(input_path, output_path)) {
-    throw UsageError("-o/--output must differ from the input (" + input_path +
-                     "): inputs are never modified");
+    throw OptionsError("-o/--output must differ from the input (" + input_path +
+                       "): inputs are never modified");
   }
   if (min_cameras < 2) {
-    throw UsageError("--min-cameras must be >= 2 (one ray fixes no 3D point), not " +
-                     std::to_string(min_cameras));
+    throw OptionsError("--min-cameras must be >= 2 (one ray fixes no 3D point), not " +
+                       std::to_string(min_cameras));
   }
   if (!(max_residual_px > 0) || !std::isfinite(max_residual_px)) {
-    throw UsageError("--max-residual-px must be a finite number > 0 px");
+    throw OptionsError("--max-residual-px must be a finite number > 0 px");
   }
   if (!(max_residual_mm >= 0) || !std::isfinite(max_residual_mm)) {
-    throw UsageError("--max-residual-mm must be a finite number >= 0 mm (0: the ray tolerance)");
+    throw OptionsError("--max-residual-mm must be a finite number >= 0 mm (0: the ray tolerance)");
   }
   if (!(ray_tolerance_mm > 0) || !std::isfinite(ray_tolerance_mm)) {
-    throw UsageError("--ray-tolerance-mm must be a finite number > 0 mm");
+    throw OptionsError("--ray-tolerance-mm must be a finite number > 0 mm");
   }
   if (max_residual_mm > ray_tolerance_mm) {
-    throw UsageError("--max-residual-mm (" + std::to_string(max_residual_mm) +
-                     ") must not exceed --ray-tolerance-mm (" + std::to_string(ray_tolerance_mm) +
-                     "): rays farther than the tolerance never join a point");
+    throw OptionsError("--max-residual-mm (" + std::to_string(max_residual_mm) +
+                       ") must not exceed --ray-tolerance-mm (" + std::to_string(ray_tolerance_mm) +
+                       "): rays farther than the tolerance never join a point");
   }
   if (volume_mode == VolumeMode::kGiven) {
     if (!volume_min.allFinite() || !volume_max.allFinite()) {
-      throw UsageError("--volume needs six finite numbers xmin,ymin,zmin,xmax,ymax,zmax (m)");
+      throw OptionsError("--volume needs six finite numbers xmin,ymin,zmin,xmax,ymax,zmax (m)");
     }
     for (int k = 0; k < 3; ++k) {
       if (!(volume_min[k] < volume_max[k])) {
-        throw UsageError("--volume: min " + FormatVector(volume_min) + " must be below max " +
-                         FormatVector(volume_max) + " in every axis");
+        throw OptionsError("--volume: min " + FormatVector(volume_min) + " must be below max " +
+                           FormatVector(volume_max) + " in every axis");
       }
     }
   }
   if (!(outlier_sigma >= 0) || !std::isfinite(outlier_sigma)) {
-    throw UsageError("--outlier-sigma must be a finite number >= 0 (0: off)");
+    throw OptionsError("--outlier-sigmas must be a finite number >= 0 (0: off)");
   }
-  if (threads < 1) throw UsageError("--threads must be >= 1");
+  if (threads < 1) throw OptionsError("--threads must be >= 1");
 }
 
 TriangulationParams TriangulateOptions::Params(const Calibration& calibration) const {
@@ -212,10 +213,11 @@ std::vector<Camera> MatchCameras(const CentroidsData& centroids, const std::stri
       std::string known;
       for (const Camera& camera : calibration.cameras)
         known += (known.empty() ? "" : ", ") + camera.id;
-      throw InputError(centroids_name, "/camera_ids",
-                       "camera '" + id + "' is not in the calibration " + calibration_name +
-                           " (its cameras: " + known + ")",
-                       "give the calibration of the rig that recorded this trial with --calib");
+      throw InputError(
+          centroids_name, "/camera_ids",
+          "camera '" + id + "' is not in the calibration " + calibration_name +
+              " (its cameras: " + known + ")",
+          "give the calibration of the rig that recorded this trial with --calibration");
     }
     const Camera& camera = calibration.cameras[index];
     const std::array<int, 2>& size = centroids.image_sizes[c];
@@ -226,7 +228,7 @@ std::vector<Camera> MatchCameras(const CentroidsData& centroids, const std::stri
                            calibration_name + " says " + std::to_string(camera.width) + "x" +
                            std::to_string(camera.height),
                        "calibrate the camera at the resolution it records, or give the matching "
-                       "calibration with --calib");
+                       "calibration with --calibration");
     }
     if (params.has_volume) {
       bool any_in_front = false;
@@ -420,7 +422,7 @@ TriangulateSummary RunTriangulate(const TriangulateOptions& options) {
     calibration_text = ReadTextFile(options.calibration_path);
   } else if (centroids.trial.calibration_yaml.empty()) {
     throw InputError(options.input_path, "/calibration", "the file carries no calibration",
-                     "give the rig's calibration with --calib");
+                     "give the rig's calibration with --calibration");
   } else {
     calibration = ParseCalibrationYaml(centroids.trial.calibration_yaml, CalibrationName(options));
   }

@@ -45,7 +45,7 @@ struct TriangulateOptions {
   int threads = 1;
   std::string command_line;  // provenance
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws OptionsError naming the flag and the rule it breaks.
   void Validate() const;
   // The per-frame limits in SI units, with the volume resolved against
   // `calibration`.
@@ -76,7 +76,7 @@ struct TriangulateSummary {
   Eigen::Vector3d outside_max = -outside_min;
   std::vector<double> camera_noise_px;  // per camera: estimated noise (NaN: too few rays)
   std::vector<double> camera_limit_px;  // per camera: the reprojection limit used
-  std::string calibration_source;       // the --calib path, or "<input>: /calibration"
+  std::string calibration_source;       // the --calibration path, or "<input>: /calibration"
   double seconds = 0;                   // triangulation only (not the file I/O)
   double noise_seconds = 0;             // the noise estimate's pass
 

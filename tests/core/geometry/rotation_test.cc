@@ -334,5 +334,25 @@ TEST(WrapAngleTest, WrapsIntoHalfOpenRange) {
   EXPECT_NEAR(WrapAngle(100.0), 100.0 - 32 * kPi, 1e-13);
 }
 
+TEST(NearestRotation, CleansARoundedRotationAndAveragesRotations) {
+  const Eigen::Matrix3d r = ExpSO3(Eigen::Vector3d(0.3, -1.2, 0.7));
+  Eigen::Matrix3d rounded = r;
+  rounded(0, 1) += 1e-7;
+  rounded(2, 0) -= 2e-7;
+  const Eigen::Matrix3d cleaned = NearestRotation(rounded);
+  EXPECT_LT((cleaned.transpose() * cleaned - Eigen::Matrix3d::Identity()).norm(), 1e-14);
+  EXPECT_NEAR(cleaned.determinant(), 1.0, 1e-14);
+  EXPECT_LT((cleaned - r).norm(), 3e-7);
+  // The chordal mean of rotations about one axis by +-a is the rotation by 0.
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, 2) / 3;
+  EXPECT_LT(
+      (NearestRotation(ExpSO3(0.4 * axis) + ExpSO3(-0.4 * axis)) - Eigen::Matrix3d::Identity())
+          .norm(),
+      1e-14);
+  // A reflection's nearest rotation has det +1.
+  const Eigen::Matrix3d mirrored = r * Eigen::Vector3d(1, 1, -1).asDiagonal();
+  EXPECT_NEAR(NearestRotation(mirrored).determinant(), 1.0, 1e-14);
+}
+
 }  // namespace
 }  // namespace mc

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/kinematics/kinematics.h"
+#include "core/util/options_check.h"
 #include "tests/core/kinematics/test_models.h"
 
 namespace mc {
@@ -651,7 +652,7 @@ TEST(MarkerIkOptionsTest, ValidateNamesTheFieldAndTheRule) {
     try {
       options.Validate();
       ADD_FAILURE() << field << ": no error";
-    } catch (const std::invalid_argument& error) {
+    } catch (const OptionsError& error) {
       const std::string text = error.what();
       EXPECT_NE(text.find("MarkerIkOptions." + field), std::string::npos) << text;
       EXPECT_NE(text.find(rule), std::string::npos) << text;
@@ -695,7 +696,7 @@ TEST(MarkerIkOptionsTest, ValidateNamesTheFieldAndTheRule) {
   o = MarkerIkOptions();
   o.max_iterations = -3;
   EXPECT_THROW(SolveMarkerIk(model, o, MarkersAt(model, q), &q, &workspace, &summary),
-               std::invalid_argument);
+               OptionsError);
 }
 
 }  // namespace

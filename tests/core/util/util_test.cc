@@ -10,6 +10,7 @@
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "core/util/flag_aliases.h"
 #include "core/util/options_check.h"
 #include "core/util/parallel.h"
 #include "core/util/statistics.h"
@@ -140,6 +141,33 @@ TEST(RunTool, MapsOutcomesToExitCodes) {
   EXPECT_EQ(RunWith({"mc-test", "--threads", "0"}, [] {}), 2);
 }
 
+TEST(FlagAliases, OldSpellingsBecomeTheNewOnesWithOneWarningEach) {
+  const FlagAlias aliases[] = {{"--calib", "--calibration"}, {"--rate", "--rate-hz"}};
+  const char* argv[] = {"mc-test",        "--calib", "a.yaml", "--rate=30", "--calibration-x",
+                        "--calib=b.yaml", "in.h5",   "--",     "--calib"};
+  std::vector<std::string> warnings;
+  const std::vector<std::string> args = RewriteFlagAliases(9, argv, aliases, &warnings);
+  EXPECT_EQ(args,
+            (std::vector<std::string>{"--calibration", "a.yaml", "--rate-hz=30", "--calibration-x",
+                                      "--calibration=b.yaml", "in.h5", "--", "--calib"}));
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0],
+            "--calib is an old spelling of --calibration: it still works, use --calibration");
+
+  // Through RunTool: the option gets the value; --help would show only the new name.
+  CLI::App app("test tool", "mc-test");
+  CommonOptions options;
+  AddCommonOptions(app, &options);
+  std::string calibration;
+  app.add_option("--calibration", calibration);
+  std::vector<std::string> words = {"mc-test", "--calib", "c.yaml"};
+  std::vector<char*> raw;
+  for (auto& w : words) raw.push_back(w.data());
+  EXPECT_EQ(RunTool(app, 3, raw.data(), &options, aliases, [] {}), 0);
+  EXPECT_EQ(calibration, "c.yaml");
+  EXPECT_EQ(app.help().find("--calib "), std::string::npos);
+}
+
 TEST(Median, OddCountsGiveTheMiddleAndEvenCountsTheUpperMiddle) {
   EXPECT_EQ(Median({3.0, 1.0, 2.0}), 2.0);
   EXPECT_EQ(Median({4.0, 1.0, 3.0, 2.0}), 3.0);  // not 2.5: the callers' figures use this
@@ -191,8 +219,8 @@ TEST(OptionsCheck, RequireNamesTheStructTheFieldAndTheRule) {
   } catch (const OptionsError& e) {
     EXPECT_STREQ(e.what(), "TrackerOptions.outlier_ratio must be > 0");
   }
-  // Callers that catch std::invalid_argument keep working.
-  EXPECT_THROW(Require(false, "A", "b", "c"), std::invalid_argument);
+  // A usage error: RunTool exits 2 (RunTool.MapsOutcomesToExitCodes).
+  EXPECT_THROW(Require(false, "A", "b", "c"), UsageError);
 }
 
 }  // namespace

@@ -53,10 +53,10 @@ make_session() {
     seed=${spec#*:}
     trial=$motion$seed
     "$bin/mc-synth" -q --threads 1 --model human41 --rig "$dir/rig4.yaml" --motion "$motion" \
-      --seed "$seed" --duration 0.5 --frames "$dir/src/$trial.frames.h5" || return 1
+      --seed "$seed" --duration-s 0.5 --frames-out "$dir/src/$trial.frames.h5" || return 1
   done
   "$bin/mc-synth" -q --threads 1 --model human41 --rig "$dir/rig4.yaml" --motion turn --seed 4 \
-    --duration 0.5 --label-noise 0.001 --labels "$dir/src/turn4.labels.h5" || return 1
+    --duration-s 0.5 --label-noise-m 0.001 --labels-out "$dir/src/turn4.labels.h5" || return 1
   head -c 200000 "$dir/src/walk1.frames.h5" >"$dir/src/broken5.frames.h5"
 }
 

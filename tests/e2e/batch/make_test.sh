@@ -54,7 +54,7 @@ check "no temporary file left in the session" test -z "$(find "$s" -maxdepth 1 -
 # ---- Provenance: the tool by name, files relative to the session.
 read_attributes "$s"
 check "command_line names no directory" \
-  test "$(attr "$s/walk1.m3d.h5" command_line)" = "mc-triangulate walk1.c2d.h5 -o walk1.m3d.h5 --threads 1 --calib calib.yaml"
+  test "$(attr "$s/walk1.m3d.h5" command_line)" = "mc-triangulate walk1.c2d.h5 -o walk1.m3d.h5 --threads 1 --calibration calib.yaml"
 check "inputs are relative to the session" test "$(attr "$s/walk1.m3d.h5" inputs)" = "walk1.c2d.h5 calib.yaml"
 check "a trial setting applies to its trial" contains "$(attr "$s/arms3.c2d.h5" command_line)" "--threshold 30$"
 check "... and to no other" test "$(attr "$s/walk1.c2d.h5" command_line)" = "mc-centroid walk1.frames.h5 -o walk1.c2d.h5 --threads 1"

@@ -28,7 +28,7 @@ import PiG_Motion-FlatFoot-Full.c3d pig_walk.labels.h5
   --trial pig_static.labels.h5 --trial pig_walk.labels.h5 -o pig.yaml --max-frames 100 \
   --max-iterations 20 --threads 2
 # The CMU template: the skeleton of another subject's BVH (what calibration starts from).
-"$bin/mc-import" -q "$data/motion/cmu_131_01.bvh" -o template.pose.h5 --bvh-meters-per-unit 0.056444
+"$bin/mc-import" -q "$data/motion/cmu_131_01.bvh" -o template.pose.h5 --bvh-unit-m 0.056444
 /usr/bin/python3 -c "import h5py, sys; open('cmu_template.yaml', 'w').write(h5py.File('template.pose.h5')['model'][()].decode())"
 
 printf '%-9s %-10s %4s %9s %6s %9s %6s %6s %9s\n' trial model seed correct wrong unlabeled swaps max_run wr_unseen

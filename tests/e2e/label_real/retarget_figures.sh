@@ -23,7 +23,7 @@ for clip in cmu_131_02 cmu_131_01; do
     for set in 40 20; do
       "$bin/mc-synth" -q --model "$model" --markers "$models/$model.markers$set.yaml" \
         --motion-bvh "$data/motion/$clip.bvh" --retarget "$models/cmu_bvh_to_human41.retarget.yaml" \
-        --duration "$seconds" --placement mean --ghost-points 0.03 --points t.m3d.h5
+        --duration-s "$seconds" --placement mean --ghost-points 0.03 --points-out t.m3d.h5
       rm -f t.labels.h5
       "$label_bin/mc-label" -q t.m3d.h5 --model "$models/$model.yaml" \
         --markers "$models/$model.markers$set.yaml" -o t.labels.h5 || true

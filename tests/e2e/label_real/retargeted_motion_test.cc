@@ -45,8 +45,8 @@ TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   test::CommandResult run = test::RunCommand(
       test::ToolPath("mc-synth") + " -q --model " + model + " --markers " + set + " --motion-bvh " +
       shared_path.string() + " --retarget " + Models("cmu_bvh_to_human41.retarget.yaml") +
-      " --duration " + std::to_string(c.seconds) +
-      " --placement mean --ghost-points 0.03 --points " + points);
+      " --duration-s " + std::to_string(c.seconds) +
+      " --placement mean --ghost-points 0.03 --points-out " + points);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   run = test::RunCommand(test::ToolPath("mc-label") + " -q " + points + " --model " + model +
                          " --markers " + set + " -o " + labels);

@@ -32,7 +32,7 @@ class PipelineTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
     const test::CommandResult r = test::RunCommand(
-        Tool("mc-synth") + " -q --duration 0.5 --seed 5 --frames " + File("t.frames.h5"));
+        Tool("mc-synth") + " -q --duration-s 0.5 --seed 5 --frames-out " + File("t.frames.h5"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() {
@@ -70,16 +70,17 @@ TEST_F(PipelineTest, GivesTheSameBvhAsFileByFile) {
   const test::CommandResult files =
       Bash(Stages() +
            "$b/mc-centroid -q t.frames.h5 -o f.c2d.h5\n"
-           "$b/mc-triangulate -q --calib studio.yaml f.c2d.h5 -o f.points.h5\n"
+           "$b/mc-triangulate -q --calibration studio.yaml f.c2d.h5 -o f.points.h5\n"
            "$b/mc-label -q --model subject.yaml f.points.h5 -o f.labels.h5\n"
            "$b/mc-solve -q f.labels.h5 -o f.pose.h5\n"
            "$b/mc-export -q --to bvh f.pose.h5 -o f.bvh\n");
   ASSERT_EQ(files.exit_code, 0) << files.err;
-  const test::CommandResult piped = Bash(
-      Stages() +
-      "$b/mc-centroid -q t.frames.h5 -o - | $b/mc-triangulate -q --calib studio.yaml - -o - \\\n"
-      "  | $b/mc-label -q --model subject.yaml - -o - | $b/mc-solve -q - -o - \\\n"
-      "  | $b/mc-export -q --to bvh - -o p.bvh\n");
+  const test::CommandResult piped =
+      Bash(Stages() +
+           "$b/mc-centroid -q t.frames.h5 -o - | $b/mc-triangulate -q --calibration studio.yaml - "
+           "-o - \\\n"
+           "  | $b/mc-label -q --model subject.yaml - -o - | $b/mc-solve -q - -o - \\\n"
+           "  | $b/mc-export -q --to bvh - -o p.bvh\n");
   ASSERT_EQ(piped.exit_code, 0) << piped.err;
   const std::string bvh = ReadBytes(File("f.bvh"));
   ASSERT_GT(bvh.size(), 1000u);
@@ -90,8 +91,8 @@ TEST_F(PipelineTest, StageFileThroughStdoutHoldsTheSameDataAsAFile) {
   const test::CommandResult r =
       Bash(Stages() +
            "$b/mc-centroid -q t.frames.h5 -o c.c2d.h5\n"
-           "$b/mc-triangulate -q --calib studio.yaml c.c2d.h5 -o c.points.h5\n"
-           "$b/mc-triangulate -q --calib studio.yaml - -o - "
+           "$b/mc-triangulate -q --calibration studio.yaml c.c2d.h5 -o c.points.h5\n"
+           "$b/mc-triangulate -q --calibration studio.yaml - -o - "
            "< c.c2d.h5 > p.points.h5\n");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::string report;
@@ -101,9 +102,9 @@ TEST_F(PipelineTest, StageFileThroughStdoutHoldsTheSameDataAsAFile) {
 TEST_F(PipelineTest, VerboseLogsStayOnStderr) {
   const test::CommandResult r = Bash(Stages() +
                                      "$b/mc-centroid -q t.frames.h5 -o v.c2d.h5\n"
-                                     "$b/mc-triangulate -v --calib studio.yaml v.c2d.h5 -o - "
+                                     "$b/mc-triangulate -v --calibration studio.yaml v.c2d.h5 -o - "
                                      "> v.points.h5 2> v.log\n"
-                                     "$b/mc-triangulate -q --calib studio.yaml v.c2d.h5 "
+                                     "$b/mc-triangulate -q --calibration studio.yaml v.c2d.h5 "
                                      "-o w.points.h5\n");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(ReadBytes(File("v.log")).empty()) << "-v printed nothing on stderr";
@@ -112,7 +113,7 @@ TEST_F(PipelineTest, VerboseLogsStayOnStderr) {
       << "stdout with -v is not just the data: " << report;
   // Text exports too: nothing but the BVH on stdout.
   const test::CommandResult bvh = Bash(Stages() +
-                                       "$b/mc-synth -q --duration 0.2 --pose s.pose.h5\n"
+                                       "$b/mc-synth -q --duration-s 0.2 --pose-out s.pose.h5\n"
                                        "$b/mc-export -v --to bvh s.pose.h5 -o - > s1.bvh\n"
                                        "$b/mc-export -q s.pose.h5 -o s2.bvh\n");
   ASSERT_EQ(bvh.exit_code, 0) << bvh.err;
@@ -123,16 +124,17 @@ TEST_F(PipelineTest, AFailingStageStopsThePipelineWithClearMessages) {
   const test::CommandResult r =
       Bash(Stages() +
            "$b/mc-centroid -q missing.frames.h5 -o - "
-           "| $b/mc-triangulate -q --calib studio.yaml - -o out.points.h5\n");
+           "| $b/mc-triangulate -q --calibration studio.yaml - -o out.points.h5\n");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_CONTAINS(r.err, "missing.frames.h5");   // the first stage's own message
   EXPECT_CONTAINS(r.err, "stdin: empty input");  // then the next stage's
   EXPECT_FALSE(std::filesystem::exists(File("out.points.h5")));
 
-  const test::CommandResult cut = Bash(Stages() +
-                                       "$b/mc-centroid -q t.frames.h5 -o cut.c2d.h5\n"
-                                       "head -c 3000 cut.c2d.h5 | $b/mc-triangulate -q --calib "
-                                       "studio.yaml - -o cut.points.h5\n");
+  const test::CommandResult cut =
+      Bash(Stages() +
+           "$b/mc-centroid -q t.frames.h5 -o cut.c2d.h5\n"
+           "head -c 3000 cut.c2d.h5 | $b/mc-triangulate -q --calibration "
+           "studio.yaml - -o cut.points.h5\n");
   EXPECT_EQ(cut.exit_code, 1);
   EXPECT_CONTAINS(cut.err, "stdin: empty or truncated input");
   EXPECT_FALSE(std::filesystem::exists(File("cut.points.h5")));
@@ -187,13 +189,14 @@ TEST_F(PipelineTest, RefusesATerminalForBinaryData) {
   const test::CommandResult make = Bash(Stages() + "$b/mc-centroid -q t.frames.h5 -o tty.c2d.h5\n");
   ASSERT_EQ(make.exit_code, 0) << make.err;
   const test::CommandResult out = RunOnTerminal(
-      {Tool("mc-triangulate"), "--calib", File("studio.yaml"), File("tty.c2d.h5"), "-o", "-"},
+      {Tool("mc-triangulate"), "--calibration", File("studio.yaml"), File("tty.c2d.h5"), "-o", "-"},
       true);
   EXPECT_EQ(out.exit_code, 2);
   EXPECT_CONTAINS(out.err, "stdout, which is a terminal");
-  const test::CommandResult in = RunOnTerminal(
-      {Tool("mc-triangulate"), "--calib", File("studio.yaml"), "-", "-o", File("tty.points.h5")},
-      false);
+  const test::CommandResult in =
+      RunOnTerminal({Tool("mc-triangulate"), "--calibration", File("studio.yaml"), "-", "-o",
+                     File("tty.points.h5")},
+                    false);
   EXPECT_EQ(in.exit_code, 2);
   EXPECT_CONTAINS(in.err, "stdin, which is a terminal");
   EXPECT_FALSE(std::filesystem::exists(File("tty.points.h5")));

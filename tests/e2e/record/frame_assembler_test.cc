@@ -151,7 +151,7 @@ TEST(FrameAssembler, ALostCameraNoLongerHoldsFramesBackAndTheEndFillsMissingFram
   EXPECT_EQ(frame->cameras[1].buffer, nullptr);
   assembler.ReleaseOldest();
   assembler.CloseCamera(0);
-  // --frames 3: frames 1 and 2 exist in the file with both cameras missing.
+  // --frame-count 3: frames 1 and 2 exist in the file with both cameras missing.
   assembler.Finish(3);
   for (int64_t k = 1; k < 3; ++k) {
     frame = assembler.TakeOldest();

@@ -40,9 +40,9 @@ class RecordE2e : public ::testing::Test {
     rig_ = dir_.File("rig.yaml");
     synth_ = dir_.File("synth.frames.h5");
     test::WriteSmallRig(rig_);
-    const test::CommandResult synth =
-        test::RunCommand(test::ToolPath("mc-synth") + " -q --rig " + rig_ +
-                         " --rate 30 --duration 1 " + "--centroid-noise 0 --frames " + synth_);
+    const test::CommandResult synth = test::RunCommand(
+        test::ToolPath("mc-synth") + " -q --rig " + rig_ + " --rate-hz 30 --duration-s 1 " +
+        "--centroid-noise-px 0 --frames-out " + synth_);
     ASSERT_EQ(synth.exit_code, 0) << synth.err;
     addresses_ = std::make_unique<test::LoopbackAddresses>(first_octet, 4);
     config_ = dir_.File("studio.yaml");
@@ -128,7 +128,7 @@ TEST_F(RecordE2e, FourCamerasRecordEveryFrameInSyncAndReproduceTheTruth) {
 
   const std::string trial = dir_.File("trial.frames.h5");
   const test::CommandResult record =
-      test::RunCommand(Record(trial) + " --frames " + std::to_string(kFrames));
+      test::RunCommand(Record(trial) + " --frame-count " + std::to_string(kFrames));
   ASSERT_EQ(record.exit_code, 0) << record.err;
   EXPECT_CONTAINS(record.err, "30 frames from 4 cameras");
 
@@ -196,8 +196,8 @@ TEST_F(RecordE2e, ACameraKilledMidCaptureIsMissingFromThenOnAndTheOthersKeepReco
   auto servers = ServeEachAlone({{}, {}, {"--kill-after", "10"}, {}});
   const std::string trial = dir_.File("trial.frames.h5");
   const test::CommandResult record =
-      test::RunCommand(Record(trial) + " --frames " + std::to_string(kFrames) +
-                       " --camera-timeout 1 --compression lz4 --sparse 20");
+      test::RunCommand(Record(trial) + " --frame-count " + std::to_string(kFrames) +
+                       " --camera-timeout-s 1 --compression lz4 --sparse 20");
   EXPECT_EQ(record.exit_code, 3) << record.err;
   EXPECT_CONTAINS(record.err, "cam03");
   EXPECT_CONTAINS(record.err, "MISSING");
@@ -229,7 +229,7 @@ TEST_F(RecordE2e, SigkillLeavesAFileReadableUpToTheLastFlushAndSigtermStopsClean
   int64_t flushed = 0;
   {
     test::ChildProcess recorder({test::ToolPath("mc-record"), "-v", "--config", config_, "-o",
-                                 trial, "--duration", "60", "--flush-interval", "0.2"},
+                                 trial, "--duration-s", "60", "--flush-interval-s", "0.2"},
                                 dir_.File("rec.out"), dir_.File("rec.err"));
     ASSERT_TRUE(recorder.WaitFor(
         [&](const std::string&, const std::string& err) {
@@ -262,7 +262,7 @@ TEST_F(RecordE2e, SigkillLeavesAFileReadableUpToTheLastFlushAndSigtermStopsClean
   server = Serve({0, 1, 2, 3});
   const std::string stopped = dir_.File("stopped.frames.h5");
   test::ChildProcess recorder({test::ToolPath("mc-record"), "-v", "--config", config_, "-o",
-                               stopped, "--duration", "60", "--flush-interval", "0.2"},
+                               stopped, "--duration-s", "60", "--flush-interval-s", "0.2"},
                               dir_.File("rec2.out"), dir_.File("rec2.err"));
   // A few frames written first (the first flush may come with the first
   // frame, 0.25 s after the start).
@@ -307,7 +307,7 @@ TEST_F(RecordE2e, AFullDiskIsAClearErrorAndLeavesTheFramesUpToTheLastFlush) {
   auto server = Serve({0, 1, 2, 3});
   const std::string trial = disk + "/full.frames.h5";
   const test::CommandResult record =
-      test::RunCommand(Record(trial) + " --frames 300 --flush-interval 0.1");
+      test::RunCommand(Record(trial) + " --frame-count 300 --flush-interval-s 0.1");
   EXPECT_EQ(record.exit_code, 1) << record.err;
   EXPECT_CONTAINS(record.err, "writing failed");
   EXPECT_CONTAINS(record.err, "No space left on device");
@@ -331,8 +331,9 @@ TEST_F(RecordE2e, AFullDiskIsAClearErrorAndLeavesTheFramesUpToTheLastFlush) {
   server.reset();  // a fresh server counts its images from frame 0 again
   server = Serve({0, 1, 2, 3});
   const std::string limited = dir_.File("limited.frames.h5");
-  const test::CommandResult capped = test::RunCommand(
-      "bash -c 'ulimit -f 6144; exec " + Record(limited) + " --frames 300 --flush-interval 0.1'");
+  const test::CommandResult capped =
+      test::RunCommand("bash -c 'ulimit -f 6144; exec " + Record(limited) +
+                       " --frame-count 300 --flush-interval-s 0.1'");
   EXPECT_EQ(capped.exit_code, 1) << capped.err;
   EXPECT_CONTAINS(capped.err, "writing failed");
   EXPECT_CONTAINS(capped.err, "File too large");
@@ -353,7 +354,7 @@ TEST_F(RecordE2e, ACameraThatIsNotThereIsAClearErrorNamingTheConfigLine) {
   auto server = Serve({0, 1, 2});  // cam04 is not served
   const std::string trial = dir_.File("none.frames.h5");
   const test::CommandResult record =
-      test::RunCommand(Record(trial) + " --frames " + std::to_string(kFrames));
+      test::RunCommand(Record(trial) + " --frame-count " + std::to_string(kFrames));
   EXPECT_EQ(record.exit_code, 1) << record.err;
   EXPECT_CONTAINS(record.err, config_);
   EXPECT_CONTAINS(record.err, "camera 'cam04'");

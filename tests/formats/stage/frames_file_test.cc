@@ -17,6 +17,7 @@
 #include "formats/stage/centroids_file.h"
 #include "tests/formats/stage/stage_test_data.h"
 #include "tests/support/damage_chunk.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -410,11 +411,15 @@ TEST(FramesFileDeathTest, WrongUseIsABug) {
   EXPECT_DEATH(FramesWriter::Create(dir.File("b.frames.h5"), bad, FramesTrial(),
                                     test::SampleProvenance("x")),
                "cannot be an HDF5 group name");
+  // Options out of range: the Options contract's error, naming the field.
   FramesWriterOptions options;
   options.deflate_level = 12;
-  EXPECT_DEATH(FramesWriter::Create(dir.File("c.frames.h5"), TwoCameras(), FramesTrial(),
-                                    test::SampleProvenance("x"), options),
-               "deflate_level is 12");
+  EXPECT_CONTAINS(test::ExpectOptionsError([&] {
+                    FramesWriter::Create(dir.File("c.frames.h5"), TwoCameras(), FramesTrial(),
+                                         test::SampleProvenance("x"), options);
+                  }),
+                  "FramesWriterOptions.deflate_level is 12");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("c.frames.h5")));
 }
 
 }  // namespace

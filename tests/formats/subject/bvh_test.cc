@@ -548,14 +548,14 @@ TEST(Bvh, RepeatedJointNamesBecomeUniqueLinks) {
 TEST(Bvh, OptionsAndModelMismatch) {
   const BvhFile bvh = ParseBvh(kBvh, kFile);
   BvhImportOptions options;
-  EXPECT_EQ(options.Check(), "");
+  EXPECT_NO_THROW(options.Validate());
   options.meters_per_unit = 0;
-  EXPECT_NE(options.Check().find("meters_per_unit"), std::string::npos);
-  EXPECT_THROW(ModelFromBvh(bvh, options), std::invalid_argument);
+  EXPECT_CONTAINS(test::ExpectOptionsError([&] { ModelFromBvh(bvh, options); }),
+                  "BvhImportOptions.meters_per_unit");
   options = BvhImportOptions{};
   options.world_up = "x";
-  EXPECT_NE(options.Check().find("world_up"), std::string::npos);
-  EXPECT_THROW(ModelFromBvh(bvh, options), std::invalid_argument);
+  EXPECT_CONTAINS(test::ExpectOptionsError([&] { ModelFromBvh(bvh, options); }),
+                  "BvhImportOptions.world_up");
 
   // The pose conversion needs the BVH's own skeleton.
   const Model model = ModelFromBvh(bvh);

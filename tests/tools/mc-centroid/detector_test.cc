@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "tests/support/expect_error.h"
 #include "tools/mc-centroid/mask.h"
 
 namespace mc {
@@ -217,15 +218,18 @@ TEST(BlobDetector, FiltersByAreaAndRoundness) {
 
 TEST(BlobDetector, OptionsSayWhichFieldIsWrong) {
   DetectorOptions options;
-  EXPECT_EQ(options.Validate(), "");
+  EXPECT_NO_THROW(options.Validate());
+  auto message = [](const DetectorOptions& o) {
+    return test::ExpectOptionsError([&] { o.Validate(); });
+  };
   options.min_area = 0;
-  EXPECT_NE(options.Validate().find("min_area"), std::string::npos);
+  EXPECT_NE(message(options).find("DetectorOptions.min_area"), std::string::npos);
   options = {};
   options.max_area = 1;
-  EXPECT_NE(options.Validate().find("max_area"), std::string::npos);
+  EXPECT_NE(message(options).find("DetectorOptions.max_area"), std::string::npos);
   options = {};
   options.min_roundness = 1.5;
-  EXPECT_NE(options.Validate().find("min_roundness"), std::string::npos);
+  EXPECT_NE(message(options).find("DetectorOptions.min_roundness"), std::string::npos);
 }
 
 // A plain reference: 8-connected flood fill over pixels > t.

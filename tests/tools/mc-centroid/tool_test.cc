@@ -355,7 +355,7 @@ TEST(CentroidStage, OptionsAreCheckedBeforeAnythingIsRead) {
   EXPECT_THROW(options.Validate(), UsageError);  // both inputs
   options.images.cameras.clear();
   options.images.frame_rate_hz = 30;
-  EXPECT_THROW(options.Validate(), UsageError);  // --rate without --images
+  EXPECT_THROW(options.Validate(), UsageError);  // --rate-hz without --images
   options.images.frame_rate_hz = 0;
   options.detector.min_area = 0;
   EXPECT_THROW(options.Validate(), UsageError);
@@ -541,7 +541,7 @@ TEST(CentroidCommandLine, ExitCodesAndStreams) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_CONTAINS(r.err, "mc-centroid: error: " + dir.File("absent.frames.h5"));
   r = test::RunCommand(tool + " " + dir.File("t.frames.h5") + " -o " + dir.File("o.c2d.h5") +
-                       " --threshold 20 --threshold camB=30 --min-area 3 --threads 1");
+                       " --threshold 20 --threshold camB=30 --min-area-px 3 --threads 1");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_CONTAINS(r.err, "camB: threshold 30");

@@ -65,7 +65,7 @@ TEST_F(EvalFileTest, ScoresAFileAgainstItsOwnTruth) {
   EXPECT_CONTAINS(json, "\"gate_px\": 2,");
   EXPECT_CONTAINS(json, "\"detection_rate\": 1,");
   EXPECT_CONTAINS(json, "\"rms_px\": 0,");
-  const std::string table = summary.Table();
+  const std::string table = summary.Report();
   EXPECT_CONTAINS(table, "centroids  rms 0.000 px  max 0.000 px");
   EXPECT_CONTAINS(table, "detected 100.0 % (24 of 24 visible)");
 }
@@ -214,7 +214,7 @@ TEST_F(EvalFileTest, ComparesTwoLabelsFiles) {
   EXPECT_EQ(r.differ, 1);
   EXPECT_DOUBLE_EQ(r.agree_rate, 11.0 / 12);
   EXPECT_CONTAINS(summary.Json(), "\"against\": \"" + options.against_path + "\"");
-  EXPECT_CONTAINS(summary.Table(), "labels agreement  same 91.7 %  differ 1");
+  EXPECT_CONTAINS(summary.Report(), "labels agreement  same 91.7 %  differ 1");
 }
 
 TEST_F(EvalFileTest, ScoresAPoseFileWithItsEmbeddedModel) {

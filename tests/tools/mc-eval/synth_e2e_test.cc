@@ -40,9 +40,9 @@ class SynthEvalTest : public ::testing::Test {
   // Runs mc-synth with `flags`, writing the four stage files `stem`.*.
   void Synth(const std::string& stem, const std::string& flags) {
     const test::CommandResult r = test::RunCommand(
-        test::ToolPath("mc-synth") + " -q --duration 2 " + flags + " --centroids " +
-        File(stem + ".c2d.h5") + " --points " + File(stem + ".m3d.h5") + " --labels " +
-        File(stem + ".labels.h5") + " --pose " + File(stem + ".pose.h5"));
+        test::ToolPath("mc-synth") + " -q --duration-s 2 " + flags + " --centroids-out " +
+        File(stem + ".c2d.h5") + " --points-out " + File(stem + ".m3d.h5") + " --labels-out " +
+        File(stem + ".labels.h5") + " --pose-out " + File(stem + ".pose.h5"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
 
@@ -63,7 +63,7 @@ class SynthEvalTest : public ::testing::Test {
 TEST_F(SynthEvalTest, ACleanStudioScoresPerfectlyUpToItsCentroidNoise) {
   // Blobs never merge, so every centroid error is the studio's noise.
   const double noise_px = 0.1;
-  Synth("clean", "--seed 5 --merge-factor 0 --centroid-noise " + std::to_string(noise_px));
+  Synth("clean", "--seed 5 --merge-factor 0 --centroid-noise-px " + std::to_string(noise_px));
 
   const std::string c = Eval(File("clean.c2d.h5"));
   EXPECT_EQ(c.rfind("{\"kind\": \"centroids\"", 0), 0u) << c;
@@ -106,7 +106,7 @@ TEST_F(SynthEvalTest, ACleanStudioScoresPerfectlyUpToItsCentroidNoise) {
 TEST_F(SynthEvalTest, CountsTheStudiosGhostsAndLabelNoise) {
   Synth("rough",
         "--seed 9 --merge-factor 0 --ghosts 0.05 --ghost-points 0.05 --dropout 0.05 "
-        "--missing-camera-frames 0.05 --label-noise 0.002");
+        "--missing-camera-frames 0.05 --label-noise-m 0.002");
   // The studio's own account of its ghosts, from the truth it wrote.
   const std::optional<TruthData> c2d_truth = ReadTruth(File("rough.c2d.h5"));
   const std::optional<TruthData> m3d_truth = ReadTruth(File("rough.m3d.h5"));

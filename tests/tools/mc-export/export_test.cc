@@ -414,8 +414,9 @@ TEST_F(ExportTest, OptionsAreValidated) {
 TEST_F(ExportTest, CommandLine) {
   const std::string tool = test::ToolPath("mc-export");
   ASSERT_TRUE(std::filesystem::exists(tool)) << tool << " is not built";
-  test::CommandResult r = test::RunCommand(tool + " -q " + File("trial.pose.h5") + " -o " +
-                                           File("cli.bvh") + " --rotation-order XYZ --units mm");
+  test::CommandResult r =
+      test::RunCommand(tool + " -q " + File("trial.pose.h5") + " -o " + File("cli.bvh") +
+                       " --rotation-order XYZ --length-unit mm");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty());
   const BvhFile bvh = ReadBvhFile(File("cli.bvh"));

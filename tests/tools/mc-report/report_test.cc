@@ -59,7 +59,7 @@ TEST_F(ReportTest, FullTrialPageHasEverySectionAndOnlyItsOwnScriptEnds) {
   EXPECT_EQ(summary.num_frames, 30);
   EXPECT_EQ(summary.num_markers, 40);
   EXPECT_EQ(summary.num_cameras, 10);
-  EXPECT_TRUE(summary.missing.empty()) << summary.Message(options.output_path);
+  EXPECT_TRUE(summary.missing.empty()) << summary.Report();
 
   const std::string page = test::ReadTextFile(options.output_path);
   EXPECT_EQ(static_cast<int64_t>(page.size()), summary.page_bytes);

@@ -149,8 +149,8 @@ TEST(SmoothCliTest, RunsAndRejectsBadOptions) {
       test::RunCommand(tool + " " + labels + " -o " + dir.File("a.pose.h5") + " --smooth");
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_NE(ok.err.find("--smooth:"), std::string::npos) << ok.err;
-  for (const char* bad : {"--smooth-window 2", "--smooth-rotation-accel 0", "--smooth-noise-mm -1",
-                          "--smooth-iterations 0"}) {
+  for (const char* bad : {"--smooth-window 2", "--smooth-rotation-accel-rad-s2 0",
+                          "--smooth-noise-mm -1", "--smooth-iterations 0"}) {
     const test::CommandResult result =
         test::RunCommand(tool + " " + labels + " -o " + dir.File("b.pose.h5") + " --smooth " + bad);
     EXPECT_EQ(result.exit_code, 2) << bad << ": " << result.err;

@@ -29,13 +29,15 @@ struct Trial {
   std::string labels = dir.File("t.labels.h5");
   std::string pose = dir.File("t.pose.h5");
   std::string Outputs() const {
-    return " --centroids " + c2d + " --points " + m3d + " --labels " + labels + " --pose " + pose;
+    return " --centroids-out " + c2d + " --points-out " + m3d + " --labels-out " + labels +
+           " --pose-out " + pose;
   }
 };
 
 TEST(SynthTool, TruthProjectsThroughTheRigToTheTrueCentroids) {
   Trial trial;
-  auto run = test::RunCommand(Synth("--duration 2 --seed 3 --centroid-noise 0" + trial.Outputs()));
+  auto run =
+      test::RunCommand(Synth("--duration-s 2 --seed 3 --centroid-noise-px 0" + trial.Outputs()));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const CentroidsData c2d = ReadCentroidsFile(trial.c2d);
   const auto truth = ReadTruth(trial.c2d);
@@ -81,7 +83,7 @@ TEST(SynthTool, TruthProjectsThroughTheRigToTheTrueCentroids) {
 
 TEST(SynthTool, CentroidNoiseAndOracleTriangulationHaveTheConfiguredSize) {
   Trial trial;
-  auto run = test::RunCommand(Synth("--duration 2 --centroid-noise 0.05" + trial.Outputs()));
+  auto run = test::RunCommand(Synth("--duration-s 2 --centroid-noise-px 0.05" + trial.Outputs()));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const CentroidsData c2d = ReadCentroidsFile(trial.c2d);
   const auto truth = ReadTruth(trial.c2d);
@@ -139,15 +141,15 @@ TEST(SynthTool, CentroidNoiseAndOracleTriangulationHaveTheConfiguredSize) {
 
 TEST(SynthTool, IsReproducibleWithItsSeed) {
   Trial a, b, c;
+  ASSERT_EQ(test::RunCommand(Synth("--duration-s 1 --ghosts 0.03 --dropout 0.01" + a.Outputs()))
+                .exit_code,
+            0);
+  ASSERT_EQ(test::RunCommand(
+                Synth("--duration-s 1 --ghosts 0.03 --dropout 0.01 --threads 1" + b.Outputs()))
+                .exit_code,
+            0);
   ASSERT_EQ(
-      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01" + a.Outputs())).exit_code,
-      0);
-  ASSERT_EQ(
-      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01 --threads 1" + b.Outputs()))
-          .exit_code,
-      0);
-  ASSERT_EQ(
-      test::RunCommand(Synth("--duration 1 --ghosts 0.03 --dropout 0.01 --seed 9" + c.Outputs()))
+      test::RunCommand(Synth("--duration-s 1 --ghosts 0.03 --dropout 0.01 --seed 9" + c.Outputs()))
           .exit_code,
       0);
   const CentroidsData ca = ReadCentroidsFile(a.c2d), cb = ReadCentroidsFile(b.c2d),
@@ -165,7 +167,7 @@ TEST(SynthTool, IsReproducibleWithItsSeed) {
 TEST(SynthTool, RealismKnobsShowInTheOutput) {
   Trial trial;
   auto run =
-      test::RunCommand(Synth("--duration 2 --ghosts 0.05 --ghost-points 0.05 "
+      test::RunCommand(Synth("--duration-s 2 --ghosts 0.05 --ghost-points 0.05 "
                              "--missing-camera-frames 0.05" +
                              trial.Outputs()));
   ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -197,8 +199,8 @@ TEST(SynthTool, RealismKnobsShowInTheOutput) {
 std::pair<double, double> RenderedCentreErrors(int bit_depth) {
   test::TempDir dir;
   const std::string frames_path = dir.File("t.frames.h5");
-  auto run = test::RunCommand(Synth("--duration 0.2 --image-noise 0 --bit-depth " +
-                                    std::to_string(bit_depth) + " --frames " + frames_path));
+  auto run = test::RunCommand(Synth("--duration-s 0.2 --image-noise 0 --bit-depth " +
+                                    std::to_string(bit_depth) + " --frames-out " + frames_path));
   EXPECT_EQ(run.exit_code, 0) << run.err;
   FramesReader reader = FramesReader::Open(frames_path);
   const auto truth = ReadTruth(frames_path);
@@ -272,7 +274,7 @@ TEST(SynthTool, DrivesARealBvhClip) {
   const std::string labels_path = dir.File("t.labels.h5");
   const std::string markers = (test::SourceDir() / "models/cmu_bvh.markers40.yaml").string();
   auto run = test::RunCommand(Synth("--model " + shared_path.string() + " --markers " + markers +
-                                    " --duration 3 --labels " + labels_path));
+                                    " --duration-s 3 --labels-out " + labels_path));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const LabelsData labels = ReadLabelsFile(labels_path);
   EXPECT_EQ(labels.num_frames, 90);  // 3 s resampled from 120 to the rig's 30 fps
@@ -322,14 +324,14 @@ TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
   // root at the centre, the placement of earlier versions, leaves 4 frames
   // 0.14 m beyond y min).
   test::CommandResult run =
-      test::RunCommand(Synth(clip + " --duration 0 --labels " + dir.File("fit.labels.h5")));
+      test::RunCommand(Synth(clip + " --duration-s 0 --labels-out " + dir.File("fit.labels.h5")));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_EQ(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
   std::optional<TruthData> truth = ReadTruth(dir.File("fit.labels.h5"));
   ASSERT_TRUE(truth.has_value());
   EXPECT_LE(FarthestOutside(*truth, studio.volume_min, studio.volume_max), 0.0);
   run = test::RunCommand(
-      Synth(clip + " --duration 0 --placement mean --labels " + dir.File("mean.labels.h5")));
+      Synth(clip + " --duration-s 0 --placement mean --labels-out " + dir.File("mean.labels.h5")));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("frames leave the volume"), std::string::npos) << run.err;
@@ -351,8 +353,8 @@ TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
   small.volume_max = Eigen::Vector3d(0.8, 0.8, 2.0);
   const std::string rig = dir.File("small.yaml");
   WriteCalibrationFile(rig, small);
-  run = test::RunCommand(
-      Synth(clip + " --duration 0 --rig " + rig + " --labels " + dir.File("small.labels.h5")));
+  run = test::RunCommand(Synth(clip + " --duration-s 0 --rig " + rig + " --labels-out " +
+                               dir.File("small.labels.h5")));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.err.find("placed by 'centre'"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("leaves the capture volume"), std::string::npos) << run.err;
@@ -365,7 +367,7 @@ TEST(SynthTool, PlacesAClipInsideTheVolumeOrSaysWhereItLeaves) {
     beyond_max_x = std::max(beyond_max_x, truth->marker_position[k] - small.volume_max.x());
   }
   EXPECT_NEAR(beyond_min_x, beyond_max_x, 1e-6);
-  auto bad = test::RunCommand(Synth(clip + " --placement middle --labels " + dir.File("x.h5")));
+  auto bad = test::RunCommand(Synth(clip + " --placement middle --labels-out " + dir.File("x.h5")));
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--placement must be fit, centre, mean or none"), std::string::npos)
       << bad.err;
@@ -378,13 +380,13 @@ TEST(SynthTool, DrivesHuman41WithARetargetedBvhClip) {
   const std::string map = (test::SourceDir() / "models/cmu_bvh_to_human41.retarget.yaml").string();
   auto run =
       test::RunCommand(Synth("--model human41 --motion-bvh " + shared_path.string() +
-                             " --retarget " + map + " --duration 2 --labels " + labels_path));
+                             " --retarget " + map + " --duration-s 2 --labels-out " + labels_path));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const LabelsData labels = ReadLabelsFile(labels_path);
   EXPECT_EQ(labels.num_frames, 60);
   EXPECT_EQ(ParseModelYaml(labels.trial.model_yaml, labels_path).name, "human41");
   auto alone = test::RunCommand(Synth("--model human41 --motion-bvh " + shared_path.string() +
-                                      " --labels " + dir.File("x.labels.h5")));
+                                      " --labels-out " + dir.File("x.labels.h5")));
   EXPECT_EQ(alone.exit_code, 2);
   EXPECT_NE(alone.err.find("--motion-bvh and --retarget go together"), std::string::npos)
       << alone.err;
@@ -394,18 +396,20 @@ TEST(SynthTool, DrivesHuman41WithARetargetedBvhClip) {
 TEST(SynthTool, BadInputIsAClearErrorAndLeavesNoOutput) {
   test::TempDir dir;
   const std::string out = dir.File("t.c2d.h5");
-  auto missing_model = test::RunCommand(Synth("--model /nonexistent/m.yaml --centroids " + out));
+  auto missing_model =
+      test::RunCommand(Synth("--model /nonexistent/m.yaml --centroids-out " + out));
   EXPECT_EQ(missing_model.exit_code, 1);
   EXPECT_NE(missing_model.err.find("/nonexistent/m.yaml"), std::string::npos) << missing_model.err;
-  auto no_output = test::RunCommand(Synth("--duration 1"));
+  auto no_output = test::RunCommand(Synth("--duration-s 1"));
   EXPECT_EQ(no_output.exit_code, 2);
   EXPECT_NE(no_output.err.find("no output"), std::string::npos) << no_output.err;
-  auto bad_option = test::RunCommand(Synth("--dropout 1.5 --centroids " + out));
+  auto bad_option = test::RunCommand(Synth("--dropout 1.5 --centroids-out " + out));
   EXPECT_EQ(bad_option.exit_code, 2);
   EXPECT_NE(bad_option.err.find("dropout_rate"), std::string::npos) << bad_option.err;
-  auto bad_motion = test::RunCommand(Synth("--motion fly --centroids " + out));
+  auto bad_motion = test::RunCommand(Synth("--motion fly --centroids-out " + out));
   EXPECT_EQ(bad_motion.exit_code, 2);
-  auto bad_dir = test::RunCommand(Synth("--duration 1 --centroids /nonexistent-dir/t.c2d.h5"));
+  auto bad_dir =
+      test::RunCommand(Synth("--duration-s 1 --centroids-out /nonexistent-dir/t.c2d.h5"));
   EXPECT_EQ(bad_dir.exit_code, 1);
   EXPECT_NE(bad_dir.err.find("does not exist"), std::string::npos) << bad_dir.err;
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));

@@ -55,7 +55,8 @@ Outcome RunStudio(const std::string& synth_flags, const TriangulateOptions& opti
 TEST(TriangulateAccuracy, DefaultStudioComesWithinTenPercentOfTheOracle) {
   TriangulateOptions options;  // the defaults
   options.threads = 2;
-  const Outcome o = RunStudio("--duration 10 --seed 11 --centroid-noise 0.05", options, "default");
+  const Outcome o =
+      RunStudio("--duration-s 10 --seed 11 --centroid-noise-px 0.05", options, "default");
   ASSERT_GT(o.mine.points, 10000);
   EXPECT_EQ(o.composition.centroids_reused, 0);
   EXPECT_LE(o.mine.rms_mm, 1.1 * o.oracle.rms_mm);
@@ -67,7 +68,7 @@ TEST(TriangulateAccuracy, GhostBlobsAndMergedMarkersMakeFewGhostPoints) {
   TriangulateOptions options;
   options.threads = 2;
   const Outcome o =
-      RunStudio("--duration 10 --seed 12 --centroid-noise 0.05 --ghosts 0.03 --merge-factor 2",
+      RunStudio("--duration-s 10 --seed 12 --centroid-noise-px 0.05 --ghosts 0.03 --merge-factor 2",
                 options, "ghosts+merges");
   ASSERT_GT(o.mine.points, 10000);
   EXPECT_EQ(o.composition.centroids_reused, 0);
@@ -108,8 +109,8 @@ int64_t TrulyOutside(const test::SynthTrial& trial, const Eigen::Vector3d& lo,
 
 TEST(TriangulateVolume, ASubjectLeavingTheVolumeIsCountedAndWarnedAbout) {
   test::SynthTrial trial;
-  test::MakeSynthTrial("--duration 4 --seed 31 --motion walk --centroid-noise 0.05 --ghosts 0.01",
-                       &trial);
+  test::MakeSynthTrial(
+      "--duration-s 4 --seed 31 --motion walk --centroid-noise-px 0.05 --ghosts 0.01", &trial);
   ASSERT_FALSE(::testing::Test::HasFatalFailure());
   TriangulateOptions options;
   options.threads = 2;

@@ -89,8 +89,8 @@ TEST_P(TriangulateRealMotion, FewGhostsNoMissedMarkersOracleAccuracy) {
               std::to_string(c.markers) + ".yaml";
   }
   test::SynthTrial trial;
-  test::MakeSynthTrial(subject + " --duration " + std::to_string(kSeconds) +
-                           " --seed 41 --centroid-noise 0.05 --ghosts 0.03 --threads 2",
+  test::MakeSynthTrial(subject + " --duration-s " + std::to_string(kSeconds) +
+                           " --seed 41 --centroid-noise-px 0.05 --ghosts 0.03 --threads 2",
                        &trial);
   ASSERT_FALSE(::testing::Test::HasFatalFailure());
 

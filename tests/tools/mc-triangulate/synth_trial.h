@@ -33,8 +33,8 @@ struct SynthTrial {
 
 // Runs mc-synth with `flags` (plus -q and the outputs) and reads the result.
 inline void MakeSynthTrial(const std::string& flags, SynthTrial* trial) {
-  const CommandResult r = RunCommand(ToolPath("mc-synth") + " -q " + flags + " --centroids " +
-                                     trial->c2d + " --points " + trial->studio_points);
+  const CommandResult r = RunCommand(ToolPath("mc-synth") + " -q " + flags + " --centroids-out " +
+                                     trial->c2d + " --points-out " + trial->studio_points);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   trial->centroids = ReadCentroidsFile(trial->c2d);
   std::optional<TruthData> truth = ReadTruth(trial->c2d);

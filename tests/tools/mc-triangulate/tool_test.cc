@@ -25,9 +25,9 @@ class TriangulateToolTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
     c2d_ = dir_->File("t.c2d.h5");
-    const test::CommandResult r =
-        test::RunCommand(test::ToolPath("mc-synth") + " -q --duration 2 --seed 21 --ghosts 0.02 " +
-                         "--missing-camera-frames 0.05 --centroids " + c2d_);
+    const test::CommandResult r = test::RunCommand(
+        test::ToolPath("mc-synth") + " -q --duration-s 2 --seed 21 --ghosts 0.02 " +
+        "--missing-camera-frames 0.05 --centroids-out " + c2d_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() {
@@ -147,7 +147,8 @@ TEST_F(TriangulateToolTest, CalibWinsAndIsCarriedForward) {
   });
   const std::string plain = File("plain.m3d.h5"), shifted = File("shifted.m3d.h5");
   ASSERT_EQ(Triangulate("-q " + c2d_ + " -o " + plain).exit_code, 0);
-  const test::CommandResult r = Triangulate("-q " + c2d_ + " -o " + shifted + " --calib " + calib);
+  const test::CommandResult r =
+      Triangulate("-q " + c2d_ + " -o " + shifted + " --calibration " + calib);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const PointsData a = ReadPointsFile(plain), b = ReadPointsFile(shifted);
   std::ifstream file(calib);
@@ -190,7 +191,7 @@ TEST_F(TriangulateToolTest, ACameraWhoseCalibrationIsOffIsWarnedAbout) {
     c->cameras[6].world_from_camera.translation += Eigen::Vector3d(0.003, 0, 0);
   });
   const test::CommandResult r =
-      Triangulate(c2d_ + " -o " + File("off.m3d.h5") + " --calib " + calib);
+      Triangulate(c2d_ + " -o " + File("off.m3d.h5") + " --calibration " + calib);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("camera cam07: reprojection noise"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("camera cam01: reprojection noise"), std::string::npos) << r.err;
@@ -200,19 +201,21 @@ TEST_F(TriangulateToolTest, ACameraWhoseCalibrationIsOffIsWarnedAbout) {
 TEST_F(TriangulateToolTest, ACameraTheCalibrationLacksIsAnError) {
   const std::string calib =
       EditedCalibration("renamed.yaml", [](Calibration* c) { c->cameras[2].id = "camXX"; });
-  const test::CommandResult r = Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calib " + calib);
+  const test::CommandResult r =
+      Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calibration " + calib);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("/camera_ids: camera 'cam03' is not in the calibration " + calib),
             std::string::npos)
       << r.err;
-  EXPECT_NE(r.err.find("--calib"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--calibration"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(File("x.m3d.h5")));
 }
 
 TEST_F(TriangulateToolTest, AnImageSizeMismatchIsAnError) {
   const std::string calib =
       EditedCalibration("size.yaml", [](Calibration* c) { c->cameras[0].width = 1280; });
-  const test::CommandResult r = Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calib " + calib);
+  const test::CommandResult r =
+      Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calibration " + calib);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("/image_size: camera 'cam01' has 1024x1024 px images but the calibration"),
             std::string::npos)
@@ -227,7 +230,8 @@ TEST_F(TriangulateToolTest, ACameraFacingAwayFromTheVolumeIsAnError) {
     pose.rotation =
         pose.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()));
   });
-  const test::CommandResult r = Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calib " + calib);
+  const test::CommandResult r =
+      Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calibration " + calib);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(calib + ": camera 'cam05': the whole capture volume"), std::string::npos)
       << r.err;
@@ -242,7 +246,8 @@ TEST_F(TriangulateToolTest, NaNInTheCalibrationIsAnError) {
   text.replace(at, text.find(',', at) - at, "fx: .nan");
   const std::string calib = File("nan.yaml");
   test::WriteTextFile(calib, text);
-  const test::CommandResult r = Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calib " + calib);
+  const test::CommandResult r =
+      Triangulate(c2d_ + " -o " + File("x.m3d.h5") + " --calibration " + calib);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(calib + ": line "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("fx"), std::string::npos) << r.err;
@@ -257,7 +262,7 @@ TEST_F(TriangulateToolTest, ACentroidsFileWithoutCalibrationNeedsCalib) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(bare + ": /calibration: the file carries no calibration"), std::string::npos)
       << r.err;
-  r = Triangulate("-q " + bare + " -o " + File("bare.m3d.h5") + " --calib " +
+  r = Triangulate("-q " + bare + " -o " + File("bare.m3d.h5") + " --calibration " +
                   (test::SourceDir() / "models" / "studio10.yaml").string());
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(ReadPointsFile(File("bare.m3d.h5")).trial.calibration_yaml.empty());
@@ -269,7 +274,7 @@ TEST_F(TriangulateToolTest, UsageErrorsExitWithTwo) {
        {c2d_ + out + " --min-cameras 1", c2d_ + out + " --volume 1,2,3",
         c2d_ + out + " --volume 0,0,0,1,1,-1", c2d_ + out + " --volume 0,0,x,1,1,1",
         c2d_ + out + " --ray-tolerance-mm 0", c2d_ + out + " --max-residual-px -1",
-        c2d_ + out + " --max-residual-mm 9", c2d_ + out + " --outlier-sigma -1",
+        c2d_ + out + " --max-residual-mm 9", c2d_ + out + " --outlier-sigmas -1",
         c2d_ + out + " --search fast", c2d_, c2d_ + " -o " + c2d_, out.substr(1)}) {
     const test::CommandResult r = Triangulate(args);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
@@ -288,9 +293,9 @@ TEST_F(TriangulateToolTest, AMissingInputIsAnError) {
 TEST_F(TriangulateToolTest, HelpAndVersion) {
   test::CommandResult r = Triangulate("--help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* option :
-       {"--calib", "--min-cameras", "--max-residual-px", "--max-residual-mm", "--ray-tolerance-mm",
-        "--outlier-sigma", "--volume", "--search", "--threads", "-q", "-v"}) {
+  for (const char* option : {"--calibration", "--min-cameras", "--max-residual-px",
+                             "--max-residual-mm", "--ray-tolerance-mm", "--outlier-sigmas",
+                             "--volume", "--search", "--threads", "-q", "-v"}) {
     EXPECT_NE(r.out.find(option), std::string::npos) << option;
   }
   r = Triangulate("--version");
