@@ -51,6 +51,6 @@ int main(int argc, char** argv) {
                "joints with animated position channels, lose their translation, with a warning)");
   return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     const mc::ExportSummary summary = mc::RunExport(options);
-    MC_LOG(kInfo) << summary.Message();
+    MC_LOG(kInfo) << summary.Report();
   });
 }
