@@ -614,9 +614,9 @@ std::vector<std::string> BvhTranslationNotes(const BvhFile& bvh) {
 void BvhImportOptions::Validate() const {
   constexpr const char* kName = "BvhImportOptions";
   if (!(meters_per_unit > 0) || !std::isfinite(meters_per_unit)) {
-    ThrowOptionsError(kName, "meters_per_unit",
-                      "must be a positive finite number (got " +
-                          yaml::FormatDouble(meters_per_unit) + ")");
+    ThrowOptionsError(
+        kName, "meters_per_unit",
+        "must be a positive finite number (got " + yaml::FormatDouble(meters_per_unit) + ")");
   }
   if (world_up != "y" && world_up != "z") {
     ThrowOptionsError(kName, "world_up", "must be \"y\" or \"z\" (got \"" + world_up + "\")");
