@@ -50,13 +50,10 @@ void LabelOptions::Validate() const {
     throw UsageError("--up must be one of x, y, z, -x, -y, -z (got '" + up_axis + "')");
   }
   if (threads < 1) throw UsageError("--threads must be at least 1");
-  try {
-    tracker.Validate();
-    start.Validate();
-    rewind_options.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
+  // Each throws OptionsError, a UsageError naming the options and field.
+  tracker.Validate();
+  start.Validate();
+  rewind_options.Validate();
 }
 
 std::string LabelSummary::Report() const {

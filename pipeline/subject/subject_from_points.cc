@@ -388,13 +388,10 @@ void SubjectFromPointsOptions::Validate() const {
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
   }
-  try {
-    label.tracker.Validate();
-    label.start.Validate();
-    label.rewind_options.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
+  // Each throws OptionsError, a UsageError naming the options and field.
+  label.tracker.Validate();
+  label.start.Validate();
+  label.rewind_options.Validate();
 }
 
 double RobustUpExtent(const Eigen::Vector3d* points, int num_points, const Eigen::Vector3d& up) {

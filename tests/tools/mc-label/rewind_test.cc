@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/util/options_check.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
@@ -115,8 +116,9 @@ TEST(LabelRewind, OptionsNameTheBrokenField) {
   try {
     options.Validate();
     FAIL() << "agree_frames 0 accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("agree_frames"), std::string::npos) << e.what();
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("RewindOptions.agree_frames"), std::string::npos)
+        << e.what();
   }
 }
 
