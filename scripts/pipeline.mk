@@ -234,7 +234,7 @@ $(DIR)/%.subject.yaml: $(DIR)/%.m3d.h5 $$(if $$(SUBJECT_TEMPLATE),$$(call in_dir
 	@if [[ -z "$(SUBJECT_TEMPLATE)" ]]; then mkdir -p $(log_dir); \
 	  echo "subject: $*.subject.yaml is absent: set SUBJECT_TEMPLATE = TEMPLATE.yaml (and SUBJECT_MARKERS) in $(CONFIG) to make it from $*'s points" \
 	    | tee $(log_dir)/$*.subject.failed >&2; exit 1; fi
-	$(call stage,subject,mc-calibrate subject $(SUBJECT_TEMPLATE) $(if $(SUBJECT_MARKERS),--markers $(SUBJECT_MARKERS)) --points $*.m3d.h5 -o $*.subject.yaml --report $*.subject.json $(threads) $(SUBJECT_ARGS))
+	$(call stage,subject,mc-calibrate subject $(SUBJECT_TEMPLATE) $(if $(SUBJECT_MARKERS),--markers $(SUBJECT_MARKERS)) --points $*.m3d.h5 -o $*.subject.yaml --report-out $*.subject.json $(threads) $(SUBJECT_ARGS))
 
 $(DIR)/%.pose.h5: $(DIR)/%.labels.h5 $(CONFIG_DEP)
 	$(call stage,solve,mc-solve $*.labels.h5 -o $*.pose.h5 $(threads) $(call setting,$*,SOLVE_ARGS))

@@ -22,7 +22,7 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
       "Calibrates every camera of the studio from a wand wave: wand detection, initial poses "
       "(essential matrix, PnP), bundle adjustment of poses, intrinsics and wand poses.\n"
       "Example: mc-calibrate cameras --wand wand.yaml --intrinsics rig.yaml wave.c2d.h5 -o "
-      "studio.yaml --report report.json");
+      "studio.yaml --report-out report.json");
   CLI::App& app = *cameras.app;
   app.add_option("WAND_TRIAL", options->wand_trial_path,
                  "Centroids file of the wand wave (from mc-centroid)")
@@ -32,7 +32,7 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
   app.add_option("--intrinsics", options->intrinsics_path,
                  "Calibration YAML with each camera's initial intrinsics (poses ignored); "
                  "default: focal = image width, no distortion");
-  app.add_option("--report", options->report_path, "Write the report as JSON");
+  app.add_option("--report-out", options->report_path, "Write the report as JSON");
   app.add_option("--floor", options->floor_trial_path,
                  "Centroids file of a static floor-frame trial: sets origin, axes and up");
   app.add_option("--floor-frame", options->floor_frame_path,

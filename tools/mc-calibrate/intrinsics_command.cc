@@ -29,7 +29,7 @@ Subcommand AddIntrinsicsCommand(CLI::App& parent, const CalibrateContext* contex
   app.add_option("--into", options->into_path,
                  "Calibration YAML to merge into: the cameras' intrinsics are replaced, their "
                  "poses and all other cameras kept");
-  app.add_option("--report", options->report_path, "Write the report as JSON");
+  app.add_option("--report-out", options->report_path, "Write the report as JSON");
   app.add_option("--distortion", *model,
                  "Distortion model: k3 (k1 k2 p1 p2 k3, for strong distortion) or k1k2 (k3 = 0)")
       ->check(CLI::IsMember({"k3", "k1k2"}))

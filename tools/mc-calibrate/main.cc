@@ -7,6 +7,13 @@
 #include "tools/mc-calibrate/intrinsics_command.h"
 #include "tools/mc-calibrate/subject_command.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--calib", "--calibration"},
+    {"--bvh-units", "--bvh-unit-m"},
+    {"--report", "--report-out"},
+};
+
 int main(int argc, char** argv) {
   CLI::App app{
       "Calibrates what the other stages take as given: the cameras of the studio from a wand "
@@ -21,7 +28,7 @@ int main(int argc, char** argv) {
   std::vector<mc::Subcommand> commands = mc::AddCamerasCommands(app, &context);
   commands.push_back(mc::AddIntrinsicsCommand(app, &context));
   commands.push_back(mc::AddSubjectCommand(app, &context));
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     for (const mc::Subcommand& command : commands) {
       if (command.app->parsed()) command.run();
     }

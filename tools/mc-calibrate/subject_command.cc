@@ -152,7 +152,7 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
   app->add_option("--up", o.up_axis,
                   "The world's up axis (x, y, z, -x, -y, -z) of --points files that carry no "
                   "calibration");
-  app->add_option("--calib", o.calibration_path,
+  app->add_option("--calibration", o.calibration_path,
                   "Calibration YAML for --points files that carry none (gives the up axis)");
   app->add_option("--max-rounds", o.from_points.max_rounds,
                   "With --points: labelings at most (label, calibrate, label again, ...)")
@@ -162,7 +162,7 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
   app->add_option("--markers", o.markers_path,
                   "Marker set YAML (mc.markerset; a marker's offset may be left out: the data "
                   "place it); default: the template's markers");
-  app->add_option("--report", o.report_path, "Also write the report as JSON here");
+  app->add_option("--report-out", o.report_path, "Also write the report as JSON here");
   app->add_option("--frames", o.calibration.frame_ranges,
                   "Fit these rows of every trial (A:B,C:D; A: to the end) instead of choosing "
                   "frames for coverage");
@@ -189,7 +189,7 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
   app->add_option("--max-iterations", o.calibration.bundle.max_iterations,
                   "Iterations of the joint fit at most")
       ->capture_default_str();
-  app->add_option("--bvh-units", o.bvh_meters_per_unit,
+  app->add_option("--bvh-unit-m", o.bvh_meters_per_unit,
                   "Metres per unit of a BVH template (CMU's cgspeed files: 0.056444)")
       ->capture_default_str();
   app->add_option("--name", o.model_name,

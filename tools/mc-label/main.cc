@@ -5,6 +5,12 @@
 #include "core/util/tool_main.h"
 #include "tools/mc-label/run_label.h"
 
+// Old spellings (README "Flags"): still accepted, with a warning.
+constexpr mc::FlagAlias kOldSpellings[] = {
+    {"--calib", "--calibration"},
+    {"--calibration-report", "--calibration-report-out"},
+};
+
 int main(int argc, char** argv) {
   CLI::App app{
       "Labels the unlabeled 3D points of a points file (*.m3d.h5) with the markers of a subject "
@@ -31,7 +37,7 @@ int main(int argc, char** argv) {
                  "Marker set YAML (mc.markerset) replacing the model's markers");
   app.add_option("-o,--output", options.output_path, "The labels file to write (*.labels.h5)")
       ->required();
-  app.add_option("--calib", options.calibration_path,
+  app.add_option("--calibration", options.calibration_path,
                  "Calibration YAML, for points files that carry none (gives the up axis)");
   app.add_option("--up", options.up_axis,
                  "The world's up axis (x, y, z, -x, -y, -z) instead of a calibration");
@@ -66,12 +72,12 @@ int main(int argc, char** argv) {
                "then label the trial with it");
   app.add_option("--subject-out", auto_calibrate.subject_output_path,
                  "With --auto-calibrate: also write the calibrated subject model (YAML) here");
-  app.add_option("--calibration-report", auto_calibrate.report_path,
+  app.add_option("--calibration-report-out", auto_calibrate.report_path,
                  "With --auto-calibrate: also write the calibration's JSON report here");
   app.add_option("--max-rounds", auto_calibrate.from_points.max_rounds,
                  "With --auto-calibrate: labelings at most")
       ->capture_default_str();
-  return mc::RunTool(app, argc, argv, &common, [&] {
+  return mc::RunTool(app, argc, argv, &common, kOldSpellings, [&] {
     if (!mc::ParseStartMode(start, &options.start_mode)) {
       throw mc::UsageError("--start must be auto or default (got '" + start + "')");
     }
@@ -88,7 +94,7 @@ int main(int argc, char** argv) {
     options.command_line = mc::CommandLineString(argc, argv);
     if (!auto_calibrate.enabled &&
         (!auto_calibrate.subject_output_path.empty() || !auto_calibrate.report_path.empty())) {
-      throw mc::UsageError("--subject-out and --calibration-report need --auto-calibrate");
+      throw mc::UsageError("--subject-out and --calibration-report-out need --auto-calibrate");
     }
     auto_calibrate.from_points.calibration.bundle.threads = common.threads;
     const mc::LabelSummary summary = mc::RunLabel(options, auto_calibrate);

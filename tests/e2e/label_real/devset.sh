@@ -84,7 +84,7 @@ while IFS=$'\t' read -r -u 3 id file source commit path licence system markerset
     template=$models/human41.yaml; markers=$here/devset_markers/$markerset.yaml
   fi
   if ! "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial full.labels.h5 -o subject.yaml \
-    --report calib.json --max-frames 100 --max-iterations 20 --threads 2 2> err.txt; then
+    --report-out calib.json --max-frames 100 --max-iterations 20 --threads 2 2> err.txt; then
     note_row "$id" "$frames" "$rate" "$nmark" "mc-calibrate subject fails: $(head -c 300 err.txt | tr '\n' ' ')"; continue
   fi
   rms=$(/usr/bin/python3 -c "import json; print('%.1f' % (1e3 * json.load(open('calib.json'))['all_frames_rms_m']))")

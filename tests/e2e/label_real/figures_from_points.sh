@@ -38,11 +38,11 @@ run() {  # name template markers c3d bvh_units
   [[ " $trials " == *" $name "* ]] || return 0
   import "$c3d" "$name.labels.h5"
   "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.labels.h5" \
-    -o "$name.lab.yaml" --report "$name.lab.json" "${settings[@]}"
+    -o "$name.lab.yaml" --report-out "$name.lab.json" "${settings[@]}"
   for seed in $seeds; do
     import "$c3d" "$name.m3d.h5" --as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03
     if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
-      -o "$name.pts.yaml" --report "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
+      -o "$name.pts.yaml" --report-out "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
       printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
