@@ -98,7 +98,7 @@ ceres::CostFunction* MakeBoardCornerCost(const CameraIntrinsics& intrinsics,
   return new BoardCornerCost(intrinsics, corner_in_board, pixel);
 }
 
-void BoardBundleOptions::Check() const {
+void BoardBundleOptions::Validate() const {
   if (!(huber_px > 0)) throw UsageError("huber_px must be > 0");
   if (!(outlier_sigmas > 1)) throw UsageError("outlier_sigmas must be > 1");
   if (max_rounds < 1) throw UsageError("max_rounds must be >= 1");
@@ -167,7 +167,7 @@ Eigen::Vector2d BoardResidual(const BoardBundle& bundle, const BoardBundle::Obse
 }
 
 BoardBundleSummary AdjustBoardBundle(const BoardBundleOptions& options, BoardBundle* bundle) {
-  options.Check();
+  options.Validate();
   MC_CHECK(options.fixed_camera >= 0 &&
            options.fixed_camera < static_cast<int>(bundle->cameras.size()));
   BoardBundleSummary summary;

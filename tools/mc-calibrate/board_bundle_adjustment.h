@@ -30,7 +30,7 @@ struct BoardBundleOptions {
   int max_rounds = 4;
   int max_iterations = 100;
 
-  void Check() const;  // UsageError naming the field
+  void Validate() const;  // UsageError naming the field
 };
 
 // The adjustment's data: cameras and one board pose per moment, with the

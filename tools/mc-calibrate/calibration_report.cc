@@ -141,7 +141,7 @@ void CalibrationReport::AddMoves(const CameraMoves& camera_moves) {
   }
 }
 
-std::string CalibrationReport::Text() const {
+std::string CalibrationReport::Report() const {
   std::ostringstream out;
   out << "camera      samples  outliers  RMS px  coverage  ray mm  depth m";
   if (two_marker_wand) out << "  crowded  ambiguous";

@@ -66,7 +66,7 @@ struct CalibrationReport {
   // fewer than half the cameras stayed, so that the world frame is doubtful).
   void AddMoves(const CameraMoves& camera_moves);
 
-  std::string Text() const;  // several lines for stderr
+  std::string Report() const;  // several lines for stderr
   std::string Json() const;
 };
 

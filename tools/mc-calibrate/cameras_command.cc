@@ -15,7 +15,7 @@
 namespace mc {
 
 std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateContext* context) {
-  auto options = std::make_shared<CameraCalibrationOptions>();
+  auto options = std::make_shared<CalibrateCamerasOptions>();
   Subcommand cameras;
   cameras.app = parent.add_subcommand(
       "cameras",
@@ -61,10 +61,10 @@ std::vector<Subcommand> AddCamerasCommands(CLI::App& parent, const CalibrateCont
       ->capture_default_str();
   cameras.run = [options, context] {
     options->threads = context->common->threads;
-    const CameraCalibrationSummary summary = RunCameraCalibration(*options);
+    const CalibrateCamerasSummary summary = RunCalibrateCameras(*options);
     MC_LOG(kInfo) << "mc-calibrate cameras: " << summary.calibration.cameras.size()
                   << " cameras -> " << options->output_path << "\n"
-                  << summary.report.Text();
+                  << summary.report.Report();
   };
 
   // `mc-calibrate import`: another system's calibration -> our YAML.

@@ -81,7 +81,7 @@ CalibrationRun RunOpenCv(const Board& board, int width, int height,
 
 }  // namespace
 
-void IntrinsicsOptions::Check() const {
+void IntrinsicsOptions::Validate() const {
   if (min_corners < 4) throw UsageError("min_corners must be >= 4 (a board pose needs 4)");
   if (min_views < 3) throw UsageError("min_views must be >= 3 (intrinsics need 3 board tilts)");
   if (!(outlier_view_factor > 1)) throw UsageError("outlier_view_factor must be > 1");
@@ -92,7 +92,7 @@ IntrinsicsSummary CalibrateIntrinsics(const Board& board, const std::string& cam
                                       const std::string& source, int width, int height,
                                       const std::vector<IntrinsicsViewInput>& inputs,
                                       const IntrinsicsOptions& options) {
-  options.Check();
+  options.Validate();
   IntrinsicsSummary summary;
   summary.camera_id = camera_id;
   summary.width = width;
@@ -208,7 +208,7 @@ IntrinsicsSummary CalibrateIntrinsics(const Board& board, const std::string& cam
   return summary;
 }
 
-std::string IntrinsicsSummary::Text() const {
+std::string IntrinsicsSummary::Report() const {
   std::ostringstream out;
   const CameraIntrinsics& k = intrinsics;
   const auto& sd = standard_deviations;

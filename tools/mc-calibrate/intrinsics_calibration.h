@@ -39,7 +39,7 @@ struct IntrinsicsOptions {
   int worst_views_reported = 3;
 
   // Throws UsageError naming the field that breaks a rule.
-  void Check() const;
+  void Validate() const;
 };
 
 // One image: its name (file) and what detection found, or why not.
@@ -77,7 +77,7 @@ struct IntrinsicsSummary {
   std::vector<int> grid;  // corner counts, row-major, top row first
   std::vector<std::string> warnings;
 
-  std::string Text() const;
+  std::string Report() const;
   std::string Json() const;
 };
 

@@ -9,7 +9,7 @@
 namespace mc {
 
 Subcommand AddIntrinsicsCommand(CLI::App& parent, const CalibrateContext* context) {
-  auto options = std::make_shared<IntrinsicsRunOptions>();
+  auto options = std::make_shared<CalibrateIntrinsicsOptions>();
   auto camera_sources = std::make_shared<std::vector<std::string>>();
   auto model = std::make_shared<std::string>("k3");
   Subcommand command;
@@ -49,7 +49,7 @@ Subcommand AddIntrinsicsCommand(CLI::App& parent, const CalibrateContext* contex
     for (const std::string& text : *camera_sources) {
       options->cameras.push_back(ParseCameraSource(text));
     }
-    RunIntrinsicsCalibration(*options);
+    RunCalibrateIntrinsics(*options);
   };
   return command;
 }

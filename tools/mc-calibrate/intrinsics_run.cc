@@ -73,10 +73,10 @@ std::vector<std::string> ListCalibrationImages(const std::string& source,
   return files;
 }
 
-IntrinsicsRunSummary RunIntrinsicsCalibration(const IntrinsicsRunOptions& options) {
+CalibrateIntrinsicsSummary RunCalibrateIntrinsics(const CalibrateIntrinsicsOptions& options) {
   if (options.cameras.empty()) throw UsageError("give at least one --camera ID=IMAGES");
   if (options.output_path.empty()) throw UsageError("give the calibration to write (-o)");
-  options.calibration.Check();
+  options.calibration.Validate();
   std::set<std::string> ids;
   for (const auto& [id, source] : options.cameras) {
     if (!ids.insert(id).second) throw UsageError("camera '" + id + "' is given twice");
@@ -101,7 +101,7 @@ IntrinsicsRunSummary RunIntrinsicsCalibration(const IntrinsicsRunOptions& option
                               ? std::min(options.calibration.min_corners, board.NumCorners())
                               : board.NumCorners();
 
-  IntrinsicsRunSummary summary;
+  CalibrateIntrinsicsSummary summary;
   for (const auto& [id, source] : options.cameras) {
     const std::vector<std::string> files = ListCalibrationImages(source, id);
     std::vector<Detection> detections(files.size());
@@ -150,7 +150,7 @@ IntrinsicsRunSummary RunIntrinsicsCalibration(const IntrinsicsRunOptions& option
       camera.intrinsics = camera_summary.intrinsics;  // pose: identity, for `cameras` to find
       calibration.cameras.push_back(camera);
     }
-    MC_LOG(kInfo) << camera_summary.Text();
+    MC_LOG(kInfo) << camera_summary.Report();
     summary.cameras.push_back(std::move(camera_summary));
   }
   WriteCalibrationFile(options.output_path, calibration);
@@ -161,13 +161,13 @@ IntrinsicsRunSummary RunIntrinsicsCalibration(const IntrinsicsRunOptions& option
   return summary;
 }
 
-std::string IntrinsicsRunSummary::Text() const {
+std::string CalibrateIntrinsicsSummary::Report() const {
   std::string out;
-  for (const IntrinsicsSummary& camera : cameras) out += camera.Text();
+  for (const IntrinsicsSummary& camera : cameras) out += camera.Report();
   return out;
 }
 
-std::string IntrinsicsRunSummary::Json() const {
+std::string CalibrateIntrinsicsSummary::Json() const {
   std::string out = "{\"format\": \"mc.intrinsics_report\", \"format_version\": 1, \"cameras\": [";
   for (size_t i = 0; i < cameras.size(); ++i) out += (i ? ",\n  " : "\n  ") + cameras[i].Json();
   return out + "\n]}";

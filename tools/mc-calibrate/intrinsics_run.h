@@ -14,7 +14,7 @@
 
 namespace mc {
 
-struct IntrinsicsRunOptions {
+struct CalibrateIntrinsicsOptions {
   std::string board_path;
   // (camera id, image source): a directory (its .png .pgm .ppm .jpg .jpeg .tif
   // .tiff .bmp files, sorted by name) or a glob pattern.
@@ -26,10 +26,10 @@ struct IntrinsicsRunOptions {
   int threads = 1;
 };
 
-struct IntrinsicsRunSummary {
+struct CalibrateIntrinsicsSummary {
   std::vector<IntrinsicsSummary> cameras;
   Calibration calibration;  // as written
-  std::string Text() const;
+  std::string Report() const;
   std::string Json() const;
 };
 
@@ -40,6 +40,6 @@ std::vector<std::string> ListCalibrationImages(const std::string& source,
 // Parses "ID=SOURCE"; UsageError when malformed.
 std::pair<std::string, std::string> ParseCameraSource(const std::string& text);
 
-IntrinsicsRunSummary RunIntrinsicsCalibration(const IntrinsicsRunOptions& options);
+CalibrateIntrinsicsSummary RunCalibrateIntrinsics(const CalibrateIntrinsicsOptions& options);
 
 }  // namespace mc

@@ -15,7 +15,7 @@
 
 namespace mc {
 
-SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& options) {
+SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& options) {
   if (options.trial_paths.empty() && options.points_paths.empty()) {
     throw UsageError("give at least one --trial labels file or --points points file");
   }
@@ -123,7 +123,7 @@ SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& optio
 }
 
 Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) {
-  auto options = std::make_shared<SubjectCommandOptions>();
+  auto options = std::make_shared<CalibrateSubjectOptions>();
   auto marker_sigma_mm = std::make_shared<double>(options->calibration.bundle.marker_sigma_m * 1e3);
   auto offset_prior_mm = std::make_shared<double>(options->calibration.offset_prior_sigma_m * 1e3);
   Subcommand command;
@@ -136,7 +136,7 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
       "mc-solve) and reports residuals per marker, length changes per segment and the "
       "parameters the data did not determine.");
   command.app = app;
-  SubjectCommandOptions& o = *options;
+  CalibrateSubjectOptions& o = *options;
   app->add_option("template", o.template_path,
                   "Template: a model YAML (mc.model) or a BVH skeleton (*.bvh)")
       ->required();

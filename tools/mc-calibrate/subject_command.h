@@ -14,7 +14,7 @@ namespace mc {
 Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context);
 
 // What the command line gives, for running the command in-process (tests).
-struct SubjectCommandOptions {
+struct CalibrateSubjectOptions {
   std::string template_path;  // mc.model YAML or BVH
   std::string markers_path;   // mc.markerset (offsets optional); empty: the template's markers
   std::vector<std::string> trial_paths;  // *.labels.h5
@@ -36,6 +36,6 @@ struct SubjectCommandOptions {
 // Reads the template and trials, calibrates (from points: labels too),
 // writes the model (and report, and labels) atomically; returns the
 // calibration's summary. Throws InputError / UsageError.
-SubjectCalibrationSummary RunCalibrateSubject(const SubjectCommandOptions& options);
+SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& options);
 
 }  // namespace mc

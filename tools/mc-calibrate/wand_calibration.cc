@@ -160,7 +160,7 @@ Rigid3d ConventionalWorldFromCurrent(const WandBundle& bundle, const Wand& wand)
 
 }  // namespace
 
-void CameraCalibrationOptions::Validate() const {
+void CalibrateCamerasOptions::Validate() const {
   if (wand_trial_path.empty()) throw UsageError("give the wand trial (a centroids file)");
   if (wand_path.empty()) throw UsageError("--wand must name the wand YAML");
   if (output_path.empty()) throw UsageError("-o must name the calibration YAML to write");
@@ -178,9 +178,9 @@ void CameraCalibrationOptions::Validate() const {
   adjustment.Validate();
 }
 
-CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& options) {
+CalibrateCamerasSummary RunCalibrateCameras(const CalibrateCamerasOptions& options) {
   options.Validate();
-  CameraCalibrationSummary summary;
+  CalibrateCamerasSummary summary;
   const Wand wand = ReadWandFile(options.wand_path);
   const CentroidsData centroids = ReadCentroidsFile(options.wand_trial_path);
   FloorFrame floor;

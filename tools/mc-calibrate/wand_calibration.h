@@ -23,7 +23,7 @@
 
 namespace mc {
 
-struct CameraCalibrationOptions {
+struct CalibrateCamerasOptions {
   std::string wand_trial_path;  // centroids file (mc-centroid output)
   std::string wand_path;        // wand YAML
   // Initial intrinsics per camera id (a calibration YAML; its poses are
@@ -56,7 +56,7 @@ struct CameraCalibrationOptions {
   void Validate() const;
 };
 
-struct CameraCalibrationSummary {
+struct CalibrateCamerasSummary {
   WandDetectionSummary detection;
   InitialPosesSummary initial;
   FloorAlignmentSummary floor;  // when a floor trial was given
@@ -65,6 +65,6 @@ struct CameraCalibrationSummary {
   Calibration calibration;
 };
 
-CameraCalibrationSummary RunCameraCalibration(const CameraCalibrationOptions& options);
+CalibrateCamerasSummary RunCalibrateCameras(const CalibrateCamerasOptions& options);
 
 }  // namespace mc

@@ -39,9 +39,9 @@ std::string SynthWave(const test::TempDir& dir, const std::string& wand, double 
   return synth.centroids_path;
 }
 
-CameraCalibrationOptions Options(const test::TempDir& dir, const std::string& trial,
-                                 const std::string& wand) {
-  CameraCalibrationOptions options;
+CalibrateCamerasOptions Options(const test::TempDir& dir, const std::string& trial,
+                                const std::string& wand) {
+  CalibrateCamerasOptions options;
   options.wand_trial_path = trial;
   options.wand_path = wand;
   options.intrinsics_path = StudioPath();
@@ -54,7 +54,7 @@ TEST(CamerasBadInput, TooFewSightingsNameTheCamerasAndCounts) {
   const std::string wand = WriteWand(dir, 0.2);
   const std::string trial = SynthWave(dir, wand, 1.0);  // 30 frames
   const InputError e =
-      test::ExpectInputError([&] { RunCameraCalibration(Options(dir, trial, wand)); });
+      test::ExpectInputError([&] { RunCalibrateCameras(Options(dir, trial, wand)); });
   EXPECT_EQ(e.file(), trial);
   EXPECT_CONTAINS(e.problem(), "too few wand sightings");
   EXPECT_CONTAINS(e.problem(), "cam01 (");
@@ -68,7 +68,7 @@ TEST(CamerasBadInput, AWandThatDoesNotMatchIsNeverFound) {
   // The same trial read with a wand whose middle marker sits at 10 %, not 40 %.
   const std::string other = WriteWand(dir, 0.05);
   const InputError e =
-      test::ExpectInputError([&] { RunCameraCalibration(Options(dir, trial, other)); });
+      test::ExpectInputError([&] { RunCalibrateCameras(Options(dir, trial, other)); });
   EXPECT_EQ(e.file(), trial);
   EXPECT_CONTAINS(e.problem(), "never found");
   EXPECT_CONTAINS(e.remedy(), "wand file");
@@ -119,7 +119,7 @@ TEST(CamerasBadInput, APlanarWaveIsDegenerate) {
   test::TempDir dir;
   const std::string trial = PlanarWave(dir);
   const InputError e = test::ExpectInputError(
-      [&] { RunCameraCalibration(Options(dir, trial, WriteWand(dir, 0.2))); });
+      [&] { RunCalibrateCameras(Options(dir, trial, WriteWand(dir, 0.2))); });
   EXPECT_EQ(e.file(), trial);
   EXPECT_CONTAINS(e.problem(), "degenerate");
   EXPECT_CONTAINS(e.remedy(), "not only in one plane");

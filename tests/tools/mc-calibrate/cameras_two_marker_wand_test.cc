@@ -72,15 +72,15 @@ TEST(CamerasTwoMarkerWand, DefaultStudioFromATwoMarkerWave) {
   synth.threads = 2;
   RunSynth(synth);
 
-  CameraCalibrationOptions options;
+  CalibrateCamerasOptions options;
   options.wand_trial_path = synth.centroids_path;
   options.wand_path = wand_path;
   options.intrinsics_path = initial_path;
   options.output_path = dir.File("studio.yaml");
   options.report_path = dir.File("report.json");
   options.threads = 2;
-  const CameraCalibrationSummary summary = RunCameraCalibration(options);
-  std::printf("%s\n", summary.report.Text().c_str());
+  const CalibrateCamerasSummary summary = RunCalibrateCameras(options);
+  std::printf("%s\n", summary.report.Report().c_str());
   const Calibration recovered = ReadCalibrationFile(options.output_path);
   ASSERT_EQ(recovered.cameras.size(), truth.cameras.size());
 

@@ -53,14 +53,14 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   synth.threads = 2;
   RunSynth(synth);
 
-  CameraCalibrationOptions options;
+  CalibrateCamerasOptions options;
   options.wand_trial_path = synth.centroids_path;
   options.wand_path = wand_path;
   options.intrinsics_path = initial_path;
   options.output_path = dir.File("studio.yaml");
   options.report_path = dir.File("report.json");
   options.threads = 2;
-  const CameraCalibrationSummary summary = RunCameraCalibration(options);
+  const CalibrateCamerasSummary summary = RunCalibrateCameras(options);
   const Calibration recovered = ReadCalibrationFile(options.output_path);
   ASSERT_EQ(recovered.cameras.size(), truth.cameras.size());
   EXPECT_TRUE(std::filesystem::exists(options.report_path));
@@ -95,12 +95,12 @@ TEST(CamerasWandAccuracy, DefaultStudioFromAWandWave) {
   floor_synth.studio.seed = 23;
   floor_synth.centroids_path = dir.File("floor.c2d.h5");
   RunSynth(floor_synth);
-  CameraCalibrationOptions with_floor = options;
+  CalibrateCamerasOptions with_floor = options;
   with_floor.floor_trial_path = floor_synth.centroids_path;
   with_floor.floor_frame_path = floor_frame;
   with_floor.output_path = dir.File("studio_floor.yaml");
   with_floor.report_path.clear();
-  const CameraCalibrationSummary floor_summary = RunCameraCalibration(with_floor);
+  const CalibrateCamerasSummary floor_summary = RunCalibrateCameras(with_floor);
   EXPECT_EQ(floor_summary.floor.markers_matched, 4);
   const Calibration floored = ReadCalibrationFile(with_floor.output_path);
   const test::CameraErrors floor_e = test::WorstCameraErrors(floored, truth);

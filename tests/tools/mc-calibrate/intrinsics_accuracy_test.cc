@@ -161,7 +161,7 @@ Eigen::Matrix3d BestTurn(const CameraIntrinsics& truth, const CameraIntrinsics& 
 }
 
 struct CaseResult {
-  IntrinsicsRunSummary summary;
+  CalibrateIntrinsicsSummary summary;
   ProjectionError projection;      // the whole camera model
   ProjectionError turned;          // the whole model after the best turn of the camera
   ProjectionError turned_covered;  // the same where the board's corners were
@@ -181,14 +181,14 @@ CaseResult CalibrateRendered(const Board& board, bool partial, int count,
         cv::imwrite((dir.path() / "cam1" / name).string(), renderer.Render(poses[i], 100 + i)));
   }
   test::WriteTextFile(dir.File("board.yaml"), BoardToYaml(board));
-  IntrinsicsRunOptions options;
+  CalibrateIntrinsicsOptions options;
   options.board_path = dir.File("board.yaml");
   options.cameras = {{"cam1", (dir.path() / "cam1").string()}};
   options.output_path = dir.File("out.yaml");
   options.threads = 2;
   CaseResult result;
   result.poses = static_cast<int>(poses.size());
-  result.summary = RunIntrinsicsCalibration(options);
+  result.summary = RunCalibrateIntrinsics(options);
   const Calibration written = ReadCalibrationFile(options.output_path);
   EXPECT_EQ(written.cameras.size(), 1u);
   result.projection = CompareProjection(truth, written.cameras[0].intrinsics);
@@ -204,7 +204,7 @@ void ExpectRecovered(const CaseResult& result) {
   ASSERT_EQ(result.summary.cameras.size(), 1u);
   const IntrinsicsSummary& camera = result.summary.cameras[0];
   const CameraIntrinsics& k = camera.intrinsics;
-  std::cout << camera.Text() << "projection vs truth over the image: RMS "
+  std::cout << camera.Report() << "projection vs truth over the image: RMS "
             << result.projection.rms_px << " px, max " << result.projection.max_px
             << " px; after the best turn: RMS " << result.turned.rms_px << " px, max "
             << result.turned.max_px << " px; where the board was: RMS "

@@ -55,7 +55,7 @@ TEST(RefineBumpedCamera, RecoversAndNamesTheBumpedCameraOnly) {
   const Calibration truth = ReadCalibrationFile(studio10);
 
   // The first calibration: from the true intrinsics (its subject is the refine).
-  CameraCalibrationOptions first;
+  CalibrateCamerasOptions first;
   first.wand_trial_path = Synthesize(dir, "wave.c2d.h5", studio10, wand, "", 20, 31);
   first.floor_trial_path = Synthesize(dir, "floor.c2d.h5", studio10, "", lframe, 1, 32);
   first.floor_frame_path = lframe;
@@ -63,7 +63,7 @@ TEST(RefineBumpedCamera, RecoversAndNamesTheBumpedCameraOnly) {
   first.intrinsics_path = studio10;
   first.output_path = dir.File("studio.yaml");
   first.threads = 2;
-  RunCameraCalibration(first);
+  RunCalibrateCameras(first);
   const Calibration old_calibration = ReadCalibrationFile(first.output_path);
 
   // Bump one camera: 1 cm sideways and 0.5 deg about an oblique axis.
@@ -77,17 +77,17 @@ TEST(RefineBumpedCamera, RecoversAndNamesTheBumpedCameraOnly) {
   const std::string bumped_path = dir.File("bumped.yaml");
   WriteCalibrationFile(bumped_path, bumped);
 
-  CameraCalibrationOptions refine;
+  CalibrateCamerasOptions refine;
   refine.wand_trial_path = Synthesize(dir, "wave2.c2d.h5", bumped_path, wand, "", 20, 33);
   refine.wand_path = wand;
   refine.refine_path = first.output_path;
   refine.output_path = dir.File("refined.yaml");
   refine.report_path = dir.File("refined.json");
   refine.threads = 2;
-  const CameraCalibrationSummary summary = RunCameraCalibration(refine);
+  const CalibrateCamerasSummary summary = RunCalibrateCameras(refine);
   const Calibration refined = ReadCalibrationFile(refine.output_path);
   ASSERT_EQ(refined.cameras.size(), truth.cameras.size());
-  std::printf("%s\n", summary.report.Text().c_str());
+  std::printf("%s\n", summary.report.Report().c_str());
 
   const CameraMoves& moves = summary.report.moves;
   ASSERT_TRUE(summary.report.refined);
@@ -133,18 +133,18 @@ TEST(RefineBumpedCamera, RecoversAndNamesTheBumpedCameraOnly) {
   EXPECT_CONTAINS(summary.report.Json(), "\"moved\": true");
 
   // Refusals: --refine with --floor, a calibration without a trial camera.
-  CameraCalibrationOptions with_floor = refine;
+  CalibrateCamerasOptions with_floor = refine;
   with_floor.floor_trial_path = first.floor_trial_path;
   with_floor.floor_frame_path = lframe;
-  EXPECT_THROW(RunCameraCalibration(with_floor), UsageError);
+  EXPECT_THROW(RunCalibrateCameras(with_floor), UsageError);
   Calibration fewer = old_calibration;
   fewer.cameras.erase(fewer.cameras.begin() + 5);
   const std::string fewer_path = dir.File("fewer.yaml");
   WriteCalibrationFile(fewer_path, fewer);
-  CameraCalibrationOptions missing = refine;
+  CalibrateCamerasOptions missing = refine;
   missing.refine_path = fewer_path;
   missing.output_path = dir.File("missing.yaml");
-  const InputError error = test::ExpectInputError([&] { RunCameraCalibration(missing); });
+  const InputError error = test::ExpectInputError([&] { RunCalibrateCameras(missing); });
   EXPECT_EQ(error.file(), fewer_path);
   EXPECT_CONTAINS(error.problem(), "no camera '" + truth.cameras[5].id + "'");
   EXPECT_FALSE(std::filesystem::exists(missing.output_path));
