@@ -9,9 +9,10 @@
 # `run` writes OUT_DIR/NAME.labels.h5 per trial (and NAME.log, mc-label's
 # summary). The inputs are made once in INPUTS_DIR (default OUT_DIR/inputs)
 # with BUILD_DIR's mc-synth, mc-import and mc-calibrate, and reused while
-# they are there: keep one INPUTS_DIR for both builds (mc-calibrate's
-# subject models differ in the 12th digit from run to run with the paths it
-# is given, and mc-label's labels with them). The trials:
+# they are there: keep one INPUTS_DIR for both builds (until fbd24c1
+# mc-calibrate's subject models differed in the 12th digit with the paths it
+# was given, and mc-label's labels with them; a change to mc-calibrate or
+# mc-synth would change the inputs too). The trials:
 #   virtual studio (mc-synth, 3 % ghosts, body occlusion, 0.05 px noise):
 #     human41 with 40 and 20 markers, human115 with 40 and 20 ("mix" motion,
 #     4 s, automatic start), human41/40 6 s seed 7 (starts mid motion),
