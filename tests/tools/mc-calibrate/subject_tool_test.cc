@@ -21,6 +21,12 @@
 namespace mc {
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 using test::JsonValue;
 using test::Models;
 
@@ -106,12 +112,14 @@ TEST(SubjectTool, TheSameTrialGivesTheSameModelWhateverThePathsAndThreads) {
   const std::string arguments =
       " -q subject " + Models("human41.yaml") + " --markers " +
       (test::SourceDir() / "tests/e2e/label_real/devset_markers/pig_upper27.yaml").string() +
-      " --trial " + labels + " --max-frames 30 --max-iterations 5";
+      " --trial " + labels +
+      (kSanitized ? " --max-frames 10 --max-iterations 2" : " --max-frames 30 --max-iterations 5");
+  // Under the sanitizers (57 s for three runs) the two paths only.
+  std::vector<std::pair<std::string, int>> runs = {{test::ToolPath("mc-calibrate"), 2},
+                                                   {(long_dir / "mc-calibrate").string(), 2}};
+  if (!kSanitized) runs.push_back({test::ToolPath("mc-calibrate"), 1});
   std::vector<std::string> models;
-  for (const auto& [tool, threads] :
-       std::vector<std::pair<std::string, int>>{{test::ToolPath("mc-calibrate"), 2},
-                                                {(long_dir / "mc-calibrate").string(), 2},
-                                                {test::ToolPath("mc-calibrate"), 1}}) {
+  for (const auto& [tool, threads] : runs) {
     const std::string out = dir.File("m" + std::to_string(models.size()) + ".yaml");
     const test::CommandResult run =
         test::RunCommand(tool + arguments + " -o " + out + " --threads " + std::to_string(threads));
@@ -119,7 +127,7 @@ TEST(SubjectTool, TheSameTrialGivesTheSameModelWhateverThePathsAndThreads) {
     models.push_back(ModelValues(out));
   }
   EXPECT_EQ(models[0], models[1]) << "the tool's path changed the model";
-  EXPECT_EQ(models[0], models[2]) << "the thread count changed the model";
+  if (models.size() > 2) EXPECT_EQ(models[0], models[2]) << "the thread count changed the model";
 }
 
 TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
