@@ -282,6 +282,91 @@ bool UsesMarker(const SubjectBundleProblem& problem, int frame, int m) {
   return problem.base->marker(m).weight > 0 && problem.targets[frame].row(m).allFinite();
 }
 
+// The Ceres problem of a bundle over its own copy of the values (the
+// blocks), shared by the solve and the evaluation.
+class BundleCeresProblem {
+ public:
+  BundleCeresProblem(const SubjectBundleProblem& problem, const SubjectBundleOptions& options,
+                     SubjectBundleState* state)
+      : blocks_(*state, problem.base->num_dof()),
+        kinematics_(problem, &blocks_, state, std::max(1, options.threads)),
+        ordering_(std::make_shared<ceres::ParameterBlockOrdering>()),
+        ceres_problem_(ProblemOptions(&kinematics_)) {
+    const Model& base = *problem.base;
+    const int num_frames = static_cast<int>(problem.targets.size());
+    MC_CHECK(static_cast<int>(state->poses.size()) == num_frames &&
+             static_cast<int>(state->offsets.size()) == base.num_markers() &&
+             static_cast<int>(state->scales.size()) == problem.segments->num_scales())
+        << "the bundle state does not fit the problem";
+    ceres::LossFunction* loss = new ceres::CauchyLoss(options.robust_scale);
+    ceres::Manifold* manifold = new PoseManifold(base);
+
+    std::vector<std::vector<ChainScale>> chains(base.num_markers());
+    std::vector<char> marker_used(base.num_markers(), 0);
+    std::vector<char> scale_used(problem.segments->num_scales(), 0);
+    for (int m = 0; m < base.num_markers(); ++m) {
+      chains[m] = ChainScales(base, *problem.segments, base.marker(m).link);
+    }
+    const double inverse_sigma = 1.0 / options.marker_sigma_m;
+    for (int f = 0; f < num_frames; ++f) {
+      double* q = blocks_.pose(f);
+      ceres_problem_.AddParameterBlock(q, base.num_dof(), manifold);
+      ordering_->AddElementToGroup(q, 0);
+      for (int m = 0; m < base.num_markers(); ++m) {
+        if (!UsesMarker(problem, f, m)) continue;
+        std::vector<double*> marker_blocks = {q, blocks_.offset(m)};
+        for (const ChainScale& c : chains[m]) {
+          marker_blocks.push_back(blocks_.scale(c.scale));
+          scale_used[c.scale] = 1;
+        }
+        marker_used[m] = 1;
+        const double weight = std::sqrt(base.marker(m).weight);
+        marker_residuals_.push_back(ceres_problem_.AddResidualBlock(
+            new MarkerCost(&kinematics_, base, f, m, problem.targets[f].row(m).transpose(),
+                           inverse_sigma * weight, chains[m]),
+            loss, marker_blocks));
+      }
+      ceres_problem_.AddResidualBlock(
+          new PoseCost(base, problem.pose_priors[f], 1.0 / options.pose_prior_sigma), nullptr, q);
+    }
+    for (int m = 0; m < base.num_markers(); ++m) {
+      if (!marker_used[m]) continue;
+      ordering_->AddElementToGroup(blocks_.offset(m), 1);
+      ceres_problem_.AddResidualBlock(new VectorPrior(problem.offset_priors[m].data(), 3,
+                                                      1.0 / problem.offset_prior_sigma_m[m]),
+                                      nullptr, blocks_.offset(m));
+    }
+    const double one = 1.0;
+    for (int s = 0; s < problem.segments->num_scales(); ++s) {
+      if (!scale_used[s]) continue;
+      ordering_->AddElementToGroup(blocks_.scale(s), 1);
+      ceres_problem_.AddResidualBlock(new VectorPrior(&one, 1, 1.0 / options.scale_prior_sigma),
+                                      nullptr, blocks_.scale(s));
+    }
+  }
+  BundleCeresProblem(const BundleCeresProblem&) = delete;
+  BundleCeresProblem& operator=(const BundleCeresProblem&) = delete;
+
+  BundleBlocks& blocks() { return blocks_; }
+  ceres::Problem& ceres_problem() { return ceres_problem_; }
+  const std::shared_ptr<ceres::ParameterBlockOrdering>& ordering() const { return ordering_; }
+  // The marker terms, in frame then marker order.
+  const std::vector<ceres::ResidualBlockId>& marker_residuals() const { return marker_residuals_; }
+
+ private:
+  static ceres::Problem::Options ProblemOptions(ceres::EvaluationCallback* callback) {
+    ceres::Problem::Options options;
+    options.evaluation_callback = callback;
+    return options;
+  }
+
+  BundleBlocks blocks_;
+  FrameKinematics kinematics_;
+  std::shared_ptr<ceres::ParameterBlockOrdering> ordering_;
+  ceres::Problem ceres_problem_;
+  std::vector<ceres::ResidualBlockId> marker_residuals_;
+};
+
 }  // namespace
 
 Model CalibratedModel(const Model& base, const SegmentScales& segments,
@@ -312,69 +397,10 @@ Eigen::Matrix<double, 3, Eigen::Dynamic> MarkerScaleJacobian(const Model& base,
 SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
                                         const SubjectBundleOptions& options,
                                         SubjectBundleState* state) {
-  const Model& base = *problem.base;
-  const int num_frames = static_cast<int>(problem.targets.size());
-  MC_CHECK(static_cast<int>(state->poses.size()) == num_frames &&
-           static_cast<int>(state->offsets.size()) == base.num_markers() &&
-           static_cast<int>(state->scales.size()) == problem.segments->num_scales())
-      << "the bundle state does not fit the problem";
-
-  ceres::Problem::Options problem_options;
-  BundleBlocks blocks(*state, base.num_dof());
-  auto kinematics =
-      std::make_unique<FrameKinematics>(problem, &blocks, state, std::max(1, options.threads));
-  problem_options.evaluation_callback = kinematics.get();
-  ceres::Problem ceres_problem(problem_options);
-  ceres::LossFunction* loss = new ceres::CauchyLoss(options.robust_scale);
-  ceres::Manifold* manifold = new PoseManifold(base);
-  auto* ordering = new ceres::ParameterBlockOrdering;
-
-  std::vector<std::vector<ChainScale>> chains(base.num_markers());
-  std::vector<char> marker_used(base.num_markers(), 0);
-  std::vector<char> scale_used(problem.segments->num_scales(), 0);
-  for (int m = 0; m < base.num_markers(); ++m) {
-    chains[m] = ChainScales(base, *problem.segments, base.marker(m).link);
-  }
-  const double inverse_sigma = 1.0 / options.marker_sigma_m;
-  for (int f = 0; f < num_frames; ++f) {
-    double* q = blocks.pose(f);
-    ceres_problem.AddParameterBlock(q, base.num_dof(), manifold);
-    ordering->AddElementToGroup(q, 0);
-    for (int m = 0; m < base.num_markers(); ++m) {
-      if (!UsesMarker(problem, f, m)) continue;
-      std::vector<double*> marker_blocks = {q, blocks.offset(m)};
-      for (const ChainScale& c : chains[m]) {
-        marker_blocks.push_back(blocks.scale(c.scale));
-        scale_used[c.scale] = 1;
-      }
-      marker_used[m] = 1;
-      const double weight = std::sqrt(base.marker(m).weight);
-      ceres_problem.AddResidualBlock(
-          new MarkerCost(kinematics.get(), base, f, m, problem.targets[f].row(m).transpose(),
-                         inverse_sigma * weight, chains[m]),
-          loss, marker_blocks);
-    }
-    ceres_problem.AddResidualBlock(
-        new PoseCost(base, problem.pose_priors[f], 1.0 / options.pose_prior_sigma), nullptr, q);
-  }
-  for (int m = 0; m < base.num_markers(); ++m) {
-    if (!marker_used[m]) continue;
-    ordering->AddElementToGroup(blocks.offset(m), 1);
-    ceres_problem.AddResidualBlock(
-        new VectorPrior(problem.offset_priors[m].data(), 3, 1.0 / problem.offset_prior_sigma_m[m]),
-        nullptr, blocks.offset(m));
-  }
-  const double one = 1.0;
-  for (int s = 0; s < problem.segments->num_scales(); ++s) {
-    if (!scale_used[s]) continue;
-    ordering->AddElementToGroup(blocks.scale(s), 1);
-    ceres_problem.AddResidualBlock(new VectorPrior(&one, 1, 1.0 / options.scale_prior_sigma),
-                                   nullptr, blocks.scale(s));
-  }
-
+  BundleCeresProblem bundle(problem, options, state);
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-  solver_options.linear_solver_ordering.reset(ordering);
+  solver_options.linear_solver_ordering = bundle.ordering();
   solver_options.max_num_iterations = options.max_iterations;
   // One thread: the solution must not depend on how reductions were split.
   solver_options.num_threads = 1;
@@ -383,8 +409,8 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
   solver_options.parameter_tolerance = 1e-10;
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &ceres_problem, &ceres_summary);
-  blocks.CopyTo(state);
+  ceres::Solve(solver_options, &bundle.ceres_problem(), &ceres_summary);
+  bundle.blocks().CopyTo(state);
 
   SubjectBundleSummary summary;
   summary.iterations = static_cast<int>(ceres_summary.iterations.size());
@@ -393,6 +419,57 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
   summary.usable = ceres_summary.IsSolutionUsable();
   summary.message = ceres_summary.BriefReport();
   return summary;
+}
+
+SubjectBundleEvaluation EvaluateSubjectBundleMarkers(const SubjectBundleProblem& problem,
+                                                     const SubjectBundleOptions& options,
+                                                     const SubjectBundleState& state) {
+  SubjectBundleState values = state;
+  BundleCeresProblem bundle(problem, options, &values);
+  const Model& base = *problem.base;
+  const int num_frames = static_cast<int>(problem.targets.size());
+  const int num_dof = base.num_dof();
+  // The columns in the layout the header names; a block no marker term uses
+  // is not in the problem and keeps zero columns.
+  ceres::Problem::EvaluateOptions evaluate;
+  evaluate.residual_blocks = bundle.marker_residuals();
+  evaluate.apply_loss_function = false;
+  std::vector<int> first_column;
+  auto add_block = [&](double* block, int column) {
+    if (!bundle.ceres_problem().HasParameterBlock(block)) return;
+    evaluate.parameter_blocks.push_back(block);
+    first_column.push_back(column);
+  };
+  for (int f = 0; f < num_frames; ++f) add_block(bundle.blocks().pose(f), f * num_dof);
+  const int offsets_column = num_frames * num_dof;
+  for (int m = 0; m < base.num_markers(); ++m) {
+    add_block(bundle.blocks().offset(m), offsets_column + 3 * m);
+  }
+  const int scales_column = offsets_column + 3 * base.num_markers();
+  for (int s = 0; s < problem.segments->num_scales(); ++s) {
+    add_block(bundle.blocks().scale(s), scales_column + s);
+  }
+  std::vector<double> residuals;
+  ceres::CRSMatrix jacobian;
+  bundle.ceres_problem().Evaluate(evaluate, nullptr, &residuals, nullptr, &jacobian);
+
+  // Ceres numbers the columns by the blocks' order in parameter_blocks.
+  std::vector<int> column_of(jacobian.num_cols);
+  for (size_t b = 0, ceres_column = 0; b < evaluate.parameter_blocks.size(); ++b) {
+    const int size = bundle.ceres_problem().ParameterBlockTangentSize(evaluate.parameter_blocks[b]);
+    for (int k = 0; k < size; ++k) column_of[ceres_column++] = first_column[b] + k;
+  }
+  SubjectBundleEvaluation out;
+  out.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(),
+                                                    static_cast<Eigen::Index>(residuals.size()));
+  out.jacobian =
+      Eigen::MatrixXd::Zero(jacobian.num_rows, scales_column + problem.segments->num_scales());
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    for (int i = jacobian.rows[r]; i < jacobian.rows[r + 1]; ++i) {
+      out.jacobian(r, column_of[jacobian.cols[i]]) = jacobian.values[i];
+    }
+  }
+  return out;
 }
 
 SubjectUncertainty EstimateSubjectUncertainty(const SubjectBundleProblem& problem,

@@ -66,6 +66,19 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
                                         const SubjectBundleOptions& options,
                                         SubjectBundleState* state);
 
+// The marker terms alone (no priors, no robust loss) at `state`: residuals
+// (3 per marker and frame seen, in frame then marker order, in marker sigmas)
+// and their Jacobian as Ceres assembles it, columns in tangent increments:
+// each frame's pose (num_dof), then every marker's offset (3), then the
+// scales. For tests and diagnostics; the solve uses the same costs.
+struct SubjectBundleEvaluation {
+  Eigen::VectorXd residuals;
+  Eigen::MatrixXd jacobian;
+};
+SubjectBundleEvaluation EvaluateSubjectBundleMarkers(const SubjectBundleProblem& problem,
+                                                     const SubjectBundleOptions& options,
+                                                     const SubjectBundleState& state);
+
 // The template with the state's scales and offsets.
 Model CalibratedModel(const Model& base, const SegmentScales& segments,
                       const SubjectBundleState& state);

@@ -135,6 +135,78 @@ TEST(SubjectSegments, ScaleJacobianMatchesFiniteDifferences) {
   }
 }
 
+// The marker term's Jacobian as Ceres assembles it (poses in tangent
+// increments, offsets, the scales of each marker's chain) against central
+// differences of the same residuals, at a state away from the solution:
+// scales, offsets and poses all off, so no column is trivially zero.
+TEST(SubjectBundle, MarkerTermJacobianThroughCeresMatchesCentralDifferences) {
+  const Model base = Human41();
+  const SegmentScales segments = MakeSegmentScales(base, /*symmetric=*/true);
+  const Eigen::MatrixXd motion = RangeOfMotion(base, 1.0, 21);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1);
+  SubjectBundleProblem problem;
+  problem.base = &base;
+  problem.segments = &segments;
+  SubjectBundleState state;
+  for (double& s : state.scales = std::vector<double>(segments.num_scales())) s = 1 + 0.1 * u(rng);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    const Eigen::Vector3d offset = base.marker(m).marker_in_link;
+    state.offsets.push_back(offset + 0.02 * Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    problem.offset_priors.push_back(offset);
+    problem.offset_prior_sigma_m.push_back(0.01);
+  }
+  KinematicsData data(base);
+  for (int frame : {3, 14, 26}) {
+    const Eigen::VectorXd q = motion.row(frame).transpose();
+    ForwardKinematics(base, q, &data);
+    MarkerPositions targets(base.num_markers(), 3);
+    for (int m = 0; m < base.num_markers(); ++m) targets.row(m) = data.marker_in_world[m];
+    targets.row(frame % base.num_markers()).setConstant(NAN);  // an unseen marker
+    problem.targets.push_back(targets);
+    problem.pose_priors.push_back(q);
+    Eigen::VectorXd delta(base.num_dof());
+    for (int k = 0; k < base.num_dof(); ++k) delta[k] = 0.05 * u(rng);
+    state.poses.push_back(Integrate(base, q, delta));
+  }
+  const SubjectBundleOptions options;
+  const SubjectBundleEvaluation at = EvaluateSubjectBundleMarkers(problem, options, state);
+  const int num_dof = base.num_dof(), num_frames = 3;
+  ASSERT_EQ(at.residuals.size(), 3 * (num_frames * base.num_markers() - num_frames));
+  ASSERT_EQ(at.jacobian.cols(),
+            num_frames * num_dof + 3 * base.num_markers() + segments.num_scales());
+
+  // One column: the state stepped by +-h along it.
+  auto stepped = [&](int column, double h) {
+    SubjectBundleState s = state;
+    if (column < num_frames * num_dof) {
+      Eigen::VectorXd delta = Eigen::VectorXd::Zero(num_dof);
+      delta[column % num_dof] = h;
+      s.poses[column / num_dof] = Integrate(base, state.poses[column / num_dof], delta);
+    } else if (column < num_frames * num_dof + 3 * base.num_markers()) {
+      const int c = column - num_frames * num_dof;
+      s.offsets[c / 3][c % 3] += h;
+    } else {
+      s.scales[column - num_frames * num_dof - 3 * base.num_markers()] += h;
+    }
+    return EvaluateSubjectBundleMarkers(problem, options, s).residuals;
+  };
+  const double h = 1e-6;
+  double worst = 0;
+  int nonzero_columns = 0;
+  for (int column = 0; column < at.jacobian.cols(); ++column) {
+    const Eigen::VectorXd numeric = (stepped(column, h) - stepped(column, -h)) / (2 * h);
+    const double error = (numeric - at.jacobian.col(column)).lpNorm<Eigen::Infinity>();
+    worst = std::max(worst, error);
+    EXPECT_LT(error, 1e-5 * (1 + numeric.lpNorm<Eigen::Infinity>())) << "column " << column;
+    if (numeric.lpNorm<Eigen::Infinity>() > 1e-3) ++nonzero_columns;
+  }
+  // Residuals are in marker sigmas (5 mm): entries of order 1 / 0.005.
+  std::fprintf(stderr, "worst column error %.3g over %d columns (%d non-zero)\n", worst,
+               static_cast<int>(at.jacobian.cols()), nonzero_columns);
+  EXPECT_GT(nonzero_columns, num_frames * (num_dof - 6) + 3 * (base.num_markers() - 5));
+}
+
 TEST(SubjectSegments, SymmetricScalesPairLeftAndRight) {
   const Model base = Human41();
   EXPECT_EQ(MirrorLinkName(base, "knee_l"), "knee_r");
