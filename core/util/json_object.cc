@@ -1,9 +1,5 @@
 #include "core/util/json_object.h"
 
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
-
 namespace mc {
 
 void JsonObject::Key(std::string_view key) {
@@ -23,17 +19,7 @@ JsonObject& JsonObject::Add(std::string_view key, std::string_view value) {
 
 JsonObject& JsonObject::Add(std::string_view key, double value) {
   Key(key);
-  if (!std::isfinite(value)) {
-    body_ += "null";
-  } else {
-    // The shortest of 15 or 17 significant digits that reads back exactly.
-    char buffer[32];
-    std::snprintf(buffer, sizeof(buffer), "%.15g", value);
-    if (std::strtod(buffer, nullptr) != value) {
-      std::snprintf(buffer, sizeof(buffer), "%.17g", value);
-    }
-    body_ += buffer;
-  }
+  body_ += JsonNumberExact(value);
   return *this;
 }
 
@@ -59,6 +45,22 @@ JsonObject& JsonObject::AddBool(std::string_view key, bool value) {
   Key(key);
   body_ += value ? "true" : "false";
   return *this;
+}
+
+std::string JsonArray(const std::vector<std::string>& values) {
+  std::string out = "[";
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ", ";
+    out += values[i];
+  }
+  return out + "]";
+}
+
+std::string JsonStringArray(const std::vector<std::string>& strings) {
+  std::vector<std::string> quoted;
+  quoted.reserve(strings.size());
+  for (const std::string& s : strings) quoted.push_back(JsonString(s));
+  return JsonArray(quoted);
 }
 
 }  // namespace mc

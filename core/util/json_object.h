@@ -1,11 +1,13 @@
 #pragma once
 
 // A JSON object written by hand, members in insertion order: mc-eval prints
-// one per run; the calibration reports nest them (AddJson).
+// one per run; the calibration reports nest them (AddJson) and their lists
+// (JsonArray).
 
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/util/json_text.h"
 
@@ -36,5 +38,11 @@ class JsonObject {
   void Key(std::string_view key);
   std::string body_;
 };
+
+// `[v0, v1, ...]` of JSON values written already (objects' str(),
+// JsonString, JsonNumber, nested arrays).
+std::string JsonArray(const std::vector<std::string>& values);
+// Each string quoted and escaped.
+std::string JsonStringArray(const std::vector<std::string>& strings);
 
 }  // namespace mc

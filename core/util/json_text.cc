@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 namespace mc {
 
@@ -51,6 +52,14 @@ std::string JsonNumber(double value, int significant_digits) {
   if (!std::isfinite(value)) return "null";
   char text[48];
   std::snprintf(text, sizeof(text), "%.*g", significant_digits, value);
+  return text;
+}
+
+std::string JsonNumberExact(double value) {
+  if (!std::isfinite(value)) return "null";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.15g", value);
+  if (std::strtod(text, nullptr) != value) std::snprintf(text, sizeof(text), "%.17g", value);
   return text;
 }
 

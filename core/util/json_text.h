@@ -19,4 +19,8 @@ std::string JsonString(std::string_view text);
 // infinity (JSON has neither: a script then sees "no value", not a parse error).
 std::string JsonNumber(double value, int significant_digits = 10);
 
+// `value` in the shortest of 15 or 17 significant digits that reads back
+// exactly, or null as JsonNumber.
+std::string JsonNumberExact(double value);
+
 }  // namespace mc

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/kinematics/model.h"
+#include "core/util/json_object.h"
 #include "pipeline/subject/subject_bundle.h"
 #include "pipeline/subject/subject_frames.h"
 #include "pipeline/subject/subject_template.h"
@@ -93,7 +94,8 @@ struct SubjectCalibrationSummary {
   double seconds = 0;
 
   std::string Report() const;  // lines for stderr
-  std::string ToJson() const;  // the --report file
+  std::string Json() const;    // the --report file
+  JsonObject AsJsonObject() const;
 };
 
 struct SubjectCalibrationResult {

@@ -8,7 +8,7 @@
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
-#include "core/util/json_text.h"
+#include "core/util/json_object.h"
 #include "core/util/log.h"
 #include "core/util/statistics.h"
 #include "pipeline/labeling/start.h"
@@ -549,37 +549,24 @@ std::string SubjectFromPointsSummary::Report() const {
   return out.str();
 }
 
-std::string SubjectFromPointsSummary::ToJson() const {
-  std::string json = calibration.ToJson();
-  const size_t end = json.rfind('}');
-  std::ostringstream out;
-  out << ",\n  \"from_points\": {\"template_height_m\": " << JsonNumber(template_height_m)
-      << ", \"cloud_height_m\": " << JsonNumber(cloud_height_m)
-      << ", \"scale\": " << JsonNumber(scale)
-      << ", \"converged\": " << (converged ? "true" : "false")
-      << ", \"seconds\": " << JsonNumber(seconds) << ",\n    \"markers_not_found\": [";
-  for (size_t i = 0; i < markers_not_found.size(); ++i)
-    out << (i ? ", " : "") << JsonString(markers_not_found[i]);
-  out << "],\n    \"rounds\": [";
-  for (size_t i = 0; i < rounds.size(); ++i) {
-    const CalibrationRound& r = rounds[i];
-    out << (i ? ",\n" : "\n") << "      {\"round\": " << r.round
-        << ", \"accept_gate_m\": " << JsonNumber(r.accept_gate_m)
-        << ", \"gate_m\": " << JsonNumber(r.gate_m)
-        << ", \"outlier_m\": " << JsonNumber(r.outlier_m) << ", \"labeled\": " << r.labeled
-        << ", \"changed\": " << (r.changed < 0 ? "null" : std::to_string(r.changed))
-        << ", \"calibrated_on\": " << r.calibrated_on
-        << ", \"calibration_rms_m\": " << JsonNumber(r.calibration_rms_m)
-        << ", \"seconds\": " << JsonNumber(r.seconds)
-        << ", \"label_seconds\": " << JsonNumber(r.label_seconds)
-        << ", \"start_seconds\": " << JsonNumber(r.start_seconds)
-        << ", \"calibration_seconds\": " << JsonNumber(r.calibration_seconds) << "}";
+std::string SubjectFromPointsSummary::Json() const {
+  std::vector<std::string> round_json;
+  for (const CalibrationRound& r : rounds) {
+    JsonObject round;
+    round.Add("round", r.round).Add("accept_gate_m", r.accept_gate_m).Add("gate_m", r.gate_m);
+    round.Add("outlier_m", r.outlier_m).Add("labeled", r.labeled);
+    round.AddJson("changed", r.changed < 0 ? "null" : std::to_string(r.changed));
+    round.Add("calibrated_on", r.calibrated_on).Add("calibration_rms_m", r.calibration_rms_m);
+    round.Add("seconds", r.seconds).Add("label_seconds", r.label_seconds);
+    round.Add("start_seconds", r.start_seconds).Add("calibration_seconds", r.calibration_seconds);
+    round_json.push_back(round.str());
   }
-  out << "\n    ]}\n";
-  // Trim the calibration's closing brace (and the newline before it).
-  size_t cut = end;
-  while (cut > 0 && (json[cut - 1] == '\n' || json[cut - 1] == ' ')) --cut;
-  return json.substr(0, cut) + out.str() + "}\n";
+  JsonObject from_points;
+  from_points.Add("template_height_m", template_height_m).Add("cloud_height_m", cloud_height_m);
+  from_points.Add("scale", scale).AddBool("converged", converged).Add("seconds", seconds);
+  from_points.AddJson("markers_not_found", JsonStringArray(markers_not_found));
+  from_points.AddJson("rounds", JsonArray(round_json));
+  return calibration.AsJsonObject().AddJson("from_points", from_points.str()).str() + "\n";
 }
 
 }  // namespace mc

@@ -121,7 +121,7 @@ struct SubjectFromPointsSummary {
 
   std::string Report() const;  // lines for stderr
   // The calibration's JSON report with a "from_points" object added.
-  std::string ToJson() const;
+  std::string Json() const;
 };
 
 struct SubjectFromPointsResult {

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/util/json_object.h"
 #include "core/util/json_text.h"
 #include "pipeline/subject/subject_calibration.h"
 
@@ -18,7 +19,7 @@ std::string Format(const char* format, double value) {
 std::string Mm(double metres) { return std::isfinite(metres) ? Format("%.2f", 1e3 * metres) : "-"; }
 
 std::string JsonVector(const Eigen::Vector3d& v) {
-  return "[" + JsonNumber(v[0]) + ", " + JsonNumber(v[1]) + ", " + JsonNumber(v[2]) + "]";
+  return JsonArray({JsonNumberExact(v[0]), JsonNumberExact(v[1]), JsonNumberExact(v[2])});
 }
 
 }  // namespace
@@ -67,54 +68,58 @@ std::string SubjectCalibrationSummary::Report() const {
   return out.str();
 }
 
-std::string SubjectCalibrationSummary::ToJson() const {
-  std::ostringstream out;
-  out << "{\n  \"format\": \"mc.subject_report\",\n  \"format_version\": 1,\n"
-      << "  \"template\": " << JsonString(template_name) << ",\n"
-      << "  \"trials\": " << num_trials << ",\n  \"frames_total\": " << frames_total
-      << ",\n  \"frames_candidates\": " << frames_candidates
-      << ",\n  \"frames_used\": " << frames_used
-      << ",\n  \"symmetric\": " << (symmetric ? "true" : "false")
-      << ",\n  \"solver\": {\"iterations\": " << bundle.iterations
-      << ", \"initial_cost\": " << JsonNumber(bundle.initial_cost)
-      << ", \"final_cost\": " << JsonNumber(bundle.final_cost)
-      << ", \"report\": " << JsonString(bundle.message) << "},\n"
-      << "  \"template_rms_m\": " << JsonNumber(template_rms_m)
-      << ",\n  \"calibration_rms_m\": " << JsonNumber(calibration_rms_m)
-      << ",\n  \"all_frames_rms_m\": " << JsonNumber(all_frames_rms_m)
-      << ",\n  \"all_frames_max_m\": " << JsonNumber(all_frames_max_m) << ",\n  \"segments\": [";
-  for (size_t i = 0; i < segments.size(); ++i) {
-    const SegmentResult& s = segments[i];
-    out << (i ? ",\n" : "\n") << "    {\"link\": " << JsonString(s.link)
-        << ", \"parent\": " << JsonString(s.parent) << ", \"scale\": " << JsonString(s.scale_name)
-        << ", \"template_length_m\": " << JsonNumber(s.template_length_m)
-        << ", \"length_m\": " << JsonNumber(s.length_m) << ", \"change\": "
-        << JsonNumber(s.template_length_m > 0 ? s.length_m / s.template_length_m - 1 : 0)
-        << ", \"sigma\": " << JsonNumber(s.sigma_relative)
-        << ", \"determined\": " << (s.determined ? "true" : "false") << "}";
+JsonObject SubjectCalibrationSummary::AsJsonObject() const {
+  JsonObject json;
+  json.Add("format", "mc.subject_report").Add("format_version", 1);
+  json.Add("template", template_name).Add("trials", num_trials).Add("frames_total", frames_total);
+  json.Add("frames_candidates", frames_candidates).Add("frames_used", frames_used);
+  json.AddBool("symmetric", symmetric);
+  json.AddJson("solver", JsonObject()
+                             .Add("iterations", bundle.iterations)
+                             .Add("initial_cost", bundle.initial_cost)
+                             .Add("final_cost", bundle.final_cost)
+                             .Add("report", bundle.message)
+                             .str());
+  json.Add("template_rms_m", template_rms_m).Add("calibration_rms_m", calibration_rms_m);
+  json.Add("all_frames_rms_m", all_frames_rms_m).Add("all_frames_max_m", all_frames_max_m);
+  std::vector<std::string> segment_json;
+  for (const SegmentResult& s : segments) {
+    segment_json.push_back(
+        JsonObject()
+            .Add("link", s.link)
+            .Add("parent", s.parent)
+            .Add("scale", s.scale_name)
+            .Add("template_length_m", s.template_length_m)
+            .Add("length_m", s.length_m)
+            .Add("change", s.template_length_m > 0 ? s.length_m / s.template_length_m - 1 : 0)
+            .Add("sigma", s.sigma_relative)
+            .AddBool("determined", s.determined)
+            .str());
   }
-  out << "\n  ],\n  \"markers\": [";
-  for (size_t i = 0; i < markers.size(); ++i) {
-    const MarkerResult& m = markers[i];
-    out << (i ? ",\n" : "\n") << "    {\"name\": " << JsonString(m.name)
-        << ", \"link\": " << JsonString(m.link) << ", \"template_offset_m\": "
-        << (m.template_offset_known ? JsonVector(m.template_offset) : "null")
-        << ", \"offset_m\": " << JsonVector(m.offset) << ", \"sigma_m\": " << JsonVector(m.sigma_m)
-        << ", \"determined\": " << (m.determined ? "true" : "false") << ", \"unobservable_turn\": "
-        << (m.unobservable_turn.empty() ? "null" : JsonString(m.unobservable_turn))
-        << ", \"calibration_frames\": " << m.calibration_frames
-        << ", \"calibration_rms_m\": " << JsonNumber(m.calibration_rms_m)
-        << ", \"calibration_max_m\": " << JsonNumber(m.calibration_max_m)
-        << ", \"all_frames\": " << m.all_frames << ", \"rms_m\": " << JsonNumber(m.all_rms_m)
-        << ", \"max_m\": " << JsonNumber(m.all_max_m) << "}";
+  json.AddJson("segments", JsonArray(segment_json));
+  std::vector<std::string> marker_json;
+  for (const MarkerResult& m : markers) {
+    JsonObject marker;
+    marker.Add("name", m.name).Add("link", m.link);
+    marker.AddJson("template_offset_m",
+                   m.template_offset_known ? JsonVector(m.template_offset) : "null");
+    marker.AddJson("offset_m", JsonVector(m.offset)).AddJson("sigma_m", JsonVector(m.sigma_m));
+    marker.AddBool("determined", m.determined);
+    marker.AddJson("unobservable_turn",
+                   m.unobservable_turn.empty() ? "null" : JsonString(m.unobservable_turn));
+    marker.Add("calibration_frames", m.calibration_frames)
+        .Add("calibration_rms_m", m.calibration_rms_m)
+        .Add("calibration_max_m", m.calibration_max_m);
+    marker.Add("all_frames", m.all_frames).Add("rms_m", m.all_rms_m).Add("max_m", m.all_max_m);
+    marker_json.push_back(marker.str());
   }
-  out << "\n  ],\n  \"undetermined\": [";
-  for (size_t i = 0; i < undetermined.size(); ++i)
-    out << (i ? ", " : "") << JsonString(undetermined[i]);
-  out << "],\n  \"warnings\": [";
-  for (size_t i = 0; i < warnings.size(); ++i) out << (i ? ", " : "") << JsonString(warnings[i]);
-  out << "],\n  \"seconds\": " << JsonNumber(seconds) << "\n}\n";
-  return out.str();
+  json.AddJson("markers", JsonArray(marker_json));
+  json.AddJson("undetermined", JsonStringArray(undetermined));
+  json.AddJson("warnings", JsonStringArray(warnings));
+  json.Add("seconds", seconds);
+  return json;
 }
+
+std::string SubjectCalibrationSummary::Json() const { return AsJsonObject().str() + "\n"; }
 
 }  // namespace mc

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/util/json_object.h"
 #include "core/util/json_text.h"
 #include "core/util/statistics.h"
 
@@ -191,68 +192,77 @@ std::string CalibrationReport::Report() const {
 }
 
 std::string CalibrationReport::Json() const {
-  std::ostringstream out;
-  out << "{\n  \"format\": \"mc.calibration_report\",\n  \"format_version\": 1,\n";
-  out << "  \"grid\": {\"columns\": " << grid_columns << ", \"rows\": " << grid_rows << "},\n";
-  out << "  \"cameras\": [\n";
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    const CameraReport& r = cameras[c];
-    out << "    {\"id\": " << JsonString(r.id) << ", \"sightings\": " << r.sightings
-        << ", \"samples\": " << r.samples << ", \"outliers\": " << r.outliers
-        << ", \"rms_px\": " << Number(r.rms_px, 6) << ", \"coverage\": " << Number(r.coverage)
-        << ", \"median_depth_m\": " << Number(r.median_depth_m)
-        << ", \"ray_accuracy_mm\": " << Number(r.ray_accuracy_mm)
-        << ", \"crowded_camera_frames\": " << r.crowded
-        << ", \"ambiguous_end_sightings\": " << r.ambiguous_ends << ",\n     \"grid\": [";
+  JsonObject json;
+  json.Add("format", "mc.calibration_report").Add("format_version", 1);
+  json.AddJson("grid", JsonObject().Add("columns", grid_columns).Add("rows", grid_rows).str());
+  std::vector<std::string> camera_json;
+  for (const CameraReport& r : cameras) {
+    std::vector<std::string> grid_json;
     for (int row = 0; row < grid_rows; ++row) {
-      out << (row ? ", [" : "[");
+      std::vector<std::string> counts;
       for (int column = 0; column < grid_columns; ++column) {
-        out << (column ? ", " : "") << r.grid[row * grid_columns + column];
+        counts.push_back(std::to_string(r.grid[row * grid_columns + column]));
       }
-      out << "]";
+      grid_json.push_back(JsonArray(counts));
     }
-    out << "]}" << (c + 1 < cameras.size() ? "," : "") << "\n";
+    camera_json.push_back(JsonObject()
+                              .Add("id", r.id)
+                              .Add("sightings", r.sightings)
+                              .Add("samples", r.samples)
+                              .Add("outliers", r.outliers)
+                              .Add("rms_px", r.rms_px, 6)
+                              .Add("coverage", r.coverage, 4)
+                              .Add("median_depth_m", r.median_depth_m, 4)
+                              .Add("ray_accuracy_mm", r.ray_accuracy_mm, 4)
+                              .Add("crowded_camera_frames", r.crowded)
+                              .Add("ambiguous_end_sightings", r.ambiguous_ends)
+                              .AddJson("grid", JsonArray(grid_json))
+                              .str());
   }
-  out << "  ],\n  \"rms_px\": " << Number(rms_px, 6) << ",\n";
-  out << "  \"wand\": {\"markers\": " << (two_marker_wand ? 2 : 3)
-      << ", \"frames\": " << wand_frames
-      << ", \"length_nominal_mm\": " << Number(wand_length_nominal_mm, 8)
-      << ", \"length_mean_mm\": " << Number(wand_length_mean_mm, 8)
-      << ", \"length_sd_mm\": " << Number(wand_length_sd_mm, 6) << "},\n";
-  out << "  \"bundle_adjustment\": {\"rounds\": " << adjustment.rounds
-      << ", \"iterations\": " << adjustment.iterations
-      << ", \"observations\": " << adjustment.observations
-      << ", \"outliers\": " << adjustment.outliers
-      << ", \"initial_rms_px\": " << Number(adjustment.initial_rms_px, 6)
-      << ", \"final_rms_px\": " << Number(adjustment.final_rms_px, 6)
-      << ", \"converged\": " << (adjustment.converged ? "true" : "false") << "},\n";
-  out << "  \"floor\": ";
-  if (has_floor) {
-    out << "{\"markers\": " << floor_markers << ", \"fit_rms_mm\": " << Number(floor_fit_rms_mm, 6)
-        << "},\n";
-  } else {
-    out << "null,\n";
-  }
-  out << "  \"refine\": ";
+  json.AddJson("cameras", JsonArray(camera_json));
+  json.Add("rms_px", rms_px, 6);
+  json.AddJson("wand", JsonObject()
+                           .Add("markers", two_marker_wand ? 2 : 3)
+                           .Add("frames", wand_frames)
+                           .Add("length_nominal_mm", wand_length_nominal_mm, 8)
+                           .Add("length_mean_mm", wand_length_mean_mm, 8)
+                           .Add("length_sd_mm", wand_length_sd_mm, 6)
+                           .str());
+  json.AddJson("bundle_adjustment", JsonObject()
+                                        .Add("rounds", adjustment.rounds)
+                                        .Add("iterations", adjustment.iterations)
+                                        .Add("observations", adjustment.observations)
+                                        .Add("outliers", adjustment.outliers)
+                                        .Add("initial_rms_px", adjustment.initial_rms_px, 6)
+                                        .Add("final_rms_px", adjustment.final_rms_px, 6)
+                                        .AddBool("converged", adjustment.converged)
+                                        .str());
+  json.AddJson(
+      "floor",
+      has_floor
+          ? JsonObject().Add("markers", floor_markers).Add("fit_rms_mm", floor_fit_rms_mm, 6).str()
+          : "null");
+  std::string refine = "null";
   if (refined) {
-    out << "{\"moved_mm\": " << Number(moves.moved_mm, 6)
-        << ", \"moved_deg\": " << Number(moves.moved_deg, 6) << ", \"unmoved\": " << moves.unmoved
-        << ", \"cameras\": [";
-    for (size_t i = 0; i < moves.cameras.size(); ++i) {
-      const CameraMove& move = moves.cameras[i];
-      out << (i ? ", " : "") << "{\"id\": " << JsonString(move.id)
-          << ", \"shift_mm\": " << Number(move.shift_mm, 6)
-          << ", \"rotation_deg\": " << Number(move.rotation_deg, 6)
-          << ", \"moved\": " << (move.moved ? "true" : "false") << "}";
+    std::vector<std::string> move_json;
+    for (const CameraMove& move : moves.cameras) {
+      move_json.push_back(JsonObject()
+                              .Add("id", move.id)
+                              .Add("shift_mm", move.shift_mm, 6)
+                              .Add("rotation_deg", move.rotation_deg, 6)
+                              .AddBool("moved", move.moved)
+                              .str());
     }
-    out << "]},\n";
-  } else {
-    out << "null,\n";
+    refine = JsonObject()
+                 .Add("moved_mm", moves.moved_mm, 6)
+                 .Add("moved_deg", moves.moved_deg, 6)
+                 .Add("unmoved", moves.unmoved)
+                 .AddJson("cameras", JsonArray(move_json))
+                 .str();
   }
-  out << "  \"warnings\": [";
-  for (size_t i = 0; i < warnings.size(); ++i) out << (i ? ", " : "") << JsonString(warnings[i]);
-  out << "]\n}\n";
-  return out.str();
+  json.AddJson("refine", refine);
+  json.AddJson("warnings", JsonStringArray(warnings));
+  return json.str() + "\n";
 }
 
 }  // namespace mc

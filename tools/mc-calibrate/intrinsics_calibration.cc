@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "core/util/error.h"
-#include "core/util/json_text.h"
+#include "core/util/json_object.h"
 #include "core/util/statistics.h"
 
 namespace mc {
@@ -236,38 +236,33 @@ std::string IntrinsicsSummary::Report() const {
 }
 
 std::string IntrinsicsSummary::Json() const {
-  std::ostringstream out;
   const Eigen::Matrix<double, 9, 1> values = intrinsics.ToVector();
-  out << "{\"id\": " << JsonString(camera_id) << ", \"width\": " << width
-      << ", \"height\": " << height << ", \"distortion_model\": "
-      << JsonString(distortion == DistortionModel::kK3 ? "k3" : "k1k2")
-      << ", \"images\": " << images << ", \"views_used\": " << views_used
-      << ", \"corners_used\": " << corners_used << ", \"rms_px\": " << JsonNumber(rms_px)
-      << ", \"coverage\": " << JsonNumber(coverage);
   const char* names[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
-  out << ", \"intrinsics\": {";
-  for (int i = 0; i < 9; ++i)
-    out << (i ? ", " : "") << "\"" << names[i] << "\": " << JsonNumber(values[i]);
-  out << "}, \"standard_deviations\": {";
+  JsonObject intrinsics_json, deviations_json;
   for (int i = 0; i < 9; ++i) {
-    out << (i ? ", " : "") << "\"" << names[i] << "\": " << JsonNumber(standard_deviations[i]);
+    intrinsics_json.Add(names[i], values[i], 10);
+    deviations_json.Add(names[i], standard_deviations[i], 10);
   }
-  out << "}, \"grid_columns\": " << grid_columns << ", \"grid_rows\": " << grid_rows
-      << ", \"grid\": [";
-  for (size_t i = 0; i < grid.size(); ++i) out << (i ? ", " : "") << grid[i];
-  out << "], \"views\": [";
-  for (size_t i = 0; i < views.size(); ++i) {
-    const IntrinsicsViewResult& v = views[i];
-    out << (i ? ", " : "") << "{\"name\": " << JsonString(v.name) << ", \"corners\": " << v.corners
-        << ", \"used\": " << (v.used ? "true" : "false")
-        << ", \"rms_px\": " << JsonNumber(v.rms_px);
-    if (!v.used) out << ", \"rejected\": " << JsonString(v.rejected_why);
-    out << "}";
+  std::vector<std::string> grid_json, view_json;
+  for (int count : grid) grid_json.push_back(std::to_string(count));
+  for (const IntrinsicsViewResult& v : views) {
+    JsonObject view;
+    view.Add("name", v.name).Add("corners", v.corners).AddBool("used", v.used);
+    view.Add("rms_px", v.rms_px, 10);
+    if (!v.used) view.Add("rejected", v.rejected_why);
+    view_json.push_back(view.str());
   }
-  out << "], \"warnings\": [";
-  for (size_t i = 0; i < warnings.size(); ++i) out << (i ? ", " : "") << JsonString(warnings[i]);
-  out << "]}";
-  return out.str();
+  JsonObject json;
+  json.Add("id", camera_id).Add("width", width).Add("height", height);
+  json.Add("distortion_model", distortion == DistortionModel::kK3 ? "k3" : "k1k2");
+  json.Add("images", images).Add("views_used", views_used).Add("corners_used", corners_used);
+  json.Add("rms_px", rms_px, 10).Add("coverage", coverage, 10);
+  json.AddJson("intrinsics", intrinsics_json.str());
+  json.AddJson("standard_deviations", deviations_json.str());
+  json.Add("grid_columns", grid_columns).Add("grid_rows", grid_rows);
+  json.AddJson("grid", JsonArray(grid_json)).AddJson("views", JsonArray(view_json));
+  json.AddJson("warnings", JsonStringArray(warnings));
+  return json.str();
 }
 
 }  // namespace mc

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/util/error.h"
+#include "core/util/json_object.h"
 #include "core/util/log.h"
 #include "core/util/parallel.h"
 #include "formats/yaml/yaml_fields.h"
@@ -168,9 +169,13 @@ std::string CalibrateIntrinsicsSummary::Report() const {
 }
 
 std::string CalibrateIntrinsicsSummary::Json() const {
-  std::string out = "{\"format\": \"mc.intrinsics_report\", \"format_version\": 1, \"cameras\": [";
-  for (size_t i = 0; i < cameras.size(); ++i) out += (i ? ",\n  " : "\n  ") + cameras[i].Json();
-  return out + "\n]}";
+  std::vector<std::string> camera_json;
+  for (const IntrinsicsSummary& camera : cameras) camera_json.push_back(camera.Json());
+  return JsonObject()
+      .Add("format", "mc.intrinsics_report")
+      .Add("format_version", 1)
+      .AddJson("cameras", JsonArray(camera_json))
+      .str();
 }
 
 }  // namespace mc

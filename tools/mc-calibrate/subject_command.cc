@@ -98,9 +98,8 @@ SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& opt
   header += line;
   // The report and labels first: a model under the final name means the run finished.
   if (!options.report_path.empty()) {
-    yaml::WriteTextFileAtomically(options.report_path, points_trials.empty()
-                                                           ? result.summary.ToJson()
-                                                           : from.summary.ToJson());
+    yaml::WriteTextFileAtomically(
+        options.report_path, points_trials.empty() ? result.summary.Json() : from.summary.Json());
   }
   for (size_t i = 0; i < options.labels_out_paths.size(); ++i) {
     LabelsData& labels = from.labels[i];

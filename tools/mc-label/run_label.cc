@@ -65,7 +65,7 @@ LabelSummary RunLabel(const LabelOptions& options, const AutoCalibrateOptions& a
     summary = calibrated.summary.last_labeling[0];
     summary.seconds = calibrated.summary.seconds;
     if (!auto_calibrate.report_path.empty()) {
-      yaml::WriteTextFileAtomically(auto_calibrate.report_path, calibrated.summary.ToJson());
+      yaml::WriteTextFileAtomically(auto_calibrate.report_path, calibrated.summary.Json());
     }
     if (!auto_calibrate.subject_output_path.empty()) {
       yaml::WriteTextFileAtomically(

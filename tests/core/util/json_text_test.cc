@@ -41,5 +41,12 @@ TEST(JsonObject, MembersInOrderWithShortestExactNumbersAndNullForNaN) {
   EXPECT_EQ(JsonObject().str(), "{}");
 }
 
+TEST(JsonArray, ValuesInOrderAndStringsEscaped) {
+  EXPECT_EQ(JsonArray({}), "[]");
+  EXPECT_EQ(JsonArray({"1", JsonObject().Add("a", 2).str(), JsonArray({"3"})}),
+            "[1, {\"a\": 2}, [3]]");
+  EXPECT_EQ(JsonStringArray({"LFHD", "say \"hi\""}), "[\"LFHD\", \"say \\\"hi\\\"\"]");
+}
+
 }  // namespace
 }  // namespace mc
