@@ -81,10 +81,20 @@ TrcFile ParseTrc(const std::string& text, const std::string& source,
   // PathFileType and its version ("PathFileType  4\t(X/Y/Z)...").
   std::string first_word;
   if (!lines.empty()) std::istringstream(lines[0]) >> first_word;
-  if (lines.size() < 4 || first_word != "PathFileType") {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    throw InputError(source, "line 1", "the file is empty", "give a TRC marker file");
+  }
+  if (first_word != "PathFileType") {
     throw InputError(source, "line 1",
                      "not a TRC file (the first line does not start with PathFileType)",
                      "give a TRC marker file");
+  }
+  if (lines.size() < 4) {
+    throw InputError(source, "line " + std::to_string(lines.size()),
+                     "the header ends after " + std::to_string(lines.size()) +
+                         " line(s): a TRC file has 5 header lines (PathFileType, the keys, "
+                         "their values, the marker names, X1 Y1 Z1 ...) before the data",
+                     "give the complete file (it may have been cut short)");
   }
   const std::vector<std::string> keys = Fields(lines[1]);
   const std::vector<std::string> values = Fields(lines[2]);

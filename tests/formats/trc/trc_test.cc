@@ -169,6 +169,10 @@ TEST(TrcRead, ErrorsNameTheLineAndColumn) {
       [&] { ParseTrc(with("9\t0.02\t1\t2\t3", "9\t0.02\t1\t2\t3\t4\t5\t6\t7"), "s.trc"); }, "s.trc",
       9, {"multiple of 3"});
   test::ExpectInputError([&] { ParseTrc("hello\n", "s.trc"); }, "s.trc", 1, {"not a TRC file"});
+  test::ExpectInputError([&] { ParseTrc("", "s.trc"); }, "s.trc", 1, {"the file is empty"});
+  test::ExpectInputError([&] { ParseTrc("\r\n\n", "s.trc"); }, "s.trc", 1, {"the file is empty"});
+  test::ExpectInputError([&] { ParseTrc("PathFileType\t4\t(X/Y/Z)\ts.trc\nDataRate\n", "s.trc"); },
+                         "s.trc", 2, {"header ends after 2 line(s)", "cut short"});
   test::ExpectInputError([&] { ParseTrc(with("100\t100\t4", "0\t100\t4"), "s.trc"); }, "s.trc", 3,
                          {"DataRate"});
 }
