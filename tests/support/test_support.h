@@ -8,6 +8,14 @@
 
 namespace mc::test {
 
+// Built with the sanitizers (scripts/test --sanitize): heavy accuracy tests
+// run a reduced form there and the full one in the Release build.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 // The project's source tree (for models/ and scripts/).
 std::filesystem::path SourceDir();
 

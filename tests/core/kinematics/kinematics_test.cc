@@ -8,6 +8,7 @@
 #include <set>
 
 #include "tests/core/kinematics/test_models.h"
+#include "tests/support/test_support.h"
 
 namespace mc {
 namespace {
@@ -225,7 +226,10 @@ void ExpectJacobiansMatchNumeric(const Model& model, const Eigen::VectorXd& q) {
 
 TEST(JacobianTest, MatchesCentralDifferencesOnRandomTrees) {
   std::mt19937 rng(11);
-  for (int trial = 0; trial < 4; ++trial) {
+  // The reduced form under the sanitizers (60 s there in full): one tree,
+  // which has every joint type and a deep chain all the same.
+  const int trees = test::kSanitized ? 1 : 4, poses = test::kSanitized ? 2 : 3;
+  for (int trial = 0; trial < trees; ++trial) {
     const Model model = test::RandomTreeModel(rng, 30, 2);
     // Every joint type and deep chains.
     int max_depth = 0;
@@ -236,7 +240,7 @@ TEST(JacobianTest, MatchesCentralDifferencesOnRandomTrees) {
     }
     EXPECT_GE(max_depth, 15);
     EXPECT_EQ(types.size(), 6u);
-    for (int pose = 0; pose < 3; ++pose) {
+    for (int pose = 0; pose < poses; ++pose) {
       ExpectJacobiansMatchNumeric(model, test::RandomPose(model, rng));
     }
   }
