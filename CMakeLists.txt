@@ -40,7 +40,9 @@ find_package(HDF5 REQUIRED COMPONENTS C HL)
 # library: the shared one pulls in ~35 more libraries (curl, gnutls, krb5,
 # ldap, ...), and loading them cost ~11 ms CPU of every process, a third of
 # mc-export's whole run (README, Performance). Only executables that never
-# need HDF5 filter plugins get it (a plugin links the shared library).
+# need HDF5 filter plugins get it (a plugin links the shared library: two
+# copies of HDF5 in one process), and formats/hdf5/plugins.h turns plugin
+# loading off in them.
 option(MC_STATIC_HDF5 "Link libhdf5.a into the executables marked MC_STATIC_HDF5" ON)
 get_filename_component(mc_hdf5_dir "${HDF5_C_LIBRARY_hdf5}" DIRECTORY)
 find_file(MC_HDF5_STATIC_LIBRARY libhdf5.a PATHS "${mc_hdf5_dir}" NO_DEFAULT_PATH)

@@ -4,5 +4,5 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
-mc_add_library(mc_formats_hdf5 DEPS mc_util mc_hdf5 ZLIB::ZLIB PkgConfig::LZ4
+mc_add_library(mc_formats_hdf5 DEPS mc_util mc_hdf5 ZLIB::ZLIB ${CMAKE_DL_LIBS} PkgConfig::LZ4
                PkgConfig::LIBDEFLATE)

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/util/error.h"
+#include "formats/hdf5/plugins.h"
 
 namespace mc::h5 {
 namespace {
@@ -36,6 +37,7 @@ herr_t CollectEntry(unsigned /*index*/, const H5E_error2_t* entry, void* client_
 void SilenceErrorPrinting() {
   thread_local bool silenced = false;
   if (silenced) return;
+  PrepareLibrary();  // before this thread's first HDF5 call (plugins.h)
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   silenced = true;
 }

@@ -6,7 +6,8 @@ namespace mc::h5 {
 
 // HDF5 prints its error stack to stderr by default. The library here is built
 // thread-safe, where that setting and the error stack are per thread, so every
-// entry point of this layer calls SilenceErrorPrinting() for its thread.
+// entry point of this layer calls SilenceErrorPrinting() for its thread; its
+// first call in the process also runs PrepareLibrary() (plugins.h).
 void SilenceErrorPrinting();
 
 // The calling thread's HDF5 error stack as one line: what the outermost call

@@ -15,6 +15,7 @@
 #include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_error.h"
 #include "formats/hdf5/image_check.h"
+#include "formats/hdf5/plugins.h"
 
 namespace mc::h5 {
 namespace {
@@ -34,6 +35,17 @@ bool HasSignature(uint64_t size, const std::function<bool(uint64_t, unsigned cha
     if (std::memcmp(bytes, kSignature, 8) == 0) return true;
   }
   return false;
+}
+
+// A failed read of a dataset: a filter HDF5 cannot apply here (a file
+// repacked elsewhere, a plugin missing or not loaded) is named as such, else
+// HDF5's own reason is given.
+[[noreturn]] void ThrowReadError(hid_t dataset, const std::string& file, const std::string& path,
+                                 const std::string& problem) {
+  const std::string stack = TakeErrorStack();  // before RequireFilters' calls clear it
+  RequireFilters(dataset, file, path);
+  throw InputError(file, path, stack.empty() ? problem : problem + " (HDF5: " + stack + ")",
+                   kRebuildRemedy);
 }
 
 PropertyListHandle MakeFileAccess() {
@@ -363,7 +375,7 @@ void Dataset::ReadRaw(const NumberType& type, void* values, size_t count) const 
   if (ReadBulkChunks(id(), NativeTypeId(type), values, count)) return;
   H5Eclear2(H5E_DEFAULT);  // what the fast path met; H5Dread reports for itself
   if (H5Dread(id(), NativeTypeId(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
-    ThrowWithStack(file_name_, path_, "cannot read the dataset", kRebuildRemedy);
+    ThrowReadError(id(), file_name_, path_, "cannot read the dataset");
   }
 }
 
@@ -387,10 +399,9 @@ void Dataset::ReadRowsRaw(const NumberType& type, hsize_t first, hsize_t count, 
       H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr));
   if (H5Dread(id(), NativeTypeId(type), memory_space.get(), file_space.get(), H5P_DEFAULT, out) <
       0) {
-    ThrowWithStack(
-        file_name_, path_,
-        "cannot read rows " + std::to_string(first) + " to " + std::to_string(first + count - 1),
-        kRebuildRemedy);
+    ThrowReadError(
+        id(), file_name_, path_,
+        "cannot read rows " + std::to_string(first) + " to " + std::to_string(first + count - 1));
   }
 }
 
@@ -869,12 +880,17 @@ std::string File::ReadString(const std::string& path) const {
         kRebuildRemedy);
   }
   hid_t id = dataset.id();
-  return ReadStringValues(
-      type.get(), space.get(),
-      [id](hid_t memory, void* buffer) {
-        return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(1).get(), buffer);
-      },
-      name_, path)[0];
+  try {
+    return ReadStringValues(
+        type.get(), space.get(),
+        [id](hid_t memory, void* buffer) {
+          return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(1).get(), buffer);
+        },
+        name_, path)[0];
+  } catch (const InputError&) {
+    RequireFilters(id, name_, path);  // a missing filter is the better message
+    throw;
+  }
 }
 
 std::vector<std::string> File::ReadStringList(const std::string& path) const {
@@ -890,12 +906,17 @@ std::vector<std::string> File::ReadStringList(const std::string& path) const {
   }
   hid_t id = dataset.id();
   const hsize_t count = dataset.ElementCount();
-  return ReadStringValues(
-      type.get(), space.get(),
-      [id, count](hid_t memory, void* buffer) {
-        return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(count).get(), buffer);
-      },
-      name_, path);
+  try {
+    return ReadStringValues(
+        type.get(), space.get(),
+        [id, count](hid_t memory, void* buffer) {
+          return H5Dread(id, memory, H5S_ALL, H5S_ALL, TextTransfer(count).get(), buffer);
+        },
+        name_, path);
+  } catch (const InputError&) {
+    RequireFilters(id, name_, path);
+    throw;
+  }
 }
 
 std::string File::AttributePlace(const std::string& object_path, const std::string& name) const {

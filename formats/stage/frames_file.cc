@@ -17,6 +17,7 @@
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/hdf5/lz4_chunk.h"
+#include "formats/hdf5/plugins.h"
 #include "formats/stage/stage_internal.h"
 
 namespace mc {
@@ -90,35 +91,6 @@ h5::Dataset CreateLz4Images(h5::File& file, const std::string& path, int bytes_p
   }
   H5Dclose(dataset);
   return file.OpenDataset(path);
-}
-
-// Every filter of the images must be available to HDF5 (a plugin may be
-// missing): else every image would read as damaged, one error per frame.
-void RequireFilters(const h5::File& file, const h5::Dataset& images) {
-  const hid_t create = H5Dget_create_plist(images.id());
-  if (create < 0) return;
-  const int count = H5Pget_nfilters(create);
-  for (int i = 0; i < count; ++i) {
-    unsigned flags = 0, config = 0;
-    size_t values = 0;
-    char name[128] = {0};
-    const H5Z_filter_t id = H5Pget_filter2(create, static_cast<unsigned>(i), &flags, &values,
-                                           nullptr, sizeof(name), name, &config);
-    if (id < 0 || H5Zfilter_avail(id) > 0) continue;
-    H5Pclose(create);
-    if (id == h5::kLz4FilterId) {
-      throw InputError(file.name(), images.path(),
-                       "is compressed with the HDF5 LZ4 filter (id 32004), which HDF5 cannot "
-                       "load here",
-                       "install the Debian package hdf5-filter-plugin (libh5lz4.so), or point "
-                       "HDF5_PLUGIN_PATH at the directory holding it");
-    }
-    throw InputError(file.name(), images.path(),
-                     "is compressed with HDF5 filter " + std::to_string(id) + " ('" + name +
-                         "'), which HDF5 cannot load here",
-                     "install that filter's plugin, or point HDF5_PLUGIN_PATH at it");
-  }
-  H5Pclose(create);
 }
 
 }  // namespace
@@ -455,7 +427,9 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
     const bool decode_here = h5::CanDecodeChunks(filters) && chunk.size() == 3 && chunk[0] == 1 &&
                              chunk[1] == dims[1] && chunk[2] == dims[2];
     // An LZ4 chunk decoded here needs no plugin; anything HDF5 decodes does.
-    if (!decode_here) RequireFilters(file, images);
+    // Every filter must be available (a plugin may be missing): else every
+    // image would read as damaged, one error per frame.
+    if (!decode_here) h5::RequireFilters(images.id(), file.name(), images.path());
     impl->filters.push_back(std::move(filters));
     impl->decode_here.push_back(decode_here);
     impl->sparse_threshold.push_back(

@@ -21,7 +21,9 @@
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_error.h"
 #include "formats/hdf5/image_check.h"
+#include "formats/hdf5/plugins.h"
 #include "tests/support/expect_error.h"
+#include "tests/support/refilter_dataset.h"
 #include "tests/support/test_support.h"
 
 namespace mc::h5 {
@@ -284,6 +286,42 @@ TEST(Hdf5File, DirectChunkWritesReadBackThroughTheDeflateFilter) {
     dataset.ReadRows<uint16_t>(frame, 1, image.data());
     EXPECT_EQ(image, images[frame]) << "frame " << frame;
   }
+}
+
+// This test links the shared libhdf5: plugins stay on (the statically linked
+// tools' side is in tests/tools/mc-triangulate/tool_test.cc), and a dataset
+// whose filter exists nowhere is an error naming the filter, for whole and
+// row reads; the rest of the file still reads.
+TEST(Hdf5Plugins, SharedLibraryKeepsPluginsAndNamesAMissingFilter) {
+  EXPECT_FALSE(Hdf5LinkedStatically());
+  EXPECT_TRUE(PluginLoadingEnabled());
+  test::TempDir dir;
+  const std::string path = dir.File("filtered.h5");
+  {
+    File file = File::Create(path);
+    file.WriteDataset<double>("/values", Sequence<double>(12, 0.5), {4, 3});
+    file.WriteString("/text", "some text");
+    file.Close();
+  }
+  constexpr int kNowhere = 32099;  // no HDF5 filter or plugin has this id
+  test::StoreThroughFilter(path, "/values", kNowhere);
+  File file = File::Open(path);
+  for (int read = 0; read < 2; ++read) {
+    const InputError error = ExpectInputError([&] {
+      std::vector<double> values(12);
+      if (read == 0) {
+        values = file.ReadDataset<double>("/values", {4, 3});
+      } else {
+        file.OpenDataset("/values").ReadRows<double>(1, 2, values.data());
+      }
+    });
+    EXPECT_EQ(error.file(), path);
+    EXPECT_EQ(error.place(), "/values");
+    EXPECT_CONTAINS(error.problem(), "HDF5 filter 32099");
+    EXPECT_CONTAINS(error.problem(), "cannot load here");
+    EXPECT_CONTAINS(error.remedy(), "HDF5_PLUGIN_PATH");
+  }
+  EXPECT_EQ(file.ReadString("/text"), "some text");  // the rest of the file reads
 }
 
 TEST(Hdf5File, OpenErrorsNameTheFileAndSayWhatIsWrong) {

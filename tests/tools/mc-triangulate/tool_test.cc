@@ -2,6 +2,7 @@
 // writes, what it carries forward, and its errors and exit codes.
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cmath>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "formats/stage/provenance.h"
 #include "formats/stage/truth.h"
 #include "mocap/version.h"
+#include "tests/support/refilter_dataset.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -282,6 +284,35 @@ TEST_F(TriangulateToolTest, UsageErrorsExitWithTwo) {
   }
   EXPECT_FALSE(std::filesystem::exists(File("u.m3d.h5")));
   EXPECT_EQ(ReadCentroidsFile(c2d_).num_frames(), 60);  // the input is untouched
+}
+
+// mc-triangulate links libhdf5 statically (CMakeLists.txt, MC_STATIC_HDF5):
+// a filter plugin, which links the shared libhdf5, must never be loaded into
+// it, even from HDF5_PLUGIN_PATH; a file that needs one is refused with a
+// message that says which filter and how to rewrite the file.
+TEST_F(TriangulateToolTest, AFilterThatNeedsAPluginIsRefusedNotLoaded) {
+  const std::string lz4 = File("lz4.c2d.h5");
+  std::filesystem::copy_file(c2d_, lz4, std::filesystem::copy_options::overwrite_existing);
+  test::StoreThroughFilter(lz4, "/centroids/flags", h5::kLz4FilterId);
+  if (H5Zfilter_avail(h5::kLz4FilterId) > 0) {
+    // This test links the shared libhdf5, which loads the plugin: the file is sound.
+    const CentroidsData read = ReadCentroidsFile(lz4), original = ReadCentroidsFile(c2d_);
+    ASSERT_EQ(read.centroids.size(), original.centroids.size());
+    for (size_t i = 0; i < read.centroids.size(); ++i) {
+      EXPECT_EQ(read.centroids[i].flags, original.centroids[i].flags) << i;
+    }
+  }
+  const std::string out = File("lz4.m3d.h5");
+  const test::CommandResult r =
+      test::RunCommand("HDF5_PLUGIN_PATH=/usr/lib/x86_64-linux-gnu/hdf5/serial/plugins " +
+                       test::ToolPath("mc-triangulate") + " " + lz4 + " -o " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(lz4 + ": /centroids/flags: is compressed with HDF5 filter 32004 ('lz4')"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("loads no filter plugins"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("h5repack -f SHUF -f GZIP=4 " + lz4), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST_F(TriangulateToolTest, AMissingInputIsAnError) {
