@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <span>
 #include <vector>
@@ -73,6 +74,24 @@ std::optional<BulkLayout> FindBulkLayout(hid_t dataset, hid_t memory_type) {
   return layout;
 }
 
+// A per-thread byte buffer that grows and is never zeroed: each stage reads
+// a dozen arrays of up to a few MB, and fresh zeroed buffers for each were a
+// tenth of reading them (page faults and the memset).
+class Scratch {
+ public:
+  uint8_t* Get(size_t size) {
+    if (size > capacity_) {
+      bytes_.reset(new uint8_t[size]);  // default-initialized: not zeroed
+      capacity_ = size;
+    }
+    return bytes_.get();
+  }
+
+ private:
+  std::unique_ptr<uint8_t[]> bytes_;
+  size_t capacity_ = 0;
+};
+
 }  // namespace
 
 namespace {
@@ -140,7 +159,7 @@ bool ReadBulkChunks(hid_t dataset, hid_t memory_type, void* values, size_t count
   const std::optional<BulkLayout> layout = FindBulkLayout(dataset, memory_type);
   if (!layout || count * layout->element_size != layout->dims[0] * layout->row_bytes) return false;
   const size_t chunk_bytes = layout->chunk_bytes();
-  std::vector<uint8_t> stored, inflated, unshuffled;
+  thread_local Scratch stored_scratch, inflated_scratch, edge_scratch;
   auto* bytes = static_cast<uint8_t*>(values);
   for (hsize_t first = 0; first < layout->dims[0]; first += layout->chunk_rows) {
     const size_t rows = static_cast<size_t>(std::min(layout->chunk_rows, layout->dims[0] - first));
@@ -152,21 +171,23 @@ bool ReadBulkChunks(hid_t dataset, hid_t memory_type, void* values, size_t count
         address == HADDR_UNDEF || size == 0 || size > chunk_bytes + chunk_bytes / 8 + 1024) {
       return false;
     }
-    stored.resize(static_cast<size_t>(size));
+    const std::span<const uint8_t> stored(stored_scratch.Get(static_cast<size_t>(size)),
+                                          static_cast<size_t>(size));
     uint32_t read_mask = 0;
-    if (H5Dread_chunk(dataset, H5P_DEFAULT, offset, &read_mask, stored.data()) < 0) return false;
+    if (H5Dread_chunk(dataset, H5P_DEFAULT, offset, &read_mask,
+                      const_cast<uint8_t*>(stored.data())) < 0) {
+      return false;
+    }
     if ((read_mask & ~layout->deflate_bit()) != 0) return false;  // the shuffle skipped: unusual
     uint8_t* destination = bytes + first * layout->row_bytes;
     const bool whole = rows == layout->chunk_rows;
-    if (!whole) unshuffled.resize(chunk_bytes);
-    uint8_t* target = whole ? destination : unshuffled.data();
+    uint8_t* target = whole ? destination : edge_scratch.Get(chunk_bytes);
     const bool deflated = (read_mask & layout->deflate_bit()) == 0;
     if (!deflated && stored.size() != chunk_bytes) return false;
     if (layout->shuffle) {
-      if (deflated) {
-        inflated.resize(chunk_bytes);
-        if (!InflateChunk(stored, inflated)) return false;
-      }
+      const std::span<uint8_t> inflated(deflated ? inflated_scratch.Get(chunk_bytes) : nullptr,
+                                        deflated ? chunk_bytes : 0);
+      if (deflated && !InflateChunk(stored, inflated)) return false;
       UnshuffleBytes(deflated ? inflated.data() : stored.data(), chunk_bytes, layout->element_size,
                      target);
     } else if (deflated) {
@@ -174,7 +195,7 @@ bool ReadBulkChunks(hid_t dataset, hid_t memory_type, void* values, size_t count
     } else {
       std::memcpy(target, stored.data(), chunk_bytes);
     }
-    if (!whole) std::memcpy(destination, unshuffled.data(), rows * layout->row_bytes);
+    if (!whole) std::memcpy(destination, target, rows * layout->row_bytes);
   }
   return true;
 }

@@ -311,7 +311,12 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   size_t max_bytes = 0;
   for (const FrameCameraInfo& camera : cameras)
     max_bytes = std::max(max_bytes, camera.image_bytes());
-  const int64_t batch = std::max<int64_t>(1, ((serial_reads ? 4 : 8) * workers + C - 1) / C);
+  // Serial reads hold a batch of images in memory: small batches. Parallel
+  // reads hold one image per worker, and the workers start and meet once per
+  // batch (a thread start and the slowest item each time): large batches, or
+  // sparse images (~0.15 ms each) lost ~10 % of the second thread to it.
+  const int64_t batch_items = (serial_reads ? 4 : 64) * workers;
+  const int64_t batch = std::max<int64_t>(1, (batch_items + C - 1) / C);
   struct Slot {
     int64_t first = 0, count = 0;
     std::vector<std::vector<uint8_t>> buffers;

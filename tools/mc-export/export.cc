@@ -16,6 +16,7 @@
 #include "core/util/options_check.h"
 #include "core/util/std_streams.h"
 #include "formats/c3d/c3d.h"
+#include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/frames_file.h"
 #include "formats/subject/model_file.h"
 #include "tools/mc-export/bvh_writer.h"
@@ -250,7 +251,10 @@ ExportSummary RunExport(const ExportOptions& options) {
     RunOpenSimExport(options, &summary);
     return summary;
   }
-  const FileKind kind = ReadFileKind(options.input_path);
+  // One open for the kind and the data: an HDF5 open costs ~1 ms here (its
+  // metadata cache is allocated and zeroed each time).
+  const h5::File input = h5::File::Open(options.input_path);
+  const FileKind kind = ReadFileKind(input);
   summary.input_kind = KindFormat(kind);
 
   std::string text;
@@ -266,7 +270,7 @@ ExportSummary RunExport(const ExportOptions& options) {
 
   if (summary.format == ExportFormat::kBvh) {
     if (kind != FileKind::kPose) WrongKind(options, kind, "BVH is made from a mc.pose file");
-    pose = ReadPoseFile(options.input_path);
+    pose = ReadPose(input);
     if (pose.trial.model_yaml.empty()) {
       throw InputError(options.input_path, "/model",
                        "the file carries no subject model, and BVH needs its tree",
@@ -311,7 +315,7 @@ ExportSummary RunExport(const ExportOptions& options) {
     frame_index = &pose.trial.frame_index;
   } else if (summary.format == ExportFormat::kTrc) {
     if (kind != FileKind::kLabels) WrongKind(options, kind, "TRC is made from a mc.labels file");
-    labels = ReadLabelsFile(options.input_path);
+    labels = ReadLabels(input);
     range = ResolveFrames(options, labels.num_frames);
     const std::string units = options.units.empty() ? "mm" : options.units;
     text = LabelsTrc(labels, range.begin, range.end,
@@ -323,7 +327,7 @@ ExportSummary RunExport(const ExportOptions& options) {
     frame_index = &labels.trial.frame_index;
   } else if (summary.format == ExportFormat::kC3d) {
     if (kind != FileKind::kLabels) WrongKind(options, kind, "C3D is made from a mc.labels file");
-    labels = ReadLabelsFile(options.input_path);
+    labels = ReadLabels(input);
     range = ResolveFrames(options, labels.num_frames);
     c3d.labels = labels.marker_names;
     c3d.num_frames = static_cast<int>(range.end - range.begin);
@@ -336,25 +340,25 @@ ExportSummary RunExport(const ExportOptions& options) {
   } else {
     switch (kind) {
       case FileKind::kPose:
-        pose = ReadPoseFile(options.input_path);
+        pose = ReadPose(input);
         range = ResolveFrames(options, pose.num_frames);
         text = PoseCsv(pose, range.begin, range.end);
         frame_index = &pose.trial.frame_index;
         break;
       case FileKind::kLabels:
-        labels = ReadLabelsFile(options.input_path);
+        labels = ReadLabels(input);
         range = ResolveFrames(options, labels.num_frames);
         text = LabelsCsv(labels, range.begin, range.end);
         frame_index = &labels.trial.frame_index;
         break;
       case FileKind::kPoints:
-        points = ReadPointsFile(options.input_path);
+        points = ReadPoints(input);
         range = ResolveFrames(options, points.num_frames());
         text = PointsCsv(points, range.begin, range.end);
         frame_index = &points.trial.frame_index;
         break;
       case FileKind::kCentroids:
-        centroids = ReadCentroidsFile(options.input_path);
+        centroids = ReadCentroids(input);
         range = ResolveFrames(options, centroids.num_frames());
         text = CentroidsCsv(centroids, range.begin, range.end);
         frame_index = &centroids.trial.frame_index;

@@ -1,5 +1,6 @@
 // mc-export: a stage file as BVH (pose), TRC or C3D (labels) or CSV (any stage file).
 
+#include "core/util/allocator.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
 #include "tools/mc-export/export.h"
@@ -10,6 +11,7 @@ constexpr mc::FlagAlias kOldSpellings[] = {
 };
 
 int main(int argc, char** argv) {
+  mc::KeepFreedMemoryForReuse();  // a short run over one file (allocator.h)
   CLI::App app{
       "Writes a stage file for other programs: a pose file (*.pose.h5) as BVH (the model's "
       "tree as the hierarchy, Y-up), a labels file (*.labels.h5) as TRC (OpenSim, Y-up) or C3D "

@@ -1,5 +1,6 @@
 // mc-solve: joint angles (a pose file) from labeled marker trajectories.
 
+#include "core/util/allocator.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
 #include "tools/mc-solve/solve.h"
@@ -11,6 +12,7 @@ constexpr mc::FlagAlias kOldSpellings[] = {
 };
 
 int main(int argc, char** argv) {
+  mc::KeepFreedMemoryForReuse();  // a short run over one file (allocator.h)
   CLI::App app{
       "Solves the subject's joint angles frame by frame from a labels file (*.labels.h5) by "
       "marker inverse kinematics, each frame warm-started from the one before, and writes a "

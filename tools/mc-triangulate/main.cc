@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/util/allocator.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
@@ -59,6 +60,7 @@ constexpr mc::FlagAlias kOldSpellings[] = {
 };
 
 int main(int argc, char** argv) {
+  mc::KeepFreedMemoryForReuse();  // a short run over one file (allocator.h)
   mc::TriangulateOptions options;
   mc::CommonOptions common;
   CLI::App app(
