@@ -23,6 +23,7 @@ endfunction()
 # and end to end from a frames file.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 mc_add_bench(centroid_bench DEPS mc_centroid_lib mc_synth_lib mc_formats_stage ${OpenCV_LIBS})
+target_include_directories(centroid_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # mc-triangulate: epipolar pair search against brute force, 20 to 320 markers.
 mc_add_bench(triangulate_bench DEPS mc_triangulate_lib mc_synth_lib)

@@ -6,12 +6,12 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
+#include "tools/mc-centroid/image_file.h"
 
 namespace mc {
 
@@ -297,29 +297,36 @@ PixelMask BuildMask(const MaskFile& file, const CameraMaskSpec& spec, int width,
   PixelMask mask(width, height);
   for (const MaskRect& rect : spec.rectangles) mask.AddRectangle(rect);
   for (const std::string& image_path : spec.images) {
-    const cv::Mat image = cv::imread(image_path, cv::IMREAD_UNCHANGED);
-    if (image.empty()) {
+    ImageFile image;
+    try {
+      image = ReadImageFile(image_path);
+    } catch (const InputError&) {
       throw InputError(file.path, place, "mask image '" + image_path + "' cannot be read",
                        "check that it exists and is a PGM, PNG or TIFF image");
     }
-    if (image.channels() != 1) {
+    if (image.channels != 1) {
       throw InputError(
           file.path, place,
-          "mask image '" + image_path + "' has " + std::to_string(image.channels()) + " channels",
+          "mask image '" + image_path + "' has " + std::to_string(image.channels) + " channels",
           "save it as a one-channel (grayscale) image; nonzero pixels are masked");
     }
-    if (image.cols != width || image.rows != height) {
+    if (image.width != width || image.height != height) {
       throw InputError(file.path, place,
-                       "mask image '" + image_path + "' is " + std::to_string(image.cols) + " x " +
-                           std::to_string(image.rows) + ", but the camera's images are " +
+                       "mask image '" + image_path + "' is " + std::to_string(image.width) + " x " +
+                           std::to_string(image.height) + ", but the camera's images are " +
                            std::to_string(width) + " x " + std::to_string(height),
                        "make the mask image the camera's size");
     }
-    cv::Mat nonzero = image != 0;  // CV_8U, 255 where masked
+    if (image.sample_bytes == 0) {
+      throw InputError(file.path, place,
+                       "mask image '" + image_path + "' has " + image.depth_name + " pixels",
+                       "save it as an 8- or 16-bit image; nonzero pixels are masked");
+    }
+    // 255 where masked, as cv::Mat's `image != 0` gave.
     std::vector<uint8_t> bitmap(static_cast<size_t>(width) * height);
-    for (int y = 0; y < height; ++y) {
-      const uint8_t* row = nonzero.ptr<uint8_t>(y);
-      std::copy(row, row + width, bitmap.begin() + static_cast<size_t>(y) * width);
+    for (size_t i = 0; i < bitmap.size(); ++i) {
+      const uint8_t* sample = image.pixels.data() + i * image.sample_bytes;
+      bitmap[i] = (sample[0] | (image.sample_bytes == 2 ? sample[1] : 0)) != 0 ? 255 : 0;
     }
     mask.AddBitmap(bitmap);
   }

@@ -7,11 +7,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "core/util/error.h"
 #include "formats/calibration/calibration_file.h"
+#include "tools/mc-centroid/image_file.h"
 
 namespace mc {
 namespace {
@@ -79,56 +79,21 @@ std::string SizeText(int width, int height) {
   return std::to_string(width) + " x " + std::to_string(height);
 }
 
-const char* DepthName(int depth) {
-  switch (depth) {
-    case CV_8U:
-      return "8-bit unsigned";
-    case CV_8S:
-      return "8-bit signed";
-    case CV_16U:
-      return "16-bit unsigned";
-    case CV_16S:
-      return "16-bit signed";
-    case CV_32S:
-      return "32-bit integer";
-    case CV_32F:
-      return "32-bit float";
-    case CV_64F:
-      return "64-bit float";
-    default:
-      return "unknown";
-  }
-}
-
 // Reads one image and checks it is a one-channel 8- or 16-bit image.
-cv::Mat ReadGrayImage(const std::string& path) {
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw InputError(path, "", "cannot be decoded: " + e.msg,
-                     "the file is corrupt or truncated; replace it");
-  }
-  if (image.empty()) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-      throw InputError(path, "", "does not exist", "check the image sequence");
-    }
-    throw InputError(path, "", "cannot be decoded as a PGM, PNG or TIFF image",
-                     "the file is corrupt or truncated; replace it");
-  }
-  if (image.channels() != 1) {
+ImageFile ReadGrayImage(const std::string& path) {
+  ImageFile image = ReadImageFile(path);
+  if (image.channels != 1) {
     throw InputError(
         path, "",
-        "has " + std::to_string(image.channels()) +
+        "has " + std::to_string(image.channels) +
             " channels, but marker images are one-channel (grayscale)",
         "save the images as grayscale (e.g. 'convert in.png -colorspace Gray out.png')");
   }
-  if (image.depth() != CV_8U && image.depth() != CV_16U) {
-    throw InputError(path, "",
-                     std::string("has ") + DepthName(image.depth()) +
-                         " pixels, but 8-bit or 16-bit unsigned pixels are needed",
-                     "convert the images to 8- or 16-bit unsigned integers");
+  if (image.sample_bytes == 0) {
+    throw InputError(
+        path, "",
+        "has " + image.depth_name + " pixels, but 8-bit or 16-bit unsigned pixels are needed",
+        "convert the images to 8- or 16-bit unsigned integers");
   }
   return image;
 }
@@ -152,13 +117,13 @@ class ImageSequenceSource : public FrameSource {
                              std::to_string(frames),
                          "give every camera the same frames (one image per frame)");
       }
-      const cv::Mat first = ReadGrayImage(files.front());
+      const ImageFile first = ReadGrayImage(files.front());
       FrameCameraInfo info;
       info.id = spec.camera_id;
-      info.width = first.cols;
-      info.height = first.rows;
+      info.width = first.width;
+      info.height = first.height;
       // 8-bit files hold 8 significant bits; 16-bit ones --bit-depth (16).
-      const bool wide = first.depth() == CV_16U;
+      const bool wide = first.sample_bytes == 2;
       info.bit_depth = wide ? (options.bit_depth > 0 ? options.bit_depth : 16) : 8;
       cameras_.push_back(info);
       files_.push_back(std::move(files));
@@ -198,21 +163,19 @@ class ImageSequenceSource : public FrameSource {
   FrameStatus status(int64_t, int) const override { return FrameStatus::kOk; }
   ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels, std::string*) const override {
     const std::string& path = files_[camera][frame];
-    const cv::Mat image = ReadGrayImage(path);
+    const ImageFile image = ReadGrayImage(path);
     const FrameCameraInfo& info = cameras_[camera];
-    const int bytes = image.depth() == CV_8U ? 1 : 2;
-    if (image.cols != info.width || image.rows != info.height || bytes != info.bytes_per_pixel()) {
+    const int bytes = image.sample_bytes;
+    if (image.width != info.width || image.height != info.height ||
+        bytes != info.bytes_per_pixel()) {
       throw InputError(path, "",
-                       "is a " + SizeText(image.cols, image.rows) + " " +
+                       "is a " + SizeText(image.width, image.height) + " " +
                            std::to_string(8 * bytes) + "-bit image, but camera " + info.id +
                            "'s first image is " + SizeText(info.width, info.height) + " " +
                            std::to_string(8 * info.bytes_per_pixel()) + "-bit",
                        "give every image of a camera the same size and pixel type");
     }
-    const size_t row_bytes = static_cast<size_t>(info.width) * bytes;
-    for (int y = 0; y < info.height; ++y) {
-      std::memcpy(static_cast<uint8_t*>(pixels) + y * row_bytes, image.ptr(y), row_bytes);
-    }
+    std::memcpy(pixels, image.pixels.data(), image.pixels.size());
     return ImageReadStatus::kOk;
   }
   bool parallel_reads() const override { return true; }
