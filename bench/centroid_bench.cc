@@ -40,6 +40,7 @@
 
 #include "core/util/log.h"
 #include "formats/hdf5/chunk_compression.h"
+#include "formats/hdf5/hdf5_file.h"
 #include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/frames_file.h"
 #include "tools/mc-centroid/centroid.h"
@@ -357,6 +358,35 @@ void BM_EncodeChunk(benchmark::State& state) {
   state.counters["size_ratio"] = raw / std::max(1.0, stored);
 }
 
+// The part of reading a frames file that threads take turns at: the raw
+// chunk reads (H5Dread_chunk) FramesReader makes under HDF5's lock, per CPU
+// second. With EndToEnd/1 per CPU second it gives the serial fraction
+// s = (end-to-end rate) / (this rate) and Amdahl's bound on two threads,
+// 2 / (1 + s), which the machine's load does not move. Args: sparse (0/1),
+// encoding (kEncodingNames).
+void BM_RawChunkReads(benchmark::State& state) {
+  const std::string& path = BenchFramesFile(state.range(0) != 0, static_cast<int>(state.range(1)));
+  const FramesReader reader = FramesReader::Open(path);
+  const h5::File file = h5::File::Open(path);
+  std::vector<h5::Dataset> images;
+  for (const FrameCameraInfo& camera : reader.cameras()) {
+    images.push_back(file.OpenDataset("/cameras/" + camera.id + "/images"));
+  }
+  std::vector<uint8_t> chunk;
+  uint32_t mask = 0;
+  int64_t read = 0;
+  for (auto _ : state) {
+    for (int64_t t = 0; t < reader.num_frames(); ++t) {
+      for (h5::Dataset& camera : images) {
+        camera.ReadChunk({static_cast<hsize_t>(t), 0, 0}, &chunk, &mask);
+        ++read;
+      }
+    }
+  }
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(read), benchmark::Counter::kIsRate);
+}
+
 // Arg: sparse (0/1).
 void BM_ReadFramesFile(benchmark::State& state) {
   const FramesReader reader = FramesReader::Open(BenchFramesFile(state.range(0) != 0));
@@ -392,6 +422,14 @@ BENCHMARK(BM_EndToEnd)
     ->ArgsProduct({{1}, {0, 1}, {0, 1, 2}})
     ->MeasureProcessCPUTime()
     ->MinTime(1.0);
+// Two threads per CPU second of the process: what the second thread costs in
+// extra work (its waits cost no CPU); with RawChunkReads the load-free view
+// of the 1 -> 2 thread scaling.
+BENCHMARK(BM_EndToEnd)->ArgsProduct({{2}, {0, 1}, {0}})->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_RawChunkReads)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->MeasureProcessCPUTime()
+    ->MinTime(0.5);
 BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2}})->MinTime(0.5);
 BENCHMARK(BM_DecodeDetectFromMemory)
     ->ArgsProduct({{0, 1}, {0, 1, 2}})

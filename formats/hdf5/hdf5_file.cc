@@ -644,6 +644,19 @@ void File::Sync() {
   }
 }
 
+int File::ChunkReadDescriptor() const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  if (in_memory_ || !is_open()) return -1;
+  PropertyListHandle create(H5Fget_create_plist(id()));
+  hsize_t user_block = 0;
+  if (!create || H5Pget_userblock(create.get(), &user_block) < 0 || user_block != 0) return -1;
+  PropertyListHandle access(H5Fget_access_plist(id()));
+  if (!access || H5Pget_driver(access.get()) != H5FD_SEC2) return -1;
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(id(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) return -1;
+  return *static_cast<int*>(handle);
+}
+
 void File::Close() {
   SilenceErrorPrinting();  // per thread; the caller's thread may be new
   if (!is_open()) return;

@@ -235,6 +235,12 @@ class File {
   void Flush();
   // Flush(), then fdatasync() so the data survive a power loss (disk files).
   void Sync();
+  // The descriptor HDF5 reads the file through, for reading stored chunks
+  // with pread(2) at ChunkInfo::address outside HDF5 (several threads at
+  // once: HDF5's own reads use pread too); -1 when there is none (a file in
+  // memory) or chunk addresses are not file offsets (a user block).
+  // Valid while the file is open.
+  int ChunkReadDescriptor() const;
   // Flushes and closes; throws InputError when the final writes fail.
   void Close();
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -22,6 +23,19 @@
 
 namespace mc {
 namespace {
+
+// pread until `size` bytes are in; false on an error or the file's end.
+bool ReadFully(int fd, uint8_t* out, size_t size, off_t offset) {
+  while (size > 0) {
+    const ssize_t got = ::pread(fd, out, size, offset);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) return false;
+    out += got;
+    size -= static_cast<size_t>(got);
+    offset += got;
+  }
+  return true;
+}
 
 using namespace stage_internal;  // NOLINT: the helpers of this file family
 
@@ -364,6 +378,9 @@ struct FramesReader::Impl {
   // HDF5 runs one call at a time: ReadImage's calls into it take turns here,
   // and decoding runs outside.
   mutable std::mutex hdf5;
+  // Where the stored chunks are read from outside HDF5 (pread): only their
+  // place is looked up under the lock; -1: through HDF5 (files in memory).
+  int chunk_fd = -1;
   std::vector<std::vector<uint8_t>> status;
   std::vector<std::vector<int64_t>> device_timestamp, host_timestamp;
   std::vector<int> sparse_threshold;
@@ -385,6 +402,7 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
   RequireKind(file, FileKind::kFrames);
   impl->trial = ReadTrial(file, /*read_frame_index=*/false);
   impl->complete = file.ReadNumberAttribute<uint8_t>("/", "complete") != 0;
+  impl->chunk_fd = file.ChunkReadDescriptor();
   int64_t written = file.ReadNumberAttribute<int64_t>("/", "frames_written");
   if (written < 0) {
     throw InputError(file.name(), "root attribute 'frames_written'",
@@ -535,10 +553,30 @@ ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
     thread_local std::vector<uint8_t> chunk;
     uint32_t filter_mask = 0;
     bool written = false;
-    {
+    const h5::Dims offset = {static_cast<hsize_t>(frame), 0, 0};
+    if (impl_->chunk_fd >= 0) {
+      // Only the chunk's place under the lock; its bytes (1 MB for an
+      // uncompressed image: a quarter of reading one, serial) outside.
+      std::optional<h5::ChunkInfo> stored;
+      {
+        const std::lock_guard<std::mutex> lock(impl_->hdf5);
+        stored = impl_->images[camera].ChunkAt(offset);
+      }
+      written = stored.has_value();
+      if (written) {
+        const bool raw = impl_->filters[camera].empty() && stored->size == info.image_bytes();
+        if (!raw) chunk.resize(static_cast<size_t>(stored->size));
+        uint8_t* target = raw ? static_cast<uint8_t*>(pixels) : chunk.data();
+        if (!ReadFully(impl_->chunk_fd, target, static_cast<size_t>(stored->size),
+                       static_cast<off_t>(stored->address))) {
+          return damaged("its stored chunk cannot be read");
+        }
+        if (raw) return ImageReadStatus::kOk;
+        filter_mask = stored->filter_mask;
+      }
+    } else {
       const std::lock_guard<std::mutex> lock(impl_->hdf5);
       const h5::Dataset& images = impl_->images[camera];
-      const h5::Dims offset = {static_cast<hsize_t>(frame), 0, 0};
       if (impl_->filters[camera].empty()) {
         // Stored as is: straight into the caller's image, no copy (a whole
         // image's copy was a third of reading uncompressed frames).

@@ -288,6 +288,41 @@ TEST(Hdf5File, DirectChunkWritesReadBackThroughTheDeflateFilter) {
   }
 }
 
+// FramesReader reads stored chunks with pread outside HDF5: the descriptor
+// and ChunkAt's address give exactly the bytes H5Dread_chunk gives.
+TEST(Hdf5File, ChunkReadDescriptorReadsTheStoredChunk) {
+  test::TempDir dir;
+  const std::string path = dir.File("chunks.h5");
+  {
+    File file = File::Create(path);
+    DatasetOptions options;
+    options.chunk = {1, 16, 16};
+    options.deflate_level = 1;
+    options.shuffle = false;
+    file.WriteDataset<uint8_t>("/images", Sequence<uint8_t>(3 * 16 * 16, 0.1), {3, 16, 16},
+                               options);
+    file.Close();
+  }
+  File file = File::Open(path);
+  const int fd = file.ChunkReadDescriptor();
+  ASSERT_GE(fd, 0);
+  const Dataset images = file.OpenDataset("/images");
+  for (hsize_t frame = 0; frame < 3; ++frame) {
+    std::vector<uint8_t> through_hdf5;
+    uint32_t mask = 0;
+    ASSERT_TRUE(images.ReadChunk({frame, 0, 0}, &through_hdf5, &mask));
+    const std::optional<ChunkInfo> info = images.ChunkAt({frame, 0, 0});
+    ASSERT_TRUE(info.has_value());
+    std::vector<uint8_t> direct(info->size);
+    ASSERT_EQ(::pread(fd, direct.data(), direct.size(), static_cast<off_t>(info->address)),
+              static_cast<ssize_t>(direct.size()));
+    EXPECT_EQ(direct, through_hdf5) << "frame " << frame;
+    EXPECT_EQ(info->filter_mask, mask);
+  }
+  const std::vector<uint8_t> bytes = file.ToBytes();
+  EXPECT_EQ(File::OpenFromMemory(bytes, "memory").ChunkReadDescriptor(), -1);
+}
+
 // This test links the shared libhdf5: plugins stay on (the statically linked
 // tools' side is in tests/tools/mc-triangulate/tool_test.cc), and a dataset
 // whose filter exists nowhere is an error naming the filter, for whole and
