@@ -358,14 +358,17 @@ void BM_EncodeChunk(benchmark::State& state) {
   state.counters["size_ratio"] = raw / std::max(1.0, stored);
 }
 
-// The part of reading a frames file that threads take turns at: the raw
-// chunk reads (H5Dread_chunk) FramesReader makes under HDF5's lock, per CPU
-// second. With EndToEnd/1 per CPU second it gives the serial fraction
-// s = (end-to-end rate) / (this rate) and Amdahl's bound on two threads,
-// 2 / (1 + s), which the machine's load does not move. Args: sparse (0/1),
-// encoding (kEncodingNames).
-void BM_RawChunkReads(benchmark::State& state) {
+// The part of reading a frames file that threads take turns at, per CPU
+// second: FramesReader looks up each stored chunk's place under HDF5's lock
+// (ChunkAt) and reads and decodes it outside; with Arg 3 = 1 also the raw
+// chunk read through HDF5 (H5Dread_chunk), which the lock held before. With
+// EndToEnd/1 per CPU second it gives the serial fraction s = (end-to-end
+// rate) / (this rate) and Amdahl's bound on two threads, 2 / (1 + s), which
+// the machine's load does not move. Args: sparse (0/1), encoding
+// (kEncodingNames), with the read (0/1).
+void BM_LockedChunkWork(benchmark::State& state) {
   const std::string& path = BenchFramesFile(state.range(0) != 0, static_cast<int>(state.range(1)));
+  const bool with_read = state.range(2) != 0;
   const FramesReader reader = FramesReader::Open(path);
   const h5::File file = h5::File::Open(path);
   std::vector<h5::Dataset> images;
@@ -374,17 +377,22 @@ void BM_RawChunkReads(benchmark::State& state) {
   }
   std::vector<uint8_t> chunk;
   uint32_t mask = 0;
-  int64_t read = 0;
+  int64_t done = 0;
   for (auto _ : state) {
     for (int64_t t = 0; t < reader.num_frames(); ++t) {
       for (h5::Dataset& camera : images) {
-        camera.ReadChunk({static_cast<hsize_t>(t), 0, 0}, &chunk, &mask);
-        ++read;
+        const h5::Dims offset = {static_cast<hsize_t>(t), 0, 0};
+        if (with_read) {
+          camera.ReadChunk(offset, &chunk, &mask);
+        } else {
+          benchmark::DoNotOptimize(camera.ChunkAt(offset));
+        }
+        ++done;
       }
     }
   }
   state.counters["frames_per_s"] =
-      benchmark::Counter(static_cast<double>(read), benchmark::Counter::kIsRate);
+      benchmark::Counter(static_cast<double>(done), benchmark::Counter::kIsRate);
 }
 
 // Arg: sparse (0/1).
@@ -423,11 +431,11 @@ BENCHMARK(BM_EndToEnd)
     ->MeasureProcessCPUTime()
     ->MinTime(1.0);
 // Two threads per CPU second of the process: what the second thread costs in
-// extra work (its waits cost no CPU); with RawChunkReads the load-free view
+// extra work (its waits cost no CPU); with LockedChunkWork the load-free view
 // of the 1 -> 2 thread scaling.
 BENCHMARK(BM_EndToEnd)->ArgsProduct({{2}, {0, 1}, {0}})->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_RawChunkReads)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+BENCHMARK(BM_LockedChunkWork)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})
     ->MeasureProcessCPUTime()
     ->MinTime(0.5);
 BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2}})->MinTime(0.5);
