@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -17,10 +18,24 @@
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/hdf5/lz4_chunk.h"
+#include "formats/hdf5/plugins.h"
 #include "formats/stage/stage_internal.h"
 
 namespace mc {
 namespace {
+
+// pread until `size` bytes are in; false on an error or the file's end.
+bool ReadFully(int fd, uint8_t* out, size_t size, off_t offset) {
+  while (size > 0) {
+    const ssize_t got = ::pread(fd, out, size, offset);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) return false;
+    out += got;
+    size -= static_cast<size_t>(got);
+    offset += got;
+  }
+  return true;
+}
 
 using namespace stage_internal;  // NOLINT: the helpers of this file family
 
@@ -90,35 +105,6 @@ h5::Dataset CreateLz4Images(h5::File& file, const std::string& path, int bytes_p
   }
   H5Dclose(dataset);
   return file.OpenDataset(path);
-}
-
-// Every filter of the images must be available to HDF5 (a plugin may be
-// missing): else every image would read as damaged, one error per frame.
-void RequireFilters(const h5::File& file, const h5::Dataset& images) {
-  const hid_t create = H5Dget_create_plist(images.id());
-  if (create < 0) return;
-  const int count = H5Pget_nfilters(create);
-  for (int i = 0; i < count; ++i) {
-    unsigned flags = 0, config = 0;
-    size_t values = 0;
-    char name[128] = {0};
-    const H5Z_filter_t id = H5Pget_filter2(create, static_cast<unsigned>(i), &flags, &values,
-                                           nullptr, sizeof(name), name, &config);
-    if (id < 0 || H5Zfilter_avail(id) > 0) continue;
-    H5Pclose(create);
-    if (id == h5::kLz4FilterId) {
-      throw InputError(file.name(), images.path(),
-                       "is compressed with the HDF5 LZ4 filter (id 32004), which HDF5 cannot "
-                       "load here",
-                       "install the Debian package hdf5-filter-plugin (libh5lz4.so), or point "
-                       "HDF5_PLUGIN_PATH at the directory holding it");
-    }
-    throw InputError(file.name(), images.path(),
-                     "is compressed with HDF5 filter " + std::to_string(id) + " ('" + name +
-                         "'), which HDF5 cannot load here",
-                     "install that filter's plugin, or point HDF5_PLUGIN_PATH at it");
-  }
-  H5Pclose(create);
 }
 
 }  // namespace
@@ -392,6 +378,9 @@ struct FramesReader::Impl {
   // HDF5 runs one call at a time: ReadImage's calls into it take turns here,
   // and decoding runs outside.
   mutable std::mutex hdf5;
+  // Where the stored chunks are read from outside HDF5 (pread): only their
+  // place is looked up under the lock; -1: through HDF5 (files in memory).
+  int chunk_fd = -1;
   std::vector<std::vector<uint8_t>> status;
   std::vector<std::vector<int64_t>> device_timestamp, host_timestamp;
   std::vector<int> sparse_threshold;
@@ -413,6 +402,7 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
   RequireKind(file, FileKind::kFrames);
   impl->trial = ReadTrial(file, /*read_frame_index=*/false);
   impl->complete = file.ReadNumberAttribute<uint8_t>("/", "complete") != 0;
+  impl->chunk_fd = file.ChunkReadDescriptor();
   int64_t written = file.ReadNumberAttribute<int64_t>("/", "frames_written");
   if (written < 0) {
     throw InputError(file.name(), "root attribute 'frames_written'",
@@ -455,7 +445,9 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
     const bool decode_here = h5::CanDecodeChunks(filters) && chunk.size() == 3 && chunk[0] == 1 &&
                              chunk[1] == dims[1] && chunk[2] == dims[2];
     // An LZ4 chunk decoded here needs no plugin; anything HDF5 decodes does.
-    if (!decode_here) RequireFilters(file, images);
+    // Every filter must be available (a plugin may be missing): else every
+    // image would read as damaged, one error per frame.
+    if (!decode_here) h5::RequireFilters(images.id(), file.name(), images.path());
     impl->filters.push_back(std::move(filters));
     impl->decode_here.push_back(decode_here);
     impl->sparse_threshold.push_back(
@@ -561,10 +553,30 @@ ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
     thread_local std::vector<uint8_t> chunk;
     uint32_t filter_mask = 0;
     bool written = false;
-    {
+    const h5::Dims offset = {static_cast<hsize_t>(frame), 0, 0};
+    if (impl_->chunk_fd >= 0) {
+      // Only the chunk's place under the lock; its bytes (1 MB for an
+      // uncompressed image: a quarter of reading one, serial) outside.
+      std::optional<h5::ChunkInfo> stored;
+      {
+        const std::lock_guard<std::mutex> lock(impl_->hdf5);
+        stored = impl_->images[camera].ChunkAt(offset);
+      }
+      written = stored.has_value();
+      if (written) {
+        const bool raw = impl_->filters[camera].empty() && stored->size == info.image_bytes();
+        if (!raw) chunk.resize(static_cast<size_t>(stored->size));
+        uint8_t* target = raw ? static_cast<uint8_t*>(pixels) : chunk.data();
+        if (!ReadFully(impl_->chunk_fd, target, static_cast<size_t>(stored->size),
+                       static_cast<off_t>(stored->address))) {
+          return damaged("its stored chunk cannot be read");
+        }
+        if (raw) return ImageReadStatus::kOk;
+        filter_mask = stored->filter_mask;
+      }
+    } else {
       const std::lock_guard<std::mutex> lock(impl_->hdf5);
       const h5::Dataset& images = impl_->images[camera];
-      const h5::Dims offset = {static_cast<hsize_t>(frame), 0, 0};
       if (impl_->filters[camera].empty()) {
         // Stored as is: straight into the caller's image, no copy (a whole
         // image's copy was a third of reading uncompressed frames).
