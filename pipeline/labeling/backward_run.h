@@ -46,6 +46,9 @@ class BackwardRun {
   // Buffers for one frame of the tracker's output; tracker: the one the run
   // drives (its state is replaced at each Run).
   BackwardRun(const Model& model, Tracker* tracker);
+  // view_ points into its own buffers: a copy would write the original's.
+  BackwardRun(const BackwardRun&) = delete;
+  BackwardRun& operator=(const BackwardRun&) = delete;
 
   // Starts the tracker at `history` and tracks frames seed - 1, seed - 2, ...,
   // down to `last` (inclusive). After each frame, on_frame(t, step) is

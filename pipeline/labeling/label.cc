@@ -66,9 +66,12 @@ std::string LabelSummary::Report() const {
   out << "mc-label: rewind " << rewind_windows << " poorly tracked windows, " << rewind_frames_run
       << " frames labeled again backwards, " << rewind_frames_relabeled << " relabeled ("
       << rewind_seconds << " s)\n";
-  out << "mc-label: starts " << starts << " of " << start_attempts << " searches, losses " << losses
-      << ", outlier labels dropped " << dropped << ", re-acquired " << reacquired << ", exchanged "
-      << exchanged << ", swaps fixed " << swaps_fixed << "; predictor wins";
+  out << "mc-label: starts " << starts << " of " << start_attempts << " searches";
+  if (fallback_start_frame >= 0)
+    out << " (none accepted: started at frame " << fallback_start_frame << ", the best)";
+  out << ", losses " << losses << ", outlier labels dropped " << dropped << ", re-acquired "
+      << reacquired << ", exchanged " << exchanged << ", swaps fixed " << swaps_fixed
+      << ", turned clusters fixed " << clusters_fixed << "; predictor wins";
   for (size_t p = 0; p < predictor_wins.size(); ++p) {
     out << " " << predictor_names[p] << " " << predictor_wins[p];
   }
@@ -118,6 +121,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     summary.exchanged += step.num_exchanged;
     summary.relabeled += step.num_relabeled;
     summary.swaps_fixed += step.num_swaps_fixed;
+    summary.clusters_fixed += step.num_clusters_fixed;
     summary.ik_iterations += step.ik_iterations;
     if (step.predictor >= 0) ++summary.predictor_wins[step.predictor];
   };
@@ -162,43 +166,93 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   int64_t next_attempt = 0;
   int best_explained = 0;
   double start_seconds = 0;
-  for (int64_t t = 0; t < T; ++t) {
-    const IndexRange range = points.Points(t);
-    const Eigen::Vector3d* frame_points = points.position.data() + range.begin;
-    const int n = static_cast<int>(range.size());
-    if (!forward.tracking()) {
-      if (t < next_attempt || n < min_points_to_start) continue;
-      const auto search_begin = std::chrono::steady_clock::now();
-      const StartResult found = search.Find(frame_points, n);
-      start_seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - search_begin).count();
-      ++summary.start_attempts;
-      best_explained = std::max(best_explained, found.explained);
-      if (!found.accepted) {
-        // Searches are costly: after ten failures try only every few frames
-        // (the backward pass from the next start fills the frames skipped).
-        ++failed_attempts;
-        next_attempt = t + 1 + std::min(failed_attempts / 10, 9);
+  // The best search that was not accepted: where no frame is (a subject
+  // crouched in starting blocks, a C3D whose own unlabeled trajectories
+  // double the points), tracking starts from it (the fallback below).
+  StartResult best_search;
+  int64_t best_search_frame = -1;
+  bool fallback_rejected = false;
+  // Tracks forwards from frame `first`; forced: start there at *forced
+  // without a search.
+  auto track_from = [&](int64_t first, const Eigen::VectorXd* forced) {
+    for (int64_t t = first; t < T; ++t) {
+      const IndexRange range = points.Points(t);
+      const Eigen::Vector3d* frame_points = points.position.data() + range.begin;
+      const int n = static_cast<int>(range.size());
+      if (forced != nullptr && t == first) {
+        ++summary.starts;
+        forward.Start(*forced);
+        if (pending_from < 0) pending_from = t;
+        settle_at = t + kSettleFrames;
+      } else if (!forward.tracking()) {
+        if (t < next_attempt || n < min_points_to_start) continue;
+        const auto search_begin = std::chrono::steady_clock::now();
+        const StartResult found = search.Find(frame_points, n);
+        start_seconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - search_begin).count();
+        ++summary.start_attempts;
+        best_explained = std::max(best_explained, found.explained);
+        if (!found.accepted) {
+          if (found.explained > best_search.explained ||
+              (found.explained == best_search.explained && best_search_frame >= 0 &&
+               found.rms_m < best_search.rms_m)) {
+            best_search = found;
+            best_search_frame = t;
+          }
+          // Searches are costly: after ten failures try only every few frames
+          // (the backward pass from the next start fills the frames skipped).
+          ++failed_attempts;
+          next_attempt = t + 1 + std::min(failed_attempts / 10, 9);
+          continue;
+        }
+        failed_attempts = 0;
+        ++summary.starts;
+        forward.Start(found.q);
+        if (pending_from < 0) pending_from = t;
+        settle_at = t + kSettleFrames;
+      }
+      const TrackStep step = forward.Step(frame_points, n, arrays.View(t));
+      record(step, t);
+      if (step.lost) {
+        ++summary.losses;
+        const int64_t lost_first = std::max<int64_t>(0, t - options.tracker.lost_frames + 1);
+        for (int64_t c = lost_first; c <= t; ++c) arrays.Clear(c);
+        if (pending_from < 0 || pending_from > lost_first) pending_from = lost_first;
+        settle_at = -1;
+        next_attempt = t + 1;
         continue;
       }
-      failed_attempts = 0;
-      ++summary.starts;
-      forward.Start(found.q);
-      if (pending_from < 0) pending_from = t;
-      settle_at = t + kSettleFrames;
+      if (t == settle_at || (t == T - 1 && settle_at >= 0)) run_backward(t);
     }
-    const TrackStep step = forward.Step(frame_points, n, arrays.View(t));
-    record(step, t);
-    if (step.lost) {
-      ++summary.losses;
-      const int64_t first = std::max<int64_t>(0, t - options.tracker.lost_frames + 1);
-      for (int64_t c = first; c <= t; ++c) arrays.Clear(c);
-      if (pending_from < 0 || pending_from > first) pending_from = first;
-      settle_at = -1;
-      next_attempt = t + 1;
-      continue;
+  };
+  track_from(0, nullptr);
+  if (summary.starts == 0 && best_search_frame >= 0 &&
+      best_search.explained >= options.tracker.ik.min_markers &&
+      best_search.explained >= start_options.fallback_fraction * weighted) {
+    // No search was accepted: start at the frame where the subject was found
+    // best, track on from there and label backwards to the first frame.
+    MC_LOG(kInfo) << "mc-label: no start search explained " << start_options.min_fraction * 100
+                  << " % of the markers; starting at frame " << best_search_frame
+                  << ", where one explained " << best_search.explained << " of " << weighted;
+    summary.fallback_start_frame = best_search_frame;
+    pending_from = 0;
+    failed_attempts = 0;
+    next_attempt = 0;
+    track_from(best_search_frame, &best_search.q);
+    // Kept only when the tracking confirms it: a start on the wrong points
+    // (pycgm's movement trial, where Vicon's own unlabeled trajectories lie
+    // 35-136 mm from the markers) labels ghosts and leaves half the markers
+    // out; such a labeling is not written.
+    int64_t labeled = 0, frames = 0;
+    for (int64_t t = 0; t < T; ++t) {
+      if (!arrays.tracked[t]) continue;
+      labeled += arrays.Labeled(t);
+      ++frames;
     }
-    if (t == settle_at || (t == T - 1 && settle_at >= 0)) run_backward(t);
+    if (labeled < start_options.confirm_fraction * weighted * frames) {
+      for (int64_t t = 0; t < T; ++t) arrays.Clear(t);
+      fallback_rejected = true;
+    }
   }
   summary.start_seconds = start_seconds;
 
@@ -221,7 +275,11 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     problem << "the subject never appears: in no frame do the points fit model '" << model.name
             << "' (" << summary.start_attempts << " searches; at best " << best_explained << " of "
             << weighted << " markers within " << start_options.accept_gate_m * 1e3
-            << " mm of a point, " << min_points_to_start << " needed)";
+            << " mm of a point, " << min_points_to_start << " needed, or "
+            << std::max(options.tracker.ik.min_markers,
+                        static_cast<int>(std::ceil(start_options.fallback_fraction * weighted)))
+            << " at the best frame"
+            << (fallback_rejected ? ", where tracking from it labeled too few markers" : "") << ")";
     throw InputError(options.input_path, "/points", problem.str(),
                      "check that the points file and the model (and marker set) belong to the "
                      "same trial and subject, and that the points are in metres");

@@ -74,12 +74,16 @@ struct LabelSummary {
   double rewind_seconds = 0;
   int starts = 0;  // accepted start searches
   int start_attempts = 0;
+  // Where no search was accepted: the frame of the best one, where tracking
+  // started (StartOptions::fallback_fraction); -1 otherwise.
+  int64_t fallback_start_frame = -1;
   int losses = 0;       // times tracking was lost
   int64_t dropped = 0;  // labels removed by the outlier test
   int64_t reacquired = 0;
   int64_t exchanged = 0;
   int64_t relabeled = 0;                // neighbourhood relabelings kept
   int64_t swaps_fixed = 0;              // label pairs exchanged by the swap check
+  int64_t clusters_fixed = 0;           // turned clusters relabeled (cluster_check.h)
   std::vector<int64_t> predictor_wins;  // per TrackerOptions::predictors
   std::vector<std::string> predictor_names;
   int64_t ik_iterations = 0;

@@ -65,6 +65,9 @@ struct RelabelFrame {
 class Relabeler {
  public:
   Relabeler(const Model& model, const RelabelOptions& options, int max_points);
+  // input_ points into its own buffers: a copy would label from the original's.
+  Relabeler(const Relabeler&) = delete;
+  Relabeler& operator=(const Relabeler&) = delete;
 
   // Relabels around every seed of `frame` in *fit. Returns true when a
   // labeling was kept (*fit holds it; exchanged[m] set for markers that

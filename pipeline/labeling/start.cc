@@ -32,6 +32,10 @@ void StartOptions::Validate() const {
           "must be > 0");
   Require(min_fraction >= 0 && min_fraction <= 1, "StartOptions", "min_fraction",
           "must be in [0, 1]");
+  Require(fallback_fraction >= 0 && fallback_fraction <= min_fraction, "StartOptions",
+          "fallback_fraction", "must be in [0, min_fraction]");
+  Require(confirm_fraction >= 0 && confirm_fraction <= 1, "StartOptions", "confirm_fraction",
+          "must be in [0, 1]");
   Require(centroid_radius_m > 0, "StartOptions", "centroid_radius_m", "must be > 0");
   ik.Validate();
 }

@@ -45,6 +45,15 @@ struct StartOptions {
   std::vector<double> second_schedule_m = {0.1, 0.07, 0.05, 0.035, 0.025};
   double accept_gate_m = 0.02;
   double min_fraction = 0.6;
+  // Where no frame of a trial gives a start with min_fraction, mc-label
+  // starts from the best search of the trial when it explains at least this
+  // fraction (label.h): a subject crouched in starting blocks explains 32 of
+  // 55 markers, and tracking from there labels the rest as they come into
+  // reach. 0: any; min_fraction: no such start. The labeling from it is
+  // kept when it labels on average at least confirm_fraction of the
+  // markers per tracked frame.
+  double fallback_fraction = 0.35;
+  double confirm_fraction = 0.6;
   // Points farther than this from the points' median (horizontally) are
   // left out of the centroid (ghosts, other subjects).
   double centroid_radius_m = 1.2;

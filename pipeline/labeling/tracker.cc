@@ -73,6 +73,14 @@ void TrackerOptions::Validate() const {
           "swap.max_pairs", "must be in [0, " + std::to_string(SwapChecker::kMaxPairs) + "]");
   Require(swap.undo_rms_rise >= 1 && std::isfinite(swap.undo_rms_rise), "TrackerOptions",
           "swap.undo_rms_rise", "must be >= 1");
+  Require(cluster.max_turn_rad >= 0 && cluster.max_turn_rad <= 3.2, "TrackerOptions",
+          "cluster.max_turn_rad", "must be in [0, 3.2] (0: no cluster check)");
+  Require(cluster.parent_reach_m >= 0 && std::isfinite(cluster.parent_reach_m), "TrackerOptions",
+          "cluster.parent_reach_m", "must be >= 0");
+  Require(cluster.fit_rise >= 1 && std::isfinite(cluster.fit_rise), "TrackerOptions",
+          "cluster.fit_rise", "must be >= 1");
+  Require(cluster.fit_slack_m >= 0 && std::isfinite(cluster.fit_slack_m), "TrackerOptions",
+          "cluster.fit_slack_m", "must be >= 0");
   ik.Validate();
 }
 
@@ -83,6 +91,9 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       fk_(model),
       fit_(model, options.ik),
       swap_checker_(model),
+      cluster_checker_(model, options.cluster),
+      rest_(model.DefaultPose()),
+      cluster_prior_(model.num_dof()),
       relabeler_(model, RelabelSettings(options), max_points),
       swap_workspace_(model),
       swap_predicted_(model.num_markers()),
@@ -199,6 +210,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
   if (options_.swap.max_extra_cost > 0 && fit_.usable()) {
     CheckSwaps(points, predicted_pose, &step);
   }
+  CheckTurnedClusters(points, &step);
   lap(&timings_.swaps);
   // Verify: unlabel the worst marker while its residual is over the limit.
   step.num_dropped += DropOutliers(limit);
@@ -289,7 +301,12 @@ void Tracker::Extend(const Eigen::Vector3d* points, int num_points, double limit
   if (MarkTaken(num_points) == 0 || !fit_.usable()) return;
   std::vector<int>& labels = fit_.labels();
   const KinematicsData& fk = fit_.SolvedKinematics();
-  for (int m = 0; m < model_.num_markers(); ++m) predicted_[m] = fk.marker_in_world[m];
+  // The solved pose's gates (no speed term), as the refine rounds set them:
+  // with refine_rounds 0 gate_ would still hold the last prediction's.
+  for (int m = 0; m < model_.num_markers(); ++m) {
+    predicted_[m] = fk.marker_in_world[m];
+    gate_[m] = Gate(m, 0.0);
+  }
   const AssignmentResult r = Assign(points, num_points, /*use_taken=*/true, labels.data());
   if (r.num_labeled > 0) {
     for (int m = 0; m < model_.num_markers(); ++m) new_label_[m] = !fixed_[m] && labels[m] >= 0;
@@ -439,6 +456,59 @@ void Tracker::CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& p
                             .cwiseAbs()
                             .maxCoeff();
     if (jump > options_.swap.jump_rad) history_.Hold(link.first_dof, link.num_dof, q);
+  }
+}
+
+void Tracker::CheckTurnedClusters(const Eigen::Vector3d* points, TrackStep* step) {
+  if (!(options_.cluster.max_turn_rad > 0) || cluster_checker_.num_clusters() == 0 ||
+      !fit_.usable()) {
+    return;
+  }
+  std::vector<int>& labels = fit_.labels();
+  if (cluster_checker_.Find(fit_.SolvedKinematics(), labels.data()) == 0) return;
+  const int M = model_.num_markers();
+  Eigen::VectorXd& q = fit_.q();
+  for (int i : cluster_checker_.turned()) {
+    const ClusterChecker::Cluster& cluster = cluster_checker_.cluster(i);
+    q_before_swap_ = q;
+    std::copy(labels.begin(), labels.end(), labels_before_swap_.begin());
+    const double rms_before = fit_.LabeledRmsResidual();
+    if (!cluster_checker_.Propose(i, fit_.SolvedKinematics(), points, labels.data())) continue;
+    // The chain below the reference solved from rest and pulled there: the
+    // prediction holds it turned.
+    cluster_prior_ = prior_;
+    for (int l : cluster.chain_links) {
+      const Link& link = model_.link(l);
+      q.segment(link.first_dof, link.num_dof) = rest_.segment(link.first_dof, link.num_dof);
+      cluster_prior_.segment(link.first_dof, link.num_dof) =
+          rest_.segment(link.first_dof, link.num_dof);
+    }
+    fit_.SetTargets(points);
+    fit_.Solve(cluster_prior_);
+    const bool keep =
+        fit_.usable() &&
+        cluster_checker_.Turn(i, fit_.SolvedKinematics()) <= options_.cluster.max_turn_rad &&
+        fit_.LabeledRmsResidual() <= std::max(options_.cluster.fit_rise * rms_before,
+                                              rms_before + options_.cluster.fit_slack_m);
+    if (!keep) {
+      std::copy(labels_before_swap_.begin(), labels_before_swap_.end(), labels.begin());
+      q = q_before_swap_;
+      fit_.SetTargets(points);
+      fit_.Solve(prior_);
+      continue;
+    }
+    ++step->num_clusters_fixed;
+    for (int m = 0; m < M; ++m) exchanged_[m] |= labels[m] != labels_before_swap_[m] ? 1 : 0;
+    // The prediction and the history held the chain turned: hold them at
+    // the new pose. Only the chain: other joints the re-solve moved were
+    // right in the history (holding them too sent CMU 85_02 seed 1 into a
+    // 6-frame hand swap right after a left foot turned at the start).
+    for (int l : cluster.chain_links) {
+      const Link& link = model_.link(l);
+      if (link.num_dof == 0) continue;
+      history_.Hold(link.first_dof, link.num_dof, q);
+      prior_.segment(link.first_dof, link.num_dof) = q.segment(link.first_dof, link.num_dof);
+    }
   }
 }
 

@@ -13,6 +13,9 @@
 //            again around the solved pose and solved again while the labels
 //            change [SolveAndRefine];
 //   swaps    ambiguous labeled pairs tried exchanged (swap_check.h) [CheckSwaps];
+//   clusters a rigid link with its markers turned as a whole (a foot, the
+//            head) relabeled by its shape-preserving permutations, kept on
+//            the whole-body IK (cluster_check.h) [CheckTurnedClusters];
 //   verify   a labeled marker whose residual exceeds the outlier limit (a
 //            multiple of the running median RMS residual) is a likely swap
 //            or ghost: the worst is unlabeled and the pose solved again
@@ -41,6 +44,7 @@
 #include "core/kinematics/model.h"
 #include "core/util/statistics.h"
 #include "pipeline/labeling/assignment.h"
+#include "pipeline/labeling/cluster_check.h"
 #include "pipeline/labeling/frame_fit.h"
 #include "pipeline/labeling/predictor.h"
 #include "pipeline/labeling/relabel.h"
@@ -81,6 +85,8 @@ struct TrackerOptions {
   double relabel_gate_m = 0.25;
   // The swap check (swap_check.h); swap.max_extra_cost 0: none.
   SwapCheckOptions swap;
+  // The turned-cluster check (cluster_check.h); cluster.max_turn_rad 0: none.
+  ClusterCheckOptions cluster;
   // Lost: fewer labeled markers than max(ik.min_markers, lost_fraction x
   // markers) for lost_frames frames in a row.
   double lost_fraction = 0.25;
@@ -106,14 +112,15 @@ struct FrameLabelsView {
 
 struct TrackStep {
   int num_labeled = 0;
-  int num_dropped = 0;        // unlabeled by the outlier test
-  int num_reacquired = 0;     // labeled after a gap
-  int num_exchanged = 0;      // labels not on the marker's nearest point
-  int num_relabeled = 0;      // neighbourhood relabelings kept
-  int num_swaps_fixed = 0;    // label pairs exchanged by the swap check
-  int predictor = -1;         // index of the winning predictor
-  double cost = 0;            // its assignment cost (normalised, see assignment.h)
-  double rms_residual_m = 0;  // of the labeled markers after the solve; NaN none
+  int num_dropped = 0;         // unlabeled by the outlier test
+  int num_reacquired = 0;      // labeled after a gap
+  int num_exchanged = 0;       // labels not on the marker's nearest point
+  int num_relabeled = 0;       // neighbourhood relabelings kept
+  int num_swaps_fixed = 0;     // label pairs exchanged by the swap check
+  int num_clusters_fixed = 0;  // turned clusters relabeled (cluster_check.h)
+  int predictor = -1;          // index of the winning predictor
+  double cost = 0;             // its assignment cost (normalised, see assignment.h)
+  double rms_residual_m = 0;   // of the labeled markers after the solve; NaN none
   int ik_iterations = 0;
   bool lost = false;  // tracking lost with this frame (the caller re-initialises)
 };
@@ -135,6 +142,9 @@ class Tracker {
  public:
   // max_points: the largest frame's point count (buffers are sized once).
   Tracker(const Model& model, const TrackerOptions& options, int max_points);
+  // Its members hold pointers into its own buffers.
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
 
   // Starts (or restarts) tracking at pose q: the history holds q alone, every
   // marker counts as seen.
@@ -166,6 +176,8 @@ class Tracker {
   // The swap check around the winning prediction.
   void CheckSwaps(const Eigen::Vector3d* points, const Eigen::VectorXd& predicted_pose,
                   TrackStep* step);
+  // Turned clusters relabeled where the whole-body IK keeps it.
+  void CheckTurnedClusters(const Eigen::Vector3d* points, TrackStep* step);
   // Re-acquisition and the neighbourhood relabeling.
   void Extend(const Eigen::Vector3d* points, int num_points, double limit, TrackStep* step);
   // The DOF no labeled marker sees keep their last value; the frame's RMS
@@ -209,6 +221,8 @@ class Tracker {
   FrameFit fit_;
   LabelAssigner assigner_;
   SwapChecker swap_checker_;
+  ClusterChecker cluster_checker_;
+  Eigen::VectorXd rest_, cluster_prior_;
   Relabeler relabeler_;
   MarkerIkWorkspace swap_workspace_;
   std::vector<Eigen::Vector3d> swap_predicted_;

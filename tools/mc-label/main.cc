@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
   double gate_mm = options.tracker.gate_m * 1e3;
   double max_gate_mm = options.tracker.max_gate_m * 1e3;
   double outlier_mm = options.tracker.outlier_min_m * 1e3;
-  bool no_backward = false, no_rewind = false, no_swap_check = false;
+  bool no_backward = false, no_rewind = false, no_swap_check = false, no_cluster_check = false;
   mc::AutoCalibrateOptions auto_calibrate;
   app.add_option("input", options.input_path, "The points file (*.m3d.h5)")->required();
   app.add_option(
@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
                "beside free points) again backwards from the frame after each");
   app.add_flag("--no-swap-check", no_swap_check,
                "Do not test exchanging the labels of ambiguous marker pairs in the joint space");
+  app.add_flag("--no-cluster-check", no_cluster_check,
+               "Do not relabel a rigid link whose markers are labeled turned as a whole (a foot, "
+               "the head: turned from its reference link beyond any pose)");
   app.add_flag("--auto-calibrate", auto_calibrate.enabled,
                "--model (with --markers) is a template, not this subject's model: first find the "
                "subject from this trial's unlabeled points (scale first, then label, calibrate "
@@ -90,6 +93,7 @@ int main(int argc, char** argv) {
     options.backward = !no_backward;
     options.rewind = !no_rewind;
     if (no_swap_check) options.tracker.swap.max_extra_cost = 0;
+    if (no_cluster_check) options.tracker.cluster.max_turn_rad = 0;
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);
     if (!auto_calibrate.enabled &&

@@ -13,6 +13,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
 #include "formats/subject/model_file.h"
+#include "pipeline/labeling/cluster_check.h"
 #include "pipeline/labeling/relabel.h"
 #include "pipeline/labeling/swap_check.h"
 #include "pipeline/labeling/tracker.h"
@@ -444,6 +445,159 @@ TEST(LabelRelabel, RunRelabelsAndMarksTheNewLabels) {
   EXPECT_TRUE(relabeler.Run(s.View(), &s.fit, s.exchanged.data(), s.new_label.data()));
   EXPECT_EQ(s.Wrong(), 0);
   for (const char* name : kLeftShankAndFoot) EXPECT_TRUE(s.new_label[s.Marker(name)]) << name;
+}
+
+}  // namespace
+}  // namespace mc
+
+// The turned-cluster check (pipeline/labeling/cluster_check.h) on human41 with
+// its 40 markers: the head's four markers turned by 180 degrees about its
+// vertical axis (a labeling that fits the rectangle of the head markers) is
+// found by the head's turn from the chest, and its right labels proposed; a
+// pose in range is not touched; the tracker relabels a head it was started
+// turned (the neck's limits lifted, as a calibrated BVH skeleton has none).
+namespace mc {
+namespace {
+
+struct TurnedHead {
+  TurnedHead() : model(ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string())) {
+    ReadMarkerSetFile((test::SourceDir() / "models" / "human41.markers40.yaml").string(), &model);
+    for (int d = 0; d < model.num_dof(); ++d) {  // a skeleton without limits
+      model.mutable_dof(d).lower = -std::numeric_limits<double>::infinity();
+      model.mutable_dof(d).upper = std::numeric_limits<double>::infinity();
+    }
+    // The head's markers a rectangle centred on the neck's axis (the head's
+    // origin is 25 mm in front of it): turned by half a turn they fit as
+    // well as right, the case the residual cannot tell apart.
+    const std::pair<const char*, Eigen::Vector3d> rectangle[] = {{"LFHD", {0.075, 0.06, 0.09}},
+                                                                 {"RFHD", {0.075, -0.06, 0.09}},
+                                                                 {"LBHD", {-0.125, 0.06, 0.09}},
+                                                                 {"RBHD", {-0.125, -0.06, 0.09}}};
+    for (const auto& [name, offset] : rectangle) {
+      model.mutable_marker(model.FindMarker(name)).marker_in_link = offset;
+    }
+    pose = model.DefaultPose();
+    KinematicsData fk(model);
+    ForwardKinematics(model, pose, &fk);
+    points = fk.marker_in_world;  // point m is marker m's
+    const Link& neck = model.link(model.FindLink("neck"));
+    turned = pose;
+    // The neck's ball joint turned half a turn about the body's vertical.
+    const Eigen::Matrix3d world_from_joint = fk.world_from_link_rotation[model.FindLink("neck")];
+    turned.segment<3>(neck.first_dof) = world_from_joint.transpose() * Eigen::Vector3d(0, 0, M_PI);
+    ForwardKinematics(model, turned, &fk);
+    labels.resize(model.num_markers());
+    for (int m = 0; m < model.num_markers(); ++m) labels[m] = m;
+    // The turned labels: each head marker on the point nearest its turned
+    // position.
+    for (const char* name : {"LFHD", "RFHD", "LBHD", "RBHD"}) {
+      const int m = model.FindMarker(name);
+      head.push_back(m);
+      double best = 1e9;
+      for (const char* other : {"LFHD", "RFHD", "LBHD", "RBHD"}) {
+        const int k = model.FindMarker(other);
+        const double d = (fk.marker_in_world[m] - points[k]).norm();
+        if (d < best) best = d, labels[m] = k;
+      }
+    }
+  }
+  int HeadCluster(const ClusterChecker& checker) const {
+    for (int i = 0; i < checker.num_clusters(); ++i) {
+      if (checker.cluster(i).link == model.FindLink("head")) return i;
+    }
+    return -1;
+  }
+  Model model;
+  Eigen::VectorXd pose, turned;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<int> labels, head;
+};
+
+TEST(LabelClusterCheck, ClustersAreRigidLinksWithTheirParentsMarkersNearTheJoint) {
+  TurnedHead h;
+  ClusterChecker checker(h.model, ClusterCheckOptions());
+  const int head = h.HeadCluster(checker);
+  ASSERT_GE(head, 0);
+  EXPECT_EQ(checker.cluster(head).num_on_link, 4);
+  EXPECT_EQ(checker.cluster(head).reference, h.model.FindLink("chest"));
+  bool foot = false;
+  for (int i = 0; i < checker.num_clusters(); ++i) {
+    const ClusterChecker::Cluster& c = checker.cluster(i);
+    if (c.link != h.model.FindLink("ankle_r")) continue;
+    foot = true;
+    EXPECT_EQ(c.num_on_link, 3);  // RHEE, RTOE, RMT5
+    EXPECT_NE(std::find(c.markers.begin(), c.markers.end(), h.model.FindMarker("RANK")),
+              c.markers.end());
+  }
+  EXPECT_TRUE(foot);
+}
+
+TEST(LabelClusterCheck, FindsATurnedHeadAndProposesItsRightLabels) {
+  TurnedHead h;
+  int moved = 0;
+  for (int m : h.head) moved += h.labels[m] != m;
+  ASSERT_EQ(moved, 4);  // the half turn exchanges front and back, left and right
+  ClusterChecker checker(h.model, ClusterCheckOptions());
+  const int head = h.HeadCluster(checker);
+  KinematicsData fk(h.model);
+  ForwardKinematics(h.model, h.turned, &fk);
+  EXPECT_GT(checker.Turn(head, fk), 3.0);
+  ASSERT_EQ(checker.Find(fk, h.labels.data()), 1);
+  EXPECT_EQ(checker.turned()[0], head);
+  ASSERT_TRUE(checker.Propose(head, fk, h.points.data(), h.labels.data()));
+  for (int m = 0; m < h.model.num_markers(); ++m) EXPECT_EQ(h.labels[m], m);
+  // With fewer than three head markers labeled nothing is tried.
+  std::vector<int> sparse = h.labels;
+  sparse[h.head[0]] = sparse[h.head[1]] = -1;
+  EXPECT_EQ(checker.Find(fk, sparse.data()), 0);
+}
+
+TEST(LabelClusterCheck, RightLabelsInRangeAreNotTried) {
+  TurnedHead h;
+  for (int m = 0; m < h.model.num_markers(); ++m) h.labels[m] = m;
+  ClusterChecker checker(h.model, ClusterCheckOptions());
+  KinematicsData fk(h.model);
+  Eigen::VectorXd q = h.pose;
+  const Link& neck = h.model.link(h.model.FindLink("neck"));
+  q[neck.first_dof + 2] += 1.2;  // the head turned 69 degrees: a pose
+  ForwardKinematics(h.model, q, &fk);
+  EXPECT_EQ(checker.Find(fk, h.labels.data()), 0);
+  // And the check off finds nothing.
+  ClusterCheckOptions off;
+  off.max_turn_rad = 0;
+  ClusterChecker none(h.model, off);
+  ForwardKinematics(h.model, h.turned, &fk);
+  EXPECT_EQ(none.Find(fk, h.labels.data()), 0);
+}
+
+TEST(LabelClusterCheck, TrackerRelabelsAHeadStartedTurned) {
+  for (const bool check : {true, false}) {
+    SCOPED_TRACE(check ? "check on" : "check off");
+    TurnedHead h;
+    TrackerOptions options;
+    if (!check) options.cluster.max_turn_rad = 0;
+    Tracker tracker(h.model, options, static_cast<int>(h.points.size()));
+    tracker.Start(h.turned);
+    const int M = h.model.num_markers();
+    std::vector<int32_t> point(M);
+    std::vector<uint8_t> flags(M);
+    std::vector<float> confidence(M);
+    std::vector<double> q(h.model.num_dof());
+    FrameLabelsView view{point.data(), flags.data(), confidence.data(), q.data()};
+    int fixed = 0, right = 0;
+    for (int frame = 0; frame < 3; ++frame) {
+      fixed +=
+          tracker.Step(h.points.data(), static_cast<int>(h.points.size()), view).num_clusters_fixed;
+    }
+    for (int m : h.head) right += point[m] == m;
+    if (check) {
+      EXPECT_EQ(fixed, 1);
+      EXPECT_EQ(right, 4);
+    } else {
+      EXPECT_EQ(fixed, 0);
+      EXPECT_LT(right, 4);  // the turned head fits: it stays
+    }
+  }
 }
 
 }  // namespace

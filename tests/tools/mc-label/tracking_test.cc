@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "core/kinematics/model.h"
+#include "core/util/error.h"
 #include "formats/stage/points_file.h"
 #include "formats/subject/model_file.h"
 #include "tests/tools/mc-label/label_trial.h"
@@ -104,6 +105,36 @@ TEST(LabelTracking, AutoStartMidMotion) {
               trial.summary.start_attempts);
   EXPECT_GE(s.correct_rate, 0.999) << test::Describe(s);
   EXPECT_LE(s.swap_max_frames, 3);
+}
+
+// No frame gives an accepted start (here: the left toe marker hidden
+// throughout while every search must explain all 40 markers, as a crouched
+// sprinter or a cloud of the system's own unlabeled trajectories keeps the
+// real searches under their 60 %): tracking starts at the frame of the best
+// search and labels backwards to the first frame; with a fallback that asks
+// as much as an accepted start the trial is refused as before.
+TEST(LabelTracking, StartsAtTheBestSearchWhenNoneIsAccepted) {
+  test::TempDir dir;
+  TrialSpec spec;
+  spec.duration_s = 1.5;
+  test::SynthesizePoints(spec, dir, "t");
+  const int hidden = ReadModelFile(ModelPath("human41")).FindMarker("LTOE");
+  ASSERT_GE(hidden, 0);
+  test::EditTrial(dir.File("t.m3d.h5"), dir.File("t.input.m3d.h5"), 0,
+                  [&](int64_t, int marker) { return marker != hidden; });
+  LabelOptions options;
+  options.start.min_fraction = 1.0;
+  const test::LabeledTrial trial = LabelAndScore(dir, "t", ModelPath("human41"), "", options);
+  std::printf("no start accepted, from frame %lld: %s\n",
+              static_cast<long long>(trial.summary.fallback_start_frame),
+              test::Describe(trial.score).c_str());
+  EXPECT_EQ(trial.summary.starts, 1);
+  EXPECT_GE(trial.summary.fallback_start_frame, 0);
+  EXPECT_EQ(trial.summary.tracked_frames, trial.labels.num_frames);
+  EXPECT_GE(trial.score.correct_rate, 0.999) << test::Describe(trial.score);
+  EXPECT_LE(trial.score.swap_max_frames, 3);
+  options.start.fallback_fraction = 1.0;
+  EXPECT_THROW(LabelAndScore(dir, "t", ModelPath("human41"), "", options), InputError);
 }
 
 // A whole arm hidden for a second must not derail the rest: the other
