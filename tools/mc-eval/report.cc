@@ -78,6 +78,22 @@ std::string FormatTable(const LabelScore& s) {
   if (s.absent_markers > 0) {
     out += ", " + std::to_string(s.absent_markers) + " truth markers absent from the file";
   }
+  // The longest wrong runs, by marker and by link (five each at most).
+  auto longest = [&](const std::vector<WrongRuns>& runs, const char* what) {
+    if (runs.empty()) return;
+    std::vector<const WrongRuns*> order;
+    for (const WrongRuns& r : runs) order.push_back(&r);
+    std::stable_sort(order.begin(), order.end(), [](const WrongRuns* a, const WrongRuns* b) {
+      return a->max_frames > b->max_frames;
+    });
+    out += std::string("\n        longest wrong runs by ") + what + ":";
+    for (size_t i = 0; i < order.size() && i < 5; ++i) {
+      out += " " + order[i]->name + " " + std::to_string(order[i]->max_frames) + " (from " +
+             std::to_string(order[i]->max_first) + ")";
+    }
+  };
+  longest(s.marker_runs, "marker");
+  longest(s.link_runs, "link");
   return out + "\n";
 }
 
@@ -169,6 +185,17 @@ void AppendJson(const LabelScore& s, JsonObject* json) {
       .Add("swap_mean_frames", s.swap_mean_frames)
       .Add("rms_mm", s.rms_mm)
       .Add("max_mm", s.max_mm);
+  for (const WrongRuns& r : s.marker_runs) {
+    json->Add("wrong_frames." + r.name, r.frames)
+        .Add("wrong_runs." + r.name, r.runs)
+        .Add("wrong_max_frames." + r.name, r.max_frames)
+        .Add("wrong_max_first." + r.name, r.max_first);
+  }
+  for (const WrongRuns& r : s.link_runs) {
+    json->Add("link_wrong_frames." + r.name, r.frames)
+        .Add("link_wrong_max_frames." + r.name, r.max_frames)
+        .Add("link_wrong_max_first." + r.name, r.max_first);
+  }
 }
 
 void AppendJson(const PoseScore& s, JsonObject* json) {

@@ -5,9 +5,30 @@
 #include <vector>
 
 #include "core/util/error.h"
+#include "formats/subject/model_file.h"
 
 namespace mc {
 namespace {
+
+// Runs of wrong frames of one marker or link, frame by frame.
+struct RunCounter {
+  WrongRuns runs;
+  int64_t current = 0;
+  void Frame(int64_t f, bool wrong) {
+    if (wrong) {
+      ++current;
+      ++runs.frames;
+      return;
+    }
+    End(f);
+  }
+  void End(int64_t f) {
+    if (current == 0) return;
+    ++runs.runs;
+    if (current > runs.max_frames) runs.max_frames = current, runs.max_first = f - current;
+    current = 0;
+  }
+};
 
 bool IsLabeled(const Eigen::Vector3d& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
@@ -67,6 +88,27 @@ LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double 
   score.markers = markers;
   for (int m = 0; m < markers; ++m) score.absent_markers += file_marker[m] < 0;
   ErrorStats errors;
+  // Per marker and link (of the model in the file, when it parses: the
+  // diagnostics are left out otherwise).
+  std::vector<RunCounter> marker_counter(markers);
+  for (int m = 0; m < markers; ++m) marker_counter[m].runs.name = truth.marker_names[m];
+  std::vector<int> link_of(markers, -1);
+  std::vector<RunCounter> link_counter;
+  if (!labels.trial.model_yaml.empty()) {
+    try {
+      const Model model = ParseModelYaml(labels.trial.model_yaml, "/model");
+      link_counter.resize(model.num_links());
+      for (int l = 0; l < model.num_links(); ++l) link_counter[l].runs.name = model.link(l).name;
+      for (int m = 0; m < markers; ++m) {
+        const int k = model.FindMarker(truth.marker_names[m]);
+        if (k >= 0) link_of[m] = model.marker(k).link;
+      }
+    } catch (const InputError&) {
+      link_counter.clear();
+      std::fill(link_of.begin(), link_of.end(), -1);
+    }
+  }
+  std::vector<uint8_t> link_wrong(link_counter.size(), 0);
   std::vector<int64_t> run(markers, 0);  // current run of wrong frames per marker
   int64_t run_frames_total = 0;
   auto end_run = [&](int m) {
@@ -77,6 +119,7 @@ LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double 
     run[m] = 0;
   };
   for (int64_t f = 0; f < frames; ++f) {
+    std::fill(link_wrong.begin(), link_wrong.end(), 0);
     for (int m = 0; m < markers; ++m) {
       const size_t slot = static_cast<size_t>(f) * markers + m;
       const Eigen::Vector3d true_position(truth.marker_position[3 * slot],
@@ -110,9 +153,20 @@ LabelScore ScoreLabels(const LabelsData& labels, const TruthData& truth, double 
       } else {
         end_run(m);
       }
+      marker_counter[m].Frame(f, wrong);
+      if (wrong && link_of[m] >= 0) link_wrong[link_of[m]] = 1;
     }
+    for (size_t l = 0; l < link_counter.size(); ++l) link_counter[l].Frame(f, link_wrong[l] != 0);
   }
   for (int m = 0; m < markers; ++m) end_run(m);
+  for (RunCounter& c : marker_counter) {
+    c.End(frames);
+    if (c.runs.frames > 0) score.marker_runs.push_back(c.runs);
+  }
+  for (RunCounter& c : link_counter) {
+    c.End(frames);
+    if (c.runs.frames > 0) score.link_runs.push_back(c.runs);
+  }
   score.swap_mean_frames =
       Ratio(static_cast<double>(run_frames_total), static_cast<double>(score.swaps));
   score.correct_rate =

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "formats/stage/labels_file.h"
 #include "formats/stage/truth.h"
@@ -29,6 +31,19 @@ namespace mc {
 // two markers whose labels are exchanged for 5 frames give 2 runs of length 5.
 // A frame where the marker is not wrong (correct, unlabeled or not
 // reconstructable) ends the run.
+//
+// Per marker and per link ("cluster": the markers of one link of the model
+// copied into the labels file), for diagnosis: a link's run is a maximal run
+// of frames in which any of its markers is wrong (a turned foot shows as one
+// long run of its link, its markers' runs interleaved).
+struct WrongRuns {
+  std::string name;        // the marker's, or the link's
+  int64_t frames = 0;      // wrong frames
+  int64_t runs = 0;        // runs
+  int64_t max_frames = 0;  // the longest run
+  int64_t max_first = -1;  // its first frame (file row)
+};
+
 struct LabelScore {
   int64_t frames = 0;
   int markers = 0;
@@ -49,6 +64,9 @@ struct LabelScore {
   double correct_rate_with_point = kEvalNaN;  // correct_with_point / marker_frames_with_point
   double rms_mm = kEvalNaN;                   // RMS error of the correct labels
   double max_mm = kEvalNaN;                   // largest error of a correct label
+  // Markers (truth order) and links (model order) with a wrong frame; links
+  // only when the file carries its model.
+  std::vector<WrongRuns> marker_runs, link_runs;
 };
 
 // Scores `labels` against `truth` (same frames, with marker positions).

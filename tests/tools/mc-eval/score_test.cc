@@ -9,6 +9,7 @@
 #include "core/geometry/rotation.h"
 #include "core/kinematics/kinematics.h"
 #include "formats/subject/model_file.h"
+#include "tests/support/test_support.h"
 #include "tests/tools/mc-eval/eval_test_data.h"
 #include "tools/mc-eval/eval_common.h"
 #include "tools/mc-eval/report.h"
@@ -287,6 +288,41 @@ TEST(ScoreLabels, AnExchangeOfTwoLabelsForFiveFramesIsTwoRunsOfFive) {
   EXPECT_EQ(s.swap_max_frames, 5);
   EXPECT_DOUBLE_EQ(s.swap_mean_frames, 5.0);
   EXPECT_DOUBLE_EQ(s.correct_rate, 30.0 / 40);
+}
+
+// Wrong runs per marker and per link of the file's model (human41's head:
+// LFHD, RFHD, LBHD, RBHD): LFHD and RFHD exchanged in frames 3-7, then LBHD
+// on a ghost in frames 8-9: runs of 5, 5 and 2 frames, one head run of 7.
+TEST(ScoreLabels, WrongRunsPerMarkerAndPerLink) {
+  TruthData truth = MakeTruth(10, 4, 2);
+  truth.marker_names = {"LFHD", "RFHD", "LBHD", "RBHD"};
+  LabelsData labels = eval_test::PerfectLabels(truth);
+  for (int f = 3; f < 8; ++f) {
+    eval_test::SetLabel(&labels, f, 0, TruePosition(f, 1));
+    eval_test::SetLabel(&labels, f, 1, TruePosition(f, 0));
+  }
+  for (int f : {8, 9}) eval_test::SetLabel(&labels, f, 2, Eigen::Vector3d(9, 9, 9));
+  LabelScore s = ScoreLabels(labels, truth, 0.015);
+  EXPECT_TRUE(s.link_runs.empty());  // no model in the file
+  ASSERT_EQ(s.marker_runs.size(), 3u);
+  EXPECT_EQ(s.marker_runs[0].name, "LFHD");
+  EXPECT_EQ(s.marker_runs[0].frames, 5);
+  EXPECT_EQ(s.marker_runs[0].runs, 1);
+  EXPECT_EQ(s.marker_runs[0].max_frames, 5);
+  EXPECT_EQ(s.marker_runs[0].max_first, 3);
+  EXPECT_EQ(s.marker_runs[2].name, "LBHD");
+  EXPECT_EQ(s.marker_runs[2].max_frames, 2);
+  EXPECT_EQ(s.marker_runs[2].max_first, 8);
+  labels.trial.model_yaml =
+      test::ReadTextFile((test::SourceDir() / "models" / "human41.yaml").string());
+  s = ScoreLabels(labels, truth, 0.015);
+  ASSERT_EQ(s.link_runs.size(), 1u);
+  EXPECT_EQ(s.link_runs[0].name, "head");
+  EXPECT_EQ(s.link_runs[0].frames, 7);
+  EXPECT_EQ(s.link_runs[0].max_frames, 7);
+  EXPECT_EQ(s.link_runs[0].max_first, 3);
+  const std::string table = FormatTable(s);
+  EXPECT_NE(table.find("longest wrong runs by link: head 7 (from 3)"), std::string::npos) << table;
 }
 
 TEST(ScoreLabels, RunsEndAtTheFirstFrameThatIsNotWrong) {
