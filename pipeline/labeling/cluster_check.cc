@@ -13,6 +13,7 @@ namespace mc {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kOnLimit = 1e-6;  // rad or m: a coordinate this close stands on its limit
 
 double RotationAngle(const Eigen::Matrix3d& r) {
   return std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0));
@@ -67,6 +68,7 @@ ClusterChecker::ClusterChecker(const Model& model, const ClusterCheckOptions& op
     clusters_.push_back(std::move(c));
   }
   turned_.reserve(clusters_.size());
+  at_limit_.reserve(clusters_.size());
 }
 
 double ClusterChecker::Turn(int i, const KinematicsData& fk,
@@ -81,15 +83,33 @@ double ClusterChecker::Turn(int i, const KinematicsData& fk) const {
   return Turn(i, fk, fk.world_from_link_rotation[clusters_[i].link]);
 }
 
-int ClusterChecker::Find(const KinematicsData& fk, const int* point_of_marker) {
+int ClusterChecker::Find(const KinematicsData& fk, const Eigen::VectorXd& q,
+                         const int* point_of_marker) {
   turned_.clear();
+  at_limit_.clear();
   if (!(options_.max_turn_rad > 0)) return 0;
   for (int i = 0; i < num_clusters(); ++i) {
     const Cluster& c = clusters_[i];
     int labeled = 0;
     for (int k = 0; k < c.num_on_link; ++k) labeled += point_of_marker[c.markers[k]] >= 0;
     if (labeled < 3) continue;
-    if (Turn(i, fk) > options_.max_turn_rad) turned_.push_back(i);
+    if (Turn(i, fk) > options_.max_turn_rad) {
+      turned_.push_back(i);
+      at_limit_.push_back(0);
+      continue;
+    }
+    bool limit = false;
+    for (int l : c.chain_links) {
+      const Link& link = model_.link(l);
+      for (int d = link.first_dof; d < link.first_dof + link.num_dof && !limit; ++d) {
+        const Dof& dof = model_.dof(d);
+        limit = q[d] <= dof.lower + kOnLimit || q[d] >= dof.upper - kOnLimit;
+      }
+    }
+    if (limit) {
+      turned_.push_back(i);
+      at_limit_.push_back(1);
+    }
   }
   return static_cast<int>(turned_.size());
 }
@@ -127,7 +147,7 @@ double ClusterChecker::FitScore(int i, const Eigen::Vector3d* points, const int*
 }
 
 bool ClusterChecker::Propose(int i, const KinematicsData& fk, const Eigen::Vector3d* points,
-                             int* point_of_marker) {
+                             bool at_limit, int* point_of_marker) {
   const Cluster& c = clusters_[i];
   const int n = static_cast<int>(c.markers.size());
   std::array<int, kMaxClusterMarkers> current, trial, best;

@@ -9,7 +9,10 @@
 // it. What tells it apart is the joint: turned, the link stands at a rotation
 // from its reference (the nearest ancestor link with markers: the shank for a
 // foot, the thorax for the head) that no body reaches from rest (over
-// max_turn_rad: an ankle or a neck does not turn by 110 degrees).
+// max_turn_rad: an ankle or a neck does not turn by 110 degrees). On a model
+// with joint limits the IK cannot follow a turned labeling that far: the
+// chain then stands on a limit, and a relabeling must fit clearly better
+// (limit_fit_fraction) to be proposed.
 //
 // A cluster is a link's markers plus the markers of its parent within
 // parent_reach_m of the joint (a foot's ankle marker on the shank: the
@@ -40,6 +43,10 @@ struct ClusterCheckOptions {
   // this factor or by fit_slack_m, whichever is more.
   double fit_rise = 2.0;
   double fit_slack_m = 0.005;
+  // A cluster whose chain stands on a joint limit is tried too; a proposal
+  // must then fit within this fraction of the current rigid-fit RMS (and the
+  // whole-body RMS residual fall below it likewise, tracker.h).
+  double limit_fit_fraction = 0.7;
   // (Validated with TrackerOptions, as its `cluster`.)
 };
 
@@ -72,15 +79,20 @@ class ClusterChecker {
   // The same with the link's world rotation given.
   double Turn(int i, const KinematicsData& fk, const Eigen::Matrix3d& world_from_link) const;
 
-  // The clusters turned over max_turn_rad at fk with at least three labeled
-  // markers on the link (their indices in turned()); returns how many.
-  int Find(const KinematicsData& fk, const int* point_of_marker);
+  // The clusters turned over max_turn_rad at fk (pose q), or whose chain
+  // stands on a joint limit, with at least three labeled markers on the link
+  // (their indices in turned(), and whether by a limit only in at_limit());
+  // returns how many.
+  int Find(const KinematicsData& fk, const Eigen::VectorXd& q, const int* point_of_marker);
   const std::vector<int>& turned() const { return turned_; }
+  const std::vector<char>& at_limit() const { return at_limit_; }
 
   // For cluster i: the best other labeling of its labeled points among its
   // markers (every point kept) with a plausible turn; false when none fits.
   // On true, point_of_marker holds it (the other markers' labels untouched).
-  bool Propose(int i, const KinematicsData& fk, const Eigen::Vector3d* points,
+  // at_limit: the cluster was found by a limit (a proposal must fit clearly
+  // better).
+  bool Propose(int i, const KinematicsData& fk, const Eigen::Vector3d* points, bool at_limit,
                int* point_of_marker);
 
   // The rigid-fit RMS (m) of cluster i with its markers on `point_of_cluster`
@@ -94,6 +106,7 @@ class ClusterChecker {
   ClusterCheckOptions options_;
   std::vector<Cluster> clusters_;
   std::vector<int> turned_;
+  std::vector<char> at_limit_;
 };
 
 }  // namespace mc

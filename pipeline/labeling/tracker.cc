@@ -79,6 +79,8 @@ void TrackerOptions::Validate() const {
           "cluster.parent_reach_m", "must be >= 0");
   Require(cluster.fit_rise >= 1 && std::isfinite(cluster.fit_rise), "TrackerOptions",
           "cluster.fit_rise", "must be >= 1");
+  Require(cluster.limit_fit_fraction > 0 && cluster.limit_fit_fraction <= 1, "TrackerOptions",
+          "cluster.limit_fit_fraction", "must be in (0, 1]");
   Require(cluster.fit_slack_m >= 0 && std::isfinite(cluster.fit_slack_m), "TrackerOptions",
           "cluster.fit_slack_m", "must be >= 0");
   ik.Validate();
@@ -465,15 +467,28 @@ void Tracker::CheckTurnedClusters(const Eigen::Vector3d* points, TrackStep* step
     return;
   }
   std::vector<int>& labels = fit_.labels();
-  if (cluster_checker_.Find(fit_.SolvedKinematics(), labels.data()) == 0) return;
+  if (cluster_checker_.Find(fit_.SolvedKinematics(), fit_.q(), labels.data()) == 0) return;
   const int M = model_.num_markers();
   Eigen::VectorXd& q = fit_.q();
-  for (int i : cluster_checker_.turned()) {
+  for (size_t n = 0; n < cluster_checker_.turned().size(); ++n) {
+    const int i = cluster_checker_.turned()[n];
+    const bool at_limit = cluster_checker_.at_limit()[n] != 0;
     const ClusterChecker::Cluster& cluster = cluster_checker_.cluster(i);
+    if (at_limit) {
+      // On a limit is often a pose (a spine bent as far as the model lets
+      // it); only a link the IK could not follow there is tried.
+      double worst = 0;
+      for (int m : cluster.markers) {
+        if (labels[m] >= 0) worst = std::max(worst, fit_.residual()[m]);
+      }
+      if (!(worst > options_.swap.link_residual_fraction * OutlierLimit())) continue;
+    }
     q_before_swap_ = q;
     std::copy(labels.begin(), labels.end(), labels_before_swap_.begin());
     const double rms_before = fit_.LabeledRmsResidual();
-    if (!cluster_checker_.Propose(i, fit_.SolvedKinematics(), points, labels.data())) continue;
+    if (!cluster_checker_.Propose(i, fit_.SolvedKinematics(), points, at_limit, labels.data())) {
+      continue;
+    }
     // The chain below the reference solved from rest and pulled there: the
     // prediction holds it turned.
     cluster_prior_ = prior_;
@@ -488,8 +503,10 @@ void Tracker::CheckTurnedClusters(const Eigen::Vector3d* points, TrackStep* step
     const bool keep =
         fit_.usable() &&
         cluster_checker_.Turn(i, fit_.SolvedKinematics()) <= options_.cluster.max_turn_rad &&
-        fit_.LabeledRmsResidual() <= std::max(options_.cluster.fit_rise * rms_before,
-                                              rms_before + options_.cluster.fit_slack_m);
+        fit_.LabeledRmsResidual() <= (at_limit
+                                          ? options_.cluster.limit_fit_fraction * rms_before
+                                          : std::max(options_.cluster.fit_rise * rms_before,
+                                                     rms_before + options_.cluster.fit_slack_m));
     if (!keep) {
       std::copy(labels_before_swap_.begin(), labels_before_swap_.end(), labels.begin());
       q = q_before_swap_;

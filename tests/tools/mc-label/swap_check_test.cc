@@ -460,9 +460,10 @@ namespace mc {
 namespace {
 
 struct TurnedHead {
-  TurnedHead() : model(ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string())) {
+  explicit TurnedHead(bool lift_limits = true)
+      : model(ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string())) {
     ReadMarkerSetFile((test::SourceDir() / "models" / "human41.markers40.yaml").string(), &model);
-    for (int d = 0; d < model.num_dof(); ++d) {  // a skeleton without limits
+    for (int d = 0; d < model.num_dof() && lift_limits; ++d) {  // a skeleton without limits
       model.mutable_dof(d).lower = -std::numeric_limits<double>::infinity();
       model.mutable_dof(d).upper = std::numeric_limits<double>::infinity();
     }
@@ -542,14 +543,37 @@ TEST(LabelClusterCheck, FindsATurnedHeadAndProposesItsRightLabels) {
   KinematicsData fk(h.model);
   ForwardKinematics(h.model, h.turned, &fk);
   EXPECT_GT(checker.Turn(head, fk), 3.0);
-  ASSERT_EQ(checker.Find(fk, h.labels.data()), 1);
+  ASSERT_EQ(checker.Find(fk, h.turned, h.labels.data()), 1);
   EXPECT_EQ(checker.turned()[0], head);
-  ASSERT_TRUE(checker.Propose(head, fk, h.points.data(), h.labels.data()));
+  ASSERT_TRUE(checker.Propose(head, fk, h.points.data(), false, h.labels.data()));
   for (int m = 0; m < h.model.num_markers(); ++m) EXPECT_EQ(h.labels[m], m);
   // With fewer than three head markers labeled nothing is tried.
   std::vector<int> sparse = h.labels;
   sparse[h.head[0]] = sparse[h.head[1]] = -1;
-  EXPECT_EQ(checker.Find(fk, sparse.data()), 0);
+  EXPECT_EQ(checker.Find(fk, h.turned, sparse.data()), 0);
+}
+
+// With the neck's limits the IK holds a turned head on a limit, short of
+// any turn threshold: found by the limit, and its right labels proposed
+// because they fit clearly better; right labels there are not changed.
+TEST(LabelClusterCheck, AHeadHeldOnALimitIsTriedByTheFit) {
+  TurnedHead h(/*lift_limits=*/false);
+  ClusterChecker checker(h.model, ClusterCheckOptions());
+  const int head = h.HeadCluster(checker);
+  const Link& neck = h.model.link(h.model.FindLink("neck"));
+  Eigen::VectorXd q = h.pose;
+  q[neck.first_dof + 2] = h.model.dof(neck.first_dof + 2).upper;
+  ASSERT_TRUE(std::isfinite(q[neck.first_dof + 2]));
+  KinematicsData fk(h.model);
+  ForwardKinematics(h.model, q, &fk);
+  EXPECT_LT(checker.Turn(head, fk), ClusterCheckOptions().max_turn_rad);
+  ASSERT_EQ(checker.Find(fk, q, h.labels.data()), 1);
+  EXPECT_TRUE(checker.at_limit()[0]);
+  std::vector<int> right(h.model.num_markers());
+  for (int m = 0; m < h.model.num_markers(); ++m) right[m] = m;
+  ASSERT_TRUE(checker.Propose(head, fk, h.points.data(), true, h.labels.data()));
+  EXPECT_EQ(h.labels, right);
+  EXPECT_FALSE(checker.Propose(head, fk, h.points.data(), true, right.data()));
 }
 
 TEST(LabelClusterCheck, RightLabelsInRangeAreNotTried) {
@@ -561,13 +585,13 @@ TEST(LabelClusterCheck, RightLabelsInRangeAreNotTried) {
   const Link& neck = h.model.link(h.model.FindLink("neck"));
   q[neck.first_dof + 2] += 1.2;  // the head turned 69 degrees: a pose
   ForwardKinematics(h.model, q, &fk);
-  EXPECT_EQ(checker.Find(fk, h.labels.data()), 0);
+  EXPECT_EQ(checker.Find(fk, q, h.labels.data()), 0);
   // And the check off finds nothing.
   ClusterCheckOptions off;
   off.max_turn_rad = 0;
   ClusterChecker none(h.model, off);
   ForwardKinematics(h.model, h.turned, &fk);
-  EXPECT_EQ(none.Find(fk, h.labels.data()), 0);
+  EXPECT_EQ(none.Find(fk, h.turned, h.labels.data()), 0);
 }
 
 TEST(LabelClusterCheck, TrackerRelabelsAHeadStartedTurned) {
