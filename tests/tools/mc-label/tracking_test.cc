@@ -114,6 +114,10 @@ TEST(LabelTracking, AutoStartMidMotion) {
 // search and labels backwards to the first frame; with a fallback that asks
 // as much as an accepted start the trial is refused as before.
 TEST(LabelTracking, StartsAtTheBestSearchWhenNoneIsAccepted) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Every frame's search fails by design: 150 s there, 1.3 s in Release.
+  GTEST_SKIP() << "skipped under the sanitizers (2.5 min); run in the Release build";
+#endif
   test::TempDir dir;
   TrialSpec spec;
   spec.duration_s = 1.5;
