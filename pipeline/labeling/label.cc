@@ -71,7 +71,17 @@ std::string LabelSummary::Report() const {
     out << " (none accepted: started at frame " << fallback_start_frame << ", the best)";
   out << ", losses " << losses << ", outlier labels dropped " << dropped << ", re-acquired "
       << reacquired << ", exchanged " << exchanged << ", swaps fixed " << swaps_fixed
-      << ", turned clusters fixed " << clusters_fixed << "; predictor wins";
+      << ", turned clusters fixed " << clusters_fixed;
+  // Which links, and from when: the frames to look at first.
+  bool any_cluster = false;
+  for (size_t l = 0; l < clusters_fixed_by_link.size(); ++l) {
+    if (clusters_fixed_by_link[l] == 0) continue;
+    out << (any_cluster ? ", " : " (") << link_names[l] << " " << clusters_fixed_by_link[l]
+        << " from frame " << cluster_first_fixed_frame[l];
+    any_cluster = true;
+  }
+  if (any_cluster) out << ")";
+  out << "; predictor wins";
   for (size_t p = 0; p < predictor_wins.size(); ++p) {
     out << " " << predictor_names[p] << " " << predictor_wins[p];
   }
@@ -93,6 +103,9 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   summary.dof = D;
   summary.points = points.num_points();
   summary.predictor_wins.assign(options.tracker.predictors.size(), 0);
+  summary.clusters_fixed_by_link.assign(model.num_links(), 0);
+  summary.cluster_first_fixed_frame.assign(model.num_links(), -1);
+  for (int l = 0; l < model.num_links(); ++l) summary.link_names.push_back(model.link(l).name);
   for (const PredictorSpec& s : options.tracker.predictors)
     summary.predictor_names.push_back(s.Name());
 
@@ -122,6 +135,11 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     summary.relabeled += step.num_relabeled;
     summary.swaps_fixed += step.num_swaps_fixed;
     summary.clusters_fixed += step.num_clusters_fixed;
+    if (step.cluster_fixed_link >= 0) {
+      const int l = step.cluster_fixed_link;
+      int64_t& first = summary.cluster_first_fixed_frame[l];
+      if (summary.clusters_fixed_by_link[l]++ == 0 || t < first) first = t;
+    }
     summary.ik_iterations += step.ik_iterations;
     if (step.predictor >= 0) ++summary.predictor_wins[step.predictor];
   };

@@ -81,9 +81,13 @@ struct LabelSummary {
   int64_t dropped = 0;  // labels removed by the outlier test
   int64_t reacquired = 0;
   int64_t exchanged = 0;
-  int64_t relabeled = 0;                // neighbourhood relabelings kept
-  int64_t swaps_fixed = 0;              // label pairs exchanged by the swap check
-  int64_t clusters_fixed = 0;           // turned clusters relabeled (cluster_check.h)
+  int64_t relabeled = 0;       // neighbourhood relabelings kept
+  int64_t swaps_fixed = 0;     // label pairs exchanged by the swap check
+  int64_t clusters_fixed = 0;  // turned clusters relabeled (cluster_check.h)
+  // Per link of the model: turned clusters relabeled (a frame relabeled by
+  // two passes counts twice), the first frame, its name.
+  std::vector<int64_t> clusters_fixed_by_link, cluster_first_fixed_frame;
+  std::vector<std::string> link_names;
   std::vector<int64_t> predictor_wins;  // per TrackerOptions::predictors
   std::vector<std::string> predictor_names;
   int64_t ik_iterations = 0;

@@ -515,6 +515,7 @@ void Tracker::CheckTurnedClusters(const Eigen::Vector3d* points, TrackStep* step
       continue;
     }
     ++step->num_clusters_fixed;
+    step->cluster_fixed_link = cluster.link;
     for (int m = 0; m < M; ++m) exchanged_[m] |= labels[m] != labels_before_swap_[m] ? 1 : 0;
     // The prediction and the history held the chain turned: hold them at
     // the new pose. Only the chain: other joints the re-solve moved were

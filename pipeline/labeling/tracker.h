@@ -112,15 +112,16 @@ struct FrameLabelsView {
 
 struct TrackStep {
   int num_labeled = 0;
-  int num_dropped = 0;         // unlabeled by the outlier test
-  int num_reacquired = 0;      // labeled after a gap
-  int num_exchanged = 0;       // labels not on the marker's nearest point
-  int num_relabeled = 0;       // neighbourhood relabelings kept
-  int num_swaps_fixed = 0;     // label pairs exchanged by the swap check
-  int num_clusters_fixed = 0;  // turned clusters relabeled (cluster_check.h)
-  int predictor = -1;          // index of the winning predictor
-  double cost = 0;             // its assignment cost (normalised, see assignment.h)
-  double rms_residual_m = 0;   // of the labeled markers after the solve; NaN none
+  int num_dropped = 0;          // unlabeled by the outlier test
+  int num_reacquired = 0;       // labeled after a gap
+  int num_exchanged = 0;        // labels not on the marker's nearest point
+  int num_relabeled = 0;        // neighbourhood relabelings kept
+  int num_swaps_fixed = 0;      // label pairs exchanged by the swap check
+  int num_clusters_fixed = 0;   // turned clusters relabeled (cluster_check.h)
+  int cluster_fixed_link = -1;  // the link of the last one, -1 none
+  int predictor = -1;           // index of the winning predictor
+  double cost = 0;              // its assignment cost (normalised, see assignment.h)
+  double rms_residual_m = 0;    // of the labeled markers after the solve; NaN none
   int ik_iterations = 0;
   bool lost = false;  // tracking lost with this frame (the caller re-initialises)
 };
