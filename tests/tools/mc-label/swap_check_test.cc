@@ -608,11 +608,13 @@ TEST(LabelClusterCheck, TrackerRelabelsAHeadStartedTurned) {
     std::vector<float> confidence(M);
     std::vector<double> q(h.model.num_dof());
     FrameLabelsView view{point.data(), flags.data(), confidence.data(), q.data()};
-    int fixed = 0, right = 0;
+    int fixed = 0, right = 0, link = -1;
     for (int frame = 0; frame < 3; ++frame) {
-      fixed +=
-          tracker.Step(h.points.data(), static_cast<int>(h.points.size()), view).num_clusters_fixed;
+      const TrackStep step = tracker.Step(h.points.data(), static_cast<int>(h.points.size()), view);
+      fixed += step.num_clusters_fixed;
+      if (step.cluster_fixed_link >= 0) link = step.cluster_fixed_link;
     }
+    EXPECT_EQ(link, check ? h.model.FindLink("head") : -1);
     for (int m : h.head) right += point[m] == m;
     if (check) {
       EXPECT_EQ(fixed, 1);
