@@ -4,12 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/json_text.h"
 #include "core/util/log.h"
+#include "core/util/options_check.h"
 #include "core/util/statistics.h"
 #include "pipeline/labeling/start.h"
 
@@ -199,6 +201,52 @@ LabelSummary LabelWindows(const Model& model, const PointsTrial& trial, const La
   return total;
 }
 
+// The median IK residual, with `model`, of each labeled window of the points
+// trials (trials[first + i] is points trial i), in the order of `windows`.
+std::vector<double> WindowResiduals(const Model& model, const std::vector<TrialMarkers>& trials,
+                                    const std::vector<std::vector<std::pair<int, int>>>& windows,
+                                    int first, const SubjectFromPointsOptions& options, int round) {
+  const std::vector<FrameCandidate> fits =
+      SolveFramePoses(model, trials, FramePoseOptions{options.calibration.min_marker_fraction, ""},
+                      options.threads);
+  std::vector<double> window_rms;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    for (size_t w = 0; w < windows[i].size(); ++w) {
+      std::vector<double> frame_rms;
+      for (const FrameCandidate& c : fits) {
+        if (c.trial == first + static_cast<int>(i) && c.frame >= windows[i][w].first &&
+            c.frame < windows[i][w].second)
+          frame_rms.push_back(c.rms_residual_m);
+      }
+      // A window no frame of which IK solves fits worst.
+      window_rms.push_back(frame_rms.empty() ? std::numeric_limits<double>::infinity()
+                                             : Median(frame_rms, 0.0));
+      MC_LOG(kDebug) << "round " << round << ", window at frame " << windows[i][w].first << ": RMS "
+                     << Mm(window_rms.back()) << " mm";
+    }
+  }
+  return window_rms;
+}
+
+// `trials` with the windows not kept (keep: in the order of `windows`) unseen.
+std::vector<TrialMarkers> WithoutWindows(
+    std::vector<TrialMarkers> trials, const std::vector<std::vector<std::pair<int, int>>>& windows,
+    int first, const std::vector<char>& keep) {
+  size_t k = 0;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    TrialMarkers& trial = trials[first + i];
+    for (const auto& [begin, end] : windows[i]) {
+      if (!keep[k++]) {
+        trial.positions
+            .middleRows(static_cast<int64_t>(begin) * trial.num_markers,
+                        static_cast<int64_t>(end - begin) * trial.num_markers)
+            .setConstant(NAN);
+      }
+    }
+  }
+  return trials;
+}
+
 // One run of the alternation (steps 2-4) from the scaled template with the
 // loose schedule of `options`: into *model, *previous (the last labels) and
 // *summary's rounds, last labeling, calibration and converged.
@@ -302,46 +350,45 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     if (round < loose && options.start_windows > 0) {
       // Windows that started wrong (CMU 85_02: the body turned 180 degrees,
       // left for right and front for back, explains as many markers within
-      // round 0's gate) disagree with the calibration on all of them: keep
-      // the windows that fit it best and calibrate again on those.
-      const std::vector<FrameCandidate> fits = SolveFramePoses(
-          calibrated.model, trials, FramePoseOptions{options.calibration.min_marker_fraction, ""},
-          options.threads);
+      // round 0's gate) disagree with a calibration on all of them. They may
+      // be nearly half (7 of 16), so the median window is no reference:
+      // first the better-fitting half, calibrated alone, is the core; then
+      // every window is judged against that calibration, and only those over
+      // window_keep_ratio x the core's median residual (and over the marker
+      // sigma) are dropped.
       const int first = static_cast<int>(labeled_trials.size());
-      std::vector<double> window_rms;
-      std::vector<std::pair<int, int>> window_of;  // (trial, window)
-      for (size_t i = 0; i < windows.size(); ++i) {
-        for (size_t w = 0; w < windows[i].size(); ++w) {
-          std::vector<double> frame_rms;
-          for (const FrameCandidate& c : fits) {
-            if (c.trial == first + static_cast<int>(i) && c.frame >= windows[i][w].first &&
-                c.frame < windows[i][w].second)
-              frame_rms.push_back(c.rms_residual_m);
-          }
-          if (frame_rms.empty()) continue;
-          window_rms.push_back(Median(frame_rms, 0.0));
-          window_of.emplace_back(static_cast<int>(i), static_cast<int>(w));
-          MC_LOG(kDebug) << "round " << round << ", window at frame " << windows[i][w].first
-                         << ": RMS " << Mm(window_rms.back()) << " mm";
+      const std::vector<double> all_rms =
+          WindowResiduals(calibrated.model, trials, windows, first, options, round);
+      const double half_below = Median(all_rms, 0.0);
+      std::vector<char> keep(all_rms.size());
+      for (size_t k = 0; k < all_rms.size(); ++k) keep[k] = all_rms[k] <= half_below;
+      const int core = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
+      info.windows = static_cast<int>(all_rms.size());
+      info.windows_kept = info.windows;
+      if (core > 0 && core < info.windows) {
+        const std::vector<TrialMarkers> core_trials = WithoutWindows(trials, windows, first, keep);
+        calibrated = CalibrateSubject(scaled, core_trials, calibration);
+        const std::vector<double> rms =
+            WindowResiduals(calibrated.model, trials, windows, first, options, round);
+        std::vector<double> core_rms;
+        for (size_t k = 0; k < rms.size(); ++k)
+          if (keep[k]) core_rms.push_back(rms[k]);
+        // A window within the expected marker residual is no outlier (on
+        // synthetic data the core's median is under a millimetre).
+        const double keep_below = std::max(options.window_keep_ratio * Median(core_rms, 0.0),
+                                           options.calibration.bundle.marker_sigma_m);
+        std::vector<char> kept(rms.size());
+        for (size_t k = 0; k < rms.size(); ++k) kept[k] = rms[k] <= keep_below;
+        info.windows_kept = static_cast<int>(std::count(kept.begin(), kept.end(), 1));
+        MC_LOG(kDebug) << "round " << round << ": " << info.windows_kept << " of " << info.windows
+                       << " windows kept (RMS <= " << Mm(keep_below) << " mm, " << core
+                       << " in the core)";
+        // The core's calibration stands when exactly the core is kept.
+        if (kept != keep) {
+          calibrated =
+              CalibrateSubject(scaled, WithoutWindows(trials, windows, first, kept), calibration);
         }
       }
-      const double keep_below = options.window_keep_ratio * Median(window_rms, 0.0);
-      int kept = 0;
-      for (size_t k = 0; k < window_rms.size(); ++k) {
-        if (window_rms[k] <= keep_below) {
-          ++kept;
-          continue;
-        }
-        const auto [i, w] = window_of[k];
-        TrialMarkers& trial = trials[first + i];
-        for (int t = windows[i][w].first; t < windows[i][w].second; ++t)
-          trial.positions.middleRows(static_cast<int64_t>(t) * trial.num_markers, trial.num_markers)
-              .setConstant(NAN);
-      }
-      MC_LOG(kDebug) << "round " << round << ": " << kept << " of " << window_rms.size()
-                     << " windows kept (RMS <= " << Mm(keep_below) << " mm)";
-      if (kept > 0 && kept < static_cast<int>(window_rms.size()))
-        calibrated = CalibrateSubject(scaled, trials, calibration);
     }
     info.calibration_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - calibration_begin).count();
@@ -385,6 +432,9 @@ void SubjectFromPointsOptions::Validate() const {
   if (start_windows < 0 || start_window_frames < 1) {
     throw UsageError("start_windows must be >= 0 and start_window_frames >= 1");
   }
+  Require(std::isfinite(window_keep_ratio) && window_keep_ratio >= 1, "SubjectFromPointsOptions",
+          "window_keep_ratio",
+          "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
   }
@@ -527,10 +577,15 @@ std::string SubjectFromPointsSummary::Report() const {
     std::snprintf(
         line, sizeof(line),
         "  round %d (gates: start %s, track %s, outlier %s mm): %lld marker-frames "
-        "labeled, %s changed%s%s; %.1f s (labeling %.1f, of which starts %.1f; "
+        "labeled%s, %s changed%s%s; %.1f s (labeling %.1f, of which starts %.1f; "
         "calibration %.1f)\n",
         r.round, Mm(r.accept_gate_m).c_str(), Mm(r.gate_m).c_str(), Mm(r.outlier_m).c_str(),
-        static_cast<long long>(r.labeled), r.changed < 0 ? "-" : std::to_string(r.changed).c_str(),
+        static_cast<long long>(r.labeled),
+        r.windows > 0 ? (" in " + std::to_string(r.windows) + " windows (" +
+                         std::to_string(r.windows_kept) + " kept)")
+                            .c_str()
+                      : "",
+        r.changed < 0 ? "-" : std::to_string(r.changed).c_str(),
         std::isfinite(r.calibration_rms_m) ? ", calibrated: RMS " : "",
         std::isfinite(r.calibration_rms_m) ? (Mm(r.calibration_rms_m) + " mm").c_str() : "",
         r.seconds, r.label_seconds, r.start_seconds, r.calibration_seconds);
@@ -568,7 +623,8 @@ std::string SubjectFromPointsSummary::ToJson() const {
         << ", \"gate_m\": " << JsonNumber(r.gate_m)
         << ", \"outlier_m\": " << JsonNumber(r.outlier_m) << ", \"labeled\": " << r.labeled
         << ", \"changed\": " << (r.changed < 0 ? "null" : std::to_string(r.changed))
-        << ", \"calibrated_on\": " << r.calibrated_on
+        << ", \"calibrated_on\": " << r.calibrated_on << ", \"windows\": " << r.windows
+        << ", \"windows_kept\": " << r.windows_kept
         << ", \"calibration_rms_m\": " << JsonNumber(r.calibration_rms_m)
         << ", \"seconds\": " << JsonNumber(r.seconds)
         << ", \"label_seconds\": " << JsonNumber(r.label_seconds)

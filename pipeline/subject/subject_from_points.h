@@ -69,13 +69,15 @@ struct SubjectFromPointsOptions {
   // trial tracked.
   int start_windows = 24;
   int start_window_frames = 10;
-  // A loose round's calibration is repeated on the windows whose median IK
-  // residual with it is at most this times the median window's: a window
-  // that started wrong (CMU 85_02: the body turned by half a turn, left for
-  // right and front for back, explains as many markers within the loose
-  // gate; 7 of 16 windows of seed 1) fits the calibration on all of them
-  // worse than the right ones (seeds 1 and 5: the 9 kept all right).
-  double window_keep_ratio = 1.0;
+  // A loose round's calibration drops the windows that started wrong (CMU
+  // 85_02: the body turned by half a turn, left for right and front for
+  // back, explains as many markers within the loose gate; 7 of 16 windows
+  // of seed 1). They may be nearly half, so the reference is the core: the
+  // half of the windows that fit the calibration on all of them best,
+  // calibrated alone. Then a window is dropped only when its median IK
+  // residual with the core's calibration is over this times the core's
+  // median window's and over the calibration's marker sigma (>= 1).
+  double window_keep_ratio = 2.0;
   // The calibrations after loose rounds: at most these iterations and frames.
   int loose_max_iterations = 20;
   int loose_max_frames = 100;
@@ -91,7 +93,8 @@ struct SubjectFromPointsOptions {
   double found_fraction = 0.05;
   int threads = 1;
 
-  // Throws UsageError naming the option and the rule it breaks.
+  // Throws UsageError naming the option and the rule it breaks
+  // (OptionsError naming the field for the window rule).
   void Validate() const;
 };
 
@@ -101,6 +104,8 @@ struct CalibrationRound {
   int64_t labeled = 0;                                  // marker-frames labeled, all points trials
   int64_t changed = -1;       // marker-frames whose point changed from the last round (-1: first)
   int64_t calibrated_on = 0;  // confident labels handed to the calibration
+  int windows = 0;            // loose rounds: windows labeled (0: the whole trial tracked)
+  int windows_kept = 0;       // and calibrated on (the others started wrong)
   double calibration_rms_m = NAN;  // of the calibration after it (NaN: none, the last round)
   double seconds = 0;
   double label_seconds = 0;        // of which labeling (all points trials)

@@ -44,10 +44,12 @@ run() {  # name template markers c3d bvh_units
     if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
       -o "$name.pts.yaml" --report-out "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
-      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  %s s wall, %s s CPU\n' "$name" "$seed" \
+      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
         "$(offsets "$name.pts.json" "$name.lab.json")" \
         "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.pts.json'))['from_points']['rounds']))")" \
+        "$(/usr/bin/python3 -c "import json; r = json.load(open('$name.pts.json'))['from_points']['rounds']
+print(','.join('%d/%d' % (x['windows_kept'], x['windows']) for x in r if x.get('windows', 0) > 0) or '-')")" \
         $(cat seconds.txt)
     else
       printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 300 err.txt)"

@@ -169,16 +169,34 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   // Walking, turning, arms, squats; occlusion by the body, 3 % ghosts.
   RunTool(test::ToolPath("mc-synth") +
           " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "2" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
+          (kSanitized ? "1" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
   const Model truth = ReadModelFile(Models("human41.yaml"));
   const SubjectTemplate far_off = Perturb(truth, 20);
   const PointsData points = ReadPointsFile(points_path);
   const TruthData points_truth = *ReadTruth(points_path);
   SubjectFromPointsOptions options = FastOptions();
+  if (kSanitized) {
+    // Reduced (168 s under ASan in CI before): 30 frames, 2 windows, one
+    // loose round, short fits. The start searches and the strict rounds'
+    // calibrations were most of the time.
+    options.start_windows = 2;
+    options.loose_accept_gate_m.resize(1);
+    options.loose_gate_m.resize(1);
+    options.loose_outlier_m.resize(1);
+    options.calibration.max_frames = 20;
+    options.calibration.bundle.max_iterations = 20;
+  }
   const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
       far_off, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
   EXPECT_TRUE(found.summary.converged);
+  // Every window starts right here: the window rule drops outliers only
+  // (the old rule, at most the median window's residual, dropped about half).
+  for (const CalibrationRound& round : found.summary.rounds) {
+    if (round.windows == 0) continue;
+    SCOPED_TRACE("round " + std::to_string(round.round));
+    EXPECT_EQ(round.windows_kept, round.windows);
+  }
 
   const Accuracy accuracy = CompareWithTruth(found.model, found.summary.calibration, truth);
   const SubjectCalibrationResult from_truth =
@@ -213,10 +231,11 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
                "from points vs from the true labels: offsets RMS %.2f mm (max %.2f), lengths "
                "worst %.2f %%\n",
                1e3 * offset_rms_m, 1e3 * offset_max_m, 100 * length_change);
-  // Reduced under the sanitizers (2 s: few frames determine the subject;
-  // measured 1.15 mm and 0.54 %).
+  // Reduced under the sanitizers (1.5 s: few frames determine the subject;
+  // measured 0.51 mm and 0.83 %, labels 99.92 %, none wrong).
   EXPECT_LE(offset_rms_m, kSanitized ? 0.002 : 0.001);
   EXPECT_LE(length_change, kSanitized ? 0.02 : 0.005);
+  EXPECT_LE(score.longest_wrong_run, 3);
   if (kSanitized) return;
   // Against the truth, what this trial determines well (measured: as the
   // calibration from the true labels).
@@ -345,6 +364,21 @@ TEST(SubjectFromPointsBadInput, PointsInMillimetresAndATrialNoSubjectFits) {
   });
   EXPECT_EQ(none.file(), points_path);
   EXPECT_CONTAINS(none.problem(), "no subject fits");
+}
+
+// The window rule drops outliers only: a ratio under 1 (which would drop
+// windows that fit as well as the core) or not a number is refused, naming
+// the field.
+TEST(SubjectFromPointsBadInput, WindowKeepRatioUnderOneIsRefused) {
+  for (const double ratio : {0.9, 0.0, std::nan("")}) {
+    SubjectFromPointsOptions options;
+    options.window_keep_ratio = ratio;
+    const std::string message = test::ExpectOptionsError([&] { options.Validate(); });
+    EXPECT_CONTAINS(message, "SubjectFromPointsOptions.window_keep_ratio");
+  }
+  SubjectFromPointsOptions options;
+  options.window_keep_ratio = 1.0;
+  options.Validate();
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/kinematics/model.h"
+#include "formats/stage/labels_file.h"
 #include "formats/subject/model_file.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
@@ -166,10 +167,41 @@ TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+// Every n-th frame of a labels file (the reduced form under the sanitizers:
+// the range of motion kept, the frame-to-frame IK passes 1/n as long).
+void KeepEveryNthFrame(const std::string& path, int n) {
+  const LabelsData in = ReadLabelsFile(path);
+  LabelsData out = in;
+  const int M = in.num_markers();
+  out.trial.frame_index.clear();
+  out.position.clear(), out.confidence.clear(), out.flags.clear(), out.point_index.clear();
+  out.unlabeled_offsets.assign(1, 0);
+  out.unlabeled_position.clear();
+  out.tracking_pose.clear();
+  out.tracking_dof = 0;
+  out.trial.frame_rate_hz = in.trial.frame_rate_hz / n;
+  for (int t = 0; t < in.num_frames; t += n) {
+    out.trial.frame_index.push_back(in.trial.frame_index[t]);
+    out.position.insert(out.position.end(), in.position.begin() + 3 * in.Slot(t, 0),
+                        in.position.begin() + 3 * in.Slot(t + 1, 0));
+    for (int m = 0; m < M; ++m) {
+      out.confidence.push_back(in.confidence[in.Slot(t, m)]);
+      out.flags.push_back(in.flags[in.Slot(t, m)]);
+      out.point_index.push_back(in.point_index[in.Slot(t, m)]);
+    }
+    out.unlabeled_offsets.push_back(0);
+  }
+  out.num_frames = static_cast<int>(out.trial.frame_index.size());
+  WriteLabelsFile(path, out, Provenance{"subject_tool_test", "", "", {path}, {}});
+}
+
 // A real trial: imported (subject prefix stripped), calibrated, and the
-// residual RMS over every frame measured against the goal.
+// residual RMS over every frame measured against the goal. `settings`: the
+// calibration's; every_nth: only every n-th frame of each trial.
 double CalibrateRealTrial(const std::string& template_path, const std::string& markers,
-                          const std::vector<std::filesystem::path>& c3d_files, double rms_goal_m) {
+                          const std::vector<std::filesystem::path>& c3d_files, double rms_goal_m,
+                          const std::string& settings = "--max-frames 100 --max-iterations 20",
+                          int every_nth = 1) {
   test::TempDir dir;
   std::string trials;
   for (size_t i = 0; i < c3d_files.size(); ++i) {
@@ -178,12 +210,12 @@ double CalibrateRealTrial(const std::string& template_path, const std::string& m
         test::RunCommand(test::ToolPath("mc-import") + " -q " + c3d_files[i].string() + " -o " +
                          labels + " --strip-subject-prefix");
     EXPECT_EQ(import.exit_code, 0) << import.err;
+    if (every_nth > 1) KeepEveryNthFrame(labels, every_nth);
     trials += " --trial " + labels;
   }
   const std::string out = dir.File("subject.yaml"), report = dir.File("report.json");
-  const test::CommandResult run =
-      Calibrate(template_path + " --markers " + markers + trials + " -o " + out + " --report " +
-                report + " --max-frames 100 --max-iterations 20");
+  const test::CommandResult run = Calibrate(template_path + " --markers " + markers + trials +
+                                            " -o " + out + " --report " + report + " " + settings);
   EXPECT_EQ(run.exit_code, 0) << run.err;
   std::fprintf(stderr, "%s\n", run.err.c_str());
   const double rms = JsonValue(ReadText(report), "all_frames_rms_m");
@@ -198,8 +230,15 @@ TEST(SubjectToolRealData, CmuTrialOnTheCmuSkeletonFitsWithinEightMillimetres) {
   MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
   const std::filesystem::path bvh = test::SharedDataDir() / "motion" / "cmu_131_01.bvh";
   if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
-  // Measured: 4.7 mm RMS over all 810 frames (goal 8 mm).
-  CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008);
+  // Measured: 4.7 mm RMS over all 810 frames (goal 8 mm). Under the
+  // sanitizers (147 s there before) every 4th frame (203) and a short fit:
+  // measured 4.84 mm over those 203.
+  if (kSanitized) {
+    CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008,
+                       "--max-frames 30 --max-iterations 10", 4);
+  } else {
+    CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008);
+  }
 }
 
 TEST(SubjectToolRealData, PlugInGaitStaticAndWalkingOnHuman41) {
