@@ -219,7 +219,14 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   summary.calibration_rms_m = fit_stats.TotalRms();
 
   // 4. Every usable frame with the calibrated model.
-  const std::vector<FrameCandidate> all = SolveFramePoses(model, trials, pose_options, threads);
+  // Each fitted frame also starts from its pose in the joint fit.
+  std::vector<FrameCandidate> fitted;
+  for (size_t f = 0; f < chosen.size(); ++f) {
+    fitted.push_back(candidates[chosen[f]]);
+    fitted.back().q = state.poses[f];
+  }
+  const std::vector<FrameCandidate> all =
+      SolveFramePoses(model, trials, pose_options, threads, &fitted);
   ResidualStats all_stats(base.num_markers());
   for (const FrameCandidate& c : all) {
     AddResiduals(model, c.q, trials[c.trial].Frame(c.frame), &data, &all_stats);

@@ -121,7 +121,8 @@ Eigen::VectorXd PlaceDefaultPose(const Model& model,
 
 std::vector<FrameCandidate> SolveFramePoses(const Model& model,
                                             const std::vector<TrialMarkers>& trials,
-                                            const FramePoseOptions& options, int threads) {
+                                            const FramePoseOptions& options, int threads,
+                                            const std::vector<FrameCandidate>* seeds) {
   int weighted = 0;
   for (const Marker& marker : model.markers()) weighted += marker.weight > 0;
   const int min_markers =
@@ -135,49 +136,93 @@ std::vector<FrameCandidate> SolveFramePoses(const Model& model,
     } else {
       rows = ParseFrameRanges(options.frame_ranges, trial.num_frames);
     }
+    std::map<int, const Eigen::VectorXd*> seed_of;  // frame -> seed pose
+    if (seeds != nullptr) {
+      for (const FrameCandidate& c : *seeds) {
+        if (c.trial == static_cast<int>(i)) seed_of[c.frame] = &c.q;
+      }
+    }
     MarkerIkWorkspace workspace(model);
     MarkerIkOptions ik;
     ik.max_iterations = 50;
-    MarkerIkSummary summary;
-    Eigen::VectorXd q;
-    bool have_previous = false;
-    int previous_row = -2;
-    double recent_rms = 0;
-    for (const int t : rows) {
-      const auto targets = trial.Frame(t);
-      const int present = PresentMarkers(model, targets);
-      if (present < min_markers) {
-        have_previous = false;
-        continue;
-      }
-      const bool warm = have_previous && t == previous_row + 1;
-      if (!warm) q = PlaceDefaultPose(model, targets);
-      SolveMarkerIk(model, ik, targets, &q, &workspace, &summary);
-      double rms = summary.rms_residual_m;
-      if (warm && rms > kJumpMinRms && rms > kJumpRatio * recent_rms) {
-        Eigen::VectorXd restart = PlaceDefaultPose(model, targets);
-        MarkerIkSummary restart_summary;
-        SolveMarkerIk(model, ik, targets, &restart, &workspace, &restart_summary);
-        if (restart_summary.rms_residual_m < rms) {
-          q = restart;
-          rms = restart_summary.rms_residual_m;
+    // One sweep through `order` (step +1 forward, -1 backward), each frame
+    // warm-started from its neighbour when that was solved.
+    const auto sweep = [&](const std::vector<int>& order, int step) {
+      std::vector<FrameCandidate> out;
+      MarkerIkSummary summary;
+      Eigen::VectorXd q;
+      bool have_previous = false;
+      int previous_row = -2;
+      double recent_rms = 0;
+      for (const int t : order) {
+        const auto targets = trial.Frame(t);
+        const int present = PresentMarkers(model, targets);
+        if (present < min_markers) {
+          have_previous = false;
+          continue;
         }
+        const bool warm = have_previous && t == previous_row + step;
+        if (!warm) q = PlaceDefaultPose(model, targets);
+        SolveMarkerIk(model, ik, targets, &q, &workspace, &summary);
+        double rms = summary.rms_residual_m;
+        if (warm && rms > kJumpMinRms && rms > kJumpRatio * recent_rms) {
+          Eigen::VectorXd restart = PlaceDefaultPose(model, targets);
+          MarkerIkSummary restart_summary;
+          SolveMarkerIk(model, ik, targets, &restart, &workspace, &restart_summary);
+          if (restart_summary.rms_residual_m < rms) {
+            q = restart;
+            rms = restart_summary.rms_residual_m;
+          }
+        }
+        if (const auto seed = seed_of.find(t); seed != seed_of.end()) {
+          Eigen::VectorXd from_seed = *seed->second;
+          MarkerIkSummary seed_summary;
+          SolveMarkerIk(model, ik, targets, &from_seed, &workspace, &seed_summary);
+          if (!(seed_summary.rms_residual_m >= rms)) {
+            q = from_seed;
+            rms = seed_summary.rms_residual_m;
+          }
+        }
+        if (!std::isfinite(rms) || !q.allFinite()) {
+          have_previous = false;
+          continue;
+        }
+        recent_rms = have_previous ? 0.9 * recent_rms + 0.1 * rms : rms;
+        have_previous = true;
+        previous_row = t;
+        FrameCandidate candidate;
+        candidate.trial = static_cast<int>(i);
+        candidate.frame = t;
+        candidate.num_markers = present;
+        candidate.rms_residual_m = rms;
+        candidate.q = q;
+        out.push_back(std::move(candidate));
       }
-      if (!std::isfinite(rms) || !q.allFinite()) {
-        have_previous = false;
-        continue;
+      return out;
+    };
+    per_trial[i] = sweep(rows, 1);
+    if (seed_of.empty()) return;
+    // With seeds, backward too: a wrong minimum reached before the first
+    // seeded frame (a warm start carries it forward) is met from the seed
+    // side; per frame the better fit is kept.
+    const std::vector<int> reversed(rows.rbegin(), rows.rend());
+    std::vector<FrameCandidate> backward = sweep(reversed, -1);
+    std::reverse(backward.begin(), backward.end());
+    std::vector<FrameCandidate> merged;
+    size_t b = 0;
+    for (FrameCandidate& f : per_trial[i]) {
+      while (b < backward.size() && backward[b].frame < f.frame)
+        merged.push_back(std::move(backward[b++]));
+      if (b < backward.size() && backward[b].frame == f.frame) {
+        merged.push_back(backward[b].rms_residual_m < f.rms_residual_m ? std::move(backward[b])
+                                                                       : std::move(f));
+        ++b;
+      } else {
+        merged.push_back(std::move(f));
       }
-      recent_rms = have_previous ? 0.9 * recent_rms + 0.1 * rms : rms;
-      have_previous = true;
-      previous_row = t;
-      FrameCandidate candidate;
-      candidate.trial = static_cast<int>(i);
-      candidate.frame = t;
-      candidate.num_markers = present;
-      candidate.rms_residual_m = rms;
-      candidate.q = q;
-      per_trial[i].push_back(std::move(candidate));
     }
+    while (b < backward.size()) merged.push_back(std::move(backward[b++]));
+    per_trial[i] = std::move(merged);
   });
   std::vector<FrameCandidate> all;
   for (auto& list : per_trial) {

@@ -56,9 +56,13 @@ struct FramePoseOptions {
 // frame (the first frame, and any whose fit jumps, from the default pose
 // rigidly placed on the pelvis markers). Frames with too few markers are
 // skipped; the rest are returned in trial and frame order.
+// seeds (optional): poses known for some frames (the joint fit's); at such a
+// frame the fit also starts from the seed, and the better fit is kept, so
+// that a warm start settled in a wrong minimum (an arm turned) is left there.
 std::vector<FrameCandidate> SolveFramePoses(const Model& model,
                                             const std::vector<TrialMarkers>& trials,
-                                            const FramePoseOptions& options, int threads);
+                                            const FramePoseOptions& options, int threads,
+                                            const std::vector<FrameCandidate>* seeds = nullptr);
 
 // The default pose with its root moved rigidly (Kabsch) onto the markers of
 // the root and its child links; the default pose itself when fewer than 3 of

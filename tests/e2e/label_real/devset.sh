@@ -12,6 +12,8 @@
 #   (default build, "1 2 3 4 5", every trial; the files under $MC_DEVSET, default
 #   ../shared/data/devset, or tests/data/; a trial whose file is absent is skipped)
 #   DEVSET_SUMMARY=out.tsv also writes one summary row per trial there.
+#   DEVSET_CALIBRATION_ONLY=1: only the calibrations, one line per trial (links-only
+#   markers, residual RMS on the fitted and on all frames, the worst markers).
 #   DEVSET_FETCH_FROM=DIR first writes each absent file from a clone of its source repo
 #   (DIR/owner+name/repo, a bare mirror, or DIR/name/.git) at the table's commit.
 #
@@ -88,6 +90,19 @@ while IFS=$'\t' read -r -u 3 id file source commit path licence system markerset
     note_row "$id" "$frames" "$rate" "$nmark" "mc-calibrate subject fails: $(head -c 300 err.txt | tr '\n' ' ')"; continue
   fi
   rms=$(/usr/bin/python3 -c "import json; print('%.1f' % (1e3 * json.load(open('calib.json'))['all_frames_rms_m']))")
+  if [ -n "${DEVSET_CALIBRATION_ONLY:-}" ]; then  # the calibration's figures, no relabeling
+    /usr/bin/python3 - "$id" calib.json <<'EOF'
+import json, sys
+j = json.load(open(sys.argv[2]))
+m = j['markers']
+links_only = sum(x['template_offset_m'] is None for x in m)
+worst = sorted(m, key=lambda x: -(x['rms_m'] or 0))[:3]
+print('%-18s links-only %2d of %2d  fitted frames %5.1f mm  all frames %5.1f mm (max %6.1f)  worst: %s' % (
+    sys.argv[1], links_only, len(m), 1e3 * j['calibration_rms_m'], 1e3 * j['all_frames_rms_m'],
+    1e3 * j['all_frames_max_m'], ' '.join('%s %.0f' % (x['name'], 1e3 * x['rms_m']) for x in worst)))
+EOF
+    continue
+  fi
   rates=(); wrun=0; swap=0; wrong_all=""; t_all=0
   for seed in $seeds; do
     read -ra damage <<< "$(relabel_damage_args "$seed")"

@@ -351,6 +351,51 @@ TEST(SubjectFrames, ATrialMissingMostMarkersIsNamed) {
   EXPECT_CONTAINS(error.problem(), "LBHD");
 }
 
+// The all-frames pass from the joint fit's poses: a clip whose first frame
+// the default pose's start fits in a wrong minimum that the warm start
+// carries forward;
+// with the true pose of one frame in the middle as a seed, the backward sweep
+// from it and the forward one after it fit every frame (the opencap_sts1
+// failure: the right arm 13-20 cm off through most of the trial).
+TEST(SubjectFrames, ASeededFrameLeadsItsNeighboursOutOfAWrongMinimum) {
+  const Model model = Human41();
+  const int shoulder = model.link(model.FindLink("shoulder_r")).first_dof;
+  // Every joint at a seeded point of its range (seed 13: the default
+  // pose's start misses it by half a metre), the right shoulder moving.
+  std::mt19937_64 rng(13);
+  Eigen::VectorXd base = model.DefaultPose();
+  for (int k = model.link(0).num_dof; k < model.num_dof(); ++k) {
+    const Dof& dof = model.dof(k);
+    if (std::isfinite(dof.lower) && std::isfinite(dof.upper))
+      base[k] = std::uniform_real_distribution<double>(dof.lower, dof.upper)(rng);
+  }
+  Eigen::MatrixXd motion(20, model.num_dof());
+  for (int t = 0; t < 20; ++t) {
+    Eigen::VectorXd q = base;
+    q[shoulder] += 0.01 * t;
+    ClampToLimits(model, &q);
+    motion.row(t) = q.transpose();
+  }
+  const std::vector<TrialMarkers> trials = {Observe(model, motion, 0.0, 1)};
+  const std::vector<FrameCandidate> plain = SolveFramePoses(model, trials, {}, 1);
+  std::vector<FrameCandidate> seeds(1);
+  seeds[0].frame = 10;
+  seeds[0].q = motion.row(10).transpose();
+  const std::vector<FrameCandidate> seeded = SolveFramePoses(model, trials, {}, 1, &seeds);
+  ASSERT_EQ(plain.size(), 20u);
+  ASSERT_EQ(seeded.size(), 20u);
+  double plain_worst = 0, seeded_worst = 0;
+  for (int t = 0; t < 20; ++t) {
+    plain_worst = std::max(plain_worst, plain[t].rms_residual_m);
+    seeded_worst = std::max(seeded_worst, seeded[t].rms_residual_m);
+    EXPECT_LE(seeded[t].rms_residual_m, plain[t].rms_residual_m + 1e-9) << "frame " << t;
+  }
+  std::fprintf(stderr, "worst frame RMS: %.1f mm from the default pose, %.3f mm seeded\n",
+               1e3 * plain_worst, 1e3 * seeded_worst);
+  EXPECT_GT(plain_worst, 0.01);  // the wrong minimum this test is about
+  EXPECT_LT(seeded_worst, 0.001);
+}
+
 TEST(SubjectFrames, FrameRangesParse) {
   EXPECT_EQ(ParseFrameRanges("2:5,8", 10), (std::vector<int>{2, 3, 4, 8}));
   EXPECT_EQ(ParseFrameRanges("7:", 10), (std::vector<int>{7, 8, 9}));
