@@ -4,6 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
@@ -104,16 +107,40 @@ void SubjectCalibrationOptions::Validate() const {
   CheckPositive(offset_prior_sigma_m, "--offset-prior-mm");
   CheckPositive(unknown_offset_prior_sigma_m, "unknown_offset_prior_sigma_m");
   CheckPositive(undetermined_ratio, "undetermined_ratio");
+  CheckPositive(stray_excess_m, "stray_excess_m");
   if (bundle.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
 }
 
 SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_template,
-                                          const std::vector<TrialMarkers>& trials,
+                                          const std::vector<TrialMarkers>& given_trials,
                                           const SubjectCalibrationOptions& options) {
   options.Validate();
   const auto start_time = std::chrono::steady_clock::now();
   const Model& base = subject_template.model;
   SubjectCalibrationSummary summary;
+  // Points labeled wrong (far from their neighbours) are left out of every
+  // step, the figures reported included; the report says how many.
+  std::vector<TrialMarkers> trials = given_trials;
+  for (TrialMarkers& trial : trials) {
+    const std::vector<int64_t> dropped = DropStrayPositions(base, options.stray_excess_m, &trial);
+    std::vector<std::pair<int64_t, int>> worst;
+    int64_t total = 0;
+    for (int m = 0; m < base.num_markers(); ++m) {
+      total += dropped[m];
+      if (dropped[m] > 0) worst.emplace_back(-dropped[m], m);
+    }
+    if (total == 0) continue;
+    std::sort(worst.begin(), worst.end());
+    std::string names;
+    for (size_t k = 0; k < std::min<size_t>(worst.size(), 4); ++k) {
+      names += (k ? ", " : "") + base.marker(worst[k].second).name + " " +
+               std::to_string(-worst[k].first);
+    }
+    summary.warnings.push_back(trial.path + ": " + std::to_string(total) +
+                               " marker positions left out as labeled wrong (" + names +
+                               (worst.size() > 4 ? ", ..." : "") +
+                               "): over twice their usual distance to most of their neighbours");
+  }
   summary.template_name = base.name;
   summary.num_trials = static_cast<int>(trials.size());
   summary.symmetric = options.symmetric;

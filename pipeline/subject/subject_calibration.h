@@ -39,6 +39,10 @@ struct SubjectCalibrationOptions {
   // A parameter is undetermined when its posterior sigma is above this
   // fraction of its prior sigma: the data did not at least halve it.
   double undetermined_ratio = 0.5;
+  // Positions this much (and twice) farther than usual from most of their
+  // neighbours are left out as labeled wrong (DropStrayPositions,
+  // subject_frames.h).
+  double stray_excess_m = 0.1;
 
   // Throws UsageError naming the option and the rule it breaks.
   void Validate() const;

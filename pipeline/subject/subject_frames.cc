@@ -283,6 +283,58 @@ std::vector<int> SelectCoverageFrames(const Model& model,
   return result;
 }
 
+std::vector<int64_t> DropStrayPositions(const Model& model, double min_excess_m,
+                                        TrialMarkers* trial) {
+  const int M = model.num_markers();
+  std::vector<int> markers;
+  for (int m = 0; m < M; ++m) {
+    if (model.marker(m).weight > 0) markers.push_back(m);
+  }
+  const int n = static_cast<int>(markers.size());
+  // Neighbours: the same link, or one link the other's parent.
+  const auto near = [&](int a, int b) {
+    const int la = model.marker(a).link, lb = model.marker(b).link;
+    return la == lb || model.link(la).parent == lb || model.link(lb).parent == la;
+  };
+  Eigen::MatrixXd median = Eigen::MatrixXd::Constant(n, n, kNaN);
+  std::vector<double> d;
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      if (!near(markers[a], markers[b])) continue;
+      d.clear();
+      for (int t = 0; t < trial->num_frames; ++t) {
+        const auto f = trial->Frame(t);
+        if (f.row(markers[a]).allFinite() && f.row(markers[b]).allFinite())
+          d.push_back((f.row(markers[a]) - f.row(markers[b])).norm());
+      }
+      if (!d.empty()) median(a, b) = median(b, a) = MedianInPlace(std::span<double>(d));
+    }
+  }
+  std::vector<int64_t> dropped(M, 0);
+  std::vector<int> stray;
+  for (int t = 0; t < trial->num_frames; ++t) {
+    const auto f = trial->Frame(t);
+    stray.clear();
+    for (int a = 0; a < n; ++a) {
+      if (!f.row(markers[a]).allFinite()) continue;
+      int seen = 0, off = 0;
+      for (int b = 0; b < n; ++b) {
+        if (b == a || !std::isfinite(median(a, b)) || !f.row(markers[b]).allFinite()) continue;
+        ++seen;
+        const double distance = (f.row(markers[a]) - f.row(markers[b])).norm();
+        off += distance > 2 * median(a, b) && distance > median(a, b) + min_excess_m;
+      }
+      // Most of at least two: one stray neighbour cannot condemn a marker.
+      if (seen >= 2 && 2 * off > seen) stray.push_back(markers[a]);
+    }
+    for (const int m : stray) {
+      trial->positions.row(static_cast<int64_t>(t) * M + m).setConstant(kNaN);
+      ++dropped[m];
+    }
+  }
+  return dropped;
+}
+
 std::vector<int> ParseFrameRanges(const std::string& text, int num_frames) {
   std::vector<int> rows;
   size_t begin = 0;

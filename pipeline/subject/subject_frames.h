@@ -80,6 +80,18 @@ std::vector<int> SelectCoverageFrames(const Model& model,
                                       const std::vector<FrameCandidate>& candidates, int max_frames,
                                       double max_residual_ratio);
 
+// Marker positions labeled wrong in a trial (the file's own labels: in
+// nick_freeform's last 126 frames RTOE sits 0.7-1.4 m from RANK, the other
+// foot markers unseen): a position whose distance to most of its neighbours
+// seen in the frame (at least two; the markers on its own link and on the
+// links one joint away) is over twice that pair's median distance over the
+// trial and over it by more than min_excess_m. Joint motion and skin slide
+// stay within that (a thigh and an ankle marker: 0.15-0.55 m about a median
+// of 0.45); a point far off does not. Sets them NaN; returns the count per
+// marker.
+std::vector<int64_t> DropStrayPositions(const Model& model, double min_excess_m,
+                                        TrialMarkers* trial);
+
 // Parses "A:B[,C:D,...]" (rows A to B-1; "A" alone: one row; "A:" to the
 // end) against num_frames. Throws UsageError for malformed text.
 std::vector<int> ParseFrameRanges(const std::string& text, int num_frames);

@@ -468,6 +468,40 @@ TEST(SubjectFrames, ASeededFrameLeadsItsNeighboursOutOfAWrongMinimum) {
   EXPECT_LT(seeded_worst, 0.001);
 }
 
+// A point labeled wrong in the file (nick_freeform: RTOE on a point 0.7-1.4 m
+// from RANK while the other foot markers are unseen) is left out; the range
+// of motion (knee and hip flexion change thigh-to-ankle distances by tens of
+// centimetres), skin motion, and the markers around the stray one are kept.
+TEST(SubjectFrames, AStrayPositionFarFromItsNeighboursIsLeftOut) {
+  const Model model = Human41();
+  TrialMarkers trial = Observe(model, RangeOfMotion(model, 3, 3), 0.001, 4);
+  const int toe = model.FindMarker("RTOE"), thigh = model.FindMarker("RTHI");
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> skin(-0.02, 0.02);
+  std::vector<char> stray(trial.num_frames, 0);
+  for (int t = 0; t < trial.num_frames; ++t) {
+    trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + thigh) +=
+        Eigen::RowVector3d(skin(rng), skin(rng), skin(rng));
+    if (t % 5 != 0) continue;
+    // 20 % of the frames: the toe's label on a point 0.8 m off, its link's
+    // other markers unseen.
+    stray[t] = 1;
+    trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + toe) +=
+        Eigen::RowVector3d(0.5, -0.6, 0.1);
+    for (const char* name : {"RHEE", "RMT5"})
+      trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + model.FindMarker(name))
+          .setConstant(std::nan(""));
+  }
+  const std::vector<int64_t> dropped = DropStrayPositions(model, 0.1, &trial);
+  int64_t total = 0;
+  for (int64_t d : dropped) total += d;
+  EXPECT_EQ(dropped[toe], std::count(stray.begin(), stray.end(), 1));
+  EXPECT_EQ(total, dropped[toe]);
+  for (int t = 0; t < trial.num_frames; ++t) {
+    EXPECT_EQ(trial.Frame(t).row(toe).allFinite(), !stray[t]) << "frame " << t;
+  }
+}
+
 TEST(SubjectFrames, FrameRangesParse) {
   EXPECT_EQ(ParseFrameRanges("2:5,8", 10), (std::vector<int>{2, 3, 4, 8}));
   EXPECT_EQ(ParseFrameRanges("7:", 10), (std::vector<int>{7, 8, 9}));

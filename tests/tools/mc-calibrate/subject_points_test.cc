@@ -34,11 +34,7 @@ namespace {
 
 using test::Models;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using test::kSanitized;
 
 void RunTool(const std::string& command) {
   const test::CommandResult run = test::RunCommand(command);

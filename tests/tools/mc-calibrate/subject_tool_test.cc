@@ -22,11 +22,7 @@
 namespace mc {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
+using test::kSanitized;
 
 using test::JsonValue;
 using test::Models;
