@@ -313,7 +313,7 @@ TEST(SubjectFromPointsRealData, PlugInGaitWalkOnHuman41) {
   // Seed 3: a wrong start the loose gate let through settled into a
   // self-consistent labeling 88.9 % right before the loose rounds asked a
   // start to explain 80 % of the markers.
-  // Offsets: the 5 mm; seed 3 measured 5.2 mm (missed by 0.2 mm,
+  // Offsets: the 5 mm; seed 3 measured 5.06 mm (missed by 0.06 mm,
   // asserted at what is reached).
   for (const int seed : {1, 3}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
