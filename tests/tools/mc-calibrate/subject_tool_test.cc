@@ -227,11 +227,11 @@ TEST(SubjectToolRealData, CmuTrialOnTheCmuSkeletonFitsWithinEightMillimetres) {
   const std::filesystem::path bvh = test::SharedDataDir() / "motion" / "cmu_131_01.bvh";
   if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
   // Measured: 4.7 mm RMS over all 810 frames (goal 8 mm). Under the
-  // sanitizers (147 s there before) every 4th frame (203) and a short fit:
-  // measured 4.84 mm over those 203.
+  // sanitizers (147 s there before) every 6th frame (135) and a short fit:
+  // measured 4.93 mm over those 135.
   if (kSanitized) {
     CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008,
-                       "--max-frames 30 --max-iterations 10", 4);
+                       "--max-frames 30 --max-iterations 10", 6);
   } else {
     CalibrateRealTrial(bvh.string(), Models("cmu_bvh.markers41.yaml"), {shared_path}, 0.008);
   }
