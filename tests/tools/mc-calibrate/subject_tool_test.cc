@@ -226,7 +226,7 @@ TEST(SubjectToolRealData, CmuTrialOnTheCmuSkeletonFitsWithinEightMillimetres) {
   MC_REQUIRE_SHARED_DATA("markers/cmu_85_02.c3d");
   const std::filesystem::path bvh = test::SharedDataDir() / "motion" / "cmu_131_01.bvh";
   if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
-  // Measured: 4.7 mm RMS over all 810 frames (goal 8 mm). Under the
+  // Measured: 4.6 mm RMS over all 810 frames (goal 8 mm). Under the
   // sanitizers (147 s there before) every 6th frame (135) and a short fit:
   // measured 4.93 mm over those 135.
   if (kSanitized) {
