@@ -56,9 +56,13 @@ struct FramePoseOptions {
 // frame (the first frame, and any whose fit jumps, from the default pose
 // rigidly placed on the pelvis markers). Frames with too few markers are
 // skipped; the rest are returned in trial and frame order.
+// seeds (optional): poses known for some frames (the joint fit's); at such a
+// frame the fit also starts from the seed, and the better fit is kept, so
+// that a warm start settled in a wrong minimum (an arm turned) is left there.
 std::vector<FrameCandidate> SolveFramePoses(const Model& model,
                                             const std::vector<TrialMarkers>& trials,
-                                            const FramePoseOptions& options, int threads);
+                                            const FramePoseOptions& options, int threads,
+                                            const std::vector<FrameCandidate>* seeds = nullptr);
 
 // The default pose with its root moved rigidly (Kabsch) onto the markers of
 // the root and its child links; the default pose itself when fewer than 3 of
@@ -75,6 +79,18 @@ Eigen::VectorXd PlaceDefaultPose(const Model& model,
 std::vector<int> SelectCoverageFrames(const Model& model,
                                       const std::vector<FrameCandidate>& candidates, int max_frames,
                                       double max_residual_ratio);
+
+// Marker positions labeled wrong in a trial (the file's own labels: in
+// nick_freeform's last 126 frames RTOE sits 0.7-1.4 m from RANK, the other
+// foot markers unseen): a position whose distance to most of its neighbours
+// seen in the frame (at least two; the markers on its own link and on the
+// links one joint away) is over twice that pair's median distance over the
+// trial and over it by more than min_excess_m. Joint motion and skin slide
+// stay within that (a thigh and an ankle marker: 0.15-0.55 m about a median
+// of 0.45); a point far off does not. Sets them NaN; returns the count per
+// marker.
+std::vector<int64_t> DropStrayPositions(const Model& model, double min_excess_m,
+                                        TrialMarkers* trial);
 
 // Parses "A:B[,C:D,...]" (rows A to B-1; "A" alone: one row; "A:" to the
 // end) against num_frames. Throws UsageError for malformed text.

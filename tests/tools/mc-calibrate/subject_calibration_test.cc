@@ -423,6 +423,85 @@ TEST(SubjectFrames, ATrialMissingMostMarkersIsNamed) {
   EXPECT_CONTAINS(error.problem(), "LBHD");
 }
 
+// The all-frames pass from the joint fit's poses: a clip whose first frame
+// the default pose's start fits in a wrong minimum that the warm start
+// carries forward;
+// with the true pose of one frame in the middle as a seed, the backward sweep
+// from it and the forward one after it fit every frame (the opencap_sts1
+// failure: the right arm 13-20 cm off through most of the trial).
+TEST(SubjectFrames, ASeededFrameLeadsItsNeighboursOutOfAWrongMinimum) {
+  const Model model = Human41();
+  const int shoulder = model.link(model.FindLink("shoulder_r")).first_dof;
+  // Every joint at a seeded point of its range (seed 13: the default
+  // pose's start misses it by half a metre), the right shoulder moving.
+  std::mt19937_64 rng(13);
+  Eigen::VectorXd base = model.DefaultPose();
+  for (int k = model.link(0).num_dof; k < model.num_dof(); ++k) {
+    const Dof& dof = model.dof(k);
+    if (std::isfinite(dof.lower) && std::isfinite(dof.upper))
+      base[k] = std::uniform_real_distribution<double>(dof.lower, dof.upper)(rng);
+  }
+  Eigen::MatrixXd motion(20, model.num_dof());
+  for (int t = 0; t < 20; ++t) {
+    Eigen::VectorXd q = base;
+    q[shoulder] += 0.01 * t;
+    ClampToLimits(model, &q);
+    motion.row(t) = q.transpose();
+  }
+  const std::vector<TrialMarkers> trials = {Observe(model, motion, 0.0, 1)};
+  const std::vector<FrameCandidate> plain = SolveFramePoses(model, trials, {}, 1);
+  std::vector<FrameCandidate> seeds(1);
+  seeds[0].frame = 10;
+  seeds[0].q = motion.row(10).transpose();
+  const std::vector<FrameCandidate> seeded = SolveFramePoses(model, trials, {}, 1, &seeds);
+  ASSERT_EQ(plain.size(), 20u);
+  ASSERT_EQ(seeded.size(), 20u);
+  double plain_worst = 0, seeded_worst = 0;
+  for (int t = 0; t < 20; ++t) {
+    plain_worst = std::max(plain_worst, plain[t].rms_residual_m);
+    seeded_worst = std::max(seeded_worst, seeded[t].rms_residual_m);
+    EXPECT_LE(seeded[t].rms_residual_m, plain[t].rms_residual_m + 1e-9) << "frame " << t;
+  }
+  std::fprintf(stderr, "worst frame RMS: %.1f mm from the default pose, %.3f mm seeded\n",
+               1e3 * plain_worst, 1e3 * seeded_worst);
+  EXPECT_GT(plain_worst, 0.01);  // the wrong minimum this test is about
+  EXPECT_LT(seeded_worst, 0.001);
+}
+
+// A point labeled wrong in the file (nick_freeform: RTOE on a point 0.7-1.4 m
+// from RANK while the other foot markers are unseen) is left out; the range
+// of motion (knee and hip flexion change thigh-to-ankle distances by tens of
+// centimetres), skin motion, and the markers around the stray one are kept.
+TEST(SubjectFrames, AStrayPositionFarFromItsNeighboursIsLeftOut) {
+  const Model model = Human41();
+  TrialMarkers trial = Observe(model, RangeOfMotion(model, 3, 3), 0.001, 4);
+  const int toe = model.FindMarker("RTOE"), thigh = model.FindMarker("RTHI");
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> skin(-0.02, 0.02);
+  std::vector<char> stray(trial.num_frames, 0);
+  for (int t = 0; t < trial.num_frames; ++t) {
+    trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + thigh) +=
+        Eigen::RowVector3d(skin(rng), skin(rng), skin(rng));
+    if (t % 5 != 0) continue;
+    // 20 % of the frames: the toe's label on a point 0.8 m off, its link's
+    // other markers unseen.
+    stray[t] = 1;
+    trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + toe) +=
+        Eigen::RowVector3d(0.5, -0.6, 0.1);
+    for (const char* name : {"RHEE", "RMT5"})
+      trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + model.FindMarker(name))
+          .setConstant(std::nan(""));
+  }
+  const std::vector<int64_t> dropped = DropStrayPositions(model, 0.1, &trial);
+  int64_t total = 0;
+  for (int64_t d : dropped) total += d;
+  EXPECT_EQ(dropped[toe], std::count(stray.begin(), stray.end(), 1));
+  EXPECT_EQ(total, dropped[toe]);
+  for (int t = 0; t < trial.num_frames; ++t) {
+    EXPECT_EQ(trial.Frame(t).row(toe).allFinite(), !stray[t]) << "frame " << t;
+  }
+}
+
 TEST(SubjectFrames, FrameRangesParse) {
   EXPECT_EQ(ParseFrameRanges("2:5,8", 10), (std::vector<int>{2, 3, 4, 8}));
   EXPECT_EQ(ParseFrameRanges("7:", 10), (std::vector<int>{7, 8, 9}));
