@@ -58,6 +58,8 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   GrowTo(&bucket_count_, kBuckets);
   GrowTo(&bucket_points_, n);
   GrowTo(&bucket_entries_, n);
+  GrowTo(&gathered_point_, n + 1);
+  GrowTo(&gathered_d2_, n + 1);
   GrowTo(&point_bucket_, 3 * n);
   GrowTo(&owner_of_point_, n);
   GrowTo(&current_cost_, m);
@@ -115,6 +117,9 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
   for (int b = 0; b < kBuckets; ++b) bucket_start_[b + 1] = bucket_start_[b] + bucket_count_[b];
   std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
   GrowTo(&bucket_entries_, N);
+  // A marker gathers each point at most once, and writes one past the last.
+  GrowTo(&gathered_point_, N + 1);
+  GrowTo(&gathered_d2_, N + 1);
   for (int p = 0; p < N; ++p) {
     if (cells[3 * p] == std::numeric_limits<int>::min()) continue;
     const int b = Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]);
@@ -132,19 +137,17 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     }
     const Eigen::Vector3d& centre = in.predicted[m];
     const double gate2 = gate * gate;
-    auto consider_at = [&](int p, const Eigen::Vector3d& x) {
+    // The points within the gate, in scan order, gathered without a branch
+    // per point (which of a dense neighbourhood's points fall inside is
+    // unpredictable), then sorted by cost: the order the scan would give by
+    // inserting each one (stable, ties in scan order).
+    int found = 0;
+    auto consider_at = [&](int p, const Eigen::Vector3d& x, bool in_cell) {
       const double d2 = (x - centre).squaredNorm();
-      if (d2 >= gate2) return;
-      const double c = d2 / gate2;
-      cand_point_.push_back(p);
-      cand_cost_.push_back(c);
-      for (size_t i = cand_point_.size() - 1;
-           i > static_cast<size_t>(begin) && cand_cost_[i - 1] > c; --i) {
-        std::swap(cand_cost_[i], cand_cost_[i - 1]);
-        std::swap(cand_point_[i], cand_point_[i - 1]);
-      }
+      gathered_point_[found] = p;
+      gathered_d2_[found] = d2;
+      found += (d2 < gate2) & in_cell;
     };
-    auto consider = [&](int p) { consider_at(p, in.points[p]); };
     int lo[3], hi[3];
     int64_t query_cells = 1;
     for (int k = 0; k < 3; ++k) {
@@ -154,7 +157,7 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     }
     if (query_cells > kMaxQueryCells || query_cells > N) {
       for (int p = 0; p < N; ++p) {
-        if (cells[3 * p] != std::numeric_limits<int>::min()) consider(p);
+        consider_at(p, in.points[p], cells[3 * p] != std::numeric_limits<int>::min());
       }
     } else {
       for (int x = lo[0]; x <= hi[0]; ++x) {
@@ -164,11 +167,23 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
             for (int i = bucket_start_[b]; i < bucket_start_[b + 1]; ++i) {
               // Another cell may share the bucket.
               const BucketEntry& e = bucket_entries_[i];
-              if (e.cell[0] == x && e.cell[1] == y && e.cell[2] == z) consider_at(e.point, e.x);
+              consider_at(e.point, e.x, e.cell[0] == x && e.cell[1] == y && e.cell[2] == z);
             }
           }
         }
       }
+    }
+    cand_point_.resize(begin + found);
+    cand_cost_.resize(begin + found);
+    for (int f = 0; f < found; ++f) {
+      const double c = gathered_d2_[f] / gate2;
+      int i = begin + f;
+      for (; i > begin && cand_cost_[i - 1] > c; --i) {
+        cand_cost_[i] = cand_cost_[i - 1];
+        cand_point_[i] = cand_point_[i - 1];
+      }
+      cand_cost_[i] = c;
+      cand_point_[i] = gathered_point_[f];
     }
     begin = static_cast<int>(cand_point_.size());
   }

@@ -17,7 +17,8 @@
 //                   the candidate graph, by a shortest-augmenting-path
 //                   (Jonker-Volgenant / Hungarian) solver with one "no label"
 //                   column per marker.
-// Candidates come from a spatial hash of the points (cells of the base gate),
+// Candidates come from a spatial hash of the points (cells of twice the
+// smallest gate),
 // so building them costs O(markers + points) for gates near the base gate.
 
 #include <Eigen/Core>
@@ -83,6 +84,9 @@ class LabelAssigner {
     int point;
   };
   std::vector<BucketEntry> bucket_entries_;
+  // One marker's points within its gate, before they are sorted.
+  std::vector<int> gathered_point_;
+  std::vector<double> gathered_d2_;
   // Local exchange.
   std::vector<int> owner_of_point_;
   std::vector<double> current_cost_;
