@@ -18,8 +18,8 @@
 //                   (Jonker-Volgenant / Hungarian) solver with one "no label"
 //                   column per marker.
 // Candidates come from a spatial hash of the points (cells of twice the
-// smallest gate),
-// so building them costs O(markers + points) for gates near the base gate.
+// smallest gate), so building them costs O(markers + points) for gates near
+// the base gate and a fixed marker density.
 
 #include <Eigen/Core>
 #include <cstdint>
