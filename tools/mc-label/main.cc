@@ -1,5 +1,6 @@
 // mc-label: unlabeled 3D points + subject model -> labeled markers (labels file).
 
+#include "core/util/allocator.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
@@ -12,6 +13,7 @@ constexpr mc::FlagAlias kOldSpellings[] = {
 };
 
 int main(int argc, char** argv) {
+  mc::KeepFreedMemoryForReuse();  // a short run over one file (allocator.h)
   CLI::App app{
       "Labels the unlabeled 3D points of a points file (*.m3d.h5) with the markers of a subject "
       "model by tracking the subject: each frame the pose is predicted from the last ones, the "
