@@ -247,6 +247,17 @@ std::vector<TrialMarkers> WithoutWindows(
   return trials;
 }
 
+// Swaps markers a and b of a labeling in every frame.
+void ExchangeLabels(LabelsData* labels, int num_markers, int a, int b) {
+  for (int64_t t = 0; t < labels->num_frames; ++t) {
+    const int64_t i = t * num_markers + a, j = t * num_markers + b;
+    std::swap(labels->point_index[i], labels->point_index[j]);
+    std::swap(labels->confidence[i], labels->confidence[j]);
+    std::swap(labels->flags[i], labels->flags[j]);
+    for (int k = 0; k < 3; ++k) std::swap(labels->position[3 * i + k], labels->position[3 * j + k]);
+  }
+}
+
 // One run of the alternation (steps 2-4) from the scaled template with the
 // loose schedule of `options`: into *model, *previous (the last labels) and
 // *summary's rounds, last labeling, calibration and converged.
@@ -260,6 +271,9 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
   std::vector<LabelsData> previous;
   SubjectFromPointsSummary& summary = *summary_out;
   const int loose = LooseRounds(options);
+  const MirrorMap mirror = MakeMirrorMap(raw);
+  summary.mirror_pairs = mirror.num_pairs;
+  std::vector<std::pair<int, int>> exchanged;  // by the mirror check, in all rounds
   for (int round = 0;; ++round) {
     const auto round_begin = std::chrono::steady_clock::now();
     const LabelOptions label = RoundLabelOptions(options, round);
@@ -390,6 +404,23 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
         }
       }
     }
+    if (round >= loose && options.mirror_check && mirror.num_pairs > 0) {
+      // The labels just calibrated on, exchanged where the twins say so;
+      // the next round labels with the model recalibrated on them.
+      const int first = static_cast<int>(labeled_trials.size());
+      MirrorCheckResult check =
+          CheckMirrorExchanges(subject_template, mirror, &trials, first, std::move(calibrated),
+                               calibration, options.mirror, exchanged);
+      for (MirrorExchange& e : check.tried) {
+        e.round = round;
+        summary.mirror_exchanges.push_back(e);
+      }
+      for (const auto& [a, b] : check.exchanged) {
+        for (LabelsData& l : labels) ExchangeLabels(&l, raw.num_markers(), a, b);
+        exchanged.emplace_back(a, b);
+      }
+      calibrated = std::move(check.calibrated);
+    }
     info.calibration_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - calibration_begin).count();
     info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
@@ -435,6 +466,7 @@ void SubjectFromPointsOptions::Validate() const {
   Require(std::isfinite(window_keep_ratio) && window_keep_ratio >= 1, "SubjectFromPointsOptions",
           "window_keep_ratio",
           "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
+  mirror.Validate();
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
   }
@@ -600,6 +632,25 @@ std::string SubjectFromPointsSummary::Report() const {
     for (const std::string& name : markers_not_found) out << " " << name;
     out << "\n";
   }
+  if (mirror_pairs > 0) {
+    int accepted = 0;
+    for (const MirrorExchange& e : mirror_exchanges) accepted += e.accepted;
+    out << "  mirror check (" << mirror_pairs << " left/right marker pairs): " << accepted
+        << " exchange" << (accepted == 1 ? "" : "s") << " of " << mirror_exchanges.size()
+        << " tried\n";
+    for (const MirrorExchange& e : mirror_exchanges) {
+      std::snprintf(line, sizeof(line),
+                    "    round %d: %s <-> %s %s: distances to their neighbours off their twins' by "
+                    "%s mm, exchanged %s; offsets off their twins' mirrored ones by %s mm, "
+                    "exchanged %s; RMS %s -> %s mm\n",
+                    e.round, e.marker_a.c_str(), e.marker_b.c_str(),
+                    e.accepted ? "EXCHANGED" : "kept", Mm(e.distances_before_m).c_str(),
+                    Mm(e.distances_after_m).c_str(), Mm(e.offsets_before_m).c_str(),
+                    Mm(e.offsets_after_m).c_str(), Mm(e.residual_before_m).c_str(),
+                    Mm(e.residual_after_m).c_str());
+      out << line;
+    }
+  }
   out << calibration.Report();
   return out.str();
 }
@@ -622,6 +673,22 @@ std::string SubjectFromPointsSummary::Json() const {
   from_points.Add("scale", scale).AddBool("converged", converged).Add("seconds", seconds);
   from_points.AddJson("markers_not_found", JsonStringArray(markers_not_found));
   from_points.AddJson("rounds", JsonArray(round_json));
+  std::vector<std::string> exchange_json;
+  for (const MirrorExchange& e : mirror_exchanges) {
+    JsonObject exchange;
+    exchange.Add("round", e.round);
+    exchange.AddJson("markers", JsonStringArray({e.marker_a, e.marker_b}));
+    exchange.Add("distances_before_m", e.distances_before_m);
+    exchange.Add("distances_after_m", e.distances_after_m);
+    exchange.Add("offsets_before_m", e.offsets_before_m);
+    exchange.Add("offsets_after_m", e.offsets_after_m);
+    exchange.Add("residual_before_m", e.residual_before_m);
+    exchange.Add("residual_after_m", e.residual_after_m).AddBool("accepted", e.accepted);
+    exchange_json.push_back(exchange.str());
+  }
+  JsonObject mirror;
+  mirror.Add("pairs", mirror_pairs).AddJson("exchanges", JsonArray(exchange_json));
+  from_points.AddJson("mirror_check", mirror.str());
   return calibration.AsJsonObject().AddJson("from_points", from_points.str()).str() + "\n";
 }
 

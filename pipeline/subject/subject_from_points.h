@@ -19,7 +19,11 @@
 //      any labeled trials given as well): after a loose round briefly and
 //      with the priors at the scaled template, after the others at the
 //      template itself (its priors those of a calibration from labels).
-//   4. Repeat 2-3, the gates shrinking to the labeler's own, until the
+//   4. After each calibration at the template's own priors, the mirror
+//      check (subject_mirror.h): two markers of one side whose labels,
+//      exchanged, agree much better with their twins' mirrored offsets
+//      (and fit no worse) are exchanged and recalibrated.
+//   5. Repeat 2-4, the gates shrinking to the labeler's own, until the
 //      labels stop changing; the last labeling is with the final model.
 
 #include <Eigen/Core>
@@ -32,6 +36,7 @@
 #include "pipeline/labeling/label.h"
 #include "pipeline/subject/subject_calibration.h"
 #include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_mirror.h"
 #include "pipeline/subject/subject_template.h"
 
 namespace mc {
@@ -82,6 +87,9 @@ struct SubjectFromPointsOptions {
   int loose_max_iterations = 20;
   int loose_max_frames = 100;
   bool scale_first = true;
+  // Step 4 (off: the labels as the alternation finds them).
+  bool mirror_check = true;
+  MirrorCheckOptions mirror;
   int max_rounds = 8;
   // Converged: at most this fraction of the labeled marker-frames changed
   // point from one round with the labeler's own gates to the next.
@@ -119,9 +127,11 @@ struct SubjectFromPointsSummary {
   double scale = 1;              // applied to the template first
   std::vector<CalibrationRound> rounds;
   bool converged = false;
-  std::vector<std::string> markers_not_found;  // never (or rarely) labeled
-  std::vector<LabelSummary> last_labeling;     // per points trial
-  SubjectCalibrationSummary calibration;       // the last calibration
+  std::vector<std::string> markers_not_found;    // never (or rarely) labeled
+  int mirror_pairs = 0;                          // markers with a twin, in pairs
+  std::vector<MirrorExchange> mirror_exchanges;  // tried by the mirror check, accepted or not
+  std::vector<LabelSummary> last_labeling;       // per points trial
+  SubjectCalibrationSummary calibration;         // the last calibration
   double seconds = 0;
 
   std::string Report() const;  // lines for stderr

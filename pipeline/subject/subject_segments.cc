@@ -50,6 +50,13 @@ std::string MirrorLinkName(const Model& model, const std::string& name) {
   return "";
 }
 
+std::string MirrorMarkerName(const Model& model, const std::string& name) {
+  for (const std::string& candidate : MirrorCandidates(name)) {
+    if (candidate != name && model.FindMarker(candidate) >= 0) return candidate;
+  }
+  return "";
+}
+
 SegmentScales MakeSegmentScales(const Model& model, bool symmetric) {
   SegmentScales segments;
   segments.link_scale.assign(model.num_links(), -1);

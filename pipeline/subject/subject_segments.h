@@ -30,6 +30,8 @@ struct SegmentScales {
 // suffixes, "Left"/"Right", "left"/"right", "L"/"R" before a capital,
 // "l"/"r" before a lower-case letter), or "" when the model has none.
 std::string MirrorLinkName(const Model& model, const std::string& name);
+// The same for a marker ("LWRA" -> "RWRA").
+std::string MirrorMarkerName(const Model& model, const std::string& name);
 
 SegmentScales MakeSegmentScales(const Model& model, bool symmetric);
 

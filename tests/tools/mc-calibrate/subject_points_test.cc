@@ -20,11 +20,13 @@
 #include <string>
 #include <vector>
 
+#include "core/kinematics/kinematics.h"
 #include "core/kinematics/model.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
 #include "pipeline/labeling/label.h"
+#include "pipeline/subject/subject_mirror.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 #include "tests/tools/mc-calibrate/perturbed_template.h"
@@ -376,6 +378,91 @@ TEST(SubjectFromPointsBadInput, WindowKeepRatioUnderOneIsRefused) {
   options.window_keep_ratio = 1.0;
   options.Validate();
 }
+
+// The mirror check (subject_mirror.h) on a labeled human41 trial (poses from
+// forward kinematics, no noise) whose labels of two left markers are
+// exchanged in every frame: LWRA with LWRB (both on the forearm: the
+// calibration fits the exchange exactly, only the twins RWRA, RWRB can tell)
+// and LWRA with LFIN (forearm and hand, a wrist between). The check must
+// exchange them back and leave the correct trial alone.
+namespace mirror {
+
+TrialMarkers PosedTrial(const Model& truth, int frames, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> angle(-0.5, 0.5), place(-1.0, 1.0);
+  TrialMarkers trial;
+  trial.path = "posed";
+  trial.num_frames = frames;
+  trial.num_markers = truth.num_markers();
+  trial.positions.resize(static_cast<int64_t>(frames) * truth.num_markers(), 3);
+  KinematicsData data(truth);
+  for (int t = 0; t < frames; ++t) {
+    Eigen::VectorXd q = truth.DefaultPose();
+    for (int d = 0; d < truth.num_dof(); ++d) {
+      const Dof& dof = truth.dof(d);
+      q[d] = std::clamp(q[d] + (dof.rotational ? angle(rng) : place(rng)), dof.lower, dof.upper);
+    }
+    ForwardKinematics(truth, q, &data);
+    for (int m = 0; m < truth.num_markers(); ++m) {
+      trial.positions.row(static_cast<int64_t>(t) * truth.num_markers() + m) =
+          data.marker_in_world[m].transpose();
+    }
+  }
+  return trial;
+}
+
+TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
+  const SubjectTemplate subject =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const Model& truth = subject.model;
+  const SubjectTemplate far_off = Perturb(truth, 7);
+  const TrialMarkers posed = PosedTrial(truth, kSanitized ? 12 : 40, 3);
+  SubjectCalibrationOptions calibration;
+  calibration.max_frames = kSanitized ? 12 : 40;
+  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
+  const MirrorMap mirror = MakeMirrorMap(far_off.model);
+  EXPECT_EQ(mirror.num_pairs, 18);  // 40 markers: 4 on the midline, 18 left/right pairs
+  EXPECT_GT(std::abs(mirror.normal.y()), 0.99) << mirror.normal.transpose();  // human41's left
+
+  // The calibration from the right labels: what undoing the exchange must give.
+  const SubjectCalibrationResult right = CalibrateSubject(far_off, {posed}, calibration);
+  const int lwra = truth.FindMarker("LWRA"), lwrb = truth.FindMarker("LWRB"),
+            lfin = truth.FindMarker("LFIN");
+  ASSERT_GE(std::min({lwra, lwrb, lfin}), 0);
+  for (const int other : {lwrb, lfin}) {
+    SCOPED_TRACE(truth.marker(other).name);
+    std::vector<TrialMarkers> trials = {posed};
+    ExchangeMarkers(&trials[0], lwra, other);
+    const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, trials, calibration);
+    const MirrorCheckResult check =
+        CheckMirrorExchanges(far_off, mirror, &trials, 0, calibrated, calibration, {}, {});
+    ASSERT_EQ(check.exchanged.size(), 1u);
+    EXPECT_EQ(check.exchanged[0], std::make_pair(lwra, other));
+    // The labels are the truth's again, and the model the right labels'.
+    EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
+    for (int m = 0; m < truth.num_markers(); ++m) {
+      EXPECT_LT(
+          (check.calibrated.model.marker(m).marker_in_link - right.model.marker(m).marker_in_link)
+              .norm(),
+          1e-4)
+          << truth.marker(m).name;
+    }
+    const MirrorExchange& exchange = check.tried[0];
+    EXPECT_TRUE(exchange.accepted);
+    EXPECT_GT(exchange.distances_before_m, 0.015);
+    EXPECT_LT(exchange.distances_after_m, 0.2 * exchange.distances_before_m);
+    EXPECT_LT(exchange.offsets_after_m, exchange.offsets_before_m);
+    EXPECT_LE(exchange.residual_after_m, exchange.residual_before_m + 1e-4);
+  }
+  // The correct labels: nothing exchanged.
+  std::vector<TrialMarkers> trials = {posed};
+  const MirrorCheckResult check =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, right, calibration, {}, {});
+  EXPECT_TRUE(check.exchanged.empty());
+  EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
+}
+
+}  // namespace mirror
 
 }  // namespace
 }  // namespace mc

@@ -1,0 +1,258 @@
+#include "pipeline/subject/subject_mirror.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/kinematics/kinematics.h"
+#include "core/util/log.h"
+#include "core/util/options_check.h"
+#include "core/util/statistics.h"
+#include "pipeline/subject/subject_segments.h"
+
+namespace mc {
+namespace {
+
+// Joints between links a and b when one is an ancestor of the other
+// (0: the same link), else -1.
+int LinkSteps(const Model& model, int a, int b) {
+  for (int pass = 0; pass < 2; ++pass, std::swap(a, b)) {
+    int steps = 0;
+    for (int l = a; l >= 0; l = model.link(l).parent, ++steps) {
+      if (l == b) return steps;
+    }
+  }
+  return -1;
+}
+
+double Rms2(double a, double b) { return std::sqrt(0.5 * (a * a + b * b)); }
+
+// Both markers' disagreement with their twins in `model` (RMS of the two).
+double PairDisagreement(const MirrorMap& mirror, const Model& model, int a, int b) {
+  return Rms2(mirror.Disagreement(model, a, model.marker(a).marker_in_link),
+              mirror.Disagreement(model, b, model.marker(b).marker_in_link));
+}
+
+double Square(double x) { return x * x; }
+
+struct Candidate {
+  int a = -1, b = -1;
+  double before = 0, after = 0;  // the twins' distances: RMS differences (m)
+  double template_gain = 0;      // the exchange's change of the distances' misfit to the template
+};
+
+}  // namespace
+
+void MirrorCheckOptions::Validate() const {
+  Require(std::isfinite(min_disagreement_m) && min_disagreement_m > 0, "MirrorCheckOptions",
+          "min_disagreement_m", "must be > 0");
+  Require(max_ratio > 0 && max_ratio < 1, "MirrorCheckOptions", "max_ratio", "must be in (0, 1)");
+  Require(std::isfinite(max_residual_growth) && max_residual_growth >= 1, "MirrorCheckOptions",
+          "max_residual_growth", "must be >= 1");
+  Require(max_link_steps >= 0, "MirrorCheckOptions", "max_link_steps", "must be >= 0");
+  Require(max_candidates >= 0, "MirrorCheckOptions", "max_candidates", "must be >= 0");
+  Require(max_frames >= 1, "MirrorCheckOptions", "max_frames", "must be >= 1");
+}
+
+double MirrorMap::Disagreement(const Model& model, int marker,
+                               const Eigen::Vector3d& offset) const {
+  if (twin[marker] < 0) return NAN;
+  return (offset - mirrored[marker] * model.marker(twin[marker]).marker_in_link).norm();
+}
+
+MirrorMap MakeMirrorMap(const Model& template_model) {
+  const Model& model = template_model;
+  MirrorMap map;
+  const int M = model.num_markers();
+  map.twin.assign(M, -1);
+  map.mirrored.assign(M, Eigen::Matrix3d::Identity());
+  KinematicsData data(model);
+  ForwardKinematics(model, model.DefaultPose(), &data);
+  // Left-right directions, each turned to agree with the first.
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  const auto add = [&](const Eigen::Vector3d& d) { sum += sum.dot(d) < 0 ? -d : d; };
+  // The directions of twin links' segments in the world: mirror images
+  // whatever the template's lengths (its origins are not when the two sides'
+  // lengths differ).
+  const auto segment = [&](int l) -> Eigen::Vector3d {
+    const Eigen::Vector3d t = model.link(l).parent_from_joint.translation;
+    const int p = model.link(l).parent;
+    if (p < 0 || t.norm() < 1e-9) return Eigen::Vector3d::Zero();
+    return data.world_from_link_rotation[p] * t.normalized();
+  };
+  for (int l = 0; l < model.num_links(); ++l) {
+    const int twin = model.FindLink(MirrorLinkName(model, model.link(l).name));
+    if (twin > l) add(segment(l) - segment(twin));
+  }
+  std::vector<int> twin_of(M, -1);
+  for (int m = 0; m < M; ++m) {
+    twin_of[m] = model.FindMarker(MirrorMarkerName(model, model.marker(m).name));
+  }
+  if (sum.norm() < 1e-9) {
+    for (int m = 0; m < M; ++m) {
+      if (twin_of[m] > m) add(data.marker_in_world[m] - data.marker_in_world[twin_of[m]]);
+    }
+  }
+  if (sum.norm() < 1e-9) return map;  // nothing mirrored: no twins
+  map.normal = sum.normalized();
+  const Eigen::Matrix3d S = Eigen::Matrix3d::Identity() - 2 * map.normal * map.normal.transpose();
+  for (int m = 0; m < M; ++m) {
+    const int t = twin_of[m];
+    if (t < 0 || t == m || model.marker(m).weight <= 0 || model.marker(t).weight <= 0) continue;
+    map.twin[m] = t;
+    map.mirrored[m] = data.world_from_link_rotation[model.marker(m).link].transpose() * S *
+                      data.world_from_link_rotation[model.marker(t).link];
+    map.num_pairs += t > m;
+  }
+  return map;
+}
+
+void ExchangeMarkers(TrialMarkers* trial, int a, int b) {
+  for (int t = 0; t < trial->num_frames; ++t) {
+    trial->positions.row(static_cast<int64_t>(t) * trial->num_markers + a)
+        .swap(trial->positions.row(static_cast<int64_t>(t) * trial->num_markers + b));
+  }
+}
+
+MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
+                                       const MirrorMap& mirror, std::vector<TrialMarkers>* trials,
+                                       int first, SubjectCalibrationResult calibrated,
+                                       const SubjectCalibrationOptions& calibration,
+                                       const MirrorCheckOptions& options,
+                                       const std::vector<std::pair<int, int>>& done) {
+  options.Validate();
+  MirrorCheckResult result;
+  const Model& model = calibrated.model;
+  const Model& reference = subject_template.model;
+  const int M = model.num_markers();
+  // The median distance between two markers' labeled points over (at most
+  // max_frames per trial of) the unlabeled trials' frames; NaN when never
+  // both seen. Cached: the same pairs come back for many candidates.
+  std::vector<double> median_distance(static_cast<size_t>(M) * M, -1);
+  const auto distance = [&](int i, int j) {
+    double& d = median_distance[static_cast<size_t>(std::min(i, j)) * M + std::max(i, j)];
+    if (d >= 0 || std::isnan(d)) return d;
+    std::vector<double> values;
+    for (size_t k = first; k < trials->size(); ++k) {
+      const TrialMarkers& trial = (*trials)[k];
+      const int step =
+          std::max(1, (trial.num_frames + options.max_frames - 1) / options.max_frames);
+      for (int t = 0; t < trial.num_frames; t += step) {
+        const auto row = [&](int m) {
+          return trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + m);
+        };
+        if (row(i).allFinite() && row(j).allFinite()) values.push_back((row(i) - row(j)).norm());
+      }
+    }
+    d = values.empty() ? NAN : Median(values, 0.0);
+    return d;
+  };
+  KinematicsData data(reference);
+  ForwardKinematics(reference, reference.DefaultPose(), &data);
+  const auto template_distance = [&](int i, int j) {
+    return (data.marker_in_world[i] - data.marker_in_world[j]).norm();
+  };
+  // Candidates: two markers with twins (not each other's), on one link or
+  // on neighbouring ones. Judged by the data, not the calibration (a link
+  // with one marker, a hand, leaves its offset loosely fixed): the median
+  // distances to the markers on the links around them against their twins'
+  // to the mirror images, as labeled and exchanged.
+  std::vector<Candidate> candidates;
+  for (int a = 0; a < M; ++a) {
+    for (int b = a + 1; b < M; ++b) {
+      const int ta = mirror.twin[a], tb = mirror.twin[b];
+      if (ta < 0 || tb < 0 || ta == b) continue;
+      const int la = model.marker(a).link, lb = model.marker(b).link;
+      const int steps = LinkSteps(model, la, lb);
+      if (steps < 0 || steps > options.max_link_steps) continue;
+      if (std::find(done.begin(), done.end(), std::make_pair(a, b)) != done.end()) continue;
+      double before = 0, after = 0, fit_before = 0, fit_after = 0;
+      int n = 0;
+      for (int c = 0; c < M; ++c) {
+        const int tc = mirror.twin[c];
+        if (c == a || c == b || tc < 0 || tc == a || tc == b || c == ta || c == tb) continue;
+        const int lc = model.marker(c).link;
+        const int near_a = LinkSteps(model, la, lc), near_b = LinkSteps(model, lb, lc);
+        if ((near_a < 0 || near_a > options.max_link_steps) &&
+            (near_b < 0 || near_b > options.max_link_steps))
+          continue;
+        const double ac = distance(a, c), bc = distance(b, c), tac = distance(ta, tc),
+                     tbc = distance(tb, tc);
+        if (!std::isfinite(ac + bc + tac + tbc)) continue;
+        before += Square(ac - tac) + Square(bc - tbc);
+        after += Square(bc - tac) + Square(ac - tbc);
+        fit_before += Square(ac - template_distance(a, c)) + Square(bc - template_distance(b, c));
+        fit_after += Square(bc - template_distance(a, c)) + Square(ac - template_distance(b, c));
+        n += 2;
+      }
+      if (n == 0) continue;
+      Candidate cand{a, b, std::sqrt(before / n), std::sqrt(after / n)};
+      cand.template_gain = std::sqrt(fit_after / n) - std::sqrt(fit_before / n);
+      MC_LOG(kDebug) << "mirror pair " << model.marker(a).name << " " << model.marker(b).name
+                     << ": twins' distances " << 1e3 * cand.before << " -> " << 1e3 * cand.after
+                     << " mm, template " << 1e3 * cand.template_gain;
+      if (cand.before > options.min_disagreement_m && cand.after < options.max_ratio * cand.before)
+        candidates.push_back(cand);
+    }
+  }
+  // Exchanging a pair or its twins makes the two sides agree alike: the
+  // side whose exchange brings its distances nearer the template's is the
+  // one to exchange.
+  const auto twin_pair = [&](const Candidate& c) {
+    return std::make_pair(std::min(mirror.twin[c.a], mirror.twin[c.b]),
+                          std::max(mirror.twin[c.a], mirror.twin[c.b]));
+  };
+  std::vector<Candidate> kept;
+  for (const Candidate& c : candidates) {
+    bool beaten = false;
+    for (const Candidate& o : candidates) {
+      beaten =
+          beaten || (std::make_pair(o.a, o.b) == twin_pair(c) && o.template_gain < c.template_gain);
+    }
+    if (!beaten) kept.push_back(c);
+  }
+  std::sort(kept.begin(), kept.end(), [](const Candidate& x, const Candidate& y) {
+    return x.after / x.before < y.after / y.before;
+  });
+  // Best first, each recalibrated; a marker once exchanged (or its twin)
+  // is not tried again.
+  std::vector<char> used(M, 0);
+  int tried = 0;
+  for (const Candidate& c : kept) {
+    if (tried >= options.max_candidates) break;
+    if (used[c.a] || used[c.b]) continue;
+    ++tried;
+    MirrorExchange exchange;
+    exchange.marker_a = model.marker(c.a).name;
+    exchange.marker_b = model.marker(c.b).name;
+    exchange.distances_before_m = c.before;
+    exchange.distances_after_m = c.after;
+    // Against the calibration as it stands now (after earlier exchanges).
+    exchange.offsets_before_m = PairDisagreement(mirror, calibrated.model, c.a, c.b);
+    exchange.residual_before_m = calibrated.summary.all_frames_rms_m;
+    std::vector<TrialMarkers> swapped = *trials;
+    for (size_t i = first; i < swapped.size(); ++i) ExchangeMarkers(&swapped[i], c.a, c.b);
+    SubjectCalibrationResult with = CalibrateSubject(subject_template, swapped, calibration);
+    exchange.offsets_after_m = PairDisagreement(mirror, with.model, c.a, c.b);
+    exchange.residual_after_m = with.summary.all_frames_rms_m;
+    exchange.accepted =
+        exchange.residual_after_m <= options.max_residual_growth * exchange.residual_before_m &&
+        !(exchange.offsets_after_m >= exchange.offsets_before_m);
+    MC_LOG(kDebug) << "mirror check: " << exchange.marker_a << " <-> " << exchange.marker_b
+                   << ": twins' distances " << 1e3 * c.before << " -> " << 1e3 * c.after
+                   << " mm, offsets " << 1e3 * exchange.offsets_before_m << " -> "
+                   << 1e3 * exchange.offsets_after_m << " mm; RMS "
+                   << 1e3 * exchange.residual_before_m << " -> " << 1e3 * exchange.residual_after_m
+                   << " mm: " << (exchange.accepted ? "exchanged" : "kept");
+    if (exchange.accepted) {
+      *trials = std::move(swapped);
+      calibrated = std::move(with);
+      for (const int m : {c.a, c.b, mirror.twin[c.a], mirror.twin[c.b]}) used[m] = 1;
+      result.exchanged.emplace_back(c.a, c.b);
+    }
+    result.tried.push_back(exchange);
+  }
+  result.calibrated = std::move(calibrated);
+  return result;
+}
+
+}  // namespace mc

@@ -1,0 +1,107 @@
+#pragma once
+
+// Left/right symmetry as a check on labels found from unlabeled points
+// (subject_from_points.h). A consistent exchange of two markers of one side
+// over a whole trial (CMU 85_02, damage seed 3: LWRA and LFIN, on the
+// forearm and the hand) is fitted by the calibration as well as the truth:
+// each marker's offset moves to where the other sits, the residual does not
+// show it. Its twin on the other side does: a marker with a mirror twin
+// (L*/R*, as MirrorLinkName reads names) should have an offset close to its
+// twin's mirrored into its own link (the twin link's frame mirrored across
+// the template's sagittal plane), and its points should lie from the
+// markers around it as its twin's do from theirs. When exchanging the labels
+// of two markers on one link or on links a joint or two apart makes their
+// distances to their neighbours agree much better with their twins', and
+// the calibration with the exchange fits no worse and puts both offsets
+// nearer their twins' mirrored ones, the exchange stands. Exchanging the
+// twins instead would make the sides agree as well: the side whose exchange
+// brings the distances nearer the template's is exchanged.
+
+#include <Eigen/Core>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/kinematics/model.h"
+#include "pipeline/subject/subject_calibration.h"
+#include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_template.h"
+
+namespace mc {
+
+struct MirrorCheckOptions {
+  // A pair is a candidate when the median distances of its two markers to
+  // the markers on the links around them differ from their twins' (RMS) by
+  // over this ...
+  double min_disagreement_m = 0.01;
+  // ... and, the labels exchanged, by under this fraction of it.
+  double max_ratio = 0.5;
+  // Recalibrated with the exchange, the fit may be worse by at most this
+  // factor (all-frames RMS), and the two markers' offsets must agree better
+  // with their twins' mirrored ones.
+  double max_residual_growth = 1.02;
+  // Links at most this many joints apart on the parent chain are
+  // neighbours (0: same link only). 2: CMU's forearm and hand have a wrist
+  // between them.
+  int max_link_steps = 2;
+  // Candidates recalibrated per check, best first.
+  int max_candidates = 2;
+  // Frames per trial whose distances are measured.
+  int max_frames = 400;
+
+  // Throws OptionsError naming the field.
+  void Validate() const;
+};
+
+// Each marker's twin and the map of the twin's offset into the marker's link,
+// mirrored, from the template in its default pose.
+struct MirrorMap {
+  std::vector<int> twin;                  // per marker: its twin, or -1
+  std::vector<Eigen::Matrix3d> mirrored;  // per marker: offset_in_link ~ mirrored * twin's offset
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitY();  // the sagittal plane's, in the world
+  int num_pairs = 0;
+
+  // |offset - mirrored * twin's offset| in `model` (NaN without a twin).
+  double Disagreement(const Model& model, int marker, const Eigen::Vector3d& offset) const;
+};
+
+// The sagittal plane's normal is the mean difference of the twin links'
+// segment directions (and, without twin links, of the twin markers' places).
+MirrorMap MakeMirrorMap(const Model& template_model);
+
+struct MirrorExchange {
+  std::string marker_a, marker_b;
+  int round = -1;  // of the alternation whose calibration it followed
+  // The two markers' median distances to their neighbours against their
+  // twins' (RMS difference), as labeled and exchanged.
+  double distances_before_m = 0, distances_after_m = 0;
+  // Their offsets against their twins' mirrored ones (RMS over the two),
+  // calibrated as labeled and recalibrated exchanged.
+  double offsets_before_m = 0, offsets_after_m = 0;
+  // The calibration's all-frames RMS without and with it.
+  double residual_before_m = 0, residual_after_m = 0;
+  bool accepted = false;
+};
+
+struct MirrorCheckResult {
+  std::vector<MirrorExchange> tried;           // accepted or not, in the order tried
+  std::vector<std::pair<int, int>> exchanged;  // the accepted ones' marker indices
+  SubjectCalibrationResult calibrated;         // with the accepted exchanges (else the one given)
+};
+
+// Looks for exchanges in trials[first..] (the unlabeled trials' labels; the
+// ones before are labeled trials, left alone) given `calibrated`, their
+// calibration from `subject_template` with `calibration`. Accepted
+// exchanges are made in *trials (their columns swapped) and recalibrated.
+// Pairs in `done` (exchanged before) are not tried again.
+MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
+                                       const MirrorMap& mirror, std::vector<TrialMarkers>* trials,
+                                       int first, SubjectCalibrationResult calibrated,
+                                       const SubjectCalibrationOptions& calibration,
+                                       const MirrorCheckOptions& options,
+                                       const std::vector<std::pair<int, int>>& done);
+
+// Swaps markers a and b in every frame of a trial.
+void ExchangeMarkers(TrialMarkers* trial, int a, int b);
+
+}  // namespace mc
