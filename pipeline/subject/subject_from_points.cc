@@ -640,14 +640,13 @@ std::string SubjectFromPointsSummary::Report() const {
         << " tried\n";
     for (const MirrorExchange& e : mirror_exchanges) {
       std::snprintf(line, sizeof(line),
-                    "    round %d: %s <-> %s %s: distances to their neighbours off their twins' by "
-                    "%s mm, exchanged %s; offsets off their twins' mirrored ones by %s mm, "
-                    "exchanged %s; RMS %s -> %s mm\n",
+                    "    round %d: %s <-> %s %s: distances to their neighbours misfit their twins' "
+                    "by %.1f spreads, exchanged %.1f; offsets off their twins' mirrored ones by "
+                    "%s mm, exchanged %s; RMS %s -> %s mm\n",
                     e.round, e.marker_a.c_str(), e.marker_b.c_str(),
-                    e.accepted ? "EXCHANGED" : "kept", Mm(e.distances_before_m).c_str(),
-                    Mm(e.distances_after_m).c_str(), Mm(e.offsets_before_m).c_str(),
-                    Mm(e.offsets_after_m).c_str(), Mm(e.residual_before_m).c_str(),
-                    Mm(e.residual_after_m).c_str());
+                    e.accepted ? "EXCHANGED" : "kept", e.distances_before, e.distances_after,
+                    Mm(e.offsets_before_m).c_str(), Mm(e.offsets_after_m).c_str(),
+                    Mm(e.residual_before_m).c_str(), Mm(e.residual_after_m).c_str());
       out << line;
     }
   }
@@ -678,8 +677,8 @@ std::string SubjectFromPointsSummary::Json() const {
     JsonObject exchange;
     exchange.Add("round", e.round);
     exchange.AddJson("markers", JsonStringArray({e.marker_a, e.marker_b}));
-    exchange.Add("distances_before_m", e.distances_before_m);
-    exchange.Add("distances_after_m", e.distances_after_m);
+    exchange.Add("distances_before", e.distances_before);
+    exchange.Add("distances_after", e.distances_after);
     exchange.Add("offsets_before_m", e.offsets_before_m);
     exchange.Add("offsets_after_m", e.offsets_after_m);
     exchange.Add("residual_before_m", e.residual_before_m);

@@ -32,22 +32,36 @@ double PairDisagreement(const MirrorMap& mirror, const Model& model, int a, int 
               mirror.Disagreement(model, b, model.marker(b).marker_in_link));
 }
 
-double Square(double x) { return x * x; }
+// The weighted median of (value, weight) pairs.
+double WeightedMedian(std::vector<std::pair<double, double>> values) {
+  std::sort(values.begin(), values.end());
+  double total = 0, sum = 0;
+  for (const auto& v : values) total += v.second;
+  for (const auto& [value, weight] : values) {
+    sum += weight;
+    if (sum >= 0.5 * total) return value;
+  }
+  return values.empty() ? NAN : values.back().first;
+}
 
 struct Candidate {
   int a = -1, b = -1;
-  double before = 0, after = 0;  // the twins' distances: RMS differences (m)
-  double template_gain = 0;      // the exchange's change of the distances' misfit to the template
+  double before = 0, after = 0;  // the twins' distances' misfit (MirrorExchange)
+  double template_gain = 0;      // the exchange's change of the misfit to the template's
 };
 
 }  // namespace
 
 void MirrorCheckOptions::Validate() const {
-  Require(std::isfinite(min_disagreement_m) && min_disagreement_m > 0, "MirrorCheckOptions",
-          "min_disagreement_m", "must be > 0");
+  Require(std::isfinite(min_misfit) && min_misfit > 0, "MirrorCheckOptions", "min_misfit",
+          "must be > 0");
   Require(max_ratio > 0 && max_ratio < 1, "MirrorCheckOptions", "max_ratio", "must be in (0, 1)");
+  Require(std::isfinite(distance_sigma_m) && distance_sigma_m > 0, "MirrorCheckOptions",
+          "distance_sigma_m", "must be > 0");
   Require(std::isfinite(max_residual_growth) && max_residual_growth >= 1, "MirrorCheckOptions",
           "max_residual_growth", "must be >= 1");
+  Require(std::isfinite(max_spread_m) && max_spread_m > 0, "MirrorCheckOptions", "max_spread_m",
+          "must be > 0");
   Require(max_link_steps >= 0, "MirrorCheckOptions", "max_link_steps", "must be >= 0");
   Require(max_candidates >= 0, "MirrorCheckOptions", "max_candidates", "must be >= 0");
   Require(max_frames >= 1, "MirrorCheckOptions", "max_frames", "must be >= 1");
@@ -125,12 +139,16 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
   const Model& reference = subject_template.model;
   const int M = model.num_markers();
   // The median distance between two markers' labeled points over (at most
-  // max_frames per trial of) the unlabeled trials' frames; NaN when never
-  // both seen. Cached: the same pairs come back for many candidates.
-  std::vector<double> median_distance(static_cast<size_t>(M) * M, -1);
-  const auto distance = [&](int i, int j) {
-    double& d = median_distance[static_cast<size_t>(std::min(i, j)) * M + std::max(i, j)];
-    if (d >= 0 || std::isnan(d)) return d;
+  // max_frames per trial of) the unlabeled trials' frames, and its spread
+  // (1.4826 x the median absolute deviation); NaN when never both seen.
+  // Cached: the same pairs come back for many candidates.
+  struct Distance {
+    double median = -1, spread = 0;
+  };
+  std::vector<Distance> distances(static_cast<size_t>(M) * M);
+  const auto distance = [&](int i, int j) -> const Distance& {
+    Distance& d = distances[static_cast<size_t>(std::min(i, j)) * M + std::max(i, j)];
+    if (d.median >= 0 || std::isnan(d.median)) return d;
     std::vector<double> values;
     for (size_t k = first; k < trials->size(); ++k) {
       const TrialMarkers& trial = (*trials)[k];
@@ -143,7 +161,13 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
         if (row(i).allFinite() && row(j).allFinite()) values.push_back((row(i) - row(j)).norm());
       }
     }
-    d = values.empty() ? NAN : Median(values, 0.0);
+    if (values.empty()) {
+      d.median = NAN;
+      return d;
+    }
+    d.median = Median(values, 0.0);
+    for (double& v : values) v = std::abs(v - d.median);
+    d.spread = 1.4826 * Median(values, 0.0);
     return d;
   };
   KinematicsData data(reference);
@@ -165,8 +189,13 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
       const int steps = LinkSteps(model, la, lb);
       if (steps < 0 || steps > options.max_link_steps) continue;
       if (std::find(done.begin(), done.end(), std::make_pair(a, b)) != done.end()) continue;
-      double before = 0, after = 0, fit_before = 0, fit_after = 0;
-      int n = 0;
+      // Per neighbour and marker, the misfit in units of the twin
+      // distance's spread (with distance_sigma_m added), and their median
+      // weighted by 1 / that squared: a neighbour rigid with the twin says
+      // most, and neighbours placed differently on the two sides (Vicon sets
+      // place upper-arm and forearm markers asymmetrically on purpose) or
+      // moving differently across a joint are outvoted.
+      std::vector<std::pair<double, double>> before, after, fit_before, fit_after;
       for (int c = 0; c < M; ++c) {
         const int tc = mirror.twin[c];
         if (c == a || c == b || tc < 0 || tc == a || tc == b || c == ta || c == tb) continue;
@@ -175,44 +204,67 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
         if ((near_a < 0 || near_a > options.max_link_steps) &&
             (near_b < 0 || near_b > options.max_link_steps))
           continue;
-        const double ac = distance(a, c), bc = distance(b, c), tac = distance(ta, tc),
-                     tbc = distance(tb, tc);
-        if (!std::isfinite(ac + bc + tac + tbc)) continue;
-        before += Square(ac - tac) + Square(bc - tbc);
-        after += Square(bc - tac) + Square(ac - tbc);
-        fit_before += Square(ac - template_distance(a, c)) + Square(bc - template_distance(b, c));
-        fit_after += Square(bc - template_distance(a, c)) + Square(ac - template_distance(b, c));
-        n += 2;
+        const Distance &ac = distance(a, c), &bc = distance(b, c), &tac = distance(ta, tc),
+                       &tbc = distance(tb, tc);
+        if (!std::isfinite(ac.median + bc.median + tac.median + tbc.median)) continue;
+        const double sa = std::hypot(tac.spread, options.distance_sigma_m),
+                     sb = std::hypot(tbc.spread, options.distance_sigma_m);
+        const double wa = 1 / (sa * sa), wb = 1 / (sb * sb);
+        // Only neighbours (nearly) rigid with the twin: across a moving
+        // joint the two sides' distances differ as the sides move.
+        const bool rigid_a = tac.spread <= options.max_spread_m,
+                   rigid_b = tbc.spread <= options.max_spread_m;
+        if (rigid_a) {
+          before.emplace_back(std::abs(ac.median - tac.median) / sa, wa);
+          after.emplace_back(std::abs(bc.median - tac.median) / sa, wa);
+        }
+        if (rigid_b) {
+          before.emplace_back(std::abs(bc.median - tbc.median) / sb, wb);
+          after.emplace_back(std::abs(ac.median - tbc.median) / sb, wb);
+        }
+        if (rigid_a) {
+          fit_before.emplace_back(std::abs(ac.median - template_distance(a, c)) / sa, wa);
+          fit_after.emplace_back(std::abs(bc.median - template_distance(a, c)) / sa, wa);
+        }
+        if (rigid_b) {
+          fit_before.emplace_back(std::abs(bc.median - template_distance(b, c)) / sb, wb);
+          fit_after.emplace_back(std::abs(ac.median - template_distance(b, c)) / sb, wb);
+        }
       }
-      if (n == 0) continue;
-      Candidate cand{a, b, std::sqrt(before / n), std::sqrt(after / n)};
-      cand.template_gain = std::sqrt(fit_after / n) - std::sqrt(fit_before / n);
+      if (before.empty()) continue;
+      Candidate cand{a, b, WeightedMedian(before), WeightedMedian(after)};
+      cand.template_gain = WeightedMedian(fit_after) - WeightedMedian(fit_before);
       MC_LOG(kDebug) << "mirror pair " << model.marker(a).name << " " << model.marker(b).name
-                     << ": twins' distances " << 1e3 * cand.before << " -> " << 1e3 * cand.after
-                     << " mm, template " << 1e3 * cand.template_gain;
-      if (cand.before > options.min_disagreement_m && cand.after < options.max_ratio * cand.before)
+                     << ": twins' distances misfit " << cand.before << " -> " << cand.after
+                     << ", template " << cand.template_gain;
+      if (cand.before > options.min_misfit && cand.after < options.max_ratio * cand.before)
         candidates.push_back(cand);
     }
   }
-  // Exchanging a pair or its twins makes the two sides agree alike: the
-  // side whose exchange brings its distances nearer the template's is the
-  // one to exchange.
+  // Exchanging a pair or its twins makes the two sides agree alike: of the
+  // two, the side whose exchange brings its distances nearer the
+  // template's is tried first, the other when the calibration refuses it.
+  // Pairs by the better ratio of the two.
   const auto twin_pair = [&](const Candidate& c) {
     return std::make_pair(std::min(mirror.twin[c.a], mirror.twin[c.b]),
                           std::max(mirror.twin[c.a], mirror.twin[c.b]));
   };
-  std::vector<Candidate> kept;
-  for (const Candidate& c : candidates) {
-    bool beaten = false;
+  std::vector<double> key(candidates.size());
+  for (size_t k = 0; k < candidates.size(); ++k) {
+    key[k] = candidates[k].after / candidates[k].before;
     for (const Candidate& o : candidates) {
-      beaten =
-          beaten || (std::make_pair(o.a, o.b) == twin_pair(c) && o.template_gain < c.template_gain);
+      if (std::make_pair(o.a, o.b) == twin_pair(candidates[k]))
+        key[k] = std::min(key[k], o.after / o.before);
     }
-    if (!beaten) kept.push_back(c);
   }
-  std::sort(kept.begin(), kept.end(), [](const Candidate& x, const Candidate& y) {
-    return x.after / x.before < y.after / y.before;
+  std::vector<size_t> order(candidates.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) {
+    if (key[x] != key[y]) return key[x] < key[y];
+    return candidates[x].template_gain < candidates[y].template_gain;
   });
+  std::vector<Candidate> kept;
+  for (size_t k : order) kept.push_back(candidates[k]);
   // Best first, each recalibrated; a marker once exchanged (or its twin)
   // is not tried again.
   std::vector<char> used(M, 0);
@@ -224,8 +276,8 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
     MirrorExchange exchange;
     exchange.marker_a = model.marker(c.a).name;
     exchange.marker_b = model.marker(c.b).name;
-    exchange.distances_before_m = c.before;
-    exchange.distances_after_m = c.after;
+    exchange.distances_before = c.before;
+    exchange.distances_after = c.after;
     // Against the calibration as it stands now (after earlier exchanges).
     exchange.offsets_before_m = PairDisagreement(mirror, calibrated.model, c.a, c.b);
     exchange.residual_before_m = calibrated.summary.all_frames_rms_m;
@@ -234,14 +286,15 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
     SubjectCalibrationResult with = CalibrateSubject(subject_template, swapped, calibration);
     exchange.offsets_after_m = PairDisagreement(mirror, with.model, c.a, c.b);
     exchange.residual_after_m = with.summary.all_frames_rms_m;
+    // The offsets are no test: a joint zero the data leave undetermined
+    // turns a link's offsets (CMU's hands), the distances are blind to it.
     exchange.accepted =
-        exchange.residual_after_m <= options.max_residual_growth * exchange.residual_before_m &&
-        !(exchange.offsets_after_m >= exchange.offsets_before_m);
+        exchange.residual_after_m <= options.max_residual_growth * exchange.residual_before_m;
     MC_LOG(kDebug) << "mirror check: " << exchange.marker_a << " <-> " << exchange.marker_b
-                   << ": twins' distances " << 1e3 * c.before << " -> " << 1e3 * c.after
-                   << " mm, offsets " << 1e3 * exchange.offsets_before_m << " -> "
-                   << 1e3 * exchange.offsets_after_m << " mm; RMS "
-                   << 1e3 * exchange.residual_before_m << " -> " << 1e3 * exchange.residual_after_m
+                   << ": twins' distances misfit " << c.before << " -> " << c.after << ", offsets "
+                   << 1e3 * exchange.offsets_before_m << " -> " << 1e3 * exchange.offsets_after_m
+                   << " mm; RMS " << 1e3 * exchange.residual_before_m << " -> "
+                   << 1e3 * exchange.residual_after_m
                    << " mm: " << (exchange.accepted ? "exchanged" : "kept");
     if (exchange.accepted) {
       *trials = std::move(swapped);

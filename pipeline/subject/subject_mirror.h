@@ -8,12 +8,13 @@
 // show it. Its twin on the other side does: a marker with a mirror twin
 // (L*/R*, as MirrorLinkName reads names) should have an offset close to its
 // twin's mirrored into its own link (the twin link's frame mirrored across
-// the template's sagittal plane), and its points should lie from the
-// markers around it as its twin's do from theirs. When exchanging the labels
-// of two markers on one link or on links a joint or two apart makes their
-// distances to their neighbours agree much better with their twins', and
-// the calibration with the exchange fits no worse and puts both offsets
-// nearer their twins' mirrored ones, the exchange stands. Exchanging the
+// the template's sagittal plane), but a joint zero the data leave
+// undetermined turns a link's offsets; its points should lie from the
+// markers around it as its twin's do from theirs, whatever the gauge. When
+// exchanging the labels of two markers on one link or on links a joint or
+// two apart makes their distances to their neighbours agree much better
+// with their twins', and the calibration with the exchange fits no worse,
+// the exchange stands. Exchanging the
 // twins instead would make the sides agree as well: the side whose exchange
 // brings the distances nearer the template's is exchanged.
 
@@ -31,21 +32,26 @@ namespace mc {
 
 struct MirrorCheckOptions {
   // A pair is a candidate when the median distances of its two markers to
-  // the markers on the links around them differ from their twins' (RMS) by
-  // over this ...
-  double min_disagreement_m = 0.01;
+  // the markers on the links around them misfit their twins' by over this
+  // (the median over the neighbours of the difference in units of the twin
+  // distance's spread over the frames, distance_sigma_m added) ...
+  double min_misfit = 2.0;
+  double distance_sigma_m = 0.005;
+  // Only neighbours whose distance to the twin spreads by at most this
+  // over the frames count (rigid with it: one link, or a joint that hardly
+  // moves); a pair with none is not judged.
+  double max_spread_m = 0.01;
   // ... and, the labels exchanged, by under this fraction of it.
   double max_ratio = 0.5;
   // Recalibrated with the exchange, the fit may be worse by at most this
-  // factor (all-frames RMS), and the two markers' offsets must agree better
-  // with their twins' mirrored ones.
+  // factor (all-frames RMS).
   double max_residual_growth = 1.02;
   // Links at most this many joints apart on the parent chain are
   // neighbours (0: same link only). 2: CMU's forearm and hand have a wrist
   // between them.
   int max_link_steps = 2;
   // Candidates recalibrated per check, best first.
-  int max_candidates = 2;
+  int max_candidates = 4;
   // Frames per trial whose distances are measured.
   int max_frames = 400;
 
@@ -73,10 +79,11 @@ struct MirrorExchange {
   std::string marker_a, marker_b;
   int round = -1;  // of the alternation whose calibration it followed
   // The two markers' median distances to their neighbours against their
-  // twins' (RMS difference), as labeled and exchanged.
-  double distances_before_m = 0, distances_after_m = 0;
-  // Their offsets against their twins' mirrored ones (RMS over the two),
-  // calibrated as labeled and recalibrated exchanged.
+  // twins' (MirrorCheckOptions::min_misfit), as labeled and exchanged.
+  double distances_before = 0, distances_after = 0;
+  // Their offsets against their twins' mirrored ones (RMS over the two, m),
+  // calibrated as labeled and recalibrated exchanged: reported, no test (a
+  // joint zero the data leave undetermined turns a link's offsets).
   double offsets_before_m = 0, offsets_after_m = 0;
   // The calibration's all-frames RMS without and with it.
   double residual_before_m = 0, residual_after_m = 0;

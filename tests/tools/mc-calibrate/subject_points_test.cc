@@ -381,9 +381,8 @@ TEST(SubjectFromPointsBadInput, WindowKeepRatioUnderOneIsRefused) {
 
 // The mirror check (subject_mirror.h) on a labeled human41 trial (poses from
 // forward kinematics, no noise) whose labels of two left markers are
-// exchanged in every frame: LWRA with LWRB (both on the forearm: the
-// calibration fits the exchange exactly, only the twins RWRA, RWRB can tell)
-// and LWRA with LFIN (forearm and hand, a wrist between). The check must
+// exchanged in every frame: LWRA with LFIN (forearm and hand, CMU 85_02
+// seed 3's case; LTHI with LSHN, thigh and shank, as well). The check must
 // exchange them back and leave the correct trial alone.
 namespace mirror {
 
@@ -426,18 +425,18 @@ TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
 
   // The calibration from the right labels: what undoing the exchange must give.
   const SubjectCalibrationResult right = CalibrateSubject(far_off, {posed}, calibration);
-  const int lwra = truth.FindMarker("LWRA"), lwrb = truth.FindMarker("LWRB"),
-            lfin = truth.FindMarker("LFIN");
-  ASSERT_GE(std::min({lwra, lwrb, lfin}), 0);
-  for (const int other : {lwrb, lfin}) {
-    SCOPED_TRACE(truth.marker(other).name);
+  for (const auto& [name_a, name_b] :
+       {std::pair<std::string, std::string>{"LWRA", "LFIN"}, {"LTHI", "LSHN"}}) {
+    SCOPED_TRACE(name_a + " " + name_b);
+    const int first = truth.FindMarker(name_a), second = truth.FindMarker(name_b);
+    ASSERT_GE(std::min(first, second), 0);
     std::vector<TrialMarkers> trials = {posed};
-    ExchangeMarkers(&trials[0], lwra, other);
+    ExchangeMarkers(&trials[0], first, second);
     const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, trials, calibration);
     const MirrorCheckResult check =
         CheckMirrorExchanges(far_off, mirror, &trials, 0, calibrated, calibration, {}, {});
     ASSERT_EQ(check.exchanged.size(), 1u);
-    EXPECT_EQ(check.exchanged[0], std::make_pair(lwra, other));
+    EXPECT_EQ(check.exchanged[0], std::make_pair(first, second));
     // The labels are the truth's again, and the model the right labels'.
     EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
     for (int m = 0; m < truth.num_markers(); ++m) {
@@ -449,8 +448,8 @@ TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
     }
     const MirrorExchange& exchange = check.tried[0];
     EXPECT_TRUE(exchange.accepted);
-    EXPECT_GT(exchange.distances_before_m, 0.015);
-    EXPECT_LT(exchange.distances_after_m, 0.2 * exchange.distances_before_m);
+    EXPECT_GT(exchange.distances_before, 2.0);
+    EXPECT_LT(exchange.distances_after, 0.2 * exchange.distances_before);
     EXPECT_LT(exchange.offsets_after_m, exchange.offsets_before_m);
     EXPECT_LE(exchange.residual_after_m, exchange.residual_before_m + 1e-4);
   }
