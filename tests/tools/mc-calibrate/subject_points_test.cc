@@ -188,6 +188,10 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
       far_off, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
   EXPECT_TRUE(found.summary.converged);
+  // The right labels: the mirror check (18 pairs) exchanges nothing.
+  EXPECT_EQ(found.summary.mirror_pairs, 18);
+  for (const MirrorExchange& e : found.summary.mirror_exchanges)
+    EXPECT_FALSE(e.accepted) << e.marker_a << " <-> " << e.marker_b;
   // Every window starts right here: the window rule drops outliers only
   // (the old rule, at most the median window's residual, dropped about half).
   for (const CalibrationRound& round : found.summary.rounds) {
@@ -377,6 +381,9 @@ TEST(SubjectFromPointsBadInput, WindowKeepRatioUnderOneIsRefused) {
   SubjectFromPointsOptions options;
   options.window_keep_ratio = 1.0;
   options.Validate();
+  options.mirror.max_ratio = 1.0;  // an exchange that does not help
+  EXPECT_CONTAINS(test::ExpectOptionsError([&] { options.Validate(); }),
+                  "MirrorCheckOptions.max_ratio");
 }
 
 // The mirror check (subject_mirror.h) on a labeled human41 trial (poses from
