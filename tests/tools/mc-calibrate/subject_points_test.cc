@@ -20,11 +20,13 @@
 #include <string>
 #include <vector>
 
+#include "core/kinematics/kinematics.h"
 #include "core/kinematics/model.h"
 #include "formats/stage/points_file.h"
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
 #include "pipeline/labeling/label.h"
+#include "pipeline/subject/subject_mirror.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 #include "tests/tools/mc-calibrate/perturbed_template.h"
@@ -186,6 +188,10 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
       far_off, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
   EXPECT_TRUE(found.summary.converged);
+  // The right labels: the mirror check (18 pairs) exchanges nothing.
+  EXPECT_EQ(found.summary.mirror_pairs, 18);
+  for (const MirrorExchange& e : found.summary.mirror_exchanges)
+    EXPECT_FALSE(e.accepted) << e.marker_a << " <-> " << e.marker_b;
   // Every window starts right here: the window rule drops outliers only
   // (the old rule, at most the median window's residual, dropped about half).
   for (const CalibrationRound& round : found.summary.rounds) {
@@ -375,7 +381,94 @@ TEST(SubjectFromPointsBadInput, WindowKeepRatioUnderOneIsRefused) {
   SubjectFromPointsOptions options;
   options.window_keep_ratio = 1.0;
   options.Validate();
+  options.mirror.max_ratio = 1.0;  // an exchange that does not help
+  EXPECT_CONTAINS(test::ExpectOptionsError([&] { options.Validate(); }),
+                  "MirrorCheckOptions.max_ratio");
 }
+
+// The mirror check (subject_mirror.h) on a labeled human41 trial (poses from
+// forward kinematics, no noise) whose labels of two left markers are
+// exchanged in every frame: LWRA with LFIN (forearm and hand, CMU 85_02
+// seed 3's case; LTHI with LSHN, thigh and shank, as well). The check must
+// exchange them back and leave the correct trial alone.
+namespace mirror {
+
+TrialMarkers PosedTrial(const Model& truth, int frames, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> angle(-0.5, 0.5), place(-1.0, 1.0);
+  TrialMarkers trial;
+  trial.path = "posed";
+  trial.num_frames = frames;
+  trial.num_markers = truth.num_markers();
+  trial.positions.resize(static_cast<int64_t>(frames) * truth.num_markers(), 3);
+  KinematicsData data(truth);
+  for (int t = 0; t < frames; ++t) {
+    Eigen::VectorXd q = truth.DefaultPose();
+    for (int d = 0; d < truth.num_dof(); ++d) {
+      const Dof& dof = truth.dof(d);
+      q[d] = std::clamp(q[d] + (dof.rotational ? angle(rng) : place(rng)), dof.lower, dof.upper);
+    }
+    ForwardKinematics(truth, q, &data);
+    for (int m = 0; m < truth.num_markers(); ++m) {
+      trial.positions.row(static_cast<int64_t>(t) * truth.num_markers() + m) =
+          data.marker_in_world[m].transpose();
+    }
+  }
+  return trial;
+}
+
+TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
+  const SubjectTemplate subject =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const Model& truth = subject.model;
+  const SubjectTemplate far_off = Perturb(truth, 7);
+  const TrialMarkers posed = PosedTrial(truth, kSanitized ? 12 : 40, 3);
+  SubjectCalibrationOptions calibration;
+  calibration.max_frames = kSanitized ? 12 : 40;
+  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
+  const MirrorMap mirror = MakeMirrorMap(far_off.model);
+  EXPECT_EQ(mirror.num_pairs, 18);  // 40 markers: 4 on the midline, 18 left/right pairs
+  EXPECT_GT(std::abs(mirror.normal.y()), 0.99) << mirror.normal.transpose();  // human41's left
+
+  // The calibration from the right labels: what undoing the exchange must give.
+  const SubjectCalibrationResult right = CalibrateSubject(far_off, {posed}, calibration);
+  for (const auto& [name_a, name_b] :
+       {std::pair<std::string, std::string>{"LWRA", "LFIN"}, {"LTHI", "LSHN"}}) {
+    SCOPED_TRACE(name_a + " " + name_b);
+    const int first = truth.FindMarker(name_a), second = truth.FindMarker(name_b);
+    ASSERT_GE(std::min(first, second), 0);
+    std::vector<TrialMarkers> trials = {posed};
+    ExchangeMarkers(&trials[0], first, second);
+    const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, trials, calibration);
+    const MirrorCheckResult check =
+        CheckMirrorExchanges(far_off, mirror, &trials, 0, calibrated, calibration, {}, {});
+    ASSERT_EQ(check.exchanged.size(), 1u);
+    EXPECT_EQ(check.exchanged[0], std::make_pair(first, second));
+    // The labels are the truth's again, and the model the right labels'.
+    EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
+    for (int m = 0; m < truth.num_markers(); ++m) {
+      EXPECT_LT(
+          (check.calibrated.model.marker(m).marker_in_link - right.model.marker(m).marker_in_link)
+              .norm(),
+          1e-4)
+          << truth.marker(m).name;
+    }
+    const MirrorExchange& exchange = check.tried[0];
+    EXPECT_TRUE(exchange.accepted);
+    EXPECT_GT(exchange.distances_before, 2.0);
+    EXPECT_LT(exchange.distances_after, 0.2 * exchange.distances_before);
+    EXPECT_LT(exchange.offsets_after_m, exchange.offsets_before_m);
+    EXPECT_LE(exchange.residual_after_m, exchange.residual_before_m + 1e-4);
+  }
+  // The correct labels: nothing exchanged.
+  std::vector<TrialMarkers> trials = {posed};
+  const MirrorCheckResult check =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, right, calibration, {}, {});
+  EXPECT_TRUE(check.exchanged.empty());
+  EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
+}
+
+}  // namespace mirror
 
 }  // namespace
 }  // namespace mc
