@@ -64,21 +64,13 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   GrowTo(&owner_of_point_, n);
   GrowTo(&current_cost_, m);
   pairs_.reserve(m * n);
-  GrowTo(&parent_, m + n);
-  GrowTo(&comp_rows_, m + n);
-  GrowTo(&comp_cols_, m + n);
-  GrowTo(&comp_row_start_, m + n + 1);
-  GrowTo(&comp_col_start_, m + n + 1);
-  GrowTo(&col_local_, n);
-  GrowTo(&comp_marker_, m);
-  GrowTo(&comp_point_, n);
-  GrowTo(&row_comp_, m + n);
-  GrowTo(&row_to_col_, m + 1);
-  // The dense solver: a component has at most m rows and n + m columns.
-  GrowTo(&cost_, m * (n + m));
-  for (auto* v : {&u_, &v_, &minv_}) GrowTo(v, n + m + 1);
-  for (auto* v : {&p_, &way_}) GrowTo(v, n + m + 1);
-  GrowTo(&used_, n + m + 1);
+  GrowTo(&row_marker_, m);
+  // The solver: at most m rows and n + m columns.
+  for (auto* v : {&u_, &row_dist_}) GrowTo(v, m);
+  for (auto* v : {&row_to_col_, &scanned_rows_}) GrowTo(v, m);
+  for (auto* v : {&v_, &minv_}) GrowTo(v, n + m);
+  for (auto* v : {&p_, &way_, &touched_}) GrowTo(v, n + m);
+  GrowTo(&used_, n + m);
 }
 
 void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
@@ -275,140 +267,113 @@ void LabelAssigner::AssignLocalExchange(const AssignmentInput& in, int* point_of
   }
 }
 
-void LabelAssigner::SolveDense(int n, int m) {
-  // Shortest augmenting paths with row and column potentials (the
-  // Hungarian method in Jonker-Volgenant's form), 1-based, rows <= columns.
-  GrowTo(&u_, n + 1);
-  GrowTo(&v_, m + 1);
-  GrowTo(&minv_, m + 1);
-  GrowTo(&p_, m + 1);
-  GrowTo(&way_, m + 1);
-  GrowTo(&used_, m + 1);
-  GrowTo(&row_to_col_, n + 1);
-  std::fill(u_.begin(), u_.begin() + n + 1, 0.0);
-  std::fill(v_.begin(), v_.begin() + m + 1, 0.0);
-  std::fill(p_.begin(), p_.begin() + m + 1, 0);
+void LabelAssigner::SolveShortestPaths(int rows, int cols) {
+  // Successive shortest augmenting paths with row and column potentials (the
+  // Hungarian method in Jonker-Volgenant's form), searched over the
+  // candidate pairs only. Column j < cols is point j; column cols + r is row
+  // r's own "no label" (cost 1, only row r reaches it). A row's search
+  // mostly ends at its nearest candidate, so the work follows the candidate
+  // pairs, not rows x columns.
+  const int width = cols + rows;
   const double inf = std::numeric_limits<double>::infinity();
-  for (int i = 1; i <= n; ++i) {
-    p_[0] = i;
-    int j0 = 0;
-    std::fill(minv_.begin(), minv_.begin() + m + 1, inf);
-    std::fill(used_.begin(), used_.begin() + m + 1, 0);
-    do {
-      used_[j0] = 1;
-      const int i0 = p_[j0];
-      double delta = inf;
-      int j1 = 0;
-      const double* row = &cost_[static_cast<size_t>(i0 - 1) * m];
-      for (int j = 1; j <= m; ++j) {
-        if (used_[j]) continue;
-        const double cur = row[j - 1] - u_[i0] - v_[j];
-        if (cur < minv_[j]) {
-          minv_[j] = cur;
-          way_[j] = j0;
+  GrowTo(&u_, rows);
+  GrowTo(&row_dist_, rows);
+  GrowTo(&scanned_rows_, rows);
+  GrowTo(&row_to_col_, rows);
+  for (auto* v : {&v_, &minv_}) GrowTo(v, width);
+  for (auto* v : {&p_, &way_, &touched_}) GrowTo(v, width);
+  GrowTo(&used_, width);
+  std::fill(u_.begin(), u_.begin() + rows, 0.0);
+  std::fill(v_.begin(), v_.begin() + width, 0.0);
+  std::fill(minv_.begin(), minv_.begin() + width, inf);
+  std::fill(p_.begin(), p_.begin() + width, -1);
+  std::fill(used_.begin(), used_.begin() + width, 0);
+  for (int s = 0; s < rows; ++s) {
+    row_to_col_[s] = -1;
+    int touched = 0, scanned = 0;
+    int r = s, end_col = -1;
+    double r_dist = 0, end_dist = 0;
+    for (;;) {
+      // Relax row r's pairs; minv_ holds each reached column's distance.
+      row_dist_[r] = r_dist;
+      scanned_rows_[scanned++] = r;
+      auto relax = [&](int j, double cost) {
+        if (used_[j]) return;
+        const double d = r_dist + cost - u_[r] - v_[j];
+        if (d < minv_[j]) {
+          if (minv_[j] == inf) touched_[touched++] = j;
+          minv_[j] = d;
+          way_[j] = r;
         }
-        if (minv_[j] < delta) {
-          delta = minv_[j];
+      };
+      const int k = row_marker_[r];
+      for (int i = cand_offsets_[k]; i < cand_offsets_[k + 1]; ++i) {
+        relax(cand_point_[i], cand_cost_[i]);
+      }
+      relax(cols + r, 1.0);
+      // The nearest column not yet settled (row s's "no label" stays
+      // reachable until it ends the search, so there is one).
+      int j1 = -1;
+      double nearest = inf;
+      for (int t = 0; t < touched; ++t) {
+        const int j = touched_[t];
+        if (!used_[j] && minv_[j] < nearest) {
+          nearest = minv_[j];
           j1 = j;
         }
       }
-      for (int j = 0; j <= m; ++j) {
-        if (used_[j]) {
-          u_[p_[j]] += delta;
-          v_[j] -= delta;
-        } else {
-          minv_[j] -= delta;
-        }
+      used_[j1] = 1;
+      if (p_[j1] < 0) {
+        end_col = j1;
+        end_dist = nearest;
+        break;
       }
-      j0 = j1;
-    } while (p_[j0] != 0);
-    do {
-      const int j1 = way_[j0];
-      p_[j0] = p_[j1];
-      j0 = j1;
-    } while (j0 != 0);
-  }
-  for (int j = 1; j <= m; ++j) {
-    if (p_[j] != 0) row_to_col_[p_[j] - 1] = j - 1;
+      r = p_[j1];
+      r_dist = nearest;
+    }
+    // New potentials keep every reduced cost >= 0 and the path's at 0.
+    for (int t = 0; t < scanned; ++t)
+      u_[scanned_rows_[t]] += end_dist - row_dist_[scanned_rows_[t]];
+    for (int t = 0; t < touched; ++t) {
+      const int j = touched_[t];
+      if (used_[j] && j != end_col) v_[j] -= end_dist - minv_[j];
+    }
+    // Augment along the path back to row s.
+    for (int j = end_col;;) {
+      const int row = way_[j];
+      const int previous = row_to_col_[row];
+      p_[j] = row;
+      row_to_col_[row] = j;
+      if (row == s) break;
+      j = previous;
+    }
+    for (int t = 0; t < touched; ++t) {
+      minv_[touched_[t]] = inf;
+      used_[touched_[t]] = 0;
+    }
   }
 }
 
 void LabelAssigner::AssignExact(const AssignmentInput& in, int* point_of_marker) {
-  const int M = in.num_markers, N = in.num_points;
-  GrowTo(&parent_, M + N);
-  GrowTo(&col_local_, N);
-  GrowTo(&comp_row_start_, M + N);
-  GrowTo(&row_comp_, M);
-  for (int i = 0; i < M + N; ++i) parent_[i] = i;
-  auto find = [&](int x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  };
-  for (int m = 0; m < M; ++m) {
+  // One search over all markers: a marker's search only reaches the markers
+  // and points its gate connects it to, so independent groups cost no more
+  // than solved apart.
+  GrowTo(&row_marker_, in.num_markers);
+  int rows = 0;
+  for (int m = 0; m < in.num_markers; ++m) {
     if (in.fixed != nullptr && in.fixed[m]) continue;
     point_of_marker[m] = -1;
-    for (int i = cand_offsets_[m]; i < cand_offsets_[m + 1]; ++i) {
-      const int a = find(m), b = find(M + cand_point_[i]);
-      if (a != b) parent_[a] = b;
-    }
+    if (cand_offsets_[m + 1] > cand_offsets_[m]) row_marker_[rows++] = m;
   }
-  // Markers grouped by component root (linked lists through row_comp_).
-  int* head = comp_row_start_.data();  // per node (M + N): first marker of the component
-  int* next = row_comp_.data();        // per marker
-  std::fill(head, head + M + N, -1);
-  for (int m = M - 1; m >= 0; --m) {
-    next[m] = -1;
-    if (cand_offsets_[m + 1] == cand_offsets_[m]) continue;
-    const int root = find(m);
-    next[m] = head[root];
-    head[root] = m;
-  }
-  std::fill(col_local_.begin(), col_local_.begin() + N, -1);
-  for (int m = 0; m < M; ++m) {
-    if (cand_offsets_[m + 1] == cand_offsets_[m]) continue;
-    const int root = find(m);
-    if (head[root] != m) continue;  // gathered with its component's first marker
-    int rows = 0, cols = 0;
-    for (int k = m; k >= 0; k = next[k]) {
-      comp_marker_[rows++] = k;
-      for (int i = cand_offsets_[k]; i < cand_offsets_[k + 1]; ++i) {
-        const int p = cand_point_[i];
-        if (col_local_[p] < 0) {
-          col_local_[p] = cols;
-          comp_point_[cols++] = p;
-        }
-      }
-    }
-    if (rows == 1) {  // the nearest candidate is the optimum
-      point_of_marker[comp_marker_[0]] = cand_point_[cand_offsets_[comp_marker_[0]]];
-      continue;
-    }
-    const int width = cols + rows;
-    GrowTo(&cost_, static_cast<size_t>(rows) * width);
-    for (int r = 0; r < rows; ++r) {
-      double* row = &cost_[static_cast<size_t>(r) * width];
-      std::fill(row, row + cols, kNoEdge);
-      std::fill(row + cols, row + width, 1.0);
-      const int k = comp_marker_[r];
-      for (int i = cand_offsets_[k]; i < cand_offsets_[k + 1]; ++i) {
-        row[col_local_[cand_point_[i]]] = cand_cost_[i];
-      }
-    }
-    SolveDense(rows, width);
-    for (int r = 0; r < rows; ++r) {
-      const int c = row_to_col_[r];
-      point_of_marker[comp_marker_[r]] = c < cols ? comp_point_[c] : -1;
-    }
+  SolveShortestPaths(rows, in.num_points);
+  for (int r = 0; r < rows; ++r) {
+    const int c = row_to_col_[r];
+    point_of_marker[row_marker_[r]] = c < in.num_points ? c : -1;
   }
 }
 
 AssignmentResult LabelAssigner::Assign(AssignmentMethod method, const AssignmentInput& in,
                                        int* point_of_marker, uint8_t* exchanged) {
-  GrowTo(&comp_marker_, in.num_markers);
-  GrowTo(&comp_point_, in.num_points);
   GrowTo(&current_cost_, in.num_markers);
   BuildCandidates(in);
   if (method == AssignmentMethod::kExact) {

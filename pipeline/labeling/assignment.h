@@ -13,10 +13,11 @@
 //                   candidate (closest pairs first), then labels are exchanged
 //                   between neighbouring markers (markers whose gates share a
 //                   point) while an exchange lowers the total cost;
-//   kExact          the optimum of that cost on each connected component of
-//                   the candidate graph, by a shortest-augmenting-path
-//                   (Jonker-Volgenant / Hungarian) solver with one "no label"
-//                   column per marker.
+//   kExact          the optimum of that cost, by a shortest-augmenting-path
+//                   (Jonker-Volgenant / Hungarian) solver over the candidate
+//                   pairs only, with one "no label" column per marker (each
+//                   marker's search stays within its group of markers whose
+//                   gates share points: the paper's local problems).
 // Candidates come from a spatial hash of the points (cells of twice the
 // smallest gate), so building them costs O(markers + points) for gates near
 // the base gate and a fixed marker density.
@@ -67,9 +68,10 @@ class LabelAssigner {
   void BuildCandidates(const AssignmentInput& input);
   void AssignLocalExchange(const AssignmentInput& input, int* point_of_marker);
   void AssignExact(const AssignmentInput& input, int* point_of_marker);
-  // Rectangular min-cost assignment of rows_ rows to cols_ columns (rows <=
-  // cols) of cost_ (row-major, rows_ x cols_); row_to_col_ out.
-  void SolveDense(int rows, int cols);
+  // The min-cost assignment of `rows` markers (row_marker_) to their
+  // candidate points (`cols` in all) or their own "no label"; row_to_col_
+  // out (>= cols: no label).
+  void SolveShortestPaths(int rows, int cols);
 
   // Candidates, CSR per marker, sorted by cost.
   std::vector<int> cand_offsets_, cand_point_;
@@ -95,11 +97,11 @@ class LabelAssigner {
     int marker, point;
   };
   std::vector<Pair> pairs_;
-  // Exact: components (union-find over markers and points) and a dense solver.
-  std::vector<int> parent_, comp_rows_, comp_cols_, comp_row_start_, comp_col_start_, col_local_,
-      comp_marker_, comp_point_, row_comp_;
-  std::vector<double> cost_, u_, v_, minv_;
-  std::vector<int> p_, way_, row_to_col_;
+  // Exact: the markers with candidates and the shortest-augmenting-path
+  // solver over the candidate pairs.
+  std::vector<int> row_marker_;
+  std::vector<double> u_, v_, minv_, row_dist_;
+  std::vector<int> p_, way_, row_to_col_, touched_, scanned_rows_;
   std::vector<char> used_;
 };
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pipeline/labeling/predictor.h"
+#include "tests/support/test_support.h"
 
 namespace mc {
 namespace {
@@ -83,6 +84,53 @@ TEST(LabelAssignment, ExactMatchesBruteForceAndLocalIsNoBetter) {
   }
   // Local exchanges reach the optimum in most small problems.
   EXPECT_GT(local_optimal, kTrials * 8 / 10);
+}
+
+// Dense clusters (the case the exact solver exists for): every marker's gate
+// holds most of the points, so one component spans the whole problem and
+// its search has to reroute labels along long paths.
+TEST(LabelAssignment, ExactMatchesBruteForceOnDenseClusters) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 0.008);
+  std::uniform_real_distribution<double> spread(-0.02, 0.02);
+  LabelAssigner assigner;
+  const int trials = test::kSanitized ? 40 : 200;
+  int max_component_rerouted = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    const int M = 4 + trial % 4, ghosts = trial % 3;
+    std::vector<Eigen::Vector3d> predicted(M), points;
+    std::vector<double> gate(M);
+    for (int m = 0; m < M; ++m) {
+      predicted[m] = Eigen::Vector3d(spread(rng), spread(rng), spread(rng));
+      gate[m] = 0.03 + 0.005 * (m % 3);
+      // A few markers unseen, the rest measured near their prediction.
+      if ((trial + m) % 5 != 0) {
+        points.push_back(predicted[m] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+      }
+    }
+    for (int g = 0; g < ghosts; ++g) points.emplace_back(spread(rng), spread(rng), spread(rng));
+    std::shuffle(points.begin(), points.end(), rng);
+    AssignmentInput in;
+    in.predicted = predicted.data();
+    in.gate_m = gate.data();
+    in.num_markers = M;
+    in.points = points.data();
+    in.num_points = static_cast<int>(points.size());
+    std::vector<int> exact(M);
+    const AssignmentResult e = assigner.Assign(AssignmentMethod::kExact, in, exact.data());
+    EXPECT_NEAR(e.cost, BruteForce(in), 1e-9) << "trial " << trial;
+    max_component_rerouted = std::max(max_component_rerouted, e.num_exchanged);
+    std::vector<int> seen;
+    for (int m = 0; m < M; ++m) {
+      if (exact[m] < 0) continue;
+      EXPECT_LT((points[exact[m]] - predicted[m]).norm(), gate[m]);
+      seen.push_back(exact[m]);
+    }
+    std::sort(seen.begin(), seen.end());
+    EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end());
+  }
+  // The optimum often gives markers other than their nearest point.
+  EXPECT_GE(max_component_rerouted, 2);
 }
 
 TEST(LabelAssignment, TakenPointsAndFixedMarkersAreLeftAlone) {
