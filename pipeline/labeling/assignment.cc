@@ -65,12 +65,15 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   GrowTo(&current_cost_, m);
   pairs_.reserve(m * n);
   GrowTo(&row_marker_, m);
+  GrowTo(&point_claims_, n);
   // The solver: at most m rows and n + m columns.
   for (auto* v : {&u_, &row_dist_}) GrowTo(v, m);
   for (auto* v : {&row_to_col_, &scanned_rows_}) GrowTo(v, m);
-  for (auto* v : {&v_, &minv_}) GrowTo(v, n + m);
-  for (auto* v : {&p_, &way_, &touched_}) GrowTo(v, n + m);
-  GrowTo(&used_, n + m);
+  v_.resize(std::max(v_.size(), n + m), 0.0);
+  minv_.resize(std::max(minv_.size(), n + m), std::numeric_limits<double>::infinity());
+  p_.resize(std::max(p_.size(), n + m), -1);
+  used_.resize(std::max(used_.size(), n + m), 0);
+  for (auto* v : {&way_, &touched_}) GrowTo(v, n + m);
 }
 
 void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
@@ -280,14 +283,18 @@ void LabelAssigner::SolveShortestPaths(int rows, int cols) {
   GrowTo(&row_dist_, rows);
   GrowTo(&scanned_rows_, rows);
   GrowTo(&row_to_col_, rows);
-  for (auto* v : {&v_, &minv_}) GrowTo(v, width);
-  for (auto* v : {&p_, &way_, &touched_}) GrowTo(v, width);
-  GrowTo(&used_, width);
+  // Between calls v_ is 0, minv_ infinite, p_ -1 and used_ 0 everywhere (a
+  // search resets what it touched, a call the columns it matched), so a
+  // call costs what its searches visit, not the width.
+  if (v_.size() < static_cast<size_t>(width)) {
+    v_.resize(width, 0.0);
+    minv_.resize(width, inf);
+    p_.resize(width, -1);
+    used_.resize(width, 0);
+    way_.resize(width);
+    touched_.resize(width);
+  }
   std::fill(u_.begin(), u_.begin() + rows, 0.0);
-  std::fill(v_.begin(), v_.begin() + width, 0.0);
-  std::fill(minv_.begin(), minv_.begin() + width, inf);
-  std::fill(p_.begin(), p_.begin() + width, -1);
-  std::fill(used_.begin(), used_.begin() + width, 0);
   for (int s = 0; s < rows; ++s) {
     row_to_col_[s] = -1;
     int touched = 0, scanned = 0;
@@ -352,23 +359,41 @@ void LabelAssigner::SolveShortestPaths(int rows, int cols) {
       used_[touched_[t]] = 0;
     }
   }
+  // A matched column stays matched, so these are all the columns whose
+  // potential moved.
+  for (int r = 0; r < rows; ++r) {
+    v_[row_to_col_[r]] = 0.0;
+    p_[row_to_col_[r]] = -1;
+  }
 }
 
 void LabelAssigner::AssignExact(const AssignmentInput& in, int* point_of_marker) {
-  // One search over all markers: a marker's search only reaches the markers
-  // and points its gate connects it to, so independent groups cost no more
-  // than solved apart.
-  GrowTo(&row_marker_, in.num_markers);
+  // A marker whose nearest candidate is in no other marker's gate takes it
+  // (some optimum does so, and no other marker's choice depends on it).
+  // The rest go into one search: a marker's search only reaches the
+  // markers and points its gate connects it to, so independent groups cost
+  // no more than solved apart.
+  const int M = in.num_markers, N = in.num_points;
+  GrowTo(&row_marker_, M);
+  GrowTo(&point_claims_, N);
+  std::fill(point_claims_.begin(), point_claims_.begin() + N, 0);
+  for (int i = 0; i < cand_offsets_[M]; ++i) ++point_claims_[cand_point_[i]];
   int rows = 0;
-  for (int m = 0; m < in.num_markers; ++m) {
+  for (int m = 0; m < M; ++m) {
     if (in.fixed != nullptr && in.fixed[m]) continue;
     point_of_marker[m] = -1;
-    if (cand_offsets_[m + 1] > cand_offsets_[m]) row_marker_[rows++] = m;
+    if (cand_offsets_[m + 1] == cand_offsets_[m]) continue;
+    const int nearest = cand_point_[cand_offsets_[m]];
+    if (point_claims_[nearest] == 1) {
+      point_of_marker[m] = nearest;
+    } else {
+      row_marker_[rows++] = m;
+    }
   }
-  SolveShortestPaths(rows, in.num_points);
+  SolveShortestPaths(rows, N);
   for (int r = 0; r < rows; ++r) {
     const int c = row_to_col_[r];
-    point_of_marker[row_marker_[r]] = c < in.num_points ? c : -1;
+    point_of_marker[row_marker_[r]] = c < N ? c : -1;
   }
 }
 

@@ -97,9 +97,9 @@ class LabelAssigner {
     int marker, point;
   };
   std::vector<Pair> pairs_;
-  // Exact: the markers with candidates and the shortest-augmenting-path
-  // solver over the candidate pairs.
-  std::vector<int> row_marker_;
+  // Exact: how many markers have each point as a candidate, the markers
+  // left to the search, and the shortest-augmenting-path solver's state.
+  std::vector<int> point_claims_, row_marker_;
   std::vector<double> u_, v_, minv_, row_dist_;
   std::vector<int> p_, way_, row_to_col_, touched_, scanned_rows_;
   std::vector<char> used_;
