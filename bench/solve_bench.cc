@@ -10,7 +10,12 @@
 // are thread CPU time (clock_gettime), so the figures hold on a loaded
 // machine; a frame's time includes the clock's own cost (~0.1 us). After the
 // Google Benchmark lines a table gives frames/s, median and p99 frame time,
-// and the exponent b of time ~ DOF^b fitted over the models (per marker set).
+// and the exponent b of time ~ DOF^b fitted over the models (per marker set),
+// and how well each frame converged: on the first pass, the RMS over frames
+// of the marker distance to the optimum of the same cost (motion prior
+// included) that a very tight solve reaches from the frame's solution, and
+// that optimum's spread (the same solve from the true pose:
+// bench/support/ik_optimum.h). Those solves are not timed.
 //
 //   build/bin/solve_bench
 //   build/bin/solve_bench --benchmark_filter=human115/40
@@ -24,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/ik_optimum.h"
 #include "bench/support/marker_trial.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
@@ -40,6 +46,7 @@ struct Result {
   double median_ms = 0;
   double p99_ms = 0;
   double iterations = 0;
+  double to_optimum_m = 0, max_to_optimum_m = 0, spread_m = 0;
 };
 std::map<std::pair<int, std::string>, Result>& Results() {
   static std::map<std::pair<int, std::string>, Result> results;
@@ -57,13 +64,23 @@ void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers
   std::vector<double> frame_ms;
   frame_ms.reserve(static_cast<size_t>(T) * 64);
   int64_t iterations = 0, frames = 0;
+  bench::IkOptimum optimum(model, options);
+  bench::RmsSum to_optimum, spread;
+  Eigen::VectorXd prior_pose(model.num_dof());
   for (auto _ : state) {
     q = trial.truth[0];
+    const bool measure = frames == 0;
     for (int t = 0; t < T; ++t) {
+      if (measure) prior_pose = q;
       const double begin = bench::ThreadCpuMs();
       SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
       frame_ms.push_back(bench::ThreadCpuMs() - begin);
       iterations += summary.iterations;
+      if (measure) {
+        state.PauseTiming();
+        optimum.Measure(trial.targets[t], prior_pose, q, trial.truth[t], &to_optimum, &spread);
+        state.ResumeTiming();
+      }
     }
     frames += T;
     benchmark::DoNotOptimize(q.data());
@@ -74,6 +91,9 @@ void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers
   result.median_ms = frame_ms[frame_ms.size() / 2];
   result.p99_ms = frame_ms[std::min(frame_ms.size() - 1, frame_ms.size() * 99 / 100)];
   result.iterations = static_cast<double>(iterations) / std::max<int64_t>(1, frames);
+  result.to_optimum_m = to_optimum.Rms();
+  result.max_to_optimum_m = to_optimum.max;
+  result.spread_m = spread.Rms();
   state.SetItemsProcessed(frames);
   state.counters["dof"] = model.num_dof();
   state.counters["median_ms"] = result.median_ms;
@@ -101,14 +121,16 @@ void RegisterAll() {
 
 void PrintTable() {
   std::printf(
-      "\nmodel      markers  DOF   frames/s/core  median ms  p99 ms  p99/median  iter/frame\n");
+      "\nmodel      markers  DOF   frames/s/core  median ms  p99 ms  p99/median  iter/frame  "
+      "to optimum um (max)  spread um\n");
   for (int markers : {20, 40}) {
     std::vector<double> log_dof, log_ms;
     for (const auto& [key, r] : Results()) {
       if (key.first != markers) continue;
-      std::printf("%-10s %7d %4d %14.0f %10.4f %7.4f %11.2f %11.2f\n", key.second.c_str(), markers,
-                  r.dof, r.frames_per_s, r.median_ms, r.p99_ms, r.p99_ms / r.median_ms,
-                  r.iterations);
+      std::printf("%-10s %7d %4d %14.0f %10.4f %7.4f %11.2f %11.2f %11.3f (%6.2f) %10.3f\n",
+                  key.second.c_str(), markers, r.dof, r.frames_per_s, r.median_ms, r.p99_ms,
+                  r.p99_ms / r.median_ms, r.iterations, r.to_optimum_m * 1e6,
+                  r.max_to_optimum_m * 1e6, r.spread_m * 1e6);
       log_dof.push_back(std::log(r.dof));
       log_ms.push_back(std::log(1e3 / r.frames_per_s));
     }

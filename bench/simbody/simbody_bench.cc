@@ -10,18 +10,25 @@
 // Joint limits are removed for both solvers (Simbody's ball mobilizers are
 // quaternions, the Assembler cannot bound them like our rotation-vector box).
 //
-// Equal convergence: per frame, the optimum is a very tight solve of the
-// pure marker cost (ours, prior 1e-12, tolerances 1e-12) started from the
-// solver's own result: started from the true pose instead, it ended 40 to
-// 1300 um from both solvers' results on human41 with 20 markers and on
-// human115, which then measured which minimum rather than convergence.
-// A solver's distance to it is the RMS over markers of the distance between
-// its marker positions and the optimum's (near the optimum, sqrt of the
-// excess cost over the marker count); a configuration counts when the RMS of
-// that over all frames is <= 10 um. Simbody's poses are read back into our
-// coordinates (SimbodyModel::Pose). Ours runs at its default prior
-// (1e-4) and at weaker ones, Simbody at accuracies 1e-5 (OpenSim's default),
-// 1e-6 and 1e-7; the ratio uses the fastest configuration of each that counts.
+// Equal convergence (bench/support/ik_optimum.h): per frame, the optimum is
+// a very tight solve of the pure marker cost (ours, prior 1e-12, Newton
+// steps, tolerances 1e-12) started from the solver's own result. A solver's
+// distance to it is the RMS over markers of the distance between its marker
+// positions and the optimum's (near the optimum, sqrt of the excess cost
+// over the marker count); a configuration counts when the RMS of that over
+// all frames is <= 10 um. The spread column is the same tight solve started
+// from the true pose instead, against the first: where it is above 10 um
+// (human115, human41 with 20 markers) the pure marker cost has several
+// minima within reach and the 10 um test measures which minimum as much as
+// convergence. Ours is also judged against the optimum of its own cost (the
+// motion prior towards the previous frame's pose included, same tight
+// solve), with that optimum's spread: "converged" when both are <= 10 um;
+// a solver with a prior stays away from the pure optimum by the prior's
+// bias however well it converges (human115/40 at prior 1e-6: ~15 um).
+// Simbody's poses are read back into our coordinates (SimbodyModel::Pose).
+// Ours runs at its default prior (1e-4) and at weaker ones, Simbody at
+// accuracies 1e-5 (OpenSim's default), 1e-6 and 1e-7; the ratio uses the
+// fastest configuration of each that counts.
 // Frame times are thread CPU time. Debian's Simbody is a build without NDEBUG
 // (asserts on), 1.3-2x slower than a Release build (DESIGN.md 7): the ratio is
 // against that build.
@@ -44,6 +51,7 @@
 #include <vector>
 
 #include "bench/simbody/model_to_simbody.h"
+#include "bench/support/ik_optimum.h"
 #include "bench/support/marker_trial.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
@@ -55,41 +63,6 @@ constexpr double kDurationS = 10.0;  // 300 frames
 constexpr double kNoiseM = 0.001;
 constexpr double kEqualConvergenceM = 10e-6;
 constexpr double kFkToleranceM = 1e-9;
-
-// The optimum a solution converges to: a very tight solve of the pure marker
-// cost (ours, prior 1e-12, tolerances 1e-12) started from it. Returns the RMS
-// over markers of the distance between the solution's markers and the
-// optimum's.
-class Optimum {
- public:
-  explicit Optimum(const Model& model) : model_(model), workspace_(model), fk_(model) {
-    tight_.prior_rotation_weight = tight_.prior_translation_weight = 1e-12;
-    tight_.default_rotation_weight = tight_.default_translation_weight = 1e-12;
-    tight_.step_tolerance = 1e-12;
-    tight_.cost_tolerance = 1e-15;
-    tight_.max_iterations = 2000;
-    // Newton steps: the same optimum (distances equal to 0.01 um on every
-    // configuration of human115/40) in ~20 iterations instead of ~250.
-    tight_.second_order = true;
-  }
-  double Distance(const MarkerPositions& targets, const Eigen::VectorXd& solution) {
-    ForwardKinematics(model_, solution, &fk_);
-    Eigen::VectorXd x = solution;
-    SolveMarkerIk(model_, tight_, targets, &x, &workspace_, &summary_);
-    double sum = 0;
-    for (int m = 0; m < model_.num_markers(); ++m) {
-      sum += (fk_.marker_in_world[m] - workspace_.kinematics().marker_in_world[m]).squaredNorm();
-    }
-    return std::sqrt(sum / model_.num_markers());
-  }
-
- private:
-  const Model& model_;
-  MarkerIkOptions tight_;
-  MarkerIkWorkspace workspace_;
-  KinematicsData fk_;
-  MarkerIkSummary summary_;
-};
 
 // The shared trial with joint limits removed (after the motion was made
 // within them): Simbody's quaternion balls cannot be bounded like our box.
@@ -107,13 +80,23 @@ struct Run {
   std::string solver;  // "mc" or "simbody"
   double setting = 0;  // prior weight or accuracy
   double frames_per_s = 0, median_ms = 0, p99_ms = 0;
-  double distance_rms_m = 0;  // to the optimum it converges to (Optimum)
+  double distance_rms_m = 0;  // to the pure marker cost's optimum (bench::IkOptimum)
+  double spread_rms_m = 0;    // that optimum from the true pose vs from the solution
+  double own_rms_m = 0;       // to the optimum of the solver's own cost (its prior)
+  double own_spread_rms_m = 0;
   int failures = 0;
   bool Counts() const { return failures == 0 && distance_rms_m <= kEqualConvergenceM; }
+  // Converged to the optimum of its own cost, and that optimum is unique to
+  // within the same 10 um.
+  bool Converged() const {
+    return failures == 0 && own_rms_m <= kEqualConvergenceM &&
+           own_spread_rms_m <= kEqualConvergenceM;
+  }
 };
 
 // Frame times -> frames/s, median, p99; marker distances -> RMS.
-Run Summarise(std::vector<double> frame_ms, double sum_squares, int64_t count) {  // of distances
+Run Summarise(std::vector<double> frame_ms, const bench::RmsSum& pure, const bench::RmsSum& spread,
+              const bench::RmsSum& own, const bench::RmsSum& own_spread) {
   Run run;
   double total = 0;
   for (double ms : frame_ms) total += ms;
@@ -121,7 +104,10 @@ Run Summarise(std::vector<double> frame_ms, double sum_squares, int64_t count) {
   run.frames_per_s = 1e3 * frame_ms.size() / total;
   run.median_ms = frame_ms[frame_ms.size() / 2];
   run.p99_ms = frame_ms[std::min(frame_ms.size() - 1, frame_ms.size() * 99 / 100)];
-  run.distance_rms_m = std::sqrt(sum_squares / std::max<int64_t>(1, count));
+  run.distance_rms_m = pure.Rms();
+  run.spread_rms_m = spread.Rms();
+  run.own_rms_m = own.Rms();
+  run.own_spread_rms_m = own_spread.Rms();
   return run;
 }
 
@@ -132,22 +118,23 @@ Run RunOurs(const bench::MarkerTrial& trial, double prior_weight, int repeats) {
   MarkerIkWorkspace workspace(model);
   MarkerIkSummary summary;
   std::vector<double> frame_ms;
-  double sum_squares = 0;
-  int64_t count = 0;
-  Optimum optimum(model);
+  bench::RmsSum pure, spread, own, own_spread;
+  bench::IkOptimum pure_optimum(model, bench::PureMarkerCost());
+  bench::IkOptimum own_optimum(model, options);
+  Eigen::VectorXd prior_pose;
   for (int r = 0; r < repeats; ++r) {
     Eigen::VectorXd q = trial.truth[0];
     for (size_t t = 0; t < trial.targets.size(); ++t) {
+      if (r == 0) prior_pose = q;
       const double begin = bench::ThreadCpuMs();
       SolveMarkerIk(model, options, trial.targets[t], &q, &workspace, &summary);
       frame_ms.push_back(bench::ThreadCpuMs() - begin);
       if (r > 0) continue;
-      const double d = optimum.Distance(trial.targets[t], q);
-      sum_squares += d * d;
-      ++count;
+      pure_optimum.Measure(trial.targets[t], q, q, trial.truth[t], &pure, &spread);
+      own_optimum.Measure(trial.targets[t], prior_pose, q, trial.truth[t], &own, &own_spread);
     }
   }
-  Run run = Summarise(frame_ms, sum_squares, count);
+  Run run = Summarise(frame_ms, pure, spread, own, own_spread);
   run.solver = "mc";
   run.setting = prior_weight;
   return run;
@@ -176,10 +163,9 @@ Run RunSimbody(const bench::MarkerTrial& trial, SimbodyModel* simbody, double ac
   markers->moveAllObservations(observations);
   assembler.initialize(state);
   std::vector<double> frame_ms;
-  double sum_squares = 0;
-  int64_t count = 0;
+  bench::RmsSum pure, spread;
   int failures = 0;
-  Optimum optimum(model);
+  bench::IkOptimum pure_optimum(model, bench::PureMarkerCost());
   Eigen::VectorXd q = trial.truth[0];
   for (size_t t = 0; t < trial.targets.size(); ++t) {
     load(t);
@@ -198,11 +184,10 @@ Run RunSimbody(const bench::MarkerTrial& trial, SimbodyModel* simbody, double ac
     frame_ms.push_back(bench::ThreadCpuMs() - begin);
     simbody->system().realize(state, SimTK::Stage::Position);
     q = simbody->Pose(state, q);
-    const double d = optimum.Distance(trial.targets[t], q);
-    sum_squares += d * d;
-    ++count;
+    pure_optimum.Measure(trial.targets[t], q, q, trial.truth[t], &pure, &spread);
   }
-  Run run = Summarise(frame_ms, sum_squares, count);
+  // Simbody's cost is the pure marker cost: its own optimum is that one.
+  Run run = Summarise(frame_ms, pure, spread, pure, spread);
   run.solver = "simbody";
   run.setting = accuracy;
   run.failures = failures;
@@ -279,7 +264,8 @@ double Exponent(const std::vector<double>& dof, const std::vector<double>& ms) {
 void PrintTable() {
   std::printf(
       "\nmodel      markers DOF  solver   setting  frames/s/core  median ms  p99 ms  "
-      "p99/med  dist. to optimum um  counts\n");
+      "p99/med  to optimum um  spread um  counts  to own optimum um  own spread um  "
+      "converged\n");
   for (int markers : {20, 40}) {
     std::vector<double> dofs, ours_ms, theirs_ms;
     for (const auto& [key, entry] : Results()) {
@@ -287,15 +273,30 @@ void PrintTable() {
       const auto& [name, result] = entry;
       const Run* best_ours = nullptr;
       const Run* best_theirs = nullptr;
+      const Run* converged_ours = nullptr;
       for (const Run& run : result.runs) {
         std::printf(
-            "%-10s %7d %4d %-8s %7.0e %14.0f %10.4f %7.4f %8.2f %20.2f  %s%s\n", name.c_str(),
-            markers, result.dof, run.solver.c_str(), run.setting, run.frames_per_s, run.median_ms,
-            run.p99_ms, run.p99_ms / run.median_ms, run.distance_rms_m * 1e6,
-            run.Counts() ? "yes" : "no",
+            "%-10s %7d %4d %-8s %7.0e %14.0f %10.4f %7.4f %8.2f %13.2f %10.2f  %-6s %17.2f "
+            "%14.2f  %s%s\n",
+            name.c_str(), markers, result.dof, run.solver.c_str(), run.setting, run.frames_per_s,
+            run.median_ms, run.p99_ms, run.p99_ms / run.median_ms, run.distance_rms_m * 1e6,
+            run.spread_rms_m * 1e6, run.Counts() ? "yes" : "no", run.own_rms_m * 1e6,
+            run.own_spread_rms_m * 1e6, run.Converged() ? "yes" : "no",
             run.failures > 0 ? (" (" + std::to_string(run.failures) + " failed)").c_str() : "");
         const Run*& best = run.solver == "mc" ? best_ours : best_theirs;
         if (run.Counts() && (best == nullptr || run.frames_per_s > best->frames_per_s)) best = &run;
+        if (run.solver == "mc" && run.Converged() &&
+            (converged_ours == nullptr || run.frames_per_s > converged_ours->frames_per_s)) {
+          converged_ours = &run;
+        }
+      }
+      if (converged_ours != nullptr) {
+        std::printf(
+            "%-10s %7d %4d converged to its own cost's optimum (<= 10 um, unique to 10 um): mc "
+            "(prior %.0e) %.0f frames/s, %.2f um, p99/median %.2f\n",
+            name.c_str(), markers, result.dof, converged_ours->setting,
+            converged_ours->frames_per_s, converged_ours->own_rms_m * 1e6,
+            converged_ours->p99_ms / converged_ours->median_ms);
       }
       std::printf("%-10s %7d %4d FK check: Simbody within %.1e m of ours\n", name.c_str(), markers,
                   result.dof, result.fk_difference_m);

@@ -12,10 +12,12 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "core/kinematics/kinematics.h"
+#include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/pose_file.h"
@@ -24,6 +26,7 @@
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
 #include "tools/mc-eval/score_pose.h"
+#include "tools/mc-synth/motion.h"
 #include "tools/mc-synth/synth.h"
 
 namespace mc {
@@ -177,6 +180,57 @@ TEST_P(SolveModelTest, OneMillimetreNoise) {
 
 INSTANTIATE_TEST_SUITE_P(Models, SolveModelTest,
                          ::testing::Values("human20", "human34", "human41", "human115"));
+
+// The per-frame solve of mc-solve's defaults (prior 1e-4 towards the previous
+// frame) stops at the optimum of its cost, also on human115's redundant
+// chains, and that optimum is unique: a very tight Newton solve from the
+// solution and one from the true pose end on the same markers. The figures
+// of bench/solve_bench and bench/simbody_bench rest on this (measured over
+// 300 frames: 0.07 um RMS, 0.7 um at worst; the two optima within 0.001 um).
+TEST(SolveTest, Human115PerFrameSolvesReachTheirUniqueOptimum) {
+  Model model = ReadModelFile((test::SourceDir() / "models" / "human115.yaml").string());
+  ReadMarkerSetFile(MarkerSet("human115", 40), &model);
+  ProceduralMotionOptions motion;
+  motion.duration_s = test::kSanitized ? 0.5 : 3.0;
+  const Eigen::MatrixXd truth = ProceduralMotion(model, motion);
+  MarkerIkOptions options;  // mc-solve's: prior 1e-4, 20 iterations
+  MarkerIkOptions tight;    // the same cost, solved to rounding
+  tight.step_tolerance = 1e-12;
+  tight.cost_tolerance = 1e-15;
+  tight.max_iterations = 2000;
+  tight.second_order = true;
+  MarkerIkWorkspace workspace(model), tight_workspace(model);
+  MarkerIkSummary summary, tight_summary;
+  KinematicsData data(model), optimum(model);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  auto rms = [&](const KinematicsData& a, const KinematicsData& b) {
+    double sum = 0;
+    for (int m = 0; m < model.num_markers(); ++m) {
+      sum += (a.marker_in_world[m] - b.marker_in_world[m]).squaredNorm();
+    }
+    return std::sqrt(sum / model.num_markers());
+  };
+  Eigen::VectorXd q = truth.row(0).transpose();
+  for (int t = 0; t < truth.rows(); ++t) {
+    const Eigen::VectorXd q_true = truth.row(t).transpose();
+    ForwardKinematics(model, q_true, &data);
+    MarkerPositions targets(model.num_markers(), 3);
+    for (int m = 0; m < model.num_markers(); ++m) {
+      for (int c = 0; c < 3; ++c) targets(m, c) = data.marker_in_world[m][c] + noise(rng);
+    }
+    const Eigen::VectorXd prior = q;
+    SolveMarkerIk(model, options, targets, &q, &workspace, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    Eigen::VectorXd x = q;
+    SolveMarkerIk(model, tight, targets, prior, &x, &tight_workspace, &tight_summary);
+    optimum = tight_workspace.kinematics();
+    EXPECT_LT(rms(workspace.kinematics(), optimum), 3e-6) << "frame " << t;
+    x = q_true;
+    SolveMarkerIk(model, tight, targets, prior, &x, &tight_workspace, &tight_summary);
+    EXPECT_LT(rms(tight_workspace.kinematics(), optimum), 0.1e-6) << "frame " << t;
+  }
+}
 
 // The truth is never read: a copy without it gives the same pose, bit for bit.
 TEST(SolveTest, SameOutputWithoutTruth) {
