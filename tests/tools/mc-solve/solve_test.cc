@@ -183,10 +183,12 @@ INSTANTIATE_TEST_SUITE_P(Models, SolveModelTest,
 
 // The per-frame solve of mc-solve's defaults (prior 1e-4 towards the previous
 // frame) stops at the optimum of its cost, also on human115's redundant
-// chains, and that optimum is unique: a very tight Newton solve from the
-// solution and one from the true pose end on the same markers. The figures
-// of bench/solve_bench and bench/simbody_bench rest on this (measured over
-// 300 frames: 0.07 um RMS, 0.7 um at worst; the two optima within 0.001 um).
+// chains, and on this stretch of motion that optimum is unique: a very tight
+// Newton solve from the solution and one from the true pose end on the same
+// markers. bench/solve_bench and bench/simbody/simbody_bench measure the
+// same over 600 / 300 frames (tools/mc-solve/README.md, "human115 at
+// 10 um"). Measured here: at most 0.8 um from the optimum, the two optima
+// within 0.0001 um.
 TEST(SolveTest, Human115PerFrameSolvesReachTheirUniqueOptimum) {
   Model model = ReadModelFile((test::SourceDir() / "models" / "human115.yaml").string());
   ReadMarkerSetFile(MarkerSet("human115", 40), &model);
@@ -212,6 +214,7 @@ TEST(SolveTest, Human115PerFrameSolvesReachTheirUniqueOptimum) {
     return std::sqrt(sum / model.num_markers());
   };
   Eigen::VectorXd q = truth.row(0).transpose();
+  double worst_distance = 0, worst_spread = 0;
   for (int t = 0; t < truth.rows(); ++t) {
     const Eigen::VectorXd q_true = truth.row(t).transpose();
     ForwardKinematics(model, q_true, &data);
@@ -225,11 +228,19 @@ TEST(SolveTest, Human115PerFrameSolvesReachTheirUniqueOptimum) {
     Eigen::VectorXd x = q;
     SolveMarkerIk(model, tight, targets, prior, &x, &tight_workspace, &tight_summary);
     optimum = tight_workspace.kinematics();
-    EXPECT_LT(rms(workspace.kinematics(), optimum), 3e-6) << "frame " << t;
+    const double distance = rms(workspace.kinematics(), optimum);
+    EXPECT_LT(distance, 3e-6) << "frame " << t;
     x = q_true;
     SolveMarkerIk(model, tight, targets, prior, &x, &tight_workspace, &tight_summary);
-    EXPECT_LT(rms(tight_workspace.kinematics(), optimum), 0.1e-6) << "frame " << t;
+    const double spread = rms(tight_workspace.kinematics(), optimum);
+    EXPECT_LT(spread, 0.1e-6) << "frame " << t;
+    worst_distance = std::max(worst_distance, distance);
+    worst_spread = std::max(worst_spread, spread);
   }
+  std::printf(
+      "[ figures  ] human115/40, %d frames: at most %.3f um from the optimum, optima from the "
+      "solution and from the truth within %.4f um\n",
+      static_cast<int>(truth.rows()), worst_distance * 1e6, worst_spread * 1e6);
 }
 
 // The truth is never read: a copy without it gives the same pose, bit for bit.
