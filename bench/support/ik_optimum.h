@@ -25,7 +25,8 @@
 // minimum a solver found as much as how far it converged. With 40 markers
 // on human115 the pure marker cost has such minima (a 1 mm noise fit along
 // chains that markers barely constrain); the default prior (1e-4) makes the
-// optimum unique.
+// optimum unique (with joint limits, on all but 1 of solve_bench's 600
+// frames).
 
 #include <algorithm>
 #include <cmath>
