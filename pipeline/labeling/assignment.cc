@@ -9,21 +9,12 @@
 namespace mc {
 namespace {
 
-constexpr int kBuckets = 1024;  // power of two
 // Cells of twice the smallest gate: a marker's gate (up to ~3x the base
 // gate after a gap or for a fast marker) spans 2-4 cells per axis instead
 // of 3-8, and a wide gate no longer scans every point.
 constexpr double kCellGates = 2.0;
-constexpr int kMaxQueryCells = 343;  // beyond 7^3 cells a marker scans all points
-constexpr double kNoEdge = 1e6;      // cost of a pair that is not a candidate
+constexpr double kNoEdge = 1e6;  // cost of a pair that is not a candidate
 constexpr double kImprovement = 1e-12;
-
-inline int Bucket(int64_t x, int64_t y, int64_t z) {
-  const uint64_t h = static_cast<uint64_t>(x) * 73856093ULL ^
-                     static_cast<uint64_t>(y) * 19349663ULL ^
-                     static_cast<uint64_t>(z) * 83492791ULL;
-  return static_cast<int>(h & (kBuckets - 1));
-}
 
 template <typename T>
 void GrowTo(std::vector<T>* v, size_t n) {
@@ -54,13 +45,9 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
   // gates after a gap never allocate mid-trial.
   cand_point_.reserve(m * n);
   cand_cost_.reserve(m * n);
-  GrowTo(&bucket_start_, kBuckets + 1);
-  GrowTo(&bucket_count_, kBuckets);
-  GrowTo(&bucket_points_, n);
-  GrowTo(&bucket_entries_, n);
+  hash_.Reserve(static_cast<int>(n));
   GrowTo(&gathered_point_, n + 1);
   GrowTo(&gathered_d2_, n + 1);
-  GrowTo(&point_bucket_, 3 * n);
   GrowTo(&owner_of_point_, n);
   GrowTo(&current_cost_, m);
   pairs_.reserve(m * n);
@@ -79,10 +66,6 @@ void LabelAssigner::Reserve(int max_markers, int max_points) {
 void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
   const int M = in.num_markers, N = in.num_points;
   GrowTo(&cand_offsets_, M + 1);
-  GrowTo(&point_bucket_, 3 * static_cast<size_t>(N));
-  GrowTo(&bucket_points_, N);
-  GrowTo(&bucket_start_, kBuckets + 1);
-  GrowTo(&bucket_count_, kBuckets);
   cand_point_.clear();
   cand_cost_.clear();
   double cell = std::numeric_limits<double>::infinity();
@@ -95,33 +78,10 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     std::fill(cand_offsets_.begin(), cand_offsets_.begin() + M + 1, 0);
     return;
   }
-  // Counting sort of the usable points into hash buckets of cells of size `cell`.
-  std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
-  int* cells = point_bucket_.data();
-  for (int p = 0; p < N; ++p) {
-    const Eigen::Vector3d& x = in.points[p];
-    const bool usable = (in.taken == nullptr || !in.taken[p]) && x.allFinite();
-    if (!usable) {
-      cells[3 * p] = std::numeric_limits<int>::min();
-      continue;
-    }
-    for (int k = 0; k < 3; ++k) cells[3 * p + k] = static_cast<int>(std::floor(x[k] / cell));
-    ++bucket_count_[Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2])];
-  }
-  bucket_start_[0] = 0;
-  for (int b = 0; b < kBuckets; ++b) bucket_start_[b + 1] = bucket_start_[b] + bucket_count_[b];
-  std::fill(bucket_count_.begin(), bucket_count_.begin() + kBuckets, 0);
-  GrowTo(&bucket_entries_, N);
+  hash_.Build(in.points, N, cell, in.taken);
   // A marker gathers each point at most once, and writes one past the last.
   GrowTo(&gathered_point_, N + 1);
   GrowTo(&gathered_d2_, N + 1);
-  for (int p = 0; p < N; ++p) {
-    if (cells[3 * p] == std::numeric_limits<int>::min()) continue;
-    const int b = Bucket(cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]);
-    const int i = bucket_start_[b] + bucket_count_[b]++;
-    bucket_points_[i] = p;
-    bucket_entries_[i] = {in.points[p], {cells[3 * p], cells[3 * p + 1], cells[3 * p + 2]}, p};
-  }
 
   int begin = 0;
   for (int m = 0; m < M; ++m) {
@@ -137,37 +97,12 @@ void LabelAssigner::BuildCandidates(const AssignmentInput& in) {
     // unpredictable), then sorted by cost: the order the scan would give by
     // inserting each one (stable, ties in scan order).
     int found = 0;
-    auto consider_at = [&](int p, const Eigen::Vector3d& x, bool in_cell) {
+    hash_.ForEachNear(centre, gate, [&](int p, const Eigen::Vector3d& x, bool in_cell) {
       const double d2 = (x - centre).squaredNorm();
       gathered_point_[found] = p;
       gathered_d2_[found] = d2;
       found += (d2 < gate2) & in_cell;
-    };
-    int lo[3], hi[3];
-    int64_t query_cells = 1;
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = static_cast<int>(std::floor((centre[k] - gate) / cell));
-      hi[k] = static_cast<int>(std::floor((centre[k] + gate) / cell));
-      query_cells *= hi[k] - lo[k] + 1;
-    }
-    if (query_cells > kMaxQueryCells || query_cells > N) {
-      for (int p = 0; p < N; ++p) {
-        consider_at(p, in.points[p], cells[3 * p] != std::numeric_limits<int>::min());
-      }
-    } else {
-      for (int x = lo[0]; x <= hi[0]; ++x) {
-        for (int y = lo[1]; y <= hi[1]; ++y) {
-          for (int z = lo[2]; z <= hi[2]; ++z) {
-            const int b = Bucket(x, y, z);
-            for (int i = bucket_start_[b]; i < bucket_start_[b + 1]; ++i) {
-              // Another cell may share the bucket.
-              const BucketEntry& e = bucket_entries_[i];
-              consider_at(e.point, e.x, e.cell[0] == x && e.cell[1] == y && e.cell[2] == z);
-            }
-          }
-        }
-      }
-    }
+    });
     cand_point_.resize(begin + found);
     cand_cost_.resize(begin + found);
     for (int f = 0; f < found; ++f) {

@@ -18,14 +18,16 @@
 //                   pairs only, with one "no label" column per marker (each
 //                   marker's search stays within its group of markers whose
 //                   gates share points: the paper's local problems).
-// Candidates come from a spatial hash of the points (cells of twice the
-// smallest gate), so building them costs O(markers + points) for gates near
-// the base gate and a fixed marker density.
+// Candidates come from a spatial hash of the points (point_hash.h; cells of
+// twice the smallest gate), so building them costs O(markers + points) for
+// gates near the base gate and a fixed marker density.
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "pipeline/labeling/point_hash.h"
 
 namespace mc {
 
@@ -76,16 +78,7 @@ class LabelAssigner {
   // Candidates, CSR per marker, sorted by cost.
   std::vector<int> cand_offsets_, cand_point_;
   std::vector<double> cand_cost_;
-  // Spatial hash of the points.
-  std::vector<int> bucket_start_, bucket_count_, bucket_points_, point_bucket_;
-  // Each bucket's points with their positions and cells, contiguous: a
-  // query reads them in one pass.
-  struct BucketEntry {
-    Eigen::Vector3d x;
-    int cell[3];
-    int point;
-  };
-  std::vector<BucketEntry> bucket_entries_;
+  PointHash hash_;  // the usable points
   // One marker's points within its gate, before they are sorted.
   std::vector<int> gathered_point_;
   std::vector<double> gathered_d2_;

@@ -10,6 +10,11 @@ namespace mc {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The hash of labeled points: cells of twice the smallest gate, as the
+// assignment's (assignment.cc).
+constexpr double kCellGates = 2.0;
+// Below this many markers a scan of every partner costs less than the hash.
+constexpr int kHashFromMarkers = 64;
 
 }  // namespace
 
@@ -26,6 +31,9 @@ SwapChecker::SwapChecker(const Model& model)
   pairs_.resize(std::max<size_t>(1, M * (M - 1) / 2));
   labeled_point_.resize(M);
   fit_poor_.resize(M);
+  poor_markers_.resize(M);
+  near_markers_.resize(M + 1);  // a gather writes one past the last
+  labeled_hash_.Reserve(static_cast<int>(M));
 }
 
 int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_m,
@@ -33,50 +41,79 @@ int SwapChecker::FindPairs(const Eigen::Vector3d* predicted, const double* gate_
                            double max_extra_cost, const double* residual_m,
                            double link_residual_m) {
   num_pairs_ = 0;
-  // Per marker, contiguous for the quick test below: its point (NaN when
-  // it has none) and whether its fit is poor.
+  // Per marker: its point (NaN when it has none, so the hash leaves it out)
+  // and whether its fit is poor.
+  int num_poor = 0;
+  double cell = std::numeric_limits<double>::infinity();
   for (int m = 0; m < num_markers_; ++m) {
     const int p = point_of_marker[m];
     labeled_point_[m] = p >= 0 ? points[p] : Eigen::Vector3d::Constant(kNaN);
     fit_poor_[m] = residual_m != nullptr && residual_m[m] > link_residual_m;
+    if (fit_poor_[m]) poor_markers_[num_poor++] = m;
+    if (p >= 0 && gate_m[m] > 0) cell = std::min(cell, gate_m[m]);
   }
-  for (int a = 0; a < num_markers_; ++a) {
-    const int pa = point_of_marker[a];
-    if (pa < 0 || !(gate_m[a] > 0)) continue;
+  if (!std::isfinite(cell)) return 0;
+  const bool use_hash = num_markers_ >= kHashFromMarkers;
+  if (use_hash) labeled_hash_.Build(labeled_point_.data(), num_markers_, kCellGates * cell);
+  auto consider = [&](int a, int b) {
+    const int pa = point_of_marker[a], pb = point_of_marker[b];
+    if (pb < 0 || !(gate_m[b] > 0)) return;
     const double ga2 = gate_m[a] * gate_m[a];
-    const Eigen::Vector3d& predicted_a = predicted[a];
-    for (int b = a + 1; b < num_markers_; ++b) {
-      // Quick: without a poor fit on either side a pair needs b's point
-      // within a's gate (cross_a < 1 below); this rejects only what the
-      // full test rejects.
-      if (!fit_poor_[a] && !fit_poor_[b] &&
-          (labeled_point_[b] - predicted_a).squaredNorm() >= ga2) {
-        continue;
+    // A pair on one link (its rigid fit tells, whatever the gates say:
+    // the prediction may come from frames that held the swap), or one
+    // ambiguous one way only (a hand turned to fit a wrist marker on the
+    // finger's point keeps the finger's prediction on the wrist's point,
+    // the wrist's own far off), is tried only when the fit is poor.
+    const bool poor = residual_m != nullptr &&
+                      std::max(residual_m[a], residual_m[b]) > link_residual_m &&
+                      (points[pa] - points[pb]).squaredNorm() <
+                          kMaxResidualPairDistanceM * kMaxResidualPairDistanceM;
+    const bool same_link = marker_link_[a] == marker_link_[b];
+    if (same_link && !poor) return;
+    const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
+    if (cross_a >= 1 && !poor) return;
+    const double gb2 = gate_m[b] * gate_m[b];
+    const double cross_b = (points[pa] - predicted[b]).squaredNorm() / gb2;
+    if (cross_b >= 1 && (!poor || (cross_a >= 1 && !same_link))) return;
+    const double extra = cross_a + cross_b - (points[pa] - predicted[a]).squaredNorm() / ga2 -
+                         (points[pb] - predicted[b]).squaredNorm() / gb2;
+    if (same_link || cross_a >= 1 || cross_b >= 1) {
+      pairs_[num_pairs_++] = {true, extra, {a, b}};
+    } else if (extra <= max_extra_cost) {
+      pairs_[num_pairs_++] = {false, extra, {a, b}};
+    }
+  };
+  for (int a = 0; a < num_markers_; ++a) {
+    if (point_of_marker[a] < 0 || !(gate_m[a] > 0)) continue;
+    if (fit_poor_[a]) {
+      for (int b = a + 1; b < num_markers_; ++b) consider(a, b);
+      continue;
+    }
+    // Without a poor fit on either side a pair needs b's point within a's
+    // gate (cross_a < 1): those markers from the hash, merged in marker
+    // order with the poorly fitting ones, so the pairs come in the order a
+    // scan of every b gives.
+    const Eigen::Vector3d& centre = predicted[a];
+    const double ga2 = gate_m[a] * gate_m[a];
+    if (!use_hash) {
+      for (int b = a + 1; b < num_markers_; ++b) {
+        if (fit_poor_[b] || (labeled_point_[b] - centre).squaredNorm() < ga2) consider(a, b);
       }
-      const int pb = point_of_marker[b];
-      if (pb < 0 || !(gate_m[b] > 0)) continue;
-      // A pair on one link (its rigid fit tells, whatever the gates say:
-      // the prediction may come from frames that held the swap), or one
-      // ambiguous one way only (a hand turned to fit a wrist marker on the
-      // finger's point keeps the finger's prediction on the wrist's point,
-      // the wrist's own far off), is tried only when the fit is poor.
-      const bool poor = residual_m != nullptr &&
-                        std::max(residual_m[a], residual_m[b]) > link_residual_m &&
-                        (points[pa] - points[pb]).squaredNorm() <
-                            kMaxResidualPairDistanceM * kMaxResidualPairDistanceM;
-      const bool same_link = marker_link_[a] == marker_link_[b];
-      if (same_link && !poor) continue;
-      const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
-      if (cross_a >= 1 && !poor) continue;
-      const double gb2 = gate_m[b] * gate_m[b];
-      const double cross_b = (points[pa] - predicted[b]).squaredNorm() / gb2;
-      if (cross_b >= 1 && (!poor || (cross_a >= 1 && !same_link))) continue;
-      const double extra = cross_a + cross_b - (points[pa] - predicted[a]).squaredNorm() / ga2 -
-                           (points[pb] - predicted[b]).squaredNorm() / gb2;
-      if (same_link || cross_a >= 1 || cross_b >= 1) {
-        pairs_[num_pairs_++] = {true, extra, {a, b}};
-      } else if (extra <= max_extra_cost) {
-        pairs_[num_pairs_++] = {false, extra, {a, b}};
+      continue;
+    }
+    int found = 0;
+    labeled_hash_.ForEachNear(centre, gate_m[a], [&](int b, const Eigen::Vector3d& x, bool in) {
+      near_markers_[found] = b;
+      found += in & ((x - centre).squaredNorm() < ga2) & (b > a) & !fit_poor_[b];
+    });
+    std::sort(near_markers_.begin(), near_markers_.begin() + found);
+    int i = 0, j = std::upper_bound(poor_markers_.begin(), poor_markers_.begin() + num_poor, a) -
+                   poor_markers_.begin();
+    while (i < found || j < num_poor) {
+      if (j == num_poor || (i < found && near_markers_[i] < poor_markers_[j])) {
+        consider(a, near_markers_[i++]);
+      } else {
+        consider(a, poor_markers_[j++]);
       }
     }
   }

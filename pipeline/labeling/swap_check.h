@@ -25,6 +25,7 @@
 
 #include "core/kinematics/marker_ik.h"
 #include "core/kinematics/model.h"
+#include "pipeline/labeling/point_hash.h"
 
 namespace mc {
 
@@ -114,8 +115,12 @@ class SwapChecker {
   };
   std::vector<Pair> pairs_;
   std::vector<int> marker_link_;
-  std::vector<Eigen::Vector3d> labeled_point_;  // FindPairs: per marker
+  // FindPairs: per marker, its point and whether it fits poorly; the
+  // poorly fitting markers; a marker's partners near it.
+  std::vector<Eigen::Vector3d> labeled_point_;
   std::vector<uint8_t> fit_poor_;
+  std::vector<int> poor_markers_, near_markers_;
+  PointHash labeled_hash_;
   // Pairs found by a residual: their points closer than this.
   static constexpr double kMaxResidualPairDistanceM = 0.12;
   int num_markers_ = 0;

@@ -1,5 +1,6 @@
 // The labeling solvers against brute force, the gate, and the predictor's
-// extrapolation weights.
+// extrapolation weights; the point hash and the swap check's pair search
+// (with and without the hash) against brute force.
 
 #include "pipeline/labeling/assignment.h"
 
@@ -11,7 +12,10 @@
 #include <random>
 #include <vector>
 
+#include "formats/subject/model_file.h"
+#include "pipeline/labeling/point_hash.h"
 #include "pipeline/labeling/predictor.h"
+#include "pipeline/labeling/swap_check.h"
 #include "tests/support/test_support.h"
 
 namespace mc {
@@ -131,6 +135,114 @@ TEST(LabelAssignment, ExactMatchesBruteForceOnDenseClusters) {
   }
   // The optimum often gives markers other than their nearest point.
   EXPECT_GE(max_component_rerouted, 2);
+}
+
+TEST(LabelPointHash, VisitsEveryPointWithinTheRadiusOnce) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  std::vector<Eigen::Vector3d> points(300);
+  for (auto& x : points) x = Eigen::Vector3d(u(rng), u(rng), u(rng));
+  points[7] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::vector<uint8_t> skip(points.size(), 0);
+  skip[11] = skip[12] = 1;
+  PointHash hash;
+  hash.Build(points.data(), static_cast<int>(points.size()), 0.08, skip.data());
+  // Small radii go through the cells, 0.9 m through the scan of every point.
+  for (double radius : {0.03, 0.05, 0.12, 0.9}) {
+    for (int q = 0; q < 50; ++q) {
+      const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
+      std::vector<int> got, want;
+      hash.ForEachNear(centre, radius, [&](int p, const Eigen::Vector3d& x, bool in) {
+        if (in) EXPECT_EQ(x, points[p]);
+        if (in && (x - centre).norm() < radius) got.push_back(p);
+      });
+      for (int p = 0; p < static_cast<int>(points.size()); ++p) {
+        if (!skip[p] && p != 7 && (points[p] - centre).norm() < radius) want.push_back(p);
+      }
+      std::sort(got.begin(), got.end());
+      EXPECT_EQ(got, want) << "radius " << radius;
+    }
+  }
+}
+
+// The pair rule of SwapChecker::FindPairs (swap_check.h), pair by pair.
+std::vector<std::pair<int, int>> PairsByBruteForce(const Model& model,
+                                                   const std::vector<Eigen::Vector3d>& predicted,
+                                                   const std::vector<double>& gate,
+                                                   const std::vector<int>& labels,
+                                                   const std::vector<Eigen::Vector3d>& points,
+                                                   double max_extra, const double* residual,
+                                                   double residual_limit) {
+  std::vector<std::pair<int, int>> pairs;
+  const int M = model.num_markers();
+  for (int a = 0; a < M; ++a) {
+    for (int b = a + 1; b < M; ++b) {
+      const int pa = labels[a], pb = labels[b];
+      if (pa < 0 || pb < 0) continue;
+      const double ga2 = gate[a] * gate[a], gb2 = gate[b] * gate[b];
+      const bool poor = residual != nullptr &&
+                        std::max(residual[a], residual[b]) > residual_limit &&
+                        (points[pa] - points[pb]).norm() < 0.12;
+      const bool same_link = model.marker(a).link == model.marker(b).link;
+      const double cross_a = (points[pb] - predicted[a]).squaredNorm() / ga2;
+      const double cross_b = (points[pa] - predicted[b]).squaredNorm() / gb2;
+      const double extra = cross_a + cross_b - (points[pa] - predicted[a]).squaredNorm() / ga2 -
+                           (points[pb] - predicted[b]).squaredNorm() / gb2;
+      bool pair;
+      if (!poor) {
+        pair = !same_link && cross_a < 1 && cross_b < 1 && extra <= max_extra;
+      } else {
+        pair = same_link || cross_a < 1 || cross_b < 1;
+      }
+      if (pair) pairs.emplace_back(a, b);
+    }
+  }
+  return pairs;
+}
+
+// 40 markers are scanned pair by pair, 120 (each with two copies on its
+// link) go through the hash of the labeled points: both must find exactly
+// the rule's pairs.
+TEST(LabelSwapCheck, PairSearchMatchesBruteForceWithAndWithoutTheHash) {
+  for (int copies : {0, 2}) {
+    Model model = ReadModelFile((test::SourceDir() / "models" / "human41.yaml").string());
+    ReadMarkerSetFile((test::SourceDir() / "models" / "human41.markers40.yaml").string(), &model);
+    std::mt19937 rng(17 + copies);
+    std::normal_distribution<double> n(0, 1);
+    const std::vector<Marker> base = model.markers();
+    for (int c = 0; c < copies; ++c) {
+      for (Marker m : base) {
+        m.name += "_copy" + std::to_string(c);
+        model.AddMarker(m);
+      }
+    }
+    // Markers anywhere in a 40 cm cube (the links only tell which pairs
+    // share one), points near them: many pairs within each other's gates.
+    const int M = model.num_markers();
+    std::uniform_real_distribution<double> u(0, 0.4);
+    std::vector<Eigen::Vector3d> predicted(M), points(M);
+    std::vector<double> gate(M), residual(M);
+    std::vector<int> labels(M);
+    for (int m = 0; m < M; ++m) {
+      predicted[m] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      points[m] = predicted[m] + 0.012 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      gate[m] = 0.04 + 0.02 * (m % 3);
+      labels[m] = m % 13 == 5 ? -1 : m;          // some unlabeled
+      residual[m] = m % 17 == 3 ? 0.03 : 0.002;  // a few fit poorly
+    }
+    SwapChecker checker(model);
+    for (const double* res :
+         {static_cast<const double*>(nullptr), static_cast<const double*>(residual.data())}) {
+      const int found = checker.FindPairs(predicted.data(), gate.data(), labels.data(),
+                                          points.data(), 2.0, res, 0.01);
+      std::vector<std::pair<int, int>> got;
+      for (int i = 0; i < found; ++i) got.push_back(checker.pair(i));
+      std::sort(got.begin(), got.end());
+      const auto want = PairsByBruteForce(model, predicted, gate, labels, points, 2.0, res, 0.01);
+      EXPECT_EQ(got, want) << M << " markers, residuals " << (res != nullptr);
+      EXPECT_GT(want.size(), copies > 0 ? 20u : 3u) << M << " markers";
+    }
+  }
 }
 
 TEST(LabelAssignment, TakenPointsAndFixedMarkersAreLeftAlone) {
