@@ -247,11 +247,11 @@ void FramesWriter::WriteFrame(int64_t frame_index, std::span<const CameraFrame> 
              !frames[c].chunk.empty())
         << impl.cameras[c].id << ": kLz4 needs the encoded chunk of every image";
   }
-  bool deflate = impl.options.compression == FrameCompression::kDeflate;
+  const bool deflate = impl.options.compression == FrameCompression::kDeflate;
   if (deflate) {
     ParallelFor(
         0, static_cast<int64_t>(frames.size()), impl.options.num_threads, [&](int64_t c, int) {
-          if (frames[c].pixels == nullptr) return;
+          if (frames[c].pixels == nullptr || !frames[c].chunk.empty()) return;
           Impl::Camera& state = impl.states[c];
           state.filter_mask = h5::DeflateChunk(frames[c].pixels, impl.cameras[c].image_bytes(),
                                                impl.options.deflate_level, &state.chunk);
@@ -262,10 +262,10 @@ void FramesWriter::WriteFrame(int64_t frame_index, std::span<const CameraFrame> 
     Impl::Camera& state = impl.states[c];
     state.images.Resize(row + 1);
     if (frames[c].pixels == nullptr) continue;  // no chunk: reads as zeros, status says missing
-    if (deflate) {
+    if (deflate && frames[c].chunk.empty()) {
       state.images.WriteChunk({row, 0, 0}, state.chunk.data(), state.chunk.size(),
                               state.filter_mask);
-    } else if (impl.options.compression == FrameCompression::kLz4) {
+    } else if (impl.options.compression != FrameCompression::kNone) {
       state.images.WriteChunk({row, 0, 0}, frames[c].chunk.data(), frames[c].chunk.size(),
                               frames[c].chunk_filter_mask);
     } else {

@@ -56,9 +56,10 @@ enum class FrameCompression {
 };
 
 struct FramesWriterOptions {
-  // kDeflate: each image is zlib-compressed in-process (compress2) and written
-  // as a deflate-filtered chunk with H5Dwrite_chunk, so any HDF5 reader reads
-  // it; images that do not shrink are stored raw (filter skipped per chunk).
+  // kDeflate: each image is zlib-compressed in-process (libdeflate, or by the
+  // caller: CameraFrame::chunk) and written as a deflate-filtered chunk with
+  // H5Dwrite_chunk, so any HDF5 reader reads it; images that do not shrink are
+  // stored raw (filter skipped per chunk).
   FrameCompression compression = FrameCompression::kDeflate;
   int deflate_level = 1;      // 1-9; 1 is fast and shrinks dark marker images ~100×
   int num_threads = 1;        // threads compressing a frame's images (one per camera at most)
@@ -80,9 +81,12 @@ struct CameraFrame {
   FrameStatus status = FrameStatus::kOk;
   int64_t device_timestamp_ns = 0;  // the camera's clock
   int64_t host_timestamp_ns = 0;    // the recording host's clock (CLOCK_REALTIME)
-  // FrameCompression::kLz4 only (ignored otherwise): the encoded chunk of
-  // `pixels`, and 1 in `chunk_filter_mask` when it holds the raw image (the
-  // filter skipped for this chunk, because LZ4 would not shrink it).
+  // The encoded chunk of `pixels`, stored as is (so that callers encode in
+  // their own worker threads), and 1 in `chunk_filter_mask` when it holds the
+  // raw image (the filter skipped for this chunk, because it would not shrink
+  // it). kLz4: required (h5::Lz4ChunkEncoder). kDeflate: optional
+  // (h5::DeflateChunk at the writer's deflate_level); when empty the writer
+  // compresses the frame's images itself, num_threads at a time. kNone: ignored.
   std::span<const uint8_t> chunk;
   uint32_t chunk_filter_mask = 0;
 };

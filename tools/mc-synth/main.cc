@@ -98,6 +98,14 @@ int main(int argc, char** argv) {
                "Noise on every pixel (slow), not only around blobs");
   app.add_option("--bit-depth", render.bit_depth, "8 or 16")->capture_default_str();
   app.add_option("--frames-out", options.frames_path, "Write rendered images (frames file)");
+  std::string frames_compression = "lz4";
+  app.add_option("--frames-compression", frames_compression,
+                 "Images in the frames file: lz4 (HDF5 LZ4 filter 32004; other readers need "
+                 "hdf5-filter-plugin), deflate (any HDF5 reader; ~20x slower to write, ~3x to "
+                 "read) or none")
+      ->capture_default_str();
+  app.add_option("--deflate-level", options.deflate_level, "1-9, with --frames-compression deflate")
+      ->capture_default_str();
   app.add_option("--centroids-out", options.centroids_path, "Write 2D centroids (centroids file)");
   app.add_option("--points-out", options.points_path, "Write unlabeled 3D points (points file)");
   app.add_option("--labels-out", options.labels_path, "Write labeled markers (labels file)");
@@ -110,6 +118,16 @@ int main(int argc, char** argv) {
     if (!mc::ParsePlacement(placement, &options.placement)) {
       throw mc::UsageError("--placement must be fit, centre, mean or none, not '" + placement +
                            "'");
+    }
+    if (frames_compression == "lz4") {
+      options.frames_compression = mc::FrameCompression::kLz4;
+    } else if (frames_compression == "deflate") {
+      options.frames_compression = mc::FrameCompression::kDeflate;
+    } else if (frames_compression == "none") {
+      options.frames_compression = mc::FrameCompression::kNone;
+    } else {
+      throw mc::UsageError("--frames-compression must be lz4, deflate or none, not '" +
+                           frames_compression + "'");
     }
     options.threads = common.threads;
     options.command_line = mc::CommandLineString(argc, argv);

@@ -17,6 +17,8 @@
 #include "formats/calibration/calibration_file.h"
 #include "formats/calibration/floor_file.h"
 #include "formats/calibration/wand_file.h"
+#include "formats/hdf5/chunk_compression.h"
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
 #include "formats/stage/labels_file.h"
@@ -163,7 +165,8 @@ Provenance MakeProvenance(const SynthOptions& options) {
 
 // Renders every camera-frame (in parallel, a batch of frames at a time) and
 // streams them to a frames file: the true projections of the visible markers
-// plus the ghosts (dimmer reflections), on a dark sensor with noise.
+// plus the ghosts (dimmer reflections), on a dark sensor with noise. Each
+// worker encodes the images it rendered; the writer only stores the chunks.
 void WriteSynthFrames(const SynthOptions& options, const Calibration& calibration,
                       const TrialInfo& trial, const std::vector<FrameObservation>& observations,
                       const TruthData& truth, const Provenance& provenance) {
@@ -176,13 +179,15 @@ void WriteSynthFrames(const SynthOptions& options, const Calibration& calibratio
   FramesWriterOptions writer_options;
   writer_options.num_threads = options.threads;
   writer_options.sync_on_flush = false;
+  writer_options.compression = options.frames_compression;
+  writer_options.deflate_level = options.deflate_level;
   TrialInfo frames_trial = trial;
   frames_trial.frame_index.clear();
   FramesWriter writer =
       FramesWriter::Create(options.frames_path, cameras, frames_trial, provenance, writer_options);
 
   const int workers = std::max(1, options.threads);
-  const int batch = 4 * workers;
+  const int batch = std::max(1, std::min(4 * workers, T));  // frames rendered at a time
   std::vector<std::vector<Renderer>> renderers(workers);
   for (auto& per_camera : renderers) {
     for (const Camera& camera : calibration.cameras) {
@@ -191,6 +196,19 @@ void WriteSynthFrames(const SynthOptions& options, const Calibration& calibratio
   }
   std::vector<std::vector<uint8_t>> images(static_cast<size_t>(batch) * C);
   for (int i = 0; i < batch * C; ++i) images[i].resize(cameras[i % C].image_bytes());
+  // The encoded images of the batch: the bytes (in `encoded`, or the image
+  // itself when encoding would not shrink it) and their filter masks.
+  std::vector<std::vector<uint8_t>> encoded(images.size());
+  std::vector<std::span<const uint8_t>> chunks(images.size());
+  std::vector<uint32_t> masks(images.size(), 0);
+  size_t max_image_bytes = 0;
+  for (const FrameCameraInfo& camera : cameras) {
+    max_image_bytes = std::max(max_image_bytes, camera.image_bytes());
+  }
+  std::vector<h5::Lz4ChunkEncoder> lz4;
+  if (options.frames_compression == FrameCompression::kLz4) {
+    lz4.assign(workers, h5::Lz4ChunkEncoder(max_image_bytes));
+  }
   std::vector<std::vector<RenderBlob>> blobs(workers);
   std::vector<CameraFrame> frame(C);
 
@@ -210,13 +228,31 @@ void WriteSynthFrames(const SynthOptions& options, const Calibration& calibratio
         if (b.marker == -1) list.push_back({b.pixel, b.radius_px, 0.6});
       }
       const uint64_t seed = options.studio.seed * 1000003ULL + static_cast<uint64_t>(f) * C + c;
-      renderers[worker][c].Render(list, seed, images[item].data());
+      std::vector<uint8_t>& image = images[item];
+      renderers[worker][c].Render(list, seed, image.data());
+      if (options.frames_compression == FrameCompression::kLz4) {
+        const std::span<const uint8_t> chunk =
+            lz4[worker].Encode(image.data(), image.size(), &masks[item]);
+        if (masks[item] == 0) {
+          encoded[item].assign(chunk.begin(), chunk.end());
+          chunks[item] = encoded[item];
+        } else {
+          chunks[item] = image;
+        }
+      } else if (options.frames_compression == FrameCompression::kDeflate) {
+        masks[item] =
+            h5::DeflateChunk(image.data(), image.size(), options.deflate_level, &encoded[item]);
+        chunks[item] = encoded[item];
+      }
     });
     for (int k = 0; k < count; ++k) {
       const int f = first + k;
       for (int c = 0; c < C; ++c) {
         const bool missing = observations[f].camera_missing[c];
-        frame[c].pixels = missing ? nullptr : images[static_cast<size_t>(k) * C + c].data();
+        const size_t item = static_cast<size_t>(k) * C + c;
+        frame[c].pixels = missing ? nullptr : images[item].data();
+        frame[c].chunk = missing ? std::span<const uint8_t>() : chunks[item];
+        frame[c].chunk_filter_mask = masks[item];
         frame[c].status = missing ? FrameStatus::kMissing : FrameStatus::kOk;
         frame[c].device_timestamp_ns =
             static_cast<int64_t>(std::llround(f * 1e9 / trial.frame_rate_hz));
@@ -255,6 +291,8 @@ void SynthOptions::Validate() const {
   }
   if (render.bit_depth != 8 && render.bit_depth != 16)
     throw OptionsError("--bit-depth must be 8 or 16");
+  if (deflate_level < 1 || deflate_level > 9)
+    throw OptionsError("--deflate-level must be 1 to 9, not " + std::to_string(deflate_level));
   if (frames_path.empty() && centroids_path.empty() && points_path.empty() && labels_path.empty() &&
       pose_path.empty()) {
     throw OptionsError(

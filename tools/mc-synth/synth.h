@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 
+#include "formats/stage/frames_file.h"
 #include "tools/mc-synth/motion.h"
 #include "tools/mc-synth/placement.h"
 #include "tools/mc-synth/render.h"
@@ -41,6 +42,12 @@ struct SynthOptions {
   RenderOptions render;
   // Outputs: any subset; each a stage file per formats/SPEC.md with /truth.
   std::string frames_path, centroids_path, points_path, labels_path, pose_path;
+  // How the frames file stores its images (formats/SPEC.md, "Choosing a
+  // layout"): LZ4 by default, 20-50x cheaper to write than deflate and ~3x
+  // cheaper to read (other HDF5 readers need hdf5-filter-plugin); deflate
+  // for readers without the plugin. Encoded in the rendering workers.
+  FrameCompression frames_compression = FrameCompression::kLz4;
+  int deflate_level = 1;  // 1-9, with kDeflate
   int threads = 1;
   std::string command_line;  // provenance
 

@@ -13,6 +13,7 @@
 #include <random>
 #include <vector>
 
+#include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/centroids_file.h"
 #include "tests/formats/stage/stage_test_data.h"
@@ -60,13 +61,20 @@ bool Missing(int frame, int camera) { return frame == 4 && camera == 1; }
 int64_t FrameIndexOf(int frame) { return 100 + frame + (frame >= 5 ? 3 : 0); }  // a gap
 
 // Writes `frames` frames of TwoCameras() to `writer`.
-void WriteFrames(FramesWriter* writer, int first, int count) {
+// caller_deflate_level > 0: the images are deflated here at that level and
+// handed to the writer as chunks (as mc-synth's workers do).
+void WriteFrames(FramesWriter* writer, int first, int count, int caller_deflate_level = 0) {
   std::vector<FrameCameraInfo> cameras = TwoCameras();
   for (int t = first; t < first + count; ++t) {
-    std::vector<std::vector<uint8_t>> images;
+    std::vector<std::vector<uint8_t>> images, chunks(2);
     std::vector<CameraFrame> frames(2);
     for (int c = 0; c < 2; ++c) {
       images.push_back(MakeImage(cameras[c], t, c));
+      if (caller_deflate_level > 0 && !Missing(t, c)) {
+        frames[c].chunk_filter_mask =
+            h5::DeflateChunk(images[c].data(), images[c].size(), caller_deflate_level, &chunks[c]);
+        frames[c].chunk = chunks[c];
+      }
       frames[c].device_timestamp_ns = 1'000'000'000LL * c + 8'333'333LL * t;
       frames[c].host_timestamp_ns = 1'700'000'000'000'000'000LL + 8'333'333LL * t + c;
       if (Missing(t, c)) {
@@ -176,6 +184,36 @@ TEST(FramesFile, UncompressedAndThreadedWritersReadTheSame) {
     writer.Close();
     ExpectFrames(FramesReader::Open(path), 10);
   }
+}
+
+// Chunks the caller deflated (in its own threads, at its own level) are
+// stored byte for byte, not compressed again, and read back pixel exact.
+TEST(FramesFile, CallerDeflatedChunksAreStoredAsGiven) {
+  test::TempDir dir;
+  std::string path = dir.File("trial.frames.h5");
+  FramesWriter writer =
+      FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance("mc-synth"));
+  WriteFrames(&writer, 0, 10, /*caller_deflate_level=*/9);
+  writer.Close();
+  ExpectFrames(FramesReader::Open(path), 10);
+  const h5::File file = h5::File::Open(path);
+  const std::vector<FrameCameraInfo> cameras = TwoCameras();
+  int compared = 0;
+  for (int c = 0; c < 2; ++c) {
+    const h5::Dataset images = file.OpenDataset("/cameras/" + cameras[c].id + "/images");
+    for (int t = 0; t < 10; ++t) {
+      if (Missing(t, c)) continue;
+      const std::vector<uint8_t> image = MakeImage(cameras[c], t, c);
+      std::vector<uint8_t> expected, stored;
+      const uint32_t expected_mask = h5::DeflateChunk(image.data(), image.size(), 9, &expected);
+      uint32_t mask = 7;
+      ASSERT_TRUE(images.ReadChunk({static_cast<hsize_t>(t), 0, 0}, &stored, &mask));
+      EXPECT_EQ(mask, expected_mask);
+      EXPECT_EQ(stored, expected) << "camera " << c << " frame " << t;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 10);
 }
 
 TEST(FramesFile, ReadsFromMemory) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "formats/calibration/calibration_file.h"
+#include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
 #include "formats/stage/labels_file.h"
@@ -266,6 +267,40 @@ TEST(SynthTool, RenderedBlobsCentreOnTheTruthWithoutNoise) {
   const auto [rms8, max8] = RenderedCentreErrors(8);
   EXPECT_LT(rms8, 0.005);
   EXPECT_LT(max8, 0.02);
+}
+
+// The frames file's images: LZ4 chunks by default (HDF5 filter 32004), deflate
+// on request; the same pixels either way.
+TEST(SynthTool, WritesLz4FramesByDefaultAndDeflateOnRequest) {
+  test::TempDir dir;
+  const std::string lz4 = dir.File("lz4.frames.h5"), deflate = dir.File("deflate.frames.h5");
+  const std::string args = "--duration-s 0.1 --seed 3 --threads 2 --frames-out ";
+  auto run = test::RunCommand(Synth(args + lz4));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  run = test::RunCommand(Synth(args + deflate + " --frames-compression deflate --deflate-level 3"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const FramesReader a = FramesReader::Open(lz4), b = FramesReader::Open(deflate);
+  ASSERT_EQ(a.num_frames(), 3);
+  ASSERT_EQ(b.num_frames(), 3);
+  ASSERT_EQ(a.num_cameras(), b.num_cameras());
+  const std::string images = "/cameras/" + a.cameras()[0].id + "/images";
+  EXPECT_EQ(h5::File::Open(lz4).OpenDataset(images).FilterIds(), std::vector<int>{32004});
+  EXPECT_EQ(h5::File::Open(deflate).OpenDataset(images).FilterIds(), std::vector<int>{1});
+  int64_t lit = 0;
+  for (int64_t f = 0; f < a.num_frames(); ++f) {
+    for (int c = 0; c < a.num_cameras(); ++c) {
+      std::vector<uint8_t> pa(a.cameras()[c].image_bytes()), pb(pa.size());
+      ASSERT_EQ(a.ReadImage(f, c, pa.data()), ImageReadStatus::kOk);
+      ASSERT_EQ(b.ReadImage(f, c, pb.data()), ImageReadStatus::kOk);
+      ASSERT_TRUE(pa == pb) << "frame " << f << " camera " << c;
+      lit += std::count_if(pa.begin(), pa.end(), [](uint8_t v) { return v > 50; });
+    }
+  }
+  EXPECT_GT(lit, 100);  // the markers are in the images
+  run = test::RunCommand(Synth(args + dir.File("x.frames.h5") + " --frames-compression zstd"));
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("--frames-compression must be lz4, deflate or none"), std::string::npos)
+      << run.err;
 }
 
 TEST(SynthTool, DrivesARealBvhClip) {
