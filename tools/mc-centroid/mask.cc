@@ -15,16 +15,22 @@
 
 namespace mc {
 
-PixelMask::PixelMask(int width, int height)
-    : width_(width), height_(height), bitmap_(static_cast<size_t>(width) * height, 0) {
+PixelMask::PixelMask(int width, int height) : width_(width), height_(height) {
   MC_CHECK(width > 0 && height > 0) << width << " x " << height;
   Rebuild();
+}
+
+void PixelMask::MakeBitmap() {
+  // Made on the first Add: an unmasked camera costs no 1 MB bitmap to zero
+  // and scan (~5 % of mc-centroid on a 10 s, 10-camera trial).
+  if (bitmap_.empty()) bitmap_.assign(static_cast<size_t>(width_) * height_, 0);
 }
 
 void PixelMask::AddRectangle(const MaskRect& rect) {
   const int x0 = std::max(0, rect.x), y0 = std::max(0, rect.y);
   const int x1 = static_cast<int>(std::min<int64_t>(width_, int64_t{rect.x} + rect.width));
   const int y1 = static_cast<int>(std::min<int64_t>(height_, int64_t{rect.y} + rect.height));
+  MakeBitmap();
   for (int y = y0; y < y1; ++y) {
     uint8_t* row = bitmap_.data() + static_cast<size_t>(y) * width_;
     for (int x = x0; x < x1; ++x) row[x] = 1;
@@ -33,7 +39,9 @@ void PixelMask::AddRectangle(const MaskRect& rect) {
 }
 
 void PixelMask::AddBitmap(std::span<const uint8_t> bitmap) {
-  MC_CHECK(bitmap.size() == bitmap_.size()) << bitmap.size() << " vs " << bitmap_.size();
+  const size_t size = static_cast<size_t>(width_) * height_;
+  MC_CHECK(bitmap.size() == size) << bitmap.size() << " vs " << size;
+  MakeBitmap();
   for (size_t i = 0; i < bitmap.size(); ++i) {
     if (bitmap[i] != 0) bitmap_[i] = 1;
   }
@@ -43,7 +51,7 @@ void PixelMask::AddBitmap(std::span<const uint8_t> bitmap) {
 void PixelMask::Add(const PixelMask& other) {
   MC_CHECK(other.width_ == width_ && other.height_ == height_)
       << other.width_ << " x " << other.height_ << " vs " << width_ << " x " << height_;
-  AddBitmap(other.bitmap_);
+  if (!other.bitmap_.empty()) AddBitmap(other.bitmap_);
 }
 
 void PixelMask::Dilate(int margin) {
@@ -77,6 +85,11 @@ void PixelMask::Rebuild() {
   open_.clear();
   row_begin_.assign(height_ + 1, 0);
   masked_pixels_ = 0;
+  if (bitmap_.empty()) {  // nothing masked: one open span per row
+    for (int y = 0; y <= height_; ++y) row_begin_[y] = y;
+    open_.assign(height_, PixelSpan{0, width_});
+    return;
+  }
   for (int y = 0; y < height_; ++y) {
     row_begin_[y] = static_cast<int32_t>(open_.size());
     const uint8_t* row = bitmap_.data() + static_cast<size_t>(y) * width_;
@@ -99,6 +112,7 @@ std::vector<MaskRect> PixelMask::ToRectangles() const {
   std::vector<MaskRect> done;
   std::vector<MaskRect> open;  // rectangles that may grow into the current row
   std::vector<MaskRect> next;
+  if (bitmap_.empty()) return done;
   for (int y = 0; y <= height_; ++y) {
     next.clear();
     if (y < height_) {

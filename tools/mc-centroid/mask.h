@@ -35,7 +35,9 @@ class PixelMask {
   int height() const { return height_; }
   bool empty() const { return masked_pixels_ == 0; }  // nothing masked
   int64_t masked_pixels() const { return masked_pixels_; }
-  bool masked(int x, int y) const { return bitmap_[static_cast<size_t>(y) * width_ + x] != 0; }
+  bool masked(int x, int y) const {
+    return !bitmap_.empty() && bitmap_[static_cast<size_t>(y) * width_ + x] != 0;
+  }
 
   // Masks a rectangle (the part inside the image).
   void AddRectangle(const MaskRect& rect);
@@ -57,9 +59,10 @@ class PixelMask {
 
  private:
   void Rebuild();
+  void MakeBitmap();
 
   int width_ = 0, height_ = 0;
-  std::vector<uint8_t> bitmap_;
+  std::vector<uint8_t> bitmap_;  // empty while nothing was added
   std::vector<PixelSpan> open_;
   std::vector<int32_t> row_begin_;  // height + 1 offsets into open_
   int64_t masked_pixels_ = 0;
