@@ -87,6 +87,64 @@ mc_static_choice(mc_zlib ZLIB::ZLIB ${MC_STATIC_LIB_z})
 mc_static_choice(mc_lz4 PkgConfig::LZ4 ${MC_STATIC_LIB_lz4})
 mc_static_choice(mc_libdeflate PkgConfig::LIBDEFLATE ${MC_STATIC_LIB_deflate})
 mc_static_choice(mc_yaml_cpp yaml-cpp ${MC_STATIC_LIB_yaml-cpp})
+# Ceres: Debian's Ceres::ceres is already libceres.a, but its dependencies
+# come as shared libraries (glog, gflags, SuiteSparse, CXSparse, ATLAS's
+# LAPACK/BLAS, and under them unwind, lzma, gfortran, quadmath, TBB): 24
+# libraries loaded by every mc-label and mc-solve run, ~7 ms CPU of each
+# (LD_DEBUG=statistics, README "Performance"). Executables marked
+# MC_STATIC_HDF5 take Debian's archives of them instead; METIS (no archive
+# in Debian 12), libunwind (below) and libgomp stay shared. Ceres is found here, at the
+# top, so that every directory sees this one Ceres::ceres.
+find_package(Ceres REQUIRED)
+set(mc_ceres_archive_names glog gflags gcc_eh spqr cholmod ccolamd camd colamd amd
+                           suitesparseconfig cxsparse f77blas cblas atlas)
+# libgcc_eh first: libunwind (shared: its archive is not position-independent;
+# glog's stack traces use it) defines _Unwind_Resume & co. too, and C++
+# exceptions must take libgcc's.
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libgcc_eh.a
+                OUTPUT_VARIABLE MC_STATIC_LIB_gcc_eh OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(mc_ceres_archives)
+foreach(archive ${mc_ceres_archive_names})
+  if(NOT archive STREQUAL "gcc_eh")
+    find_library(MC_STATIC_LIB_${archive} lib${archive}.a)
+  endif()
+  list(APPEND mc_ceres_archives ${MC_STATIC_LIB_${archive}})
+  if(NOT MC_STATIC_LIB_${archive})
+    set(mc_ceres_static OFF)
+  endif()
+endforeach()
+# ATLAS's LAPACK (the alternative Debian's liblapack.so points to here: the same code), and
+# the Fortran runtime it needs.
+find_library(MC_STATIC_LIB_lapack_atlas liblapack.a PATHS /usr/lib/x86_64-linux-gnu/atlas
+             NO_DEFAULT_PATH)
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libgfortran.a
+                OUTPUT_VARIABLE MC_STATIC_LIB_gfortran OUTPUT_STRIP_TRAILING_WHITESPACE)
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libquadmath.a
+                OUTPUT_VARIABLE MC_STATIC_LIB_quadmath OUTPUT_STRIP_TRAILING_WHITESPACE)
+find_library(MC_SHARED_LIB_metis NAMES metis libmetis.so.5)
+find_library(MC_SHARED_LIB_unwind NAMES unwind)
+foreach(lib MC_STATIC_LIB_lapack_atlas MC_STATIC_LIB_gfortran MC_STATIC_LIB_quadmath
+            MC_SHARED_LIB_metis MC_SHARED_LIB_unwind)
+  if(NOT ${lib} OR NOT IS_ABSOLUTE "${${lib}}" OR NOT EXISTS "${${lib}}")
+    set(mc_ceres_static OFF)
+  endif()
+endforeach()
+if(NOT DEFINED mc_ceres_static AND MC_STATIC_HDF5)
+  get_target_property(mc_ceres_shared_deps Ceres::ceres INTERFACE_LINK_LIBRARIES)
+  set(mc_ceres_deps)
+  foreach(dep ${mc_ceres_shared_deps})
+    list(APPEND mc_ceres_deps "$<$<NOT:${mc_static}>:${dep}>")
+  endforeach()
+  # One group, rescanned: the archives refer to each other in cycles.
+  string(REPLACE ";" "," mc_ceres_group
+                 "${mc_ceres_archives};${MC_STATIC_LIB_lapack_atlas};${MC_STATIC_LIB_gfortran};${MC_STATIC_LIB_quadmath}")
+  list(APPEND mc_ceres_deps
+       "$<${mc_static}:$<LINK_GROUP:RESCAN,${mc_ceres_group}>>"
+       "$<${mc_static}:${MC_SHARED_LIB_metis}>" "$<${mc_static}:${MC_SHARED_LIB_unwind}>"
+       "$<${mc_static}:gomp>"
+       "$<${mc_static}:Threads::Threads>" "$<${mc_static}:Eigen3::Eigen>")
+  set_target_properties(Ceres::ceres PROPERTIES INTERFACE_LINK_LIBRARIES "${mc_ceres_deps}")
+endif()
 add_library(mc_hdf5 INTERFACE)
 if(MC_STATIC_HDF5)
   target_include_directories(mc_hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
@@ -129,11 +187,10 @@ foreach(tool mc-triangulate mc-label mc-solve mc-export)
     set_property(TARGET ${tool} PROPERTY MC_STATIC_HDF5 ON)
   endif()
 endforeach()
-# Those of them without a shared C++ library left (mc-label and mc-solve load
-# glog through Ceres, which needs libstdc++.so: one copy of the C++ runtime
-# per process) take libstdc++ and libgcc statically too.
+# With no shared C++ library left (Ceres' glog is an archive too, above)
+# they take libstdc++ and libgcc statically as well.
 if(MC_STATIC_HDF5)
-  foreach(tool mc-triangulate mc-export)
+  foreach(tool mc-triangulate mc-label mc-solve mc-export)
     if(TARGET ${tool})
       target_link_options(${tool} PRIVATE -static-libstdc++ -static-libgcc)
     endif()
