@@ -201,11 +201,13 @@ const std::filesystem::path& Dir() {
 // recorder's sparse mode stores them, ~100x smaller).
 // The encodings end to end runs from a file: 0 deflate (level 1, the
 // writers' default), 1 LZ4, 2 none.
-constexpr const char* kEncodingNames[] = {"deflate", "lz4", "none"};
+// 3 and 4: deflate at levels 6 and 9 (the layout table of formats/SPEC.md).
+constexpr const char* kEncodingNames[] = {"deflate", "lz4", "none", "deflate6", "deflate9"};
 FrameCompression EncodingOf(int encoding) {
-  return encoding == 0 ? FrameCompression::kDeflate
-                       : (encoding == 1 ? FrameCompression::kLz4 : FrameCompression::kNone);
+  return encoding == 1 ? FrameCompression::kLz4
+                       : (encoding == 2 ? FrameCompression::kNone : FrameCompression::kDeflate);
 }
+int DeflateLevelOf(int encoding) { return encoding == 3 ? 6 : (encoding == 4 ? 9 : 1); }
 
 // The images as a writer stores them: sparse ones with the pixels at or
 // below the threshold zeroed.
@@ -236,6 +238,7 @@ std::string WriteBenchFile(bool sparse, int encoding) {
     FramesWriterOptions options;
     options.sync_on_flush = false;
     options.compression = EncodingOf(encoding);
+    options.deflate_level = DeflateLevelOf(encoding);
     FramesWriter writer = FramesWriter::Create(path, cameras, trial, provenance, options);
     const std::vector<std::vector<uint8_t>> images = StoredImages(sparse);
     std::vector<h5::Lz4ChunkEncoder> encoders(kFileCameras, h5::Lz4ChunkEncoder(images[0].size()));
@@ -291,9 +294,10 @@ void BM_DecodeDetectFromMemory(benchmark::State& state) {
   std::vector<int> filters;
   h5::Lz4ChunkEncoder lz4(images[0].size());
   for (size_t i = 0; i < images.size(); ++i) {
-    if (encoding == 0) {
+    if (EncodingOf(encoding) == FrameCompression::kDeflate) {
       filters = {1};
-      masks[i] = h5::DeflateChunk(images[i].data(), images[i].size(), 1, &chunks[i]);
+      masks[i] = h5::DeflateChunk(images[i].data(), images[i].size(), DeflateLevelOf(encoding),
+                                  &chunks[i]);
     } else if (encoding == 1) {
       filters = {h5::kLz4FilterId};
       const std::span<const uint8_t> chunk =
@@ -339,8 +343,8 @@ void BM_EncodeChunk(benchmark::State& state) {
     const std::vector<uint8_t>& image = images[i % kFrames];
     uint32_t mask = 0;
     size_t size = 0;
-    if (encoding == 0) {
-      mask = h5::DeflateChunk(image.data(), image.size(), 1, &out);
+    if (EncodingOf(encoding) == FrameCompression::kDeflate) {
+      mask = h5::DeflateChunk(image.data(), image.size(), DeflateLevelOf(encoding), &out);
       size = out.size();
     } else if (encoding == 1) {
       size = lz4.Encode(image.data(), image.size(), &mask).size();
@@ -438,9 +442,9 @@ BENCHMARK(BM_LockedChunkWork)
     ->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})
     ->MeasureProcessCPUTime()
     ->MinTime(0.5);
-BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2}})->MinTime(0.5);
+BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2, 3, 4}})->MinTime(0.5);
 BENCHMARK(BM_DecodeDetectFromMemory)
-    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3, 4}})
     ->MeasureProcessCPUTime()
     ->MinTime(1.0);
 
