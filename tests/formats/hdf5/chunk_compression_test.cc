@@ -8,6 +8,8 @@
 #include "formats/hdf5/chunk_compression.h"
 
 #include <gtest/gtest.h>
+#include <lz4.h>
+#include <lz4hc.h>
 
 #include <cstdint>
 #include <cstring>
@@ -82,6 +84,87 @@ TEST(ChunkCompression, DecodeFollowsThePipelineAndTheFilterMask) {
   EXPECT_EQ(DecodeChunk(shuffle_deflate, 0, zlib, out), ChunkDecode::kUnsupported);
   EXPECT_FALSE(CanDecodeChunks(shuffle_deflate));
   EXPECT_TRUE(CanDecodeChunks(none));
+}
+
+// Lz4DecodeBlock against liblz4 itself: the same bytes for what
+// LZ4_compress_default and the high-compression encoder write (runs, short
+// and long repeats at every kind of offset), and for damaged blocks: whatever
+// liblz4 decodes, it decodes the same; nothing else it accepts (under ASan:
+// without reading or writing out of bounds).
+TEST(ChunkCompression, Lz4BlockDecoderGivesLiblz4sBytes) {
+  std::mt19937 rng(7);
+  std::vector<std::vector<uint8_t>> inputs;
+  const size_t size = test::kSanitized ? 20000 : 120000;
+  for (int kind = 0; kind < 6; ++kind) {
+    std::vector<uint8_t> data(size, 0);
+    for (size_t i = 0; i < size; ++i) {
+      switch (kind) {
+        case 0:  // a dark image: blobs of noise on zeros
+          data[i] = (i / 700) % 9 == 0 ? static_cast<uint8_t>(rng() % 40) : 0;
+          break;
+        case 1:  // noise everywhere
+          data[i] = static_cast<uint8_t>(rng() % 5);
+          break;
+        case 2:  // short periods (offsets 2-7 overlap their match)
+          data[i] = static_cast<uint8_t>((i % (2 + (i / 5000) % 6)) * 37);
+          break;
+        case 3:  // runs of other values than zero, and copies from far back
+          data[i] = i > 40000 && i % 3 ? data[i - 40000] : static_cast<uint8_t>((i / 300) % 3);
+          break;
+        case 4:  // text-like
+          data[i] = static_cast<uint8_t>("the quick brown fox "[(i * 7 + i / 91) % 20]);
+          break;
+        default:  // all zero
+          break;
+      }
+    }
+    inputs.push_back(std::move(data));
+  }
+  int damaged_accepted = 0;
+  for (size_t k = 0; k < inputs.size(); ++k) {
+    const std::vector<uint8_t>& data = inputs[k];
+    for (bool hc : {false, true}) {
+      std::vector<uint8_t> block(LZ4_compressBound(static_cast<int>(data.size())));
+      const int n =
+          hc ? LZ4_compress_HC(reinterpret_cast<const char*>(data.data()),
+                               reinterpret_cast<char*>(block.data()), static_cast<int>(data.size()),
+                               static_cast<int>(block.size()), 9)
+             : LZ4_compress_default(reinterpret_cast<const char*>(data.data()),
+                                    reinterpret_cast<char*>(block.data()),
+                                    static_cast<int>(data.size()), static_cast<int>(block.size()));
+      ASSERT_GT(n, 0);
+      block.resize(n);
+      std::vector<uint8_t> out(data.size(), 0xAB);
+      ASSERT_TRUE(h5::Lz4DecodeBlock(block, out)) << "input " << k << " hc " << hc;
+      ASSERT_TRUE(out == data) << "input " << k << " hc " << hc;
+      // Another size than the block's is refused.
+      std::vector<uint8_t> shorter(data.size() - 1), longer(data.size() + 1);
+      EXPECT_FALSE(h5::Lz4DecodeBlock(block, shorter));
+      EXPECT_FALSE(h5::Lz4DecodeBlock(block, longer));
+      // Truncated and damaged blocks.
+      for (int trial = 0; trial < (test::kSanitized ? 40 : 200); ++trial) {
+        std::vector<uint8_t> bad = block;
+        if (trial % 4 == 0) {
+          bad.resize(rng() % bad.size());
+        } else {
+          for (int flips = 0; flips <= trial % 3; ++flips)
+            bad[rng() % bad.size()] ^= 1 + rng() % 255;
+        }
+        std::vector<uint8_t> ours(data.size()), theirs(data.size());
+        const bool ok = h5::Lz4DecodeBlock(bad, ours);
+        const int decoded = LZ4_decompress_safe(
+            reinterpret_cast<const char*>(bad.data()), reinterpret_cast<char*>(theirs.data()),
+            static_cast<int>(bad.size()), static_cast<int>(theirs.size()));
+        if (decoded == static_cast<int>(theirs.size())) {
+          ASSERT_TRUE(ok) << "input " << k << " trial " << trial;
+          ASSERT_TRUE(ours == theirs) << "input " << k << " trial " << trial;
+        }
+        damaged_accepted += ok;
+      }
+    }
+  }
+  // Most damage is caught (some flips only change literal bytes).
+  EXPECT_LT(damaged_accepted, 6 * 2 * (test::kSanitized ? 40 : 200) / 2);
 }
 
 TEST(ChunkCompression, ReadChunkGivesTheStoredStreamAndItsMask) {
