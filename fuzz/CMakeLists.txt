@@ -36,6 +36,7 @@ mc_add_fuzz_target(floor_yaml DEPS mc_formats_calibration)
 mc_add_fuzz_target(toml_calibration DEPS mc_formats_calibration)
 mc_add_fuzz_target(qualisys_calibration DEPS mc_formats_calibration)
 mc_add_fuzz_target(stage_hdf5 DEPS mc_formats_stage)
+mc_add_fuzz_target(lz4_chunk DEPS mc_formats_hdf5)
 
 # The marker-set harness reads models/human20.yaml as its base model.
 foreach(target fuzz_marker_set fuzz_replay_marker_set)

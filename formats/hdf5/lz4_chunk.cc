@@ -63,7 +63,7 @@ bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
     }
     if (literals <= 16 && in_end - in >= 16 && out_end - op >= 16) {
       std::memcpy(op, in, 16);  // one fixed-size move; the bytes past `literals` are rewritten
-    } else {
+    } else if (literals > 0) {  // (an empty `out` has no data pointer)
       std::memcpy(op, in, literals);
     }
     op += literals;
