@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "core/util/error.h"
+#include "core/util/log.h"
 #include "core/util/parallel.h"
 
 namespace mc {
@@ -278,8 +279,81 @@ class PoseManifold : public ceres::Manifold {
   const Model& base_;
 };
 
+// The poses' coordinates some marker term moves (the union of the used
+// markers' link supports), ascending; all of them when every one is.
+// Coordinates no marker moves (a BVH's fingers and toes beyond the last
+// marker) are held by their prior alone, so every step leaves them at their
+// start: the solve is the same without them, and Ceres' Schur elimination,
+// quadratic in the pose block's tangent size, is cheaper (CMU's 96-DOF
+// skeleton: 18 of them).
+std::vector<int> MovedCoordinates(const SubjectBundleProblem& problem);
+
+// A pose stepped only in `moved` of its coordinates (the others kept):
+// Plus is Integrate with the other increments zero, so a step is the one
+// the full tangent space would take when those increments are zero.
+class MovedPoseManifold : public ceres::Manifold {
+ public:
+  MovedPoseManifold(const Model& base, std::vector<int> moved)
+      : base_(base), moved_(std::move(moved)) {}
+  int AmbientSize() const override { return base_.num_dof(); }
+  int TangentSize() const override { return static_cast<int>(moved_.size()); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const int n = base_.num_dof();
+    thread_local Eigen::VectorXd full;
+    full.setZero(n);
+    for (size_t i = 0; i < moved_.size(); ++i) full[moved_[i]] = delta[i];
+    Eigen::Map<Eigen::VectorXd> out(x_plus_delta, n);
+    Integrate(base_, Eigen::Map<const Eigen::VectorXd>(x, n), full, out);
+    return out.allFinite();
+  }
+  bool PlusJacobian(const double* /*x*/, double* jacobian) const override {
+    const int n = base_.num_dof(), k = TangentSize();
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(jacobian,
+                                                                                         n, k);
+    j.setZero();
+    for (int i = 0; i < k; ++i) j(moved_[i], i) = 1;
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    const int n = base_.num_dof();
+    thread_local Eigen::VectorXd full;
+    full.resize(n);
+    Difference(base_, Eigen::Map<const Eigen::VectorXd>(x, n),
+               Eigen::Map<const Eigen::VectorXd>(y, n), full);
+    for (size_t i = 0; i < moved_.size(); ++i) y_minus_x[i] = full[moved_[i]];
+    return true;
+  }
+  bool MinusJacobian(const double* /*x*/, double* jacobian) const override {
+    const int n = base_.num_dof(), k = TangentSize();
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(jacobian,
+                                                                                         k, n);
+    j.setZero();
+    for (int i = 0; i < k; ++i) j(i, moved_[i]) = 1;
+    return true;
+  }
+
+ private:
+  const Model& base_;
+  std::vector<int> moved_;
+};
+
 bool UsesMarker(const SubjectBundleProblem& problem, int frame, int m) {
   return problem.base->marker(m).weight > 0 && problem.targets[frame].row(m).allFinite();
+}
+
+std::vector<int> MovedCoordinates(const SubjectBundleProblem& problem) {
+  const Model& base = *problem.base;
+  std::vector<char> moved(base.num_dof(), 0);
+  for (size_t f = 0; f < problem.targets.size(); ++f) {
+    for (int m = 0; m < base.num_markers(); ++m) {
+      if (!UsesMarker(problem, static_cast<int>(f), m)) continue;
+      for (int d : base.LinkSupport(base.marker(m).link)) moved[d] = 1;
+    }
+  }
+  std::vector<int> out;
+  for (int d = 0; d < base.num_dof(); ++d)
+    if (moved[d]) out.push_back(d);
+  return out;
 }
 
 // The Ceres problem of a bundle over its own copy of the values (the
@@ -299,7 +373,15 @@ class BundleCeresProblem {
              static_cast<int>(state->scales.size()) == problem.segments->num_scales())
         << "the bundle state does not fit the problem";
     ceres::LossFunction* loss = new ceres::CauchyLoss(options.robust_scale);
-    ceres::Manifold* manifold = new PoseManifold(base);
+    moved_ = MovedCoordinates(problem);
+    if (moved_.empty()) {  // no marker term: the full tangent, as it stays
+      for (int d = 0; d < base.num_dof(); ++d) moved_.push_back(d);
+    }
+    ceres::Manifold* manifold = static_cast<int>(moved_.size()) == base.num_dof()
+                                    ? static_cast<ceres::Manifold*>(new PoseManifold(base))
+                                    : new MovedPoseManifold(base, moved_);
+    MC_LOG(kDebug) << "bundle: " << moved_.size() << " of " << base.num_dof()
+                   << " pose coordinates moved by markers";
 
     std::vector<std::vector<ChainScale>> chains(base.num_markers());
     std::vector<char> marker_used(base.num_markers(), 0);
@@ -352,6 +434,8 @@ class BundleCeresProblem {
   const std::shared_ptr<ceres::ParameterBlockOrdering>& ordering() const { return ordering_; }
   // The marker terms, in frame then marker order.
   const std::vector<ceres::ResidualBlockId>& marker_residuals() const { return marker_residuals_; }
+  // The pose coordinates stepped (the pose blocks' tangent), ascending.
+  const std::vector<int>& moved() const { return moved_; }
 
  private:
   static ceres::Problem::Options ProblemOptions(ceres::EvaluationCallback* callback) {
@@ -365,6 +449,7 @@ class BundleCeresProblem {
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering_;
   ceres::Problem ceres_problem_;
   std::vector<ceres::ResidualBlockId> marker_residuals_;
+  std::vector<int> moved_;
 };
 
 }  // namespace
@@ -435,19 +520,21 @@ SubjectBundleEvaluation EvaluateSubjectBundleMarkers(const SubjectBundleProblem&
   evaluate.residual_blocks = bundle.marker_residuals();
   evaluate.apply_loss_function = false;
   std::vector<int> first_column;
-  auto add_block = [&](double* block, int column) {
+  std::vector<char> is_pose;
+  auto add_block = [&](double* block, int column, bool pose) {
     if (!bundle.ceres_problem().HasParameterBlock(block)) return;
     evaluate.parameter_blocks.push_back(block);
     first_column.push_back(column);
+    is_pose.push_back(pose);
   };
-  for (int f = 0; f < num_frames; ++f) add_block(bundle.blocks().pose(f), f * num_dof);
+  for (int f = 0; f < num_frames; ++f) add_block(bundle.blocks().pose(f), f * num_dof, true);
   const int offsets_column = num_frames * num_dof;
   for (int m = 0; m < base.num_markers(); ++m) {
-    add_block(bundle.blocks().offset(m), offsets_column + 3 * m);
+    add_block(bundle.blocks().offset(m), offsets_column + 3 * m, false);
   }
   const int scales_column = offsets_column + 3 * base.num_markers();
   for (int s = 0; s < problem.segments->num_scales(); ++s) {
-    add_block(bundle.blocks().scale(s), scales_column + s);
+    add_block(bundle.blocks().scale(s), scales_column + s, false);
   }
   std::vector<double> residuals;
   ceres::CRSMatrix jacobian;
@@ -457,7 +544,9 @@ SubjectBundleEvaluation EvaluateSubjectBundleMarkers(const SubjectBundleProblem&
   std::vector<int> column_of(jacobian.num_cols);
   for (size_t b = 0, ceres_column = 0; b < evaluate.parameter_blocks.size(); ++b) {
     const int size = bundle.ceres_problem().ParameterBlockTangentSize(evaluate.parameter_blocks[b]);
-    for (int k = 0; k < size; ++k) column_of[ceres_column++] = first_column[b] + k;
+    // A pose's tangent is its moved coordinates (the others' columns zero).
+    for (int k = 0; k < size; ++k)
+      column_of[ceres_column++] = first_column[b] + (is_pose[b] ? bundle.moved()[k] : k);
   }
   SubjectBundleEvaluation out;
   out.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(),

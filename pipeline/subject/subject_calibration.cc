@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <string>
 #include <utility>
@@ -116,6 +117,14 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
                                           const SubjectCalibrationOptions& options) {
   options.Validate();
   const auto start_time = std::chrono::steady_clock::now();
+  // CPU seconds per step in the debug log (where a calibration's time goes).
+  std::clock_t phase_clock = std::clock();
+  const auto phase = [&phase_clock](const char* step) {
+    const std::clock_t now = std::clock();
+    MC_LOG(kDebug) << "calibration step " << step << ": "
+                   << static_cast<double>(now - phase_clock) / CLOCKS_PER_SEC << " s CPU";
+    phase_clock = now;
+  };
   const Model& base = subject_template.model;
   SubjectCalibrationSummary summary;
   // Points labeled wrong (far from their neighbours) are left out of every
@@ -180,6 +189,7 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
     PlaceUnknownOffsets(unknown, trials, candidates, &start);
   }
   summary.frames_candidates = static_cast<int>(candidates.size());
+  phase("template IK");
   if (candidates.empty()) {
     int weighted = 0;
     for (const Marker& marker : base.markers()) weighted += marker.weight > 0;
@@ -228,7 +238,9 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
     AddResiduals(start, c.q, targets, &start_data, &template_stats);
   }
   summary.template_rms_m = template_stats.TotalRms();
+  phase("frames");
   summary.bundle = SolveSubjectBundle(problem, options.bundle, &state);
+  phase("bundle");
   if (!summary.bundle.usable) {
     throw InputError(trials[0].path, "the joint fit",
                      "the solver found no usable solution: " + summary.bundle.message,
@@ -260,6 +272,7 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   }
   summary.all_frames_rms_m = all_stats.TotalRms();
   summary.all_frames_max_m = all_stats.TotalMax();
+  phase("all frames");
 
   // 5. What the data determined.
   const SubjectUncertainty uncertainty = EstimateSubjectUncertainty(problem, options.bundle, state);
@@ -278,6 +291,7 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
     if (!segment.determined) summary.undetermined.push_back("length of " + segment.link);
     summary.segments.push_back(segment);
   }
+  phase("uncertainty");
   const std::vector<LinkGauge> gauges = UnobservableLinkRotations(base);
   std::vector<std::vector<std::string>> turning(base.num_links());
   for (int m = 0; m < base.num_markers(); ++m) {

@@ -207,6 +207,83 @@ TEST(SubjectBundle, MarkerTermJacobianThroughCeresMatchesCentralDifferences) {
   EXPECT_GT(nonzero_columns, num_frames * (num_dof - 6) + 3 * (base.num_markers() - 5));
 }
 
+// Coordinates no marker moves (here the wrists, their finger markers unused)
+// are left out of the solver's tangent space: the marker terms' Jacobian is
+// the full model's for the other markers, column for column, and the solve
+// leaves those coordinates at their start.
+TEST(SubjectBundle, CoordinatesNoMarkerMovesStayAtTheirStart) {
+  const Model full = Human41();
+  Model base = full;
+  std::vector<char> hand(base.num_markers(), 0);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    if (base.link(base.marker(m).link).name.find("wrist") == std::string::npos) continue;
+    hand[m] = 1;
+    base.mutable_marker(m).weight = 0;
+  }
+  ASSERT_GT(std::count(hand.begin(), hand.end(), 1), 0);
+  const SegmentScales segments = MakeSegmentScales(base, /*symmetric=*/false);
+  const Eigen::MatrixXd motion = RangeOfMotion(base, 1.0, 5);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  SubjectBundleProblem problem;
+  problem.base = &base;
+  problem.segments = &segments;
+  SubjectBundleState state;
+  state.scales.assign(segments.num_scales(), 1.02);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    state.offsets.push_back(base.marker(m).marker_in_link + Eigen::Vector3d(0.01, -0.01, 0.005));
+    problem.offset_priors.push_back(base.marker(m).marker_in_link);
+    problem.offset_prior_sigma_m.push_back(0.05);
+  }
+  KinematicsData data(base);
+  for (int frame : {2, 17}) {
+    const Eigen::VectorXd q = motion.row(frame).transpose();
+    ForwardKinematics(base, q, &data);
+    MarkerPositions targets(base.num_markers(), 3);
+    for (int m = 0; m < base.num_markers(); ++m) targets.row(m) = data.marker_in_world[m];
+    problem.targets.push_back(targets);
+    problem.pose_priors.push_back(q);
+    Eigen::VectorXd delta(base.num_dof());
+    for (int k = 0; k < base.num_dof(); ++k) delta[k] = 0.03 * u(rng);
+    state.poses.push_back(Integrate(base, q, delta));
+  }
+  SubjectBundleProblem full_problem = problem;
+  full_problem.base = &full;
+  const SubjectBundleOptions options;
+  const SubjectBundleEvaluation reduced = EvaluateSubjectBundleMarkers(problem, options, state);
+  const SubjectBundleEvaluation all = EvaluateSubjectBundleMarkers(full_problem, options, state);
+  std::vector<int> rows;  // the full evaluation's rows of the markers used
+  for (size_t f = 0, row = 0; f < problem.targets.size(); ++f) {
+    for (int m = 0; m < base.num_markers(); ++m, row += 3) {
+      if (hand[m]) continue;
+      for (int k = 0; k < 3; ++k) rows.push_back(static_cast<int>(row) + k);
+    }
+  }
+  ASSERT_EQ(reduced.jacobian.rows(), static_cast<int>(rows.size()));
+  ASSERT_EQ(reduced.jacobian.cols(), all.jacobian.cols());
+  std::vector<char> moved(base.num_dof(), 0);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    if (hand[m]) continue;
+    for (int d : base.LinkSupport(base.marker(m).link)) moved[d] = 1;
+  }
+  const int unmoved = static_cast<int>(std::count(moved.begin(), moved.end(), 0));
+  EXPECT_GT(unmoved, 0) << "the finger markers unused leave the wrists unmoved";
+  for (size_t r = 0; r < rows.size(); ++r) {
+    EXPECT_LT((reduced.jacobian.row(r) - all.jacobian.row(rows[r])).lpNorm<Eigen::Infinity>(), 1e-9)
+        << "row " << r;
+  }
+  SubjectBundleState solved = state;
+  SolveSubjectBundle(problem, options, &solved);
+  for (size_t f = 0; f < solved.poses.size(); ++f) {
+    for (int d = 0; d < base.num_dof(); ++d) {
+      if (!moved[d]) {
+        EXPECT_EQ(solved.poses[f][d], state.poses[f][d]) << "frame " << f << " dof " << d;
+      }
+    }
+    EXPECT_GT((solved.poses[f] - state.poses[f]).norm(), 1e-3) << "the other coordinates move";
+  }
+}
+
 TEST(SubjectSegments, SymmetricScalesPairLeftAndRight) {
   const Model base = Human41();
   EXPECT_EQ(MirrorLinkName(base, "knee_l"), "knee_r");
