@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include "core/util/error.h"
@@ -217,6 +218,45 @@ class PoseCost : public ceres::CostFunction {
   double inverse_sigma_;
 };
 
+// The joint limits as a soft bound on each limited coordinate of a pose:
+// (q - upper) / sigma above, (q - lower) / sigma below, 0 between. Without
+// it the fitted poses leave the limits wherever that fits the markers
+// better, and the calibrated markers sit where only such poses reach them:
+// the IK and the labeler, which keep the limits, then miss them (the dev
+// set's drop jumps: straight arms fitted with the elbows 10-20 degrees past
+// their -5 degree limit, 40-50 mm RMS on the arm markers in every standing
+// frame). The Jacobian is taken as the identity in tangent increments, as
+// PoseCost's: exact for scalar coordinates, near it for limited rotation
+// vectors, and the step is judged by the true cost.
+class LimitCost : public ceres::CostFunction {
+ public:
+  LimitCost(const Model& base, std::vector<int> limited, double inverse_sigma)
+      : base_(base), limited_(std::move(limited)), inverse_sigma_(inverse_sigma) {
+    set_num_residuals(static_cast<int>(limited_.size()));
+    mutable_parameter_block_sizes()->push_back(base.num_dof());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const int n = base_.num_dof(), k = static_cast<int>(limited_.size());
+    if (jacobians != nullptr && jacobians[0] != nullptr)
+      std::fill(jacobians[0], jacobians[0] + k * n, 0.0);
+    for (int i = 0; i < k; ++i) {
+      const Dof& dof = base_.dof(limited_[i]);
+      const double q = parameters[0][limited_[i]];
+      const double excess = q > dof.upper ? q - dof.upper : q < dof.lower ? q - dof.lower : 0.0;
+      residuals[i] = excess * inverse_sigma_;
+      if (jacobians != nullptr && jacobians[0] != nullptr && excess != 0)
+        jacobians[0][i * n + limited_[i]] = inverse_sigma_;
+    }
+    return true;
+  }
+
+ private:
+  const Model& base_;
+  std::vector<int> limited_;
+  double inverse_sigma_;
+};
+
 // (x - prior) / sigma on a block of `size` values.
 class VectorPrior : public ceres::CostFunction {
  public:
@@ -390,6 +430,11 @@ class BundleCeresProblem {
       chains[m] = ChainScales(base, *problem.segments, base.marker(m).link);
     }
     const double inverse_sigma = 1.0 / options.marker_sigma_m;
+    std::vector<int> limited;  // the coordinates with a finite joint limit
+    for (int d = 0; d < base.num_dof(); ++d) {
+      if (std::isfinite(base.dof(d).lower) || std::isfinite(base.dof(d).upper))
+        limited.push_back(d);
+    }
     for (int f = 0; f < num_frames; ++f) {
       double* q = blocks_.pose(f);
       ceres_problem_.AddParameterBlock(q, base.num_dof(), manifold);
@@ -410,6 +455,10 @@ class BundleCeresProblem {
       }
       ceres_problem_.AddResidualBlock(
           new PoseCost(base, problem.pose_priors[f], 1.0 / options.pose_prior_sigma), nullptr, q);
+      if (options.limit_sigma > 0 && !limited.empty()) {
+        ceres_problem_.AddResidualBlock(new LimitCost(base, limited, 1.0 / options.limit_sigma),
+                                        nullptr, q);
+      }
     }
     for (int m = 0; m < base.num_markers(); ++m) {
       if (!marker_used[m]) continue;

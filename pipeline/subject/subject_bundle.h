@@ -6,6 +6,7 @@
 //   sum_f,m rho(|marker_in_world_m(q_f; s, offsets) - measured_fm|^2 / sigma^2)
 //   + sum_g ((s_g - 1) / sigma_s)^2 + sum_m |offset_m - prior_m|^2 / sigma_m^2
 //   + sum_f |q_f (-) q_f,start|^2 / sigma_q^2
+//   + sum_f,d (excess of q_f,d over its joint limits / sigma_l)^2
 // with rho Cauchy's loss (bad frames and markers count less), priors that
 // hold what the data do not determine at the template, and a weak pull of
 // each pose to its IK start (it only keeps DOF no marker sees well posed).
@@ -34,6 +35,11 @@ struct SubjectBundleOptions {
   double robust_scale = 3.0;       // Cauchy's scale, in marker sigmas
   double scale_prior_sigma = 0.2;  // length scales, relative
   double pose_prior_sigma = 1.0;   // rad or m, towards each frame's IK start
+  // The model's joint limits as a soft bound on the fitted poses: a
+  // coordinate past its limit by this (rad or m) costs as much as a marker
+  // one sigma off (0: no bound, the poses free). CalibrateSubject applies
+  // it only when the marker set leaves some offset to the data.
+  double limit_sigma = 0.02;
   int max_iterations = 100;
   int threads = 1;
 };

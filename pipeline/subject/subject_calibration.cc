@@ -105,6 +105,10 @@ void SubjectCalibrationOptions::Validate() const {
   CheckPositive(bundle.robust_scale, "--robust-scale");
   CheckPositive(bundle.scale_prior_sigma, "--length-prior");
   CheckPositive(bundle.pose_prior_sigma, "pose_prior_sigma");
+  if (!(std::isfinite(bundle.limit_sigma) && bundle.limit_sigma >= 0)) {
+    throw UsageError(
+        "limit_sigma must be a finite number >= 0 (0: the poses not bound by the limits)");
+  }
   CheckPositive(offset_prior_sigma_m, "--offset-prior-mm");
   CheckPositive(unknown_offset_prior_sigma_m, "unknown_offset_prior_sigma_m");
   CheckPositive(undetermined_ratio, "undetermined_ratio");
@@ -239,7 +243,14 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   }
   summary.template_rms_m = template_stats.TotalRms();
   phase("frames");
-  summary.bundle = SolveSubjectBundle(problem, options.bundle, &state);
+  // The joint limits bound the fitted poses only when the data place some
+  // markers (see limit_sigma): the template's offsets and their priors hold
+  // each link frame in the template's convention, in which the limits are
+  // meant; data-placed markers (prior 200 mm) let the fit choose a frame in
+  // which the trial's poses lie past them.
+  SubjectBundleOptions bundle_options = options.bundle;
+  if (std::find(unknown.begin(), unknown.end(), 1) == unknown.end()) bundle_options.limit_sigma = 0;
+  summary.bundle = SolveSubjectBundle(problem, bundle_options, &state);
   phase("bundle");
   if (!summary.bundle.usable) {
     throw InputError(trials[0].path, "the joint fit",

@@ -23,12 +23,24 @@ import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix
 settings=(--max-frames 100 --max-iterations 20 --threads 1)
 TIMEFORMAT='%R %U'  # the calibration's wall and CPU seconds (bash's time)
 
-offsets() {  # a.json b.json -> RMS difference of the markers' offsets (mm)
+offsets() {  # a.json b.json -> the RMS difference of the markers' offsets (mm), then
+  # gauge-free: after the rotation per link (about its joint) that best aligns
+  # its markers' offsets (a link frame the data let turn, subject_gauge.h, is
+  # not compared), and the distances between markers of one link
   /usr/bin/python3 -c "
-import json, math, sys
+import json, math, numpy as np
 a = json.load(open('$1'))['markers']; b = json.load(open('$2'))['markers']
-d = [math.dist(x['offset_m'], y['offset_m']) for x, y in zip(a, b)]
-print('%.1f' % (1e3 * math.sqrt(sum(e * e for e in d) / len(d))))"
+raw = [math.dist(x['offset_m'], y['offset_m']) for x, y in zip(a, b)]
+links, turned, pairs = {}, [], []
+for x, y in zip(a, b): links.setdefault(x['link'], []).append((x['offset_m'], y['offset_m']))
+for v in links.values():
+    p = np.array([t[0] for t in v]); q = np.array([t[1] for t in v])
+    u, _, vt = np.linalg.svd(p.T @ q)
+    r = vt.T @ np.diag([1, 1, np.sign(np.linalg.det(vt.T @ u.T))]) @ u.T
+    turned += list(np.linalg.norm(p @ r.T - q, axis=1)) if len(v) > 1 else [abs(np.linalg.norm(p[0]) - np.linalg.norm(q[0]))]
+    pairs += [abs(np.linalg.norm(p[i] - p[j]) - np.linalg.norm(q[i] - q[j])) for i in range(len(v)) for j in range(i + 1, len(v))]
+rms = lambda v: 1e3 * math.sqrt(sum(e * e for e in v) / max(1, len(v)))
+print('%.1f mm (turned per link %.1f, same-link distances %.1f)' % (rms(raw), rms(turned), rms(pairs)))"
 }
 rate() { "$bin/mc-eval" --json "$1" 2>/dev/null | /usr/bin/python3 -c "
 import json, sys; j = json.load(sys.stdin); print('%.3f%% %d %d' % (100 * j['correct_rate'], j['wrong'], j['swap_max_frames']))"; }
@@ -44,7 +56,7 @@ run() {  # name template markers c3d bvh_units
     if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
       -o "$name.pts.yaml" --report-out "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
-      printf '%-9s %4s  points: %s  labels: %s  offsets %s mm  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
+      printf '%-9s %4s  points: %s  labels: %s  offsets %s  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
         "$(offsets "$name.pts.json" "$name.lab.json")" \
         "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.pts.json'))['from_points']['rounds']))")" \

@@ -284,6 +284,57 @@ TEST(SubjectBundle, CoordinatesNoMarkerMovesStayAtTheirStart) {
   }
 }
 
+// The joint limits bound the fitted poses (softly): markers that only a
+// pose past a limit fits (here an elbow bent 20 degrees backwards, its limit
+// -5) are fitted as far as the limit allows, so that the calibrated model is
+// one the IK and the labeler, which keep the limits, can follow; with
+// limit_sigma 0 the pose goes past the limit.
+TEST(SubjectBundle, FittedPosesKeepTheJointLimits) {
+  const Model base = Human41();
+  int elbow = -1;
+  for (int d = 0; d < base.num_dof(); ++d) {
+    if (base.dof(d).name == "elbow_l.angle") elbow = d;
+  }
+  ASSERT_GE(elbow, 0);
+  const double lower = base.dof(elbow).lower;
+  ASSERT_TRUE(std::isfinite(lower));
+  const SegmentScales segments = MakeSegmentScales(base, /*symmetric=*/false);
+  SubjectBundleProblem problem;
+  problem.base = &base;
+  problem.segments = &segments;
+  SubjectBundleState start;
+  start.scales.assign(segments.num_scales(), 1.0);
+  for (int m = 0; m < base.num_markers(); ++m) {
+    start.offsets.push_back(base.marker(m).marker_in_link);
+    problem.offset_priors.push_back(base.marker(m).marker_in_link);
+    problem.offset_prior_sigma_m.push_back(1e-4);  // the markers held: the pose must explain
+  }
+  Eigen::VectorXd past = base.DefaultPose();
+  past[elbow] = lower - 0.26;  // 15 degrees past the limit
+  KinematicsData data(base);
+  ForwardKinematics(base, past, &data);
+  MarkerPositions targets(base.num_markers(), 3);
+  for (int m = 0; m < base.num_markers(); ++m) targets.row(m) = data.marker_in_world[m];
+  problem.targets.push_back(targets);
+  Eigen::VectorXd at_limit = past;
+  at_limit[elbow] = lower;
+  problem.pose_priors.push_back(at_limit);
+  start.poses.push_back(at_limit);
+  SubjectBundleOptions options;
+  SubjectBundleState bounded = start, free = start;
+  ASSERT_GT(options.limit_sigma, 0) << "the limits bound the poses by default";
+  SolveSubjectBundle(problem, options, &bounded);
+  options.limit_sigma = 0;
+  SolveSubjectBundle(problem, options, &free);
+  std::fprintf(stderr, "elbow %.3f rad, limit %.3f: bounded %.3f, free %.3f\n", past[elbow], lower,
+               bounded.poses[0][elbow], free.poses[0][elbow]);
+  EXPECT_GT(bounded.poses[0][elbow], lower - 0.05);
+  EXPECT_LT(free.poses[0][elbow], lower - 0.2);
+  SubjectCalibrationOptions calibration;
+  calibration.bundle.limit_sigma = -0.01;
+  EXPECT_THROW(calibration.Validate(), UsageError);
+}
+
 TEST(SubjectSegments, SymmetricScalesPairLeftAndRight) {
   const Model base = Human41();
   EXPECT_EQ(MirrorLinkName(base, "knee_l"), "knee_r");
