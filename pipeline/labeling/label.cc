@@ -54,6 +54,7 @@ void LabelOptions::Validate() const {
   tracker.Validate();
   start.Validate();
   rewind_options.Validate();
+  track_check_options.Validate();
 }
 
 std::string LabelSummary::Report() const {
@@ -66,6 +67,10 @@ std::string LabelSummary::Report() const {
   out << "mc-label: rewind " << rewind_windows << " poorly tracked windows, " << rewind_frames_run
       << " frames labeled again backwards, " << rewind_frames_relabeled << " relabeled ("
       << rewind_seconds << " s)\n";
+  out << "mc-label: track check " << track_check.tracks << " point tracks, labels added "
+      << track_check.added << ", exchanged " << track_check.exchanged << ", removed "
+      << track_check.removed << " in " << track_check.frames_changed << " frames ("
+      << track_check_seconds << " s)\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches";
   if (fallback_start_frame >= 0)
     out << " (none accepted: started at frame " << fallback_start_frame << ", the best)";
@@ -284,6 +289,14 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     summary.rewind_frames_relabeled = rewound.frames_relabeled;
     summary.rewind_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - rewind_begin).count();
+  }
+
+  if (options.track_check) {
+    const auto check_begin = std::chrono::steady_clock::now();
+    summary.track_check = CheckAlongPointTracks(model, points, options.track_check_options,
+                                                options.tracker.ik, &arrays);
+    summary.track_check_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - check_begin).count();
   }
 
   int64_t tracked = 0;

@@ -11,7 +11,8 @@
 // over the frames no pass has labeled yet (those before the first start, and
 // a lost window), so that a late start or a loss costs only the frames the
 // backward pass cannot reach either. Last, the windows the forward pass
-// tracked poorly are labeled again backwards (the rewind, rewind.h).
+// tracked poorly are labeled again backwards (the rewind, rewind.h), and
+// every label is checked along the points' own tracks (track_check.h).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -23,6 +24,7 @@
 #include "formats/stage/points_file.h"
 #include "pipeline/labeling/rewind.h"
 #include "pipeline/labeling/start.h"
+#include "pipeline/labeling/track_check.h"
 #include "pipeline/labeling/tracker.h"
 
 namespace mc {
@@ -51,6 +53,9 @@ struct LabelOptions {
   // keep per frame the better pass (rewind.h).
   bool rewind = true;
   RewindOptions rewind_options;
+  // Check the labels along the points' tracks through time (track_check.h).
+  bool track_check = true;
+  TrackCheckOptions track_check_options;
   TrackerOptions tracker;
   StartOptions start;
   int threads = 1;
@@ -72,6 +77,8 @@ struct LabelSummary {
   int64_t rewind_frames_run = 0;
   int64_t rewind_frames_relabeled = 0;  // frames whose labels the rewind replaced
   double rewind_seconds = 0;
+  TrackCheckSummary track_check;
+  double track_check_seconds = 0;
   int starts = 0;  // accepted start searches
   int start_attempts = 0;
   // Where no search was accepted: the frame of the best one, where tracking

@@ -184,7 +184,7 @@ RewindSummary Rewinder::Run(const PointsData& points, const std::vector<RewindWi
     ++summary.windows;
     RewindFrom(points, seed, w->first, labels, &summary);
   }
-  RecomputeReacquiredFlags(labels);
+  RecomputeReacquiredFlags(replaced_, labels);
   return summary;
 }
 
@@ -286,25 +286,6 @@ bool Rewinder::MergeAdditions(const PointsData& points, int64_t t, TrialLabels* 
   std::copy_n(merged_q_.data(), D, &labels->q[t * D]);
   labels->rms_residual_m[t] = static_cast<float>(ik_summary_.rms_residual_m);
   return true;
-}
-
-void Rewinder::RecomputeReacquiredFlags(TrialLabels* labels) const {
-  // In forward time: labeled after a gap, having been labeled before. Only
-  // frames the rewind replaced, and the frame after each, can change.
-  const int M = model_.num_markers();
-  std::vector<uint8_t> seen(M, 0);
-  for (int64_t t = 0; t < labels->num_frames(); ++t) {
-    const bool touched = replaced_[t] || (t > 0 && replaced_[t - 1]);
-    for (int m = 0; m < M; ++m) {
-      const bool labeled = labels->point_of_marker[t * M + m] >= 0;
-      if (touched && labeled) {
-        const bool gap = t > 0 && labels->point_of_marker[(t - 1) * M + m] < 0;
-        uint8_t& flags = labels->flags[t * M + m];
-        flags = (gap && seen[m]) ? (flags | kLabelReacquired) : (flags & ~kLabelReacquired);
-      }
-      if (labeled) seen[m] = 1;
-    }
-  }
 }
 
 }  // namespace mc

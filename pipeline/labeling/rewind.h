@@ -98,7 +98,6 @@ class Rewinder {
   // is where it labels the forward markers alike), else solved; false when
   // the run adds nothing or a residual of the solve exceeds limit_m_.
   bool MergeAdditions(const PointsData& points, int64_t t, TrialLabels* labels);
-  void RecomputeReacquiredFlags(TrialLabels* labels) const;
 
   const Model& model_;
   RewindOptions options_;

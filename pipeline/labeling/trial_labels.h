@@ -11,6 +11,7 @@
 #include <limits>
 #include <vector>
 
+#include "formats/stage/labels_file.h"
 #include "pipeline/labeling/tracker.h"
 
 namespace mc {
@@ -62,5 +63,25 @@ struct TrialLabels {
   std::vector<float> rms_residual_m;  // of the frame's labeled markers; NaN none
   std::vector<uint8_t> tracked;
 };
+
+// The re-acquired flags, in forward time (labeled after a gap, having been
+// labeled before), recomputed where a later pass changed frames: the
+// frames marked in `touched` and the frame after each.
+inline void RecomputeReacquiredFlags(const std::vector<uint8_t>& touched, TrialLabels* labels) {
+  const int M = labels->markers;
+  std::vector<uint8_t> seen(M, 0);
+  for (int64_t t = 0; t < labels->num_frames(); ++t) {
+    const bool near = touched[t] || (t > 0 && touched[t - 1]);
+    for (int m = 0; m < M; ++m) {
+      const bool labeled = labels->point_of_marker[t * M + m] >= 0;
+      if (near && labeled) {
+        const bool gap = t > 0 && labels->point_of_marker[(t - 1) * M + m] < 0;
+        uint8_t& flags = labels->flags[t * M + m];
+        flags = (gap && seen[m]) ? (flags | kLabelReacquired) : (flags & ~kLabelReacquired);
+      }
+      if (labeled) seen[m] = 1;
+    }
+  }
+}
 
 }  // namespace mc

@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   double gate_mm = options.tracker.gate_m * 1e3;
   double max_gate_mm = options.tracker.max_gate_m * 1e3;
   double outlier_mm = options.tracker.outlier_min_m * 1e3;
-  bool no_backward = false, no_rewind = false, no_swap_check = false, no_cluster_check = false;
+  bool no_backward = false, no_rewind = false, no_swap_check = false, no_cluster_check = false,
+       no_track_check = false;
   mc::AutoCalibrateOptions auto_calibrate;
   app.add_option("input", options.input_path, "The points file (*.m3d.h5)")->required();
   app.add_option(
@@ -70,6 +71,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-cluster-check", no_cluster_check,
                "Do not relabel a rigid link whose markers are labeled turned as a whole (a foot, "
                "the head: turned from its reference link beyond any pose)");
+  app.add_flag("--no-track-check", no_track_check,
+               "Do not check the labels along the points' tracks through time (a track labeled "
+               "with one marker in most frames gives it its unlabeled frames and short runs held "
+               "by another marker)");
   app.add_flag("--auto-calibrate", auto_calibrate.enabled,
                "--model (with --markers) is a template, not this subject's model: first find the "
                "subject from this trial's unlabeled points (scale first, then label, calibrate "
@@ -94,6 +99,7 @@ int main(int argc, char** argv) {
     options.tracker.outlier_min_m = outlier_mm * 1e-3;
     options.backward = !no_backward;
     options.rewind = !no_rewind;
+    options.track_check = !no_track_check;
     if (no_swap_check) options.tracker.swap.max_extra_cost = 0;
     if (no_cluster_check) options.tracker.cluster.max_turn_rad = 0;
     options.threads = common.threads;

@@ -1,0 +1,360 @@
+#include "pipeline/labeling/track_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "core/kinematics/kinematics.h"
+#include "core/kinematics/marker_ik.h"
+#include "core/util/options_check.h"
+#include "formats/stage/labels_file.h"
+
+namespace mc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct OpenTrack {
+  int id = 0;
+  int64_t last_frame = 0;
+  Eigen::Vector3d last, step = Eigen::Vector3d::Zero();
+  bool has_step = false;
+};
+
+// Links the points into tracks; returns the track of every point (global
+// index), and the number of tracks.
+std::vector<int32_t> LinkTracks(const PointsData& points, const TrackCheckOptions& options,
+                                int* num_tracks) {
+  const int64_t T = points.num_frames();
+  std::vector<int32_t> track_of_point(points.num_points(), -1);
+  std::vector<OpenTrack> open, still_open;
+  std::vector<Eigen::Vector3d> predicted;
+  std::vector<double> gate, best_d, second_d, point_best_d, point_second_d;
+  std::vector<int> best_p, point_best_k;
+  int next_id = 0;
+  for (int64_t t = 0; t < T; ++t) {
+    const IndexRange range = points.Points(t);
+    const int n = static_cast<int>(range.size());
+    const Eigen::Vector3d* x = points.position.data() + range.begin;
+    // Tracks that can still take a point.
+    still_open.clear();
+    for (const OpenTrack& k : open) {
+      if (t - k.last_frame <= options.max_bridge_frames + 1) still_open.push_back(k);
+    }
+    open.swap(still_open);
+    const int K = static_cast<int>(open.size());
+    predicted.resize(K), gate.resize(K), best_d.assign(K, kInf), second_d.assign(K, kInf);
+    best_p.assign(K, -1);
+    point_best_d.assign(n, kInf), point_second_d.assign(n, kInf), point_best_k.assign(n, -1);
+    for (int k = 0; k < K; ++k) {
+      const double gap = static_cast<double>(t - open[k].last_frame);
+      predicted[k] = open[k].last + gap * open[k].step;
+      gate[k] = open[k].has_step ? gap * options.link_gate_m +
+                                       options.link_speed_fraction * gap * open[k].step.norm()
+                                 : options.first_step_m;
+    }
+    for (int k = 0; k < K; ++k) {
+      for (int p = 0; p < n; ++p) {
+        const double d = (x[p] - predicted[k]).norm();
+        if (d < best_d[k]) {
+          second_d[k] = best_d[k], best_d[k] = d, best_p[k] = p;
+        } else if (d < second_d[k]) {
+          second_d[k] = d;
+        }
+        if (d < point_best_d[p]) {
+          point_second_d[p] = point_best_d[p], point_best_d[p] = d, point_best_k[p] = k;
+        } else if (d < point_second_d[p]) {
+          point_second_d[p] = d;
+        }
+      }
+    }
+    std::vector<char> linked(n, 0);
+    for (int k = 0; k < K; ++k) {
+      const int p = best_p[k];
+      if (p < 0 || point_best_k[p] != k || best_d[k] > gate[k]) continue;
+      const double d = std::max(best_d[k], 1e-4);
+      if (second_d[k] < options.link_ratio * d || point_second_d[p] < options.link_ratio * d) {
+        continue;
+      }
+      linked[p] = 1;
+      track_of_point[range.begin + p] = open[k].id;
+      const double gap = static_cast<double>(t - open[k].last_frame);
+      open[k].step = (x[p] - open[k].last) / gap;
+      open[k].has_step = true;
+      open[k].last = x[p];
+      open[k].last_frame = t;
+    }
+    for (int p = 0; p < n; ++p) {
+      if (linked[p]) continue;
+      OpenTrack k;
+      k.id = next_id++;
+      k.last_frame = t;
+      k.last = x[p];
+      track_of_point[range.begin + p] = k.id;
+      open.push_back(k);
+    }
+  }
+  *num_tracks = next_id;
+  return track_of_point;
+}
+
+struct Desire {
+  int64_t frame;
+  int32_t point;  // within the frame
+  int marker;     // -1: not changed
+  float confidence;
+  bool far = false;  // from its marker at the tracking pose
+  // Kept only when the marker holding the point now is given another.
+  bool needs_holder_moved = false;
+};
+
+}  // namespace
+
+void TrackCheckOptions::Validate() const {
+  auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+  Require(positive(link_gate_m), "TrackCheckOptions", "link_gate_m", "must be > 0");
+  Require(link_speed_fraction >= 0 && std::isfinite(link_speed_fraction), "TrackCheckOptions",
+          "link_speed_fraction", "must be >= 0");
+  Require(positive(first_step_m), "TrackCheckOptions", "first_step_m", "must be > 0");
+  Require(link_ratio >= 1 && std::isfinite(link_ratio), "TrackCheckOptions", "link_ratio",
+          "must be >= 1");
+  Require(max_bridge_frames >= 0, "TrackCheckOptions", "max_bridge_frames", "must be >= 0");
+  Require(min_votes >= 1, "TrackCheckOptions", "min_votes", "must be >= 1");
+  Require(majority_ratio >= 1 && std::isfinite(majority_ratio), "TrackCheckOptions",
+          "majority_ratio", "must be >= 1");
+  Require(max_exchange_frames >= 0, "TrackCheckOptions", "max_exchange_frames", "must be >= 0");
+  Require(positive(model_gate_m), "TrackCheckOptions", "model_gate_m", "must be > 0");
+}
+
+TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
+                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
+                                        TrialLabels* labels) {
+  TrackCheckSummary summary;
+  const int64_t T = labels->num_frames();
+  const int M = model.num_markers();
+  const int64_t N = points.num_points();
+  int num_tracks = 0;
+  const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
+
+  // The marker holding each point, and each point's frame.
+  std::vector<int32_t> marker_of_point(N, -1);
+  std::vector<int32_t> frame_of_point(N, 0);
+  for (int64_t t = 0; t < T; ++t) {
+    const IndexRange range = points.Points(t);
+    for (int64_t g = range.begin; g < range.end; ++g) frame_of_point[g] = static_cast<int32_t>(t);
+    if (!labels->tracked[t]) continue;
+    for (int m = 0; m < M; ++m) {
+      const int32_t p = labels->point_of_marker[t * M + m];
+      if (p >= 0) marker_of_point[range.begin + p] = m;
+    }
+  }
+  // The points of each track in frame order (a counting sort).
+  std::vector<int64_t> first(num_tracks + 1, 0);
+  for (int64_t g = 0; g < N; ++g) ++first[track_of_point[g] + 1];
+  for (int k = 0; k < num_tracks; ++k) first[k + 1] += first[k];
+  std::vector<int64_t> members(N), fill(first.begin(), first.end() - 1);
+  for (int64_t g = 0; g < N; ++g) members[fill[track_of_point[g]]++] = g;
+
+  std::vector<Desire> desires;
+  std::vector<std::pair<int, int>> votes;  // marker, frames
+  for (int k = 0; k < num_tracks; ++k) {
+    const int64_t* begin = &members[first[k]];
+    const int64_t length = first[k + 1] - first[k];
+    if (length < 2) continue;
+    ++summary.tracks;
+    votes.clear();
+    int labeled = 0;
+    for (int64_t i = 0; i < length; ++i) {
+      const int m = marker_of_point[begin[i]];
+      if (m < 0) continue;
+      ++labeled;
+      auto v =
+          std::find_if(votes.begin(), votes.end(), [m](const auto& e) { return e.first == m; });
+      if (v == votes.end()) {
+        votes.emplace_back(m, 1);
+      } else {
+        ++v->second;
+      }
+    }
+    if (votes.empty()) continue;
+    std::sort(votes.begin(), votes.end(),
+              [](const auto& a, const auto& b) { return a.second > b.second; });
+    const int a = votes[0].first;
+    const int a_votes = votes[0].second;
+    const int others = labeled - a_votes;
+    if (a_votes < options.min_votes || a_votes < options.majority_ratio * others) continue;
+    if (others == 0 && labeled == length) continue;  // nothing to change
+    const float confidence = static_cast<float>(a_votes) / static_cast<float>(labeled);
+    // Runs of entries not labeled a: unlabeled entries are given a, a run
+    // holding another marker up to max_exchange_frames long (also at the
+    // track's ends: a limb back from hiding labeled wrong at first).
+    int64_t i = 0;
+    while (i < length) {
+      if (marker_of_point[begin[i]] == a) {
+        ++i;
+        continue;
+      }
+      int64_t j = i;
+      bool other = false;
+      while (j < length && marker_of_point[begin[j]] != a) {
+        other = other || marker_of_point[begin[j]] >= 0;
+        ++j;
+      }
+      const int64_t frames = frame_of_point[begin[j - 1]] - frame_of_point[begin[i]] + 1;
+      // A run at the track's start or end may be a wrong link as well (a
+      // hand passing the hip while the hip's point is hidden): there the
+      // marker holding the point must have a point of its own track.
+      const bool bounded = i > 0 && j < length;
+      if (!other || frames <= options.max_exchange_frames) {
+        for (int64_t e = i; e < j; ++e) {
+          const int64_t g = begin[e];
+          const int64_t t = frame_of_point[g];
+          if (!labels->tracked[t]) continue;
+          desires.push_back({t, static_cast<int32_t>(g - points.Points(t).begin), a, confidence,
+                             false, other && !bounded});
+        }
+      }
+      i = j;
+    }
+  }
+  if (desires.empty()) return summary;
+  std::sort(desires.begin(), desires.end(), [](const Desire& x, const Desire& y) {
+    return x.frame != y.frame ? x.frame < y.frame : x.marker < y.marker;
+  });
+
+  KinematicsData fk(model);
+  MarkerIkWorkspace workspace(model);
+  MarkerIkSummary solved;
+  MarkerPositions targets(M, 3);
+  Eigen::VectorXd q(labels->dof);
+  std::vector<uint8_t> desired(M, 0), touched(T, 0);
+  std::vector<int32_t> tentative(M);
+  for (size_t i = 0; i < desires.size();) {
+    const int64_t t = desires[i].frame;
+    size_t j = i;
+    while (j < desires.size() && desires[j].frame == t) ++j;
+    const IndexRange range = points.Points(t);
+    int32_t* point_of_marker = &labels->point_of_marker[t * M];
+    uint8_t* flags = &labels->flags[t * M];
+    float* confidence = &labels->confidence[t * M];
+    q = Eigen::Map<const Eigen::VectorXd>(&labels->q[t * labels->dof], labels->dof);
+    // A marker two tracks want: not changed.
+    for (size_t d = i; d < j; ++d) {
+      const int m = desires[d].marker;
+      const bool twice =
+          (d > i && desires[d - 1].marker == m) || (d + 1 < j && desires[d + 1].marker == m);
+      if (twice) desires[d].far = true;  // marks it, below
+    }
+    for (size_t d = i; d < j; ++d) {
+      if (desires[d].far) desires[d].marker = -1;
+    }
+    // Marks the markers given a point; drops the changes that need their
+    // point's holder moved where it is not; whether any was dropped.
+    auto mark_desired = [&]() {
+      bool dropped = false, again = true;
+      while (again) {
+        again = false;
+        std::fill(desired.begin(), desired.end(), 0);
+        for (size_t d = i; d < j; ++d) {
+          if (desires[d].marker >= 0) desired[desires[d].marker] = 1;
+        }
+        for (size_t d = i; d < j; ++d) {
+          Desire& desire = desires[d];
+          if (desire.marker < 0 || !desire.needs_holder_moved) continue;
+          for (int m = 0; m < M; ++m) {
+            if (point_of_marker[m] == desire.point && m != desire.marker && !desired[m]) {
+              desire.marker = -1;
+              dropped = again = true;
+            }
+          }
+        }
+      }
+      return dropped;
+    };
+    mark_desired();
+    // The new labels lie within model_gate_m of their markers at the
+    // frame's tracking pose; where one does not (the pose followed the
+    // wrong labels: an arm bent to put the wrist on the elbow's point), at
+    // the pose solved on the frame's labels with the changes, else those
+    // are not made.
+    auto far_from = [&](const KinematicsData& at, const Desire& desire) {
+      return (points.position[range.begin + desire.point] - at.marker_in_world[desire.marker])
+                 .norm() > options.model_gate_m;
+    };
+    ForwardKinematics(model, q, &fk);
+    bool any_far = false;
+    for (size_t d = i; d < j; ++d) {
+      Desire& desire = desires[d];
+      desire.far = desire.marker >= 0 && far_from(fk, desire);
+      any_far = any_far || desire.far;
+    }
+    bool solved_far = false;
+    if (any_far) {
+      std::copy_n(point_of_marker, M, tentative.begin());
+      for (size_t d = i; d < j; ++d) {
+        if (desires[d].marker < 0) continue;
+        for (int m = 0; m < M; ++m) {
+          if (tentative[m] == desires[d].point) tentative[m] = -1;
+        }
+      }
+      for (size_t d = i; d < j; ++d) {
+        if (desires[d].marker >= 0) tentative[desires[d].marker] = desires[d].point;
+      }
+      for (int m = 0; m < M; ++m) {
+        if (tentative[m] >= 0) {
+          targets.row(m) = points.position[range.begin + tentative[m]].transpose();
+        } else {
+          targets.row(m).setConstant(std::numeric_limits<double>::quiet_NaN());
+        }
+      }
+      SolveMarkerIk(model, ik, targets, &q, &workspace, &solved);
+      solved_far = solved.IsSolutionUsable();
+      for (size_t d = i; d < j && solved_far; ++d) {
+        if (desires[d].far) solved_far = !far_from(workspace.kinematics(), desires[d]);
+      }
+      if (!solved_far) {
+        for (size_t d = i; d < j; ++d) {
+          if (desires[d].far) desires[d].marker = -1;
+        }
+      }
+    }
+    if (mark_desired()) solved_far = false;  // solved with changes not made
+    bool changed = false;
+    for (size_t d = i; d < j; ++d) {
+      const Desire& desire = desires[d];
+      if (desire.marker < 0 || point_of_marker[desire.marker] == desire.point) continue;
+      int holder = -1;
+      for (int m = 0; m < M; ++m) {
+        if (point_of_marker[m] == desire.point) holder = m;
+      }
+      if (holder >= 0 && !desired[holder]) {
+        point_of_marker[holder] = -1;
+        flags[holder] = 0;
+        confidence[holder] = NAN;
+        ++summary.removed;
+      }
+      if (point_of_marker[desire.marker] < 0 && holder < 0) {
+        ++summary.added;
+      } else {
+        ++summary.exchanged;
+      }
+      point_of_marker[desire.marker] = desire.point;
+      flags[desire.marker] = kLabelMeasured | (holder >= 0 ? kLabelRelabeled : 0);
+      confidence[desire.marker] = desire.confidence;
+      changed = true;
+    }
+    if (changed && solved_far) {
+      // The pose the changes were judged at is the frame's tracking pose now.
+      std::copy_n(q.data(), labels->dof, &labels->q[t * labels->dof]);
+      labels->rms_residual_m[t] = static_cast<float>(solved.rms_residual_m);
+    }
+    if (changed) touched[t] = 1, ++summary.frames_changed;
+    i = j;
+  }
+  RecomputeReacquiredFlags(touched, labels);
+  return summary;
+}
+
+}  // namespace mc

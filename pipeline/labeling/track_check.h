@@ -1,0 +1,78 @@
+#pragma once
+
+// The track check: after the passes (forward, backward, rewind), every
+// label is checked again against the points' own tracks through time, a
+// cue the tracker does not use (it predicts poses, not points). The points
+// are linked frame to frame into tracks where the link is unambiguous
+// (constant velocity, a gate, the nearest candidate much nearer than the
+// second, both ways; a track may bridge a short gap), and each track votes
+// for the marker that holds most of its frames. Where a strong majority
+// exists:
+//   - frames of the track left unlabeled get the majority's marker (a
+//     marker dropped by the outlier test while its point is there: a
+//     skin marker that drifts from its rigid place, a wrist marker the
+//     hand's flexion moves; found in camargo_ccw_fast's R_PSIS and
+//     btk_shoulder's RWRA, unlabeled 20-64 frames);
+//   - a short run labeled with another marker is relabeled (a pair
+//     exchanged for a few frames: the wrist's radius and ulna markers; an
+//     arm back from hiding with the elbow's point under the wrist's label
+//     until the tracker finds its error); the marker that held the point
+//     loses it unless its own track gives it another.
+// Two labelings of a run are so decided by the evaluation over the whole
+// track instead of frame by frame. A label the check gives must lie within
+// model_gate_m of its marker at the frame's tracking pose, or at the pose
+// solved on the frame's labels with the changes (that pose is then the
+// frame's tracking pose); otherwise the pose is left as the passes solved it.
+
+#include <cstdint>
+
+#include "core/kinematics/marker_ik.h"
+#include "core/kinematics/model.h"
+#include "formats/stage/points_file.h"
+#include "pipeline/labeling/trial_labels.h"
+
+namespace mc {
+
+struct TrackCheckOptions {
+  // A track's point in the next frame lies within link_gate_m (per frame of
+  // gap) plus link_speed_fraction x the track's last step of its
+  // constant-velocity extrapolation; a track's first step, with no
+  // velocity yet, within first_step_m.
+  double link_gate_m = 0.015;
+  double link_speed_fraction = 0.5;
+  double first_step_m = 0.04;
+  // A link is kept only when the second-nearest candidate, from the point's
+  // side and from the track's, is this many times farther.
+  double link_ratio = 2.5;
+  // A track with no point in a frame may take one again this many frames
+  // later (a dropped or hidden frame).
+  int max_bridge_frames = 2;
+  // The majority: its marker holds at least min_votes of the track's frames
+  // and majority_ratio times the frames any other marker holds.
+  int min_votes = 3;
+  double majority_ratio = 4.0;
+  // A run labeled with another marker is relabeled up to this many frames.
+  int max_exchange_frames = 30;
+  // The point lies within this distance of its new marker at the frame's
+  // tracking pose.
+  double model_gate_m = 0.1;
+
+  // Throws std::invalid_argument naming the field and the rule it breaks.
+  void Validate() const;
+};
+
+struct TrackCheckSummary {
+  int64_t tracks = 0;     // tracks of at least two frames
+  int64_t added = 0;      // marker-frames labeled on a point left free
+  int64_t exchanged = 0;  // marker-frames relabeled on a point another marker held
+  int64_t removed = 0;    // marker-frames unlabeled (their point went to the track's marker)
+  int64_t frames_changed = 0;
+};
+
+// Checks and relabels `labels` in place (frames not tracked stay so); ik:
+// the solve where a new label is far from the tracking pose.
+TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
+                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
+                                        TrialLabels* labels);
+
+}  // namespace mc
