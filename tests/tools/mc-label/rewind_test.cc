@@ -1,5 +1,7 @@
 // The rewind (pipeline/labeling/rewind.h): windows the forward pass tracked
-// poorly are labeled again backwards and merged frame by frame.
+// poorly are labeled again backwards and merged frame by frame. And the
+// track check after it (pipeline/labeling/track_check.h): labels checked
+// along the points' own tracks.
 
 #include <gtest/gtest.h>
 
@@ -9,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kinematics/kinematics.h"
 #include "core/util/options_check.h"
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
@@ -16,6 +19,8 @@
 #include "formats/subject/model_file.h"
 #include "pipeline/labeling/label.h"
 #include "pipeline/labeling/rewind.h"
+#include "pipeline/labeling/track_check.h"
+#include "pipeline/labeling/trial_labels.h"
 #include "tests/tools/mc-label/label_trial.h"
 
 namespace mc {
@@ -118,6 +123,127 @@ TEST(LabelRewind, OptionsNameTheBrokenField) {
     FAIL() << "agree_frames 0 accepted";
   } catch (const OptionsError& e) {
     EXPECT_NE(std::string(e.what()).find("RewindOptions.agree_frames"), std::string::npos)
+        << e.what();
+  }
+}
+
+// A walk along x (2 cm a frame) on the 20-marker human41 set, the points of
+// each frame in a different order, labeled right by the passes except where
+// a test breaks them.
+struct TrackedWalk {
+  static constexpr int64_t kFrames = 40;
+  TrackedWalk() : model(ReadModelFile(ModelPath("human41"))), labels(kFrames, 0, 0), fk(model) {
+    ReadMarkerSetFile((test::SourceDir() / "models" / "human41.markers20.yaml").string(), &model);
+    fk = KinematicsData(model);
+    const int M = model.num_markers();
+    labels = TrialLabels(kFrames, M, model.num_dof());
+    points.trial.frame_index.resize(kFrames);
+    points.offsets.assign(1, 0);
+    for (int64_t t = 0; t < kFrames; ++t) {
+      points.trial.frame_index[t] = t;
+      Eigen::VectorXd q = model.DefaultPose();
+      q[0] += 0.02 * static_cast<double>(t);
+      ForwardKinematics(model, q, &fk);
+      for (int i = 0; i < M; ++i) {
+        const int m = static_cast<int>((i * 7 + t) % M);  // point i is marker m's
+        points.position.push_back(fk.marker_in_world[m]);
+        labels.point_of_marker[t * M + m] = i;
+        labels.flags[t * M + m] = kLabelMeasured;
+        labels.confidence[t * M + m] = 1;
+      }
+      points.offsets.push_back(static_cast<int64_t>(points.position.size()));
+      std::copy_n(q.data(), q.size(), &labels.q[t * model.num_dof()]);
+      labels.rms_residual_m[t] = 0.001f;
+      labels.tracked[t] = 1;
+    }
+    truth = labels.point_of_marker;
+  }
+  int32_t& Label(int64_t t, const char* marker) {
+    return labels.point_of_marker[t * model.num_markers() + model.FindMarker(marker)];
+  }
+  int32_t Truth(int64_t t, const char* marker) const {
+    return truth[t * model.num_markers() + model.FindMarker(marker)];
+  }
+  // Removes marker's point from frame t (hidden there).
+  void Hide(int64_t t, const char* marker) {
+    const int32_t p = Truth(t, marker);
+    const int64_t g = points.offsets[t] + p;
+    points.position.erase(points.position.begin() + g);
+    for (int64_t u = t + 1; u <= kFrames; ++u) --points.offsets[u];
+    for (int m = 0; m < model.num_markers(); ++m) {
+      int32_t& q = labels.point_of_marker[t * model.num_markers() + m];
+      int32_t& r = truth[t * model.num_markers() + m];
+      if (r == p) q = r = -1;
+      if (q > p) --q;
+      if (r > p) --r;
+    }
+  }
+  Model model;
+  PointsData points;
+  TrialLabels labels;
+  KinematicsData fk;
+  std::vector<int32_t> truth;
+};
+
+// A marker the outlier test dropped for 20 frames while its point was
+// there, a pair exchanged for two frames, and an arm back from hiding with
+// the wrist's label on the elbow's point for five frames: the tracks of the
+// points give every label back, and the re-acquired flag of the dropped
+// marker's return goes (no gap is left).
+TEST(LabelTrackCheck, GivesBackDroppedAndExchangedLabelsAlongThePointTracks) {
+  TrackedWalk walk;
+  const int M = walk.model.num_markers();
+  for (int64_t t = 10; t < 30; ++t) walk.Label(t, "LFWT") = -1;
+  walk.labels.flags[30 * M + walk.model.FindMarker("LFWT")] |= kLabelReacquired;
+  for (int64_t t = 15; t < 17; ++t) std::swap(walk.Label(t, "LWRB"), walk.Label(t, "LFIN"));
+  for (int64_t t = 0; t < 5; ++t) {
+    walk.Label(t, "RWRB") = walk.Truth(t, "RELB");
+    walk.Label(t, "RELB") = -1;
+  }
+  ASSERT_NE(walk.labels.point_of_marker, walk.truth);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  EXPECT_EQ(walk.labels.point_of_marker, walk.truth);
+  EXPECT_EQ(summary.added, 20);                 // LFWT
+  EXPECT_EQ(summary.exchanged, 2 * 2 + 2 * 5);  // the pair; RELB and RWRB
+  EXPECT_EQ(summary.removed, 0);
+  EXPECT_EQ(walk.labels.flags[30 * M + walk.model.FindMarker("LFWT")], kLabelMeasured);
+  EXPECT_EQ(walk.labels.flags[15 * M + walk.model.FindMarker("LWRB")],
+            kLabelMeasured | kLabelRelabeled);
+}
+
+// At a track's start the point may have been linked wrong (a hand passing
+// the hip while the hip's point is hidden): a run there held by another
+// marker is relabeled only when that marker gets a point of its own track.
+// With the wrist's own point hidden, nothing changes; nor on a track
+// without a clear majority.
+TEST(LabelTrackCheck, KeepsARunAtATracksEndWhoseMarkerHasNoOtherPoint) {
+  TrackedWalk walk;
+  for (int64_t t = 0; t < 5; ++t) {
+    walk.Hide(t, "RWRB");
+    walk.Label(t, "RWRB") = walk.Truth(t, "RELB");
+    walk.Label(t, "RELB") = -1;
+  }
+  for (int64_t t = 20; t < 40; ++t) std::swap(walk.Label(t, "LWRB"), walk.Label(t, "LFIN"));
+  const std::vector<int32_t> before = walk.labels.point_of_marker;
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  EXPECT_EQ(walk.labels.point_of_marker, before);
+  EXPECT_EQ(summary.frames_changed, 0);
+  EXPECT_GT(summary.tracks, 0);
+}
+
+TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
+  TrackCheckOptions options;
+  options.Validate();
+  options.link_ratio = 0.5;
+  try {
+    options.Validate();
+    FAIL() << "link_ratio 0.5 accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.link_ratio"), std::string::npos)
         << e.what();
   }
 }
