@@ -64,15 +64,17 @@ TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
   std::fprintf(stderr,
                "pooled: correct %.3f %% of the marker-frames with a point, longest swap %.0f\n",
                100 * correct / with_point, swap_max);
-  // Today's figures (RelWithDebInfo), a guard, not a tuned threshold: seeds
-  // 1-5 give 99.918, 99.573, 99.637, 99.654, 99.623 % (pooled 99.68 %; ~20
-  // marker-frames unlabeled a seed), longest swap 2 frames (seed 2: the head's
-  // four markers). Before fbd24c1 the calibrated model's last digits depended
-  // on the tool's path, and seed 1 went from 99.918 % to 94.3 % (the head
-  // turned, 26 frames) with them: the labeling is that sensitive (issue 21).
-  // Issue 21's target, 99.9 % on every seed, is missed on 4 of 5.
-  EXPECT_GE(correct / with_point, 0.996);
-  EXPECT_LE(swap_max, 2);
+  // Issue 21's targets, 99.9 % on every seed, no wrong run over 3 frames,
+  // pooled over seeds 1-5 (RelWithDebInfo: 100, 100, 100, 100, 99.984 %,
+  // pooled 99.997 %, no swap, with the track check, track_check.h; before
+  // it 99.918, 99.573, 99.637, 99.654, 99.623 %, pooled 99.68 %: RWRA left
+  // unlabeled 20 frames a seed while its point drifts from its rigid place,
+  // and seed 2's head turned for 2 frames). Before fbd24c1 the calibrated
+  // model's last digits depended on the tool's path, and seed 1 went from
+  // 99.918 % to 94.3 % (the head turned, 26 frames) with them: the labeling
+  // is that sensitive.
+  EXPECT_GE(correct / with_point, 0.999);
+  EXPECT_LE(swap_max, 3);
 }
 
 }  // namespace
