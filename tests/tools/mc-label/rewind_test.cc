@@ -59,10 +59,13 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
   const PointsData points = ReadPointsFile(dir.File("t.m3d.h5"));
   const TruthData truth = *ReadTruth(dir.File("t.m3d.h5"));
 
-  LabelOptions no_rewind;
+  // The rewind alone (the track check after it also gives the arm back:
+  // below).
+  LabelOptions no_rewind, rewind_only;
   no_rewind.rewind = false;
+  no_rewind.track_check = rewind_only.track_check = false;
   const test::LabeledTrial before = LabelAndScore(dir, "t", ModelPath("human41"), "", no_rewind);
-  const test::LabeledTrial after = LabelAndScore(dir, "t", ModelPath("human41"), "");
+  const test::LabeledTrial after = LabelAndScore(dir, "t", ModelPath("human41"), "", rewind_only);
   const test::ChosenMarkersScore arm_before =
       test::ScoreChosenMarkers(before.labels, points, truth, arm, kHideEnd, kHideEnd + 15);
   const test::ChosenMarkersScore arm_after =
@@ -101,6 +104,17 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
     }
     EXPECT_EQ(flagged, 1) << model.marker(m).name;
   }
+  // The track check alone also gives the arm back: the arm's points are
+  // followed from where forwards labels them back to their return.
+  LabelOptions track_check_only;
+  track_check_only.rewind = false;
+  const test::LabeledTrial checked =
+      LabelAndScore(dir, "t", ModelPath("human41"), "", track_check_only);
+  EXPECT_EQ(
+      test::ScoreChosenMarkers(checked.labels, points, truth, arm, kHideEnd, kHideEnd + 15).correct,
+      arm_after.points);
+  EXPECT_GT(checked.summary.track_check.added, 0);
+  EXPECT_FALSE(SomePointLabeledTwice(checked.labels));
 }
 
 // The evaluation value that merges two passes' labels of one frame.
