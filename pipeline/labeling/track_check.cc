@@ -158,7 +158,8 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   for (int64_t g = 0; g < N; ++g) members[fill[track_of_point[g]]++] = g;
 
   std::vector<Desire> desires;
-  std::vector<std::pair<int, int>> votes;  // marker, frames
+  std::vector<int> majority(num_tracks, -1);  // per track: its marker, -1 none
+  std::vector<std::pair<int, int>> votes;     // marker, frames
   for (int k = 0; k < num_tracks; ++k) {
     const int64_t* begin = &members[first[k]];
     const int64_t length = first[k + 1] - first[k];
@@ -185,6 +186,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     const int a_votes = votes[0].second;
     const int others = labeled - a_votes;
     if (a_votes < options.min_votes || a_votes < options.majority_ratio * others) continue;
+    majority[k] = a;
     if (others == 0 && labeled == length) continue;  // nothing to change
     const float confidence = static_cast<float>(a_votes) / static_cast<float>(labeled);
     // Runs of entries not labeled a: unlabeled entries are given a, a run
@@ -240,12 +242,16 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     uint8_t* flags = &labels->flags[t * M];
     float* confidence = &labels->confidence[t * M];
     q = Eigen::Map<const Eigen::VectorXd>(&labels->q[t * labels->dof], labels->dof);
-    // A marker two tracks want: not changed.
+    // A marker two tracks want, here or with the point it holds (a track
+    // that follows a marker closely, as a C3D's own unlabeled trajectories
+    // may, votes like the marker's own): not changed.
     for (size_t d = i; d < j; ++d) {
       const int m = desires[d].marker;
       const bool twice =
           (d > i && desires[d - 1].marker == m) || (d + 1 < j && desires[d + 1].marker == m);
-      if (twice) desires[d].far = true;  // marks it, below
+      const int32_t held = point_of_marker[m];
+      const bool kept = held >= 0 && majority[track_of_point[range.begin + held]] == m;
+      if (twice || kept) desires[d].far = true;  // marks it, below
     }
     for (size_t d = i; d < j; ++d) {
       if (desires[d].far) desires[d].marker = -1;

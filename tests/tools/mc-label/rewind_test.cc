@@ -178,6 +178,13 @@ struct TrackedWalk {
   int32_t Truth(int64_t t, const char* marker) const {
     return truth[t * model.num_markers() + model.FindMarker(marker)];
   }
+  // Adds a point at x to frame t; returns its index there.
+  int32_t AddPoint(int64_t t, const Eigen::Vector3d& x) {
+    const int64_t g = points.offsets[t + 1];
+    points.position.insert(points.position.begin() + g, x);
+    for (int64_t u = t + 1; u <= kFrames; ++u) ++points.offsets[u];
+    return static_cast<int32_t>(g - points.offsets[t]);
+  }
   // Removes marker's point from frame t (hidden there).
   void Hide(int64_t t, const char* marker) {
     const int32_t p = Truth(t, marker);
@@ -247,6 +254,26 @@ TEST(LabelTrackCheck, KeepsARunAtATracksEndWhoseMarkerHasNoOtherPoint) {
   EXPECT_EQ(walk.labels.point_of_marker, before);
   EXPECT_EQ(summary.frames_changed, 0);
   EXPECT_GT(summary.tracks, 0);
+}
+
+// A track that follows a marker 3 cm away (a C3D's own unlabeled
+// trajectory) and holds its label in most frames does not take the marker
+// from its own point where the marker's own track holds it too.
+TEST(LabelTrackCheck, AFollowerTrackDoesNotTakeAMarkerItsOwnTrackHolds) {
+  TrackedWalk walk;
+  const int M = walk.model.num_markers();
+  const int lfwt = walk.model.FindMarker("LFWT");
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    const Eigen::Vector3d x = walk.points.position[walk.points.offsets[t] + walk.Truth(t, "LFWT")];
+    const int32_t follower = walk.AddPoint(t, x + Eigen::Vector3d(0, 0, 0.03));
+    if (t < 30) walk.labels.point_of_marker[t * M + lfwt] = follower;
+  }
+  const std::vector<int32_t> before = walk.labels.point_of_marker;
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  EXPECT_EQ(walk.labels.point_of_marker, before);
+  EXPECT_EQ(summary.frames_changed, 0);
 }
 
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
