@@ -153,7 +153,9 @@ TEST(LabelPointHash, VisitsEveryPointWithinTheRadiusOnce) {
       const Eigen::Vector3d centre(u(rng), u(rng), u(rng));
       std::vector<int> got, want;
       hash.ForEachNear(centre, radius, [&](int p, const Eigen::Vector3d& x, bool in) {
-        if (in) EXPECT_EQ(x, points[p]);
+        if (in) {
+          EXPECT_EQ(x, points[p]);
+        }
         if (in && (x - centre).norm() < radius) got.push_back(p);
       });
       for (int p = 0; p < static_cast<int>(points.size()); ++p) {

@@ -184,7 +184,9 @@ TEST(SynthTool, RealismKnobsShowInTheOutput) {
   EXPECT_LT(missing, 60);
   for (int64_t f = 0; f < c2d.num_frames(); ++f) {
     for (int c = 0; c < c2d.num_cameras(); ++c) {
-      if (c2d.Status(f, c) == FrameStatus::kMissing) EXPECT_TRUE(c2d.Range(f, c).empty());
+      if (c2d.Status(f, c) == FrameStatus::kMissing) {
+        EXPECT_TRUE(c2d.Range(f, c).empty());
+      }
     }
   }
   const auto point_truth = ReadTruth(trial.m3d);
