@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
@@ -73,7 +75,11 @@ std::string LabelSummary::Report() const {
       << track_check_seconds << " s)\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches";
   if (fallback_start_frame >= 0)
-    out << " (none accepted: started at frame " << fallback_start_frame << ", the best)";
+    out << " (none accepted: started at frame " << fallback_start_frame
+        << (fallback_tries > 1
+                ? ", the best whose tracking held, of " + std::to_string(fallback_tries) + " tried"
+                : std::string(", the best"))
+        << ")";
   out << ", losses " << losses << ", outlier labels dropped " << dropped << ", re-acquired "
       << reacquired << ", exchanged " << exchanged << ", swaps fixed " << swaps_fixed
       << ", turned clusters fixed " << clusters_fixed;
@@ -155,6 +161,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   // runs down to pending_from. A frame both passes labeled keeps the pass
   // with more labels (the backward one on a tie: it started settled).
   constexpr int64_t kSettleFrames = 12;
+  constexpr int64_t kFallbackSpacing = 2 * kSettleFrames;
   int64_t pending_from = 0;  // -1: nothing waits
   int64_t settle_at = -1;    // the frame whose pose seeds the pending pass
   std::vector<uint8_t> from_backward(T, 0);
@@ -192,8 +199,31 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   // The best search that was not accepted: where no frame is (a subject
   // crouched in starting blocks, a C3D whose own unlabeled trajectories
   // double the points), tracking starts from it (the fallback below).
-  StartResult best_search;
-  int64_t best_search_frame = -1;
+  // The best few, from frames at least kFallbackSpacing apart (neighbouring
+  // frames give the same start), best first (most markers, then lowest RMS).
+  struct Candidate {
+    StartResult search;
+    int64_t frame = -1;
+  };
+  std::vector<Candidate> fallbacks;
+  auto better = [](const StartResult& a, const StartResult& b) {
+    return a.explained > b.explained || (a.explained == b.explained && a.rms_m < b.rms_m);
+  };
+  auto offer_fallback = [&](const StartResult& found, int64_t t) {
+    for (Candidate& c : fallbacks) {
+      if (std::abs(c.frame - t) >= kFallbackSpacing) continue;
+      if (better(found, c.search)) c = {found, t};
+      std::stable_sort(
+          fallbacks.begin(), fallbacks.end(),
+          [&](const Candidate& a, const Candidate& b) { return better(a.search, b.search); });
+      return;
+    }
+    fallbacks.push_back({found, t});
+    std::stable_sort(
+        fallbacks.begin(), fallbacks.end(),
+        [&](const Candidate& a, const Candidate& b) { return better(a.search, b.search); });
+    if (static_cast<int>(fallbacks.size()) > start_options.fallback_tries) fallbacks.pop_back();
+  };
   bool fallback_rejected = false;
   // Tracks forwards from frame `first`; forced: start there at *forced
   // without a search.
@@ -216,12 +246,7 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
         ++summary.start_attempts;
         best_explained = std::max(best_explained, found.explained);
         if (!found.accepted) {
-          if (found.explained > best_search.explained ||
-              (found.explained == best_search.explained && best_search_frame >= 0 &&
-               found.rms_m < best_search.rms_m)) {
-            best_search = found;
-            best_search_frame = t;
-          }
+          offer_fallback(found, t);
           // Searches are costly: after ten failures try only every few frames
           // (the backward pass from the next start fills the frames skipped).
           ++failed_attempts;
@@ -249,32 +274,47 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
     }
   };
   track_from(0, nullptr);
-  if (summary.starts == 0 && best_search_frame >= 0 &&
-      best_search.explained >= options.tracker.ik.min_markers &&
-      best_search.explained >= start_options.fallback_fraction * weighted) {
-    // No search was accepted: start at the frame where the subject was found
-    // best, track on from there and label backwards to the first frame.
-    MC_LOG(kInfo) << "mc-label: no start search explained " << start_options.min_fraction * 100
-                  << " % of the markers; starting at frame " << best_search_frame
-                  << ", where one explained " << best_search.explained << " of " << weighted;
-    summary.fallback_start_frame = best_search_frame;
-    pending_from = 0;
-    failed_attempts = 0;
-    next_attempt = 0;
-    track_from(best_search_frame, &best_search.q);
-    // Kept only when the tracking confirms it: a start on the wrong points
-    // (pycgm's movement trial, where Vicon's own unlabeled trajectories lie
-    // 35-136 mm from the markers) labels ghosts and leaves half the markers
-    // out; such a labeling is not written.
-    int64_t labeled = 0, frames = 0;
-    for (int64_t t = 0; t < T; ++t) {
-      if (!arrays.tracked[t]) continue;
-      labeled += arrays.Labeled(t);
-      ++frames;
-    }
-    if (labeled < start_options.confirm_fraction * weighted * frames) {
+  // No search was accepted: start at the frame where the subject was found
+  // best, track on from there and label backwards to the first frame. Kept
+  // only when the tracking confirms it: a start on the wrong points labels
+  // ghosts and leaves half the markers out, and is not written; then the
+  // next best frame is tried (pycgm's movement trial, where Vicon's own
+  // unlabeled trajectories lie 35-136 mm from the markers: seed 2's best
+  // frame tracks 17 of 39 markers, a later one the whole body).
+  if (summary.starts == 0) {
+    const LabelSummary before = summary;
+    int tries = 0;
+    for (const Candidate& candidate : fallbacks) {
+      if (candidate.search.explained < options.tracker.ik.min_markers ||
+          candidate.search.explained < start_options.fallback_fraction * weighted)
+        break;
+      MC_LOG(kInfo) << "mc-label: no start search explained " << start_options.min_fraction * 100
+                    << " % of the markers; starting at frame " << candidate.frame
+                    << ", where one explained " << candidate.search.explained << " of " << weighted;
+      summary.fallback_start_frame = candidate.frame;
+      summary.fallback_tries = ++tries;
+      pending_from = 0;
+      failed_attempts = 0;
+      next_attempt = 0;
+      track_from(candidate.frame, &candidate.search.q);
+      int64_t labeled = 0, frames = 0;
+      for (int64_t t = 0; t < T; ++t) {
+        if (!arrays.tracked[t]) continue;
+        labeled += arrays.Labeled(t);
+        ++frames;
+      }
+      fallback_rejected = labeled < start_options.confirm_fraction * weighted * frames;
+      if (!fallback_rejected) break;
+      MC_LOG(kInfo) << "mc-label: tracking from frame " << candidate.frame << " labeled "
+                    << (frames > 0 ? 100.0 * labeled / (static_cast<double>(weighted) * frames) : 0)
+                    << " % of the markers per frame, under " << start_options.confirm_fraction * 100
+                    << " %: not kept";
       for (int64_t t = 0; t < T; ++t) arrays.Clear(t);
-      fallback_rejected = true;
+      std::fill(from_backward.begin(), from_backward.end(), 0);
+      const int searched = summary.start_attempts;
+      summary = before;
+      summary.start_attempts = searched;
+      summary.fallback_tries = tries;
     }
   }
   summary.start_seconds = start_seconds;

@@ -84,8 +84,9 @@ struct LabelSummary {
   // Where no search was accepted: the frame of the best one, where tracking
   // started (StartOptions::fallback_fraction); -1 otherwise.
   int64_t fallback_start_frame = -1;
-  int losses = 0;       // times tracking was lost
-  int64_t dropped = 0;  // labels removed by the outlier test
+  int fallback_tries = 0;  // frames tracked from so (the last kept, if any)
+  int losses = 0;          // times tracking was lost
+  int64_t dropped = 0;     // labels removed by the outlier test
   int64_t reacquired = 0;
   int64_t exchanged = 0;
   int64_t relabeled = 0;       // neighbourhood relabelings kept

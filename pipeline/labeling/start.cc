@@ -36,6 +36,7 @@ void StartOptions::Validate() const {
           "fallback_fraction", "must be in [0, min_fraction]");
   Require(confirm_fraction >= 0 && confirm_fraction <= 1, "StartOptions", "confirm_fraction",
           "must be in [0, 1]");
+  Require(fallback_tries >= 1, "StartOptions", "fallback_tries", "must be >= 1");
   Require(centroid_radius_m > 0, "StartOptions", "centroid_radius_m", "must be > 0");
   ik.Validate();
 }

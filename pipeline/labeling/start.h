@@ -54,6 +54,11 @@ struct StartOptions {
   // markers per tracked frame.
   double fallback_fraction = 0.35;
   double confirm_fraction = 0.6;
+  // The best searches of this many frames (at least 24 frames apart) are
+  // tried in turn, best first, until tracking from one is confirmed: the
+  // best frame's start may hold a limb on points of markers the model does
+  // not have. 1: only the best.
+  int fallback_tries = 3;
   // Points farther than this from the points' median (horizontally) are
   // left out of the centroid (ghosts, other subjects).
   double centroid_radius_m = 1.2;
