@@ -290,6 +290,24 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
                  .norm() > options.model_gate_m;
     };
     ForwardKinematics(model, q, &fk);
+    // A marker labeled on a point is not moved to a free point that lies
+    // farther from it at the tracking pose: a track's unlabeled frames are
+    // for a marker the passes left out, and a track that follows one of the
+    // subject's markers the model lacks (pycgm's movement trial: Vicon's own
+    // unlabeled trajectories on the foot, 55-60 mm from the heel) would
+    // otherwise pull the marker off its own point.
+    for (size_t d = i; d < j; ++d) {
+      Desire& desire = desires[d];
+      const int m = desire.marker;
+      if (m < 0 || point_of_marker[m] < 0 || point_of_marker[m] == desire.point) continue;
+      if (std::find(point_of_marker, point_of_marker + M, desire.point) != point_of_marker + M)
+        continue;
+      const Eigen::Vector3d& at = fk.marker_in_world[m];
+      if ((points.position[range.begin + desire.point] - at).norm() >
+          (points.position[range.begin + point_of_marker[m]] - at).norm())
+        desire.marker = -1;
+    }
+    mark_desired();
     bool any_far = false;
     for (size_t d = i; d < j; ++d) {
       Desire& desire = desires[d];
