@@ -276,6 +276,33 @@ TEST(LabelTrackCheck, AFollowerTrackDoesNotTakeAMarkerItsOwnTrackHolds) {
   EXPECT_EQ(summary.frames_changed, 0);
 }
 
+// A track of a point the model has no marker for (pycgm's movement trial:
+// Vicon's own unlabeled foot trajectories, 55-60 mm from the heel), held by a
+// marker in its first frames while the marker's own point was free, votes for
+// that marker along its whole length; where the marker's own track is too
+// broken to vote (seen 2 frames in 5), the check must not move the marker
+// off its own point onto the farther free one.
+TEST(LabelTrackCheck, DoesNotMoveALabeledMarkerToAFartherFreePoint) {
+  TrackedWalk walk;
+  const int M = walk.model.num_markers();
+  const int lfwt = walk.model.FindMarker("LFWT");
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    const Eigen::Vector3d x = walk.points.position[walk.points.offsets[t] + walk.Truth(t, "LFWT")];
+    const int32_t follower = walk.AddPoint(t, x + Eigen::Vector3d(0, 0.055, 0));
+    if (t < 10) walk.labels.point_of_marker[t * M + lfwt] = follower;
+    if (t >= 10 && t % 5 >= 2) walk.Hide(t, "LFWT");
+  }
+  CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                        TrackerOptions::DefaultIkOptions(), &walk.labels);
+  int own = 0;
+  for (int64_t t = 10; t < TrackedWalk::kFrames; ++t) {
+    if (t % 5 >= 2) continue;
+    EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT")) << "frame " << t;
+    ++own;
+  }
+  EXPECT_EQ(own, 12);
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
