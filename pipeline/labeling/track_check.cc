@@ -108,6 +108,8 @@ struct Desire {
   bool far = false;  // from its marker at the tracking pose
   // Kept only when the marker holding the point now is given another.
   bool needs_holder_moved = false;
+  // The track's marker holds under half its frames.
+  bool weak = false;
 };
 
 }  // namespace
@@ -215,7 +217,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
           const int64_t t = frame_of_point[g];
           if (!labels->tracked[t]) continue;
           desires.push_back({t, static_cast<int32_t>(g - points.Points(t).begin), a, confidence,
-                             false, other && !bounded});
+                             false, other && !bounded, 2 * a_votes < length});
         }
       }
       i = j;
@@ -290,16 +292,19 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
                  .norm() > options.model_gate_m;
     };
     ForwardKinematics(model, q, &fk);
-    // A marker labeled on a point is not moved to a free point that lies
-    // farther from it at the tracking pose: a track's unlabeled frames are
-    // for a marker the passes left out, and a track that follows one of the
-    // subject's markers the model lacks (pycgm's movement trial: Vicon's own
-    // unlabeled trajectories on the foot, 55-60 mm from the heel) would
-    // otherwise pull the marker off its own point.
+    // A track its marker holds in under half its frames does not move the
+    // marker from a point to a free point that lies farther from it at the
+    // tracking pose: a track that follows one of the subject's markers the
+    // model lacks (pycgm's movement trial: Vicon's own unlabeled
+    // trajectories on the foot, 55-60 mm from the heel), held by the
+    // marker for a few frames, would otherwise pull it off its own point.
+    // (A marker's own track, held in most frames, still does: an arm back
+    // from hiding, its marker on a wrong point the stale pose fits.)
     for (size_t d = i; d < j; ++d) {
       Desire& desire = desires[d];
       const int m = desire.marker;
-      if (m < 0 || point_of_marker[m] < 0 || point_of_marker[m] == desire.point) continue;
+      if (m < 0 || !desire.weak || point_of_marker[m] < 0 || point_of_marker[m] == desire.point)
+        continue;
       if (std::find(point_of_marker, point_of_marker + M, desire.point) != point_of_marker + M)
         continue;
       const Eigen::Vector3d& at = fk.marker_in_world[m];
