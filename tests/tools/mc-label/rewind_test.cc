@@ -185,6 +185,17 @@ struct TrackedWalk {
     for (int64_t u = t + 1; u <= kFrames; ++u) ++points.offsets[u];
     return static_cast<int32_t>(g - points.offsets[t]);
   }
+  // Adds a point at marker's point + offset in every frame (a trajectory
+  // that follows the marker); frames before `held_until` label the marker
+  // on it.
+  void AddFollower(const char* marker, const Eigen::Vector3d& offset, int64_t held_until) {
+    const int m = model.FindMarker(marker);
+    for (int64_t t = 0; t < kFrames; ++t) {
+      const int32_t follower =
+          AddPoint(t, points.position[points.offsets[t] + Truth(t, marker)] + offset);
+      if (t < held_until) labels.point_of_marker[t * model.num_markers() + m] = follower;
+    }
+  }
   // Removes marker's point from frame t (hidden there).
   void Hide(int64_t t, const char* marker) {
     const int32_t p = Truth(t, marker);
@@ -261,13 +272,7 @@ TEST(LabelTrackCheck, KeepsARunAtATracksEndWhoseMarkerHasNoOtherPoint) {
 // from its own point where the marker's own track holds it too.
 TEST(LabelTrackCheck, AFollowerTrackDoesNotTakeAMarkerItsOwnTrackHolds) {
   TrackedWalk walk;
-  const int M = walk.model.num_markers();
-  const int lfwt = walk.model.FindMarker("LFWT");
-  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
-    const Eigen::Vector3d x = walk.points.position[walk.points.offsets[t] + walk.Truth(t, "LFWT")];
-    const int32_t follower = walk.AddPoint(t, x + Eigen::Vector3d(0, 0, 0.03));
-    if (t < 30) walk.labels.point_of_marker[t * M + lfwt] = follower;
-  }
+  walk.AddFollower("LFWT", Eigen::Vector3d(0, 0, 0.03), 30);
   const std::vector<int32_t> before = walk.labels.point_of_marker;
   const TrackCheckSummary summary =
       CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
@@ -284,13 +289,9 @@ TEST(LabelTrackCheck, AFollowerTrackDoesNotTakeAMarkerItsOwnTrackHolds) {
 // off its own point onto the farther free one.
 TEST(LabelTrackCheck, DoesNotMoveALabeledMarkerToAFartherFreePoint) {
   TrackedWalk walk;
-  const int M = walk.model.num_markers();
-  const int lfwt = walk.model.FindMarker("LFWT");
-  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
-    const Eigen::Vector3d x = walk.points.position[walk.points.offsets[t] + walk.Truth(t, "LFWT")];
-    const int32_t follower = walk.AddPoint(t, x + Eigen::Vector3d(0, 0.055, 0));
-    if (t < 10) walk.labels.point_of_marker[t * M + lfwt] = follower;
-    if (t >= 10 && t % 5 >= 2) walk.Hide(t, "LFWT");
+  walk.AddFollower("LFWT", Eigen::Vector3d(0, 0.055, 0), 10);
+  for (int64_t t = 10; t < TrackedWalk::kFrames; ++t) {
+    if (t % 5 >= 2) walk.Hide(t, "LFWT");
   }
   CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
                         TrackerOptions::DefaultIkOptions(), &walk.labels);
