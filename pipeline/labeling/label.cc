@@ -196,10 +196,10 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   int64_t next_attempt = 0;
   int best_explained = 0;
   double start_seconds = 0;
-  // The best search that was not accepted: where no frame is (a subject
+  // The best searches that were not accepted: where no frame is (a subject
   // crouched in starting blocks, a C3D whose own unlabeled trajectories
-  // double the points), tracking starts from it (the fallback below).
-  // The best few, from frames at least kFallbackSpacing apart (neighbouring
+  // double the points), tracking starts from one (the fallback below). The
+  // best few, from frames at least kFallbackSpacing apart (neighbouring
   // frames give the same start), best first (most markers, then lowest RMS).
   struct Candidate {
     StartResult search;
@@ -280,7 +280,8 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   // ghosts and leaves half the markers out, and is not written; then the
   // next best frame is tried (pycgm's movement trial, where Vicon's own
   // unlabeled trajectories lie 35-136 mm from the markers: seed 2's best
-  // frame tracks 17 of 39 markers, a later one the whole body).
+  // search, 17 of 39 markers at frame 7, tracks 43 % of them a frame; the
+  // one at frame 67, as good, is confirmed).
   if (summary.starts == 0) {
     const LabelSummary before = summary;
     int tries = 0;

@@ -84,7 +84,7 @@ struct LabelSummary {
   // Where no search was accepted: the frame of the best one, where tracking
   // started (StartOptions::fallback_fraction); -1 otherwise.
   int64_t fallback_start_frame = -1;
-  int fallback_tries = 0;  // frames tracked from so (the last kept, if any)
+  int fallback_tries = 0;  // fallback starts tracked (the last kept if confirmed)
   int losses = 0;          // times tracking was lost
   int64_t dropped = 0;     // labels removed by the outlier test
   int64_t reacquired = 0;
