@@ -113,6 +113,7 @@ void SubjectCalibrationOptions::Validate() const {
   CheckPositive(unknown_offset_prior_sigma_m, "unknown_offset_prior_sigma_m");
   CheckPositive(undetermined_ratio, "undetermined_ratio");
   CheckPositive(stray_excess_m, "stray_excess_m");
+  widen_limits.Validate();
   if (bundle.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
 }
 
@@ -275,8 +276,12 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
     fitted.push_back(candidates[chosen[f]]);
     fitted.back().q = state.poses[f];
   }
-  const std::vector<FrameCandidate> all =
-      SolveFramePoses(model, trials, pose_options, threads, &fitted);
+  std::vector<FrameCandidate> all = SolveFramePoses(model, trials, pose_options, threads, &fitted);
+  if (bundle_options.limit_sigma > 0 && options.widen_limits.enabled) {
+    summary.widened_limits = WidenPressedLimits(state.poses, trials, pose_options, threads,
+                                                options.widen_limits, &result.model, &all);
+    phase("joint limits");
+  }
   ResidualStats all_stats(base.num_markers());
   for (const FrameCandidate& c : all) {
     AddResiduals(model, c.q, trials[c.trial].Frame(c.frame), &data, &all_stats);

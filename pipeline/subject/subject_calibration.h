@@ -13,6 +13,8 @@
 //   4. Marker IK through every frame again with the calibrated model: the
 //      residuals reported for all frames.
 //   5. Which parameters the data did not determine (marginal covariance).
+//   With a links-only set, between 3 and 4: the joint limits the trial's
+//   motion presses against are widened (subject_limits.h).
 
 #include <Eigen/Core>
 #include <string>
@@ -22,6 +24,7 @@
 #include "core/util/json_object.h"
 #include "pipeline/subject/subject_bundle.h"
 #include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_limits.h"
 #include "pipeline/subject/subject_template.h"
 
 namespace mc {
@@ -43,6 +46,9 @@ struct SubjectCalibrationOptions {
   // neighbours are left out as labeled wrong (DropStrayPositions,
   // subject_frames.h).
   double stray_excess_m = 0.1;
+  // Limits the trial presses against are widened (subject_limits.h), where
+  // the joint fit bounds the poses by them (limit_sigma, links-only sets).
+  LimitWideningOptions widen_limits;
 
   // Throws UsageError naming the option and the rule it breaks.
   void Validate() const;
@@ -93,7 +99,8 @@ struct SubjectCalibrationSummary {
   double all_frames_max_m = 0;
   std::vector<SegmentResult> segments;
   std::vector<MarkerResult> markers;
-  std::vector<std::string> undetermined;  // "length of head", "offset of LFHD", ...
+  std::vector<std::string> undetermined;     // "length of head", "offset of LFHD", ...
+  std::vector<WidenedLimit> widened_limits;  // written into the model
   std::vector<std::string> warnings;
   double seconds = 0;
 

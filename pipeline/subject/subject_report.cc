@@ -63,6 +63,17 @@ std::string SubjectCalibrationSummary::Report() const {
     for (size_t i = 0; i < undetermined.size(); ++i) out << (i ? ", " : "") << undetermined[i];
     out << "\n";
   }
+  for (const WidenedLimit& w : widened_limits) {
+    const double unit = w.rotational ? 180 / M_PI : 1e3;  // degrees or mm
+    char line[300];
+    std::snprintf(line, sizeof(line),
+                  "  joint limit widened: %s %s %.1f -> %.1f %s (past it in %d fitted frames, "
+                  "%d by IK; RMS there %s -> %s mm)\n",
+                  w.coordinate.c_str(), w.upper ? "upper" : "lower", unit * w.template_limit,
+                  unit * w.limit, w.rotational ? "deg" : "mm", w.fitted_frames, w.frames,
+                  Mm(w.rms_at_limit_m).c_str(), Mm(w.rms_widened_m).c_str());
+    out << line;
+  }
   for (const std::string& w : warnings) out << "  warning: " << w << "\n";
   out << "  " << Format("%.2f", seconds) << " s";
   return out.str();
@@ -115,6 +126,21 @@ JsonObject SubjectCalibrationSummary::AsJsonObject() const {
   }
   json.AddJson("markers", JsonArray(marker_json));
   json.AddJson("undetermined", JsonStringArray(undetermined));
+  std::vector<std::string> limit_json;
+  for (const WidenedLimit& w : widened_limits) {
+    limit_json.push_back(JsonObject()
+                             .Add("coordinate", w.coordinate)
+                             .Add("side", w.upper ? "upper" : "lower")
+                             .Add("unit", w.rotational ? "rad" : "m")
+                             .Add("template_limit", w.template_limit)
+                             .Add("limit", w.limit)
+                             .Add("fitted_frames", w.fitted_frames)
+                             .Add("frames", w.frames)
+                             .Add("rms_at_limit_m", w.rms_at_limit_m)
+                             .Add("rms_widened_m", w.rms_widened_m)
+                             .str());
+  }
+  json.AddJson("widened_limits", JsonArray(limit_json));
   json.AddJson("warnings", JsonStringArray(warnings));
   json.Add("seconds", seconds);
   return json;

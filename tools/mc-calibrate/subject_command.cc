@@ -188,6 +188,14 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
   app->add_option("--max-iterations", o.calibration.bundle.max_iterations,
                   "Iterations of the joint fit at most")
       ->capture_default_str();
+  app->add_option("--joint-limit-sigma", o.calibration.bundle.limit_sigma,
+                  "Links-only marker sets: a fitted pose past a joint limit by this (rad; m "
+                  "for a translation) costs as much as a marker one sigma off (0: the poses "
+                  "not bound)")
+      ->capture_default_str();
+  app->add_flag("!--keep-limits", o.calibration.widen_limits.enabled,
+                "Links-only marker sets: do not widen the joint limits the trial presses "
+                "against (by default they are widened and the report says which)");
   app->add_option("--bvh-unit-m", o.bvh_meters_per_unit,
                   "Metres per unit of a BVH template (CMU's cgspeed files: 0.056444)")
       ->capture_default_str();

@@ -507,6 +507,77 @@ TEST(SubjectCalibration, PlacesMarkersWhoseOffsetTheMarkerSetLeavesOut) {
   EXPECT_LT(result.summary.calibration_rms_m, 0.0016);
 }
 
+int DofIndex(const Model& model, const std::string& name) {
+  for (int d = 0; d < model.num_dof(); ++d) {
+    if (model.dof(d).name == name) return d;
+  }
+  return -1;
+}
+
+// A subject whose elbow flexes through more range than the template allows
+// (template -5 to 40 degrees, the trial 38 to 107): with a links-only set
+// the fitted poses are bound by the limits, so the calibration widens the
+// limits the motion presses, only on that arm, in the written model too.
+TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
+  const Model truth = Human41();
+  SubjectTemplate subject_template = Perturb(truth, 31);
+  for (const char* name : {"LFRM", "RFRM", "LKNE", "RSHN", "T10", "LFHD"}) {
+    const int m = truth.FindMarker(name);
+    subject_template.model.mutable_marker(m).marker_in_link.setZero();
+    subject_template.offset_known[m] = 0;
+  }
+  const int elbow = DofIndex(truth, "elbow_l.angle");
+  ASSERT_GE(elbow, 0);
+  const double tight = 40 * kPi / 180;
+  subject_template.model.mutable_dof(elbow).upper = tight;
+  const Eigen::MatrixXd motion = RangeOfMotion(truth, test::kSanitized ? 2.5 : 4.0, 8);
+  const double motion_range = motion.col(elbow).maxCoeff() - motion.col(elbow).minCoeff();
+  ASSERT_GT(motion_range, tight - truth.dof(elbow).lower + 0.2)
+      << "the trial must need more elbow range than the template has";
+  const std::vector<TrialMarkers> trials = {Observe(truth, motion, 0.001, 14)};
+  SubjectCalibrationOptions options;
+  options.bundle.threads = 2;
+  options.max_frames = test::kSanitized ? 40 : 80;
+  const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
+  std::fprintf(stderr, "%s\n", result.summary.Report().c_str());
+
+  // The forearm's markers may turn about the hinge (a links-only set lets
+  // the fit choose that frame), so the calibrated elbow angle is the truth's
+  // less a constant: the widened range must cover the motion's range.
+  const Dof& calibrated_elbow = result.model.dof(elbow);
+  EXPECT_GE(calibrated_elbow.upper - calibrated_elbow.lower, motion_range);
+  EXPECT_LT(calibrated_elbow.upper - calibrated_elbow.lower, motion_range + 0.5);
+  bool widened_elbow = false;
+  for (const WidenedLimit& w : result.summary.widened_limits) {
+    EXPECT_TRUE(w.coordinate.starts_with("elbow_l.") || w.coordinate.starts_with("wrist_l.") ||
+                w.coordinate.starts_with("shoulder_l."))
+        << w.coordinate << " widened, away from the elbow the motion presses";
+    const int d = DofIndex(result.model, w.coordinate);
+    ASSERT_GE(d, 0) << w.coordinate;
+    EXPECT_EQ(w.upper ? result.model.dof(d).upper : result.model.dof(d).lower, w.limit);
+    EXPECT_GE(w.frames, options.widen_limits.min_frames);
+    EXPECT_LE(w.rms_widened_m, (1 - options.widen_limits.min_improvement) * w.rms_at_limit_m);
+    widened_elbow |= d == elbow;
+  }
+  EXPECT_TRUE(widened_elbow);
+  EXPECT_LT(result.summary.all_frames_rms_m, 0.0025);
+  // The written model carries the widened limits.
+  const Model reread = ParseModelYaml(ModelToYaml(result.model), "calibrated.yaml");
+  EXPECT_NEAR(reread.dof(elbow).upper, calibrated_elbow.upper, 1e-6);
+  EXPECT_NEAR(reread.dof(elbow).lower, calibrated_elbow.lower, 1e-6);
+
+  // --keep-limits: the limits stay, and the frames past them fit worse.
+  options.widen_limits.enabled = false;
+  const SubjectCalibrationResult kept = CalibrateSubject(subject_template, trials, options);
+  EXPECT_TRUE(kept.summary.widened_limits.empty());
+  EXPECT_EQ(kept.model.dof(elbow).upper, tight);
+  std::fprintf(stderr, "all frames RMS: %.2f mm widened, %.2f mm kept\n",
+               1e3 * result.summary.all_frames_rms_m, 1e3 * kept.summary.all_frames_rms_m);
+  EXPECT_GT(kept.summary.all_frames_rms_m, result.summary.all_frames_rms_m);
+  options.widen_limits.min_improvement = 1.5;
+  EXPECT_THROW(options.Validate(), UsageError);
+}
+
 TEST(SubjectCalibration, AStaticTrialLeavesTheLengthsUndetermined) {
   const Model truth = Human41();
   const SubjectTemplate subject_template = Perturb(truth, 31);
