@@ -38,6 +38,8 @@ void LimitWideningOptions::Validate() const {
   Require(std::isfinite(probe_rad) && probe_rad > 0, "LimitWideningOptions", "probe_rad",
           "must be > 0");
   Require(std::isfinite(probe_m) && probe_m > 0, "LimitWideningOptions", "probe_m", "must be > 0");
+  Require(std::isfinite(max_fit_rms_m) && max_fit_rms_m > 0, "LimitWideningOptions",
+          "max_fit_rms_m", "must be > 0");
   Require(min_improvement > 0 && min_improvement < 1, "LimitWideningOptions", "min_improvement",
           "must be in (0, 1)");
 }
@@ -48,6 +50,14 @@ std::vector<WidenedLimit> WidenPressedLimits(const std::vector<Eigen::VectorXd>&
                                              const LimitWideningOptions& options, Model* model,
                                              std::vector<FrameCandidate>* all_frames) {
   options.Validate();
+  double sum = 0;
+  for (const FrameCandidate& f : *all_frames) sum += f.rms_residual_m * f.rms_residual_m;
+  const double fit_rms = all_frames->empty() ? 0 : std::sqrt(sum / all_frames->size());
+  if (fit_rms > options.max_fit_rms_m) {
+    MC_LOG(kDebug) << "joint limits: not widened, the calibrated model fits the trial to "
+                   << 1e3 * fit_rms << " mm RMS only";
+    return {};
+  }
   const int need = std::max(options.min_frames,
                             static_cast<int>(std::ceil(options.min_frame_fraction *
                                                        static_cast<double>(fitted_poses.size()))));

@@ -34,6 +34,10 @@ struct LimitWideningOptions {
   double margin_rad = 0.0873;        // added beyond the farthest excess (5 degrees)
   double margin_m = 0.01;            // the same for a translation
   double min_improvement = 0.1;      // relative RMS drop in the frames past the limit
+  // Only when the calibrated model fits the trial (RMS over all frames by IK
+  // at most this): a poor fit's poses say little about the subject's range
+  // (the dev set's nick_squat, 34 mm: three limits widened, labels worse).
+  double max_fit_rms_m = 0.015;
   // The IK's test opens a pressed limit by this beyond the fit's excess.
   double probe_rad = 0.5;
   double probe_m = 0.05;

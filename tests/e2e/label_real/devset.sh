@@ -13,7 +13,8 @@
 #   ../shared/data/devset, or tests/data/; a trial whose file is absent is skipped)
 #   DEVSET_SUMMARY=out.tsv also writes one summary row per trial there.
 #   DEVSET_CALIBRATION_ONLY=1: only the calibrations, one line per trial (links-only
-#   markers, residual RMS on the fitted and on all frames, the worst markers).
+#   markers, residual RMS on the fitted and on all frames, the worst markers, the joint
+#   limits the calibration widened).
 #   DEVSET_FETCH_FROM=DIR first writes each absent file from a clone of its source repo
 #   (DIR/owner+name/repo, a bare mirror, or DIR/name/.git) at the table's commit.
 #
@@ -97,9 +98,10 @@ j = json.load(open(sys.argv[2]))
 m = j['markers']
 links_only = sum(x['template_offset_m'] is None for x in m)
 worst = sorted(m, key=lambda x: -(x['rms_m'] or 0))[:3]
-print('%-18s links-only %2d of %2d  fitted frames %5.1f mm  all frames %5.1f mm (max %6.1f)  worst: %s' % (
+widened = ','.join('%s.%s' % (w['coordinate'], w['side']) for w in j.get('widened_limits', [])) or '-'
+print('%-18s links-only %2d of %2d  fitted frames %5.1f mm  all frames %5.1f mm (max %6.1f)  worst: %s  limits widened: %s' % (
     sys.argv[1], links_only, len(m), 1e3 * j['calibration_rms_m'], 1e3 * j['all_frames_rms_m'],
-    1e3 * j['all_frames_max_m'], ' '.join('%s %.0f' % (x['name'], 1e3 * x['rms_m']) for x in worst)))
+    1e3 * j['all_frames_max_m'], ' '.join('%s %.0f' % (x['name'], 1e3 * x['rms_m']) for x in worst), widened))
 EOF
     continue
   fi

@@ -5,7 +5,9 @@
 #   points:  mc-calibrate subject TEMPLATE --points (no labels), its labels (--labels-out);
 #   labels:  mc-calibrate subject TEMPLATE --trial (the undamaged file's labels),
 #            then mc-label with that model;
-# both scored by mc-eval against the files' own labels; offsets compared.
+#   found:   mc-calibrate subject TEMPLATE --trial (the labels the points path found);
+# both scored by mc-eval against the files' own labels; offsets compared (points vs
+# labels, points vs found: the points path's own solve, found vs labels: the data).
 #
 #   tests/e2e/label_real/figures_from_points.sh [BUILD_DIR] [SEEDS] [TRIALS]
 #   (default build, "1 2 3 4 5", "pig_walk cmu_85_02")
@@ -56,9 +58,14 @@ run() {  # name template markers c3d bvh_units
     if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
       -o "$name.pts.yaml" --report-out "$name.pts.json" --labels-out "$name.pts.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
-      printf '%-9s %4s  points: %s  labels: %s  offsets %s  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
+      # The labeled path's calibration on the labels the points path found: what
+      # the points path's own solve adds, apart from the data (the damaged points).
+      "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.pts.labels.h5" \
+        -o "$name.ptl.yaml" --report-out "$name.ptl.json" "${settings[@]}"
+      printf '%-9s %4s  points: %s  labels: %s  offsets %s; points vs --trial on its labels %s; that vs labels %s  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
         "$(offsets "$name.pts.json" "$name.lab.json")" \
+        "$(offsets "$name.pts.json" "$name.ptl.json")" "$(offsets "$name.ptl.json" "$name.lab.json")" \
         "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.pts.json'))['from_points']['rounds']))")" \
         "$(/usr/bin/python3 -c "import json; r = json.load(open('$name.pts.json'))['from_points']['rounds']
 print(','.join('%d/%d' % (x['windows_kept'], x['windows']) for x in r if x.get('windows', 0) > 0) or '-')")" \
