@@ -359,8 +359,15 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     // itself, as a calibration from labels (whose priors the data leave some
     // offsets to: PiG walk, 32 mm RMS between the two for the same labels).
     const auto calibration_begin = std::chrono::steady_clock::now();
+    // With windows, a loose round's first calibration (on all of them) only
+    // ranks the windows for the core: a shorter fit does.
+    SubjectCalibrationOptions first_calibration = calibration;
+    if (round < loose && options.start_windows > 0) {
+      first_calibration.bundle.max_iterations =
+          std::min(calibration.bundle.max_iterations, options.window_rank_max_iterations);
+    }
     SubjectCalibrationResult calibrated =
-        CalibrateSubject(round < loose ? scaled : subject_template, trials, calibration);
+        CalibrateSubject(round < loose ? scaled : subject_template, trials, first_calibration);
     if (round < loose && options.start_windows > 0) {
       // Windows that started wrong (CMU 85_02: the body turned 180 degrees,
       // left for right and front for back, explains as many markers within
@@ -467,6 +474,8 @@ void SubjectFromPointsOptions::Validate() const {
           "window_keep_ratio",
           "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
   mirror.Validate();
+  Require(window_rank_max_iterations >= 1, "SubjectFromPointsOptions", "window_rank_max_iterations",
+          "must be >= 1");
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
     throw UsageError("loose_max_iterations and loose_max_frames must be at least 1");
   }

@@ -83,6 +83,9 @@ struct SubjectFromPointsOptions {
   // residual with the core's calibration is over this times the core's
   // median window's and over the calibration's marker sigma (>= 1).
   double window_keep_ratio = 2.0;
+  // The first calibration of a loose round with windows, on all of them,
+  // only ranks them (the core is the better half): at most these iterations.
+  int window_rank_max_iterations = 10;
   // The calibrations after loose rounds: at most these iterations and frames.
   int loose_max_iterations = 20;
   int loose_max_frames = 100;

@@ -530,14 +530,14 @@ TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
   ASSERT_GE(elbow, 0);
   const double tight = 40 * kPi / 180;
   subject_template.model.mutable_dof(elbow).upper = tight;
-  const Eigen::MatrixXd motion = RangeOfMotion(truth, test::kSanitized ? 2.5 : 4.0, 8);
+  const Eigen::MatrixXd motion = RangeOfMotion(truth, test::kSanitized ? 2.0 : 4.0, 8);
   const double motion_range = motion.col(elbow).maxCoeff() - motion.col(elbow).minCoeff();
   ASSERT_GT(motion_range, tight - truth.dof(elbow).lower + 0.2)
       << "the trial must need more elbow range than the template has";
   const std::vector<TrialMarkers> trials = {Observe(truth, motion, 0.001, 14)};
   SubjectCalibrationOptions options;
   options.bundle.threads = 2;
-  options.max_frames = test::kSanitized ? 40 : 80;
+  options.max_frames = test::kSanitized ? 30 : 80;
   const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
   std::fprintf(stderr, "%s\n", result.summary.Report().c_str());
 
@@ -566,6 +566,11 @@ TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
   EXPECT_NEAR(reread.dof(elbow).upper, calibrated_elbow.upper, 1e-6);
   EXPECT_NEAR(reread.dof(elbow).lower, calibrated_elbow.lower, 1e-6);
 
+  options.widen_limits.min_improvement = 1.5;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.widen_limits.min_improvement = LimitWideningOptions().min_improvement;
+  if (test::kSanitized) return;  // the second calibration below: Release only
+
   // --keep-limits: the limits stay, and the frames past them fit worse.
   options.widen_limits.enabled = false;
   const SubjectCalibrationResult kept = CalibrateSubject(subject_template, trials, options);
@@ -574,8 +579,6 @@ TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
   std::fprintf(stderr, "all frames RMS: %.2f mm widened, %.2f mm kept\n",
                1e3 * result.summary.all_frames_rms_m, 1e3 * kept.summary.all_frames_rms_m);
   EXPECT_GT(kept.summary.all_frames_rms_m, result.summary.all_frames_rms_m);
-  options.widen_limits.min_improvement = 1.5;
-  EXPECT_THROW(options.Validate(), UsageError);
 }
 
 TEST(SubjectCalibration, AStaticTrialLeavesTheLengthsUndetermined) {
