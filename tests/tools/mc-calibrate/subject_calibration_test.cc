@@ -486,15 +486,19 @@ TEST(SubjectCalibration, RecoversOffsetsAndLengthsFromARangeOfMotionTrial) {
   EXPECT_EQ(reread.num_dof(), truth.num_dof());
 }
 
+// Six markers without an offset (a links-only set): the data place them.
+void LeaveSixOffsetsOut(SubjectTemplate* subject_template) {
+  for (const char* name : {"LFRM", "RFRM", "LKNE", "RSHN", "T10", "LFHD"}) {
+    const int m = subject_template->model.FindMarker(name);
+    subject_template->model.mutable_marker(m).marker_in_link.setZero();
+    subject_template->offset_known[m] = 0;
+  }
+}
+
 TEST(SubjectCalibration, PlacesMarkersWhoseOffsetTheMarkerSetLeavesOut) {
   const Model truth = Human41();
   SubjectTemplate subject_template = Perturb(truth, 21);
-  // Six markers without an offset: the data place them.
-  for (const char* name : {"LFRM", "RFRM", "LKNE", "RSHN", "T10", "LFHD"}) {
-    const int m = truth.FindMarker(name);
-    subject_template.model.mutable_marker(m).marker_in_link.setZero();
-    subject_template.offset_known[m] = 0;
-  }
+  LeaveSixOffsetsOut(&subject_template);
   const std::vector<TrialMarkers> trials = {
       Observe(truth, RangeOfMotion(truth, 6.0, 8), 0.001, 14)};
   SubjectCalibrationOptions options;
@@ -521,11 +525,7 @@ int DofIndex(const Model& model, const std::string& name) {
 TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
   const Model truth = Human41();
   SubjectTemplate subject_template = Perturb(truth, 31);
-  for (const char* name : {"LFRM", "RFRM", "LKNE", "RSHN", "T10", "LFHD"}) {
-    const int m = truth.FindMarker(name);
-    subject_template.model.mutable_marker(m).marker_in_link.setZero();
-    subject_template.offset_known[m] = 0;
-  }
+  LeaveSixOffsetsOut(&subject_template);
   const int elbow = DofIndex(truth, "elbow_l.angle");
   ASSERT_GE(elbow, 0);
   const double tight = 40 * kPi / 180;
