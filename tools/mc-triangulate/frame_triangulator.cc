@@ -361,7 +361,7 @@ class FrameTriangulation {
     out_.counts.candidates = static_cast<int64_t>(ws_.candidates.size());
     Select();
     DropGhosts();
-    if (params_.has_volume) FindPointsFartherOut(centroids);
+    if (params_.has_volume && params_.count_farther_out) FindPointsFartherOut(centroids);
     out_.counts.outside_volume = static_cast<int64_t>(out_.outside.size());
   }
 

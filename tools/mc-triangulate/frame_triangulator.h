@@ -51,6 +51,9 @@ struct TriangulationParams {
   // and are then dropped and counted. The rays no point took are searched
   // once more without any bound, to count what lies farther out.
   double search_margin_m = 0.5;
+  // Whether that second search runs (it changes no point: off where only
+  // the points matter, as in the noise estimate).
+  bool count_farther_out = true;
 
   // The distance limit in force at the refined point.
   double ResidualLimitM() const { return max_residual_m > 0 ? max_residual_m : ray_tolerance_m; }

@@ -350,8 +350,11 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
   summary->camera_noise_px.assign(num_cameras, std::nan(""));
   summary->camera_limit_px.assign(num_cameras, options.max_residual_px);
   if (options.outlier_sigma > 0) {
+    // The points outside the volume are counted in the pass that writes.
+    TriangulationParams noise_params = params;
+    noise_params.count_farther_out = false;
     summary->camera_noise_px =
-        EstimateCameraNoise(TriangulationRig(cameras, params), centroids, options.threads);
+        EstimateCameraNoise(TriangulationRig(cameras, noise_params), centroids, options.threads);
     for (int c = 0; c < num_cameras; ++c) {
       const double noise = summary->camera_noise_px[c];
       if (std::isnan(noise)) {
