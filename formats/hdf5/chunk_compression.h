@@ -5,6 +5,8 @@
 #include <span>
 #include <vector>
 
+#include "formats/hdf5/lz4_chunk.h"
+
 namespace mc::h5 {
 
 // Compresses one chunk in-process for Dataset::WriteChunk into a dataset whose
@@ -31,5 +33,12 @@ enum class ChunkDecode { kOk, kDamaged, kUnsupported };
 ChunkDecode DecodeChunk(std::span<const int> filters, uint32_t filter_mask,
                         std::span<const uint8_t> chunk, std::span<uint8_t> out);
 bool CanDecodeChunks(std::span<const int> filters);
+
+// The same onto an `out` that is all zero on entry (Lz4DecodeChunkOntoZeros):
+// *written gets the ranges that may now be non-zero, the whole of `out` for
+// any pipeline but LZ4. On kDamaged any byte of `out` may be non-zero.
+ChunkDecode DecodeChunkOntoZeros(std::span<const int> filters, uint32_t filter_mask,
+                                 std::span<const uint8_t> chunk, std::span<uint8_t> out,
+                                 std::vector<ByteRange>* written);
 
 }  // namespace mc::h5

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
 
 #include "core/util/error.h"
 
@@ -39,9 +40,81 @@ bool AddLengthBytes(const uint8_t*& in, const uint8_t* end, size_t* length) {
   return true;
 }
 
-}  // namespace
+// Ranges closer than this are merged: noise around a blob stays one range
+// instead of one per pixel (its zeros then count as written, which costs a
+// few bytes of clearing, not correctness).
+constexpr size_t kMergeGapBytes = 64;
 
-bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
+// Appends [begin, end) to *ranges, merged with the last range when near it.
+void AddRange(size_t begin, size_t end, std::vector<ByteRange>* ranges) {
+  if (begin == end) return;
+  if (!ranges->empty() && ranges->back().end + kMergeGapBytes >= begin) {
+    ranges->back().end = std::max(ranges->back().end, end);
+  } else {
+    ranges->push_back({begin, end});
+  }
+}
+
+// What a decode onto zeros has written of one block: the ranges (offsets of
+// the whole chunk: `base` is the block's) and, to tell in O(1) that a match
+// copies only zeros (most of a dark image's), a bit per 64 bytes of the
+// block touched by a range.
+class WrittenTracker {
+ public:
+  WrittenTracker(size_t base, size_t size, std::vector<ByteRange>* ranges)
+      : base_(base), ranges_(ranges) {
+    thread_local std::vector<uint64_t> bits;
+    bits.assign(size / 4096 + 1, 0);
+    bits_ = bits.data();
+  }
+
+  // [begin, end) of the block written.
+  void Add(size_t begin, size_t end) {
+    if (begin == end) return;
+    AddRange(base_ + begin, base_ + end, ranges_);
+    for (size_t b = begin >> 6; b <= (end - 1) >> 6; ++b) bits_[b >> 6] |= uint64_t{1} << (b & 63);
+  }
+  // Whether [begin, end) of the block may hold a written byte.
+  bool MayBeWritten(size_t begin, size_t end) const {
+    const size_t first = begin >> 6, last = (end - 1) >> 6;
+    for (size_t w = first >> 6; w <= last >> 6; ++w) {
+      uint64_t word = bits_[w];
+      if (w == first >> 6) word &= ~uint64_t{0} << (first & 63);
+      if (w == last >> 6) word &= ~uint64_t{0} >> (63 - (last & 63));
+      if (word != 0) return true;
+    }
+    return false;
+  }
+  // Copies the written pieces of [from, from + length) of the block to
+  // `offset` bytes further (not overlapping) and records them there.
+  void CopyWritten(uint8_t* block, size_t from, size_t length, size_t offset) {
+    const size_t begin = base_ + from, end = begin + length;
+    auto it = std::upper_bound(ranges_->begin(), ranges_->end(), begin,
+                               [](size_t x, const ByteRange& r) { return x < r.end; });
+    for (size_t i = it - ranges_->begin(); i < ranges_->size(); ++i) {
+      const ByteRange r = (*ranges_)[i];  // (Add may grow the last one)
+      if (r.begin >= end) break;
+      const size_t a = std::max(r.begin, begin) - base_, z = std::min(r.end, end) - base_;
+      std::memcpy(block + a + offset, block + a, z - a);
+      Add(a + offset, z + offset);
+    }
+  }
+
+ private:
+  size_t base_;
+  std::vector<ByteRange>* ranges_;
+  uint64_t* bits_;
+};
+
+// The decoder of Lz4DecodeBlock and, with kOntoZeros, of
+// Lz4DecodeBlockOntoZeros: `out` then starts all zero, a match copies only
+// what was written of its source (none for a run of zeros), and every range
+// written is appended to *written (offsets of the chunk: the block starts at
+// `base`). The fixed-size moves write up to 15 bytes past their end
+// (`high_water`); a match not written in full clears them first.
+template <bool kOntoZeros>
+bool DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out, size_t base,
+                 std::vector<ByteRange>* written) {
   // The LZ4 block format (lz4_Block_format.md): sequences of a token (4 bits
   // literal length, 4 bits match length - 4), literals, a 2-byte offset and
   // the match; the last sequence has literals only. liblz4 copies a match of
@@ -52,6 +125,15 @@ bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
   uint8_t* const out_begin = out.data();
   uint8_t* op = out_begin;
   uint8_t* const out_end = out_begin + out.size();
+  [[maybe_unused]] uint8_t* high_water = out_begin;
+  std::optional<WrittenTracker> tracker;
+  if constexpr (kOntoZeros) tracker.emplace(base, out.size(), written);
+  const auto record = [&](uint8_t* begin, uint8_t* end, uint8_t* moved_to) {
+    if constexpr (kOntoZeros) {
+      tracker->Add(begin - out_begin, end - out_begin);
+      high_water = std::max(high_water, moved_to);
+    }
+  };
   while (true) {
     if (in == in_end) return false;
     const uint8_t token = *in++;
@@ -63,8 +145,10 @@ bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
     }
     if (literals <= 16 && in_end - in >= 16 && out_end - op >= 16) {
       std::memcpy(op, in, 16);  // one fixed-size move; the bytes past `literals` are rewritten
+      record(op, op + literals, op + 16);
     } else if (literals > 0) {  // (an empty `out` has no data pointer)
       std::memcpy(op, in, literals);
+      record(op, op + literals, op + literals);
     }
     op += literals;
     in += literals;
@@ -80,9 +164,42 @@ bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
       return false;
     }
     const uint8_t* source = op - offset;
+    if constexpr (kOntoZeros) {
+      const size_t from = source - out_begin;
+      // Overlapping matches repeat source[0, offset) (final, as every byte
+      // before `op` is); the others copy source[0, length).
+      const size_t span = std::min(offset, length);
+      if (!tracker->MayBeWritten(from, from + span) ||
+          (offset < length && std::all_of(source, static_cast<const uint8_t*>(op),
+                                          [](uint8_t b) { return b == 0; }))) {
+        // Only zeros: nothing to write but what the moves left (< 16 bytes;
+        // zeros past it are harmless, nothing final lies there yet).
+        if (high_water > op) {
+          std::memset(op, 0, out_end - op >= 16 ? 16 : high_water - op);
+          high_water = op;
+        }
+        op += length;
+        continue;
+      }
+      // A long copy (of a row with its blob, say) copies only the pieces
+      // written of its source, so that its zeros stay known; a short one is
+      // written whole like any other (as cheap as tracking its pieces).
+      if (offset >= length && length > kMergeGapBytes) {
+        if (high_water > op) {
+          std::memset(op, 0, out_end - op >= 16 ? 16 : high_water - op);
+          high_water = op;
+        }
+        tracker->CopyWritten(out_begin, from, length, offset);
+        op += length;
+        continue;
+      }
+    }
+    uint8_t* const match_begin = op;
+    uint8_t* moved_to = nullptr;
     if (offset >= 16 && static_cast<size_t>(out_end - op) >= length + 16) {
       // 16 bytes at a time (each from at least 16 bytes back: already written).
       for (size_t i = 0; i < length; i += 16) std::memcpy(op + i, source + i, 16);
+      moved_to = op + (length + 15) / 16 * 16;
       op += length;
     } else if (offset == 1) {
       std::memset(op, *source, length);
@@ -103,7 +220,21 @@ bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
         length -= step;
       }
     }
+    record(match_begin, op, moved_to != nullptr ? moved_to : op);
   }
+}
+
+}  // namespace
+
+bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out) {
+  return DecodeBlock<false>(block, out, 0, nullptr);
+}
+
+bool Lz4DecodeBlockOntoZeros(std::span<const uint8_t> block, std::span<uint8_t> out,
+                             std::vector<ByteRange>* written) {
+  MC_CHECK(written != nullptr) << "Lz4DecodeBlockOntoZeros needs a range list";
+  written->clear();
+  return DecodeBlock<true>(block, out, 0, written);
 }
 
 Lz4ChunkEncoder::Lz4ChunkEncoder(size_t max_bytes) : max_bytes_(max_bytes) {
@@ -134,7 +265,11 @@ std::span<const uint8_t> Lz4ChunkEncoder::Encode(const void* data, size_t size,
   return {out, total};
 }
 
-bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out) {
+namespace {
+
+// Lz4DecodeChunk and, with `written`, Lz4DecodeChunkOntoZeros.
+bool DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out,
+                 std::vector<ByteRange>* written) {
   if (chunk.size() < kHeaderBytes) return false;
   const uint64_t original = GetBigEndian(chunk.data(), 8);
   const uint64_t block = GetBigEndian(chunk.data() + 8, 4);
@@ -146,26 +281,42 @@ bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out) {
     const size_t compressed = GetBigEndian(chunk.data() + in, 4);
     in += kBlockHeaderBytes;
     if (compressed > chunk.size() - in) return false;
-    if (compressed == this_block) {
-      std::memcpy(out.data() + done, chunk.data() + in, this_block);
-    } else {
+    const std::span<const uint8_t> bytes = chunk.subspan(in, compressed);
+    const std::span<uint8_t> place = out.subspan(done, this_block);
+    if (compressed * 8 < this_block && compressed != this_block) {
       // Dark images (shrunk > 8x: mostly runs) decode faster here, the rest
       // (noise: short repeats) in liblz4 with its wide copies.
-      const std::span<const uint8_t> bytes = chunk.subspan(in, compressed);
-      const std::span<uint8_t> place = out.subspan(done, this_block);
-      if (compressed * 8 < this_block) {
-        if (!Lz4DecodeBlock(bytes, place)) return false;
+      const bool ok = written != nullptr ? DecodeBlock<true>(bytes, place, done, written)
+                                         : DecodeBlock<false>(bytes, place, 0, nullptr);
+      if (!ok) return false;
+    } else {
+      if (compressed == this_block) {
+        std::memcpy(place.data(), bytes.data(), this_block);
       } else if (LZ4_decompress_safe(reinterpret_cast<const char*>(bytes.data()),
                                      reinterpret_cast<char*>(place.data()),
                                      static_cast<int>(compressed), static_cast<int>(this_block)) !=
                  static_cast<int>(this_block)) {
         return false;
       }
+      if (written != nullptr) AddRange(done, done + this_block, written);
     }
     in += compressed;
     done += this_block;
   }
   return in == chunk.size();
+}
+
+}  // namespace
+
+bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out) {
+  return DecodeChunk(chunk, out, nullptr);
+}
+
+bool Lz4DecodeChunkOntoZeros(std::span<const uint8_t> chunk, std::span<uint8_t> out,
+                             std::vector<ByteRange>* written) {
+  MC_CHECK(written != nullptr) << "Lz4DecodeChunkOntoZeros needs a range list";
+  written->clear();
+  return DecodeChunk(chunk, out, written);
 }
 
 }  // namespace mc::h5

@@ -33,6 +33,11 @@ class Lz4ChunkEncoder {
   std::vector<uint8_t> buffer_;
 };
 
+// A range [begin, end) of bytes of an image.
+struct ByteRange {
+  size_t begin = 0, end = 0;
+};
+
 // Decodes a chunk of that layout. False when it is malformed or does not
 // decode to exactly out.size() bytes.
 bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out);
@@ -43,5 +48,18 @@ bool Lz4DecodeChunk(std::span<const uint8_t> chunk, std::span<uint8_t> out);
 // liblz4's LZ4_decompress_safe, ~3x faster on dark images: their zero runs
 // (matches at offset 1) are a memset here, 8-byte steps there.
 bool Lz4DecodeBlock(std::span<const uint8_t> block, std::span<uint8_t> out);
+
+// The same onto an `out` that is all zero on entry, for images decoded into
+// a buffer reused from one to the next: the zero runs of a sparse block are
+// skipped, not written, and *written gets the ranges that may now be non-zero
+// (sorted, disjoint; every byte outside them is zero). Clearing those ranges
+// makes the buffer all zero again at a cost in the bright pixels, not in the
+// image's size. On false (malformed) any byte of `out` may be non-zero.
+bool Lz4DecodeBlockOntoZeros(std::span<const uint8_t> block, std::span<uint8_t> out,
+                             std::vector<ByteRange>* written);
+// A whole chunk so (blocks not shrunk > 8x decode as in Lz4DecodeChunk and
+// count as written whole).
+bool Lz4DecodeChunkOntoZeros(std::span<const uint8_t> chunk, std::span<uint8_t> out,
+                             std::vector<ByteRange>* written);
 
 }  // namespace mc::h5

@@ -523,8 +523,56 @@ bool FramesReader::parallel_decode() const {
 }
 int FramesReader::sparse_threshold(int camera) const { return impl_->sparse_threshold[camera]; }
 
+ImageBuffer::ImageBuffer(size_t bytes) : bytes_(bytes, 0) {}
+
+void ImageBuffer::Clear() {
+  if (all_written_) {
+    if (!bytes_.empty()) std::memset(bytes_.data(), 0, bytes_.size());
+  } else {
+    for (const h5::ByteRange& r : written_)
+      std::memset(bytes_.data() + r.begin, 0, r.end - r.begin);
+  }
+  written_.clear();
+  all_written_ = false;
+}
+
+void ImageBuffer::NonZeroRows(size_t row_bytes, int height,
+                              std::vector<std::pair<int, int>>* rows) const {
+  rows->clear();
+  if (all_written_ || row_bytes == 0) {
+    if (height > 0) rows->emplace_back(0, height);
+    return;
+  }
+  for (const h5::ByteRange& r : written_) {
+    const int first = static_cast<int>(r.begin / row_bytes);
+    const int last = std::min(height, static_cast<int>((r.end + row_bytes - 1) / row_bytes));
+    if (first >= last) continue;
+    if (!rows->empty() && rows->back().second >= first) {
+      rows->back().second = std::max(rows->back().second, last);
+    } else {
+      rows->emplace_back(first, last);
+    }
+  }
+}
+
 ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
                                         std::string* problem) const {
+  return Read(frame, camera, pixels, nullptr, problem);
+}
+
+ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, ImageBuffer* image,
+                                        std::string* problem) const {
+  MC_CHECK(image != nullptr && image->size() >= impl_->cameras[camera].image_bytes())
+      << "an image buffer too small for camera " << camera;
+  const ImageReadStatus status = Read(frame, camera, image->data(), image, problem);
+  // Everything but an LZ4 decode onto zeros wrote the whole image.
+  if (!image->onto_zeros_) image->MarkAllWritten();
+  image->onto_zeros_ = false;
+  return status;
+}
+
+ImageReadStatus FramesReader::Read(int64_t frame, int camera, void* pixels, ImageBuffer* image,
+                                   std::string* problem) const {
   MC_CHECK(frame >= 0 && frame < impl_->frames) << "frame " << frame << " of " << impl_->frames;
   MC_CHECK(camera >= 0 && camera < num_cameras()) << "camera " << camera;
   const FrameCameraInfo& info = impl_->cameras[camera];
@@ -595,9 +643,18 @@ ImageReadStatus FramesReader::ReadImage(int64_t frame, int camera, void* pixels,
       std::memset(pixels, 0, info.image_bytes());
       return ImageReadStatus::kOk;
     }
-    const h5::ChunkDecode decoded =
-        h5::DecodeChunk(impl_->filters[camera], filter_mask, chunk,
-                        {static_cast<uint8_t*>(pixels), info.image_bytes()});
+    const std::span<uint8_t> out(static_cast<uint8_t*>(pixels), info.image_bytes());
+    h5::ChunkDecode decoded;
+    if (image != nullptr) {
+      // Back to zeros (the bytes the last image wrote), then only the
+      // bright bytes of this one.
+      image->Clear();
+      decoded = h5::DecodeChunkOntoZeros(impl_->filters[camera], filter_mask, chunk, out,
+                                         &image->written_);
+      image->onto_zeros_ = decoded == h5::ChunkDecode::kOk;
+    } else {
+      decoded = h5::DecodeChunk(impl_->filters[camera], filter_mask, chunk, out);
+    }
     if (decoded != h5::ChunkDecode::kOk) return damaged("its stored chunk is corrupt");
   } catch (const InputError& error) {
     return damaged(error.problem());

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/provenance.h"
 #include "formats/stage/trial_info.h"
 #include "formats/stage/truth.h"
@@ -138,6 +139,38 @@ enum class ImageReadStatus {
   kDamaged,  // the stored chunk cannot be decoded; `pixels` zeroed
 };
 
+// An image buffer reused from one read to the next that knows which of its
+// bytes may be non-zero: FramesReader::ReadImage into it decodes a sparse LZ4
+// image onto zeros, clearing and writing only the bright bytes instead of the
+// whole image (h5::Lz4DecodeChunkOntoZeros), and NonZeroRows tells a detector
+// which rows it need not scan.
+class ImageBuffer {
+ public:
+  explicit ImageBuffer(size_t bytes = 0);  // all zero
+
+  uint8_t* data() { return bytes_.data(); }
+  const uint8_t* data() const { return bytes_.data(); }
+  size_t size() const { return bytes_.size(); }
+  // After writing data() other than through ReadImage(ImageBuffer*).
+  void MarkAllWritten() { all_written_ = true; }
+  // Makes every byte zero again, at the cost of the bytes written since.
+  void Clear();
+  // The rows [first, last) that may hold non-zero bytes, sorted, for an image
+  // of `height` rows of `row_bytes` each at data(); all rows when unknown.
+  void NonZeroRows(size_t row_bytes, int height, std::vector<std::pair<int, int>>* rows) const;
+  // Whether any byte may be non-zero; else only those in written().
+  bool all_written() const { return all_written_; }
+  // The byte ranges that may be non-zero (sorted, disjoint).
+  const std::vector<h5::ByteRange>& written() const { return written_; }
+
+ private:
+  friend class FramesReader;
+  std::vector<uint8_t> bytes_;
+  std::vector<h5::ByteRange> written_;
+  bool all_written_ = false;
+  bool onto_zeros_ = false;  // the last read decoded onto zeros
+};
+
 class FramesReader {
  public:
   // Opens and validates a frames file (also an unfinished one, see above).
@@ -175,6 +208,10 @@ class FramesReader {
   // once (libdeflate, liblz4; no LZ4 plugin needed then).
   ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
                             std::string* problem = nullptr) const;
+  // The same into a reused buffer (at least image_bytes() long): the same
+  // pixels, sparse LZ4 images written onto zeros.
+  ImageReadStatus ReadImage(int64_t frame, int camera, ImageBuffer* image,
+                            std::string* problem = nullptr) const;
   // Whether every camera's images are decoded outside HDF5 (then reading
   // from several threads is faster than from one).
   bool parallel_decode() const;
@@ -182,6 +219,8 @@ class FramesReader {
  private:
   struct Impl;
   explicit FramesReader(std::unique_ptr<Impl> impl);
+  ImageReadStatus Read(int64_t frame, int camera, void* pixels, ImageBuffer* image,
+                       std::string* problem) const;
   std::unique_ptr<Impl> impl_;
 };
 

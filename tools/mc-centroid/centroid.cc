@@ -319,13 +319,13 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const int64_t batch = std::max<int64_t>(1, (batch_items + C - 1) / C);
   struct Slot {
     int64_t first = 0, count = 0;
-    std::vector<std::vector<uint8_t>> buffers;
+    std::vector<ImageBuffer> buffers;
     std::vector<std::vector<Centroid>> found;
     std::vector<uint8_t> status, ready;
   };
   Slot slots[2];
   for (Slot& slot : slots) {
-    slot.buffers.assign(serial_reads ? batch * C : workers, std::vector<uint8_t>(max_bytes));
+    slot.buffers.assign(serial_reads ? batch * C : workers, ImageBuffer(max_bytes));
     slot.found.resize(batch * C);
     slot.status.resize(batch * C);
     slot.ready.resize(batch * C);
@@ -333,12 +333,13 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   }
   std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
   std::vector<DetectStats> stats(searchers);
+  std::vector<std::vector<std::pair<int, int>>> rows(searchers);  // per searcher
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
   // Reads camera-frame `item` of the slot's batch into `buffer`; false when
   // there is no usable image (counted, status set).
-  auto read = [&](Slot& slot, int64_t item, uint8_t* buffer) {
+  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer) {
     const int64_t t = slot.first + item / C;
     const int c = static_cast<int>(item % C);
     const FrameStatus status = source->status(t, c);
@@ -368,7 +369,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     slot.first = first;
     slot.count = std::min(batch, T - first);
     for (int64_t item = 0; item < slot.count * C; ++item) {
-      slot.ready[item] = read(slot, item, slot.buffers[item].data());
+      slot.ready[item] = read(slot, item, &slot.buffers[item]);
     }
   };
   auto search = [&](Slot& slot) {
@@ -376,11 +377,15 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       const int c = static_cast<int>(item % C);
       std::vector<Centroid>& out = slot.found[item];
       out.clear();
-      uint8_t* buffer = slot.buffers[serial_reads ? item : worker].data();
+      ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
       if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
-      detectors[worker].Detect(ViewOf(cameras[c], buffer), setup[c].level,
+      const ImageView view = ViewOf(cameras[c], buffer->data());
+      std::vector<std::pair<int, int>>& worker_rows = rows[worker];
+      buffer->NonZeroRows(static_cast<size_t>(view.row_stride()) * view.bytes_per_pixel,
+                          view.height, &worker_rows);
+      detectors[worker].Detect(view, setup[c].level,
                                setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
-                               &stats[worker]);
+                               &stats[worker], &worker_rows);
     });
   };
 

@@ -93,12 +93,16 @@ class BlobDetector {
 
   // Appends the centroids of `image` to *out in raster order of each blob's
   // first pixel (split parts in order of their peaks). `mask`, when given,
-  // has the image's size; masked pixels count as background.
+  // has the image's size; masked pixels count as background. `rows`, when
+  // given, are the rows [first, last) outside which every pixel is zero
+  // (sorted, disjoint: ImageBuffer::NonZeroRows); only they are scanned.
   void Detect(const ImageView& image, const ThresholdLevel& level, const PixelMask* mask,
-              std::vector<Centroid>* out, DetectStats* stats);
+              std::vector<Centroid>* out, DetectStats* stats,
+              const std::vector<std::pair<int, int>>* rows = nullptr);
 
   // Only the connected components' runs, without centroids (mask learning).
-  void FindRuns(const ImageView& image, int threshold, const PixelMask* mask);
+  void FindRuns(const ImageView& image, int threshold, const PixelMask* mask,
+                const std::vector<std::pair<int, int>>* rows = nullptr);
 
   // The foreground runs of the last image, in raster order.
   std::span<const ForegroundRun> runs() const { return runs_; }
@@ -118,7 +122,8 @@ class BlobDetector {
   };
 
   template <typename Pixel>
-  void Scan(const ImageView& image, int threshold, const PixelMask* mask);
+  void Scan(const ImageView& image, int threshold, const PixelMask* mask,
+            const std::vector<std::pair<int, int>>* rows);
   void AddRun(int y, int x0, int x1, int64_t s0, int64_t s1, double s2, double q0, double q1,
               int peak, bool border, bool mask_edge);
   int32_t Find(int32_t blob);

@@ -31,6 +31,10 @@ class FramesFileSource : public FrameSource {
                             std::string* problem) const override {
     return reader_.ReadImage(frame, camera, pixels, problem);
   }
+  ImageReadStatus ReadImage(int64_t frame, int camera, ImageBuffer* image,
+                            std::string* problem) const override {
+    return reader_.ReadImage(frame, camera, image, problem);
+  }
   bool parallel_reads() const override { return reader_.parallel_decode(); }
   std::vector<std::string> inputs() const override { return {path_}; }
   std::optional<Provenance> provenance() const override { return provenance_; }

@@ -30,6 +30,14 @@ class FrameSource {
   // throws InputError when the input as a whole is broken.
   virtual ImageReadStatus ReadImage(int64_t frame, int camera, void* pixels,
                                     std::string* problem) const = 0;
+  // The same into a buffer reused from image to image, which then knows the
+  // rows that may be non-zero (frames files: sparse LZ4 images are decoded
+  // onto zeros).
+  virtual ImageReadStatus ReadImage(int64_t frame, int camera, ImageBuffer* image,
+                                    std::string* problem) const {
+    image->MarkAllWritten();
+    return ReadImage(frame, camera, image->data(), problem);
+  }
   // Whether reads from several threads run at once: image files, and frames
   // files whose chunks the reader decodes itself (FramesReader::
   // parallel_decode: only the raw chunk reads take turns in HDF5). HDF5

@@ -11,6 +11,7 @@
 #include <lz4.h>
 #include <lz4hc.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <random>
@@ -165,6 +166,94 @@ TEST(ChunkCompression, Lz4BlockDecoderGivesLiblz4sBytes) {
   }
   // Most damage is caught (some flips only change literal bytes).
   EXPECT_LT(damaged_accepted, 6 * 2 * (test::kSanitized ? 40 : 200) / 2);
+}
+
+// Decoding onto zeros, images one after another into one buffer that only
+// has its written ranges cleared in between (as mc-centroid reuses it): the
+// same bytes as liblz4's decode, zero outside the ranges reported, and
+// damaged blocks either refused or decoded as liblz4 decodes them.
+TEST(ChunkCompression, Lz4DecodeOntoZerosGivesTheImageAndWhereItMayBeNonZero) {
+  std::mt19937 rng(11);
+  const int width = test::kSanitized ? 200 : 640, height = test::kSanitized ? 100 : 240;
+  const size_t size = static_cast<size_t>(width) * height;
+  std::vector<uint8_t> buffer(size, 0);
+  std::vector<ByteRange> written;
+  int decoded_images = 0;
+  for (int image = 0; image < 24; ++image) {
+    std::vector<uint8_t> data = MarkerImage(width, height, 100 + image);
+    if (image % 3 == 1) {  // runs of other values and repeats from far back
+      for (size_t i = size / 2; i < size; ++i) data[i] = i % 3 ? data[i - size / 2] : 0;
+    }
+    if (image % 3 == 2) {  // blobs on zeros, no noise
+      for (uint8_t& b : data) b = b >= 200 ? b : 0;
+    }
+    if (image % 6 == 5) std::fill(data.begin(), data.end(), 0);
+    std::vector<uint8_t> block(LZ4_compressBound(static_cast<int>(size)));
+    const int n = LZ4_compress_default(reinterpret_cast<const char*>(data.data()),
+                                       reinterpret_cast<char*>(block.data()),
+                                       static_cast<int>(size), static_cast<int>(block.size()));
+    ASSERT_GT(n, 0);
+    block.resize(n);
+    for (int trial = 0; trial < (test::kSanitized ? 6 : 12); ++trial) {
+      std::vector<uint8_t> bad = block;
+      for (int flips = 0; flips < trial % 3; ++flips) bad[rng() % bad.size()] ^= 1 + rng() % 255;
+      // The reference: the plain decoder (Lz4BlockDecoderGivesLiblz4sBytes
+      // checks it against liblz4) on a fresh buffer.
+      std::vector<uint8_t> plain(size, 0xAB);
+      const bool plain_ok = Lz4DecodeBlock(bad, plain);
+      const bool ok = Lz4DecodeBlockOntoZeros(bad, buffer, &written);
+      ASSERT_EQ(ok, plain_ok) << "image " << image << " trial " << trial;
+      if (!ok) {  // anything may be left: the caller clears it all
+        std::fill(buffer.begin(), buffer.end(), 0);
+        continue;
+      }
+      ASSERT_TRUE(trial % 3 != 0 || buffer == data) << "image " << image;
+      ++decoded_images;
+      ASSERT_TRUE(buffer == plain) << "image " << image << " trial " << trial;
+      std::vector<uint8_t> outside = buffer;
+      size_t last_end = 0, covered = 0;
+      for (size_t r = 0; r < written.size(); ++r) {
+        ASSERT_LT(written[r].begin, written[r].end);
+        ASSERT_TRUE(r == 0 || written[r].begin > last_end) << "ranges sorted and apart";
+        ASSERT_LE(written[r].end, size);
+        std::fill(outside.begin() + written[r].begin, outside.begin() + written[r].end, 0);
+        std::fill(buffer.begin() + written[r].begin, buffer.begin() + written[r].end, 0);
+        last_end = written[r].end;
+        covered += written[r].end - written[r].begin;
+      }
+      ASSERT_TRUE(std::all_of(outside.begin(), outside.end(), [](uint8_t b) { return b == 0; }))
+          << "a non-zero byte outside the ranges, image " << image;
+      // Zero runs are skipped (only the last sequence's literals of an
+      // all-zero image are written).
+      if (trial == 0 && image % 3 == 2) {
+        EXPECT_LT(covered, image % 6 == 5 ? 16u : size / 20) << "image " << image;
+      }
+    }
+  }
+  EXPECT_GT(decoded_images, 24);  // the undamaged ones and some others
+  // The chunk layout: DecodeChunkOntoZeros through the pipeline; a chunk
+  // stored raw (mask bit 0) or deflated counts as written whole.
+  const std::vector<uint8_t> data = MarkerImage(width, height, 7);
+  Lz4ChunkEncoder encoder(size);
+  uint32_t mask = 9;
+  const std::span<const uint8_t> encoded = encoder.Encode(data.data(), size, &mask);
+  ASSERT_EQ(mask, 0u);
+  std::fill(buffer.begin(), buffer.end(), 0);
+  const std::vector<int> lz4 = {kLz4FilterId}, deflate = {1};
+  ASSERT_EQ(DecodeChunkOntoZeros(lz4, 0, encoded, buffer, &written), ChunkDecode::kOk);
+  EXPECT_EQ(buffer, data);
+  EXPECT_FALSE(written.empty());
+  EXPECT_EQ(DecodeChunkOntoZeros(lz4, 1, data, buffer, &written), ChunkDecode::kOk);
+  EXPECT_EQ(buffer, data);
+  ASSERT_EQ(written.size(), 1u);
+  EXPECT_EQ(written[0].end - written[0].begin, size);
+  std::vector<uint8_t> zlib;
+  DeflateChunk(data.data(), size, 1, &zlib);
+  EXPECT_EQ(DecodeChunkOntoZeros(deflate, 0, zlib, buffer, &written), ChunkDecode::kOk);
+  EXPECT_EQ(written.size(), 1u);
+  EXPECT_EQ(
+      DecodeChunkOntoZeros(lz4, 0, std::span<const uint8_t>(encoded).first(20), buffer, &written),
+      ChunkDecode::kDamaged);
 }
 
 TEST(ChunkCompression, ReadChunkGivesTheStoredStreamAndItsMask) {

@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
@@ -15,6 +16,7 @@
 
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
+#include "formats/hdf5/lz4_chunk.h"
 #include "formats/stage/centroids_file.h"
 #include "tests/formats/stage/stage_test_data.h"
 #include "tests/support/damage_chunk.h"
@@ -214,6 +216,81 @@ TEST(FramesFile, CallerDeflatedChunksAreStoredAsGiven) {
     }
   }
   EXPECT_GT(compared, 10);
+}
+
+// Reading into one reused ImageBuffer (as mc-centroid does): LZ4 images
+// decoded onto zeros give the same pixels as a plain read, whatever was read
+// into the buffer before (raw noise, a missing image, deflate, another
+// camera's size), and NonZeroRows holds every row with a non-zero byte.
+TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
+  test::TempDir dir;
+  const std::vector<FrameCameraInfo> cameras = TwoCameras();
+  for (FrameCompression compression : {FrameCompression::kLz4, FrameCompression::kDeflate}) {
+    const std::string path = dir.File(compression == FrameCompression::kLz4 ? "lz4.h5" : "z.h5");
+    FramesWriterOptions options;
+    options.compression = compression;
+    FramesWriter writer = FramesWriter::Create(path, cameras, FramesTrial(),
+                                               test::SampleProvenance("mc-record"), options);
+    // One encoder per camera (each keeps its chunk until the next Encode).
+    std::vector<h5::Lz4ChunkEncoder> encoders;
+    for (const FrameCameraInfo& camera : cameras) encoders.emplace_back(camera.image_bytes());
+    for (int t = 0; t < 10; ++t) {
+      std::vector<std::vector<uint8_t>> images;
+      std::vector<CameraFrame> frames(2);
+      for (int c = 0; c < 2; ++c) {
+        images.push_back(MakeImage(cameras[c], t, c));
+        if (Missing(t, c)) {
+          frames[c].status = FrameStatus::kMissing;
+          continue;
+        }
+        frames[c].pixels = images[c].data();
+        if (compression == FrameCompression::kLz4) {
+          frames[c].chunk =
+              encoders[c].Encode(images[c].data(), images[c].size(), &frames[c].chunk_filter_mask);
+        }
+      }
+      writer.WriteFrame(FrameIndexOf(t), frames);
+    }
+    writer.Close();
+    const FramesReader reader = FramesReader::Open(path);
+    ImageBuffer buffer(std::max(cameras[0].image_bytes(), cameras[1].image_bytes()));
+    std::vector<std::pair<int, int>> rows;
+    size_t written_lz4 = 0, read = 0;  // bytes written, of images read onto zeros
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int t = 0; t < 10; ++t) {
+        for (int c = pass; c >= 0 && c < 2; c += pass == 0 ? 1 : -1) {
+          const size_t bytes = cameras[c].image_bytes();
+          std::vector<uint8_t> plain(bytes, 0xFF);
+          const ImageReadStatus expected = reader.ReadImage(t, c, plain.data());
+          ASSERT_EQ(reader.ReadImage(t, c, &buffer), expected);
+          ASSERT_TRUE(std::equal(plain.begin(), plain.end(), buffer.data()))
+              << "frame " << t << " camera " << c;
+          const size_t row_bytes =
+              static_cast<size_t>(cameras[c].width) * cameras[c].bytes_per_pixel();
+          buffer.NonZeroRows(row_bytes, cameras[c].height, &rows);
+          for (int y = 0; y < cameras[c].height; ++y) {
+            const bool non_zero =
+                std::any_of(plain.begin() + y * row_bytes, plain.begin() + (y + 1) * row_bytes,
+                            [](uint8_t b) { return b != 0; });
+            const bool listed = std::any_of(rows.begin(), rows.end(), [&](const auto& r) {
+              return r.first <= y && y < r.second;
+            });
+            ASSERT_TRUE(!non_zero || listed) << "row " << y << " frame " << t << " camera " << c;
+          }
+          if (!buffer.all_written()) {
+            for (const h5::ByteRange& r : buffer.written()) written_lz4 += r.end - r.begin;
+            read += bytes;
+          }
+        }
+      }
+    }
+    EXPECT_GT(read, 0u) << "no image decoded onto zeros";
+    if (compression == FrameCompression::kLz4) {
+      EXPECT_LT(written_lz4, read / 2) << "dark images written whole";
+    } else {
+      EXPECT_EQ(written_lz4, read) << "a deflated image is written whole";
+    }
+  }
 }
 
 TEST(FramesFile, ReadsFromMemory) {
