@@ -536,21 +536,24 @@ void ImageBuffer::Clear() {
   all_written_ = false;
 }
 
-void ImageBuffer::NonZeroRows(size_t row_bytes, int height,
-                              std::vector<std::pair<int, int>>* rows) const {
-  rows->clear();
-  if (all_written_ || row_bytes == 0) {
-    if (height > 0) rows->emplace_back(0, height);
+void ImageBuffer::NonZeroSpans(int width, int height, int bytes_per_pixel,
+                               std::vector<ImageSpan>* spans) const {
+  spans->clear();
+  if (all_written_) {
+    for (int y = 0; y < height; ++y) spans->push_back({y, 0, width});
     return;
   }
+  const size_t row_bytes = static_cast<size_t>(width) * bytes_per_pixel;
+  const size_t image_bytes = row_bytes * height;
   for (const h5::ByteRange& r : written_) {
-    const int first = static_cast<int>(r.begin / row_bytes);
-    const int last = std::min(height, static_cast<int>((r.end + row_bytes - 1) / row_bytes));
-    if (first >= last) continue;
-    if (!rows->empty() && rows->back().second >= first) {
-      rows->back().second = std::max(rows->back().second, last);
-    } else {
-      rows->emplace_back(first, last);
+    if (r.begin >= image_bytes) break;
+    const size_t end = std::min(r.end, image_bytes);
+    // Rows the range touches, each clipped to it (in whole pixels).
+    for (size_t y = r.begin / row_bytes; y * row_bytes < end; ++y) {
+      const size_t row = y * row_bytes;
+      const size_t a = std::max(r.begin, row) - row, z = std::min(end, row + row_bytes) - row;
+      spans->push_back({static_cast<int>(y), static_cast<int>(a / bytes_per_pixel),
+                        static_cast<int>((z + bytes_per_pixel - 1) / bytes_per_pixel)});
     }
   }
 }

@@ -139,11 +139,16 @@ enum class ImageReadStatus {
   kDamaged,  // the stored chunk cannot be decoded; `pixels` zeroed
 };
 
+// Pixels [x0, x1) of row y.
+struct ImageSpan {
+  int y = 0, x0 = 0, x1 = 0;
+};
+
 // An image buffer reused from one read to the next that knows which of its
 // bytes may be non-zero: FramesReader::ReadImage into it decodes a sparse LZ4
 // image onto zeros, clearing and writing only the bright bytes instead of the
-// whole image (h5::Lz4DecodeChunkOntoZeros), and NonZeroRows tells a detector
-// which rows it need not scan.
+// whole image (h5::Lz4DecodeChunkOntoZeros), and NonZeroSpans tells a
+// detector which pixels it need not scan.
 class ImageBuffer {
  public:
   explicit ImageBuffer(size_t bytes = 0);  // all zero
@@ -155,9 +160,11 @@ class ImageBuffer {
   void MarkAllWritten() { all_written_ = true; }
   // Makes every byte zero again, at the cost of the bytes written since.
   void Clear();
-  // The rows [first, last) that may hold non-zero bytes, sorted, for an image
-  // of `height` rows of `row_bytes` each at data(); all rows when unknown.
-  void NonZeroRows(size_t row_bytes, int height, std::vector<std::pair<int, int>>* rows) const;
+  // The spans of pixels that may be non-zero (by row, then column; apart),
+  // for an image of `height` rows of `width` pixels of `bytes_per_pixel`
+  // bytes at data(); every row whole when unknown.
+  void NonZeroSpans(int width, int height, int bytes_per_pixel,
+                    std::vector<ImageSpan>* spans) const;
   // Whether any byte may be non-zero; else only those in written().
   bool all_written() const { return all_written_; }
   // The byte ranges that may be non-zero (sorted, disjoint).

@@ -333,7 +333,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   }
   std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
   std::vector<DetectStats> stats(searchers);
-  std::vector<std::vector<std::pair<int, int>>> rows(searchers);  // per searcher
+  std::vector<std::vector<ImageSpan>> nonzero(searchers);  // per searcher
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
@@ -380,12 +380,10 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
       if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
       const ImageView view = ViewOf(cameras[c], buffer->data());
-      std::vector<std::pair<int, int>>& worker_rows = rows[worker];
-      buffer->NonZeroRows(static_cast<size_t>(view.row_stride()) * view.bytes_per_pixel,
-                          view.height, &worker_rows);
+      buffer->NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
       detectors[worker].Detect(view, setup[c].level,
                                setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
-                               &stats[worker], &worker_rows);
+                               &stats[worker], &nonzero[worker]);
     });
   };
 

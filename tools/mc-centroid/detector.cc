@@ -183,7 +183,7 @@ void BlobDetector::AddRun(int y, int x0, int x1, int64_t s0, int64_t s1, double 
 
 template <typename Pixel>
 void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* mask,
-                        const std::vector<std::pair<int, int>>* rows) {
+                        const std::vector<ImageSpan>* nonzero) {
   runs_.clear();
   blobs_.clear();
   last_row_ = -2;
@@ -196,80 +196,89 @@ void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* 
   const PixelSpan whole{0, image.width};
   const ptrdiff_t stride = image.row_stride();
   const int last_y = image.height - 1;
-  // A zero pixel is never above t (>= 0): rows known to be zero hold no run.
-  const std::pair<int, int> all_rows(0, image.height);
-  const std::span<const std::pair<int, int>> ranges =
-      rows != nullptr ? std::span<const std::pair<int, int>>(*rows)
-                      : std::span<const std::pair<int, int>>(&all_rows, 1);
-  for (const auto& [first_y, end_y] : ranges) {
-    for (int y = std::max(0, first_y); y < std::min(end_y, image.height); ++y) {
-      const Pixel* row = static_cast<const Pixel*>(image.pixels) + y * stride;
-      const std::span<const PixelSpan> spans =
-          masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(&whole, 1);
-      bool row_started = false;
-      for (const PixelSpan& span : spans) {
-        int x = span.x0;
-        while (true) {
-          x = FindBright(row, x, span.x1, t);
-          if (x >= span.x1) break;
-          if (!row_started) {
-            BeginRow(y);
-            row_started = true;
-          }
-          const int x0 = x;
-          int64_t s0 = 0, s1 = 0;
-          double s2 = 0, q0 = 0, q1 = 0;
-          int peak = 0;
-          do {
-            const int64_t w = static_cast<int64_t>(row[x]) - t;
-            const double wx = static_cast<double>(w * x);
-            s0 += w;
-            s1 += w * x;
-            s2 += wx * x;
-            q0 += static_cast<double>(w * w);
-            q1 += wx * static_cast<double>(w);
-            peak = std::max<int>(peak, row[x]);
-            ++x;
-          } while (x < span.x1 && row[x] > t);
-          const bool border = x0 == 0 || x == image.width || y == 0 || y == last_y;
-          bool mask_edge = false;
-          if (masked) {
-            mask_edge = x0 == span.x0 && span.x0 > 0;
-            mask_edge |= x == span.x1 && span.x1 < image.width;
-            const int a = std::max(0, x0 - 1), b = std::min(image.width, x + 1);
-            for (int ny = y - 1; ny <= y + 1 && !mask_edge; ny += 2) {
-              if (ny < 0 || ny >= image.height) continue;
-              for (int nx = a; nx < b; ++nx) {
-                if (mask->masked(nx, ny)) {
-                  mask_edge = true;
-                  break;
-                }
+  // A row's runs within `spans` (ascending, apart).
+  const auto scan_row = [&](int y, std::span<const PixelSpan> spans) {
+    const Pixel* row = static_cast<const Pixel*>(image.pixels) + y * stride;
+    bool row_started = false;
+    for (const PixelSpan& span : spans) {
+      int x = span.x0;
+      while (true) {
+        x = FindBright(row, x, span.x1, t);
+        if (x >= span.x1) break;
+        if (!row_started) {
+          BeginRow(y);
+          row_started = true;
+        }
+        const int x0 = x;
+        int64_t s0 = 0, s1 = 0;
+        double s2 = 0, q0 = 0, q1 = 0;
+        int peak = 0;
+        do {
+          const int64_t w = static_cast<int64_t>(row[x]) - t;
+          const double wx = static_cast<double>(w * x);
+          s0 += w;
+          s1 += w * x;
+          s2 += wx * x;
+          q0 += static_cast<double>(w * w);
+          q1 += wx * static_cast<double>(w);
+          peak = std::max<int>(peak, row[x]);
+          ++x;
+        } while (x < span.x1 && row[x] > t);
+        const bool border = x0 == 0 || x == image.width || y == 0 || y == last_y;
+        bool mask_edge = false;
+        if (masked) {
+          mask_edge = x0 == span.x0 && span.x0 > 0;
+          mask_edge |= x == span.x1 && span.x1 < image.width;
+          const int a = std::max(0, x0 - 1), b = std::min(image.width, x + 1);
+          for (int ny = y - 1; ny <= y + 1 && !mask_edge; ny += 2) {
+            if (ny < 0 || ny >= image.height) continue;
+            for (int nx = a; nx < b; ++nx) {
+              if (mask->masked(nx, ny)) {
+                mask_edge = true;
+                break;
               }
             }
           }
-          AddRun(y, x0, x, s0, s1, s2, q0, q1, peak, border, mask_edge);
         }
+        AddRun(y, x0, x, s0, s1, s2, q0, q1, peak, border, mask_edge);
       }
     }
+  };
+  if (nonzero == nullptr) {
+    for (int y = 0; y < image.height; ++y) {
+      scan_row(y, masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(&whole, 1));
+    }
+    return;
+  }
+  // Only where a pixel may be non-zero: a zero pixel is never above t (>= 0).
+  const std::vector<ImageSpan>& list = *nonzero;
+  for (size_t i = 0; i < list.size();) {
+    const int y = list[i].y;
+    row_spans_.clear();
+    for (; i < list.size() && list[i].y == y; ++i) {
+      row_spans_.push_back({std::max(0, list[i].x0), std::min(image.width, list[i].x1)});
+    }
+    if (y < 0 || y >= image.height) continue;
+    scan_row(y, masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(row_spans_));
   }
 }
 
 void BlobDetector::FindRuns(const ImageView& image, int threshold, const PixelMask* mask,
-                            const std::vector<std::pair<int, int>>* rows) {
+                            const std::vector<ImageSpan>* nonzero) {
   MC_CHECK(image.bytes_per_pixel == 1 || image.bytes_per_pixel == 2) << image.bytes_per_pixel;
   MC_CHECK(mask == nullptr || (mask->width() == image.width && mask->height() == image.height))
       << "mask of another size";
   if (image.bytes_per_pixel == 1) {
-    Scan<uint8_t>(image, threshold, mask, rows);
+    Scan<uint8_t>(image, threshold, mask, nonzero);
   } else {
-    Scan<uint16_t>(image, threshold, mask, rows);
+    Scan<uint16_t>(image, threshold, mask, nonzero);
   }
 }
 
 void BlobDetector::Detect(const ImageView& image, const ThresholdLevel& level,
                           const PixelMask* mask, std::vector<Centroid>* out, DetectStats* stats,
-                          const std::vector<std::pair<int, int>>* rows) {
-  FindRuns(image, level.threshold, mask, rows);
+                          const std::vector<ImageSpan>* nonzero) {
+  FindRuns(image, level.threshold, mask, nonzero);
   Finish(image, level, mask, out, stats);
 }
 

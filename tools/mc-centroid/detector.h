@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "formats/stage/centroids_file.h"
+#include "formats/stage/frames_file.h"
 #include "tools/mc-centroid/mask.h"
 #include "tools/mc-centroid/refine.h"
 
@@ -93,16 +94,16 @@ class BlobDetector {
 
   // Appends the centroids of `image` to *out in raster order of each blob's
   // first pixel (split parts in order of their peaks). `mask`, when given,
-  // has the image's size; masked pixels count as background. `rows`, when
-  // given, are the rows [first, last) outside which every pixel is zero
-  // (sorted, disjoint: ImageBuffer::NonZeroRows); only they are scanned.
+  // has the image's size; masked pixels count as background. `nonzero`, when
+  // given, are the spans of pixels outside which every pixel is zero (by row,
+  // then column, apart: ImageBuffer::NonZeroSpans); only they are scanned.
   void Detect(const ImageView& image, const ThresholdLevel& level, const PixelMask* mask,
               std::vector<Centroid>* out, DetectStats* stats,
-              const std::vector<std::pair<int, int>>* rows = nullptr);
+              const std::vector<ImageSpan>* nonzero = nullptr);
 
   // Only the connected components' runs, without centroids (mask learning).
   void FindRuns(const ImageView& image, int threshold, const PixelMask* mask,
-                const std::vector<std::pair<int, int>>* rows = nullptr);
+                const std::vector<ImageSpan>* nonzero = nullptr);
 
   // The foreground runs of the last image, in raster order.
   std::span<const ForegroundRun> runs() const { return runs_; }
@@ -123,7 +124,7 @@ class BlobDetector {
 
   template <typename Pixel>
   void Scan(const ImageView& image, int threshold, const PixelMask* mask,
-            const std::vector<std::pair<int, int>>* rows);
+            const std::vector<ImageSpan>* nonzero);
   void AddRun(int y, int x0, int x1, int64_t s0, int64_t s1, double s2, double q0, double q1,
               int peak, bool border, bool mask_edge);
   int32_t Find(int32_t blob);
@@ -136,6 +137,7 @@ class BlobDetector {
 
   DetectorOptions options_;
   std::vector<ForegroundRun> runs_;
+  std::vector<PixelSpan> row_spans_;  // scratch of Scan: one row's spans
   std::vector<Blob> blobs_;
   // Rows: the previous row's runs are runs_[prev_begin_, prev_end_).
   int32_t prev_begin_ = 0, prev_end_ = 0, cursor_ = 0, row_begin_ = 0, last_row_ = -2;

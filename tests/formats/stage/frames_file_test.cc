@@ -221,7 +221,7 @@ TEST(FramesFile, CallerDeflatedChunksAreStoredAsGiven) {
 // Reading into one reused ImageBuffer (as mc-centroid does): LZ4 images
 // decoded onto zeros give the same pixels as a plain read, whatever was read
 // into the buffer before (raw noise, a missing image, deflate, another
-// camera's size), and NonZeroRows holds every row with a non-zero byte.
+// camera's size), and NonZeroSpans holds every non-zero pixel.
 TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
   test::TempDir dir;
   const std::vector<FrameCameraInfo> cameras = TwoCameras();
@@ -254,7 +254,7 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
     writer.Close();
     const FramesReader reader = FramesReader::Open(path);
     ImageBuffer buffer(std::max(cameras[0].image_bytes(), cameras[1].image_bytes()));
-    std::vector<std::pair<int, int>> rows;
+    std::vector<ImageSpan> spans;
     size_t written_lz4 = 0, read = 0;  // bytes written, of images read onto zeros
     for (int pass = 0; pass < 2; ++pass) {
       for (int t = 0; t < 10; ++t) {
@@ -265,17 +265,21 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
           ASSERT_EQ(reader.ReadImage(t, c, &buffer), expected);
           ASSERT_TRUE(std::equal(plain.begin(), plain.end(), buffer.data()))
               << "frame " << t << " camera " << c;
-          const size_t row_bytes =
-              static_cast<size_t>(cameras[c].width) * cameras[c].bytes_per_pixel();
-          buffer.NonZeroRows(row_bytes, cameras[c].height, &rows);
-          for (int y = 0; y < cameras[c].height; ++y) {
-            const bool non_zero =
-                std::any_of(plain.begin() + y * row_bytes, plain.begin() + (y + 1) * row_bytes,
-                            [](uint8_t b) { return b != 0; });
-            const bool listed = std::any_of(rows.begin(), rows.end(), [&](const auto& r) {
-              return r.first <= y && y < r.second;
-            });
-            ASSERT_TRUE(!non_zero || listed) << "row " << y << " frame " << t << " camera " << c;
+          const int width = cameras[c].width, bpp = cameras[c].bytes_per_pixel();
+          buffer.NonZeroSpans(width, cameras[c].height, bpp, &spans);
+          for (size_t i = 1; i < spans.size(); ++i) {
+            ASSERT_TRUE(spans[i].y > spans[i - 1].y ||
+                        (spans[i].y == spans[i - 1].y && spans[i].x0 > spans[i - 1].x1))
+                << "spans sorted and apart";
+          }
+          for (size_t byte = 0; byte < bytes; ++byte) {
+            if (plain[byte] == 0) continue;
+            const int y = static_cast<int>(byte / (width * bpp)),
+                      x = static_cast<int>(byte % (width * bpp)) / bpp;
+            ASSERT_TRUE(std::any_of(
+                spans.begin(), spans.end(),
+                [&](const ImageSpan& span) { return span.y == y && span.x0 <= x && x < span.x1; }))
+                << "pixel (" << x << ", " << y << ") frame " << t << " camera " << c;
           }
           if (!buffer.all_written()) {
             for (const h5::ByteRange& r : buffer.written()) written_lz4 += r.end - r.begin;
