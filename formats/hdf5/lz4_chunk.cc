@@ -31,6 +31,12 @@ uint64_t GetBigEndian(const uint8_t* in, int bytes) {
 
 // Reads an LZ4 length extension (bytes of 255 and a last one below) onto *length.
 bool AddLengthBytes(const uint8_t*& in, const uint8_t* end, size_t* length) {
+  // A long zero run's length is hundreds of 255s: 8 of them at a time.
+  uint64_t word = 0;
+  while (end - in > 8 && (std::memcpy(&word, in, 8), word == ~uint64_t{0})) {
+    *length += 8 * 255;
+    in += 8;
+  }
   uint8_t byte = 255;
   while (byte == 255) {
     if (in == end) return false;

@@ -80,10 +80,9 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
   ParallelFor(0, C, source.parallel_reads() ? options.threads : 1, [&](int64_t c, int) {
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
-    std::vector<uint8_t> buffer(camera.image_bytes());
+    ImageBuffer buffer(camera.image_bytes());  // reused: sparse images decode onto zeros
     for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
-      if (source.ReadImage(t, static_cast<int>(c), buffer.data(), nullptr) ==
-          ImageReadStatus::kOk) {
+      if (source.ReadImage(t, static_cast<int>(c), &buffer, nullptr) == ImageReadStatus::kOk) {
         estimator.Add(ViewOf(camera, buffer.data()));
       }
     }
