@@ -181,8 +181,14 @@ endif()
 add_subdirectory(pipeline)
 mc_add_subdirectories(tools)
 # The stages after the centroids run once per trial on small files: their
-# per-process start-up is most of their time (mc_hdf5 above).
-foreach(tool mc-triangulate mc-label mc-solve mc-export)
+# per-process start-up is most of their time (mc_hdf5 above). mc-centroid too
+# (issue 22): the shared libhdf5's ~35 libraries were 14 ms CPU of its start
+# (--version 19.6 -> 5.9 ms), 3 % of frames -> BVH. It decodes the frames
+# files' own codecs (none, deflate, LZ4) itself; a file that needs any other
+# filter plugin is refused with the h5repack fix. Its OpenCV module (image
+# sequences, mask images) links the shared libhdf5 but never calls it. It
+# keeps the shared libstdc++, which that module shares.
+foreach(tool mc-triangulate mc-label mc-solve mc-export mc-centroid)
   if(TARGET ${tool})
     set_property(TARGET ${tool} PROPERTY MC_STATIC_HDF5 ON)
   endif()

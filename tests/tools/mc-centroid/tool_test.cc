@@ -21,6 +21,7 @@
 #include "mocap/version.h"
 #include "tests/support/damage_chunk.h"
 #include "tests/support/expect_error.h"
+#include "tests/support/refilter_dataset.h"
 #include "tests/support/test_support.h"
 #include "tests/tools/mc-centroid/centroid_test_util.h"
 #include "tools/mc-centroid/centroid.h"
@@ -555,6 +556,42 @@ TEST(CentroidCommandLine, ExitCodesAndStreams) {
   const CentroidsData data = ReadCentroidsFile(dir.File("o.c2d.h5"));
   ExpectKnownBlobs(data, 1, 1);
   EXPECT_CONTAINS(ReadProvenance(dir.File("o.c2d.h5")).command_line, "--threshold camB=30");
+}
+
+// mc-centroid links libhdf5 statically (CMakeLists.txt, MC_STATIC_HDF5): it
+// loads no filter plugin, even from HDF5_PLUGIN_PATH, and refuses a file
+// that needs one with the fix; its OpenCV module (image sequences), which
+// brings the shared libhdf5 along, still reads images as in-process.
+TEST(CentroidCommandLine, StaticHdf5RefusesPluginFiltersAndStillReadsImages) {
+  const std::string tool = test::ToolPath("mc-centroid");
+  test::TempDir dir;
+  const std::string frames = dir.File("t.frames.h5");
+  WriteKnownFrames(frames, 3);
+  // bzip2 (307, a plugin of hdf5-filter-plugin) on a dataset HDF5 reads itself.
+  test::StoreThroughFilter(frames, "/cameras/camA/status", 307);
+  test::CommandResult r =
+      test::RunCommand("HDF5_PLUGIN_PATH=/usr/lib/x86_64-linux-gnu/hdf5/serial/plugins " + tool +
+                       " " + frames + " -o " + dir.File("p.c2d.h5"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_CONTAINS(r.err, frames + ": /cameras/camA/status: is compressed with HDF5 filter 307");
+  EXPECT_CONTAINS(r.err, "loads no filter plugins");
+  EXPECT_CONTAINS(r.err, "h5repack -f SHUF -f GZIP=4 " + frames);
+  EXPECT_FALSE(std::filesystem::exists(dir.File("p.c2d.h5")));
+
+  const std::vector<FrameCameraInfo> cameras = TwoCameras();
+  std::filesystem::create_directories(dir.File("camA"));
+  for (int t = 0; t < 3; ++t) {
+    const std::vector<uint8_t> a = RenderKnown(cameras[0], t, 0);
+    ASSERT_TRUE(cv::imwrite(
+        dir.File("camA/f" + std::to_string(t) + ".png"),
+        cv::Mat(cameras[0].height, cameras[0].width, CV_8UC1, const_cast<uint8_t*>(a.data()))));
+  }
+  r = test::RunCommand(tool + " -q --images camA=" + dir.File("camA") + " --rate-hz 50 -o " +
+                       dir.File("seq.c2d.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const CentroidsData data = ReadCentroidsFile(dir.File("seq.c2d.h5"));
+  ASSERT_EQ(data.num_frames(), 3);
+  for (int t = 0; t < 3; ++t) ExpectKnownBlobs(data, t, 0);
 }
 
 }  // namespace
