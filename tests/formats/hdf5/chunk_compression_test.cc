@@ -223,10 +223,12 @@ TEST(ChunkCompression, Lz4DecodeOntoZerosGivesTheImageAndWhereItMayBeNonZero) {
       }
       ASSERT_TRUE(std::all_of(outside.begin(), outside.end(), [](uint8_t b) { return b == 0; }))
           << "a non-zero byte outside the ranges, image " << image;
-      // Zero runs are skipped (only the last sequence's literals of an
-      // all-zero image are written).
+      // Zero runs are skipped: what is written stays near the bright bytes
+      // (ranges merge across gaps < 64 bytes); of an all-zero image only the
+      // last sequence's few literals.
       if (trial == 0 && image % 3 == 2) {
-        EXPECT_LT(covered, image % 6 == 5 ? 16u : size / 20) << "image " << image;
+        const size_t bright = std::count_if(data.begin(), data.end(), [](uint8_t b) { return b; });
+        EXPECT_LE(covered, image % 6 == 5 ? 16u : 20 * bright) << "image " << image;
       }
     }
   }
