@@ -80,10 +80,9 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
   ParallelFor(0, C, source.parallel_reads() ? options.threads : 1, [&](int64_t c, int) {
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
-    std::vector<uint8_t> buffer(camera.image_bytes());
+    ImageBuffer buffer(camera.image_bytes());  // reused: sparse images decode onto zeros
     for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
-      if (source.ReadImage(t, static_cast<int>(c), buffer.data(), nullptr) ==
-          ImageReadStatus::kOk) {
+      if (source.ReadImage(t, static_cast<int>(c), &buffer, nullptr) == ImageReadStatus::kOk) {
         estimator.Add(ViewOf(camera, buffer.data()));
       }
     }
@@ -319,13 +318,13 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const int64_t batch = std::max<int64_t>(1, (batch_items + C - 1) / C);
   struct Slot {
     int64_t first = 0, count = 0;
-    std::vector<std::vector<uint8_t>> buffers;
+    std::vector<ImageBuffer> buffers;
     std::vector<std::vector<Centroid>> found;
     std::vector<uint8_t> status, ready;
   };
   Slot slots[2];
   for (Slot& slot : slots) {
-    slot.buffers.assign(serial_reads ? batch * C : workers, std::vector<uint8_t>(max_bytes));
+    slot.buffers.assign(serial_reads ? batch * C : workers, ImageBuffer(max_bytes));
     slot.found.resize(batch * C);
     slot.status.resize(batch * C);
     slot.ready.resize(batch * C);
@@ -333,12 +332,13 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   }
   std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
   std::vector<DetectStats> stats(searchers);
+  std::vector<std::vector<ImageSpan>> nonzero(searchers);  // per searcher
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
   // Reads camera-frame `item` of the slot's batch into `buffer`; false when
   // there is no usable image (counted, status set).
-  auto read = [&](Slot& slot, int64_t item, uint8_t* buffer) {
+  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer) {
     const int64_t t = slot.first + item / C;
     const int c = static_cast<int>(item % C);
     const FrameStatus status = source->status(t, c);
@@ -368,7 +368,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     slot.first = first;
     slot.count = std::min(batch, T - first);
     for (int64_t item = 0; item < slot.count * C; ++item) {
-      slot.ready[item] = read(slot, item, slot.buffers[item].data());
+      slot.ready[item] = read(slot, item, &slot.buffers[item]);
     }
   };
   auto search = [&](Slot& slot) {
@@ -376,11 +376,13 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       const int c = static_cast<int>(item % C);
       std::vector<Centroid>& out = slot.found[item];
       out.clear();
-      uint8_t* buffer = slot.buffers[serial_reads ? item : worker].data();
+      ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
       if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
-      detectors[worker].Detect(ViewOf(cameras[c], buffer), setup[c].level,
+      const ImageView view = ViewOf(cameras[c], buffer->data());
+      buffer->NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
+      detectors[worker].Detect(view, setup[c].level,
                                setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
-                               &stats[worker]);
+                               &stats[worker], &nonzero[worker]);
     });
   };
 

@@ -182,7 +182,8 @@ void BlobDetector::AddRun(int y, int x0, int x1, int64_t s0, int64_t s1, double 
 }
 
 template <typename Pixel>
-void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* mask) {
+void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* mask,
+                        const std::vector<ImageSpan>* nonzero) {
   runs_.clear();
   blobs_.clear();
   last_row_ = -2;
@@ -195,10 +196,9 @@ void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* 
   const PixelSpan whole{0, image.width};
   const ptrdiff_t stride = image.row_stride();
   const int last_y = image.height - 1;
-  for (int y = 0; y < image.height; ++y) {
+  // A row's runs within `spans` (ascending, apart).
+  const auto scan_row = [&](int y, std::span<const PixelSpan> spans) {
     const Pixel* row = static_cast<const Pixel*>(image.pixels) + y * stride;
-    const std::span<const PixelSpan> spans =
-        masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(&whole, 1);
     bool row_started = false;
     for (const PixelSpan& span : spans) {
       int x = span.x0;
@@ -243,23 +243,42 @@ void BlobDetector::Scan(const ImageView& image, int threshold, const PixelMask* 
         AddRun(y, x0, x, s0, s1, s2, q0, q1, peak, border, mask_edge);
       }
     }
+  };
+  if (nonzero == nullptr) {
+    for (int y = 0; y < image.height; ++y) {
+      scan_row(y, masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(&whole, 1));
+    }
+    return;
+  }
+  // Only where a pixel may be non-zero: a zero pixel is never above t (>= 0).
+  const std::vector<ImageSpan>& list = *nonzero;
+  for (size_t i = 0; i < list.size();) {
+    const int y = list[i].y;
+    row_spans_.clear();
+    for (; i < list.size() && list[i].y == y; ++i) {
+      row_spans_.push_back({std::max(0, list[i].x0), std::min(image.width, list[i].x1)});
+    }
+    if (y < 0 || y >= image.height) continue;
+    scan_row(y, masked ? mask->OpenSpans(y) : std::span<const PixelSpan>(row_spans_));
   }
 }
 
-void BlobDetector::FindRuns(const ImageView& image, int threshold, const PixelMask* mask) {
+void BlobDetector::FindRuns(const ImageView& image, int threshold, const PixelMask* mask,
+                            const std::vector<ImageSpan>* nonzero) {
   MC_CHECK(image.bytes_per_pixel == 1 || image.bytes_per_pixel == 2) << image.bytes_per_pixel;
   MC_CHECK(mask == nullptr || (mask->width() == image.width && mask->height() == image.height))
       << "mask of another size";
   if (image.bytes_per_pixel == 1) {
-    Scan<uint8_t>(image, threshold, mask);
+    Scan<uint8_t>(image, threshold, mask, nonzero);
   } else {
-    Scan<uint16_t>(image, threshold, mask);
+    Scan<uint16_t>(image, threshold, mask, nonzero);
   }
 }
 
 void BlobDetector::Detect(const ImageView& image, const ThresholdLevel& level,
-                          const PixelMask* mask, std::vector<Centroid>* out, DetectStats* stats) {
-  FindRuns(image, level.threshold, mask);
+                          const PixelMask* mask, std::vector<Centroid>* out, DetectStats* stats,
+                          const std::vector<ImageSpan>* nonzero) {
+  FindRuns(image, level.threshold, mask, nonzero);
   Finish(image, level, mask, out, stats);
 }
 
