@@ -410,8 +410,9 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
   summary->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string warning = summary->VolumeWarning();
-  if (!warning.empty())
+  if (!warning.empty()) {
     MC_LOG(kWarning) << Name(options.input_path, "centroids") << ": " << warning;
+  }
   return points;
 }
 
