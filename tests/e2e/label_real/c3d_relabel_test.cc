@@ -88,6 +88,9 @@ std::string ImportTrials(const test::TempDir& dir, const std::vector<std::string
 }
 
 const std::vector<int> kSeeds = {1, 2, 3, 4, 5};
+// Under the sanitizers one seed (the five take ~2 min there): the same code
+// paths, the pooled targets per seed.
+const std::vector<int> kSanitizedSeeds = {1};
 
 TEST(LabelRealData, PlugInGaitWalkWithTheCalibratedHuman41) {
   MC_REQUIRE_SHARED_DATA("markers/PiG_Motion-FlatFoot-Full.c3d");
@@ -99,7 +102,8 @@ TEST(LabelRealData, PlugInGaitWalkWithTheCalibratedHuman41) {
   RunTool(test::ToolPath("mc-calibrate") + " -q subject " + Models("human41.yaml") + " --markers " +
           Models("human41.plugin_gait.yaml") + trials + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
-  const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model, kSeeds);
+  const Pooled pooled = LabelDamagedTrial(dir, shared_path.string(), model,
+                                          test::kSanitized ? kSanitizedSeeds : kSeeds);
   // The target. Measured 99.99 %, nothing wrong, no swap (mc-label a163e11).
   // With 12 start headings a calibrated model differing in its last digits
   // (threaded sums) flipped seed 2 to 99.27 % with a 17-frame swap; the

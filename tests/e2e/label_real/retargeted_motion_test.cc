@@ -36,6 +36,11 @@ class RetargetedMotion : public ::testing::TestWithParam<Case> {};
 
 TEST_P(RetargetedMotion, LabelsTheMarkersOfARealClip) {
   const Case c = GetParam();
+  if (test::kSanitized && std::string(c.model) == "human115" && c.seconds > 4) {
+    // ~1 min each there; the 4 s human115 case runs the same code paths.
+    GTEST_SKIP() << "skipped under the sanitizers (the 4 s human115 case covers it); run in the "
+                    "Release build";
+  }
   MC_REQUIRE_SHARED_DATA("motion/" + std::string(c.clip) + ".bvh");
   test::TempDir dir;
   const std::string model = Models(std::string(c.model) + ".yaml");

@@ -243,21 +243,24 @@ TEST(LabelFastMotion, FastLimbsAreReacquiredOverTenSeconds) {
   test::TempDir dir;
   const std::string model_path =
       test::SynthesizeOnBvhSkeleton(dir, "t", shared_path.string(), 20, 10);
-  LabelOptions forward_only;
-  forward_only.rewind = false;
-  const test::LabeledTrial forward = LabelAndScore(dir, "t", model_path, "", forward_only);
   const test::LabeledTrial trial = LabelAndScore(dir, "t", model_path, "");
   const LabelScore& s = trial.score;
-  std::printf("cmu_131_01 20 markers, 10 s: %s\n  forward pass only: %s\n",
-              test::Describe(s).c_str(), test::Describe(forward.score).c_str());
+  std::printf("cmu_131_01 20 markers, 10 s: %s\n", test::Describe(s).c_str());
   // Measured: forwards 98.83 % (mc-label 52d8061; 96.6 % at 0370efe), with
   // the rewind 99.59 %; the target (99.9 %) is not met: the right elbow
   // marker stays unlabeled for frames at a time, hand pairs swap for 2.
-  EXPECT_GE(forward.score.correct_rate, 0.988) << test::Describe(forward.score);
   EXPECT_GE(s.correct_rate, 0.995) << test::Describe(s);
-  EXPECT_GT(s.correct, forward.score.correct + 30);
   EXPECT_LE(s.swap_max_frames, 3);
   EXPECT_EQ(test::LabelsOnGhosts(trial.labels, dir.File("t.m3d.h5")), 0);
+  // The forward pass alone, for what the rewind adds (another half minute
+  // under the sanitizers, where the labeling above covers the code paths).
+  if (test::kSanitized) return;
+  LabelOptions forward_only;
+  forward_only.rewind = false;
+  const test::LabeledTrial forward = LabelAndScore(dir, "t", model_path, "", forward_only);
+  std::printf("  forward pass only: %s\n", test::Describe(forward.score).c_str());
+  EXPECT_GE(forward.score.correct_rate, 0.988) << test::Describe(forward.score);
+  EXPECT_GT(s.correct, forward.score.correct + 30);
 }
 
 INSTANTIATE_TEST_SUITE_P(Cmu131_01, LabelFastMotion, ::testing::Values(40, 20),
