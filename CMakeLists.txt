@@ -21,7 +21,10 @@ if(CCACHE_PROGRAM)
 endif()
 
 if(MC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+  # -O1 as the sanitizers' documentation advises: at -O0 Eigen's unoptimized
+  # expression templates made the sanitized tests 7-11x slower (20 of CI's 55
+  # minutes) for ~40 % less compile time.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
