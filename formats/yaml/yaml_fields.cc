@@ -66,6 +66,30 @@ class DocumentCounter : public YAML::EventHandler {
   void OnMapEnd() override {}
 };
 
+// True when yaml-cpp cannot find a second document after `document`, the
+// first one of `text`: a block (not flow) mapping whose keys start in column
+// 0 ends only where the scanner drops every indentation level, which it does
+// only at the end of the text, at a '---' or '...' marker or at a '%'
+// directive at the start of a line; with none of these (looked for at every
+// line start, also inside scalars) the parse ends with the text.
+bool CertainlyOneDocument(const YAML::Node& document, const std::string& text) {
+  if (!document.IsMap() || document.Style() != YAML::EmitterStyle::Block) return false;
+  if (document.Mark().line < 0 || document.Mark().column != 0) return false;
+  // Not plain 8-bit text (a BOM, UTF-16 or UTF-32, which yaml-cpp converts).
+  if (!text.empty() && static_cast<unsigned char>(text[0]) >= 0xEF) return false;
+  if (text.find('\0') != std::string::npos) return false;
+  auto starts_marker = [&](size_t i) {
+    if (i >= text.size()) return false;
+    if (text[i] == '%') return true;
+    return (text[i] == '-' || text[i] == '.') && text.compare(i, 3, std::string(3, text[i])) == 0;
+  };
+  if (starts_marker(0)) return false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if ((text[i] == '\n' || text[i] == '\r') && starts_marker(i + 1)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::string Place(const YAML::Mark& mark) {
@@ -315,13 +339,16 @@ YAML::Node LoadDocument(const std::string& text, const std::string& source) {
     document = YAML::Load(text);
     // Count the documents, at most two: yaml-cpp's LoadAll never ends on some
     // inputs (a lone ',' yields empty documents without end, until memory
-    // runs out), so it is not used.
-    std::istringstream stream(text);
-    YAML::Parser parser(stream);
-    DocumentCounter counter;
-    for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+    // runs out), so it is not used. The count is a second full parse (a third
+    // of a model's load), skipped where one document is certain.
+    if (!CertainlyOneDocument(document, text)) {
+      std::istringstream stream(text);
+      YAML::Parser parser(stream);
+      DocumentCounter counter;
+      for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+      }
+      starts = counter.starts;
     }
-    starts = counter.starts;
   } catch (const YAML::Exception& e) {
     ThrowFromYamlException(e, source);
   }

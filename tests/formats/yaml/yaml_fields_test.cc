@@ -7,6 +7,8 @@
 #include <limits>
 #include <random>
 
+#include "core/util/error.h"
+
 namespace mc::yaml {
 namespace {
 
@@ -56,6 +58,35 @@ TEST(YamlFields, StringsReadBackUnchanged) {
   }
   EXPECT_EQ(FormatString("hip_l"), "hip_l");  // plain where plain is safe
   EXPECT_EQ(FormatString("null"), "\"null\"");
+}
+
+// The place of the second document of `text`, or "" when LoadDocument reads
+// it as one document.
+std::string SecondDocumentPlace(const std::string& text) {
+  try {
+    LoadDocument(text, "t.yaml");
+  } catch (const InputError& e) {
+    EXPECT_NE(e.problem().find("more than one YAML document"), std::string::npos) << e.what();
+    return e.place();
+  }
+  return "";
+}
+
+// LoadDocument skips its second parse where one document is certain (a
+// mapping from column 0, no '---', '...' or '%' at a line start): both sides
+// of that line.
+TEST(YamlFields, SecondDocumentFoundWithAndWithoutTheShortcut) {
+  EXPECT_EQ(SecondDocumentPlace("a: 1\nb: [1, 2]\nc: |\n  x --- y\n"), "");
+  EXPECT_EQ(SecondDocumentPlace("a: 1\n---\nb: 2\n"), "line 2, column 1");
+  EXPECT_EQ(SecondDocumentPlace("a: 1\r\n---\r\nb: 2\r\n"), "line 2, column 1");
+  EXPECT_EQ(SecondDocumentPlace("---\na: 1\n...\nb: 2\n"), "line 4, column 1");
+  EXPECT_EQ(SecondDocumentPlace("a: 1\n%YAML 1.2\n---\nb: 2\n"), "line 3, column 1");
+  // An indented first mapping ends at a key in column 0: a second document.
+  EXPECT_EQ(SecondDocumentPlace("  a: 1\nb: 2\n"), "line 2, column 1");
+  // A flow mapping ends at its brace; what follows is another document.
+  EXPECT_EQ(SecondDocumentPlace("{a: 1}\nb: 2\n"), "line 2, column 1");
+  // A block scalar may hold '---' in column 0 only by ending the document.
+  EXPECT_EQ(SecondDocumentPlace("a: |\n  x\n--- b\n"), "line 3, column 1");
 }
 
 TEST(YamlFields, NearestName) {
