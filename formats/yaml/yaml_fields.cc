@@ -90,7 +90,37 @@ bool CertainlyOneDocument(const YAML::Node& document, const std::string& text) {
   return true;
 }
 
+// Plain decimal text ("-0.25", "1e-3") read by std::from_chars: yaml-cpp's
+// decode goes through a std::stringstream (a tenth of a model's load). Both
+// round correctly, so the value is the same; false for anything else (signs
+// in front, specials, out of range, subnormal), which yaml-cpp then decides.
+bool DecodeDecimal(const std::string& text, double* value) {
+  if (text.empty() || text.size() > 64 || text[0] == '+') return false;
+  for (const char c : text) {
+    if (!std::isdigit(static_cast<unsigned char>(c)) && c != '-' && c != '+' && c != '.' &&
+        c != 'e' && c != 'E') {
+      return false;
+    }
+  }
+  double parsed = 0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), parsed);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return false;
+  if (parsed == 0) {
+    // A zero only when every digit of the mantissa is 0 (not an underflow).
+    if (text.find_first_of("123456789") < text.find_first_of("eE")) return false;
+  } else if (!std::isnormal(parsed)) {
+    return false;
+  }
+  *value = parsed;
+  return true;
+}
+
 }  // namespace
+
+bool DecodeDouble(const YAML::Node& node, double* value) {
+  if (!node.IsScalar()) return false;
+  return DecodeDecimal(node.Scalar(), value) || YAML::convert<double>::decode(node, *value);
+}
 
 std::string Place(const YAML::Mark& mark) {
   if (mark.line < 0) return "line 1";
@@ -163,7 +193,7 @@ std::string Value::AsName() const {
 
 double Value::AsDoubleOrInfinite() const {
   double value = 0;
-  if (!node_.IsScalar() || !YAML::convert<double>::decode(node_, value)) {
+  if (!DecodeDouble(node_, &value)) {
     Fail(what_ + " must be a number, not " + KindName(), "write a decimal number such as 0.25");
   }
   if (std::isnan(value)) {

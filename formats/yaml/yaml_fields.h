@@ -137,6 +137,10 @@ std::string ItemName(const Value& item, const std::string& kind, int index,
 // close: "did you mean" hints.
 std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
+// A scalar as a double exactly as yaml-cpp's convert<double>::decode reads it
+// (.inf, .nan included), faster for plain decimals; false when it is none.
+bool DecodeDouble(const YAML::Node& node, double* value);
+
 // Converts a yaml-cpp exception raised while reading into an InputError.
 [[noreturn]] void ThrowFromYamlException(const YAML::Exception& e, const std::string& source);
 

@@ -89,6 +89,77 @@ TEST(YamlFields, SecondDocumentFoundWithAndWithoutTheShortcut) {
   EXPECT_EQ(SecondDocumentPlace("a: |\n  x\n--- b\n"), "line 3, column 1");
 }
 
+// DecodeDouble reads every scalar as yaml-cpp's own decode does: the same
+// acceptance and the same bits.
+TEST(YamlFields, DecodeDoubleAgreesWithYamlCpp) {
+  std::vector<std::string> texts = {"0",
+                                    "-0",
+                                    "0.0",
+                                    "1",
+                                    "-1.5",
+                                    "007",
+                                    ".5",
+                                    "5.",
+                                    "1e5",
+                                    "1E+5",
+                                    "1e-5",
+                                    "-2.5e-7",
+                                    "+1",
+                                    "+.5",
+                                    "--1",
+                                    "1-2",
+                                    "1e",
+                                    "e5",
+                                    ".",
+                                    "-",
+                                    "",
+                                    "1e999",
+                                    "-1e999",
+                                    "1e-320",
+                                    "1e-400",
+                                    "0e5",
+                                    "1.5.2",
+                                    ".inf",
+                                    "-.inf",
+                                    ".nan",
+                                    ".NaN",
+                                    "inf",
+                                    "nan",
+                                    "0x10",
+                                    "1_000",
+                                    " 1",
+                                    "1 ",
+                                    "1,5",
+                                    "1e+",
+                                    "4.9e-324",
+                                    "2.2250738585072014e-308",
+                                    "1.7976931348623157e308",
+                                    "1.7976931348623159e308",
+                                    "00000000000000000000000000001"};
+  std::mt19937_64 rng(9);
+  std::uniform_int_distribution<int> exponent(-320, 310);
+  std::uniform_real_distribution<double> mantissa(-10, 10);
+  for (int i = 0; i < 5000; ++i) {
+    texts.push_back(FormatDouble(mantissa(rng) * std::pow(10.0, exponent(rng))));
+    std::string digits;
+    for (int k = 0; k < 1 + static_cast<int>(rng() % 25); ++k)
+      digits += "0123456789.e-"[rng() % 13];
+    texts.push_back(digits);
+  }
+  for (const std::string& text : texts) {
+    const YAML::Node node(text);
+    double ours = 0, theirs = 0;
+    const bool ours_ok = DecodeDouble(node, &ours);
+    const bool theirs_ok = YAML::convert<double>::decode(node, theirs);
+    ASSERT_EQ(ours_ok, theirs_ok) << "'" << text << "'";
+    if (ours_ok && !std::isnan(theirs)) {
+      EXPECT_EQ(std::memcmp(&ours, &theirs, sizeof(double)), 0) << "'" << text << "'";
+    }
+  }
+  double value = 0;
+  EXPECT_FALSE(DecodeDouble(YAML::Load("[1, 2]"), &value));
+}
+
 TEST(YamlFields, NearestName) {
   const std::vector<std::string> keys = {"name", "parent", "joint", "offset", "frame_rate_hz"};
   EXPECT_EQ(NearestName("ofset", keys), "offset");
