@@ -19,6 +19,7 @@
 //
 //   build/bin/solve_bench
 //   build/bin/solve_bench --benchmark_filter=human115/40
+//   build/bin/solve_bench --benchmark_filter=ParseModel  (the model YAML load)
 
 #include <benchmark/benchmark.h>
 
@@ -33,6 +34,8 @@
 #include "bench/support/marker_trial.h"
 #include "core/kinematics/kinematics.h"
 #include "core/kinematics/marker_ik.h"
+#include "formats/subject/model_file.h"
+#include "formats/yaml/yaml_fields.h"
 
 namespace mc {
 namespace {
@@ -105,7 +108,21 @@ void BM_SolveTrial(benchmark::State& state, const std::string& name, int markers
   Results()[{markers, name}] = result;
 }
 
+// The fixed cost each of mc-label, mc-solve and mc-export pays for its
+// model: parsing the subject model's YAML (text read once, not timed).
+void BM_ParseModel(benchmark::State& state, const std::string& name) {
+  const std::string path = std::string(MC_MODELS_DIR) + "/" + name + ".yaml";
+  const std::string text = yaml::ReadTextFile(path);
+  for (auto _ : state) benchmark::DoNotOptimize(ParseModelYaml(text, path));
+}
+
 void RegisterAll() {
+  for (const char* name : {"human41", "human115"}) {
+    benchmark::RegisterBenchmark(
+        (std::string("ParseModel/") + name).c_str(),
+        [name = std::string(name)](benchmark::State& state) { BM_ParseModel(state, name); })
+        ->Unit(benchmark::kMicrosecond);
+  }
   for (int markers : {20, 40}) {
     for (const char* name : {"human20", "human34", "human41", "human115"}) {
       benchmark::RegisterBenchmark(
