@@ -66,7 +66,61 @@ class DocumentCounter : public YAML::EventHandler {
   void OnMapEnd() override {}
 };
 
+// True when yaml-cpp cannot find a second document after `document`, the
+// first one of `text`: a block (not flow) mapping whose keys start in column
+// 0 ends only where the scanner drops every indentation level, which it does
+// only at the end of the text, at a '---' or '...' marker or at a '%'
+// directive at the start of a line; with none of these (looked for at every
+// line start, also inside scalars) the parse ends with the text.
+bool CertainlyOneDocument(const YAML::Node& document, const std::string& text) {
+  if (!document.IsMap() || document.Style() != YAML::EmitterStyle::Block) return false;
+  if (document.Mark().line < 0 || document.Mark().column != 0) return false;
+  // Not plain 8-bit text (a BOM, UTF-16 or UTF-32, which yaml-cpp converts).
+  if (!text.empty() && static_cast<unsigned char>(text[0]) >= 0xEF) return false;
+  if (text.find('\0') != std::string::npos) return false;
+  auto starts_marker = [&](size_t i) {
+    if (i >= text.size()) return false;
+    if (text[i] == '%') return true;
+    return (text[i] == '-' || text[i] == '.') && text.compare(i, 3, std::string(3, text[i])) == 0;
+  };
+  if (starts_marker(0)) return false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if ((text[i] == '\n' || text[i] == '\r') && starts_marker(i + 1)) return false;
+  }
+  return true;
+}
+
+// Plain decimal text ("-0.25", "1e-3") read by std::from_chars: yaml-cpp's
+// decode goes through a std::stringstream (a tenth of a model's load). Both
+// round correctly, so the value is the same; false for anything else (signs
+// in front, specials, out of range, subnormal), which yaml-cpp then decides.
+bool DecodeDecimal(const std::string& text, double* value) {
+  if (text.empty() || text.size() > 64 || text[0] == '+') return false;
+  for (const char c : text) {
+    if (!std::isdigit(static_cast<unsigned char>(c)) && c != '-' && c != '+' && c != '.' &&
+        c != 'e' && c != 'E') {
+      return false;
+    }
+  }
+  double parsed = 0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), parsed);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return false;
+  if (parsed == 0) {
+    // A zero only when every digit of the mantissa is 0 (not an underflow).
+    if (text.find_first_of("123456789") < text.find_first_of("eE")) return false;
+  } else if (!std::isnormal(parsed)) {
+    return false;
+  }
+  *value = parsed;
+  return true;
+}
+
 }  // namespace
+
+bool DecodeDouble(const YAML::Node& node, double* value) {
+  if (!node.IsScalar()) return false;
+  return DecodeDecimal(node.Scalar(), value) || YAML::convert<double>::decode(node, *value);
+}
 
 std::string Place(const YAML::Mark& mark) {
   if (mark.line < 0) return "line 1";
@@ -139,7 +193,7 @@ std::string Value::AsName() const {
 
 double Value::AsDoubleOrInfinite() const {
   double value = 0;
-  if (!node_.IsScalar() || !YAML::convert<double>::decode(node_, value)) {
+  if (!DecodeDouble(node_, &value)) {
     Fail(what_ + " must be a number, not " + KindName(), "write a decimal number such as 0.25");
   }
   if (std::isnan(value)) {
@@ -315,13 +369,16 @@ YAML::Node LoadDocument(const std::string& text, const std::string& source) {
     document = YAML::Load(text);
     // Count the documents, at most two: yaml-cpp's LoadAll never ends on some
     // inputs (a lone ',' yields empty documents without end, until memory
-    // runs out), so it is not used.
-    std::istringstream stream(text);
-    YAML::Parser parser(stream);
-    DocumentCounter counter;
-    for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+    // runs out), so it is not used. The count is a second full parse (a third
+    // of a model's load), skipped where one document is certain.
+    if (!CertainlyOneDocument(document, text)) {
+      std::istringstream stream(text);
+      YAML::Parser parser(stream);
+      DocumentCounter counter;
+      for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+      }
+      starts = counter.starts;
     }
-    starts = counter.starts;
   } catch (const YAML::Exception& e) {
     ThrowFromYamlException(e, source);
   }
