@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "core/util/allocator.h"
 #include "core/util/error.h"
 #include "core/util/log.h"
 #include "core/util/tool_main.h"
@@ -41,6 +42,7 @@ constexpr mc::FlagAlias kOldSpellings[] = {
 };
 
 int main(int argc, char** argv) {
+  mc::KeepFreedMemoryForReuse();  // a short run over one file (allocator.h)
   mc::CentroidOptions options;
   mc::CommonOptions common;
   CLI::App app(

@@ -532,15 +532,24 @@ void BlobRefiner::PrepareProfiles(const BlobPatch& patch, const std::vector<Comp
   for (int k = 0; k < k_count; ++k) {
     const Component& c = components[k];
     const double inv = 1.0 / c.sigma;
+    // Pixel i spans [i - 0.5, i + 0.5]: its upper edge is the next one's
+    // lower edge (the same double: both are exact half-integers), so each
+    // edge's erfc and exp are computed once, not twice.
     auto fill = [&](int count, int origin, double centre, double* g, double* g_c, double* g_s) {
+      double lo = (origin - 0.5 - centre) * inv;
+      double cdf_lo = NormalCdf(lo), phi_lo = derivatives ? NormalPdf(lo) : 0.0;
       for (int i = 0; i < count; ++i) {
-        const double hi = (origin + i + 0.5 - centre) * inv, lo = (origin + i - 0.5 - centre) * inv;
-        g[i] = NormalCdf(hi) - NormalCdf(lo);
+        const double hi = (origin + i + 0.5 - centre) * inv;
+        const double cdf_hi = NormalCdf(hi);
+        g[i] = cdf_hi - cdf_lo;
         if (derivatives) {
-          const double phi_hi = NormalPdf(hi), phi_lo = NormalPdf(lo);
+          const double phi_hi = NormalPdf(hi);
           g_c[i] = -(phi_hi - phi_lo) * inv;
           g_s[i] = -(phi_hi * hi - phi_lo * lo) * inv;
+          phi_lo = phi_hi;
         }
+        lo = hi;
+        cdf_lo = cdf_hi;
       }
     };
     fill(patch.width, patch.x0, c.cx, &gx_[k * patch.width],
