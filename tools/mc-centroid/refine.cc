@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/util/error.h"
 #include "tools/mc-centroid/detector.h"
 
 namespace mc {
@@ -120,6 +121,62 @@ double ArcSpan(const Points& points, const std::vector<uint8_t>& use, double cx,
   return 2 * M_PI - gap;
 }
 
+// A component's pixel integrals per patch column (x) and row (y), and their
+// derivatives by the centre (_c) and sigma (_s): BlobRefiner's gx_ ... gy_s_.
+struct Profiles {
+  const double *gx, *gy, *gx_c, *gy_c, *gx_s, *gy_s;
+};
+
+// The Gauss-Newton normal equations of K components over the fitted pixels
+// into the lower triangle of *jtj and *jtr. K fixed: the sums stay in
+// registers (they were loads and stores per pixel, half of the fits' time);
+// every sum adds the same terms in the same order as before, so the same
+// bits.
+template <int K, typename Component>
+void AccumulateNormalEquations(const Profiles& g, const BlobPatch& patch, double background,
+                               int saturation, const uint8_t* fit_use,
+                               const std::vector<Component>& components, ParamMatrix* jtj,
+                               ParamVector* jtr) {
+  constexpr int kParams = 4 * K;
+  double a[kParams][kParams] = {};
+  double b[kParams] = {};
+  double row[kParams];
+  for (int py = 0; py < patch.height; ++py) {
+    for (int px = 0; px < patch.width; ++px) {
+      const int p = patch.Index(px, py);
+      const uint8_t s = patch.state[p];
+      if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) || patch.value[p] >= saturation ||
+          (fit_use != nullptr && !fit_use[p])) {
+        continue;
+      }
+      double model = background;
+#pragma GCC unroll 4
+      for (int k = 0; k < K; ++k) {
+        const Component& c = components[k];
+        const double gx = g.gx[k * patch.width + px], gy = g.gy[k * patch.height + py];
+        model += c.flux * gx * gy;
+        row[4 * k + 0] = gx * gy;
+        row[4 * k + 1] = c.flux * g.gx_c[k * patch.width + px] * gy;
+        row[4 * k + 2] = c.flux * gx * g.gy_c[k * patch.height + py];
+        row[4 * k + 3] =
+            c.flux * (g.gx_s[k * patch.width + px] * gy + gx * g.gy_s[k * patch.height + py]);
+      }
+      const double r = patch.value[p] - model;
+      // Unrolled whole (-O2 would not): each sum its own register.
+#pragma GCC unroll 16
+      for (int i = 0; i < kParams; ++i) {
+        const double ri = row[i];
+#pragma GCC unroll 16
+        for (int j = 0; j <= i; ++j) a[i][j] += ri * row[j];
+        b[i] += ri * r;
+      }
+    }
+  }
+  for (int i = 0; i < kParams; ++i) {
+    for (int j = 0; j <= i; ++j) (*jtj)(i, j) = a[i][j];
+    (*jtr)(i) = b[i];
+  }
+}
 }  // namespace
 
 void BlobPatch::Reset(int x, int y, int w, int h) {
@@ -588,6 +645,7 @@ double BlobRefiner::MixtureCost(const BlobPatch& patch, double background, int s
 bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level, int saturation,
                              std::vector<Component>* components, double* final_cost) {
   const int k_count = static_cast<int>(components->size());
+  MC_CHECK(k_count >= 1 && k_count <= kMaxComponents) << k_count << " components";
   const int params = 4 * k_count;
   const double background = std::min(level.background, level.threshold - 1.0);
   int data = 0;
@@ -613,38 +671,29 @@ bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level
   double cost = MixtureCost(patch, background, saturation, *components);
   double lambda = 1e-3;
   ParamMatrix jtj(params, params);
-  ParamVector jtr(params), step(params), row(params);
+  ParamVector jtr(params), step(params);
   bool converged = false;
   for (int iteration = 0; iteration < 100 && !converged; ++iteration) {
     PrepareProfiles(patch, *components, true);
-    jtj.setZero();
-    jtr.setZero();
-    for (int py = 0; py < patch.height; ++py) {
-      for (int px = 0; px < patch.width; ++px) {
-        const int p = patch.Index(px, py);
-        const uint8_t s = patch.state[p];
-        if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) ||
-            patch.value[p] >= saturation || (fit_use_ != nullptr && !fit_use_[p])) {
-          continue;
-        }
-        double model = background;
-        for (int k = 0; k < k_count; ++k) {
-          const Component& c = (*components)[k];
-          const double gx = gx_[k * patch.width + px], gy = gy_[k * patch.height + py];
-          model += c.flux * gx * gy;
-          row(4 * k + 0) = gx * gy;
-          row(4 * k + 1) = c.flux * gx_c_[k * patch.width + px] * gy;
-          row(4 * k + 2) = c.flux * gx * gy_c_[k * patch.height + py];
-          row(4 * k + 3) =
-              c.flux * (gx_s_[k * patch.width + px] * gy + gx * gy_s_[k * patch.height + py]);
-        }
-        const double r = patch.value[p] - model;
-        for (int i = 0; i < params; ++i) {
-          const double ri = row(i);
-          for (int j = 0; j <= i; ++j) jtj(i, j) += ri * row(j);
-          jtr(i) += ri * r;
-        }
-      }
+    const Profiles profiles{gx_.data(),   gy_.data(),   gx_c_.data(),
+                            gy_c_.data(), gx_s_.data(), gy_s_.data()};
+    switch (k_count) {
+      case 1:
+        AccumulateNormalEquations<1>(profiles, patch, background, saturation, fit_use_, *components,
+                                     &jtj, &jtr);
+        break;
+      case 2:
+        AccumulateNormalEquations<2>(profiles, patch, background, saturation, fit_use_, *components,
+                                     &jtj, &jtr);
+        break;
+      case 3:
+        AccumulateNormalEquations<3>(profiles, patch, background, saturation, fit_use_, *components,
+                                     &jtj, &jtr);
+        break;
+      case 4:
+        AccumulateNormalEquations<4>(profiles, patch, background, saturation, fit_use_, *components,
+                                     &jtj, &jtr);
+        break;
     }
     for (int i = 0; i < params; ++i) {
       for (int j = 0; j < i; ++j) jtj(j, i) = jtj(i, j);
