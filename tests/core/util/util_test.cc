@@ -3,11 +3,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "core/util/allocator.h"
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
 #include "core/util/flag_aliases.h"
@@ -19,6 +24,39 @@
 
 namespace mc {
 namespace {
+
+// The "THPeligible:" value of the mapping that holds `address` in
+// /proc/self/smaps, or -1.
+int HugePageEligible(const void* address) {
+  std::ifstream smaps("/proc/self/smaps");
+  const uintptr_t a = reinterpret_cast<uintptr_t>(address);
+  bool inside = false;
+  for (std::string line; std::getline(smaps, line);) {
+    uintptr_t begin = 0, end = 0;
+    char dash = 0;
+    std::istringstream range(line);
+    if (range >> std::hex >> begin >> dash >> end && dash == '-') {
+      inside = a >= begin && a < end;
+    } else if (inside && line.rfind("THPeligible:", 0) == 0) {
+      return std::stoi(line.substr(12));
+    }
+  }
+  return -1;
+}
+
+TEST(KeepFreedMemoryForReuse, LaterHeapArraysMayTakeHugePages) {
+  if (test::kSanitized) GTEST_SKIP() << "AddressSanitizer's allocator: nothing to arrange";
+  std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string setting((std::istreambuf_iterator<char>(thp)), std::istreambuf_iterator<char>());
+  if (setting.empty() || setting.find("[never]") != std::string::npos) {
+    GTEST_SKIP() << "transparent huge pages are off here (" << setting << ")";
+  }
+  KeepFreedMemoryForReuse();
+  // Below M_MMAP_THRESHOLD: from the heap, above the filler that aligns it.
+  std::vector<uint8_t> small(100 << 10, 1), large(8 << 20, 1);
+  EXPECT_EQ(HugePageEligible(small.data()), 1);
+  EXPECT_EQ(HugePageEligible(large.data()), 1);
+}
 
 TEST(InputError, MessageNamesFilePlaceProblemAndRemedy) {
   InputError error("model.yaml", "line 12", "unknown parent link 'torso'",
