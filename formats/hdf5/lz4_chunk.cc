@@ -61,6 +61,27 @@ void AddRange(size_t begin, size_t end, std::vector<ByteRange>* ranges) {
   }
 }
 
+// The index of the first of `ranges` (sorted, disjoint) that ends past
+// `at`, or ranges.size(). A copy's source lies close behind it (a row or a
+// few up), among the last ranges: galloping back from the end finds it in
+// a few steps where a binary search of all took log2(all) mispredicted ones.
+size_t FirstEndingAfter(const std::vector<ByteRange>& ranges, size_t at) {
+  size_t high = ranges.size();  // ranges[high..] all end past `at`
+  size_t step = 1;
+  while (high > 0 && ranges[high - 1].end > at) {
+    const size_t next = high > step ? high - step : 0;
+    if (ranges[next].end <= at) {
+      // The answer is in (next, high - 1].
+      return std::upper_bound(ranges.begin() + next + 1, ranges.begin() + high, at,
+                              [](size_t x, const ByteRange& r) { return x < r.end; }) -
+             ranges.begin();
+    }
+    high = next;
+    step *= 2;
+  }
+  return high;
+}
+
 // What a decode onto zeros has written of one block: the ranges (offsets of
 // the whole chunk: `base` is the block's) and, to tell in O(1) that a match
 // copies only zeros (most of a dark image's), a bit per 64 bytes of the
@@ -95,9 +116,7 @@ class WrittenTracker {
   // `offset` bytes further (not overlapping) and records them there.
   void CopyWritten(uint8_t* block, size_t from, size_t length, size_t offset) {
     const size_t begin = base_ + from, end = begin + length;
-    auto it = std::upper_bound(ranges_->begin(), ranges_->end(), begin,
-                               [](size_t x, const ByteRange& r) { return x < r.end; });
-    for (size_t i = it - ranges_->begin(); i < ranges_->size(); ++i) {
+    for (size_t i = FirstEndingAfter(*ranges_, begin); i < ranges_->size(); ++i) {
       const ByteRange r = (*ranges_)[i];  // (Add may grow the last one)
       if (r.begin >= end) break;
       const size_t a = std::max(r.begin, begin) - base_, z = std::min(r.end, end) - base_;
