@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <numeric>
 
 #include "core/util/error.h"
@@ -121,6 +122,14 @@ double ArcSpan(const Points& points, const std::vector<uint8_t>& use, double cx,
   return 2 * M_PI - gap;
 }
 
+// Whether the fits use patch pixel p: known (blob or background), not
+// saturated, and not left out by `use` (when given).
+inline bool Fitted(const BlobPatch& patch, int p, int saturation, const uint8_t* use) {
+  const uint8_t s = patch.state[p];
+  return (s == BlobPatch::kBlob || s == BlobPatch::kBackground) && patch.value[p] < saturation &&
+         (use == nullptr || use[p]);
+}
+
 // A component's pixel integrals per patch column (x) and row (y), and their
 // derivatives by the centre (_c) and sigma (_s): BlobRefiner's gx_ ... gy_s_.
 struct Profiles {
@@ -144,11 +153,7 @@ void AccumulateNormalEquations(const Profiles& g, const BlobPatch& patch, double
   for (int py = 0; py < patch.height; ++py) {
     for (int px = 0; px < patch.width; ++px) {
       const int p = patch.Index(px, py);
-      const uint8_t s = patch.state[p];
-      if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) || patch.value[p] >= saturation ||
-          (fit_use != nullptr && !fit_use[p])) {
-        continue;
-      }
+      if (!Fitted(patch, p, saturation, fit_use)) continue;
       double model = background;
 #pragma GCC unroll 4
       for (int k = 0; k < K; ++k) {
@@ -626,11 +631,7 @@ double BlobRefiner::MixtureCost(const BlobPatch& patch, double background, int s
   for (int py = 0; py < patch.height; ++py) {
     for (int px = 0; px < patch.width; ++px) {
       const int p = patch.Index(px, py);
-      const uint8_t s = patch.state[p];
-      if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) || patch.value[p] >= saturation ||
-          (fit_use_ != nullptr && !fit_use_[p])) {
-        continue;
-      }
+      if (!Fitted(patch, p, saturation, fit_use_)) continue;
       double model = background;
       for (int k = 0; k < k_count; ++k) {
         model += components[k].flux * gx_[k * patch.width + px] * gy_[k * patch.height + py];
@@ -650,11 +651,7 @@ bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level
   const double background = std::min(level.background, level.threshold - 1.0);
   int data = 0;
   for (int p = 0; p < patch.width * patch.height; ++p) {
-    const uint8_t s = patch.state[p];
-    if ((s == BlobPatch::kBlob || s == BlobPatch::kBackground) && patch.value[p] < saturation &&
-        (fit_use_ == nullptr || fit_use_[p])) {
-      ++data;
-    }
+    if (Fitted(patch, p, saturation, fit_use_)) ++data;
   }
   fit_points_ = data;
   if (data < params + 2) return false;
@@ -677,24 +674,13 @@ bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level
     PrepareProfiles(patch, *components, true);
     const Profiles profiles{gx_.data(),   gy_.data(),   gx_c_.data(),
                             gy_c_.data(), gx_s_.data(), gy_s_.data()};
-    switch (k_count) {
-      case 1:
-        AccumulateNormalEquations<1>(profiles, patch, background, saturation, fit_use_, *components,
-                                     &jtj, &jtr);
-        break;
-      case 2:
-        AccumulateNormalEquations<2>(profiles, patch, background, saturation, fit_use_, *components,
-                                     &jtj, &jtr);
-        break;
-      case 3:
-        AccumulateNormalEquations<3>(profiles, patch, background, saturation, fit_use_, *components,
-                                     &jtj, &jtr);
-        break;
-      case 4:
-        AccumulateNormalEquations<4>(profiles, patch, background, saturation, fit_use_, *components,
-                                     &jtj, &jtr);
-        break;
-    }
+    // One instance per component count (normal equations in registers).
+    static constexpr decltype(&AccumulateNormalEquations<1, Component>) kAccumulate[] = {
+        nullptr, &AccumulateNormalEquations<1, Component>, &AccumulateNormalEquations<2, Component>,
+        &AccumulateNormalEquations<3, Component>, &AccumulateNormalEquations<4, Component>};
+    static_assert(std::size(kAccumulate) == kMaxComponents + 1);
+    kAccumulate[k_count](profiles, patch, background, saturation, fit_use_, *components, &jtj,
+                         &jtr);
     for (int i = 0; i < params; ++i) {
       for (int j = 0; j < i; ++j) jtj(j, i) = jtj(i, j);
     }
