@@ -182,6 +182,7 @@ void AccumulateNormalEquations(const Profiles& g, const BlobPatch& patch, double
     (*jtr)(i) = b[i];
   }
 }
+
 }  // namespace
 
 void BlobPatch::Reset(int x, int y, int w, int h) {
