@@ -3,8 +3,10 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <numeric>
 
+#include "core/util/error.h"
 #include "tools/mc-centroid/detector.h"
 
 namespace mc {
@@ -118,6 +120,67 @@ double ArcSpan(const Points& points, const std::vector<uint8_t>& use, double cx,
   double gap = angles->front() + 2 * M_PI - angles->back();
   for (size_t i = 1; i < angles->size(); ++i) gap = std::max(gap, (*angles)[i] - (*angles)[i - 1]);
   return 2 * M_PI - gap;
+}
+
+// Whether the fits use patch pixel p: known (blob or background), not
+// saturated, and not left out by `use` (when given).
+inline bool Fitted(const BlobPatch& patch, int p, int saturation, const uint8_t* use) {
+  const uint8_t s = patch.state[p];
+  return (s == BlobPatch::kBlob || s == BlobPatch::kBackground) && patch.value[p] < saturation &&
+         (use == nullptr || use[p]);
+}
+
+// A component's pixel integrals per patch column (x) and row (y), and their
+// derivatives by the centre (_c) and sigma (_s): BlobRefiner's gx_ ... gy_s_.
+struct Profiles {
+  const double *gx, *gy, *gx_c, *gy_c, *gx_s, *gy_s;
+};
+
+// The Gauss-Newton normal equations of K components over the fitted pixels
+// into the lower triangle of *jtj and *jtr. K fixed: the sums stay in
+// registers (they were loads and stores per pixel, half of the fits' time);
+// every sum adds the same terms in the same order as before, so the same
+// bits.
+template <int K, typename Component>
+void AccumulateNormalEquations(const Profiles& g, const BlobPatch& patch, double background,
+                               int saturation, const uint8_t* fit_use,
+                               const std::vector<Component>& components, ParamMatrix* jtj,
+                               ParamVector* jtr) {
+  constexpr int kParams = 4 * K;
+  double a[kParams][kParams] = {};
+  double b[kParams] = {};
+  double row[kParams];
+  for (int py = 0; py < patch.height; ++py) {
+    for (int px = 0; px < patch.width; ++px) {
+      const int p = patch.Index(px, py);
+      if (!Fitted(patch, p, saturation, fit_use)) continue;
+      double model = background;
+#pragma GCC unroll 4
+      for (int k = 0; k < K; ++k) {
+        const Component& c = components[k];
+        const double gx = g.gx[k * patch.width + px], gy = g.gy[k * patch.height + py];
+        model += c.flux * gx * gy;
+        row[4 * k + 0] = gx * gy;
+        row[4 * k + 1] = c.flux * g.gx_c[k * patch.width + px] * gy;
+        row[4 * k + 2] = c.flux * gx * g.gy_c[k * patch.height + py];
+        row[4 * k + 3] =
+            c.flux * (g.gx_s[k * patch.width + px] * gy + gx * g.gy_s[k * patch.height + py]);
+      }
+      const double r = patch.value[p] - model;
+      // Unrolled whole (-O2 would not): each sum its own register.
+#pragma GCC unroll 16
+      for (int i = 0; i < kParams; ++i) {
+        const double ri = row[i];
+#pragma GCC unroll 16
+        for (int j = 0; j <= i; ++j) a[i][j] += ri * row[j];
+        b[i] += ri * r;
+      }
+    }
+  }
+  for (int i = 0; i < kParams; ++i) {
+    for (int j = 0; j <= i; ++j) (*jtj)(i, j) = a[i][j];
+    (*jtr)(i) = b[i];
+  }
 }
 
 }  // namespace
@@ -532,15 +595,24 @@ void BlobRefiner::PrepareProfiles(const BlobPatch& patch, const std::vector<Comp
   for (int k = 0; k < k_count; ++k) {
     const Component& c = components[k];
     const double inv = 1.0 / c.sigma;
+    // Pixel i spans [i - 0.5, i + 0.5]: its upper edge is the next one's
+    // lower edge (the same double: both are exact half-integers), so each
+    // edge's erfc and exp are computed once, not twice.
     auto fill = [&](int count, int origin, double centre, double* g, double* g_c, double* g_s) {
+      double lo = (origin - 0.5 - centre) * inv;
+      double cdf_lo = NormalCdf(lo), phi_lo = derivatives ? NormalPdf(lo) : 0.0;
       for (int i = 0; i < count; ++i) {
-        const double hi = (origin + i + 0.5 - centre) * inv, lo = (origin + i - 0.5 - centre) * inv;
-        g[i] = NormalCdf(hi) - NormalCdf(lo);
+        const double hi = (origin + i + 0.5 - centre) * inv;
+        const double cdf_hi = NormalCdf(hi);
+        g[i] = cdf_hi - cdf_lo;
         if (derivatives) {
-          const double phi_hi = NormalPdf(hi), phi_lo = NormalPdf(lo);
+          const double phi_hi = NormalPdf(hi);
           g_c[i] = -(phi_hi - phi_lo) * inv;
           g_s[i] = -(phi_hi * hi - phi_lo * lo) * inv;
+          phi_lo = phi_hi;
         }
+        lo = hi;
+        cdf_lo = cdf_hi;
       }
     };
     fill(patch.width, patch.x0, c.cx, &gx_[k * patch.width],
@@ -560,11 +632,7 @@ double BlobRefiner::MixtureCost(const BlobPatch& patch, double background, int s
   for (int py = 0; py < patch.height; ++py) {
     for (int px = 0; px < patch.width; ++px) {
       const int p = patch.Index(px, py);
-      const uint8_t s = patch.state[p];
-      if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) || patch.value[p] >= saturation ||
-          (fit_use_ != nullptr && !fit_use_[p])) {
-        continue;
-      }
+      if (!Fitted(patch, p, saturation, fit_use_)) continue;
       double model = background;
       for (int k = 0; k < k_count; ++k) {
         model += components[k].flux * gx_[k * patch.width + px] * gy_[k * patch.height + py];
@@ -579,15 +647,12 @@ double BlobRefiner::MixtureCost(const BlobPatch& patch, double background, int s
 bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level, int saturation,
                              std::vector<Component>* components, double* final_cost) {
   const int k_count = static_cast<int>(components->size());
+  MC_CHECK(k_count >= 1 && k_count <= kMaxComponents) << k_count << " components";
   const int params = 4 * k_count;
   const double background = std::min(level.background, level.threshold - 1.0);
   int data = 0;
   for (int p = 0; p < patch.width * patch.height; ++p) {
-    const uint8_t s = patch.state[p];
-    if ((s == BlobPatch::kBlob || s == BlobPatch::kBackground) && patch.value[p] < saturation &&
-        (fit_use_ == nullptr || fit_use_[p])) {
-      ++data;
-    }
+    if (Fitted(patch, p, saturation, fit_use_)) ++data;
   }
   fit_points_ = data;
   if (data < params + 2) return false;
@@ -604,39 +669,19 @@ bool BlobRefiner::FitMixture(const BlobPatch& patch, const ThresholdLevel& level
   double cost = MixtureCost(patch, background, saturation, *components);
   double lambda = 1e-3;
   ParamMatrix jtj(params, params);
-  ParamVector jtr(params), step(params), row(params);
+  ParamVector jtr(params), step(params);
   bool converged = false;
   for (int iteration = 0; iteration < 100 && !converged; ++iteration) {
     PrepareProfiles(patch, *components, true);
-    jtj.setZero();
-    jtr.setZero();
-    for (int py = 0; py < patch.height; ++py) {
-      for (int px = 0; px < patch.width; ++px) {
-        const int p = patch.Index(px, py);
-        const uint8_t s = patch.state[p];
-        if ((s != BlobPatch::kBlob && s != BlobPatch::kBackground) ||
-            patch.value[p] >= saturation || (fit_use_ != nullptr && !fit_use_[p])) {
-          continue;
-        }
-        double model = background;
-        for (int k = 0; k < k_count; ++k) {
-          const Component& c = (*components)[k];
-          const double gx = gx_[k * patch.width + px], gy = gy_[k * patch.height + py];
-          model += c.flux * gx * gy;
-          row(4 * k + 0) = gx * gy;
-          row(4 * k + 1) = c.flux * gx_c_[k * patch.width + px] * gy;
-          row(4 * k + 2) = c.flux * gx * gy_c_[k * patch.height + py];
-          row(4 * k + 3) =
-              c.flux * (gx_s_[k * patch.width + px] * gy + gx * gy_s_[k * patch.height + py]);
-        }
-        const double r = patch.value[p] - model;
-        for (int i = 0; i < params; ++i) {
-          const double ri = row(i);
-          for (int j = 0; j <= i; ++j) jtj(i, j) += ri * row(j);
-          jtr(i) += ri * r;
-        }
-      }
-    }
+    const Profiles profiles{gx_.data(),   gy_.data(),   gx_c_.data(),
+                            gy_c_.data(), gx_s_.data(), gy_s_.data()};
+    // One instance per component count (normal equations in registers).
+    static constexpr decltype(&AccumulateNormalEquations<1, Component>) kAccumulate[] = {
+        nullptr, &AccumulateNormalEquations<1, Component>, &AccumulateNormalEquations<2, Component>,
+        &AccumulateNormalEquations<3, Component>, &AccumulateNormalEquations<4, Component>};
+    static_assert(std::size(kAccumulate) == kMaxComponents + 1);
+    kAccumulate[k_count](profiles, patch, background, saturation, fit_use_, *components, &jtj,
+                         &jtr);
     for (int i = 0; i < params; ++i) {
       for (int j = 0; j < i; ++j) jtj(j, i) = jtj(i, j);
     }
