@@ -200,13 +200,17 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
         ++i;
         continue;
       }
-      int64_t j = i;
-      bool other = false;
+      // How many of the run's entries another marker holds: the unlabeled
+      // entries between them do not count (btk_shoulder seed 4: RWRA
+      // dropped for 57 frames, RFIN on its point in 5 of them, one or two
+      // at a time, is five short exchanges and 52 frames to fill, not a
+      // 57-frame exchange).
+      int64_t j = i, frames = 0;
       while (j < length && marker_of_point[begin[j]] != a) {
-        other = other || marker_of_point[begin[j]] >= 0;
+        frames += marker_of_point[begin[j]] >= 0 ? 1 : 0;
         ++j;
       }
-      const int64_t frames = frame_of_point[begin[j - 1]] - frame_of_point[begin[i]] + 1;
+      const bool other = frames > 0;
       // A run at the track's start or end may be a wrong link as well (a
       // hand passing the hip while the hip's point is hidden): there the
       // marker holding the point must have a point of its own track.

@@ -245,6 +245,26 @@ TEST(LabelTrackCheck, GivesBackDroppedAndExchangedLabelsAlongThePointTracks) {
             kLabelMeasured | kLabelRelabeled);
 }
 
+// A marker dropped for 31 frames while its point was there, and in two of
+// those frames another marker (the hand's, its own point left free) on that
+// point (btk_shoulder: RWRA dropped in frames 134-198, RFIN on its point
+// now and then): two 1-frame exchanges and 29 frames to fill, not one
+// 31-frame run held by another marker, which is past max_exchange_frames.
+TEST(LabelTrackCheck, FillsALongDropWhoseFramesAnotherMarkerTookNowAndThen) {
+  TrackedWalk walk;
+  for (int64_t t = 5; t < 36; ++t) walk.Label(t, "RWRB") = -1;
+  for (int64_t t : {12, 27}) {
+    walk.Label(t, "RFIN") = walk.Truth(t, "RWRB");
+  }
+  ASSERT_GT(31, TrackCheckOptions().max_exchange_frames);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  EXPECT_EQ(walk.labels.point_of_marker, walk.truth);
+  EXPECT_EQ(summary.added, 29);         // RWRB's frames no marker held
+  EXPECT_EQ(summary.exchanged, 2 * 2);  // RWRB and RFIN at frames 12 and 27
+}
+
 // At a track's start the point may have been linked wrong (a hand passing
 // the hip while the hip's point is hidden): a run there held by another
 // marker is relabeled only when that marker gets a point of its own track.
