@@ -51,7 +51,9 @@ struct TrackCheckOptions {
   // and majority_ratio times the frames any other marker holds.
   int min_votes = 3;
   double majority_ratio = 4.0;
-  // A run labeled with another marker is relabeled up to this many frames.
+  // A run of a track's frames not labeled with its marker is relabeled
+  // when other markers hold at most this many of them (its unlabeled
+  // frames do not count: they are filled whatever the run's length).
   int max_exchange_frames = 30;
   // The point lies within this distance of its new marker at the frame's
   // tracking pose.

@@ -44,7 +44,7 @@ TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
   RunTool(test::ToolPath("mc-calibrate") + " -q subject " + Models("human41.yaml") + " --markers " +
           markers + " --trial " + labels + " -o " + model +
           " --max-frames 100 --max-iterations 20 --threads 2");
-  double with_point = 0, correct = 0, wrong = 0, swap_max = 0;
+  double with_point = 0, correct = 0, wrong = 0, swap_max = 0, worst_seed = 1;
   for (const int seed : seeds) {
     const std::string points = dir.File("s" + std::to_string(seed) + ".m3d.h5");
     const std::string out = dir.File("s" + std::to_string(seed) + ".labels.h5");
@@ -59,6 +59,8 @@ TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
     std::fprintf(stderr, "seed %d: %s\n", seed, eval.out.c_str());
     with_point += JsonValue(eval.out, "marker_frames_with_point");
     correct += JsonValue(eval.out, "correct_with_point");
+    worst_seed = std::min(worst_seed, JsonValue(eval.out, "correct_with_point") /
+                                          JsonValue(eval.out, "marker_frames_with_point"));
     wrong += JsonValue(eval.out, "wrong");
     swap_max = std::max(swap_max, JsonValue(eval.out, "swap_max_frames"));
   }
@@ -66,22 +68,22 @@ TEST(LabelDevset, PlugInGaitUpperBodyAt250HzWithLinksOnlyMarkers) {
                "pooled: correct %.3f %% of the marker-frames with a point, longest swap %.0f\n",
                100 * correct / with_point, swap_max);
   // Issue 21's targets are 99.9 % on every seed and no wrong run over 3
-  // frames. With the track check alone (track_check.h) this trial met them
-  // (100, 100, 100, 100, 99.984 %, pooled 99.997 %; before it 99.68 %: RWRA
-  // left unlabeled 20 frames a seed while its point drifts from its rigid
-  // place, and seed 2's head turned for 2 frames). The calibration's soft
-  // joint-limit bound for links-only sets (subject_bundle.h, limit_sigma)
-  // costs it labels where the arm goes past human41's shoulder limits:
-  // 98.929, 100, 99.257, 99.028, 100 %, pooled 99.444 %, none wrong (without
-  // the bound laiarnold_dj1 keeps 4-8 frame wrist swaps: tests/e2e/label_real/
-  // README.md). So this guards what holds with both: nothing labeled wrong,
-  // no swap over 3 frames, and the labels left out bounded. Before fbd24c1
-  // the calibrated model's last digits depended on the tool's path, and
-  // seed 1 went from 99.918 % to 94.3 % (the head turned, 26 frames) with
-  // them: the labeling is that sensitive.
+  // frames. Before the track check (track_check.h) 99.68 %: RWRA left
+  // unlabeled 20 frames a seed while its point drifts from its rigid place
+  // (human41's forearm does not pronate, and RWRA is the radial one of the
+  // wrist pair), seed 2's head turned for 2 frames.
+  // With the calibration's soft joint-limit bound for links-only sets
+  // (subject_bundle.h, limit_sigma) RWRA is dropped in frames 134-198, and
+  // the hand's RFIN took its point in 1-5 of them, which made the track
+  // check take the whole gap for a 57-65 frame exchange and give nothing
+  // back: 98.929, 100, 99.257, 99.028, 100 %. Since the check counts only
+  // the frames another marker holds, 100 % on all five. Before fbd24c1 the
+  // calibrated model's last digits depended on the tool's path, and seed 1
+  // went from 99.918 % to 94.3 % (the head turned, 26 frames) with them: the
+  // labeling is that sensitive.
   EXPECT_EQ(wrong, 0);
   EXPECT_LE(swap_max, 3);
-  EXPECT_GE(correct / with_point, 0.99);
+  EXPECT_GE(worst_seed, 0.999);
 }
 
 }  // namespace
