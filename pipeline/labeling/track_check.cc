@@ -110,6 +110,7 @@ struct Desire {
   bool needs_holder_moved = false;
   // The track's marker holds under half its frames.
   bool weak = false;
+  int track = -1;  // the track that wants the change
 };
 
 }  // namespace
@@ -160,8 +161,9 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   for (int64_t g = 0; g < N; ++g) members[fill[track_of_point[g]]++] = g;
 
   std::vector<Desire> desires;
-  std::vector<int> majority(num_tracks, -1);  // per track: its marker, -1 none
-  std::vector<std::pair<int, int>> votes;     // marker, frames
+  std::vector<int> majority(num_tracks, -1);       // per track: its marker, -1 none
+  std::vector<int> majority_votes(num_tracks, 0);  // the frames that marker holds
+  std::vector<std::pair<int, int>> votes;          // marker, frames
   for (int k = 0; k < num_tracks; ++k) {
     const int64_t* begin = &members[first[k]];
     const int64_t length = first[k + 1] - first[k];
@@ -189,6 +191,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     const int others = labeled - a_votes;
     if (a_votes < options.min_votes || a_votes < options.majority_ratio * others) continue;
     majority[k] = a;
+    majority_votes[k] = a_votes;
     if (others == 0 && labeled == length) continue;  // nothing to change
     const float confidence = static_cast<float>(a_votes) / static_cast<float>(labeled);
     // Runs of entries not labeled a: unlabeled entries are given a, a run
@@ -221,7 +224,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
           const int64_t t = frame_of_point[g];
           if (!labels->tracked[t]) continue;
           desires.push_back({t, static_cast<int32_t>(g - points.Points(t).begin), a, confidence,
-                             false, other && !bounded, 2 * a_votes < length});
+                             false, other && !bounded, 2 * a_votes < length, k});
         }
       }
       i = j;
@@ -256,7 +259,14 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       const bool twice =
           (d > i && desires[d - 1].marker == m) || (d + 1 < j && desires[d + 1].marker == m);
       const int32_t held = point_of_marker[m];
-      const bool kept = held >= 0 && majority[track_of_point[range.begin + held]] == m;
+      // The point the marker holds has a track that votes for it too: kept,
+      // unless the wanting track holds the marker majority_ratio times as
+      // often (the tracker put a toe on a foreign neighbour for a few frames
+      // of its 300-frame track, while the toe's own track holds it in 280).
+      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
+      const bool kept =
+          held >= 0 && majority[held_track] == m &&
+          majority_votes[desires[d].track] < options.majority_ratio * majority_votes[held_track];
       if (twice || kept) desires[d].far = true;  // marks it, below
     }
     for (size_t d = i; d < j; ++d) {

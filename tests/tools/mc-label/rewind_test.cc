@@ -186,14 +186,17 @@ struct TrackedWalk {
     return static_cast<int32_t>(g - points.offsets[t]);
   }
   // Adds a point at marker's point + offset in every frame (a trajectory
-  // that follows the marker); frames before `held_until` label the marker
-  // on it.
-  void AddFollower(const char* marker, const Eigen::Vector3d& offset, int64_t held_until) {
+  // that follows the marker); frames from `held_from` to before
+  // `held_until` label the marker on it.
+  void AddFollower(const char* marker, const Eigen::Vector3d& offset, int64_t held_until,
+                   int64_t held_from = 0) {
     const int m = model.FindMarker(marker);
     for (int64_t t = 0; t < kFrames; ++t) {
       const int32_t follower =
           AddPoint(t, points.position[points.offsets[t] + Truth(t, marker)] + offset);
-      if (t < held_until) labels.point_of_marker[t * model.num_markers() + m] = follower;
+      if (t >= held_from && t < held_until) {
+        labels.point_of_marker[t * model.num_markers() + m] = follower;
+      }
     }
   }
   // Removes marker's point from frame t (hidden there).
@@ -322,6 +325,23 @@ TEST(LabelTrackCheck, DoesNotMoveALabeledMarkerToAFartherFreePoint) {
     ++own;
   }
   EXPECT_EQ(own, 12);
+}
+
+// The tracker put a toe on a foreign point 55 mm away (a wider marker
+// set's trajectory that moves with the foot: pycgm's movement trial) for 5
+// frames of the 40 that point's track lasts, while the toe's own track
+// holds it in the other 35: both tracks vote for the toe, and the one that
+// holds it majority_ratio times as often gives it back its own point.
+TEST(LabelTrackCheck, TheMarkersOwnTrackWinsOverAForeignTrackItHeldAFewFrames) {
+  TrackedWalk walk;
+  walk.AddFollower("LTOE", Eigen::Vector3d(0, 0, 0.055), 25, 20);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(walk.Label(t, "LTOE"), walk.Truth(t, "LTOE")) << "frame " << t;
+  }
+  EXPECT_EQ(summary.exchanged, 5);
 }
 
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
