@@ -18,6 +18,10 @@
 //     arm back from hiding with the elbow's point under the wrist's label
 //     until the tracker finds its error); the marker that held the point
 //     loses it unless its own track gives it another.
+// A marker two tracks want (the one of the point it holds and another) keeps
+// its point, unless the other holds the marker majority_ratio times as
+// often (a toe put on a foreign trajectory for a few of that track's
+// frames, its own track held in most of its frames).
 // Two labelings of a run are so decided by the evaluation over the whole
 // track instead of frame by frame. A label the check gives must lie within
 // model_gate_m of its marker at the frame's tracking pose, or at the pose
