@@ -359,16 +359,26 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     // itself, as a calibration from labels (whose priors the data leave some
     // offsets to: PiG walk, 32 mm RMS between the two for the same labels).
     const auto calibration_begin = std::chrono::steady_clock::now();
-    // With windows, a loose round's first calibration (on all of them) only
-    // ranks the windows for the core: a shorter fit does.
+    const bool windowed = round < loose && options.start_windows > 0;
+    // With windows, a loose round's windows are ranked for the core by
+    // their residuals with a model of the subject: in the first round a
+    // short calibration on all of them (the scaled template is too rough
+    // to tell a window that started wrong), in the later ones the model
+    // the round labeled with (calibrated on the round before's core and
+    // kept windows), which saves that fit.
+    const bool rank_by_fit = windowed && (round == 0 || !options.rank_windows_by_last_model);
     SubjectCalibrationOptions first_calibration = calibration;
-    if (round < loose && options.start_windows > 0) {
+    if (rank_by_fit) {
       first_calibration.bundle.max_iterations =
           std::min(calibration.bundle.max_iterations, options.window_rank_max_iterations);
     }
-    SubjectCalibrationResult calibrated =
-        CalibrateSubject(round < loose ? scaled : subject_template, trials, first_calibration);
-    if (round < loose && options.start_windows > 0) {
+    SubjectCalibrationResult calibrated;
+    if (!windowed || rank_by_fit) {
+      calibrated =
+          CalibrateSubject(round < loose ? scaled : subject_template, trials, first_calibration);
+      ++info.fits;
+    }
+    if (windowed) {
       // Windows that started wrong (CMU 85_02: the body turned 180 degrees,
       // left for right and front for back, explains as many markers within
       // round 0's gate) disagree with a calibration on all of them. They may
@@ -378,8 +388,8 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       // window_keep_ratio x the core's median residual (and over the marker
       // sigma) are dropped.
       const int first = static_cast<int>(labeled_trials.size());
-      const std::vector<double> all_rms =
-          WindowResiduals(calibrated.model, trials, windows, first, options, round);
+      const std::vector<double> all_rms = WindowResiduals(rank_by_fit ? calibrated.model : model,
+                                                          trials, windows, first, options, round);
       const double half_below = Median(all_rms, 0.0);
       std::vector<char> keep(all_rms.size());
       for (size_t k = 0; k < all_rms.size(); ++k) keep[k] = all_rms[k] <= half_below;
@@ -389,6 +399,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       if (core > 0 && core < info.windows) {
         const std::vector<TrialMarkers> core_trials = WithoutWindows(trials, windows, first, keep);
         calibrated = CalibrateSubject(scaled, core_trials, calibration);
+        ++info.fits;
         const std::vector<double> rms =
             WindowResiduals(calibrated.model, trials, windows, first, options, round);
         std::vector<double> core_rms;
@@ -408,7 +419,11 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
         if (kept != keep) {
           calibrated =
               CalibrateSubject(scaled, WithoutWindows(trials, windows, first, kept), calibration);
+          ++info.fits;
         }
+      } else if (!rank_by_fit) {  // no core to tell apart: all windows, a full fit
+        calibrated = CalibrateSubject(scaled, trials, calibration);
+        ++info.fits;
       }
     }
     if (round >= loose && options.mirror_check && mirror.num_pairs > 0) {
@@ -418,6 +433,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       MirrorCheckResult check =
           CheckMirrorExchanges(subject_template, mirror, &trials, first, std::move(calibrated),
                                calibration, options.mirror, exchanged);
+      info.fits += static_cast<int>(check.tried.size());
       for (MirrorExchange& e : check.tried) {
         e.round = round;
         summary.mirror_exchanges.push_back(e);
@@ -619,7 +635,7 @@ std::string SubjectFromPointsSummary::Report() const {
         line, sizeof(line),
         "  round %d (gates: start %s, track %s, outlier %s mm): %lld marker-frames "
         "labeled%s, %s changed%s%s; %.1f s (labeling %.1f, of which starts %.1f; "
-        "calibration %.1f)\n",
+        "calibration %.1f, %d fits)\n",
         r.round, Mm(r.accept_gate_m).c_str(), Mm(r.gate_m).c_str(), Mm(r.outlier_m).c_str(),
         static_cast<long long>(r.labeled),
         r.windows > 0 ? (" in " + std::to_string(r.windows) + " windows (" +
@@ -629,7 +645,7 @@ std::string SubjectFromPointsSummary::Report() const {
         r.changed < 0 ? "-" : std::to_string(r.changed).c_str(),
         std::isfinite(r.calibration_rms_m) ? ", calibrated: RMS " : "",
         std::isfinite(r.calibration_rms_m) ? (Mm(r.calibration_rms_m) + " mm").c_str() : "",
-        r.seconds, r.label_seconds, r.start_seconds, r.calibration_seconds);
+        r.seconds, r.label_seconds, r.start_seconds, r.calibration_seconds, r.fits);
     out << line;
   }
   out << "  "
@@ -674,6 +690,7 @@ std::string SubjectFromPointsSummary::Json() const {
     round.Add("windows_kept", r.windows_kept).Add("calibration_rms_m", r.calibration_rms_m);
     round.Add("seconds", r.seconds).Add("label_seconds", r.label_seconds);
     round.Add("start_seconds", r.start_seconds).Add("calibration_seconds", r.calibration_seconds);
+    round.Add("fits", r.fits);
     round_json.push_back(round.str());
   }
   JsonObject from_points;

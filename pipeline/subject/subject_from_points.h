@@ -86,6 +86,9 @@ struct SubjectFromPointsOptions {
   // The first calibration of a loose round with windows, on all of them,
   // only ranks them (the core is the better half): at most these iterations.
   int window_rank_max_iterations = 10;
+  // ... in the first loose round only; the later ones rank their windows by
+  // the model they labeled with (false: by a short fit in every round).
+  bool rank_windows_by_last_model = true;
   // The calibrations after loose rounds: at most these iterations and frames.
   int loose_max_iterations = 20;
   int loose_max_frames = 100;
@@ -122,6 +125,7 @@ struct CalibrationRound {
   double label_seconds = 0;        // of which labeling (all points trials)
   double start_seconds = 0;        // of that, start searches
   double calibration_seconds = 0;  // and the calibration after it
+  int fits = 0;                    // joint fits it ran (CalibrateSubject, mirror check included)
 };
 
 struct SubjectFromPointsSummary {

@@ -198,6 +198,10 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
     if (round.windows == 0) continue;
     SCOPED_TRACE("round " + std::to_string(round.round));
     EXPECT_EQ(round.windows_kept, round.windows);
+    // Only the first loose round ranks its windows by a fit of its own (the
+    // scaled template cannot tell them apart); the later ones by the model
+    // they labeled with: the core's fit and the kept windows' fit, no third.
+    if (round.round > 0) EXPECT_LE(round.fits, 2);
   }
 
   const Accuracy accuracy = CompareWithTruth(found.model, found.summary.calibration, truth);
