@@ -447,6 +447,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
     info.calibration_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - calibration_begin).count();
     info.calibration_rms_m = calibrated.summary.all_frames_rms_m;
+    info.frames_fitted = calibrated.summary.frames_used;
     model = std::move(calibrated.model);
     summary.calibration = std::move(calibrated.summary);
     info.seconds =
@@ -690,7 +691,7 @@ std::string SubjectFromPointsSummary::Json() const {
     round.Add("windows_kept", r.windows_kept).Add("calibration_rms_m", r.calibration_rms_m);
     round.Add("seconds", r.seconds).Add("label_seconds", r.label_seconds);
     round.Add("start_seconds", r.start_seconds).Add("calibration_seconds", r.calibration_seconds);
-    round.Add("fits", r.fits);
+    round.Add("fits", r.fits).Add("frames_fitted", r.frames_fitted);
     round_json.push_back(round.str());
   }
   JsonObject from_points;

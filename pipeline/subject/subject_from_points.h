@@ -90,8 +90,12 @@ struct SubjectFromPointsOptions {
   // the model they labeled with (false: by a short fit in every round).
   bool rank_windows_by_last_model = true;
   // The calibrations after loose rounds: at most these iterations and frames.
+  // 50 frames, not 100: the loose fits only seed the next labeling, and
+  // they were most of the time (CMU 85_02, 5 damage seeds: 0.69-1.09 of the
+  // CPU time, two seeds taking one round more; labels 99.987-100 % -> 100 %;
+  // PiG walk 0.62-0.77, labels 100 % both).
   int loose_max_iterations = 20;
-  int loose_max_frames = 100;
+  int loose_max_frames = 50;
   bool scale_first = true;
   // Step 4 (off: the labels as the alternation finds them).
   bool mirror_check = true;
@@ -126,6 +130,7 @@ struct CalibrationRound {
   double start_seconds = 0;        // of that, start searches
   double calibration_seconds = 0;  // and the calibration after it
   int fits = 0;                    // joint fits it ran (CalibrateSubject, mirror check included)
+  int frames_fitted = 0;           // frames in the joint fit of the calibration it kept
 };
 
 struct SubjectFromPointsSummary {
