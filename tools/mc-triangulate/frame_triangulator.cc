@@ -231,11 +231,20 @@ TriangulationRig::TriangulationRig(std::vector<Camera> cameras, const Triangulat
 
 bool TriangulationRig::MakeRay(int c, double x, double y, double radius_px, int centroid,
                                RayObservation* ray, bool clip_to_volume) const {
+  UndistortedCentroid undistorted;
+  return UndistortCentroid(c, x, y, &undistorted) &&
+         MakeRay(c, undistorted, radius_px, centroid, ray, clip_to_volume);
+}
+
+bool TriangulationRig::UndistortCentroid(int c, double x, double y,
+                                         UndistortedCentroid* undistorted) const {
   const CameraData& data = cameras_[c];
   const CameraIntrinsics& k = data.camera.intrinsics;
   const Eigen::Vector2d distorted((x - k.cx) / k.fx, (y - k.cy) / k.fy);
-  Eigen::Vector2d normalized;
-  Eigen::Matrix2d jacobian = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d& normalized = undistorted->normalized;
+  Eigen::Matrix2d& jacobian = undistorted->jacobian;
+  jacobian.setIdentity();
+  undistorted->valid = false;
   if (!k.HasDistortion()) {
     if (!distorted.allFinite()) return false;
     normalized = distorted;
@@ -243,8 +252,18 @@ bool TriangulationRig::MakeRay(int c, double x, double y, double radius_px, int 
     if (!Undistort(k, distorted, &normalized)) return false;
     Distort(k, normalized, &jacobian);
   }
+  undistorted->valid = true;
+  return true;
+}
+
+bool TriangulationRig::MakeRay(int c, const UndistortedCentroid& undistorted, double radius_px,
+                               int centroid, RayObservation* ray, bool clip_to_volume) const {
+  if (!undistorted.valid) return false;
+  const CameraData& data = cameras_[c];
+  const CameraIntrinsics& k = data.camera.intrinsics;
+  const Eigen::Vector2d& normalized = undistorted.normalized;
   ray->normalized = normalized;
-  ray->pixel_from_normalized = Eigen::Vector2d(k.fx, k.fy).asDiagonal() * jacobian;
+  ray->pixel_from_normalized = Eigen::Vector2d(k.fx, k.fy).asDiagonal() * undistorted.jacobian;
   // [I | -normalized] times the rotation: rows 0, 1 less normalized times row 2.
   const Eigen::Matrix<double, 2, 3> error_from_camera_rows =
       data.camera_from_world.topRows<2>() - normalized * data.camera_from_world.row(2);
@@ -350,7 +369,10 @@ class FrameTriangulation {
         tolerance_(params_.ray_tolerance_m),
         residual_limit_m_(params_.ResidualLimitM()) {}
 
-  void Run(std::span<const std::span<const Centroid>> centroids) {
+  // `cached`: the frame's centroids undistorted beforehand (empty: here).
+  void Run(std::span<const std::span<const Centroid>> centroids,
+           std::span<const std::span<const UndistortedCentroid>> cached) {
+    cached_ = cached;
     out_.points.clear();
     out_.rays.clear();
     out_.outside.clear();
@@ -378,10 +400,17 @@ class FrameTriangulation {
     for (int c = 0, index = 0; c < rig_.num_cameras(); ++c) {
       ws_.camera_begin[c] = static_cast<int>(ws_.rays.size());
       const std::span<const Centroid> list = centroids[c];
+      MC_CHECK(cached_.empty() || cached_[c].size() == list.size())
+          << "camera " << c << ": " << cached_[c].size() << " undistorted centroids for "
+          << list.size() << " centroids";
       for (int k = 0; k < static_cast<int>(list.size()); ++k, ++index) {
         if (skip != nullptr && skip[index]) continue;
         ws_.rays.emplace_back();
-        if (!rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k, &ws_.rays.back(), volume_)) {
+        const bool made = cached_.empty() ? rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k,
+                                                         &ws_.rays.back(), volume_)
+                                          : rig_.MakeRay(c, cached_[c][k], list[k].radius, k,
+                                                         &ws_.rays.back(), volume_);
+        if (!made) {
           ws_.rays.pop_back();
         }
       }
@@ -939,6 +968,8 @@ class FrameTriangulation {
   TriangulationWorkspace& ws_;
   FramePoints& out_;
   bool volume_;  // the volume bounds the search (off while looking outside it)
+  std::span<const std::span<const UndistortedCentroid>>
+      cached_;  // the frame's, when undistorted beforehand
   const double tolerance_;
   const double residual_limit_m_;
   const double min_sin2_ = std::pow(std::sin(params_.min_ray_angle_rad), 2);
@@ -949,8 +980,18 @@ class FrameTriangulation {
 void TriangulateFrame(const TriangulationRig& rig,
                       std::span<const std::span<const Centroid>> centroids,
                       TriangulationWorkspace* workspace, FramePoints* out) {
+  TriangulateFrame(rig, centroids, {}, workspace, out);
+}
+
+void TriangulateFrame(const TriangulationRig& rig,
+                      std::span<const std::span<const Centroid>> centroids,
+                      std::span<const std::span<const UndistortedCentroid>> undistorted,
+                      TriangulationWorkspace* workspace, FramePoints* out) {
   MC_CHECK(workspace != nullptr && out != nullptr) << "TriangulateFrame needs a workspace";
-  FrameTriangulation(rig, workspace, out).Run(centroids);
+  MC_CHECK(undistorted.empty() || undistorted.size() == centroids.size())
+      << "undistorted centroids of " << undistorted.size() << " cameras for centroids of "
+      << centroids.size() << " cameras";
+  FrameTriangulation(rig, workspace, out).Run(centroids, undistorted);
 }
 
 }  // namespace mc

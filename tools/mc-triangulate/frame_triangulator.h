@@ -84,6 +84,14 @@ struct RayObservation {
   int centroid = -1;     // index within its camera-frame's centroids
 };
 
+// A centroid undistorted once for every pass over its frame (the noise
+// estimate's and the one that writes, the search farther out).
+struct UndistortedCentroid {
+  Eigen::Vector2d normalized = Eigen::Vector2d::Zero();    // undistorted x/z, y/z
+  Eigen::Matrix2d jacobian = Eigen::Matrix2d::Identity();  // d distorted / d normalized
+  bool valid = false;                                      // false: undistortion failed
+};
+
 // The immutable part: cameras in the order of the centroids, with their
 // rotations expanded, and every pair of cameras with its baseline frame.
 class TriangulationRig {
@@ -133,6 +141,12 @@ class TriangulationRig {
   // tolerance). Without it the ray reaches from near the camera to infinity.
   bool MakeRay(int c, double x, double y, double radius_px, int centroid, RayObservation* ray,
                bool clip_to_volume = true) const;
+  // MakeRay in two steps, the same bits: the undistortion of centroid (x, y)
+  // of camera `c` (false, and `undistorted->valid` false, when it fails), and
+  // the ray from it.
+  bool UndistortCentroid(int c, double x, double y, UndistortedCentroid* undistorted) const;
+  bool MakeRay(int c, const UndistortedCentroid& undistorted, double radius_px, int centroid,
+               RayObservation* ray, bool clip_to_volume = true) const;
 
  private:
   TriangulationParams params_;
@@ -243,6 +257,13 @@ struct TriangulationWorkspace {
 // the same order. `out` is overwritten.
 void TriangulateFrame(const TriangulationRig& rig,
                       std::span<const std::span<const Centroid>> centroids,
+                      TriangulationWorkspace* workspace, FramePoints* out);
+// The same from the frame's centroids undistorted beforehand:
+// `undistorted[c][k]` is UndistortCentroid's of centroids[c][k] on a rig of
+// the same cameras (the points are then the same bits).
+void TriangulateFrame(const TriangulationRig& rig,
+                      std::span<const std::span<const Centroid>> centroids,
+                      std::span<const std::span<const UndistortedCentroid>> undistorted,
                       TriangulationWorkspace* workspace, FramePoints* out);
 
 // Least-squares refinement of a point on the reprojection errors (px) of

@@ -260,15 +260,20 @@ namespace {
 // workers, a block at a time, and hands each block's results to `consume`
 // in frame order. Block buffers are reused, so frames allocate nothing once
 // the buffers have grown.
+// `undistorted`: all centroids undistorted beforehand (UndistortCentroids),
+// parallel to centroids.centroids, or empty.
 template <typename FrameOf, typename Consume>
-void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids, int64_t num_frames,
-                  int threads, const FrameOf& frame_of, const Consume& consume,
-                  Progress* progress) {
+void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids,
+                  std::span<const UndistortedCentroid> undistorted, int64_t num_frames, int threads,
+                  const FrameOf& frame_of, const Consume& consume, Progress* progress) {
   const int num_cameras = centroids.num_cameras();
   const int workers = std::max(1, threads);
   std::vector<TriangulationWorkspace> workspaces(workers);
   std::vector<std::vector<std::span<const Centroid>>> spans(
       workers, std::vector<std::span<const Centroid>>(num_cameras));
+  std::vector<std::vector<std::span<const UndistortedCentroid>>> undistorted_spans(
+      workers,
+      std::vector<std::span<const UndistortedCentroid>>(undistorted.empty() ? 0 : num_cameras));
   const int64_t block = std::max<int64_t>(256, 64 * workers);
   std::vector<FramePoints> results(std::min<int64_t>(block, std::max<int64_t>(num_frames, 1)));
   for (int64_t first = 0; first < num_frames; first += block) {
@@ -283,7 +288,13 @@ void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids, i
                                  ? std::span<const Centroid>()
                                  : centroids.Range(frame, c);
           }
-          TriangulateFrame(rig, frame_spans, &workspaces[worker], &results[k]);
+          std::vector<std::span<const UndistortedCentroid>>& frame_undistorted =
+              undistorted_spans[worker];
+          for (int c = 0; c < static_cast<int>(frame_undistorted.size()); ++c) {
+            frame_undistorted[c] = undistorted.subspan(
+                frame_spans[c].data() - centroids.centroids.data(), frame_spans[c].size());
+          }
+          TriangulateFrame(rig, frame_spans, frame_undistorted, &workspaces[worker], &results[k]);
           if (progress != nullptr) progress->Advance();
         },
         16);
@@ -297,15 +308,38 @@ constexpr int kNoiseMinSamples = 30;  // rays a camera needs for an estimate
 // otherwise get a limit of ~0.
 constexpr double kMinOutlierLimitPx = 0.05;
 
-}  // namespace
+// Every centroid undistorted (parallel to centroids.centroids; a missing
+// camera-frame's are left invalid), so that the noise estimate's pass and the
+// one that writes undistort each centroid once.
+std::vector<UndistortedCentroid> UndistortCentroids(const TriangulationRig& rig,
+                                                    const CentroidsData& centroids, int threads) {
+  std::vector<UndistortedCentroid> undistorted(centroids.centroids.size());
+  const int num_cameras = centroids.num_cameras();
+  ParallelFor(
+      0, centroids.num_frames(), std::max(1, threads),
+      [&](int64_t frame, int) {
+        for (int c = 0; c < num_cameras; ++c) {
+          if (centroids.Status(frame, c) == FrameStatus::kMissing) continue;
+          const std::span<const Centroid> list = centroids.Range(frame, c);
+          UndistortedCentroid* out =
+              undistorted.data() + (list.data() - centroids.centroids.data());
+          for (int k = 0; k < static_cast<int>(list.size()); ++k) {
+            rig.UndistortCentroid(c, list[k].x, list[k].y, &out[k]);
+          }
+        }
+      },
+      64);
+  return undistorted;
+}
 
-std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const CentroidsData& centroids,
-                                        int threads, int64_t max_frames) {
+std::vector<double> EstimateNoise(const TriangulationRig& rig, const CentroidsData& centroids,
+                                  std::span<const UndistortedCentroid> undistorted, int threads,
+                                  int64_t max_frames) {
   const int64_t total = centroids.num_frames();
   const int64_t count = std::min(total, max_frames);
   std::vector<std::vector<double>> squares(rig.num_cameras());
   ForEachFrame(
-      rig, centroids, count, threads,
+      rig, centroids, undistorted, count, threads,
       [&](int64_t k) { return count == total ? k : k * total / count; },
       [&](const FramePoints& frame) {
         for (const TriangulatedPoint& p : frame.points) {
@@ -329,6 +363,13 @@ std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const Centr
   return noise;
 }
 
+}  // namespace
+
+std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const CentroidsData& centroids,
+                                        int threads, int64_t max_frames) {
+  return EstimateNoise(rig, centroids, {}, threads, max_frames);
+}
+
 PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibration& calibration,
                                 const TriangulateOptions& options, TriangulateSummary* summary) {
   MC_CHECK(summary != nullptr) << "TriangulateCentroids needs a summary";
@@ -347,14 +388,19 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
     summary->missing_camera_frames += status == static_cast<uint8_t>(FrameStatus::kMissing);
   }
   auto start = std::chrono::steady_clock::now();
+  std::vector<UndistortedCentroid> undistorted;
   summary->camera_noise_px.assign(num_cameras, std::nan(""));
   summary->camera_limit_px.assign(num_cameras, options.max_residual_px);
   if (options.outlier_sigma > 0) {
     // The points outside the volume are counted in the pass that writes.
     TriangulationParams noise_params = params;
     noise_params.count_farther_out = false;
+    const TriangulationRig noise_rig(cameras, noise_params);
+    // The undistortion depends on the cameras only: the noise estimate's is
+    // the writing pass's too.
+    undistorted = UndistortCentroids(noise_rig, centroids, options.threads);
     summary->camera_noise_px =
-        EstimateCameraNoise(TriangulationRig(cameras, noise_params), centroids, options.threads);
+        EstimateNoise(noise_rig, centroids, undistorted, options.threads, kNoiseMaxFrames);
     for (int c = 0; c < num_cameras; ++c) {
       const double noise = summary->camera_noise_px[c];
       if (std::isnan(noise)) {
@@ -378,6 +424,7 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
     start = now;
   }
   const TriangulationRig rig(cameras, params);
+  if (undistorted.empty()) undistorted = UndistortCentroids(rig, centroids, options.threads);
 
   PointsData points;
   points.trial = centroids.trial;
@@ -388,7 +435,7 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
   if (params.has_volume) points.outside_volume.reserve(num_frames);
   Progress progress("triangulating", num_frames);
   ForEachFrame(
-      rig, centroids, num_frames, options.threads, [](int64_t k) { return k; },
+      rig, centroids, undistorted, num_frames, options.threads, [](int64_t k) { return k; },
       [&](const FramePoints& frame) {
         summary->Add(frame);
         for (const TriangulatedPoint& p : frame.points) {

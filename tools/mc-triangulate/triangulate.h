@@ -102,6 +102,9 @@ std::vector<Camera> MatchCameras(const CentroidsData& centroids, const std::stri
                                  const std::string& calibration_name,
                                  const TriangulationParams& params);
 
+// The frames the noise estimate triangulates at most.
+inline constexpr int64_t kNoiseMaxFrames = 300;
+
 // The reprojection noise of each camera of `rig`: triangulates up to
 // `max_frames` frames spread evenly over the trial, and per camera takes
 // sqrt(median(e^2) / ln 4) of the reprojection errors e of the rays of points
@@ -110,7 +113,7 @@ std::vector<Camera> MatchCameras(const CentroidsData& centroids, const std::stri
 // rays (the share of the error the fit leaves). NaN for a camera with fewer
 // than 30 such rays.
 std::vector<double> EstimateCameraNoise(const TriangulationRig& rig, const CentroidsData& centroids,
-                                        int threads, int64_t max_frames = 300);
+                                        int threads, int64_t max_frames = kNoiseMaxFrames);
 
 // Triangulates every frame in memory (options.threads workers); the result
 // has the centroids' trial and cameras (a caller that triangulated with

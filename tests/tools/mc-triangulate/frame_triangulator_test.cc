@@ -1,6 +1,7 @@
 // The per-frame core: exactness without noise, the refinement's optimum, one
 // use per centroid, minimum cameras, the volume, duplicate and merged blobs,
-// missing cameras, the two pair searches, the undistortion table.
+// missing cameras, the two pair searches, the undistortion table, centroids
+// undistorted beforehand.
 
 #include "tools/mc-triangulate/frame_triangulator.h"
 
@@ -412,6 +413,52 @@ TEST_F(FrameTriangulatorTest, TheSameFrameGivesTheSamePoints) {
     EXPECT_EQ(first.rays[i].camera, again.rays[i].camera);
     EXPECT_EQ(first.rays[i].centroid, again.rays[i].centroid);
   }
+}
+
+TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
+  // What mc-triangulate's two passes share: the same points, rays and
+  // residuals, and the same points found outside the volume (the search
+  // farther out makes its rays unclipped from the same undistortion).
+  std::vector<Eigen::Vector3d> points = RandomPoints(calibration_, 40, 16);
+  points.push_back({0.4, 0.1, 2.5});
+  points.push_back({-0.3, 0.2, 2.4});
+  SyntheticFrame frame = ProjectPoints(calibration_, points, 0.05, 17);
+  frame.AddBlob(3, Eigen::Vector2d(std::nan(""), 10.0), 1.0, -1);  // undistortion fails
+  frame.Finish();
+  const TriangulationRig rig(calibration_.cameras, test::VolumeParams(calibration_));
+  std::vector<std::vector<UndistortedCentroid>> undistorted(frame.spans.size());
+  std::vector<std::span<const UndistortedCentroid>> spans;
+  int failed = 0;
+  for (size_t c = 0; c < frame.spans.size(); ++c) {
+    for (const Centroid& centroid : frame.spans[c]) {
+      undistorted[c].emplace_back();
+      failed += !rig.UndistortCentroid(static_cast<int>(c), centroid.x, centroid.y,
+                                       &undistorted[c].back());
+    }
+    spans.emplace_back(undistorted[c]);
+  }
+  EXPECT_EQ(failed, 1);
+  FramePoints made_here, beforehand;
+  TriangulateFrame(rig, frame.spans, &workspace_, &made_here);
+  TriangulateFrame(rig, frame.spans, spans, &workspace_, &beforehand);
+  ASSERT_GE(made_here.points.size(), 40u);
+  ASSERT_EQ(made_here.counts.outside_volume, 2);
+  ASSERT_EQ(made_here.points.size(), beforehand.points.size());
+  for (size_t i = 0; i < made_here.points.size(); ++i) {
+    EXPECT_EQ(made_here.points[i].position, beforehand.points[i].position);
+    EXPECT_EQ(made_here.points[i].residual_px, beforehand.points[i].residual_px);
+    EXPECT_EQ(made_here.points[i].ray_count, beforehand.points[i].ray_count);
+  }
+  ASSERT_EQ(made_here.rays.size(), beforehand.rays.size());
+  for (size_t i = 0; i < made_here.rays.size(); ++i) {
+    EXPECT_EQ(made_here.rays[i].centroid, beforehand.rays[i].centroid);
+    EXPECT_EQ(made_here.rays[i].residual_px, beforehand.rays[i].residual_px);
+  }
+  ASSERT_EQ(made_here.outside.size(), beforehand.outside.size());
+  for (size_t i = 0; i < made_here.outside.size(); ++i) {
+    EXPECT_EQ(made_here.outside[i], beforehand.outside[i]);
+  }
+  EXPECT_EQ(made_here.counts.rays, beforehand.counts.rays);
 }
 
 }  // namespace
