@@ -416,6 +416,8 @@ class FrameTriangulation {
       }
     }
     ws_.camera_begin[rig_.num_cameras()] = static_cast<int>(ws_.rays.size());
+    ws_.directions.resize(ws_.rays.size());
+    for (size_t r = 0; r < ws_.rays.size(); ++r) ws_.directions[r] = ws_.rays[r].direction;
   }
 
   // Virtual markers of every camera pair's meeting rays into ws_.candidates.
@@ -635,7 +637,7 @@ class FrameTriangulation {
       // `reach` from x (Grid::stretch).
       const double radius = reach * ws_.grids[c].stretch * iz;
       ForEachRayNear(c, nx, ny, radius, [&](int r) {
-        if (offset.cross(ws_.rays[r].direction).squaredNorm() <= reach2) ws_.wide.push_back(r);
+        if (offset.cross(ws_.directions[r]).squaredNorm() <= reach2) ws_.wide.push_back(r);
       });
     }
   }
@@ -659,8 +661,7 @@ class FrameTriangulation {
       }
       if (r < 0) break;
       if (std::find(ws_.dropped.begin(), ws_.dropped.end(), r) != ws_.dropped.end()) continue;
-      const double distance2 =
-          (x - rig_.camera(c).center).cross(ws_.rays[r].direction).squaredNorm();
+      const double distance2 = (x - rig_.camera(c).center).cross(ws_.directions[r]).squaredNorm();
       if (!(distance2 <= tolerance2)) continue;
       if (distance2 < best_distance2) {
         if (near && best >= 0) ws_.near.push_back(best);

@@ -226,7 +226,8 @@ struct TriangulationWorkspace {
   };
 
   std::vector<RayObservation> rays;
-  std::vector<int> camera_begin;  // C + 1 offsets into rays
+  std::vector<Eigen::Vector3d> directions;  // per ray: its direction, packed for the searches
+  std::vector<int> camera_begin;            // C + 1 offsets into rays
   std::vector<Grid> grids;
   std::vector<int> cells;         // per camera nx * ny + 1 offsets into cell_rays
   std::vector<int> cell_rays;     // ray indices, cell by cell
