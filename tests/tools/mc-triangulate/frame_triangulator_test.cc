@@ -20,6 +20,26 @@ using test::ProjectPoints;
 using test::RandomPoints;
 using test::SyntheticFrame;
 
+// The same points, rays and residuals to the bit, and the same points found
+// outside the volume.
+void ExpectSameBits(const FramePoints& a, const FramePoints& b) {
+  EXPECT_EQ(a.counts.rays, b.counts.rays);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].position, b.points[i].position);
+    EXPECT_EQ(a.points[i].residual_px, b.points[i].residual_px);
+    EXPECT_EQ(a.points[i].ray_count, b.points[i].ray_count);
+  }
+  ASSERT_EQ(a.rays.size(), b.rays.size());
+  for (size_t i = 0; i < a.rays.size(); ++i) {
+    EXPECT_EQ(a.rays[i].camera, b.rays[i].camera);
+    EXPECT_EQ(a.rays[i].centroid, b.rays[i].centroid);
+    EXPECT_EQ(a.rays[i].residual_px, b.rays[i].residual_px);
+  }
+  ASSERT_EQ(a.outside.size(), b.outside.size());
+  for (size_t i = 0; i < a.outside.size(); ++i) EXPECT_EQ(a.outside[i], b.outside[i]);
+}
+
 class FrameTriangulatorTest : public ::testing::Test {
  protected:
   FramePoints Run(const SyntheticFrame& frame, const TriangulationParams& params) {
@@ -403,16 +423,7 @@ TEST_F(FrameTriangulatorTest, TheSameFrameGivesTheSamePoints) {
   TriangulateFrame(rig, frame.spans, &workspace_, &first);
   TriangulationWorkspace other;
   TriangulateFrame(rig, frame.spans, &other, &again);
-  ASSERT_EQ(first.points.size(), again.points.size());
-  for (size_t i = 0; i < first.points.size(); ++i) {
-    EXPECT_EQ(first.points[i].position, again.points[i].position);
-    EXPECT_EQ(first.points[i].ray_count, again.points[i].ray_count);
-  }
-  ASSERT_EQ(first.rays.size(), again.rays.size());
-  for (size_t i = 0; i < first.rays.size(); ++i) {
-    EXPECT_EQ(first.rays[i].camera, again.rays[i].camera);
-    EXPECT_EQ(first.rays[i].centroid, again.rays[i].centroid);
-  }
+  ExpectSameBits(first, again);
 }
 
 TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
@@ -443,22 +454,7 @@ TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
   TriangulateFrame(rig, frame.spans, spans, &workspace_, &beforehand);
   ASSERT_GE(made_here.points.size(), 40u);
   ASSERT_EQ(made_here.counts.outside_volume, 2);
-  ASSERT_EQ(made_here.points.size(), beforehand.points.size());
-  for (size_t i = 0; i < made_here.points.size(); ++i) {
-    EXPECT_EQ(made_here.points[i].position, beforehand.points[i].position);
-    EXPECT_EQ(made_here.points[i].residual_px, beforehand.points[i].residual_px);
-    EXPECT_EQ(made_here.points[i].ray_count, beforehand.points[i].ray_count);
-  }
-  ASSERT_EQ(made_here.rays.size(), beforehand.rays.size());
-  for (size_t i = 0; i < made_here.rays.size(); ++i) {
-    EXPECT_EQ(made_here.rays[i].centroid, beforehand.rays[i].centroid);
-    EXPECT_EQ(made_here.rays[i].residual_px, beforehand.rays[i].residual_px);
-  }
-  ASSERT_EQ(made_here.outside.size(), beforehand.outside.size());
-  for (size_t i = 0; i < made_here.outside.size(); ++i) {
-    EXPECT_EQ(made_here.outside[i], beforehand.outside[i]);
-  }
-  EXPECT_EQ(made_here.counts.rays, beforehand.counts.rays);
+  ExpectSameBits(made_here, beforehand);
 }
 
 }  // namespace
