@@ -431,8 +431,9 @@ TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
   // residuals, and the same points found outside the volume (the search
   // farther out makes its rays unclipped from the same undistortion).
   std::vector<Eigen::Vector3d> points = RandomPoints(calibration_, 40, 16);
-  points.push_back({0.4, 0.1, 2.5});
-  points.push_back({-0.3, 0.2, 2.4});
+  // Beyond the search box's top (z = 2.5 m): found by the search farther out only.
+  points.push_back({0.4, 0.1, 2.8});
+  points.push_back({-0.3, 0.2, 2.9});
   SyntheticFrame frame = ProjectPoints(calibration_, points, 0.05, 17);
   frame.AddBlob(3, Eigen::Vector2d(std::nan(""), 10.0), 1.0, -1);  // undistortion fails
   frame.Finish();
