@@ -291,8 +291,12 @@ void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids,
           std::vector<std::span<const UndistortedCentroid>>& frame_undistorted =
               undistorted_spans[worker];
           for (int c = 0; c < static_cast<int>(frame_undistorted.size()); ++c) {
-            frame_undistorted[c] = undistorted.subspan(
-                frame_spans[c].data() - centroids.centroids.data(), frame_spans[c].size());
+            // A missing camera-frame's span is empty and points nowhere.
+            frame_undistorted[c] =
+                frame_spans[c].empty()
+                    ? std::span<const UndistortedCentroid>()
+                    : undistorted.subspan(frame_spans[c].data() - centroids.centroids.data(),
+                                          frame_spans[c].size());
           }
           TriangulateFrame(rig, frame_spans, frame_undistorted, &workspaces[worker], &results[k]);
           if (progress != nullptr) progress->Advance();
