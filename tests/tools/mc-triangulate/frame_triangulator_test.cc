@@ -1,6 +1,7 @@
 // The per-frame core: exactness without noise, the refinement's optimum, one
 // use per centroid, minimum cameras, the volume, duplicate and merged blobs,
-// missing cameras, the two pair searches, the undistortion table.
+// missing cameras, the two pair searches, the undistortion table, centroids
+// undistorted beforehand.
 
 #include "tools/mc-triangulate/frame_triangulator.h"
 
@@ -18,6 +19,26 @@ namespace {
 using test::ProjectPoints;
 using test::RandomPoints;
 using test::SyntheticFrame;
+
+// The same points, rays and residuals to the bit, and the same points found
+// outside the volume.
+void ExpectSameBits(const FramePoints& a, const FramePoints& b) {
+  EXPECT_EQ(a.counts.rays, b.counts.rays);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].position, b.points[i].position);
+    EXPECT_EQ(a.points[i].residual_px, b.points[i].residual_px);
+    EXPECT_EQ(a.points[i].ray_count, b.points[i].ray_count);
+  }
+  ASSERT_EQ(a.rays.size(), b.rays.size());
+  for (size_t i = 0; i < a.rays.size(); ++i) {
+    EXPECT_EQ(a.rays[i].camera, b.rays[i].camera);
+    EXPECT_EQ(a.rays[i].centroid, b.rays[i].centroid);
+    EXPECT_EQ(a.rays[i].residual_px, b.rays[i].residual_px);
+  }
+  ASSERT_EQ(a.outside.size(), b.outside.size());
+  for (size_t i = 0; i < a.outside.size(); ++i) EXPECT_EQ(a.outside[i], b.outside[i]);
+}
 
 class FrameTriangulatorTest : public ::testing::Test {
  protected:
@@ -402,16 +423,39 @@ TEST_F(FrameTriangulatorTest, TheSameFrameGivesTheSamePoints) {
   TriangulateFrame(rig, frame.spans, &workspace_, &first);
   TriangulationWorkspace other;
   TriangulateFrame(rig, frame.spans, &other, &again);
-  ASSERT_EQ(first.points.size(), again.points.size());
-  for (size_t i = 0; i < first.points.size(); ++i) {
-    EXPECT_EQ(first.points[i].position, again.points[i].position);
-    EXPECT_EQ(first.points[i].ray_count, again.points[i].ray_count);
+  ExpectSameBits(first, again);
+}
+
+TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
+  // What mc-triangulate's two passes share: the same points, rays and
+  // residuals, and the same points found outside the volume (the search
+  // farther out makes its rays unclipped from the same undistortion).
+  std::vector<Eigen::Vector3d> points = RandomPoints(calibration_, 40, 16);
+  // Beyond the search box's top (z = 2.5 m): found by the search farther out only.
+  points.push_back({0.4, 0.1, 2.8});
+  points.push_back({-0.3, 0.2, 2.9});
+  SyntheticFrame frame = ProjectPoints(calibration_, points, 0.05, 17);
+  frame.AddBlob(3, Eigen::Vector2d(std::nan(""), 10.0), 1.0, -1);  // undistortion fails
+  frame.Finish();
+  const TriangulationRig rig(calibration_.cameras, test::VolumeParams(calibration_));
+  std::vector<std::vector<UndistortedCentroid>> undistorted(frame.spans.size());
+  std::vector<std::span<const UndistortedCentroid>> spans;
+  int failed = 0;
+  for (size_t c = 0; c < frame.spans.size(); ++c) {
+    for (const Centroid& centroid : frame.spans[c]) {
+      undistorted[c].emplace_back();
+      failed += !rig.UndistortCentroid(static_cast<int>(c), centroid.x, centroid.y,
+                                       &undistorted[c].back());
+    }
+    spans.emplace_back(undistorted[c]);
   }
-  ASSERT_EQ(first.rays.size(), again.rays.size());
-  for (size_t i = 0; i < first.rays.size(); ++i) {
-    EXPECT_EQ(first.rays[i].camera, again.rays[i].camera);
-    EXPECT_EQ(first.rays[i].centroid, again.rays[i].centroid);
-  }
+  EXPECT_EQ(failed, 1);
+  FramePoints made_here, beforehand;
+  TriangulateFrame(rig, frame.spans, &workspace_, &made_here);
+  TriangulateFrame(rig, frame.spans, spans, &workspace_, &beforehand);
+  ASSERT_GE(made_here.points.size(), 40u);
+  ASSERT_EQ(made_here.counts.outside_volume, 2);
+  ExpectSameBits(made_here, beforehand);
 }
 
 }  // namespace
