@@ -111,6 +111,9 @@ struct Desire {
   // The track's marker holds under half its frames.
   bool weak = false;
   int track = -1;  // the track that wants the change
+  // The link's rigid geometry chose it over the other tracks that want the
+  // marker and over the point the marker holds.
+  bool rigid = false;
 };
 
 }  // namespace
@@ -129,6 +132,12 @@ void TrackCheckOptions::Validate() const {
           "majority_ratio", "must be >= 1");
   Require(max_exchange_frames >= 0, "TrackCheckOptions", "max_exchange_frames", "must be >= 0");
   Require(positive(model_gate_m), "TrackCheckOptions", "model_gate_m", "must be > 0");
+  Require(rigid_window_frames >= 0, "TrackCheckOptions", "rigid_window_frames", "must be >= 0");
+  Require(rigid_min_frames >= 1, "TrackCheckOptions", "rigid_min_frames", "must be >= 1");
+  Require(rigid_ratio >= 1 && std::isfinite(rigid_ratio), "TrackCheckOptions", "rigid_ratio",
+          "must be >= 1");
+  Require(rigid_margin_m >= 0 && std::isfinite(rigid_margin_m), "TrackCheckOptions",
+          "rigid_margin_m", "must be >= 0");
 }
 
 TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
@@ -235,6 +244,49 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     return x.frame != y.frame ? x.frame < y.frame : x.marker < y.marker;
   });
 
+  // The calibrated distances from each marker to the other markers of its
+  // link (rigid whatever the pose).
+  std::vector<std::vector<std::pair<int, double>>> same_link(M);
+  for (int m = 0; m < M; ++m) {
+    for (int o = 0; o < M; ++o) {
+      if (o == m || model.marker(o).link != model.marker(m).link) continue;
+      same_link[m].emplace_back(
+          o, (model.marker(o).marker_in_link - model.marker(m).marker_in_link).norm());
+    }
+  }
+  // The point of track k in frame t (global index), -1 without one.
+  auto point_of_track = [&](int k, int64_t t) -> int64_t {
+    const int64_t* begin = members.data() + first[k];
+    const int64_t* end = members.data() + first[k + 1];
+    const int64_t* it = std::lower_bound(
+        begin, end, t, [&](int64_t g, int64_t frame) { return frame_of_point[g] < frame; });
+    return it != end && frame_of_point[*it] == t ? *it : -1;
+  };
+  // How well track k's points keep marker m's calibrated distances to the
+  // other labeled markers of its link over the window about frame t: the
+  // mean absolute error (m), infinite with fewer than rigid_min_frames
+  // frames to judge.
+  auto rigid_misfit = [&](int k, int m, int64_t t) {
+    double sum = 0;
+    int pairs = 0, frames = 0;
+    const int64_t w = options.rigid_window_frames;
+    for (int64_t u = std::max<int64_t>(0, t - w); u <= std::min(T - 1, t + w); ++u) {
+      if (!labels->tracked[u]) continue;
+      const int64_t g = point_of_track(k, u);
+      if (g < 0) continue;
+      bool any = false;
+      for (const auto& [o, distance] : same_link[m]) {
+        const int32_t p = labels->point_of_marker[u * M + o];
+        if (p < 0 || points.Points(u).begin + p == g) continue;
+        sum += std::abs((points.position[g] - points.position[points.Points(u).begin + p]).norm() -
+                        distance);
+        ++pairs, any = true;
+      }
+      frames += any ? 1 : 0;
+    }
+    return frames >= options.rigid_min_frames ? sum / pairs : kInf;
+  };
+
   KinematicsData fk(model);
   MarkerIkWorkspace workspace(model);
   MarkerIkSummary solved;
@@ -251,11 +303,59 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     uint8_t* flags = &labels->flags[t * M];
     float* confidence = &labels->confidence[t * M];
     q = Eigen::Map<const Eigen::VectorXd>(&labels->q[t * labels->dof], labels->dof);
+    // A marker two tracks want (two that would give it a point, or one and
+    // the track of the point it holds): the one whose points keep the
+    // link's rigid distances clearly best gets it (pycgm's movement trial:
+    // a toe on a foreign trajectory 40 mm away, 20 mm short of the model's
+    // heel-toe distance, while its own track, 240 of 307 frames, and three
+    // such foreign ones, 7-39, all want it); where none does, the rules
+    // below.
+    for (size_t d0 = i; d0 < j;) {
+      const int m = desires[d0].marker;
+      size_t d1 = d0;
+      while (d1 < j && desires[d1].marker == m) ++d1;
+      const int32_t held = point_of_marker[m];
+      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
+      const bool held_wanted = held >= 0 && majority[held_track] == m;
+      if (!same_link[m].empty() && d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
+        // Candidates: the wanting tracks, then the held point's.
+        double best = kInf, second = kInf;
+        size_t winner = d1;  // d1: the held point
+        int most_votes = 0;
+        for (size_t d = d0; d <= d1; ++d) {
+          if (d == d1 && !held_wanted) break;
+          const int k = d < d1 ? desires[d].track : held_track;
+          const double misfit = rigid_misfit(k, m, t);
+          most_votes = std::max(most_votes, majority_votes[k]);
+          if (misfit < best) {
+            second = best, best = misfit, winner = d;
+          } else if (misfit < second) {
+            second = misfit;
+          }
+        }
+        // A track that holds the marker far less often than another is
+        // not made its track by the geometry alone: a skin marker drifts
+        // from its calibrated distances (pycgm's RTHI, 15 mm from its
+        // distance to RKNE for 10 frames, its own track held in 279 of 307
+        // frames) where a foreign point may keep them.
+        const int winner_votes = majority_votes[winner < d1 ? desires[winner].track : held_track];
+        if (std::isfinite(best) && second >= options.rigid_ratio * best + options.rigid_margin_m &&
+            options.majority_ratio * winner_votes >= most_votes) {
+          for (size_t d = d0; d < d1; ++d) {
+            desires[d].rigid = d == winner;
+            if (d != winner) desires[d].marker = -1;
+          }
+          ++summary.rigid_decided;
+        }
+      }
+      d0 = d1;
+    }
     // A marker two tracks want, here or with the point it holds (a track
     // that follows a marker closely, as a C3D's own unlabeled trajectories
     // may, votes like the marker's own): not changed.
     for (size_t d = i; d < j; ++d) {
       const int m = desires[d].marker;
+      if (m < 0 || desires[d].rigid) continue;
       const bool twice =
           (d > i && desires[d - 1].marker == m) || (d + 1 < j && desires[d + 1].marker == m);
       const int32_t held = point_of_marker[m];
@@ -317,7 +417,8 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     for (size_t d = i; d < j; ++d) {
       Desire& desire = desires[d];
       const int m = desire.marker;
-      if (m < 0 || !desire.weak || point_of_marker[m] < 0 || point_of_marker[m] == desire.point)
+      if (m < 0 || !desire.weak || desire.rigid || point_of_marker[m] < 0 ||
+          point_of_marker[m] == desire.point)
         continue;
       if (std::find(point_of_marker, point_of_marker + M, desire.point) != point_of_marker + M)
         continue;

@@ -18,10 +18,19 @@
 //     arm back from hiding with the elbow's point under the wrist's label
 //     until the tracker finds its error); the marker that held the point
 //     loses it unless its own track gives it another.
-// A marker two tracks want (the one of the point it holds and another) keeps
-// its point, unless the other holds the marker majority_ratio times as
-// often (a toe put on a foreign trajectory for a few of that track's
-// frames, its own track held in most of its frames).
+// A marker two tracks want (the one of the point it holds and another, or
+// two that would give it a point) is first judged by the rigid geometry of
+// its link over a window of frames: each candidate track's points are
+// compared, frame by frame, with the distances from the marker to its
+// link's other labeled markers that the calibrated model gives; a track
+// whose points keep those distances clearly better than every other
+// candidate's gets the marker (a toe on a foreign trajectory 40 mm away,
+// its distance to the heel 20 mm short of the model's, pycgm's movement
+// trial). Where the geometry does not tell them apart (a heel's near-copy
+// 5-10 mm away keeps the heel-toe distance as well as the heel does), the
+// marker keeps its point, unless the other track holds the marker
+// majority_ratio times as often (a toe put on a foreign trajectory for a few
+// of that track's frames, its own track held in most of its frames).
 // Two labelings of a run are so decided by the evaluation over the whole
 // track instead of frame by frame. A label the check gives must lie within
 // model_gate_m of its marker at the frame's tracking pose, or at the pose
@@ -62,16 +71,27 @@ struct TrackCheckOptions {
   // The point lies within this distance of its new marker at the frame's
   // tracking pose.
   double model_gate_m = 0.1;
+  // The rigid-geometry judgement of a marker two tracks want: frames
+  // before and after the frame (the window is 2 x rigid_window_frames + 1),
+  // frames of the window each candidate track must have a point in with
+  // one of the link's other markers labeled, and how much better the
+  // winner's mean distance error must be than every other's: below
+  // 1 / rigid_ratio of it and rigid_margin_m less.
+  int rigid_window_frames = 10;
+  int rigid_min_frames = 3;
+  double rigid_ratio = 2.0;
+  double rigid_margin_m = 0.005;
 
   // Throws std::invalid_argument naming the field and the rule it breaks.
   void Validate() const;
 };
 
 struct TrackCheckSummary {
-  int64_t tracks = 0;     // tracks of at least two frames
-  int64_t added = 0;      // marker-frames labeled on a point left free
-  int64_t exchanged = 0;  // marker-frames relabeled on a point another marker held
-  int64_t removed = 0;    // marker-frames unlabeled (their point went to the track's marker)
+  int64_t tracks = 0;         // tracks of at least two frames
+  int64_t added = 0;          // marker-frames labeled on a point left free
+  int64_t exchanged = 0;      // marker-frames relabeled on a point another marker held
+  int64_t removed = 0;        // marker-frames unlabeled (their point went to the track's marker)
+  int64_t rigid_decided = 0;  // marker-frames two tracks wanted, decided by the rigid geometry
   int64_t frames_changed = 0;
 };
 

@@ -344,6 +344,37 @@ TEST(LabelTrackCheck, TheMarkersOwnTrackWinsOverAForeignTrackItHeldAFewFrames) {
   EXPECT_EQ(summary.exchanged, 5);
 }
 
+// Three tracks want one marker: its own (held in 30 of 40 frames) and two
+// foreign trajectories 60 mm away that it was put on for 5 frames each
+// (pycgm's movement trial: a toe on the wider marker set's points around
+// it, its own track and three foreign ones all voting for it). Votes alone
+// leave a marker two tracks want as it is; the link's rigid geometry (the
+// foreign points 10-45 mm off on average the calibrated distances to the pelvis's other
+// markers) gives it back its own point, and keeps it there where it holds it.
+TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
+  TrackedWalk walk;
+  walk.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
+  walk.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 10, 5);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT")) << "frame " << t;
+  }
+  EXPECT_EQ(summary.exchanged, 10);
+  EXPECT_EQ(summary.rigid_decided, TrackedWalk::kFrames);
+  // Without a clear geometric winner (the margin out of reach) nothing moves.
+  TrackedWalk tied;
+  tied.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
+  tied.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 10, 5);
+  const std::vector<int32_t> before = tied.labels.point_of_marker;
+  TrackCheckOptions options;
+  options.rigid_margin_m = 1;
+  CheckAlongPointTracks(tied.model, tied.points, options, TrackerOptions::DefaultIkOptions(),
+                        &tied.labels);
+  EXPECT_EQ(tied.labels.point_of_marker, before);
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
