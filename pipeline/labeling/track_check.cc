@@ -306,7 +306,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     // A marker two tracks want (two that would give it a point, or one and
     // the track of the point it holds): the one whose points keep the
     // link's rigid distances clearly best gets it (pycgm's movement trial:
-    // a toe on a foreign trajectory 40 mm away, 20 mm short of the model's
+    // a toe on a foreign trajectory 40 mm away, 17 mm short of the model's
     // heel-toe distance, while its own track, 240 of 307 frames, and three
     // such foreign ones, 7-39, all want it); where none does, the rules
     // below.

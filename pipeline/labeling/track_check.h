@@ -25,9 +25,12 @@
 // link's other labeled markers that the calibrated model gives; a track
 // whose points keep those distances clearly better than every other
 // candidate's gets the marker (a toe on a foreign trajectory 40 mm away,
-// its distance to the heel 20 mm short of the model's, pycgm's movement
-// trial). Where the geometry does not tell them apart (a heel's near-copy
-// 5-10 mm away keeps the heel-toe distance as well as the heel does), the
+// its distance to the heel 17 mm short of the model's, pycgm's movement
+// trial), unless another candidate holds the marker majority_ratio times as
+// often (a skin marker drifts from its calibrated distances where a foreign
+// point may keep them). Where the geometry does not tell them apart (a
+// heel's near-copy, a second reconstruction of the heel marker 0-23 mm
+// from it, keeps the heel-toe distance as well as the heel does), the
 // marker keeps its point, unless the other track holds the marker
 // majority_ratio times as often (a toe put on a foreign trajectory for a few
 // of that track's frames, its own track held in most of its frames).
