@@ -71,7 +71,9 @@ std::string LabelSummary::Report() const {
       << rewind_seconds << " s)\n";
   out << "mc-label: track check " << track_check.tracks << " point tracks, labels added "
       << track_check.added << ", exchanged " << track_check.exchanged << ", removed "
-      << track_check.removed << " in " << track_check.frames_changed << " frames ("
+      << track_check.removed << " in " << track_check.frames_changed << " frames; "
+      << track_check.rigid_decided
+      << " marker-frames several tracks wanted decided by the rigid geometry ("
       << track_check_seconds << " s)\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches";
   if (fallback_start_frame >= 0)
