@@ -80,6 +80,27 @@ std::string Mm(double metres) {
   return text;
 }
 
+// The markers whose labels changed most from the round before (debug log:
+// what keeps a strict round from converging).
+void LogChangedMarkers(const Model& model, const std::vector<LabelsData>& before,
+                       const std::vector<LabelsData>& now, int round) {
+  if (!LogEnabled(LogLevel::kDebug)) return;
+  const int M = model.num_markers();
+  std::vector<std::pair<int64_t, int>> changed(M);
+  for (int m = 0; m < M; ++m) changed[m].second = m;
+  for (size_t i = 0; i < now.size(); ++i) {
+    for (size_t k = 0; k < now[i].point_index.size(); ++k) {
+      const int32_t a = before[i].point_index[k], b = now[i].point_index[k];
+      if ((a >= 0 || b >= 0) && a != b) ++changed[k % M].first;
+    }
+  }
+  std::sort(changed.rbegin(), changed.rend());
+  std::ostringstream line;
+  for (int k = 0; k < std::min(M, 8) && changed[k].first > 0; ++k)
+    line << " " << model.marker(changed[k].second).name << " " << changed[k].first;
+  MC_LOG(kDebug) << "round " << round << ": changed labels by marker:" << line.str();
+}
+
 // Frames [begin, end) of `points` (positions only: the labeler reads no rays).
 PointsData PointsWindow(const PointsData& points, int64_t begin, int64_t end) {
   PointsData window;
@@ -273,7 +294,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
   const int loose = LooseRounds(options);
   const MirrorMap mirror = MakeMirrorMap(raw);
   summary.mirror_pairs = mirror.num_pairs;
-  std::vector<std::pair<int, int>> exchanged;  // by the mirror check, in all rounds
+  MirrorHistory mirror_history;  // the mirror check's decisions, all rounds
   for (int round = 0;; ++round) {
     const auto round_begin = std::chrono::steady_clock::now();
     const LabelOptions label = RoundLabelOptions(options, round);
@@ -322,6 +343,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       info.changed = 0;
       for (size_t i = 0; i < labels.size(); ++i)
         info.changed += CountChanged(previous[i], labels[i]);
+      if (info.changed > 0) LogChangedMarkers(raw, previous, labels, round);
     }
     // Converged only once a calibration at the template's own priors made
     // the model that labeled this round.
@@ -432,15 +454,12 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       const int first = static_cast<int>(labeled_trials.size());
       MirrorCheckResult check =
           CheckMirrorExchanges(subject_template, mirror, &trials, first, std::move(calibrated),
-                               calibration, options.mirror, exchanged);
+                               calibration, options.mirror, round, &mirror_history);
       info.fits += static_cast<int>(check.tried.size());
-      for (MirrorExchange& e : check.tried) {
-        e.round = round;
-        summary.mirror_exchanges.push_back(e);
-      }
+      for (const MirrorExchange& e : check.tried) summary.mirror_exchanges.push_back(e);
+      for (const MirrorSkip& s : check.skipped) summary.mirror_skipped.push_back(s);
       for (const auto& [a, b] : check.exchanged) {
         for (LabelsData& l : labels) ExchangeLabels(&l, raw.num_markers(), a, b);
-        exchanged.emplace_back(a, b);
       }
       calibrated = std::move(check.calibrated);
     }
@@ -663,7 +682,10 @@ std::string SubjectFromPointsSummary::Report() const {
     for (const MirrorExchange& e : mirror_exchanges) accepted += e.accepted;
     out << "  mirror check (" << mirror_pairs << " left/right marker pairs): " << accepted
         << " exchange" << (accepted == 1 ? "" : "s") << " of " << mirror_exchanges.size()
-        << " tried\n";
+        << " tried";
+    if (!mirror_skipped.empty())
+      out << ", " << mirror_skipped.size() << " refused before not tried again";
+    out << "\n";
     for (const MirrorExchange& e : mirror_exchanges) {
       std::snprintf(line, sizeof(line),
                     "    round %d: %s <-> %s %s: distances to their neighbours misfit their twins' "
@@ -673,6 +695,15 @@ std::string SubjectFromPointsSummary::Report() const {
                     e.accepted ? "EXCHANGED" : "kept", e.distances_before, e.distances_after,
                     Mm(e.offsets_before_m).c_str(), Mm(e.offsets_after_m).c_str(),
                     Mm(e.residual_before_m).c_str(), Mm(e.residual_after_m).c_str());
+      out << line;
+    }
+    for (const MirrorSkip& s : mirror_skipped) {
+      std::snprintf(line, sizeof(line),
+                    "    round %d: %s <-> %s kept, not recalibrated: refused in round %d on the "
+                    "same evidence (distances misfit by %.1f spreads, exchanged %.1f; %.2f %% of "
+                    "its labels changed since)\n",
+                    s.round, s.marker_a.c_str(), s.marker_b.c_str(), s.refused_round,
+                    s.distances_before, s.distances_after, 100 * s.labels_changed);
       out << line;
     }
   }
@@ -712,8 +743,17 @@ std::string SubjectFromPointsSummary::Json() const {
     exchange.Add("residual_after_m", e.residual_after_m).AddBool("accepted", e.accepted);
     exchange_json.push_back(exchange.str());
   }
+  std::vector<std::string> skipped_json;
+  for (const MirrorSkip& s : mirror_skipped) {
+    JsonObject skipped;
+    skipped.Add("round", s.round).AddJson("markers", JsonStringArray({s.marker_a, s.marker_b}));
+    skipped.Add("refused_round", s.refused_round).Add("distances_before", s.distances_before);
+    skipped.Add("distances_after", s.distances_after).Add("labels_changed", s.labels_changed);
+    skipped_json.push_back(skipped.str());
+  }
   JsonObject mirror;
   mirror.Add("pairs", mirror_pairs).AddJson("exchanges", JsonArray(exchange_json));
+  mirror.AddJson("skipped", JsonArray(skipped_json));
   from_points.AddJson("mirror_check", mirror.str());
   return calibration.AsJsonObject().AddJson("from_points", from_points.str()).str() + "\n";
 }

@@ -142,6 +142,7 @@ struct SubjectFromPointsSummary {
   std::vector<std::string> markers_not_found;    // never (or rarely) labeled
   int mirror_pairs = 0;                          // markers with a twin, in pairs
   std::vector<MirrorExchange> mirror_exchanges;  // tried by the mirror check, accepted or not
+  std::vector<MirrorSkip> mirror_skipped;        // not recalibrated: refused before, same evidence
   std::vector<LabelSummary> last_labeling;       // per points trial
   SubjectCalibrationSummary calibration;         // the last calibration
   double seconds = 0;

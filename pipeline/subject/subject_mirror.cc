@@ -44,6 +44,49 @@ double WeightedMedian(std::vector<std::pair<double, double>> values) {
   return values.empty() ? NAN : values.back().first;
 }
 
+// Markers a's and b's positions in trials[first..] (MirrorRefusal::labels).
+std::vector<Eigen::MatrixXd> PairLabels(const std::vector<TrialMarkers>& trials, int first, int a,
+                                        int b) {
+  std::vector<Eigen::MatrixXd> labels;
+  for (size_t k = first; k < trials.size(); ++k) {
+    const TrialMarkers& trial = trials[k];
+    Eigen::MatrixXd pair(trial.num_frames, 6);
+    for (int t = 0; t < trial.num_frames; ++t) {
+      pair.row(t).head<3>() = trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + a);
+      pair.row(t).tail<3>() = trial.positions.row(static_cast<int64_t>(t) * trial.num_markers + b);
+    }
+    labels.push_back(std::move(pair));
+  }
+  return labels;
+}
+
+// The fraction of the frames where either marker is labeled, in either, whose
+// labels differ between `before` and `now` (PairLabels of the same trials).
+double ChangedFraction(const std::vector<Eigen::MatrixXd>& before,
+                       const std::vector<Eigen::MatrixXd>& now) {
+  if (before.size() != now.size()) return 1;
+  int64_t labeled = 0, changed = 0;
+  for (size_t k = 0; k < now.size(); ++k) {
+    if (before[k].rows() != now[k].rows()) return 1;
+    for (int64_t t = 0; t < now[k].rows(); ++t) {
+      bool seen = false, differs = false;
+      for (int m = 0; m < 2; ++m) {
+        const auto x = before[k].row(t).segment<3>(3 * m), y = now[k].row(t).segment<3>(3 * m);
+        const bool fx = x.allFinite(), fy = y.allFinite();
+        seen = seen || fx || fy;
+        differs = differs || fx != fy || (fx && x != y);
+      }
+      labeled += seen;
+      changed += differs;
+    }
+  }
+  return labeled > 0 ? static_cast<double>(changed) / labeled : 0;
+}
+
+bool Moved(double refused, double now, double fraction) {
+  return std::abs(now - refused) > fraction * std::abs(refused);
+}
+
 struct Candidate {
   int a = -1, b = -1;
   double before = 0, after = 0;  // the twins' distances' misfit (MirrorExchange)
@@ -65,6 +108,12 @@ void MirrorCheckOptions::Validate() const {
   Require(max_link_steps >= 0, "MirrorCheckOptions", "max_link_steps", "must be >= 0");
   Require(max_candidates >= 0, "MirrorCheckOptions", "max_candidates", "must be >= 0");
   Require(max_frames >= 1, "MirrorCheckOptions", "max_frames", "must be >= 1");
+  Require(retry_label_fraction >= 0 && retry_label_fraction < 1, "MirrorCheckOptions",
+          "retry_label_fraction", "must be in [0, 1)");
+  Require(std::isfinite(retry_misfit_change) && retry_misfit_change >= 0, "MirrorCheckOptions",
+          "retry_misfit_change", "must be >= 0");
+  Require(std::isfinite(retry_margin) && retry_margin >= 0, "MirrorCheckOptions", "retry_margin",
+          "must be >= 0");
 }
 
 double MirrorMap::Disagreement(const Model& model, int marker,
@@ -131,9 +180,12 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
                                        const MirrorMap& mirror, std::vector<TrialMarkers>* trials,
                                        int first, SubjectCalibrationResult calibrated,
                                        const SubjectCalibrationOptions& calibration,
-                                       const MirrorCheckOptions& options,
-                                       const std::vector<std::pair<int, int>>& done) {
+                                       const MirrorCheckOptions& options, int round,
+                                       MirrorHistory* history) {
   options.Validate();
+  MirrorHistory none;
+  if (history == nullptr) history = &none;
+  const std::vector<std::pair<int, int>>& done = history->exchanged;
   MirrorCheckResult result;
   const Model& model = calibrated.model;
   const Model& reference = subject_template.model;
@@ -272,8 +324,31 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
   for (const Candidate& c : kept) {
     if (tried >= options.max_candidates) break;
     if (used[c.a] || used[c.b]) continue;
+    // Refused before: the same labels and distances would get the same
+    // recalibration and the same refusal (its other labels hardly matter:
+    // the exchange's effect on the fit is the pair's).
+    const auto refusal =
+        std::find_if(history->refused.begin(), history->refused.end(),
+                     [&](const MirrorRefusal& r) { return r.a == c.a && r.b == c.b; });
+    if (refusal != history->refused.end()) {
+      const double changed = ChangedFraction(refusal->labels, PairLabels(*trials, first, c.a, c.b));
+      const bool narrow =
+          refusal->residual_growth < options.max_residual_growth + options.retry_margin;
+      const bool moved = Moved(refusal->distances_before, c.before, options.retry_misfit_change) ||
+                         Moved(refusal->distances_after, c.after, options.retry_misfit_change);
+      if (!narrow && !moved && changed <= options.retry_label_fraction) {
+        MC_LOG(kDebug) << "mirror check: " << model.marker(c.a).name << " <-> "
+                       << model.marker(c.b).name << ": refused in round " << refusal->round
+                       << " on the same evidence (labels " << 100 * changed << " % changed, misfit "
+                       << c.before << " -> " << c.after << "): kept";
+        result.skipped.push_back({model.marker(c.a).name, model.marker(c.b).name, round,
+                                  refusal->round, c.before, c.after, changed});
+        continue;
+      }
+    }
     ++tried;
     MirrorExchange exchange;
+    exchange.round = round;
     exchange.marker_a = model.marker(c.a).name;
     exchange.marker_b = model.marker(c.b).name;
     exchange.distances_before = c.before;
@@ -301,6 +376,24 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
       calibrated = std::move(with);
       for (const int m : {c.a, c.b, mirror.twin[c.a], mirror.twin[c.b]}) used[m] = 1;
       result.exchanged.emplace_back(c.a, c.b);
+      history->exchanged.emplace_back(c.a, c.b);
+      history->refused.erase(
+          std::remove_if(history->refused.begin(), history->refused.end(),
+                         [&](const MirrorRefusal& r) { return r.a == c.a && r.b == c.b; }),
+          history->refused.end());
+    } else {
+      MirrorRefusal refused{c.a,
+                            c.b,
+                            round,
+                            c.before,
+                            c.after,
+                            exchange.residual_after_m / exchange.residual_before_m,
+                            PairLabels(*trials, first, c.a, c.b)};
+      if (refusal != history->refused.end()) {
+        *refusal = std::move(refused);
+      } else {
+        history->refused.push_back(std::move(refused));
+      }
     }
     result.tried.push_back(exchange);
   }

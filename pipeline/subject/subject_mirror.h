@@ -54,6 +54,18 @@ struct MirrorCheckOptions {
   int max_candidates = 4;
   // Frames per trial whose distances are measured.
   int max_frames = 400;
+  // A pair the calibration refused is not recalibrated by a later check
+  // (the next strict round's) while the evidence it was refused on stands
+  // (CMU 85_02 seeds 3 and 4: RSHO/RELB refused in rounds 2 and 3 on the
+  // same labels, a ~4 s fit each time). It is tried again when the two
+  // markers' labels changed in over retry_label_fraction of the frames
+  // either is labeled in, when its twins' distances misfit (as labeled or
+  // exchanged, the neighbours' labels) moved by over retry_misfit_change of
+  // the refused one, or when the refusal was narrow: the fit grew by under
+  // max_residual_growth + retry_margin (another calibration might not).
+  double retry_label_fraction = 0.01;
+  double retry_misfit_change = 0.1;
+  double retry_margin = 0.02;
 
   // Throws OptionsError naming the field.
   void Validate() const;
@@ -90,8 +102,35 @@ struct MirrorExchange {
   bool accepted = false;
 };
 
+// A candidate a later check kept without recalibrating it: refused before
+// on the same evidence (MirrorCheckOptions::retry_label_fraction).
+struct MirrorSkip {
+  std::string marker_a, marker_b;
+  int round = -1;                                    // of the check that skipped it
+  int refused_round = -1;                            // of the check whose refusal stands
+  double distances_before = 0, distances_after = 0;  // now (MirrorExchange)
+  double labels_changed = 0;  // fraction of the pair's labeled frames changed since
+};
+
+// A refusal and the evidence it was made on.
+struct MirrorRefusal {
+  int a = -1, b = -1;
+  int round = -1;
+  double distances_before = 0, distances_after = 0;
+  double residual_growth = 0;  // residual_after_m / residual_before_m
+  // Per unlabeled trial, markers a's and b's positions (frames x 6: a then b).
+  std::vector<Eigen::MatrixXd> labels;
+};
+
+// What the checks of one alternation decided, for the later ones.
+struct MirrorHistory {
+  std::vector<std::pair<int, int>> exchanged;  // accepted: not tried again
+  std::vector<MirrorRefusal> refused;          // the last refusal per pair
+};
+
 struct MirrorCheckResult {
   std::vector<MirrorExchange> tried;           // accepted or not, in the order tried
+  std::vector<MirrorSkip> skipped;             // refused before, evidence unchanged
   std::vector<std::pair<int, int>> exchanged;  // the accepted ones' marker indices
   SubjectCalibrationResult calibrated;         // with the accepted exchanges (else the one given)
 };
@@ -100,13 +139,15 @@ struct MirrorCheckResult {
 // ones before are labeled trials, left alone) given `calibrated`, their
 // calibration from `subject_template` with `calibration`. Accepted
 // exchanges are made in *trials (their columns swapped) and recalibrated.
-// Pairs in `done` (exchanged before) are not tried again.
+// With a history (may be null): pairs exchanged before are not tried again,
+// pairs refused before only on new evidence (MirrorCheckOptions); this
+// check's decisions (`round`) are added to it.
 MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
                                        const MirrorMap& mirror, std::vector<TrialMarkers>* trials,
                                        int first, SubjectCalibrationResult calibrated,
                                        const SubjectCalibrationOptions& calibration,
-                                       const MirrorCheckOptions& options,
-                                       const std::vector<std::pair<int, int>>& done);
+                                       const MirrorCheckOptions& options, int round,
+                                       MirrorHistory* history);
 
 // Swaps markers a and b in every frame of a trial.
 void ExchangeMarkers(TrialMarkers* trial, int a, int b);

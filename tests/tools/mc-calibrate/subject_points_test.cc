@@ -448,7 +448,7 @@ TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
     ExchangeMarkers(&trials[0], first, second);
     const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, trials, calibration);
     const MirrorCheckResult check =
-        CheckMirrorExchanges(far_off, mirror, &trials, 0, calibrated, calibration, {}, {});
+        CheckMirrorExchanges(far_off, mirror, &trials, 0, calibrated, calibration, {}, 0, nullptr);
     ASSERT_EQ(check.exchanged.size(), 1u);
     EXPECT_EQ(check.exchanged[0], std::make_pair(first, second));
     // The labels are the truth's again, and the model the right labels'.
@@ -470,9 +470,81 @@ TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
   // The correct labels: nothing exchanged.
   std::vector<TrialMarkers> trials = {posed};
   const MirrorCheckResult check =
-      CheckMirrorExchanges(far_off, mirror, &trials, 0, right, calibration, {}, {});
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, right, calibration, {}, 0, nullptr);
   EXPECT_TRUE(check.exchanged.empty());
   EXPECT_TRUE(trials[0].positions.isApprox(posed.positions));
+}
+
+// A pair the calibration refused is not recalibrated by the next check
+// (the next strict round's) on the same evidence, and is again once its
+// labels changed or when the refusal was narrow. The refusal comes from a
+// calibration handed in with a tenth of its RMS: every recalibration then
+// fits worse by far.
+TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) {
+  const SubjectTemplate subject =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const Model& truth = subject.model;
+  const SubjectTemplate far_off = Perturb(truth, 7);
+  const int frames = kSanitized ? 12 : 40;
+  const TrialMarkers posed = PosedTrial(truth, frames, 3);
+  SubjectCalibrationOptions calibration;
+  calibration.max_frames = frames;
+  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
+  const MirrorMap mirror = MakeMirrorMap(far_off.model);
+  const int a = truth.FindMarker("LWRA"), b = truth.FindMarker("LFIN");
+  ASSERT_GE(std::min(a, b), 0);
+  std::vector<TrialMarkers> trials = {posed};
+  ExchangeMarkers(&trials[0], a, b);
+  const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, trials, calibration);
+  SubjectCalibrationResult flattered = calibrated;
+  flattered.summary.all_frames_rms_m *= 0.1;
+
+  MirrorHistory history;
+  const MirrorCheckResult first =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered, calibration, {}, 2, &history);
+  ASSERT_FALSE(first.tried.empty());
+  for (const MirrorExchange& e : first.tried) {
+    EXPECT_FALSE(e.accepted) << e.marker_a << " " << e.marker_b;
+    EXPECT_EQ(e.round, 2);
+  }
+  EXPECT_TRUE(first.exchanged.empty());
+  EXPECT_TRUE(first.skipped.empty());
+  ASSERT_EQ(history.refused.size(), first.tried.size());
+
+  // The same labels: nothing recalibrated, every refusal stands.
+  const MirrorCheckResult second =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered, calibration, {}, 3, &history);
+  EXPECT_TRUE(second.tried.empty());
+  ASSERT_EQ(second.skipped.size(), first.tried.size());
+  for (const MirrorSkip& skip : second.skipped) {
+    EXPECT_EQ(skip.round, 3);
+    EXPECT_EQ(skip.refused_round, 2);
+    EXPECT_EQ(skip.labels_changed, 0);
+  }
+  EXPECT_FALSE(trials[0].positions.isApprox(posed.positions));  // still exchanged
+
+  // A narrow refusal (the margin wider than any growth seen) is tried again.
+  MirrorCheckOptions wide;
+  wide.retry_margin = 1e6;
+  MirrorHistory narrow = history;
+  const MirrorCheckResult third =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered, calibration, wide, 4, &narrow);
+  EXPECT_EQ(third.tried.size(), first.tried.size());
+  EXPECT_TRUE(third.skipped.empty());
+
+  // LWRA's and LFIN's labels lost in a tenth of the frames: new evidence;
+  // with the real calibration the exchange is tried and made.
+  for (int t = 0; t < frames; t += 10) {
+    for (const int m : {a, b})
+      trials[0].positions.row(static_cast<int64_t>(t) * truth.num_markers() + m).setConstant(NAN);
+  }
+  const SubjectCalibrationResult recalibrated = CalibrateSubject(far_off, trials, calibration);
+  const MirrorCheckResult fourth =
+      CheckMirrorExchanges(far_off, mirror, &trials, 0, recalibrated, calibration, {}, 5, &history);
+  ASSERT_EQ(fourth.exchanged.size(), 1u);
+  EXPECT_EQ(fourth.exchanged[0], std::make_pair(a, b));
+  EXPECT_EQ(history.exchanged, fourth.exchanged);
+  for (const MirrorRefusal& r : history.refused) EXPECT_FALSE(r.a == a && r.b == b);
 }
 
 }  // namespace mirror
