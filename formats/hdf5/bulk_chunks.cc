@@ -127,7 +127,22 @@ void UnshuffleBytes(const void* in, size_t size, size_t element_size, void* out)
   TransposeBytes(in, size, element_size, out, false);
 }
 
-bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count) {
+bool DeflateLikelyPays(const uint8_t* data, size_t size, size_t element_size, bool shuffled,
+                       int level, double ratio) {
+  if (ratio >= 1.0) return true;
+  const size_t planes = shuffled && element_size > 1 ? element_size : 1;
+  const size_t plane = size / planes;
+  const size_t take = std::min(plane, kDeflateSamplePerPlane);
+  if (take * planes >= size) return true;  // small: deflate it whole
+  thread_local std::vector<uint8_t> sample, deflated;
+  sample.resize(take * planes);
+  for (size_t b = 0; b < planes; ++b) std::memcpy(&sample[b * take], data + b * plane, take);
+  if (DeflateChunk(sample.data(), sample.size(), level, &deflated) != 0) return false;
+  return static_cast<double>(deflated.size()) < ratio * static_cast<double>(sample.size());
+}
+
+bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count,
+                     double deflate_below_ratio) {
   const std::optional<BulkLayout> layout = FindBulkLayout(dataset, memory_type);
   if (!layout || count * layout->element_size != layout->dims[0] * layout->row_bytes) return false;
   const size_t chunk_bytes = layout->chunk_bytes();
@@ -145,10 +160,13 @@ bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_
       ShuffleBytes(chunk, chunk_bytes, layout->element_size, shuffled.data());
       chunk = shuffled.data();
     }
-    const uint32_t skipped = DeflateChunk(chunk, chunk_bytes, layout->level, &stored);
+    const bool deflate = DeflateLikelyPays(chunk, chunk_bytes, layout->element_size,
+                                           layout->shuffle, layout->level, deflate_below_ratio);
+    const uint32_t skipped = deflate ? DeflateChunk(chunk, chunk_bytes, layout->level, &stored) : 1;
     const hsize_t offset[kMaxRank] = {first, 0, 0};
     if (H5Dwrite_chunk(dataset, H5P_DEFAULT, skipped ? layout->deflate_bit() : 0u, offset,
-                       stored.size(), stored.data()) < 0) {
+                       deflate ? stored.size() : chunk_bytes,
+                       deflate ? stored.data() : chunk) < 0) {
       return false;
     }
   }

@@ -14,14 +14,28 @@
 #include <hdf5.h>
 
 #include <cstddef>
+#include <cstdint>
 
 namespace mc::h5 {
 
 // Writes all `count` values of `dataset` (memory type `memory_type`) when its
 // layout is one of those above and the memory type is the stored type; false
 // (nothing written) otherwise, and the caller writes through H5Dwrite.
+// A chunk is deflated only where a sample of it deflates below
+// `deflate_below_ratio` of its size (DatasetOptions::deflate_below_ratio);
+// otherwise it is stored shuffled, the deflate skipped in its filter mask.
 // Throws nothing; a failing H5Dwrite_chunk also returns false.
-bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count);
+bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count,
+                     double deflate_below_ratio = 1.0);
+
+// Whether deflating the (shuffled) chunk `data` of `size` bytes of elements
+// of `element_size` bytes at `level` is predicted to shrink it below
+// `ratio` of its size, from a sample: the first kDeflateSamplePerPlane bytes
+// of each byte plane (of the chunk's start when not shuffled). Chunks of up
+// to a sample's size are always deflated (true).
+inline constexpr size_t kDeflateSamplePerPlane = 2048;
+bool DeflateLikelyPays(const uint8_t* data, size_t size, size_t element_size, bool shuffled,
+                       int level, double ratio);
 
 // Reads all `count` values the same way; false when the layout does not fit
 // or any chunk is missing, oversized or does not decode: the caller then reads

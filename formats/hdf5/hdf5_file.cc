@@ -359,7 +359,7 @@ void Dataset::WriteRaw(const NumberType& type, const void* values, size_t count)
   MC_CHECK(count == ElementCount())
       << path_ << ": " << count << " values for shape " << ShapeText(dims());
   if (count == 0) return;
-  if (WriteBulkChunks(id(), NativeTypeId(type), values, count)) return;
+  if (WriteBulkChunks(id(), NativeTypeId(type), values, count, deflate_below_ratio_)) return;
   H5Eclear2(H5E_DEFAULT);  // what the fast path met; H5Dwrite reports for itself
   if (H5Dwrite(id(), NativeTypeId(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, values) < 0) {
     ThrowWithStack(file_name_, path_, "cannot write the dataset", "check free disk space");
@@ -837,7 +837,9 @@ Dataset File::CreateDataset(const std::string& path, const NumberType& type, con
     ThrowWithStack(name_, path, "cannot create the dataset",
                    "check free disk space and that nothing else has this path");
   }
-  return Dataset(std::move(dataset), name_, path);
+  Dataset created(std::move(dataset), name_, path);
+  created.deflate_below_ratio_ = options.deflate_below_ratio;
+  return created;
 }
 
 Dataset File::OpenDataset(const std::string& path) const {

@@ -101,6 +101,14 @@ struct DatasetOptions {
   // 0: no compression; 1-9: zlib deflate (gzip in h5py), after a byte shuffle.
   int deflate_level = 0;
   bool shuffle = true;
+  // With deflate_level > 0: whole-dataset writes deflate a chunk only where
+  // a sample of it (the start of each shuffled byte plane) deflates to less
+  // than this share of its size; other chunks are stored shuffled, the
+  // deflate skipped in the chunk's filter mask (as for a chunk deflate does
+  // not shrink), which every HDF5 reader honours. 1: every chunk that
+  // shrinks is deflated. Measured values (positions, angles) shrink only
+  // 1.1-1.2x and deflate slowest per byte (formats/SPEC.md, "Bulk arrays").
+  double deflate_below_ratio = 1.0;
   // The first axis is unlimited (Dataset::Append / Resize); implies chunks.
   bool extendible = false;
 };
@@ -198,6 +206,7 @@ class Dataset {
   DatasetHandle handle_;
   std::string file_name_;
   std::string path_;
+  double deflate_below_ratio_ = 1.0;  // DatasetOptions' of its creation
 };
 
 // An HDF5 file on disk or in memory. Move-only; closing is explicit (Close()

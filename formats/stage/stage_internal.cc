@@ -148,6 +148,10 @@ h5::DatasetOptions BulkOptions() {
   h5::DatasetOptions options;
   options.deflate_level = 1;
   options.shuffle = true;
+  // Measured values (positions, angles: 1.1-1.2x) are stored shuffled
+  // only; indices, flags, constant columns are deflated (formats/SPEC.md,
+  // "Bulk arrays").
+  options.deflate_below_ratio = kStageDeflateBelowRatio;
   return options;
 }
 

@@ -73,7 +73,10 @@ void RequireKind(const h5::File& file, FileKind kind);
 // (validated).
 TrialInfo ReadTrial(const h5::File& file, bool read_frame_index = true);
 
-// Chunked, shuffled, deflate level 1: the layout of the stage files' arrays.
+// A chunk is deflated only where that saves at least a fifth of it.
+inline constexpr double kStageDeflateBelowRatio = 0.8;
+// Chunked, shuffled, deflate level 1 where it pays (kStageDeflateBelowRatio):
+// the layout of the stage files' arrays.
 h5::DatasetOptions BulkOptions();
 
 // A dataset of `count` values (shape [count]) or of `count` rows (the shape

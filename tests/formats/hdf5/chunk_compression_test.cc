@@ -3,7 +3,7 @@
 // or mis-sized chunks are refused; a raw chunk read through Dataset::ReadChunk
 // is the stored stream. Whole-dataset reads and writes of shuffled, deflated
 // bulk arrays (bulk_chunks.h) store and read what HDF5's own filter pipeline
-// does.
+// does, and chunks deflate would hardly shrink are stored shuffled only.
 
 #include "formats/hdf5/chunk_compression.h"
 
@@ -356,6 +356,65 @@ TEST(BulkChunks, StoreAndReadWhatHdf5sFiltersDo) {
   CheckBothWays<uint8_t>(file, "status", {99, 10}, 40, true, false);
   CheckBothWays<uint32_t>(file, "flags_plain_deflate", {777}, 100, false, false);
   CheckBothWays<uint64_t>(file, "incompressible", {512, 2}, 128, true, true);
+}
+
+TEST(BulkChunks, ChunksDeflateWouldHardlyShrinkAreStoredShuffledOnly) {
+  // Measured values (full mantissas) save ~10 % under deflate; indices and
+  // constant columns far more. With the stage files' ratio the first are
+  // stored shuffled with the deflate skipped in the chunk's mask, the others
+  // deflated; HDF5's own pipeline reads both (any reader does); the default
+  // ratio deflates every chunk that shrinks, as before.
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<double> measured(3 * 20000);
+  for (double& v : measured) v = 1.5 + 0.3 * normal(random);
+  std::vector<int32_t> indices(40000);
+  for (size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<int32_t>(i % 10);
+  const std::vector<float> constant(40000, 1.0f);
+  std::vector<float> tiny(100);  // within one sample: deflated whole (if it shrinks)
+  for (float& v : tiny) v = static_cast<float>(normal(random));
+  EXPECT_TRUE(DeflateLikelyPays(reinterpret_cast<const uint8_t*>(tiny.data()), tiny.size() * 4, 4,
+                                true, 1, 0.8));
+  EXPECT_FALSE(DeflateLikelyPays(reinterpret_cast<const uint8_t*>(measured.data()),
+                                 measured.size() * 8, 8, false, 1, 0.8));
+  test::TempDir dir;
+  const std::string path = dir.File("pays.h5");
+  {
+    File file = File::Create(path);
+    DatasetOptions stage;
+    stage.deflate_level = 1;
+    stage.chunk = {8000, 3};
+    stage.deflate_below_ratio = 0.8;
+    file.WriteDataset<double>("/measured", measured, {20000, 3}, stage);
+    DatasetOptions always = stage;
+    always.deflate_below_ratio = 1.0;
+    file.WriteDataset<double>("/measured_always", measured, {20000, 3}, always);
+    stage.chunk = {40000};
+    file.WriteDataset<int32_t>("/indices", indices, {40000}, stage);
+    file.WriteDataset<float>("/constant", constant, {40000}, stage);
+    file.Close();
+  }
+  File file = File::Open(path);
+  const auto mask_of = [&](const std::string& name, const Dims& offset) {
+    const std::optional<ChunkInfo> info = file.OpenDataset(name).ChunkAt(offset);
+    return info.has_value() ? static_cast<int>(info->filter_mask) : -1;
+  };
+  // Mask bit 1: the second filter (deflate, after the shuffle) skipped.
+  for (hsize_t row : {0, 8000, 16000}) EXPECT_EQ(mask_of("/measured", {row, 0}), 2) << row;
+  EXPECT_EQ(mask_of("/measured_always", {0, 0}), 0);
+  EXPECT_EQ(mask_of("/indices", {0}), 0);
+  EXPECT_EQ(mask_of("/constant", {0}), 0);
+  EXPECT_LT(file.OpenDataset("/constant").ChunkAt({0})->size, 1000u);
+  EXPECT_EQ(file.OpenDataset("/measured").ChunkAt({0})->size, 8000u * 3 * 8);
+  // Read back the same bits, in-process and by HDF5's filter pipeline.
+  EXPECT_EQ(file.ReadDataset<double>("/measured", {20000, 3}), measured);
+  std::vector<double> by_hdf5(measured.size());
+  ASSERT_GE(H5Dread(file.OpenDataset("/measured").id(), NativeTypeId(NumberTypeOf<double>()),
+                    H5S_ALL, H5S_ALL, H5P_DEFAULT, by_hdf5.data()),
+            0);
+  EXPECT_EQ(by_hdf5, measured);
+  EXPECT_EQ(file.ReadDataset<int32_t>("/indices", {40000}), indices);
+  EXPECT_EQ(file.ReadDataset<float>("/constant", {40000}), constant);
 }
 
 TEST(BulkChunks, OtherLayoutsAndDamagedChunksAreLeftToHdf5) {
