@@ -295,6 +295,26 @@ TEST(BulkChunks, ShuffleIsHdf5sByteTransposeAndUnshuffleUndoesIt) {
   EXPECT_EQ(shuffled, (std::vector<uint8_t>{0, 10, 20, 1, 11, 21, 2, 12, 22, 3, 13, 23, 98, 99}));
   UnshuffleBytes(shuffled.data(), shuffled.size(), 4, back.data());
   EXPECT_EQ(back, in);
+  // Element sizes 2, 3, 4 and 8 against the definition, with trailing bytes.
+  for (size_t element_size : {2u, 3u, 4u, 8u}) {
+    for (size_t elements : {2u, 15u, 16u, 17u, 33u, 1000u}) {
+      const size_t size = elements * element_size + element_size / 2;
+      std::vector<uint8_t> data(size);
+      for (size_t i = 0; i < size; ++i) data[i] = static_cast<uint8_t>(i * 37 + i / 7);
+      std::vector<uint8_t> expected(size), got(size), undone(size);
+      for (size_t i = 0; i < elements; ++i) {
+        for (size_t b = 0; b < element_size; ++b) {
+          expected[b * elements + i] = data[i * element_size + b];
+        }
+      }
+      std::copy(data.begin() + elements * element_size, data.end(),
+                expected.begin() + elements * element_size);
+      ShuffleBytes(data.data(), size, element_size, got.data());
+      EXPECT_EQ(got, expected) << element_size << " x " << elements;
+      UnshuffleBytes(got.data(), size, element_size, undone.data());
+      EXPECT_EQ(undone, data) << element_size << " x " << elements;
+    }
+  }
 }
 
 // Values whose bytes differ (so a wrong shuffle or a wrong row shows).
