@@ -1,5 +1,7 @@
 #include "formats/stage/centroids_file.h"
 
+#include <utility>
+
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/stage_internal.h"
 
@@ -12,15 +14,16 @@ using namespace stage_internal;  // NOLINT: the helpers of this file family
 struct FloatField {
   const char* path;
   float Centroid::*member;
+  bool position_or_radius;  // read with CentroidFields::kPositionAndRadius too
 };
 constexpr FloatField kFloatFields[] = {
-    {"/centroids/x", &Centroid::x},
-    {"/centroids/y", &Centroid::y},
-    {"/centroids/area", &Centroid::area},
-    {"/centroids/peak", &Centroid::peak},
-    {"/centroids/sum_intensity", &Centroid::sum_intensity},
-    {"/centroids/radius", &Centroid::radius},
-    {"/centroids/roundness", &Centroid::roundness},
+    {"/centroids/x", &Centroid::x, true},
+    {"/centroids/y", &Centroid::y, true},
+    {"/centroids/area", &Centroid::area, false},
+    {"/centroids/peak", &Centroid::peak, false},
+    {"/centroids/sum_intensity", &Centroid::sum_intensity, false},
+    {"/centroids/radius", &Centroid::radius, true},
+    {"/centroids/roundness", &Centroid::roundness, false},
 };
 
 MaybeProblem FindProblem(const CentroidsData& data) {
@@ -79,7 +82,8 @@ void WriteCentroids(h5::File& file, const CentroidsData& data, const Provenance&
   }
 }
 
-CentroidsData ReadCentroids(const h5::File& file) {
+CentroidsData ReadCentroids(const h5::File& file, CentroidFields fields) {
+  const bool all = fields == CentroidFields::kAll;
   RequireKind(file, FileKind::kCentroids);
   CentroidsData data;
   data.trial = ReadTrial(file);
@@ -95,12 +99,15 @@ CentroidsData ReadCentroids(const h5::File& file) {
   int64_t count = static_cast<int64_t>(dims[0]);
   data.centroids.resize(count);
   for (const FloatField& field : kFloatFields) {
-    std::vector<float> values =
-        field.member == &Centroid::x ? x : file.ReadDataset<float>(field.path, {count});
+    if (!all && !field.position_or_radius) continue;
+    const std::vector<float> values =
+        field.member == &Centroid::x ? std::move(x) : file.ReadDataset<float>(field.path, {count});
     for (int64_t i = 0; i < count; ++i) data.centroids[i].*field.member = values[i];
   }
-  std::vector<uint32_t> flags = file.ReadDataset<uint32_t>("/centroids/flags", {count});
-  for (int64_t i = 0; i < count; ++i) data.centroids[i].flags = flags[i];
+  if (all) {
+    std::vector<uint32_t> flags = file.ReadDataset<uint32_t>("/centroids/flags", {count});
+    for (int64_t i = 0; i < count; ++i) data.centroids[i].flags = flags[i];
+  }
   data.status = file.ReadDataset<uint8_t>("/centroids/status", {frames, cameras});
   ThrowIfProblem(file, FindProblem(data));
   return data;
@@ -111,8 +118,8 @@ void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
   WriteAtomically(path, [&](h5::File& file) { WriteCentroids(file, data, provenance, truth); });
 }
 
-CentroidsData ReadCentroidsFile(const std::string& path) {
-  return ReadCentroids(OpenForReading(path));
+CentroidsData ReadCentroidsFile(const std::string& path, CentroidFields fields) {
+  return ReadCentroids(OpenForReading(path), fields);
 }
 
 }  // namespace mc

@@ -62,12 +62,22 @@ struct CentroidsData {
 // break the file's rules (sizes, offsets) are a bug of the caller: MC_CHECK.
 void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
                         const Provenance& provenance, const TruthData* truth = nullptr);
+// What a read fills in of each centroid.
+enum class CentroidFields {
+  kAll,
+  // x, y and radius; the other members stay 0 and their arrays are not read
+  // (what triangulation needs: each other array cost mc-triangulate ~1 % of
+  // its run to read).
+  kPositionAndRadius,
+};
+
 // Reads and validates; throws InputError naming the file and the dataset.
-CentroidsData ReadCentroidsFile(const std::string& path);
+CentroidsData ReadCentroidsFile(const std::string& path,
+                                CentroidFields fields = CentroidFields::kAll);
 
 // The same on an open file (in memory, for stdin/stdout).
 void WriteCentroids(h5::File& file, const CentroidsData& data, const Provenance& provenance,
                     const TruthData* truth = nullptr);
-CentroidsData ReadCentroids(const h5::File& file);
+CentroidsData ReadCentroids(const h5::File& file, CentroidFields fields = CentroidFields::kAll);
 
 }  // namespace mc

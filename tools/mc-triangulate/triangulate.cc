@@ -469,7 +469,9 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
 
 TriangulateSummary RunTriangulate(const TriangulateOptions& options) {
   options.Validate();
-  const CentroidsData centroids = ReadCentroidsFile(options.input_path);
+  // Triangulation uses each centroid's position and radius only.
+  const CentroidsData centroids =
+      ReadCentroidsFile(options.input_path, CentroidFields::kPositionAndRadius);
   Calibration calibration;
   std::string calibration_text;
   if (!options.calibration_path.empty()) {

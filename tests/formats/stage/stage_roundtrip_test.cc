@@ -39,6 +39,22 @@ TEST(StageRoundTrip, Centroids) {
             1);
 }
 
+TEST(StageRoundTrip, CentroidsPositionAndRadiusOnly) {
+  // What mc-triangulate reads: every centroid's x, y and radius as written,
+  // the rest 0, and the frames, cameras and status as in a full read.
+  test::TempDir dir;
+  std::string path = dir.File("trial.c2d.h5");
+  const CentroidsData data = test::SampleCentroids();
+  WriteCentroidsFile(path, data, test::SampleProvenance("mc-centroid"));
+  const CentroidsData read = ReadCentroidsFile(path, CentroidFields::kPositionAndRadius);
+  CentroidsData expected = data;
+  for (Centroid& c : expected.centroids) c = Centroid{.x = c.x, .y = c.y, .radius = c.radius};
+  ExpectEqual(expected, read);
+  bool any_other = false;
+  for (const Centroid& c : data.centroids) any_other |= c.area != 0 || c.flags != 0;
+  EXPECT_TRUE(any_other) << "the sample should have fields a full read fills in";
+}
+
 TEST(StageRoundTrip, EmptyCentroids) {
   test::TempDir dir;
   std::string path = dir.File("empty.c2d.h5");

@@ -293,13 +293,14 @@ TEST_F(TriangulateToolTest, UsageErrorsExitWithTwo) {
 TEST_F(TriangulateToolTest, AFilterThatNeedsAPluginIsRefusedNotLoaded) {
   const std::string lz4 = File("lz4.c2d.h5");
   std::filesystem::copy_file(c2d_, lz4, std::filesystem::copy_options::overwrite_existing);
-  test::StoreThroughFilter(lz4, "/centroids/flags", h5::kLz4FilterId);
+  // An array mc-triangulate reads (it reads no flags).
+  test::StoreThroughFilter(lz4, "/centroids/radius", h5::kLz4FilterId);
   if (H5Zfilter_avail(h5::kLz4FilterId) > 0) {
     // This test links the shared libhdf5, which loads the plugin: the file is sound.
     const CentroidsData read = ReadCentroidsFile(lz4), original = ReadCentroidsFile(c2d_);
     ASSERT_EQ(read.centroids.size(), original.centroids.size());
     for (size_t i = 0; i < read.centroids.size(); ++i) {
-      EXPECT_EQ(read.centroids[i].flags, original.centroids[i].flags) << i;
+      EXPECT_EQ(read.centroids[i].radius, original.centroids[i].radius) << i;
     }
   }
   const std::string out = File("lz4.m3d.h5");
@@ -307,7 +308,7 @@ TEST_F(TriangulateToolTest, AFilterThatNeedsAPluginIsRefusedNotLoaded) {
       test::RunCommand("HDF5_PLUGIN_PATH=/usr/lib/x86_64-linux-gnu/hdf5/serial/plugins " +
                        test::ToolPath("mc-triangulate") + " " + lz4 + " -o " + out);
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find(lz4 + ": /centroids/flags: is compressed with HDF5 filter 32004 ('lz4')"),
+  EXPECT_NE(r.err.find(lz4 + ": /centroids/radius: is compressed with HDF5 filter 32004 ('lz4')"),
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("loads no filter plugins"), std::string::npos) << r.err;
