@@ -455,7 +455,7 @@ void Alternate(const SubjectTemplate& subject_template, const SubjectTemplate& s
       MirrorCheckResult check =
           CheckMirrorExchanges(subject_template, mirror, &trials, first, std::move(calibrated),
                                calibration, options.mirror, round, &mirror_history);
-      info.fits += static_cast<int>(check.tried.size());
+      info.fits += check.fits;
       for (const MirrorExchange& e : check.tried) summary.mirror_exchanges.push_back(e);
       for (const MirrorSkip& s : check.skipped) summary.mirror_skipped.push_back(s);
       for (const auto& [a, b] : check.exchanged) {
@@ -690,11 +690,12 @@ std::string SubjectFromPointsSummary::Report() const {
       std::snprintf(line, sizeof(line),
                     "    round %d: %s <-> %s %s: distances to their neighbours misfit their twins' "
                     "by %.1f spreads, exchanged %.1f; offsets off their twins' mirrored ones by "
-                    "%s mm, exchanged %s; RMS %s -> %s mm\n",
+                    "%s mm, exchanged %s; RMS %s -> %s mm%s\n",
                     e.round, e.marker_a.c_str(), e.marker_b.c_str(),
                     e.accepted ? "EXCHANGED" : "kept", e.distances_before, e.distances_after,
                     Mm(e.offsets_before_m).c_str(), Mm(e.offsets_after_m).c_str(),
-                    Mm(e.residual_before_m).c_str(), Mm(e.residual_after_m).c_str());
+                    Mm(e.residual_before_m).c_str(), Mm(e.residual_after_m).c_str(),
+                    e.screened ? " (the screen's cheap fits: not recalibrated)" : "");
       out << line;
     }
     for (const MirrorSkip& s : mirror_skipped) {
@@ -740,7 +741,9 @@ std::string SubjectFromPointsSummary::Json() const {
     exchange.Add("offsets_before_m", e.offsets_before_m);
     exchange.Add("offsets_after_m", e.offsets_after_m);
     exchange.Add("residual_before_m", e.residual_before_m);
-    exchange.Add("residual_after_m", e.residual_after_m).AddBool("accepted", e.accepted);
+    exchange.Add("residual_after_m", e.residual_after_m).AddBool("screened", e.screened);
+    exchange.Add("screen_before_m", e.screen_before_m).Add("screen_after_m", e.screen_after_m);
+    exchange.AddBool("accepted", e.accepted);
     exchange_json.push_back(exchange.str());
   }
   std::vector<std::string> skipped_json;

@@ -83,6 +83,24 @@ double ChangedFraction(const std::vector<Eigen::MatrixXd>& before,
   return labeled > 0 ? static_cast<double>(changed) / labeled : 0;
 }
 
+// Every step-th frame of each trial, at most max_frames per trial (the
+// mirror check's screen).
+std::vector<TrialMarkers> ThinTrials(const std::vector<TrialMarkers>& trials, int max_frames) {
+  std::vector<TrialMarkers> thin;
+  for (const TrialMarkers& trial : trials) {
+    TrialMarkers t = trial;
+    const int step = std::max(1, (trial.num_frames + max_frames - 1) / max_frames);
+    t.num_frames = (trial.num_frames + step - 1) / step;
+    t.positions.resize(static_cast<int64_t>(t.num_frames) * t.num_markers, 3);
+    for (int f = 0; f < t.num_frames; ++f) {
+      t.positions.middleRows(static_cast<int64_t>(f) * t.num_markers, t.num_markers) =
+          trial.Frame(f * step);
+    }
+    thin.push_back(std::move(t));
+  }
+  return thin;
+}
+
 bool Moved(double refused, double now, double fraction) {
   return std::abs(now - refused) > fraction * std::abs(refused);
 }
@@ -114,6 +132,13 @@ void MirrorCheckOptions::Validate() const {
           "retry_misfit_change", "must be >= 0");
   Require(std::isfinite(retry_margin) && retry_margin >= 0, "MirrorCheckOptions", "retry_margin",
           "must be >= 0");
+  Require(screen_trial_frames >= 0, "MirrorCheckOptions", "screen_trial_frames",
+          "must be >= 0 (0: no screen)");
+  Require(screen_fit_frames >= 1, "MirrorCheckOptions", "screen_fit_frames", "must be >= 1");
+  Require(screen_max_iterations >= 1, "MirrorCheckOptions", "screen_max_iterations",
+          "must be >= 1");
+  Require(std::isfinite(screen_max_growth) && screen_max_growth >= max_residual_growth,
+          "MirrorCheckOptions", "screen_max_growth", "must be >= max_residual_growth");
 }
 
 double MirrorMap::Disagreement(const Model& model, int marker,
@@ -321,6 +346,16 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
   // is not tried again.
   std::vector<char> used(M, 0);
   int tried = 0;
+  // The screen (MirrorCheckOptions::screen_trial_frames): cheap fits on
+  // thinned trials, the one without an exchange made at the first
+  // candidate and replaced by an accepted exchange's.
+  const bool screen = options.screen_trial_frames > 0 && calibration.frame_ranges.empty();
+  SubjectCalibrationOptions screen_calibration = calibration;
+  screen_calibration.max_frames = std::min(calibration.max_frames, options.screen_fit_frames);
+  screen_calibration.bundle.max_iterations =
+      std::min(calibration.bundle.max_iterations, options.screen_max_iterations);
+  std::vector<TrialMarkers> screen_trials;
+  double screen_rms = -1;
   for (const Candidate& c : kept) {
     if (tried >= options.max_candidates) break;
     if (used[c.a] || used[c.b]) continue;
@@ -356,15 +391,46 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
     // Against the calibration as it stands now (after earlier exchanges).
     exchange.offsets_before_m = PairDisagreement(mirror, calibrated.model, c.a, c.b);
     exchange.residual_before_m = calibrated.summary.all_frames_rms_m;
+    std::vector<TrialMarkers> screen_swapped;
+    double screen_offsets_m = 0;
+    if (screen) {
+      if (screen_rms < 0) {
+        screen_trials = ThinTrials(*trials, options.screen_trial_frames);
+        screen_rms = CalibrateSubject(subject_template, screen_trials, screen_calibration)
+                         .summary.all_frames_rms_m;
+        ++result.fits;
+      }
+      screen_swapped = screen_trials;
+      for (size_t i = first; i < screen_swapped.size(); ++i)
+        ExchangeMarkers(&screen_swapped[i], c.a, c.b);
+      const SubjectCalibrationResult cheap =
+          CalibrateSubject(subject_template, screen_swapped, screen_calibration);
+      ++result.fits;
+      exchange.screen_before_m = screen_rms;
+      exchange.screen_after_m = cheap.summary.all_frames_rms_m;
+      screen_offsets_m = PairDisagreement(mirror, cheap.model, c.a, c.b);
+      exchange.screened = exchange.screen_after_m > options.screen_max_growth * screen_rms;
+      MC_LOG(kDebug) << "mirror check screen: " << exchange.marker_a << " <-> " << exchange.marker_b
+                     << ": RMS " << 1e3 * screen_rms << " -> " << 1e3 * exchange.screen_after_m
+                     << " mm" << (exchange.screened ? ": refused" : ": recalibrating");
+    }
     std::vector<TrialMarkers> swapped = *trials;
     for (size_t i = first; i < swapped.size(); ++i) ExchangeMarkers(&swapped[i], c.a, c.b);
-    SubjectCalibrationResult with = CalibrateSubject(subject_template, swapped, calibration);
-    exchange.offsets_after_m = PairDisagreement(mirror, with.model, c.a, c.b);
-    exchange.residual_after_m = with.summary.all_frames_rms_m;
-    // The offsets are no test: a joint zero the data leave undetermined
-    // turns a link's offsets (CMU's hands), the distances are blind to it.
-    exchange.accepted =
-        exchange.residual_after_m <= options.max_residual_growth * exchange.residual_before_m;
+    SubjectCalibrationResult with;
+    if (exchange.screened) {
+      exchange.offsets_after_m = screen_offsets_m;
+      exchange.residual_before_m = exchange.screen_before_m;
+      exchange.residual_after_m = exchange.screen_after_m;
+    } else {
+      with = CalibrateSubject(subject_template, swapped, calibration);
+      ++result.fits;
+      exchange.offsets_after_m = PairDisagreement(mirror, with.model, c.a, c.b);
+      exchange.residual_after_m = with.summary.all_frames_rms_m;
+      // The offsets are no test: a joint zero the data leave undetermined
+      // turns a link's offsets (CMU's hands), the distances are blind to it.
+      exchange.accepted =
+          exchange.residual_after_m <= options.max_residual_growth * exchange.residual_before_m;
+    }
     MC_LOG(kDebug) << "mirror check: " << exchange.marker_a << " <-> " << exchange.marker_b
                    << ": twins' distances misfit " << c.before << " -> " << c.after << ", offsets "
                    << 1e3 * exchange.offsets_before_m << " -> " << 1e3 * exchange.offsets_after_m
@@ -373,6 +439,10 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
                    << " mm: " << (exchange.accepted ? "exchanged" : "kept");
     if (exchange.accepted) {
       *trials = std::move(swapped);
+      if (screen) {
+        screen_trials = std::move(screen_swapped);
+        screen_rms = exchange.screen_after_m;
+      }
       calibrated = std::move(with);
       for (const int m : {c.a, c.b, mirror.twin[c.a], mirror.twin[c.b]}) used[m] = 1;
       result.exchanged.emplace_back(c.a, c.b);

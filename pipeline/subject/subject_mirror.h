@@ -66,6 +66,20 @@ struct MirrorCheckOptions {
   double retry_label_fraction = 0.01;
   double retry_misfit_change = 0.1;
   double retry_margin = 0.02;
+  // Each candidate is first judged by a cheap fit (screen_trial_frames
+  // frames per trial, evenly spaced; screen_fit_frames in the joint fit,
+  // screen_max_iterations) against the same cheap fit without it: one whose
+  // fit grows by over screen_max_growth there is refused without the full
+  // recalibration (a ~4 s fit on CMU 85_02), the others are recalibrated
+  // and judged as above. 0 screen_trial_frames: no screen. The screen's
+  // limit (>= max_residual_growth) at max_residual_growth + retry_margin or
+  // more makes its refusals never narrow ones. On CMU 85_02 seed 3 the
+  // screen's growths were 1.06, 0.96 and 1.15 where the calibration's were
+  // 1.07, 0.97 and 1.09 (refused, exchanged, refused).
+  int screen_trial_frames = 300;
+  int screen_fit_frames = 40;
+  int screen_max_iterations = 10;
+  double screen_max_growth = 1.04;
 
   // Throws OptionsError naming the field.
   void Validate() const;
@@ -98,7 +112,12 @@ struct MirrorExchange {
   // joint zero the data leave undetermined turns a link's offsets).
   double offsets_before_m = 0, offsets_after_m = 0;
   // The calibration's all-frames RMS without and with it.
+  // Refused by the screen (MirrorCheckOptions::screen_trial_frames): these
+  // residuals and offsets_after_m are the screen's cheap fits'.
   double residual_before_m = 0, residual_after_m = 0;
+  bool screened = false;
+  // The screen's residuals (0 without a screen).
+  double screen_before_m = 0, screen_after_m = 0;
   bool accepted = false;
 };
 
@@ -133,6 +152,7 @@ struct MirrorCheckResult {
   std::vector<MirrorSkip> skipped;             // refused before, evidence unchanged
   std::vector<std::pair<int, int>> exchanged;  // the accepted ones' marker indices
   SubjectCalibrationResult calibrated;         // with the accepted exchanges (else the one given)
+  int fits = 0;                                // joint fits run (the screen's included)
 };
 
 // Looks for exchanges in trials[first..] (the unlabeled trials' labels; the

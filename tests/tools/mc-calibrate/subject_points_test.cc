@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -499,9 +500,13 @@ TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) 
   SubjectCalibrationResult flattered = calibrated;
   flattered.summary.all_frames_rms_m *= 0.1;
 
+  // The refusals by the recalibration (no screen: its own cheap fits would
+  // not see the flattered residual; TheScreenDecidesAsTheRecalibration).
+  MirrorCheckOptions no_screen;
+  no_screen.screen_trial_frames = 0;
   MirrorHistory history;
-  const MirrorCheckResult first =
-      CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered, calibration, {}, 2, &history);
+  const MirrorCheckResult first = CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered,
+                                                       calibration, no_screen, 2, &history);
   ASSERT_FALSE(first.tried.empty());
   for (const MirrorExchange& e : first.tried) {
     EXPECT_FALSE(e.accepted) << e.marker_a << " " << e.marker_b;
@@ -512,8 +517,8 @@ TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) 
   ASSERT_EQ(history.refused.size(), first.tried.size());
 
   // The same labels: nothing recalibrated, every refusal stands.
-  const MirrorCheckResult second =
-      CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered, calibration, {}, 3, &history);
+  const MirrorCheckResult second = CheckMirrorExchanges(far_off, mirror, &trials, 0, flattered,
+                                                        calibration, no_screen, 3, &history);
   EXPECT_TRUE(second.tried.empty());
   ASSERT_EQ(second.skipped.size(), first.tried.size());
   for (const MirrorSkip& skip : second.skipped) {
@@ -524,7 +529,7 @@ TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) 
   EXPECT_FALSE(trials[0].positions.isApprox(posed.positions));  // still exchanged
 
   // A narrow refusal (the margin wider than any growth seen) is tried again.
-  MirrorCheckOptions wide;
+  MirrorCheckOptions wide = no_screen;
   wide.retry_margin = 1e6;
   MirrorHistory narrow = history;
   const MirrorCheckResult third =
@@ -545,6 +550,98 @@ TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) 
   EXPECT_EQ(fourth.exchanged[0], std::make_pair(a, b));
   EXPECT_EQ(history.exchanged, fourth.exchanged);
   for (const MirrorRefusal& r : history.refused) EXPECT_FALSE(r.a == a && r.b == b);
+}
+
+// The screen (MirrorCheckOptions::screen_trial_frames) refuses a wrong
+// exchange without the full recalibration, lets the right one through to
+// it, and decides as the recalibration alone does.
+TEST(SubjectFromPointsMirrorCheck, TheScreenDecidesAsTheRecalibration) {
+  const SubjectTemplate subject =
+      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const Model& truth = subject.model;
+  const SubjectTemplate far_off = Perturb(truth, 7);
+  const int frames = kSanitized ? 12 : 40;
+  const TrialMarkers posed = PosedTrial(truth, frames, 3);
+  SubjectCalibrationOptions calibration;
+  calibration.max_frames = frames;
+  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
+  const MirrorMap mirror = MakeMirrorMap(far_off.model);
+  const int a = truth.FindMarker("LWRA"), b = truth.FindMarker("LFIN");
+  const int ta = truth.FindMarker("RWRA"), tb = truth.FindMarker("RFIN");
+  ASSERT_GE(std::min({a, b, ta, tb}), 0);
+  MirrorCheckOptions screened;
+  screened.screen_trial_frames = frames / 2;  // thinned: every other frame
+  screened.screen_fit_frames = frames / 4;
+  MirrorCheckOptions full;
+  full.screen_trial_frames = 0;
+  for (const bool wrong_side : {false, true}) {
+    SCOPED_TRACE(wrong_side ? "the right side's exchange" : "the left side's");
+    std::vector<TrialMarkers> labels = {posed};
+    ExchangeMarkers(&labels[0], a, b);
+    const SubjectCalibrationResult calibrated = CalibrateSubject(far_off, labels, calibration);
+    // Left's exchange marked as done: the only candidate left is the twins'
+    // (their distances agree with the exchanged left's once exchanged), wrong.
+    MirrorHistory left_done;
+    if (wrong_side) left_done.exchanged.emplace_back(std::min(a, b), std::max(a, b));
+    std::vector<std::vector<TrialMarkers>> trials(2, labels);
+    MirrorHistory history_screened = left_done, history_full = left_done;
+    const MirrorCheckResult with = CheckMirrorExchanges(
+        far_off, mirror, &trials[0], 0, calibrated, calibration, screened, 0, &history_screened);
+    const MirrorCheckResult without = CheckMirrorExchanges(
+        far_off, mirror, &trials[1], 0, calibrated, calibration, full, 0, &history_full);
+    ASSERT_EQ(with.tried.size(), without.tried.size());
+    ASSERT_FALSE(with.tried.empty());
+    for (size_t k = 0; k < with.tried.size(); ++k) {
+      const MirrorExchange &s = with.tried[k], &f = without.tried[k];
+      EXPECT_EQ(s.marker_a + s.marker_b, f.marker_a + f.marker_b);
+      EXPECT_EQ(s.accepted, f.accepted) << s.marker_a << " " << s.marker_b;
+      EXPECT_FALSE(f.screened);
+      EXPECT_EQ(f.screen_before_m, 0);
+      EXPECT_GT(s.screen_before_m, 0);
+    }
+    EXPECT_EQ(with.exchanged, without.exchanged);
+    EXPECT_TRUE(trials[0][0].positions.isApprox(trials[1][0].positions));
+    EXPECT_EQ(without.fits, static_cast<int>(without.tried.size()));
+    const MirrorExchange& e = with.tried[0];
+    if (wrong_side) {
+      EXPECT_EQ(std::minmax(truth.FindMarker(e.marker_a), truth.FindMarker(e.marker_b)),
+                std::minmax(ta, tb));
+      EXPECT_FALSE(e.accepted);
+      EXPECT_TRUE(e.screened);  // no recalibration
+      EXPECT_GT(e.screen_after_m, screened.screen_max_growth * e.screen_before_m);
+      EXPECT_EQ(e.residual_after_m, e.screen_after_m);
+      ASSERT_EQ(history_screened.refused.size(), 1u);
+      EXPECT_GT(history_screened.refused[0].residual_growth, screened.screen_max_growth);
+    } else {
+      EXPECT_TRUE(e.accepted);
+      EXPECT_FALSE(e.screened);
+      EXPECT_LT(e.screen_after_m, e.screen_before_m);
+      EXPECT_EQ(e.residual_after_m, without.tried[0].residual_after_m);  // the same fit
+      // The screen's two cheap fits and the recalibration.
+      EXPECT_EQ(with.fits, 3);
+    }
+  }
+}
+
+TEST(SubjectFromPointsMirrorCheck, ScreenOptionsAreValidated) {
+  const auto rejects = [](const std::function<void(MirrorCheckOptions*)>& set,
+                          const std::string& field) {
+    MirrorCheckOptions options;
+    set(&options);
+    try {
+      options.Validate();
+      ADD_FAILURE() << field << " accepted";
+    } catch (const std::exception& error) {
+      EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
+    }
+  };
+  rejects([](MirrorCheckOptions* o) { o->screen_trial_frames = -1; }, "screen_trial_frames");
+  rejects([](MirrorCheckOptions* o) { o->screen_fit_frames = 0; }, "screen_fit_frames");
+  rejects([](MirrorCheckOptions* o) { o->screen_max_iterations = 0; }, "screen_max_iterations");
+  rejects([](MirrorCheckOptions* o) { o->screen_max_growth = 1.01; }, "screen_max_growth");
+  MirrorCheckOptions none;
+  none.screen_trial_frames = 0;  // no screen
+  EXPECT_NO_THROW(none.Validate());
 }
 
 }  // namespace mirror
