@@ -425,16 +425,32 @@ TrialMarkers PosedTrial(const Model& truth, int frames, uint64_t seed) {
   return trial;
 }
 
-TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
-  const SubjectTemplate subject =
-      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
-  const Model& truth = subject.model;
-  const SubjectTemplate far_off = Perturb(truth, 7);
-  const TrialMarkers posed = PosedTrial(truth, kSanitized ? 12 : 40, 3);
+// human41's 40 markers posed in a short trial, a template far off it, the
+// calibration's settings and the mirror map: the mirror check's cases.
+struct MirrorCase {
+  SubjectTemplate subject, far_off;
+  int frames = 0;
+  TrialMarkers posed;
   SubjectCalibrationOptions calibration;
-  calibration.max_frames = kSanitized ? 12 : 40;
-  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
-  const MirrorMap mirror = MakeMirrorMap(far_off.model);
+  MirrorMap mirror;
+};
+
+MirrorCase MakeMirrorCase() {
+  MirrorCase c;
+  c.subject = LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  c.far_off = Perturb(c.subject.model, 7);
+  c.frames = kSanitized ? 12 : 40;
+  c.posed = PosedTrial(c.subject.model, c.frames, 3);
+  c.calibration.max_frames = c.frames;
+  c.calibration.bundle.max_iterations = kSanitized ? 15 : 50;
+  c.mirror = MakeMirrorMap(c.far_off.model);
+  return c;
+}
+
+TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
+  const MirrorCase mirror_case = MakeMirrorCase();
+  const auto& [subject, far_off, frames, posed, calibration, mirror] = mirror_case;
+  const Model& truth = subject.model;
   EXPECT_EQ(mirror.num_pairs, 18);  // 40 markers: 4 on the midline, 18 left/right pairs
   EXPECT_GT(std::abs(mirror.normal.y()), 0.99) << mirror.normal.transpose();  // human41's left
 
@@ -482,16 +498,9 @@ TEST(SubjectFromPointsMirrorCheck, UndoesAConsistentExchangeOfTwoLeftMarkers) {
 // calibration handed in with a tenth of its RMS: every recalibration then
 // fits worse by far.
 TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) {
-  const SubjectTemplate subject =
-      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const MirrorCase mirror_case = MakeMirrorCase();
+  const auto& [subject, far_off, frames, posed, calibration, mirror] = mirror_case;
   const Model& truth = subject.model;
-  const SubjectTemplate far_off = Perturb(truth, 7);
-  const int frames = kSanitized ? 12 : 40;
-  const TrialMarkers posed = PosedTrial(truth, frames, 3);
-  SubjectCalibrationOptions calibration;
-  calibration.max_frames = frames;
-  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
-  const MirrorMap mirror = MakeMirrorMap(far_off.model);
   const int a = truth.FindMarker("LWRA"), b = truth.FindMarker("LFIN");
   ASSERT_GE(std::min(a, b), 0);
   std::vector<TrialMarkers> trials = {posed};
@@ -556,16 +565,9 @@ TEST(SubjectFromPointsMirrorCheck, ARefusedPairIsRecalibratedOnlyOnNewEvidence) 
 // exchange without the full recalibration, lets the right one through to
 // it, and decides as the recalibration alone does.
 TEST(SubjectFromPointsMirrorCheck, TheScreenDecidesAsTheRecalibration) {
-  const SubjectTemplate subject =
-      LoadSubjectTemplate(Models("human41.yaml"), Models("human41.markers40.yaml"), 0);
+  const MirrorCase mirror_case = MakeMirrorCase();
+  const auto& [subject, far_off, frames, posed, calibration, mirror] = mirror_case;
   const Model& truth = subject.model;
-  const SubjectTemplate far_off = Perturb(truth, 7);
-  const int frames = kSanitized ? 12 : 40;
-  const TrialMarkers posed = PosedTrial(truth, frames, 3);
-  SubjectCalibrationOptions calibration;
-  calibration.max_frames = frames;
-  calibration.bundle.max_iterations = kSanitized ? 15 : 50;
-  const MirrorMap mirror = MakeMirrorMap(far_off.model);
   const int a = truth.FindMarker("LWRA"), b = truth.FindMarker("LFIN");
   const int ta = truth.FindMarker("RWRA"), tb = truth.FindMarker("RFIN");
   ASSERT_GE(std::min({a, b, ta, tb}), 0);
