@@ -74,10 +74,10 @@ struct MirrorCheckOptions {
   // and judged as above. 0 screen_trial_frames: no screen. The screen's
   // limit (>= max_residual_growth) at max_residual_growth + retry_margin or
   // more makes its refusals never narrow ones. On CMU 85_02 seed 3 the
-  // screen's growths were 1.06, 0.96 and 1.15 where the calibration's were
+  // screen's growths were 1.08, 0.96 and 1.12 where the calibration's were
   // 1.07, 0.97 and 1.09 (refused, exchanged, refused).
-  int screen_trial_frames = 300;
-  int screen_fit_frames = 40;
+  int screen_trial_frames = 200;
+  int screen_fit_frames = 30;
   int screen_max_iterations = 10;
   double screen_max_growth = 1.04;
 
