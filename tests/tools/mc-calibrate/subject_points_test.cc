@@ -612,8 +612,11 @@ TEST(SubjectFromPointsMirrorCheck, TheScreenDecidesAsTheRecalibration) {
       EXPECT_TRUE(e.screened);  // no recalibration
       EXPECT_GT(e.screen_after_m, screened.screen_max_growth * e.screen_before_m);
       EXPECT_EQ(e.residual_after_m, e.screen_after_m);
-      ASSERT_EQ(history_screened.refused.size(), 1u);
-      EXPECT_GT(history_screened.refused[0].residual_growth, screened.screen_max_growth);
+      const auto refusal = std::find_if(
+          history_screened.refused.begin(), history_screened.refused.end(),
+          [&](const MirrorRefusal& r) { return std::minmax(r.a, r.b) == std::minmax(ta, tb); });
+      ASSERT_NE(refusal, history_screened.refused.end());
+      EXPECT_GT(refusal->residual_growth, screened.screen_max_growth);  // never a narrow one
     } else {
       EXPECT_TRUE(e.accepted);
       EXPECT_FALSE(e.screened);
