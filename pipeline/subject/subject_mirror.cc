@@ -414,14 +414,15 @@ MirrorCheckResult CheckMirrorExchanges(const SubjectTemplate& subject_template,
                      << ": RMS " << 1e3 * screen_rms << " -> " << 1e3 * exchange.screen_after_m
                      << " mm" << (exchange.screened ? ": refused" : ": recalibrating");
     }
-    std::vector<TrialMarkers> swapped = *trials;
-    for (size_t i = first; i < swapped.size(); ++i) ExchangeMarkers(&swapped[i], c.a, c.b);
+    std::vector<TrialMarkers> swapped;  // only a recalibrated candidate needs the trials swapped
     SubjectCalibrationResult with;
     if (exchange.screened) {
       exchange.offsets_after_m = screen_offsets_m;
       exchange.residual_before_m = exchange.screen_before_m;
       exchange.residual_after_m = exchange.screen_after_m;
     } else {
+      swapped = *trials;
+      for (size_t i = first; i < swapped.size(); ++i) ExchangeMarkers(&swapped[i], c.a, c.b);
       with = CalibrateSubject(subject_template, swapped, calibration);
       ++result.fits;
       exchange.offsets_after_m = PairDisagreement(mirror, with.model, c.a, c.b);
