@@ -287,6 +287,157 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     return frames >= options.rigid_min_frames ? sum / pairs : kInf;
   };
 
+  // A labeling of a link whose markers are contested together: per marker,
+  // its track, the contested markers first (`contested` of them), then the
+  // link's other labeled markers. Its misfit: the mean absolute error of
+  // the calibrated distances of the pairs with a contested marker over the
+  // window about frame t, every marker on its track's points (not on the
+  // frames' labels, which may follow either labeling); infinite with fewer
+  // than rigid_min_frames frames to judge.
+  auto cluster_misfit = [&](const std::vector<std::pair<int, int>>& labeling, size_t contested,
+                            int64_t t) {
+    double sum = 0;
+    int pairs = 0, frames = 0;
+    const int64_t w = options.rigid_window_frames;
+    for (int64_t u = std::max<int64_t>(0, t - w); u <= std::min(T - 1, t + w); ++u) {
+      if (!labels->tracked[u]) continue;
+      bool any = false;
+      for (size_t a = 0; a < contested; ++a) {
+        const int64_t ga = point_of_track(labeling[a].second, u);
+        if (ga < 0) continue;
+        const auto& partners = same_link[labeling[a].first];
+        for (size_t b = a + 1; b < labeling.size(); ++b) {
+          const int mb = labeling[b].first;
+          const auto partner = std::find_if(partners.begin(), partners.end(),
+                                            [mb](const auto& e) { return e.first == mb; });
+          const int64_t gb = point_of_track(labeling[b].second, u);
+          if (gb < 0 || gb == ga) continue;
+          sum += std::abs((points.position[ga] - points.position[gb]).norm() - partner->second);
+          ++pairs, any = true;
+        }
+      }
+      frames += any ? 1 : 0;
+    }
+    return frames >= options.rigid_min_frames ? sum / pairs : kInf;
+  };
+  // Markers of one link contested together (several of them each wanted
+  // by two tracks or more, the held point's among them) are decided as one
+  // cluster: every labeling of the link that puts each contested marker on
+  // one of its candidate tracks is carried over the window, and a marker is
+  // given its track in the labeling whose points keep the link's calibrated
+  // distances best when every labeling with another track for it keeps them
+  // clearly worse (pycgm's movement trial, seed 2: a foot put on the wider
+  // marker set's points as a whole, heel and toe 41-53 mm off, each 12 mm
+  // short of the heel-toe distance with the other wrong one, so neither
+  // alone is clearly wrong by the labels beside it; a marker between two
+  // near-equal candidates, a heel and its near-copy, stays undecided while
+  // the link's other marker is decided). Its decisions mark cluster_decided.
+  constexpr size_t kHeld = std::numeric_limits<size_t>::max();
+  constexpr int kMaxLabelings = 64;
+  struct Contested {
+    int marker;
+    std::vector<std::pair<int, size_t>> candidates;  // track, desire (kHeld: the held point)
+  };
+  std::vector<uint8_t> cluster_decided(M, 0);
+  std::vector<Contested> contested, cluster;
+  std::vector<std::pair<int, int>> labeling;  // marker, track
+  std::vector<double> misfits;
+  auto DecideContestedClusters = [&](size_t i, size_t j, int64_t t) {
+    std::fill(cluster_decided.begin(), cluster_decided.end(), 0);
+    const IndexRange range = points.Points(t);
+    const int32_t* point_of_marker = &labels->point_of_marker[t * M];
+    contested.clear();
+    for (size_t d0 = i; d0 < j;) {
+      const int m = desires[d0].marker;
+      size_t d1 = d0;
+      while (d1 < j && desires[d1].marker == m) ++d1;
+      const int32_t held = point_of_marker[m];
+      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
+      const bool held_wanted = held >= 0 && majority[held_track] == m;
+      if (!same_link[m].empty() && d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
+        Contested c{m, {}};
+        for (size_t d = d0; d < d1; ++d) c.candidates.emplace_back(desires[d].track, d);
+        if (held_wanted) c.candidates.emplace_back(held_track, kHeld);
+        contested.push_back(std::move(c));
+      }
+      d0 = d1;
+    }
+    for (size_t c = 0; c < contested.size(); ++c) {
+      const int link = model.marker(contested[c].marker).link;
+      bool seen = false;
+      cluster.clear();
+      for (size_t e = 0; e < contested.size(); ++e) {
+        if (model.marker(contested[e].marker).link != link) continue;
+        seen = seen || e < c;
+        cluster.push_back(contested[e]);
+      }
+      if (seen || cluster.size() < 2) continue;
+      int labelings = 1;
+      for (const Contested& e : cluster) {
+        labelings *= static_cast<int>(e.candidates.size());
+        if (labelings > kMaxLabelings) break;
+      }
+      if (labelings > kMaxLabelings) continue;
+      // The link's other labeled markers stay on their points' tracks.
+      labeling.clear();
+      for (const Contested& e : cluster) labeling.emplace_back(e.marker, -1);
+      for (int o = 0; o < M; ++o) {
+        if (model.marker(o).link != link || point_of_marker[o] < 0) continue;
+        if (std::any_of(cluster.begin(), cluster.end(),
+                        [o](const Contested& e) { return e.marker == o; }))
+          continue;
+        labeling.emplace_back(o, track_of_point[range.begin + point_of_marker[o]]);
+      }
+      // Labeling l puts marker e on candidate (l / stride_e) % size_e.
+      misfits.assign(labelings, kInf);
+      int best = 0;
+      for (int l = 0; l < labelings; ++l) {
+        int rest = l;
+        for (size_t e = 0; e < cluster.size(); ++e) {
+          const int n = static_cast<int>(cluster[e].candidates.size());
+          labeling[e].second = cluster[e].candidates[rest % n].first;
+          rest /= n;
+        }
+        // A track gives one marker at most.
+        bool shared = false;
+        for (size_t a = 0; a < labeling.size() && !shared; ++a) {
+          for (size_t b = a + 1; b < labeling.size() && !shared; ++b)
+            shared = labeling[a].second == labeling[b].second;
+        }
+        misfits[l] = shared ? kInf : cluster_misfit(labeling, cluster.size(), t);
+        if (misfits[l] < misfits[best]) best = l;
+      }
+      if (!std::isfinite(misfits[best])) continue;
+      int stride = 1;
+      for (const Contested& e : cluster) {
+        const int n = static_cast<int>(e.candidates.size());
+        const int chosen = (best / stride) % n;
+        double runner_up = kInf;
+        for (int l = 0; l < labelings; ++l) {
+          if ((l / stride) % n != chosen) runner_up = std::min(runner_up, misfits[l]);
+        }
+        stride *= n;
+        if (runner_up < options.rigid_ratio * misfits[best] + options.rigid_margin_m) continue;
+        // As for one marker: the geometry alone does not give a marker to a
+        // track that holds it far less often than another candidate.
+        int most_votes = 0;
+        for (const auto& [k, d] : e.candidates)
+          most_votes = std::max(most_votes, majority_votes[k]);
+        if (options.majority_ratio * majority_votes[e.candidates[chosen].first] < most_votes)
+          continue;
+        cluster_decided[e.marker] = 1;
+        ++summary.cluster_decided;
+        for (const auto& [k, d] : e.candidates) {
+          if (d == kHeld) continue;
+          if (d == e.candidates[chosen].second) {
+            desires[d].rigid = true;
+          } else {
+            desires[d].marker = -1;
+          }
+        }
+      }
+    }
+  };
   KinematicsData fk(model);
   MarkerIkWorkspace workspace(model);
   MarkerIkSummary solved;
@@ -310,6 +461,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     // heel-toe distance, while its own track, 240 of 307 frames, and three
     // such foreign ones, 7-39, all want it); where none does, the rules
     // below.
+    DecideContestedClusters(i, j, t);
     for (size_t d0 = i; d0 < j;) {
       const int m = desires[d0].marker;
       size_t d1 = d0;
@@ -317,7 +469,8 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       const int32_t held = point_of_marker[m];
       const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
       const bool held_wanted = held >= 0 && majority[held_track] == m;
-      if (!same_link[m].empty() && d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
+      if (m >= 0 && !same_link[m].empty() && !cluster_decided[m] &&
+          d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
         // Candidates: the wanting tracks, then the held point's.
         double best = kInf, second = kInf;
         size_t winner = d1;  // d1: the held point

@@ -95,6 +95,9 @@ struct TrackCheckSummary {
   int64_t exchanged = 0;      // marker-frames relabeled on a point another marker held
   int64_t removed = 0;        // marker-frames unlabeled (their point went to the track's marker)
   int64_t rigid_decided = 0;  // marker-frames two tracks wanted, decided by the rigid geometry
+  // Marker-frames of links several of whose markers two tracks wanted,
+  // decided together by the link's rigid geometry.
+  int64_t cluster_decided = 0;
   int64_t frames_changed = 0;
 };
 

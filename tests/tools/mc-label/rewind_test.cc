@@ -375,6 +375,52 @@ TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
   EXPECT_EQ(tied.labels.point_of_marker, before);
 }
 
+// A link's two markers put on foreign trajectories together for 20 of 40
+// frames (pycgm's movement trial, seed 2: a foot on the wider marker set's
+// points as a whole, heel and toe 41-53 mm off). Each foreign point is 10 mm
+// off its calibrated distance to the other marker's own point, and the two
+// foreign points 20 mm off theirs to each other: judged one marker at a time
+// against the labels beside it, neither track is clearly better (10 against
+// 20 mm), and both stay wrong; judged as two labelings of the whole link over
+// the window (0 against 20 mm), the own tracks win in every frame.
+TEST(LabelTrackCheck, TwoMarkersOfALinkOnForeignTracksAreDecidedTogether) {
+  TrackedWalk walk;
+  const Eigen::Vector3d front = walk.points.position[walk.Truth(0, "LFHD")];
+  const Eigen::Vector3d back = walk.points.position[walk.Truth(0, "RBHD")];
+  const Eigen::Vector3d along = (front - back).normalized();
+  const Eigen::Vector3d across = along.cross(Eigen::Vector3d::UnitZ()).normalized();
+  walk.AddFollower("LFHD", 0.010 * along + 0.08 * across, 25, 5);
+  walk.AddFollower("RBHD", -0.010 * along + 0.08 * across, 25, 5);
+  const int64_t g = walk.points.offsets[10];
+  const double calibrated = (front - back).norm();
+  ASSERT_NEAR((walk.points.position[g + walk.Label(10, "LFHD")] -
+               walk.points.position[g + walk.Label(10, "RBHD")])
+                      .norm() -
+                  calibrated,
+              0.020, 0.001);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(walk.Label(t, "LFHD"), walk.Truth(t, "LFHD")) << "frame " << t;
+    EXPECT_EQ(walk.Label(t, "RBHD"), walk.Truth(t, "RBHD")) << "frame " << t;
+  }
+  EXPECT_EQ(summary.exchanged, 2 * 20);
+  EXPECT_EQ(summary.cluster_decided, 2 * TrackedWalk::kFrames);
+  EXPECT_EQ(summary.rigid_decided, 0);
+  // Without a clear winner over the window (the margin out of reach),
+  // nothing moves.
+  TrackedWalk tied;
+  tied.AddFollower("LFHD", 0.010 * along + 0.08 * across, 25, 5);
+  tied.AddFollower("RBHD", -0.010 * along + 0.08 * across, 25, 5);
+  const std::vector<int32_t> before = tied.labels.point_of_marker;
+  TrackCheckOptions options;
+  options.rigid_margin_m = 1;
+  CheckAlongPointTracks(tied.model, tied.points, options, TrackerOptions::DefaultIkOptions(),
+                        &tied.labels);
+  EXPECT_EQ(tied.labels.point_of_marker, before);
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
