@@ -287,6 +287,21 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     return frames >= options.rigid_min_frames ? sum / pairs : kInf;
   };
 
+  // The end of frame t's run of desires for desires[d0]'s marker (they are
+  // sorted by frame, then marker).
+  auto run_end = [&](size_t d0, size_t j) {
+    size_t d1 = d0;
+    while (d1 < j && desires[d1].marker == desires[d0].marker) ++d1;
+    return d1;
+  };
+  // The track of the point marker m holds in frame t (-1: none); `wanted`:
+  // that track's majority is m.
+  auto held_track_of = [&](int m, int64_t t, bool* wanted) {
+    const int32_t held = labels->point_of_marker[t * M + m];
+    const int k = held >= 0 ? track_of_point[points.Points(t).begin + held] : -1;
+    *wanted = k >= 0 && majority[k] == m;
+    return k;
+  };
   // A labeling of a link whose markers are contested together: per marker,
   // its track, the contested markers first (`contested` of them), then the
   // link's other labeled markers. Its misfit: the mean absolute error of
@@ -349,11 +364,9 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     contested.clear();
     for (size_t d0 = i; d0 < j;) {
       const int m = desires[d0].marker;
-      size_t d1 = d0;
-      while (d1 < j && desires[d1].marker == m) ++d1;
-      const int32_t held = point_of_marker[m];
-      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
-      const bool held_wanted = held >= 0 && majority[held_track] == m;
+      const size_t d1 = run_end(d0, j);
+      bool held_wanted = false;
+      const int held_track = held_track_of(m, t, &held_wanted);
       if (!same_link[m].empty() && d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
         Contested c{m, {}};
         for (size_t d = d0; d < d1; ++d) c.candidates.emplace_back(desires[d].track, d);
@@ -464,13 +477,14 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     DecideContestedClusters(i, j, t);
     for (size_t d0 = i; d0 < j;) {
       const int m = desires[d0].marker;
-      size_t d1 = d0;
-      while (d1 < j && desires[d1].marker == m) ++d1;
-      const int32_t held = point_of_marker[m];
-      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
-      const bool held_wanted = held >= 0 && majority[held_track] == m;
-      if (m >= 0 && !same_link[m].empty() && !cluster_decided[m] &&
-          d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
+      const size_t d1 = run_end(d0, j);
+      if (m < 0) {  // dropped by the cluster judgement
+        d0 = d1;
+        continue;
+      }
+      bool held_wanted = false;
+      const int held_track = held_track_of(m, t, &held_wanted);
+      if (!same_link[m].empty() && !cluster_decided[m] && d1 - d0 + (held_wanted ? 1 : 0) >= 2) {
         // Candidates: the wanting tracks, then the held point's.
         double best = kInf, second = kInf;
         size_t winner = d1;  // d1: the held point
@@ -511,15 +525,14 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       if (m < 0 || desires[d].rigid) continue;
       const bool twice =
           (d > i && desires[d - 1].marker == m) || (d + 1 < j && desires[d + 1].marker == m);
-      const int32_t held = point_of_marker[m];
       // The point the marker holds has a track that votes for it too: kept,
       // unless the wanting track holds the marker majority_ratio times as
       // often (the tracker put a toe on a foreign neighbour for a few frames
       // of its 300-frame track, while the toe's own track holds it in 280).
-      const int held_track = held >= 0 ? track_of_point[range.begin + held] : -1;
-      const bool kept =
-          held >= 0 && majority[held_track] == m &&
-          majority_votes[desires[d].track] < options.majority_ratio * majority_votes[held_track];
+      bool held_wanted = false;
+      const int held_track = held_track_of(m, t, &held_wanted);
+      const bool kept = held_wanted && majority_votes[desires[d].track] <
+                                           options.majority_ratio * majority_votes[held_track];
       if (twice || kept) desires[d].far = true;  // marks it, below
     }
     for (size_t d = i; d < j; ++d) {

@@ -344,6 +344,17 @@ TEST(LabelTrackCheck, TheMarkersOwnTrackWinsOverAForeignTrackItHeldAFewFrames) {
   EXPECT_EQ(summary.exchanged, 5);
 }
 
+// Whether the track check leaves every label as it is with the rigid
+// geometry's margin out of reach (no clear geometric winner anywhere).
+bool NothingMovesWithTheRigidMarginOutOfReach(TrackedWalk* walk) {
+  const std::vector<int32_t> before = walk->labels.point_of_marker;
+  TrackCheckOptions options;
+  options.rigid_margin_m = 1;
+  CheckAlongPointTracks(walk->model, walk->points, options, TrackerOptions::DefaultIkOptions(),
+                        &walk->labels);
+  return walk->labels.point_of_marker == before;
+}
+
 // Three tracks want one marker: its own (held in 30 of 40 frames) and two
 // foreign trajectories 60 mm away that it was put on for 5 frames each
 // (pycgm's movement trial: a toe on the wider marker set's points around
@@ -367,12 +378,7 @@ TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
   TrackedWalk tied;
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 10, 5);
-  const std::vector<int32_t> before = tied.labels.point_of_marker;
-  TrackCheckOptions options;
-  options.rigid_margin_m = 1;
-  CheckAlongPointTracks(tied.model, tied.points, options, TrackerOptions::DefaultIkOptions(),
-                        &tied.labels);
-  EXPECT_EQ(tied.labels.point_of_marker, before);
+  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
 }
 
 // A link's two markers put on foreign trajectories together for 20 of 40
@@ -413,12 +419,7 @@ TEST(LabelTrackCheck, TwoMarkersOfALinkOnForeignTracksAreDecidedTogether) {
   TrackedWalk tied;
   tied.AddFollower("LFHD", 0.010 * along + 0.08 * across, 25, 5);
   tied.AddFollower("RBHD", -0.010 * along + 0.08 * across, 25, 5);
-  const std::vector<int32_t> before = tied.labels.point_of_marker;
-  TrackCheckOptions options;
-  options.rigid_margin_m = 1;
-  CheckAlongPointTracks(tied.model, tied.points, options, TrackerOptions::DefaultIkOptions(),
-                        &tied.labels);
-  EXPECT_EQ(tied.labels.point_of_marker, before);
+  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
 }
 
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
