@@ -383,12 +383,13 @@ TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
 
 // A link's two markers put on foreign trajectories together for 20 of 40
 // frames (pycgm's movement trial, seed 2: a foot on the wider marker set's
-// points as a whole, heel and toe 41-53 mm off). Each foreign point is 10 mm
-// off its calibrated distance to the other marker's own point, and the two
-// foreign points 20 mm off theirs to each other: judged one marker at a time
-// against the labels beside it, neither track is clearly better (10 against
-// 20 mm), and both stay wrong; judged as two labelings of the whole link over
-// the window (0 against 20 mm), the own tracks win in every frame.
+// points as a whole, heel and toe 41-53 mm off). The foreign points are 81
+// mm from their markers, each 24 mm off its calibrated distance to the
+// other marker's own point, and the two 20 mm off theirs to each other:
+// judged one marker at a time against the labels beside it, neither track
+// is clearly better (24 against 20 mm), and both stay wrong; judged as
+// labelings of the whole link over the window (own 0, mixed 24, foreign 20
+// mm), the own tracks win in every frame.
 TEST(LabelTrackCheck, TwoMarkersOfALinkOnForeignTracksAreDecidedTogether) {
   TrackedWalk walk;
   const Eigen::Vector3d front = walk.points.position[walk.Truth(0, "LFHD")];
