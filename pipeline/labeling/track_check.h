@@ -34,6 +34,14 @@
 // marker keeps its point, unless the other track holds the marker
 // majority_ratio times as often (a toe put on a foreign trajectory for a few
 // of that track's frames, its own track held in most of its frames).
+// Where several markers of one link are so contested in a frame, every
+// labeling of them over their candidate tracks is first evaluated over the
+// window, each marker on its track's points (not on the frames' labels), and
+// a marker takes its track in the best one where every labeling with another
+// track for it is clearly worse (a foot put on a wider marker set's points
+// as a whole: each wrong point keeps the heel-toe distance with the other
+// wrong one about as well as the right one would, the pair as a whole does
+// not; pycgm's movement trial, seed 2).
 // Two labelings of a run are so decided by the evaluation over the whole
 // track instead of frame by frame. A label the check gives must lie within
 // model_gate_m of its marker at the frame's tracking pose, or at the pose
