@@ -344,6 +344,17 @@ TEST(LabelTrackCheck, TheMarkersOwnTrackWinsOverAForeignTrackItHeldAFewFrames) {
   EXPECT_EQ(summary.exchanged, 5);
 }
 
+// Whether the track check leaves every label as it is with the rigid
+// geometry's margin out of reach (no clear geometric winner anywhere).
+bool NothingMovesWithTheRigidMarginOutOfReach(TrackedWalk* walk) {
+  const std::vector<int32_t> before = walk->labels.point_of_marker;
+  TrackCheckOptions options;
+  options.rigid_margin_m = 1;
+  CheckAlongPointTracks(walk->model, walk->points, options, TrackerOptions::DefaultIkOptions(),
+                        &walk->labels);
+  return walk->labels.point_of_marker == before;
+}
+
 // Three tracks want one marker: its own (held in 30 of 40 frames) and two
 // foreign trajectories 60 mm away that it was put on for 5 frames each
 // (pycgm's movement trial: a toe on the wider marker set's points around
@@ -367,12 +378,49 @@ TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
   TrackedWalk tied;
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 10, 5);
-  const std::vector<int32_t> before = tied.labels.point_of_marker;
-  TrackCheckOptions options;
-  options.rigid_margin_m = 1;
-  CheckAlongPointTracks(tied.model, tied.points, options, TrackerOptions::DefaultIkOptions(),
-                        &tied.labels);
-  EXPECT_EQ(tied.labels.point_of_marker, before);
+  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
+}
+
+// A link's two markers put on foreign trajectories together for 20 of 40
+// frames (pycgm's movement trial, seed 2: a foot on the wider marker set's
+// points as a whole, heel and toe 41-53 mm off). The foreign points are 81
+// mm from their markers, each 24 mm off its calibrated distance to the
+// other marker's own point, and the two 20 mm off theirs to each other:
+// judged one marker at a time against the labels beside it, neither track
+// is clearly better (24 against 20 mm), and both stay wrong; judged as
+// labelings of the whole link over the window (own 0, mixed 24, foreign 20
+// mm), the own tracks win in every frame.
+TEST(LabelTrackCheck, TwoMarkersOfALinkOnForeignTracksAreDecidedTogether) {
+  TrackedWalk walk;
+  const Eigen::Vector3d front = walk.points.position[walk.Truth(0, "LFHD")];
+  const Eigen::Vector3d back = walk.points.position[walk.Truth(0, "RBHD")];
+  const Eigen::Vector3d along = (front - back).normalized();
+  const Eigen::Vector3d across = along.cross(Eigen::Vector3d::UnitZ()).normalized();
+  walk.AddFollower("LFHD", 0.010 * along + 0.08 * across, 25, 5);
+  walk.AddFollower("RBHD", -0.010 * along + 0.08 * across, 25, 5);
+  const int64_t g = walk.points.offsets[10];
+  const double calibrated = (front - back).norm();
+  ASSERT_NEAR((walk.points.position[g + walk.Label(10, "LFHD")] -
+               walk.points.position[g + walk.Label(10, "RBHD")])
+                      .norm() -
+                  calibrated,
+              0.020, 0.001);
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(walk.Label(t, "LFHD"), walk.Truth(t, "LFHD")) << "frame " << t;
+    EXPECT_EQ(walk.Label(t, "RBHD"), walk.Truth(t, "RBHD")) << "frame " << t;
+  }
+  EXPECT_EQ(summary.exchanged, 2 * 20);
+  EXPECT_EQ(summary.cluster_decided, 2 * TrackedWalk::kFrames);
+  EXPECT_EQ(summary.rigid_decided, 0);
+  // Without a clear winner over the window (the margin out of reach),
+  // nothing moves.
+  TrackedWalk tied;
+  tied.AddFollower("LFHD", 0.010 * along + 0.08 * across, 25, 5);
+  tied.AddFollower("RBHD", -0.010 * along + 0.08 * across, 25, 5);
+  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
 }
 
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
