@@ -126,7 +126,7 @@ Camera ReadCamera(const yaml::Value& item, int index,
 }
 
 Calibration Parse(const std::string& text, const std::string& source) {
-  const YAML::Node document = yaml::LoadDocument(text, source);
+  const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kTopKeys);
   yaml::CheckFormatHeader(top, "mc.calibration", kFormatMajor, "a camera calibration");
 

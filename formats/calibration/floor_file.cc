@@ -13,7 +13,7 @@ const std::vector<std::string> kTopKeys = {"format", "format_version", "markers"
 const std::vector<std::string> kMarkerKeys = {"name", "position"};
 
 FloorFrame Parse(const std::string& text, const std::string& source) {
-  const YAML::Node document = yaml::LoadDocument(text, source);
+  const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kTopKeys);
   yaml::CheckFormatHeader(top, "mc.floor", kFormatMajor, "a floor frame");
   const yaml::Value markers = top.Required("markers", "list the floor frame's markers");

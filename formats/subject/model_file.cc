@@ -308,7 +308,7 @@ void ReadLinkDetails(const LinkEntry& entry, int link_index, double angle_scale,
 }
 
 Model ParseModel(const std::string& text, const std::string& source) {
-  const YAML::Node document = yaml::LoadDocument(text, source);
+  const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kModelKeys);
   yaml::CheckFormatHeader(top, "mc.model", kFormatMajor, "a subject model");
 
@@ -617,7 +617,7 @@ void WriteModelFile(const std::string& path, const Model& model) {
 
 void ParseMarkerSetYaml(const std::string& text, const std::string& source_name, Model* model) {
   std::vector<Marker> markers = Guarded(source_name, [&] {
-    const YAML::Node document = yaml::LoadDocument(text, source_name);
+    const yaml::Node document = yaml::LoadDocument(text, source_name);
     const yaml::Map top = yaml::DocumentValue(document, &source_name).AsMap(kMarkerSetKeys);
     yaml::CheckFormatHeader(top, "mc.markerset", kFormatMajor, "a marker set");
     return ReadMarkers(top.Required("markers", "add a 'markers:' list"), *model);

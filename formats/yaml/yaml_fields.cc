@@ -72,7 +72,7 @@ class DocumentCounter : public YAML::EventHandler {
 // only at the end of the text, at a '---' or '...' marker or at a '%'
 // directive at the start of a line; with none of these (looked for at every
 // line start, also inside scalars) the parse ends with the text.
-bool CertainlyOneDocument(const YAML::Node& document, const std::string& text) {
+bool CertainlyOneDocument(const Node& document, const std::string& text) {
   if (!document.IsMap() || document.Style() != YAML::EmitterStyle::Block) return false;
   if (document.Mark().line < 0 || document.Mark().column != 0) return false;
   // Not plain 8-bit text (a BOM, UTF-16 or UTF-32, which yaml-cpp converts).
@@ -117,9 +117,8 @@ bool DecodeDecimal(const std::string& text, double* value) {
 
 }  // namespace
 
-bool DecodeDouble(const YAML::Node& node, double* value) {
-  if (!node.IsScalar()) return false;
-  return DecodeDecimal(node.Scalar(), value) || YAML::convert<double>::decode(node, *value);
+bool DecodeDouble(const std::string& scalar, double* value) {
+  return DecodeDecimal(scalar, value) || YAML::convert<double>::decode(YAML::Node(scalar), *value);
 }
 
 std::string Place(const YAML::Mark& mark) {
@@ -193,7 +192,7 @@ std::string Value::AsName() const {
 
 double Value::AsDoubleOrInfinite() const {
   double value = 0;
-  if (!DecodeDouble(node_, &value)) {
+  if (!node_.IsScalar() || !DecodeDouble(node_.Scalar(), &value)) {
     Fail(what_ + " must be a number, not " + KindName(), "write a decimal number such as 0.25");
   }
   if (std::isnan(value)) {
@@ -212,7 +211,7 @@ double Value::AsDouble() const {
 
 int Value::AsInt() const {
   int value = 0;
-  if (!node_.IsScalar() || !YAML::convert<int>::decode(node_, value)) {
+  if (!node_.IsScalar() || !YAML::convert<int>::decode(YAML::Node(node_.Scalar()), value)) {
     Fail(what_ + " must be an integer, not " + KindName(), "write a whole number such as 1024");
   }
   return value;
@@ -224,12 +223,11 @@ std::vector<Value> Value::AsSequence() const {
   }
   std::vector<Value> items;
   items.reserve(node_.size());
-  int index = 0;
-  for (const YAML::Node& item : node_) {
-    ++index;
+  for (size_t i = 0; i < node_.size(); ++i) {
+    const Node item = node_.Item(i);
     YAML::Mark mark = item.Mark();
     if (mark.line < 0) mark = mark_;
-    items.emplace_back(source_, item, mark, what_ + " item " + std::to_string(index));
+    items.emplace_back(source_, item, mark, what_ + " item " + std::to_string(i + 1));
   }
   return items;
 }
@@ -264,8 +262,10 @@ Map::Map(const Value& self, const std::vector<std::string>& allowed)
         what_ + " must be a mapping (key: value lines or {key: value}), not " + self.KindName(),
         "write it as in formats/SPEC.md");
   }
-  for (const auto& pair : self.node()) {  // yaml-cpp yields pairs by value
-    const YAML::Node key_node = pair.first;
+  const Node& node = self.node();
+  entries_.reserve(node.size());
+  for (size_t i = 0; i < node.size(); ++i) {
+    const Node key_node = node.Key(i);
     YAML::Mark key_mark = key_node.Mark();
     if (key_mark.line < 0) key_mark = self.mark();
     if (!key_node.IsScalar()) {
@@ -286,7 +286,7 @@ Map::Map(const Value& self, const std::vector<std::string>& allowed)
       throw InputError(self.source(), Place(key_mark), "unknown key '" + key + "' in " + what_,
                        remedy);
     }
-    entries_.push_back(Entry{key, key_mark, pair.second});
+    entries_.push_back(Entry{key, key_mark, node.ValueAt(i)});
   }
 }
 
@@ -327,7 +327,7 @@ Value Map::Required(const std::string& key, const std::string& remedy) const {
 std::string ItemName(const Value& item, const std::string& kind, int index,
                      const std::string& name_key) {
   if (item.node().IsMap()) {
-    const YAML::Node name = item.node()[name_key];
+    const Node name = item.node().Find(name_key);
     if (name.IsDefined() && name.IsScalar() && !name.Scalar().empty()) {
       return kind + " '" + name.Scalar() + "'";
     }
@@ -362,22 +362,22 @@ void ThrowFromYamlException(const YAML::Exception& e, const std::string& source)
                    "fix the YAML syntax (indentation, brackets, quotes, ':' after keys)");
 }
 
-YAML::Node LoadDocument(const std::string& text, const std::string& source) {
-  YAML::Node document;
+Node LoadDocument(const std::string& text, const std::string& source) {
+  Node document;
   std::vector<YAML::Mark> starts;
   try {
-    document = YAML::Load(text);
-    // Count the documents, at most two: yaml-cpp's LoadAll never ends on some
-    // inputs (a lone ',' yields empty documents without end, until memory
-    // runs out), so it is not used. The count is a second full parse (a third
-    // of a model's load), skipped where one document is certain.
-    if (!CertainlyOneDocument(document, text)) {
-      std::istringstream stream(text);
-      YAML::Parser parser(stream);
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    YAML::Mark start;
+    if (ReadNextDocument(&parser, &document, &start)) {
+      starts.push_back(start);
+      // At most one more document is looked for: yaml-cpp's LoadAll never
+      // ends on some inputs (a lone ',' yields empty documents without end,
+      // until memory runs out). Skipped where one document is certain.
       DocumentCounter counter;
-      for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+      if (!CertainlyOneDocument(document, text) && parser.HandleNextDocument(counter)) {
+        starts.push_back(counter.starts.at(0));
       }
-      starts = counter.starts;
     }
   } catch (const YAML::Exception& e) {
     ThrowFromYamlException(e, source);
@@ -394,7 +394,7 @@ YAML::Node LoadDocument(const std::string& text, const std::string& source) {
   return document;
 }
 
-Value DocumentValue(const YAML::Node& document, const std::string* source) {
+Value DocumentValue(const Node& document, const std::string* source) {
   YAML::Mark mark = document.Mark();
   return Value(source, document, mark, "the file");
 }

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "formats/yaml/yaml_tree.h"
+
 namespace mc::yaml {
 
 // "line N, column M" (1-based) for a yaml-cpp mark, or "line 1" when the mark
@@ -35,9 +37,9 @@ class Value {
   // `mark`: where the value is; `key_mark`: the line that introduces it (its
   // key, or the value itself for list items and the document), where a
   // mapping reports a key it lacks.
-  Value(const std::string* source, YAML::Node node, YAML::Mark mark, std::string what)
+  Value(const std::string* source, Node node, YAML::Mark mark, std::string what)
       : Value(source, std::move(node), mark, mark, std::move(what)) {}
-  Value(const std::string* source, YAML::Node node, YAML::Mark mark, YAML::Mark key_mark,
+  Value(const std::string* source, Node node, YAML::Mark mark, YAML::Mark key_mark,
         std::string what)
       : source_(source),
         node_(std::move(node)),
@@ -45,7 +47,7 @@ class Value {
         key_mark_(key_mark),
         what_(std::move(what)) {}
 
-  const YAML::Node& node() const { return node_; }
+  const Node& node() const { return node_; }
   const YAML::Mark& mark() const { return mark_; }
   const YAML::Mark& key_mark() const { return key_mark_; }
   const std::string& what() const { return what_; }
@@ -76,7 +78,7 @@ class Value {
 
  private:
   const std::string* source_;
-  YAML::Node node_;
+  Node node_;
   YAML::Mark mark_;
   YAML::Mark key_mark_;
   std::string what_;
@@ -105,7 +107,7 @@ class Map {
   struct Entry {
     std::string key;
     YAML::Mark key_mark;
-    YAML::Node value;
+    Node value;
   };
   const Entry* Find(const std::string& key) const;
 
@@ -114,12 +116,13 @@ class Map {
   std::vector<Entry> entries_;
 };
 
-// Parses one YAML document whose top level must be a mapping; converts parser
-// errors (with their line) into InputError.
-YAML::Node LoadDocument(const std::string& text, const std::string& source);
+// Parses one YAML document (yaml-cpp's parser, yaml_tree.h's tree); converts
+// parser errors (with their line) into InputError; refuses an empty text and
+// a second document.
+Node LoadDocument(const std::string& text, const std::string& source);
 
 // The top-level mapping of a document, as a Value described as "the file".
-Value DocumentValue(const YAML::Node& document, const std::string* source);
+Value DocumentValue(const Node& document, const std::string* source);
 
 // Checks `format: <expected>` and `format_version` (MAJOR.MINOR or an integer
 // MAJOR): any minor version of `major` is read, a newer major is refused.
@@ -137,9 +140,10 @@ std::string ItemName(const Value& item, const std::string& kind, int index,
 // close: "did you mean" hints.
 std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
-// A scalar as a double exactly as yaml-cpp's convert<double>::decode reads it
-// (.inf, .nan included), faster for plain decimals; false when it is none.
-bool DecodeDouble(const YAML::Node& node, double* value);
+// A scalar's text as a double exactly as yaml-cpp's convert<double>::decode
+// reads a scalar node of that text (.inf, .nan included), faster for plain
+// decimals; false when it is none.
+bool DecodeDouble(const std::string& scalar, double* value);
 
 // Converts a yaml-cpp exception raised while reading into an InputError.
 [[noreturn]] void ThrowFromYamlException(const YAML::Exception& e, const std::string& source);

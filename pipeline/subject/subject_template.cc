@@ -27,7 +27,7 @@ void ParseSubjectMarkerSet(const std::string& text, const std::string& source_na
   std::vector<Marker> markers;
   std::vector<char> known;
   try {
-    const YAML::Node document = yaml::LoadDocument(text, source_name);
+    const yaml::Node document = yaml::LoadDocument(text, source_name);
     const yaml::Map top =
         yaml::DocumentValue(document, &source_name).AsMap({"format", "format_version", "markers"});
     yaml::CheckFormatHeader(top, "mc.markerset", 1, "a marker set");

@@ -55,7 +55,7 @@ double PositiveLength(const yaml::Value& value, const std::string& what) {
 }
 
 Board Parse(const std::string& text, const std::string& source) {
-  const YAML::Node document = yaml::LoadDocument(text, source);
+  const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kTopKeys);
   yaml::CheckFormatHeader(top, "mc.board", kFormatMajor, "a calibration board");
   Board board;

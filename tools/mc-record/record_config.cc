@@ -124,7 +124,7 @@ CameraConfig ReadCamera(const yaml::Value& item, int index, const CameraSettings
 
 RecordConfig Parse(const std::string& text, const std::string& source,
                    const std::string& base_directory) {
-  const YAML::Node document = yaml::LoadDocument(text, source);
+  const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kTopKeys);
   yaml::CheckFormatHeader(top, "mc.record", kFormatMajor, "an mc-record studio configuration");
   RecordConfig config;

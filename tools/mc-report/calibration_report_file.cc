@@ -12,8 +12,18 @@ namespace {
 // not know).
 yaml::Map AnyKeys(const yaml::Value& value) {
   std::vector<std::string> keys;
-  if (value.node().IsMap()) {
-    for (const auto& entry : value.node()) keys.push_back(entry.first.as<std::string>());
+  const yaml::Node& node = value.node();
+  for (size_t i = 0; i < node.size() && node.IsMap(); ++i) {
+    // As yaml-cpp's as<std::string>(): "null" for a null key, a list or
+    // mapping as key refused (AsMap names it).
+    const yaml::Node key = node.Key(i);
+    if (key.IsNull()) {
+      keys.push_back("null");
+    } else if (key.IsScalar()) {
+      keys.push_back(key.Scalar());
+    } else {
+      throw YAML::TypedBadConversion<std::string>(key.Mark());
+    }
   }
   return value.AsMap(keys);
 }
@@ -33,7 +43,7 @@ CalibrationReportData ReadCalibrationReportFile(const std::string& path) {
   CalibrationReportData report;
   report.path = path;
   try {
-    const YAML::Node document = yaml::LoadDocument(text, path);
+    const yaml::Node document = yaml::LoadDocument(text, path);
     const yaml::Map top = AnyKeys(yaml::DocumentValue(document, &path));
     yaml::CheckFormatHeader(top, "mc.calibration_report", 1,
                             "a camera calibration report (mc-calibrate cameras --report)");

@@ -98,7 +98,7 @@ RetargetMap ReadRetargetFile(const std::string& path) {
   RetargetMap map;
   map.path = path;
   try {
-    const YAML::Node document = yaml::LoadDocument(text, path);
+    const yaml::Node document = yaml::LoadDocument(text, path);
     const yaml::Map top = yaml::DocumentValue(document, &path).AsMap(kTopKeys);
     yaml::CheckFormatHeader(top, "mc.retarget", 1, "a retargeting map");
     map.left_hip = top.Required("left_hip", "name the target's left hip link").AsName();

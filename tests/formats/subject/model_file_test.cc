@@ -626,5 +626,46 @@ TEST(MarkerSetFile, HeaderAndKeyErrors) {
                    LineOf(missing_link, "name: TOOL"), {"marker 'TOOL' has no 'link'"});
 }
 
+// FNV-1a, 64 bits: a fixture of a text without storing the text.
+uint64_t Fingerprint(const std::string& text) {
+  uint64_t hash = 14695981039346656037ull;
+  for (const unsigned char c : text) hash = (hash ^ c) * 1099511628211ull;
+  return hash;
+}
+
+// Every model and marker set in models/ reads to the same model as the
+// reader of session 12 (yaml-cpp's node tree, before the event-built tree):
+// the fingerprints of ModelToYaml / MarkerSetToYaml of what it read, which
+// keep every double's bits (shortest round-trip form).
+TEST(ModelFile, EveryShippedModelReadsAsBefore) {
+  const std::pair<const char*, uint64_t> models[] = {
+      {"human20.yaml", 16247405359014100891ull},
+      {"human34.yaml", 12718371196130827015ull},
+      {"human41.yaml", 9194608884445687484ull},
+      {"human115.yaml", 10723178747228283454ull},
+  };
+  const std::pair<const char*, uint64_t> marker_sets[] = {
+      {"human20.markers20.yaml", 8936208165606558651ull},
+      {"human20.markers40.yaml", 16191819274536013983ull},
+      {"human34.markers20.yaml", 8936208165606558651ull},
+      {"human34.markers40.yaml", 16191819274536013983ull},
+      {"human41.markers20.yaml", 8936208165606558651ull},
+      {"human41.markers40.yaml", 16191819274536013983ull},
+      {"human41.plugin_gait.yaml", 17698745193142714879ull},
+      {"human115.markers20.yaml", 2081197318986511958ull},
+      {"human115.markers40.yaml", 4967749113342681035ull},
+  };
+  for (const auto& [name, expected] : models) {
+    const Model model = ReadModelFile(test::Models(name));
+    EXPECT_EQ(Fingerprint(ModelToYaml(model)), expected) << name;
+  }
+  for (const auto& [name, expected] : marker_sets) {
+    const std::string file = name;
+    Model model = ReadModelFile(test::Models(file.substr(0, file.find('.')) + ".yaml"));
+    ReadMarkerSetFile(test::Models(name), &model);
+    EXPECT_EQ(Fingerprint(MarkerSetToYaml(model)), expected) << name;
+  }
+}
+
 }  // namespace
 }  // namespace mc

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/util/error.h"
+#include "tests/support/test_support.h"
 
 namespace mc::yaml {
 namespace {
@@ -149,15 +150,67 @@ TEST(YamlFields, DecodeDoubleAgreesWithYamlCpp) {
   for (const std::string& text : texts) {
     const YAML::Node node(text);
     double ours = 0, theirs = 0;
-    const bool ours_ok = DecodeDouble(node, &ours);
+    const bool ours_ok = DecodeDouble(text, &ours);
     const bool theirs_ok = YAML::convert<double>::decode(node, theirs);
     ASSERT_EQ(ours_ok, theirs_ok) << "'" << text << "'";
     if (ours_ok && !std::isnan(theirs)) {
       EXPECT_EQ(std::memcmp(&ours, &theirs, sizeof(double)), 0) << "'" << text << "'";
     }
   }
-  double value = 0;
-  EXPECT_FALSE(DecodeDouble(YAML::Load("[1, 2]"), &value));
+  const std::string source = "list.yaml";
+  const Value list(&source, LoadDocument("key: [1, 2]", source).Find("key"), YAML::Mark(), "key");
+  EXPECT_THROW(list.AsDouble(), InputError);
+}
+
+// The tree LoadDocument builds from the parser's events holds what
+// yaml-cpp's own node tree (YAML::Load) holds: the same kinds, marks, texts,
+// styles and children in the same order, aliases as their anchored node.
+void ExpectSameTree(const Node& ours, const YAML::Node& theirs, const std::string& where) {
+  ASSERT_EQ(ours.Type(), theirs.Type()) << where;
+  EXPECT_EQ(ours.Mark().line, theirs.Mark().line) << where;
+  EXPECT_EQ(ours.Mark().column, theirs.Mark().column) << where;
+  EXPECT_EQ(ours.Mark().pos, theirs.Mark().pos) << where;
+  if (theirs.IsScalar()) {
+    EXPECT_EQ(ours.Scalar(), theirs.Scalar()) << where;
+  }
+  if (theirs.IsMap() || theirs.IsSequence()) {
+    EXPECT_EQ(ours.Style(), theirs.Style()) << where;
+  }
+  ASSERT_EQ(ours.size(), theirs.size()) << where;
+  size_t i = 0;
+  for (auto it = theirs.begin(); it != theirs.end(); ++it, ++i) {
+    if (theirs.IsSequence()) {
+      ExpectSameTree(ours.Item(i), *it, where + "[" + std::to_string(i) + "]");
+    } else {
+      ExpectSameTree(ours.Key(i), it->first, where + " key " + std::to_string(i));
+      ExpectSameTree(ours.ValueAt(i), it->second, where + " value " + std::to_string(i));
+    }
+  }
+}
+
+TEST(YamlFields, TreeHoldsWhatYamlCppsTreeHolds) {
+  std::vector<std::string> texts = {
+      "a: 1\nb: [1, 2.5, -.inf]\nc: {x: ~, y: null, z: }\n",
+      "list:\n  - name: a\n    v: [1, 2]\n  - {name: b}\n  -\n  - 'q'\n",
+      "base: &b {x: 1, y: [2, 3]}\nuse: *b\nseq: &s [a, *b]\nmore: *s\n",
+      "k: \"quoted \\\"x\\\"\"\nm: |\n  block\n  text\nn: >\n  folded\n",
+      "dup: 1\ndup: 2\n? [complex, key]\n: value\n",
+      "# only a comment\nx: 1 # trailing\n",
+      "[1, 2, 3]\n",
+      "plain scalar\n",
+  };
+  for (const char* model : {"human41.yaml", "human115.yaml", "studio10.yaml"}) {
+    texts.push_back(ReadTextFile(test::Models(model)));
+  }
+  for (const std::string& text : texts) {
+    const std::string source = "tree.yaml";
+    ExpectSameTree(LoadDocument(text, source), YAML::Load(text), text.substr(0, 30));
+  }
+  // A key a mapping lacks is undefined, as yaml-cpp's const operator[] gives.
+  const Node document = LoadDocument("a: 1\n[x]: 2\n", "find.yaml");
+  EXPECT_EQ(document.Find("a").Scalar(), "1");
+  EXPECT_FALSE(document.Find("b").IsDefined());
+  EXPECT_FALSE(document.Find("a").Find("a").IsDefined());
 }
 
 TEST(YamlFields, NearestName) {
