@@ -8,6 +8,8 @@
 #include <span>
 #include <vector>
 
+#include "core/util/error.h"
+#include "core/util/parallel.h"
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/handle.h"
 
@@ -141,34 +143,136 @@ bool DeflateLikelyPays(const uint8_t* data, size_t size, size_t element_size, bo
   return static_cast<double>(deflated.size()) < ratio * static_cast<double>(sample.size());
 }
 
+namespace {
+
+// One chunk as stored: its bytes and whether the deflate was skipped.
+struct EncodedChunk {
+  std::vector<uint8_t> bytes;
+  bool deflate_skipped = false;
+};
+
+// Encodes chunk `index` (rows from index * chunk_rows) of `values` as
+// WriteBulkChunks stores it: the edge chunk padded with the fill value 0,
+// shuffled, deflated where a sample says it pays. No HDF5 call: any thread.
+void EncodeChunk(const BulkLayout& layout, const uint8_t* values, size_t index,
+                 double deflate_below_ratio, EncodedChunk* out) {
+  const size_t chunk_bytes = layout.chunk_bytes();
+  const hsize_t first = static_cast<hsize_t>(index) * layout.chunk_rows;
+  const size_t rows = static_cast<size_t>(std::min(layout.chunk_rows, layout.dims[0] - first));
+  thread_local std::vector<uint8_t> padded, shuffled;
+  const uint8_t* chunk = values + first * layout.row_bytes;
+  if (rows < layout.chunk_rows) {  // the edge chunk: rows past the end hold the fill value 0
+    padded.assign(chunk_bytes, 0);
+    std::memcpy(padded.data(), chunk, rows * layout.row_bytes);
+    chunk = padded.data();
+  }
+  if (layout.shuffle) {
+    shuffled.resize(chunk_bytes);
+    ShuffleBytes(chunk, chunk_bytes, layout.element_size, shuffled.data());
+    chunk = shuffled.data();
+  }
+  const bool deflate = DeflateLikelyPays(chunk, chunk_bytes, layout.element_size, layout.shuffle,
+                                         layout.level, deflate_below_ratio);
+  const uint32_t skipped =
+      deflate ? DeflateChunk(chunk, chunk_bytes, layout.level, &out->bytes) : 1;
+  if (!deflate) out->bytes.assign(chunk, chunk + chunk_bytes);
+  out->deflate_skipped = skipped != 0;
+}
+
+bool WriteEncodedChunk(hid_t dataset, const BulkLayout& layout, size_t index,
+                       const EncodedChunk& chunk) {
+  const hsize_t offset[kMaxRank] = {static_cast<hsize_t>(index) * layout.chunk_rows, 0, 0};
+  return H5Dwrite_chunk(dataset, H5P_DEFAULT, chunk.deflate_skipped ? layout.deflate_bit() : 0u,
+                        offset, chunk.bytes.size(), chunk.bytes.data()) >= 0;
+}
+
+size_t ChunkCount(const BulkLayout& layout) {
+  return static_cast<size_t>((layout.dims[0] + layout.chunk_rows - 1) / layout.chunk_rows);
+}
+
+// A dataset whose chunks wait for DeferredBulkWrites::Finish: its handle
+// held open, the values copied, the chunks encoded there.
+struct PendingWrite {
+  hid_t dataset = H5I_INVALID_HID;
+  BulkLayout layout;
+  std::vector<uint8_t> values;
+  double deflate_below_ratio = 1.0;
+  std::vector<EncodedChunk> chunks;
+};
+
+}  // namespace
+
+struct DeferredBulkWrites::Queue {
+  std::vector<PendingWrite> writes;
+};
+
+namespace {
+thread_local DeferredBulkWrites::Queue* deferred_queue = nullptr;
+}  // namespace
+
+DeferredBulkWrites::DeferredBulkWrites(int threads)
+    : threads_(std::max(1, threads)), queue_(std::make_unique<Queue>()) {
+  MC_CHECK(deferred_queue == nullptr) << "DeferredBulkWrites nested on one thread";
+  deferred_queue = queue_.get();
+}
+
+DeferredBulkWrites::~DeferredBulkWrites() {
+  if (deferred_queue == queue_.get()) deferred_queue = nullptr;
+  for (PendingWrite& write : queue_->writes) H5Idec_ref(write.dataset);
+}
+
+void DeferredBulkWrites::Finish(const std::string& file_name) {
+  deferred_queue = nullptr;                      // from here on writes go straight to the file
+  std::vector<std::pair<size_t, size_t>> items;  // (write, chunk)
+  for (size_t w = 0; w < queue_->writes.size(); ++w) {
+    PendingWrite& write = queue_->writes[w];
+    write.chunks.resize(ChunkCount(write.layout));
+    for (size_t c = 0; c < write.chunks.size(); ++c) items.emplace_back(w, c);
+  }
+  ParallelFor(0, static_cast<int64_t>(items.size()), threads_, [&](int64_t i, int) {
+    PendingWrite& write = queue_->writes[items[i].first];
+    EncodeChunk(write.layout, write.values.data(), items[i].second, write.deflate_below_ratio,
+                &write.chunks[items[i].second]);
+  });
+  // In the order they were written, as WriteBulkChunks would have.
+  std::vector<PendingWrite> writes = std::move(queue_->writes);
+  queue_->writes.clear();
+  bool ok = true;
+  std::string failed;
+  for (PendingWrite& write : writes) {
+    for (size_t c = 0; ok && c < write.chunks.size(); ++c) {
+      ok = WriteEncodedChunk(write.dataset, write.layout, c, write.chunks[c]);
+      if (!ok) {
+        char name[512] = {};
+        H5Iget_name(write.dataset, name, sizeof(name));
+        failed = name;
+      }
+    }
+    H5Idec_ref(write.dataset);
+  }
+  if (!ok) {
+    throw InputError(file_name, failed, "cannot write the dataset", "check free disk space");
+  }
+}
+
 bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count,
                      double deflate_below_ratio) {
   const std::optional<BulkLayout> layout = FindBulkLayout(dataset, memory_type);
   if (!layout || count * layout->element_size != layout->dims[0] * layout->row_bytes) return false;
-  const size_t chunk_bytes = layout->chunk_bytes();
-  std::vector<uint8_t> padded, shuffled(layout->shuffle ? chunk_bytes : 0), stored;
   const auto* bytes = static_cast<const uint8_t*>(values);
-  for (hsize_t first = 0; first < layout->dims[0]; first += layout->chunk_rows) {
-    const size_t rows = static_cast<size_t>(std::min(layout->chunk_rows, layout->dims[0] - first));
-    const uint8_t* chunk = bytes + first * layout->row_bytes;
-    if (rows < layout->chunk_rows) {  // the edge chunk: rows past the end hold the fill value 0
-      padded.assign(chunk_bytes, 0);
-      std::memcpy(padded.data(), chunk, rows * layout->row_bytes);
-      chunk = padded.data();
-    }
-    if (layout->shuffle) {
-      ShuffleBytes(chunk, chunk_bytes, layout->element_size, shuffled.data());
-      chunk = shuffled.data();
-    }
-    const bool deflate = DeflateLikelyPays(chunk, chunk_bytes, layout->element_size,
-                                           layout->shuffle, layout->level, deflate_below_ratio);
-    const uint32_t skipped = deflate ? DeflateChunk(chunk, chunk_bytes, layout->level, &stored) : 1;
-    const hsize_t offset[kMaxRank] = {first, 0, 0};
-    if (H5Dwrite_chunk(dataset, H5P_DEFAULT, skipped ? layout->deflate_bit() : 0u, offset,
-                       deflate ? stored.size() : chunk_bytes,
-                       deflate ? stored.data() : chunk) < 0) {
-      return false;
-    }
+  if (deferred_queue != nullptr) {
+    if (H5Iinc_ref(dataset) < 0) return false;
+    PendingWrite& write = deferred_queue->writes.emplace_back();
+    write.dataset = dataset;
+    write.layout = *layout;
+    write.values.assign(bytes, bytes + count * layout->element_size);
+    write.deflate_below_ratio = deflate_below_ratio;
+    return true;
+  }
+  EncodedChunk chunk;
+  for (size_t c = 0; c < ChunkCount(*layout); ++c) {
+    EncodeChunk(*layout, bytes, c, deflate_below_ratio, &chunk);
+    if (!WriteEncodedChunk(dataset, *layout, c, chunk)) return false;
   }
   return true;
 }

@@ -15,6 +15,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <string>
 
 namespace mc::h5 {
 
@@ -27,6 +29,30 @@ namespace mc::h5 {
 // Throws nothing; a failing H5Dwrite_chunk also returns false.
 bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_t count,
                      double deflate_below_ratio = 1.0);
+
+// While one is alive on a thread, WriteBulkChunks there plans each write
+// (HDF5's layout query), copies the values and holds the dataset open, and
+// Finish() encodes every queued chunk on `threads` threads (shuffle, the
+// deflate sample, libdeflate: no HDF5 call) and then writes them in the
+// order they came: the same stored chunks as writing them one by one, but
+// the deflate of several datasets (one chunk each, e.g. the centroid
+// columns) no longer runs on one thread. Without Finish() (an error on the
+// way) the queue is dropped. Finish() throws InputError naming `file_name`
+// and the dataset when a chunk cannot be written.
+class DeferredBulkWrites {
+ public:
+  explicit DeferredBulkWrites(int threads);
+  ~DeferredBulkWrites();
+  DeferredBulkWrites(const DeferredBulkWrites&) = delete;
+  DeferredBulkWrites& operator=(const DeferredBulkWrites&) = delete;
+  void Finish(const std::string& file_name);
+
+  struct Queue;
+
+ private:
+  int threads_;
+  std::unique_ptr<Queue> queue_;
+};
 
 // Whether deflating the (shuffled) chunk `data` of `size` bytes of elements
 // of `element_size` bytes at `level` is predicted to shrink it below

@@ -114,8 +114,9 @@ CentroidsData ReadCentroids(const h5::File& file, CentroidFields fields) {
 }
 
 void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
-                        const Provenance& provenance, const TruthData* truth) {
-  WriteAtomically(path, [&](h5::File& file) { WriteCentroids(file, data, provenance, truth); });
+                        const Provenance& provenance, const TruthData* truth, int threads) {
+  WriteAtomically(
+      path, [&](h5::File& file) { WriteCentroids(file, data, provenance, truth); }, threads);
 }
 
 CentroidsData ReadCentroidsFile(const std::string& path, CentroidFields fields) {

@@ -60,8 +60,11 @@ struct CentroidsData {
 
 // Writes the file atomically; `truth`, when given, goes to /truth. Data that
 // break the file's rules (sizes, offsets) are a bug of the caller: MC_CHECK.
+// `threads` > 1 deflates the arrays on that many threads (the same file
+// contents; mc-centroid, whose write was ~6 % of its work on one thread).
 void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
-                        const Provenance& provenance, const TruthData* truth = nullptr);
+                        const Provenance& provenance, const TruthData* truth = nullptr,
+                        int threads = 1);
 // What a read fills in of each centroid.
 enum class CentroidFields {
   kAll,

@@ -6,6 +6,7 @@
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
 #include "core/util/std_streams.h"
+#include "formats/hdf5/bulk_chunks.h"
 
 namespace mc::stage_internal {
 namespace {
@@ -155,13 +156,23 @@ h5::DatasetOptions BulkOptions() {
   return options;
 }
 
-void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write) {
+void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write,
+                     int threads) {
+  auto fill = [&](h5::File& file) {
+    if (threads <= 1) {
+      write(file);
+      return;
+    }
+    h5::DeferredBulkWrites deferred(threads);
+    write(file);
+    deferred.Finish(file.name());
+  };
   if (IsStdStreamPath(path)) {
     // Built in memory and written out whole when complete: a failure on the
     // way leaves stdout empty, and the next stage says so.
     RequireStdoutIsNotTerminal();
     h5::File file = h5::File::CreateInMemory("stdout");
-    write(file);
+    fill(file);
     std::vector<uint8_t> image = file.ToBytes();
     file.Close();
     WriteToStdout(image);
@@ -169,7 +180,7 @@ void WriteAtomically(const std::string& path, const std::function<void(h5::File&
   }
   AtomicOutputFile output(path);
   h5::File file = h5::File::Create(output.temp_path(), path);
-  write(file);
+  fill(file);
   file.Close();
   output.Commit();
 }

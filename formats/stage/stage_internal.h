@@ -94,8 +94,11 @@ void WriteArray(h5::File& file, const std::string& path, const std::vector<T>& v
 
 // Writes a new file at `path` through an AtomicOutputFile: `write` fills it,
 // then it is closed and renamed into place; nothing is left under `path` when
-// anything fails.
-void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write);
+// anything fails. With `threads` > 1 the bulk arrays' chunks are encoded on
+// that many threads once `write` returns (h5::DeferredBulkWrites): `write`
+// must then not read back what it wrote.
+void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write,
+                     int threads = 1);
 
 // Opens a stage file for reading.
 h5::File OpenForReading(const std::string& path);

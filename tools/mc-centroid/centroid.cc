@@ -440,7 +440,9 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   if (const std::optional<Provenance> input = source->provenance()) {
     CarryHistory(*input, &provenance);
   }
-  WriteCentroidsFile(options.output_path, data, provenance);
+  // The output's deflate on every thread: on one it was the largest part of
+  // the work outside the workers (~4 % of a run, tools/mc-centroid/README.md).
+  WriteCentroidsFile(options.output_path, data, provenance, nullptr, options.threads);
 
   for (const DetectStats& s : stats) summary.detect.Add(s);
   summary.processed = processed;

@@ -425,7 +425,10 @@ TEST(BulkChunks, ChunksDeflateWouldHardlyShrinkAreStoredShuffledOnly) {
   EXPECT_EQ(mask_of("/indices", {0}), 0);
   EXPECT_EQ(mask_of("/constant", {0}), 0);
   EXPECT_LT(file.OpenDataset("/constant").ChunkAt({0})->size, 1000u);
-  EXPECT_EQ(file.OpenDataset("/measured").ChunkAt({0})->size, 8000u * 3 * 8);
+  // (a rank-2 dataset: the chunk offset has two coordinates)
+  const std::optional<ChunkInfo> measured_chunk = file.OpenDataset("/measured").ChunkAt({0, 0});
+  ASSERT_TRUE(measured_chunk.has_value());
+  EXPECT_EQ(measured_chunk->size, 8000u * 3 * 8);
   // Read back the same bits, in-process and by HDF5's filter pipeline.
   EXPECT_EQ(file.ReadDataset<double>("/measured", {20000, 3}), measured);
   std::vector<double> by_hdf5(measured.size());

@@ -39,6 +39,39 @@ TEST(StageRoundTrip, Centroids) {
             1);
 }
 
+// mc-centroid deflates the arrays on its threads (h5::DeferredBulkWrites):
+// the same values and the same stored chunks, byte for byte, as on one.
+TEST(StageRoundTrip, CentroidsWrittenOnSeveralThreadsStoreTheSameChunks) {
+  test::TempDir dir;
+  const CentroidsData data = test::SampleCentroids(400, 10);
+  const TruthData truth = test::SampleTruth(400, data.centroids.size(), 0, 10);
+  const std::string one = dir.File("one.c2d.h5"), three = dir.File("three.c2d.h5");
+  WriteCentroidsFile(one, data, test::SampleProvenance("mc-centroid"), &truth, 1);
+  WriteCentroidsFile(three, data, test::SampleProvenance("mc-centroid"), &truth, 3);
+  ExpectEqual(data, ReadCentroidsFile(three));
+  const h5::File a = h5::File::Open(one), b = h5::File::Open(three);
+  int compared = 0;
+  for (const char* path :
+       {"/centroids/offsets", "/centroids/x", "/centroids/y", "/centroids/radius",
+        "/centroids/area", "/centroids/peak", "/centroids/sum_intensity", "/centroids/roundness",
+        "/centroids/flags", "/centroids/status"}) {
+    const h5::Dataset da = a.OpenDataset(path), db = b.OpenDataset(path);
+    ASSERT_EQ(da.dims(), db.dims()) << path;
+    std::vector<uint8_t> bytes_a, bytes_b;
+    uint32_t mask_a = 0, mask_b = 0;
+    for (hsize_t row = 0; row < da.dims()[0]; row += da.ChunkDims()[0]) {
+      h5::Dims offset(da.dims().size(), 0);
+      offset[0] = row;
+      ASSERT_TRUE(da.ReadChunk(offset, &bytes_a, &mask_a)) << path;
+      ASSERT_TRUE(db.ReadChunk(offset, &bytes_b, &mask_b)) << path;
+      EXPECT_EQ(bytes_a, bytes_b) << path << " row " << row;
+      EXPECT_EQ(mask_a, mask_b) << path << " row " << row;
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 10);
+}
+
 TEST(StageRoundTrip, CentroidsPositionAndRadiusOnly) {
   // What mc-triangulate reads: every centroid's x, y and radius as written,
   // the rest 0, and the frames, cameras and status as in a full read.
