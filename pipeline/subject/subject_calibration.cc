@@ -113,6 +113,9 @@ void SubjectCalibrationOptions::Validate() const {
   CheckPositive(unknown_offset_prior_sigma_m, "unknown_offset_prior_sigma_m");
   CheckPositive(undetermined_ratio, "undetermined_ratio");
   CheckPositive(stray_excess_m, "stray_excess_m");
+  if (!(free_stage_fraction >= 0 && free_stage_fraction < 1)) {
+    throw UsageError("free_stage_fraction must be in [0, 1) (0: no free stage)");
+  }
   widen_limits.Validate();
   if (bundle.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
 }
@@ -249,9 +252,40 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   // each link frame in the template's convention, in which the limits are
   // meant; data-placed markers (prior 200 mm) let the fit choose a frame in
   // which the trial's poses lie past them.
+  const SubjectBundleState start_state = state;
   SubjectBundleOptions bundle_options = options.bundle;
   if (std::find(unknown.begin(), unknown.end(), 1) == unknown.end()) bundle_options.limit_sigma = 0;
+  // With the bound, the fit from the IK's start can crawl (nick_squat's
+  // right arm: cost 40.7k -> 7.1k in 20 iterations, 5.2k in 100; all frames
+  // 34 mm), as the data-placed offsets and the poses must turn together
+  // along the limits; free, the same start falls to 3.9k in 20. So a second
+  // fit runs from a stage without the bound (free_stage_fraction of the
+  // iterations, the rest bounded), and the one with the lower bounded cost
+  // is kept: the free stage can also leave a links-only forearm turned past
+  // a limit that the bounded rest does not undo (btk_sprint_start: fitted
+  // frames 8.7 -> 19 mm), where the fit from the start is the better one.
   summary.bundle = SolveSubjectBundle(problem, bundle_options, &state);
+  if (bundle_options.limit_sigma > 0 && options.free_stage_fraction > 0) {
+    SubjectBundleOptions free_options = bundle_options;
+    free_options.limit_sigma = 0;
+    free_options.max_iterations = std::max(
+        1,
+        static_cast<int>(std::lround(options.free_stage_fraction * bundle_options.max_iterations)));
+    SubjectBundleOptions rest_options = bundle_options;
+    rest_options.max_iterations =
+        std::max(1, bundle_options.max_iterations - free_options.max_iterations);
+    SubjectBundleState staged = start_state;
+    summary.free_stage = SolveSubjectBundle(problem, free_options, &staged);
+    summary.free_stage_rest = SolveSubjectBundle(problem, rest_options, &staged);
+    summary.bounded_from_start = summary.bundle;
+    summary.free_stage_kept =
+        summary.free_stage_rest.usable &&
+        (!summary.bundle.usable || summary.free_stage_rest.final_cost < summary.bundle.final_cost);
+    if (summary.free_stage_kept) {
+      summary.bundle = summary.free_stage_rest;
+      state = std::move(staged);
+    }
+  }
   phase("bundle");
   if (!summary.bundle.usable) {
     throw InputError(trials[0].path, "the joint fit",

@@ -22,6 +22,16 @@ std::string JsonVector(const Eigen::Vector3d& v) {
   return JsonArray({JsonNumberExact(v[0]), JsonNumberExact(v[1]), JsonNumberExact(v[2])});
 }
 
+// A joint fit's Ceres figures (the report's "solver" and its stages).
+std::string SolverJson(const SubjectBundleSummary& fit) {
+  return JsonObject()
+      .Add("iterations", fit.iterations)
+      .Add("initial_cost", fit.initial_cost)
+      .Add("final_cost", fit.final_cost)
+      .Add("report", fit.message)
+      .str();
+}
+
 }  // namespace
 
 std::string SubjectCalibrationSummary::Report() const {
@@ -30,7 +40,15 @@ std::string SubjectCalibrationSummary::Report() const {
       << frames_total << " frames, " << frames_candidates << " with enough markers, " << frames_used
       << " fitted; " << num_markers << " markers, " << num_scales << " segment scales"
       << (symmetric ? " (symmetric)" : "") << "\n";
-  out << "  joint fit: " << bundle.message << "\n";
+  if (free_stage.iterations > 0) {  // two fits, the lower cost kept
+    out << "  joint fit bounded by the joint limits from the start"
+        << (free_stage_kept ? "" : " (kept)") << ": " << bounded_from_start.message << "\n";
+    out << "  joint fit first without the bound: " << free_stage.message << "\n";
+    out << "    then bounded" << (free_stage_kept ? " (kept)" : "") << ": "
+        << free_stage_rest.message << "\n";
+  } else {
+    out << "  joint fit: " << bundle.message << "\n";
+  }
   out << "  residual RMS: template " << Mm(template_rms_m) << " mm -> calibrated "
       << Mm(calibration_rms_m) << " mm on the fitted frames; " << Mm(all_frames_rms_m)
       << " mm RMS, " << Mm(all_frames_max_m) << " mm max over all usable frames (IK)\n";
@@ -85,12 +103,13 @@ JsonObject SubjectCalibrationSummary::AsJsonObject() const {
   json.Add("template", template_name).Add("trials", num_trials).Add("frames_total", frames_total);
   json.Add("frames_candidates", frames_candidates).Add("frames_used", frames_used);
   json.AddBool("symmetric", symmetric);
-  json.AddJson("solver", JsonObject()
-                             .Add("iterations", bundle.iterations)
-                             .Add("initial_cost", bundle.initial_cost)
-                             .Add("final_cost", bundle.final_cost)
-                             .Add("report", bundle.message)
-                             .str());
+  json.AddJson("solver", SolverJson(bundle));
+  if (free_stage.iterations > 0) {
+    json.AddBool("free_stage_kept", free_stage_kept);
+    json.AddJson("solver_bounded_from_start", SolverJson(bounded_from_start));
+    json.AddJson("solver_free_stage", SolverJson(free_stage));
+    json.AddJson("solver_free_stage_rest", SolverJson(free_stage_rest));
+  }
   json.Add("template_rms_m", template_rms_m).Add("calibration_rms_m", calibration_rms_m);
   json.Add("all_frames_rms_m", all_frames_rms_m).Add("all_frames_max_m", all_frames_max_m);
   std::vector<std::string> segment_json;

@@ -581,6 +581,52 @@ TEST(SubjectCalibration, WidensAJointLimitTheTrialPressesAgainst) {
   EXPECT_GT(kept.summary.all_frames_rms_m, result.summary.all_frames_rms_m);
 }
 
+// nick_squat's case (tests/e2e/label_real): a links-only forearm and hand
+// (every marker below the elbow placed by the data), the elbow held near its
+// limit through the trial, the template off by the issue's +-15 % and +-4 cm.
+// Bounded by the limits from the IK's start the joint fit crawls (the
+// data-placed offsets and the elbow angles must turn together along the
+// limit); the fit that starts free and is bounded after gets further in the
+// same iterations and is the one kept. Measured (seeds 41, both arm holds):
+// all frames 2.2-2.6 mm kept, 3.1-3.6 mm bounded from the start.
+TEST(SubjectCalibration, AFitStartedFreeOfTheLimitsIsKeptWhereItGetsFurther) {
+  const Model truth = Human41();
+  SubjectTemplate subject_template = test::PerturbedTemplate(truth, 41, 0.15, 0.04);
+  LeaveSixOffsetsOut(&subject_template);
+  for (const char* name : {"RFRM", "RWRA", "RWRB", "RFIN", "LWRA", "LWRB", "LFIN"}) {
+    const int m = subject_template.model.FindMarker(name);
+    subject_template.model.mutable_marker(m).marker_in_link.setZero();
+    subject_template.offset_known[m] = 0;
+  }
+  Eigen::MatrixXd motion = RangeOfMotion(truth, test::kSanitized ? 2.0 : 4.0, 42);
+  const int elbow = DofIndex(truth, "elbow_r.angle");
+  ASSERT_GE(elbow, 0);
+  for (int t = 0; t < motion.rows(); ++t) {  // nearly straight, 0.03 rad from the limit
+    motion(t, elbow) = truth.dof(elbow).lower + 0.03 + 0.02 * std::sin(0.1 * t);
+  }
+  const std::vector<TrialMarkers> trials = {Observe(truth, motion, 0.001, 14)};
+  SubjectCalibrationOptions options;
+  options.bundle.threads = 2;
+  options.max_frames = test::kSanitized ? 30 : 60;
+  options.bundle.max_iterations = 20;  // devset.sh's budget
+  const SubjectCalibrationResult result = CalibrateSubject(subject_template, trials, options);
+  const std::string report = result.summary.Report();
+  std::fprintf(stderr, "%s\n", report.c_str());
+
+  EXPECT_GT(result.summary.free_stage.iterations, 0);
+  EXPECT_TRUE(result.summary.free_stage_kept);
+  EXPECT_LT(result.summary.bundle.final_cost, result.summary.bounded_from_start.final_cost);
+  EXPECT_NE(report.find("first without the bound"), std::string::npos);
+  EXPECT_NE(result.summary.Json().find("\"free_stage_kept\": true"), std::string::npos);
+  if (test::kSanitized) return;  // the accuracy: Release only
+  EXPECT_LT(result.summary.all_frames_rms_m,
+            0.0027);  // 3D noise 1.73 mm; bounded from the start 3.1
+  EXPECT_LT(result.summary.calibration_rms_m, 0.0027);
+
+  options.free_stage_fraction = 1;
+  EXPECT_THROW(options.Validate(), UsageError);
+}
+
 TEST(SubjectCalibration, AStaticTrialLeavesTheLengthsUndetermined) {
   const Model truth = Human41();
   const SubjectTemplate subject_template = Perturb(truth, 31);
