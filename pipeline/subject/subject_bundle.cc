@@ -551,6 +551,7 @@ SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,
   summary.initial_cost = ceres_summary.initial_cost;
   summary.final_cost = ceres_summary.final_cost;
   summary.usable = ceres_summary.IsSolutionUsable();
+  summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
   summary.message = ceres_summary.BriefReport();
   return summary;
 }

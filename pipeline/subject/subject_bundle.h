@@ -65,7 +65,8 @@ struct SubjectBundleSummary {
   double initial_cost = 0;
   double final_cost = 0;
   bool usable = false;
-  std::string message;  // Ceres' brief report
+  bool converged = false;  // met a tolerance (not stopped by max_iterations)
+  std::string message;     // Ceres' brief report
 };
 
 SubjectBundleSummary SolveSubjectBundle(const SubjectBundleProblem& problem,

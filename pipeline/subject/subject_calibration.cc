@@ -258,14 +258,15 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   // With the bound, the fit from the IK's start can crawl (nick_squat's
   // right arm: cost 40.7k -> 7.1k in 20 iterations, 5.2k in 100; all frames
   // 34 mm), as the data-placed offsets and the poses must turn together
-  // along the limits; free, the same start falls to 3.9k in 20. So a second
-  // fit runs from a stage without the bound (free_stage_fraction of the
-  // iterations, the rest bounded), and the one with the lower bounded cost
-  // is kept: the free stage can also leave a links-only forearm turned past
-  // a limit that the bounded rest does not undo (btk_sprint_start: fitted
-  // frames 8.7 -> 19 mm), where the fit from the start is the better one.
+  // along the limits; free, the same start falls to 3.9k in 20. So where
+  // the bounded fit stops unconverged, a second fit runs from a stage without
+  // the bound (free_stage_fraction of the iterations, the rest bounded), and
+  // the one with the lower bounded cost is kept: the free stage can also leave a links-only forearm
+  // turned past a limit that the bounded rest does not undo (btk_sprint_start: fitted frames 8.7 ->
+  // 19 mm), where the fit from the start is the better one.
   summary.bundle = SolveSubjectBundle(problem, bundle_options, &state);
-  if (bundle_options.limit_sigma > 0 && options.free_stage_fraction > 0) {
+  if (bundle_options.limit_sigma > 0 && options.free_stage_fraction > 0 &&
+      !summary.bundle.converged) {
     SubjectBundleOptions free_options = bundle_options;
     free_options.limit_sigma = 0;
     free_options.max_iterations = std::max(

@@ -49,10 +49,10 @@ struct SubjectCalibrationOptions {
   // Limits the trial presses against are widened (subject_limits.h), where
   // the joint fit bounds the poses by them (limit_sigma, links-only sets).
   LimitWideningOptions widen_limits;
-  // Where the joint fit bounds the poses by the limits, a second fit starts
-  // with this fraction of bundle.max_iterations without the bound and gives
-  // the rest to the bounded fit from there; the fit with the lower bounded
-  // cost is kept (0: only the fit bounded from the start).
+  // Where the joint fit bounds the poses by the limits and stops unconverged,
+  // a second fit starts with this fraction of bundle.max_iterations without
+  // the bound and gives the rest to the bounded fit from there; the fit with
+  // the lower bounded cost is kept (0: only the fit bounded from the start).
   double free_stage_fraction = 0.5;
 
   // Throws UsageError naming the option and the rule it breaks.
@@ -98,9 +98,10 @@ struct SubjectCalibrationSummary {
   int num_markers = 0;
   bool symmetric = false;
   SubjectBundleSummary bundle;  // the joint fit kept (with a free stage: its bounded rest)
-  // Where the poses are bound by the limits (free_stage_fraction > 0): the
-  // fit bounded from the start, the second fit's stage without the bound and
-  // its bounded rest, and whether the second was kept (the lower cost).
+  // Where the poses are bound by the limits and the first fit stopped
+  // unconverged (free_stage_fraction > 0): the fit bounded from the start,
+  // the second fit's stage without the bound and its bounded rest, and
+  // whether the second was kept (the lower cost).
   SubjectBundleSummary bounded_from_start, free_stage, free_stage_rest;
   bool free_stage_kept = false;
   double template_rms_m = 0;     // IK with the template, calibration frames
