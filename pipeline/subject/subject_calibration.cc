@@ -261,9 +261,10 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   // along the limits; free, the same start falls to 3.9k in 20. So where
   // the bounded fit stops unconverged, a second fit runs from a stage without
   // the bound (free_stage_fraction of the iterations, the rest bounded), and
-  // the one with the lower bounded cost is kept: the free stage can also leave a links-only forearm
-  // turned past a limit that the bounded rest does not undo (btk_sprint_start: fitted frames 8.7 ->
-  // 19 mm), where the fit from the start is the better one.
+  // the one with the lower bounded cost is kept: the free stage can also
+  // leave a links-only forearm turned past a limit that the bounded rest
+  // does not undo (btk_sprint_start, kept always: fitted frames 8.7 -> 19
+  // mm), where the fit from the start is the better one.
   summary.bundle = SolveSubjectBundle(problem, bundle_options, &state);
   if (bundle_options.limit_sigma > 0 && options.free_stage_fraction > 0 &&
       !summary.bundle.converged) {
