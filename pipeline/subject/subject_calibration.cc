@@ -116,6 +116,8 @@ void SubjectCalibrationOptions::Validate() const {
   if (!(free_stage_fraction >= 0 && free_stage_fraction < 1)) {
     throw UsageError("free_stage_fraction must be in [0, 1) (0: no free stage)");
   }
+  if (free_stage_screen_iterations < 2)
+    throw UsageError("free_stage_screen_iterations must be >= 2");
   widen_limits.Validate();
   if (bundle.max_iterations < 1) throw UsageError("--max-iterations must be at least 1");
 }
@@ -268,18 +270,39 @@ SubjectCalibrationResult CalibrateSubject(const SubjectTemplate& subject_templat
   summary.bundle = SolveSubjectBundle(problem, bundle_options, &state);
   if (bundle_options.limit_sigma > 0 && options.free_stage_fraction > 0 &&
       !summary.bundle.converged) {
+    const int screen_iterations =
+        std::min(bundle_options.max_iterations, options.free_stage_screen_iterations);
     SubjectBundleOptions free_options = bundle_options;
     free_options.limit_sigma = 0;
-    free_options.max_iterations = std::max(
-        1,
-        static_cast<int>(std::lround(options.free_stage_fraction * bundle_options.max_iterations)));
+    free_options.max_iterations =
+        std::max(1, static_cast<int>(std::lround(options.free_stage_fraction * screen_iterations)));
     SubjectBundleOptions rest_options = bundle_options;
-    rest_options.max_iterations =
-        std::max(1, bundle_options.max_iterations - free_options.max_iterations);
+    rest_options.max_iterations = std::max(1, screen_iterations - free_options.max_iterations);
     SubjectBundleState staged = start_state;
     summary.free_stage = SolveSubjectBundle(problem, free_options, &staged);
     summary.free_stage_rest = SolveSubjectBundle(problem, rest_options, &staged);
     summary.bounded_from_start = summary.bundle;
+    // The screen ahead of where the first fit ended: the rest of the budget
+    // goes on bounded from there. Behind, it stops (the bounded fit only
+    // goes down, but the first fit had the whole budget to get where it is).
+    const int used = free_options.max_iterations + rest_options.max_iterations;
+    const bool ahead =
+        summary.free_stage_rest.usable &&
+        (!summary.bundle.usable || summary.free_stage_rest.final_cost < summary.bundle.final_cost);
+    summary.free_stage_screened = used < bundle_options.max_iterations && !ahead;
+    if (used < bundle_options.max_iterations && ahead && !summary.free_stage_rest.converged) {
+      SubjectBundleOptions more_options = bundle_options;
+      more_options.max_iterations = bundle_options.max_iterations - used;
+      SubjectBundleState more = staged;
+      const SubjectBundleSummary more_summary = SolveSubjectBundle(problem, more_options, &more);
+      if (more_summary.usable) {
+        summary.free_stage_rest.iterations += more_summary.iterations;
+        summary.free_stage_rest.final_cost = more_summary.final_cost;
+        summary.free_stage_rest.converged = more_summary.converged;
+        summary.free_stage_rest.message = more_summary.message;
+        staged = std::move(more);
+      }
+    }
     summary.free_stage_kept =
         summary.free_stage_rest.usable &&
         (!summary.bundle.usable || summary.free_stage_rest.final_cost < summary.bundle.final_cost);

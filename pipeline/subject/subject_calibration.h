@@ -54,6 +54,14 @@ struct SubjectCalibrationOptions {
   // the bound and gives the rest to the bounded fit from there; the fit with
   // the lower bounded cost is kept (0: only the fit bounded from the start).
   double free_stage_fraction = 0.5;
+  // The second fit is first run as a screen with at most this many
+  // iterations (free_stage_fraction of them free); only where the screen's
+  // bounded cost is already below the first fit's final cost does it go on
+  // (bounded) to the full bundle.max_iterations. With a budget at or under
+  // it, the screen is the whole second fit. At mc-calibrate's defaults (100
+  // iterations) a second fit that would not be kept (nick_squat) costs 20
+  // iterations, not 100.
+  int free_stage_screen_iterations = 20;
 
   // Throws UsageError naming the option and the rule it breaks.
   void Validate() const;
@@ -104,6 +112,9 @@ struct SubjectCalibrationSummary {
   // whether the second was kept (the lower cost).
   SubjectBundleSummary bounded_from_start, free_stage, free_stage_rest;
   bool free_stage_kept = false;
+  // The second fit stopped at its screen (free_stage_screen_iterations):
+  // behind the first fit there; free_stage_rest is the screen's.
+  bool free_stage_screened = false;
   double template_rms_m = 0;     // IK with the template, calibration frames
   double calibration_rms_m = 0;  // the joint fit, calibration frames
   double all_frames_rms_m = 0;   // IK with the calibrated model, all usable frames

@@ -44,7 +44,8 @@ std::string SubjectCalibrationSummary::Report() const {
     out << "  joint fit bounded by the joint limits from the start"
         << (free_stage_kept ? "" : " (kept)") << ": " << bounded_from_start.message << "\n";
     out << "  joint fit first without the bound: " << free_stage.message << "\n";
-    out << "    then bounded" << (free_stage_kept ? " (kept)" : "") << ": "
+    out << "    then bounded" << (free_stage_kept ? " (kept)" : "")
+        << (free_stage_screened ? " (screen only: behind the first fit)" : "") << ": "
         << free_stage_rest.message << "\n";
   } else {
     out << "  joint fit: " << bundle.message << "\n";
@@ -106,6 +107,7 @@ JsonObject SubjectCalibrationSummary::AsJsonObject() const {
   json.AddJson("solver", SolverJson(bundle));
   if (free_stage.iterations > 0) {
     json.AddBool("free_stage_kept", free_stage_kept);
+    json.AddBool("free_stage_screened", free_stage_screened);
     json.AddJson("solver_bounded_from_start", SolverJson(bounded_from_start));
     json.AddJson("solver_free_stage", SolverJson(free_stage));
     json.AddJson("solver_free_stage_rest", SolverJson(free_stage_rest));

@@ -623,6 +623,24 @@ TEST(SubjectCalibration, AFitStartedFreeOfTheLimitsIsKeptWhereItGetsFurther) {
             0.0027);  // 3D noise 1.73 mm; bounded from the start 3.1
   EXPECT_LT(result.summary.calibration_rms_m, 0.0027);
 
+  // A screen shorter than the budget: the second fit stops at it (behind
+  // the first fit there, not kept) or goes on to the whole budget.
+  options.free_stage_screen_iterations = 10;
+  const SubjectCalibrationResult screened = CalibrateSubject(subject_template, trials, options);
+  EXPECT_LE(screened.summary.free_stage.iterations, 5 + 1);  // Ceres counts the start
+  EXPECT_EQ(screened.summary.bounded_from_start.final_cost,
+            result.summary.bounded_from_start.final_cost);
+  EXPECT_LE(screened.summary.bundle.final_cost, screened.summary.bounded_from_start.final_cost);
+  if (screened.summary.free_stage_screened) {
+    EXPECT_FALSE(screened.summary.free_stage_kept);
+    EXPECT_LE(screened.summary.free_stage_rest.iterations, 5 + 1);
+  } else {
+    EXPECT_GT(screened.summary.free_stage_rest.iterations, 5 + 1);
+  }
+
+  options.free_stage_screen_iterations = 1;
+  EXPECT_THROW(options.Validate(), UsageError);
+  options.free_stage_screen_iterations = 20;
   options.free_stage_fraction = 1;
   EXPECT_THROW(options.Validate(), UsageError);
 }
