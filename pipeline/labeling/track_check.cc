@@ -488,7 +488,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
         // Candidates: the wanting tracks, then the held point's.
         double best = kInf, second = kInf;
         size_t winner = d1;  // d1: the held point
-        int most_votes = 0;
+        int most_votes = 0, other_votes = 0;
         for (size_t d = d0; d <= d1; ++d) {
           if (d == d1 && !held_wanted) break;
           const int k = d < d1 ? desires[d].track : held_track;
@@ -500,14 +500,30 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
             second = misfit;
           }
         }
+        for (size_t d = d0; d <= d1; ++d) {
+          if (d == d1 && !held_wanted) break;
+          if (d == winner) continue;
+          other_votes =
+              std::max(other_votes, majority_votes[d < d1 ? desires[d].track : held_track]);
+        }
         // A track that holds the marker far less often than another is
         // not made its track by the geometry alone: a skin marker drifts
         // from its calibrated distances (pycgm's RTHI, 15 mm from its
         // distance to RKNE for 10 frames, its own track held in 279 of 307
         // frames) where a foreign point may keep them.
         const int winner_votes = majority_votes[winner < d1 ? desires[winner].track : held_track];
-        if (std::isfinite(best) && second >= options.rigid_ratio * best + options.rigid_margin_m &&
-            options.majority_ratio * winner_votes >= most_votes) {
+        // Where the geometry alone does not decide, the track it fits best
+        // still gets the marker when that track also holds it
+        // majority_ratio times as often as every other candidate does: the
+        // two cues agree (pycgm's movement trial, seeds 3 and 4: the toe's
+        // own track, 268-277 votes, 8.1-8.4 mm mean error, against three
+        // foreign trajectories on the forefoot, 12-23 votes, the nearest
+        // 11.2 mm, short of the geometric margin). The heels' near-copies,
+        // which the geometry does not tell apart, stay as they were there.
+        const bool by_geometry = second >= options.rigid_ratio * best + options.rigid_margin_m &&
+                                 options.majority_ratio * winner_votes >= most_votes;
+        const bool by_votes = winner_votes >= options.majority_ratio * other_votes;
+        if (std::isfinite(best) && (by_geometry || by_votes)) {
           for (size_t d = d0; d < d1; ++d) {
             desires[d].rigid = d == winner;
             if (d != winner) desires[d].marker = -1;

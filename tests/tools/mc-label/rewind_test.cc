@@ -358,10 +358,14 @@ bool NothingMovesWithTheRigidMarginOutOfReach(TrackedWalk* walk) {
 // Three tracks want one marker: its own (held in 30 of 40 frames) and two
 // foreign trajectories 60 mm away that it was put on for 5 frames each
 // (pycgm's movement trial: a toe on the wider marker set's points around
-// it, its own track and three foreign ones all voting for it). Votes alone
-// leave a marker two tracks want as it is; the link's rigid geometry (the
-// foreign points 10-45 mm off on average the calibrated distances to the pelvis's other
-// markers) gives it back its own point, and keeps it there where it holds it.
+// it, its own track and three foreign ones all voting for it). The link's
+// rigid geometry (the foreign points 10-45 mm off on average the calibrated
+// distances to the pelvis's other markers) gives it back its own point, and
+// keeps it there where it holds it. Where the geometry alone does not decide
+// (the margin out of reach; pycgm seeds 3 and 4: the toe's own track 8.1-8.4
+// mm mean error against a foreign one's 11.2), the track it fits best still
+// wins when it also holds the marker majority_ratio times as often as every
+// other candidate (30 against 5 frames); with 20 against 10, nothing moves.
 TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
   TrackedWalk walk;
   walk.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
@@ -374,11 +378,25 @@ TEST(LabelTrackCheck, TheLinksRigidGeometryPicksAmongTracksThatWantOneMarker) {
   }
   EXPECT_EQ(summary.exchanged, 10);
   EXPECT_EQ(summary.rigid_decided, TrackedWalk::kFrames);
-  // Without a clear geometric winner (the margin out of reach) nothing moves.
+  // Without a clear geometric winner (the margin out of reach), the best
+  // fitting track that also holds the marker 4 x as often as each other
+  // candidate (30 against 5 frames) gets it back.
   TrackedWalk tied;
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 5, 0);
   tied.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 10, 5);
-  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
+  TrackCheckOptions out_of_reach;
+  out_of_reach.rigid_margin_m = 1;
+  const TrackCheckSummary by_votes = CheckAlongPointTracks(
+      tied.model, tied.points, out_of_reach, TrackerOptions::DefaultIkOptions(), &tied.labels);
+  for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(tied.Label(t, "LFWT"), tied.Truth(t, "LFWT")) << "frame " << t;
+  }
+  EXPECT_EQ(by_votes.exchanged, 10);
+  // With 20 against 10 frames neither cue decides: nothing moves.
+  TrackedWalk even;
+  even.AddFollower("LFWT", Eigen::Vector3d(0, 0.06, 0), 10, 0);
+  even.AddFollower("LFWT", Eigen::Vector3d(0, 0, -0.06), 20, 10);
+  EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&even));
 }
 
 // A link's two markers put on foreign trajectories together for 20 of 40
