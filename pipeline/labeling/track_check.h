@@ -28,7 +28,11 @@
 // its distance to the heel 17 mm short of the model's, pycgm's movement
 // trial), unless another candidate holds the marker majority_ratio times as
 // often (a skin marker drifts from its calibrated distances where a foreign
-// point may keep them). Where the geometry does not tell them apart (a
+// point may keep them). Where the geometry names no clear winner, the track
+// it fits best still gets the marker when that track also holds it
+// majority_ratio times as often as every other candidate (pycgm's toe at the
+// trial's start: its own track, 277 votes, 8.4 mm, against foreign ones of
+// 12-16 votes, the nearest 11.2 mm). Where neither decides (a
 // heel's near-copy, a second reconstruction of the heel marker 0-23 mm
 // from it, keeps the heel-toe distance as well as the heel does), the
 // marker keeps its point, unless the other track holds the marker
