@@ -17,8 +17,10 @@
 # failed, at which stage, the tool's error message and its log.
 #
 # Goals: all (the default: exports), centroids, points, labels, pose, exports
-# (each: every trial up to that stage, then the summary), report (the summary
-# only), list (the trials found). Variables on the command line: DIR (required),
+# (each: every trial up to that stage, then the summary), subjects (the subject
+# models the session's trials make from their points: MODEL = TRIAL.subject.yaml),
+# report (the summary only), list (the trials found), paths and subject-paths
+# (absolute trial paths, for scripts/slurm/submit). Variables on the command line: DIR (required),
 # TRIALS (a subset: "trial01 trial03"), CONFIG, any setting of the config.
 #
 # Recipes run inside DIR with file names relative to it and the tools found
@@ -89,6 +91,9 @@ CONFIG_DEP := $(wildcard $(CONFIG))
 setting = $(if $(filter undefined,$(origin $(1).$(2))),$($(2)),$($(1).$(2)))
 # A path from the config, as make sees it (relative ones are relative to DIR).
 in_dir = $(if $(filter /%,$(1)),$(1),$(DIR)/$(1))
+# A trial's config paths as the tool sees it (it runs in DIR): as written.
+calib_of = $(call setting,$(1),CALIB)
+model_of = $(call setting,$(1),MODEL)
 log_dir := $(call in_dir,$(LOG_DIR))
 tool_dir := $(abspath $(BIN))
 
@@ -103,6 +108,12 @@ found_trials := $(sort $(foreach e,$(STAGE_EXTS),\
   $(patsubst $(DIR)/%.$(e).h5,%,$(wildcard $(DIR)/*.$(e).h5))))
 TRIALS = $(found_trials)
 missing_trials := $(filter-out $(found_trials),$(TRIALS))
+# The subject models that the session's trials are labeled with and that one of
+# its trials makes from its own points (MODEL = CALIB_TRIAL.subject.yaml; the
+# rule below): every trial's MODEL, not only TRIALS', since a chunk of a SLURM
+# array may not hold the calibration trial.
+subject_models := $(sort $(filter $(foreach t,$(found_trials),$(DIR)/$(t).subject.yaml),\
+  $(foreach t,$(found_trials),$(call in_dir,$(call model_of,$(t))))))
 ifneq ($(missing_trials),)
 $(error TRIALS names $(missing_trials), but $(DIR) has no TRIAL.frames.h5 (or later stage file) for it)
 endif
@@ -131,12 +142,13 @@ goal_files.points = $(call stage_file,$(1),m3d)
 goal_files.labels = $(call stage_file,$(1),labels)
 goal_files.pose = $(call stage_file,$(1),pose)
 goal_files.exports = $(call stage_file,$(1),pose) $(call export_files,$(1))
-GOALS := centroids points labels pose exports
+goal_files.subjects = $(filter $(DIR)/$(1).subject.yaml,$(subject_models))
+GOALS := subjects centroids points labels pose exports
 
 # ---- Goals: the real work in a sub-make (so that -k, -j and the jobserver
 # apply to it), then the summary, then the sub-make's status.
 .DEFAULT_GOAL := all
-.PHONY: all report list paths $(GOALS) $(addprefix build-,$(GOALS)) $(addprefix report-,$(GOALS))
+.PHONY: all report list paths subject-paths $(GOALS) $(addprefix build-,$(GOALS)) $(addprefix report-,$(GOALS))
 all: exports
 
 $(GOALS):
@@ -179,6 +191,11 @@ list:
 paths:
 	@$(foreach t,$(TRIALS),echo "$(abspath $(DIR)/$(t))";) true
 
+# The trials that make a subject model the session needs (the `subjects` goal's
+# trials), as absolute paths: scripts/slurm/submit makes those models first.
+subject-paths:
+	@$(foreach m,$(subject_models),echo "$(abspath $(m:.subject.yaml=))";) true
+
 # ---- One stage of one trial: $(call stage,NAME,COMMAND). COMMAND runs in DIR
 # with the tools on PATH; its stdout and stderr go to LOG_DIR/TRIAL.NAME.log.
 # On failure LOG_DIR/TRIAL.NAME.failed says what failed and why (the report
@@ -192,6 +209,7 @@ stages_from.label := label solve bvh c3d
 stages_from.solve := solve bvh
 stages_from.bvh := bvh
 stages_from.c3d := c3d
+stages_from.subject := subject
 define stage
 @mkdir -p $(log_dir)
 @rm -f $(foreach x,$(stages_from.$(1)),$(log_dir)/$*.$(x).failed)
@@ -209,9 +227,6 @@ define stage
   exit $$status; fi
 endef
 
-# A config path as the tool sees it (it runs in DIR): as written.
-calib_of = $(call setting,$(1),CALIB)
-model_of = $(call setting,$(1),MODEL)
 threads = --threads $(THREADS)
 
 $(DIR)/%.c2d.h5: $(DIR)/%.frames.h5 $(CONFIG_DEP)

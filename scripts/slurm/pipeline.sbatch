@@ -14,8 +14,8 @@
 #          paths are relative to the list's directory; blank lines and lines
 #          starting with '#' are ignored. Task N takes trials N*CHUNK to
 #          N*CHUNK+CHUNK-1 (0-based, in list order).
-# GOAL     a pipeline.mk goal: all (default), centroids, points, labels, pose,
-#          exports.
+# GOAL     a pipeline.mk goal: all (default), subjects, centroids, points,
+#          labels, pose, exports.
 # SETTING=VALUE  passed to make (THREADS=2, BIN=/opt/mocap/bin, ...).
 #
 # Environment: MC_CHUNK (trials per task, default 1), MC_JOBS (make -j within
@@ -57,8 +57,8 @@ if (($# >= 1)) && [[ $1 != *=* ]]; then
   shift
 fi
 case $goal in
-  all | centroids | points | labels | pose | exports) ;;
-  *) usage "unknown goal '$goal' (all, centroids, points, labels, pose or exports)" ;;
+  all | subjects | centroids | points | labels | pose | exports) ;;
+  *) usage "unknown goal '$goal' (all, subjects, centroids, points, labels, pose or exports)" ;;
 esac
 for setting in "$@"; do
   [[ $setting == [A-Za-z_]*=* ]] || usage "'$setting' is not SETTING=VALUE"

@@ -84,3 +84,25 @@ outputs_of() {
     *) echo "$1.c2d.h5 $1.m3d.h5 $1.labels.h5 $1.pose.h5 $1.bvh $1.c3d" ;;
   esac
 }
+
+# make_subject_session DIR: a session of a new subject with no model yet:
+# calib0 (1.5 s of mixed motion) and walk6 (0.5 s), both from unlabeled points
+# (mc-synth's, as a triangulation would give them), and a config that names
+# calib0's model, made from its points with human41 as the template.
+make_subject_session() {
+  local dir=$1
+  mkdir -p "$dir" || return 1
+  "$bin/mc-synth" -q --threads 1 --model human41 --motion mix --seed 11 --duration-s 1.5 \
+    --points-out "$dir/calib0.m3d.h5" || return 1
+  "$bin/mc-synth" -q --threads 1 --model human41 --motion walk --seed 6 --duration-s 0.5 \
+    --points-out "$dir/walk6.m3d.h5" || return 1
+  cp "$src/models/human41.yaml" "$dir/template.yaml" || return 1
+  cat >"$dir/pipeline.conf" <<CONF
+BIN = $bin
+THREADS = 1
+MODEL = calib0.subject.yaml
+SUBJECT_TEMPLATE = template.yaml
+SUBJECT_ARGS = --max-frames 40 --max-iterations 10
+EXPORTS = bvh
+CONF
+}

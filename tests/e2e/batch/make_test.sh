@@ -4,7 +4,9 @@
 # log) and leaves no file of it; provenance names no directory; the config,
 # calibration and model are prerequisites; a failing tool leaves nothing under
 # the target's name; the SLURM task script run by hand (no SLURM) makes the
-# same files as make. Run by ctest (MC_SOURCE_DIR, MC_BIN_DIR).
+# same files as make; a new subject's model is made from its calibration
+# trial's points before any trial is labeled with it (and submit --dry-run
+# puts it in an array of its own first). Run by ctest (MC_SOURCE_DIR, MC_BIN_DIR).
 source "$(dirname "$0")/common.sh"
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/mc-batch-make.XXXXXX")
@@ -149,5 +151,53 @@ check "... and its data" contains "$out" "arms3.c2d.h5: /centroids/.* data diffe
 out=$(bash "$src/scripts/slurm/report" "$list" 2>&1)
 check "report over the list names the broken trial" contains "$out" "FAILED broken5: centroid"
 check "... and the trial no task ran" contains "$out" "not made walk1: missing walk1.pose.h5"
+
+
+# ---- A new subject: MODEL names calib0's model, made from its unlabeled points
+# first, then every trial labeled with it.
+n=$work/newsubject
+make_subject_session "$n" || { echo "error: mc-synth failed" >&2; exit 1; }
+out=$("${pipeline[@]}" DIR="$n" subject-paths 2>&1)
+check "subject-paths names the calibration trial" test "$out" = "$n/calib0"
+check "... and nothing in a session whose model is given" test -z "$("${pipeline[@]}" DIR="$s" subject-paths)"
+out=$("${pipeline[@]}" -k DIR="$n/" SUBJECT_TEMPLATE= labels 2>&1)
+echo "$out"
+check "without a template the subject is not made" test ! -e "$n/calib0.subject.yaml"
+check "... and make says which setting to give" contains "$out" \
+  "subject: calib0.subject.yaml is absent: set SUBJECT_TEMPLATE = TEMPLATE.yaml"
+check "... and the summary names it" contains "$out" "FAILED calib0: subject"
+check "... and labels nothing" test ! -e "$n/walk6.labels.h5"
+out=$("${pipeline[@]}" -j 2 -k DIR="$n/" 2>&1)
+status=$?
+echo "$out"
+check "make makes the subject, then labels and solves both trials" test "$status" -eq 0
+check "... calibrating from calib0's points with the template" contains "$out" \
+  "^\[calib0\] mc-calibrate subject template.yaml --points calib0.m3d.h5 -o calib0.subject.yaml"
+first_label=$(grep -n 'mc-label' <<<"$out" | head -n 1 | cut -d: -f1)
+calibrate=$(grep -n 'mc-calibrate' <<<"$out" | head -n 1 | cut -d: -f1)
+check "... before any labeling" test -n "$first_label" -a "${calibrate:-999}" -lt "${first_label:-0}"
+check "... and labels walk6 with it" contains "$out" "\[walk6\] mc-label walk6.m3d.h5 --model calib0.subject.yaml"
+check "... the earlier failure cleared" test ! -e "$n/logs/calib0.subject.failed"
+check "... the summary counts 2 done" contains "$out" "2 trial\(s\) up to 'exports': 2 done, 0 failed"
+for t in calib0 walk6; do
+  rate=$("$bin/mc-eval" -q --json "$n/$t.labels.h5" 2>/dev/null |
+    /usr/bin/python3 -c 'import json, sys; print(json.load(sys.stdin)["correct_rate_with_point"])')
+  check "$t labeled right with the model found (correct $rate)" \
+    /usr/bin/python3 -c "import sys; sys.exit(0 if float('${rate:-0}') >= 0.999 else 1)"
+done
+out=$("${pipeline[@]}" DIR="$n/" subjects 2>&1)
+check "the subjects goal finds the model up to date" contains "$out" "up to 'subjects': 2 done, 0 failed"
+check "... and runs nothing" test -z "$(grep 'mc-calibrate' <<<"$out")"
+
+out=$("$src/scripts/slurm/submit" --dry-run --chunk 2 "$n" SUBJECT_ARGS=--max-iterations=5 2>&1)
+echo "$out"
+check "submit --dry-run lists the subject models to make first" \
+  test "$(cat "$n/slurm/subjects.txt" 2>/dev/null)" = "$n/calib0"
+check "... as an array of its own, one model per task" \
+  contains "$out" "--array=0-0 --job-name=mc-subject .*pipeline.sbatch $n/slurm/subjects.txt subjects SUBJECT_ARGS=--max-iterations=5"
+check "... which the trials' array waits for" \
+  contains "$out" "--array=0-0 --job-name=mc-pipeline .*--dependency=afterok:JOB_mc-subject --kill-on-invalid-dep=yes"
+out=$("$src/scripts/slurm/submit" --dry-run "$s" 2>&1)
+check "a session whose model is given gets no subject array" test -z "$(grep mc-subject <<<"$out")"
 
 finish

@@ -6,7 +6,10 @@
 # arrays chained by --dependency=aftercorr); every good trial's files must
 # equal those of make -j on a copy of the session, apart from provenance
 # timestamps; the broken trial must be reported with its stage and the tool's
-# message, and its second-stage task cancelled. Run by ctest.
+# message, and its second-stage task cancelled. Then a new subject's session
+# (MODEL = calib0.subject.yaml, made from calib0's points): its model is made
+# by an array of its own before the trials' array, which labels with it and
+# gives the files make -j gives. Run by ctest.
 source "$(dirname "$0")/common.sh"
 
 ((EUID == 0)) || skip "not root: the test cluster runs munged as user munge and slurmd as root"
@@ -80,6 +83,33 @@ out=$("${compare[@]}" "$work/by-make" "$work/by-slurm" "${good[@]}" 2>&1)
 echo "$out"
 check "every good trial's files equal make -j's, apart from provenance timestamps" \
   contains "$out" "compare-outputs: [1-9][0-9]* file\(s\) in both, 0 difference\(s\)"
+
+# A new subject: its model made from the calibration trial's points by an
+# array of its own, which the trials' array waits for.
+make_subject_session "$work/new-by-slurm" || { echo "error: mc-synth failed" >&2; exit 1; }
+cp -r "$work/new-by-slurm" "$work/new-by-make"
+"${pipeline[@]}" -j 2 -k DIR="$work/new-by-make/" >"$work/new-make.log" 2>&1
+check "make -j makes the new subject's session" test $? -eq 0
+out=$("$src/scripts/slurm/submit" --wait "$work/new-by-slurm" 2>&1)
+status=$?
+echo "$out"
+check "submit --wait exits 0 when the subject and every trial are made" test "$status" -eq 0
+subject_job=$(sed -n 's/^submitted job array \([0-9]*\): the subject model(s) of 1 calibration trial(s).*/\1/p' <<<"$out")
+trials_job=$(sed -n 's/^submitted job array \([0-9]*\): 2 trial(s).*/\1/p' <<<"$out")
+check "the subject model's array was submitted before the trials'" test -n "$subject_job" -a -n "$trials_job"
+check "... its task made the model" grep -q "mc-calibrate subject template.yaml --points calib0.m3d.h5" \
+  "$work/new-by-slurm/slurm/logs/mc-subject-${subject_job}_0.out"
+# Had a trials' task started before the model was there, its make would have
+# run mc-calibrate itself.
+check "... and the trials' tasks waited for it: none made it again" \
+  bash -c "! grep -q mc-calibrate $work/new-by-slurm/slurm/logs/mc-pipeline-${trials_job}_*.out"
+check "... and labeled with it" grep -q "mc-label walk6.m3d.h5 --model calib0.subject.yaml" \
+  "$work/new-by-slurm/slurm/logs/mc-pipeline-${trials_job}_1.out"
+check "the summary counts 2 done" contains "$out" "2 trial\(s\) up to 'exports': 2 done, 0 failed"
+out=$("${compare[@]}" "$work/new-by-make" "$work/new-by-slurm" calib0 walk6 2>&1)
+echo "$out"
+check "the new subject's trials equal make -j's" contains "$out" "in both, 0 difference\(s\)"
+check "... and so does its model" cmp -s "$work/new-by-make/calib0.subject.yaml" "$work/new-by-slurm/calib0.subject.yaml"
 
 slurm_cluster_stop
 for pid in "${cluster_pids[@]}"; do
