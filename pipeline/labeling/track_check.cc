@@ -33,6 +33,7 @@ std::vector<int32_t> LinkTracks(const PointsData& points, const TrackCheckOption
   std::vector<Eigen::Vector3d> predicted;
   std::vector<double> gate, best_d, second_d, point_best_d, point_second_d;
   std::vector<int> best_p, point_best_k;
+  std::vector<char> linked, track_linked;
   int next_id = 0;
   for (int64_t t = 0; t < T; ++t) {
     const IndexRange range = points.Points(t);
@@ -45,9 +46,7 @@ std::vector<int32_t> LinkTracks(const PointsData& points, const TrackCheckOption
     }
     open.swap(still_open);
     const int K = static_cast<int>(open.size());
-    predicted.resize(K), gate.resize(K), best_d.assign(K, kInf), second_d.assign(K, kInf);
-    best_p.assign(K, -1);
-    point_best_d.assign(n, kInf), point_second_d.assign(n, kInf), point_best_k.assign(n, -1);
+    predicted.resize(K), gate.resize(K);
     for (int k = 0; k < K; ++k) {
       const double gap = static_cast<double>(t - open[k].last_frame);
       predicted[k] = open[k].last + gap * open[k].step;
@@ -55,36 +54,53 @@ std::vector<int32_t> LinkTracks(const PointsData& points, const TrackCheckOption
                                        options.link_speed_fraction * gap * open[k].step.norm()
                                  : options.first_step_m;
     }
-    for (int k = 0; k < K; ++k) {
-      for (int p = 0; p < n; ++p) {
-        const double d = (x[p] - predicted[k]).norm();
-        if (d < best_d[k]) {
-          second_d[k] = best_d[k], best_d[k] = d, best_p[k] = p;
-        } else if (d < second_d[k]) {
-          second_d[k] = d;
-        }
-        if (d < point_best_d[p]) {
-          point_second_d[p] = point_best_d[p], point_best_d[p] = d, point_best_k[p] = k;
-        } else if (d < point_second_d[p]) {
-          point_second_d[p] = d;
+    // Rounds until nothing more links: a point a track took unambiguously
+    // is no rival for the other tracks in the next round, nor that track
+    // for the other points. A marker's new track has no velocity for its
+    // first step, so a point the marker's whole step away is its nearest;
+    // a foreign trajectory beside it (pycgm's movement trial: a wider
+    // marker set's forefoot point 39-68 mm from a toe or heel, its own
+    // track predicted within a millimetre) was within link_ratio of that
+    // step, and the marker's own points stayed one-frame tracks that no
+    // rule below could see, while the foreign track voted for the marker.
+    linked.assign(n, 0);
+    track_linked.assign(K, 0);
+    for (bool again = true; again;) {
+      again = false;
+      best_d.assign(K, kInf), second_d.assign(K, kInf), best_p.assign(K, -1);
+      point_best_d.assign(n, kInf), point_second_d.assign(n, kInf), point_best_k.assign(n, -1);
+      for (int k = 0; k < K; ++k) {
+        if (track_linked[k]) continue;
+        for (int p = 0; p < n; ++p) {
+          if (linked[p]) continue;
+          const double d = (x[p] - predicted[k]).norm();
+          if (d < best_d[k]) {
+            second_d[k] = best_d[k], best_d[k] = d, best_p[k] = p;
+          } else if (d < second_d[k]) {
+            second_d[k] = d;
+          }
+          if (d < point_best_d[p]) {
+            point_second_d[p] = point_best_d[p], point_best_d[p] = d, point_best_k[p] = k;
+          } else if (d < point_second_d[p]) {
+            point_second_d[p] = d;
+          }
         }
       }
-    }
-    std::vector<char> linked(n, 0);
-    for (int k = 0; k < K; ++k) {
-      const int p = best_p[k];
-      if (p < 0 || point_best_k[p] != k || best_d[k] > gate[k]) continue;
-      const double d = std::max(best_d[k], 1e-4);
-      if (second_d[k] < options.link_ratio * d || point_second_d[p] < options.link_ratio * d) {
-        continue;
+      for (int k = 0; k < K; ++k) {
+        const int p = best_p[k];
+        if (track_linked[k] || p < 0 || point_best_k[p] != k || best_d[k] > gate[k]) continue;
+        const double d = std::max(best_d[k], 1e-4);
+        if (second_d[k] < options.link_ratio * d || point_second_d[p] < options.link_ratio * d) {
+          continue;
+        }
+        linked[p] = 1, track_linked[k] = 1, again = true;
+        track_of_point[range.begin + p] = open[k].id;
+        const double gap = static_cast<double>(t - open[k].last_frame);
+        open[k].step = (x[p] - open[k].last) / gap;
+        open[k].has_step = true;
+        open[k].last = x[p];
+        open[k].last_frame = t;
       }
-      linked[p] = 1;
-      track_of_point[range.begin + p] = open[k].id;
-      const double gap = static_cast<double>(t - open[k].last_frame);
-      open[k].step = (x[p] - open[k].last) / gap;
-      open[k].has_step = true;
-      open[k].last = x[p];
-      open[k].last_frame = t;
     }
     for (int p = 0; p < n; ++p) {
       if (linked[p]) continue;

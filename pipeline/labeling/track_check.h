@@ -5,7 +5,9 @@
 // cue the tracker does not use (it predicts poses, not points). The points
 // are linked frame to frame into tracks where the link is unambiguous
 // (constant velocity, a gate, the nearest candidate much nearer than the
-// second, both ways; a track may bridge a short gap), and each track votes
+// second, both ways, among the points and tracks not linked yet in the
+// frame: links are made in rounds until none is left to make; a track may
+// bridge a short gap), and each track votes
 // for the marker that holds most of its frames. Where a strong majority
 // exists:
 //   - frames of the track left unlabeled get the majority's marker (a

@@ -441,6 +441,28 @@ TEST(LabelTrackCheck, TwoMarkersOfALinkOnForeignTracksAreDecidedTogether) {
   EXPECT_TRUE(NothingMovesWithTheRigidMarginOutOfReach(&tied));
 }
 
+// A toe's own point back from hiding beside a trajectory the model has no
+// marker for, 39 mm away, that moves with the foot (pycgm's movement trial:
+// a wider marker set's forefoot point) and was tracked while the toe was
+// hidden: the toe's new track's first step (20 mm, no velocity yet) has the
+// foreign point within link_ratio of it, so in one round of linking it never
+// links and the toe's own points stay one-frame tracks that no rule sees.
+// A point the foreign track took unambiguously is no rival in the next
+// round: the toe's own track forms, and the 5 frames the tracker put the
+// toe on the foreign point go back to its own.
+TEST(LabelTrackCheck, AMarkersOwnTrackFormsBesideATrackedForeignPoint) {
+  TrackedWalk walk;
+  walk.AddFollower("LTOE", Eigen::Vector3d(0, 0.039, 0), 25, 20);
+  for (int64_t t = 0; t < 3; ++t) walk.Hide(t, "LTOE");
+  const TrackCheckSummary summary =
+      CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(),
+                            TrackerOptions::DefaultIkOptions(), &walk.labels);
+  for (int64_t t = 3; t < TrackedWalk::kFrames; ++t) {
+    EXPECT_EQ(walk.Label(t, "LTOE"), walk.Truth(t, "LTOE")) << "frame " << t;
+  }
+  EXPECT_EQ(summary.exchanged, 5);
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
