@@ -14,6 +14,7 @@
 #include "core/util/options_check.h"
 #include "core/util/statistics.h"
 #include "pipeline/labeling/start.h"
+#include "pipeline/subject/subject_links_only.h"
 
 namespace mc {
 namespace {
@@ -579,6 +580,8 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
                                                    const SubjectFromPointsOptions& options) {
   options.Validate();
   if (points_trials.empty()) throw UsageError("give at least one --points trial");
+  // Links-only markers: the start needs enough markers with offsets.
+  CheckLinksOnlyStart(subject_template);
   const auto begin_time = std::chrono::steady_clock::now();
   SubjectFromPointsSummary summary;
   const Model& raw = subject_template.model;

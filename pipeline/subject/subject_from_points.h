@@ -158,7 +158,8 @@ struct SubjectFromPointsResult {
   SubjectFromPointsSummary summary;
 };
 
-// Throws InputError naming the trial when its points are in the wrong unit
+// Throws InputError naming the marker set when too few of its markers give an
+// offset to start from (subject_links_only.h), naming the trial when its points are in the wrong unit
 // (the cloud is not 0.5-2 times the template's height), when no subject fits
 // (the labeler never starts), or when the calibration finds no usable frame.
 SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subject_template,

@@ -81,6 +81,7 @@ void ParseSubjectMarkerSet(const std::string& text, const std::string& source_na
   model.ClearMarkers();
   for (Marker& marker : markers) model.AddMarker(std::move(marker));
   subject_template->offset_known = std::move(known);
+  subject_template->markers_source = source_name;
 }
 
 void ReadSubjectMarkerSet(const std::string& path, SubjectTemplate* subject_template) {
@@ -104,6 +105,7 @@ SubjectTemplate LoadSubjectTemplate(const std::string& template_path,
     result.model = ReadModelFile(template_path);
   }
   result.offset_known.assign(result.model.num_markers(), 1);
+  result.markers_source = template_path;
   if (!markers_path.empty()) ReadSubjectMarkerSet(markers_path, &result);
   if (result.model.num_markers() == 0) {
     throw InputError(template_path, "markers", "the template has no markers",

@@ -16,6 +16,9 @@ struct SubjectTemplate {
   // Per model marker: whether the template or marker set gave its offset
   // (else it is zero until the data place it).
   std::vector<char> offset_known;
+  // Where the markers came from, for messages: the marker set's file (or
+  // source name), else the template's; empty when built in code.
+  std::string markers_source;
 };
 
 // Reads TEMPLATE (*.yaml: mc.model; *.bvh: ModelFromBvh with world_up z and

@@ -27,6 +27,7 @@
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
 #include "pipeline/labeling/label.h"
+#include "pipeline/subject/subject_links_only.h"
 #include "pipeline/subject/subject_mirror.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
@@ -374,6 +375,74 @@ TEST(SubjectFromPointsBadInput, PointsInMillimetresAndATrialNoSubjectFits) {
   });
   EXPECT_EQ(none.file(), points_path);
   EXPECT_CONTAINS(none.problem(), "no subject fits");
+}
+
+// A marker set that leaves offsets out (links only) where the markers with
+// offsets cannot start the labeler: all of them, or a link chain with none
+// (human41's left forearm and hand). A clear error naming the set, the links
+// and their markers, exit 1, nothing written; a links-only marker on a link
+// the others place (LUPA beside LELB) starts.
+std::string WithoutOffsets(const std::vector<std::string>& names) {
+  std::string set = test::ReadTextFile(Models("human41.markers40.yaml"));
+  for (const std::string& name : names) {
+    const size_t at = set.find("{name: " + name + ",");
+    EXPECT_NE(at, std::string::npos) << name;
+    const size_t offset = set.find(", offset:", at);
+    set.erase(offset, set.find('}', at) - offset);
+  }
+  return set;
+}
+
+TEST(SubjectFromPointsBadInput, TooFewMarkersWithOffsetsToStartAreNamed) {
+  test::TempDir dir;
+  const std::string points_path = dir.File("t.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --duration 0.3 --points " +
+          points_path);
+  const Model human41 = ReadModelFile(Models("human41.yaml"));
+  std::vector<std::string> all;
+  for (const Marker& marker : human41.markers()) all.push_back(marker.name);
+  const std::string out = dir.File("subject.yaml"), labels = dir.File("t.labels.h5"),
+                    report = dir.File("r.json");
+  const auto calibrate = [&](const std::string& set) {
+    return test::RunCommand(test::ToolPath("mc-calibrate") + " subject " + Models("human41.yaml") +
+                            " --markers " + set + " --points " + points_path + " -o " + out +
+                            " --labels-out " + labels + " --report-out " + report);
+  };
+  test::WriteTextFile(dir.File("links_only.yaml"), WithoutOffsets(all));
+  test::CommandResult run = calibrate(dir.File("links_only.yaml"));
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_CONTAINS(run.err, "links_only.yaml");
+  EXPECT_CONTAINS(run.err, "40 of its 40 markers give only their link");
+  EXPECT_CONTAINS(run.err, "0 give an offset, at least 6 are needed");
+  EXPECT_CONTAINS(run.err, "pelvis (LFWT RFWT LBWT RBWT)");
+  EXPECT_CONTAINS(run.err, "--trial");
+  for (const std::string& path : {out, labels, report}) EXPECT_FALSE(std::filesystem::exists(path));
+
+  test::WriteTextFile(dir.File("arm.yaml"), WithoutOffsets({"LFRM", "LWRA", "LWRB", "LFIN"}));
+  run = calibrate(dir.File("arm.yaml"));
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_CONTAINS(run.err, "arm.yaml");
+  EXPECT_CONTAINS(run.err, "4 of its 40 markers give only their link");
+  EXPECT_CONTAINS(run.err, "elbow_l (LFRM LWRA LWRB), wrist_l (LFIN)");
+  EXPECT_CONTAINS(run.err, "give rough offsets");
+  EXPECT_EQ(run.err.find("at least 6"), std::string::npos) << run.err;
+  for (const std::string& path : {out, labels, report}) EXPECT_FALSE(std::filesystem::exists(path));
+
+  // The rule itself, in process: a links-only marker on a link that markers
+  // with offsets on it or below it place starts (the upper arm and the
+  // clavicle by the forearm's and hand's markers); the whole arm does not.
+  SubjectTemplate placed;
+  placed.model = human41;
+  ParseSubjectMarkerSet(WithoutOffsets({"LUPA", "LELB", "LSHO"}), "placed.yaml", &placed);
+  CheckLinksOnlyStart(placed);
+  EXPECT_EQ(FindLinksOnlyMarkers(placed).markers.size(), 3u);
+  EXPECT_TRUE(FindLinksOnlyMarkers(placed).unplaced_links.empty());
+  ParseSubjectMarkerSet(WithoutOffsets({"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}),
+                        "chain.yaml", &placed);
+  const InputError chain = test::ExpectInputError([&] { CheckLinksOnlyStart(placed); });
+  EXPECT_EQ(chain.file(), "chain.yaml");
+  EXPECT_CONTAINS(chain.problem(), "clavicle_l (LSHO), shoulder_l (LUPA LELB), elbow_l (LFRM LWRA "
+                                   "LWRB), wrist_l (LFIN)");
 }
 
 // The window rule drops outliers only: a ratio under 1 (which would drop
