@@ -10,6 +10,7 @@
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
 #include "core/util/json_object.h"
+#include "core/util/json_text.h"
 #include "core/util/log.h"
 #include "core/util/options_check.h"
 #include "core/util/statistics.h"
@@ -511,6 +512,7 @@ void SubjectFromPointsOptions::Validate() const {
           "window_keep_ratio",
           "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
   mirror.Validate();
+  links_only.Validate();
   Require(window_rank_max_iterations >= 1, "SubjectFromPointsOptions", "window_rank_max_iterations",
           "must be >= 1");
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
@@ -585,12 +587,19 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
   const auto begin_time = std::chrono::steady_clock::now();
   SubjectFromPointsSummary summary;
   const Model& raw = subject_template.model;
+
+  // Links-only markers are left out of the start search, the labeling and
+  // the calibration until they are found (below).
+  const LinksOnlyMarkers links_only = FindLinksOnlyMarkers(subject_template);
+  const SubjectTemplate known =
+      links_only.markers.empty() ? subject_template : WithoutLinksOnlyMarkers(subject_template);
+  const Model& known_model = known.model;
   int weighted = 0;
-  for (const Marker& marker : raw.markers()) weighted += marker.weight > 0;
+  for (const Marker& marker : known_model.markers()) weighted += marker.weight > 0;
 
   // 1. Scale first.
-  SubjectTemplate scaled = subject_template;
-  summary.template_height_m = TemplateHeight(raw);
+  SubjectTemplate scaled = known;
+  summary.template_height_m = TemplateHeight(known_model);
   {
     std::vector<double> heights;
     for (const PointsTrial& trial : points_trials) {
@@ -614,19 +623,66 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
     }
     summary.cloud_height_m = Median(heights, 0.0);
     summary.scale = options.scale_first ? summary.cloud_height_m / summary.template_height_m : 1.0;
-    scaled.model = ScaledModel(raw, summary.scale);
+    scaled.model = ScaledModel(known_model, summary.scale);
   }
 
   // 2-4. Label, calibrate, label again.
   SubjectFromPointsResult result;
   Model model;
   std::vector<LabelsData> previous;
-  Alternate(subject_template, scaled, labeled_trials, points_trials, options, &model, &previous,
-            &summary);
+  Alternate(known, scaled, labeled_trials, points_trials, options, &model, &previous, &summary);
+
+  // The links-only markers among the points no marker holds; those found
+  // join the markers, and the alternation goes on with them (strict gates:
+  // the others are calibrated).
+  std::vector<char> links_only_marker(raw.num_markers(), 0);
+  for (int m : links_only.markers) links_only_marker[m] = 1;
+  if (!links_only.markers.empty()) {
+    std::vector<const PointsData*> points;
+    std::vector<TrialMarkers> confident;
+    for (size_t i = 0; i < points_trials.size(); ++i) {
+      int64_t count = 0;
+      points.push_back(points_trials[i].points);
+      confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
+                                           options.min_confidence, &count));
+    }
+    summary.links_only =
+        FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
+                                  options.calibration.min_marker_fraction, options.links_only,
+                                  options.threads);
+    SubjectTemplate with_found = known;
+    Model start = model;
+    int found = 0;
+    for (size_t k = 0; k < links_only.markers.size(); ++k) {
+      const LinksOnlyMarkerResult& r = summary.links_only[k];
+      if (!r.found) continue;
+      const int m = links_only.markers[k];
+      for (Model* target : {&with_found.model, &start}) {
+        target->mutable_marker(m).weight = raw.marker(m).weight;
+        target->mutable_marker(m).marker_in_link = r.offset;
+      }
+      ++found;
+    }
+    MC_LOG(kDebug) << found << " of " << links_only.markers.size() << " links-only markers found";
+    if (found > 0) {
+      SubjectFromPointsOptions strict = options;
+      strict.loose_accept_gate_m.clear();
+      strict.loose_gate_m.clear();
+      strict.loose_outlier_m.clear();
+      SubjectTemplate start_template = with_found;
+      start_template.model = std::move(start);
+      const size_t before = summary.rounds.size();
+      Alternate(with_found, start_template, labeled_trials, points_trials, strict, &model,
+                &previous, &summary);
+      for (size_t r = before; r < summary.rounds.size(); ++r)
+        summary.rounds[r].round += static_cast<int>(before);
+      summary.links_only_rounds = static_cast<int>(summary.rounds.size() - before);
+    }
+  }
 
   // Markers the labeler (almost) never found: their offsets stay the template's.
   for (int m = 0; m < raw.num_markers(); ++m) {
-    if (raw.marker(m).weight <= 0) continue;
+    if (raw.marker(m).weight <= 0 || links_only_marker[m]) continue;
     bool found = false;
     for (const LabelsData& labels : previous) {
       int64_t count = 0;
@@ -679,6 +735,31 @@ std::string SubjectFromPointsSummary::Report() const {
     out << "  markers never found (offsets held at the template's):";
     for (const std::string& name : markers_not_found) out << " " << name;
     out << "\n";
+  }
+  if (!links_only.empty()) {
+    const int found = static_cast<int>(std::count_if(
+        links_only.begin(), links_only.end(), [](const LinksOnlyMarkerResult& r) { return r.found; }));
+    std::snprintf(line, sizeof(line),
+                  "  links-only markers (no offset in the marker set; left out of the start and "
+                  "the first %zu labelings): %d of %zu found among the points no marker holds "
+                  "(%d labelings with them), %zu undetermined (written with weight 0)\n",
+                  rounds.size() - links_only_rounds, found, links_only.size(), links_only_rounds,
+                  links_only.size() - found);
+    out << line;
+    for (const LinksOnlyMarkerResult& r : links_only) {
+      if (r.found) {
+        std::snprintf(line, sizeof(line),
+                      "    %s (%s): found at [%s %s %s] mm in its link, a point in %.0f %% of the "
+                      "frames searched, spread %s mm\n",
+                      r.name.c_str(), r.link.c_str(), Mm(r.offset.x()).c_str(),
+                      Mm(r.offset.y()).c_str(), Mm(r.offset.z()).c_str(), 100 * r.frame_fraction,
+                      Mm(r.spread_m).c_str());
+      } else {
+        std::snprintf(line, sizeof(line), "    %s (%s): undetermined: %s\n", r.name.c_str(),
+                      r.link.c_str(), r.reason.c_str());
+      }
+      out << line;
+    }
   }
   if (mirror_pairs > 0) {
     int accepted = 0;
@@ -733,6 +814,20 @@ std::string SubjectFromPointsSummary::Json() const {
   from_points.Add("template_height_m", template_height_m).Add("cloud_height_m", cloud_height_m);
   from_points.Add("scale", scale).AddBool("converged", converged).Add("seconds", seconds);
   from_points.AddJson("markers_not_found", JsonStringArray(markers_not_found));
+  std::vector<std::string> links_only_json;
+  for (const LinksOnlyMarkerResult& r : links_only) {
+    JsonObject marker;
+    marker.Add("name", r.name).Add("link", r.link).AddBool("found", r.found);
+    marker.AddJson("offset_m", r.found ? JsonArray({JsonNumberExact(r.offset.x()),
+                                                    JsonNumberExact(r.offset.y()),
+                                                    JsonNumberExact(r.offset.z())})
+                                       : "null");
+    marker.Add("frame_fraction", r.frame_fraction).Add("spread_m", r.spread_m);
+    marker.Add("reason", r.reason);
+    links_only_json.push_back(marker.str());
+  }
+  from_points.AddJson("links_only", JsonArray(links_only_json));
+  from_points.Add("links_only_rounds", links_only_rounds);
   from_points.AddJson("rounds", JsonArray(round_json));
   std::vector<std::string> exchange_json;
   for (const MirrorExchange& e : mirror_exchanges) {

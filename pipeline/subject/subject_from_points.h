@@ -36,6 +36,7 @@
 #include "pipeline/labeling/label.h"
 #include "pipeline/subject/subject_calibration.h"
 #include "pipeline/subject/subject_frames.h"
+#include "pipeline/subject/subject_links_only.h"
 #include "pipeline/subject/subject_mirror.h"
 #include "pipeline/subject/subject_template.h"
 
@@ -109,6 +110,10 @@ struct SubjectFromPointsOptions {
   // A marker labeled in under this fraction of the frames of every trial is
   // reported as not found.
   double found_fraction = 0.05;
+  // Links-only markers (offsets left out): the alternation runs without
+  // them; then each is searched among the points no marker holds, and where
+  // some are found the alternation runs again with them (strict gates).
+  LinksOnlyFindOptions links_only;
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks
@@ -140,6 +145,10 @@ struct SubjectFromPointsSummary {
   std::vector<CalibrationRound> rounds;
   bool converged = false;
   std::vector<std::string> markers_not_found;    // never (or rarely) labeled
+  // The links-only markers, found or not (those not found are written with
+  // weight 0: no offset to label them by).
+  std::vector<LinksOnlyMarkerResult> links_only;
+  int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
   int mirror_pairs = 0;                          // markers with a twin, in pairs
   std::vector<MirrorExchange> mirror_exchanges;  // tried by the mirror check, accepted or not
   std::vector<MirrorSkip> mirror_skipped;        // not recalibrated: refused before, same evidence

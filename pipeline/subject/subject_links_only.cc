@@ -1,6 +1,13 @@
 #include "pipeline/subject/subject_links_only.h"
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
+#include "core/util/options_check.h"
+#include "core/util/statistics.h"
 
 namespace mc {
 
@@ -69,6 +76,181 @@ void CheckLinksOnlyStart(const SubjectTemplate& subject_template) {
           std::string(found.unplaced_links.empty() ? "enough links" : "those links") +
           " (offset: [x, y, z], metres in the link's frame), or calibrate from a labeled trial "
           "with --trial, which places links-only markers from their labels");
+}
+
+SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template) {
+  SubjectTemplate out = subject_template;
+  for (int m : FindLinksOnlyMarkers(subject_template).markers) {
+    out.model.mutable_marker(m).weight = 0;
+    out.offset_known[m] = 1;
+  }
+  return out;
+}
+
+void LinksOnlyFindOptions::Validate() const {
+  Require(max_frames >= 1, "LinksOnlyFindOptions", "max_frames", "must be >= 1");
+  Require(std::isfinite(cluster_radius_m) && cluster_radius_m > 0, "LinksOnlyFindOptions",
+          "cluster_radius_m", "must be > 0");
+  Require(min_frame_fraction > 0 && min_frame_fraction <= 1, "LinksOnlyFindOptions",
+          "min_frame_fraction", "must be in (0, 1]");
+  Require(std::isfinite(reach_m) && reach_m > 0, "LinksOnlyFindOptions", "reach_m",
+          "must be > 0");
+}
+
+namespace {
+
+struct Cluster {
+  Eigen::Vector3d centre;
+  int frames = 0;
+  double spread_m = 0;
+};
+
+// Clusters of points (in a link's frame, frame[i] ascending), each holding a
+// point in at least min_frames frames, densest first, at most max_clusters.
+std::vector<Cluster> FindClusters(const std::vector<Eigen::Vector3d>& p,
+                                  const std::vector<int>& frame, double radius, int min_frames,
+                                  int max_clusters) {
+  std::vector<Cluster> clusters;
+  std::vector<char> used(p.size(), 0);
+  const double r2 = radius * radius;
+  // The points within radius of c, the nearest one per frame.
+  std::vector<int> members;
+  const auto gather = [&](const Eigen::Vector3d& c) {
+    members.clear();
+    for (size_t j = 0; j < p.size(); ++j) {
+      if (used[j] || (p[j] - c).squaredNorm() > r2) continue;
+      if (!members.empty() && frame[members.back()] == frame[j]) {
+        if ((p[j] - c).squaredNorm() < (p[members.back()] - c).squaredNorm())
+          members.back() = static_cast<int>(j);
+      } else {
+        members.push_back(static_cast<int>(j));
+      }
+    }
+  };
+  while (static_cast<int>(clusters.size()) < max_clusters) {
+    int best = -1, best_count = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (used[i]) continue;
+      gather(p[i]);
+      if (static_cast<int>(members.size()) > best_count)
+        best = static_cast<int>(i), best_count = static_cast<int>(members.size());
+    }
+    if (best < 0 || best_count < min_frames) break;
+    // The centre: the per-axis median of its members, twice (a point at the
+    // cluster's edge would bias the first guess).
+    Eigen::Vector3d centre = p[best];
+    for (int pass = 0; pass < 2; ++pass) {
+      gather(centre);
+      std::vector<double> axis(members.size());
+      for (int k = 0; k < 3; ++k) {
+        for (size_t j = 0; j < members.size(); ++j) axis[j] = p[members[j]][k];
+        centre[k] = Median(axis, centre[k]);
+      }
+    }
+    gather(centre);
+    Cluster cluster;
+    cluster.centre = centre;
+    cluster.frames = static_cast<int>(members.size());
+    double sum = 0;
+    for (int j : members) sum += (p[j] - centre).squaredNorm();
+    cluster.spread_m = members.empty() ? NAN : std::sqrt(sum / members.size());
+    for (size_t j = 0; j < p.size(); ++j)
+      if ((p[j] - centre).squaredNorm() <= r2) used[j] = 1;
+    if (cluster.frames < min_frames) break;
+    clusters.push_back(cluster);
+  }
+  return clusters;
+}
+
+}  // namespace
+
+std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
+    const Model& model, const LinksOnlyMarkers& links_only,
+    const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
+    const std::vector<TrialMarkers>& confident, double min_marker_fraction,
+    const LinksOnlyFindOptions& options, int threads) {
+  options.Validate();
+  std::vector<LinksOnlyMarkerResult> results;
+  std::map<int, std::vector<int>> by_link;  // link -> its links-only markers' results
+  for (int m : links_only.markers) {
+    LinksOnlyMarkerResult r;
+    r.name = model.marker(m).name;
+    r.link = model.link(model.marker(m).link).name;
+    by_link[model.marker(m).link].push_back(static_cast<int>(results.size()));
+    results.push_back(r);
+  }
+  if (results.empty()) return results;
+  std::vector<FrameCandidate> frames =
+      SolveFramePoses(model, confident, FramePoseOptions{min_marker_fraction, ""}, threads);
+  if (frames.empty()) {
+    for (LinksOnlyMarkerResult& r : results) r.reason = "no frame's pose could be solved";
+    return results;
+  }
+  // Spread evenly over the frames solved.
+  const size_t step = (frames.size() + options.max_frames - 1) / options.max_frames;
+  std::vector<FrameCandidate> searched;
+  for (size_t i = 0; i < frames.size(); i += step) searched.push_back(std::move(frames[i]));
+  const int min_frames = std::max(
+      2, static_cast<int>(std::ceil(options.min_frame_fraction * searched.size())));
+  const int M = model.num_markers();
+  KinematicsData data(model);
+  std::map<int, std::vector<Eigen::Vector3d>> in_link;
+  std::map<int, std::vector<int>> frame_of;
+  std::vector<char> held;
+  for (size_t f = 0; f < searched.size(); ++f) {
+    const FrameCandidate& c = searched[f];
+    const PointsData& trial_points = *points[c.trial];
+    const LabelsData& trial_labels = labels[c.trial];
+    ForwardKinematics(model, c.q, &data);
+    const IndexRange r = trial_points.Points(c.frame);
+    held.assign(r.size(), 0);
+    for (int m = 0; m < M; ++m) {
+      const int32_t i = trial_labels.point_index[static_cast<int64_t>(c.frame) * M + m];
+      if (i >= 0 && i < r.size()) held[i] = 1;
+    }
+    for (const auto& entry : by_link) {
+      const int link = entry.first;
+      const Eigen::Matrix3d& R = data.world_from_link_rotation[link];
+      const Eigen::Vector3d& o = data.link_origin_in_world[link];
+      for (int64_t i = 0; i < r.size(); ++i) {
+        if (held[i]) continue;
+        const Eigen::Vector3d p = R.transpose() * (trial_points.position[r.begin + i] - o);
+        if (p.norm() > options.reach_m) continue;
+        in_link[link].push_back(p);
+        frame_of[link].push_back(static_cast<int>(f));
+      }
+    }
+  }
+  for (const auto& [link, members] : by_link) {
+    const int k = static_cast<int>(members.size());
+    const std::vector<Cluster> clusters =
+        FindClusters(in_link[link], frame_of[link], options.cluster_radius_m, min_frames, k + 1);
+    char text[300];
+    if (k == 1 && clusters.size() == 1) {
+      LinksOnlyMarkerResult& r = results[members[0]];
+      r.found = true;
+      r.offset = clusters[0].centre;
+      r.frame_fraction = static_cast<double>(clusters[0].frames) / searched.size();
+      r.spread_m = clusters[0].spread_m;
+      continue;
+    }
+    if (clusters.empty()) {
+      std::snprintf(text, sizeof(text),
+                    "no point that no marker holds moves with %s (within %.0f mm, in %.0f %% of "
+                    "%zu frames searched)",
+                    model.link(link).name.c_str(), 1e3 * options.cluster_radius_m,
+                    100 * options.min_frame_fraction, searched.size());
+    } else {
+      std::snprintf(text, sizeof(text),
+                    "%s%zu points move with %s for its %d links-only marker%s: the marker set "
+                    "does not say which is which",
+                    static_cast<int>(clusters.size()) > k ? "at least " : "",
+                    clusters.size(),
+                    model.link(link).name.c_str(), k, k == 1 ? "" : "s");
+    }
+    for (int i : members) results[i].reason = text;
+  }
+  return results;
 }
 
 }  // namespace mc

@@ -10,9 +10,13 @@
 // no such marker places has its joint free of every labeled point, so the
 // points of its links-only markers could not be told from any other point.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
+#include "formats/stage/labels_file.h"
+#include "formats/stage/points_file.h"
+#include "pipeline/subject/subject_frames.h"
 #include "pipeline/subject/subject_template.h"
 
 namespace mc {
@@ -33,5 +37,48 @@ LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template);
 // set came with it), the links that lack offsets and what to do, when the
 // markers with offsets cannot start a calibration from unlabeled points.
 void CheckLinksOnlyStart(const SubjectTemplate& subject_template);
+
+// The template with its links-only markers out of the labeling and the
+// calibration (weight 0; marked as known, so that the calibration treats the
+// rest as a set with every offset given).
+SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template);
+
+// Finding a links-only marker among the unlabeled points once the others
+// are labeled and calibrated: its point moves rigidly with its link, so in
+// the link's frame (the IK pose of each frame) the points no marker holds
+// gather at its offset, while ghosts and the markers of other links spread.
+struct LinksOnlyFindOptions {
+  int max_frames = 200;             // frames searched, spread evenly over the trials
+  double cluster_radius_m = 0.025;  // a point within this of the cluster's centre is in it
+  // A cluster must hold a point in at least this fraction of the frames
+  // searched (a marker seen half the time is found; a ghost is nowhere twice).
+  double min_frame_fraction = 0.5;
+  double reach_m = 0.6;  // points farther than this from the link's joint are not searched
+  // Throws OptionsError naming the field.
+  void Validate() const;
+};
+
+struct LinksOnlyMarkerResult {
+  std::string name, link;
+  bool found = false;
+  // Where its cluster sits in its link's frame (the model searched with).
+  Eigen::Vector3d offset = Eigen::Vector3d::Constant(NAN);
+  double frame_fraction = 0;  // of the frames searched: a point of its cluster in them
+  double spread_m = NAN;      // RMS distance of the cluster's points from `offset`
+  std::string reason;         // why it stays undetermined
+};
+
+// For every links-only marker of `links_only` (weight 0 in `model`, which
+// labeled `labels`; `confident` are those labels' positions, trial by
+// trial): the clusters of points no marker holds, in its link's frame. A
+// marker is found when it is its link's only links-only marker and exactly
+// one cluster moves with the link; several links-only markers on one link
+// (or more clusters than such markers) stay undetermined: a link alone does
+// not say which cluster is which marker.
+std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
+    const Model& model, const LinksOnlyMarkers& links_only,
+    const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
+    const std::vector<TrialMarkers>& confident, double min_marker_fraction,
+    const LinksOnlyFindOptions& options, int threads);
 
 }  // namespace mc

@@ -10,18 +10,28 @@
 # labels, points vs found: the points path's own solve, found vs labels: the data).
 #
 #   tests/e2e/label_real/figures_from_points.sh [BUILD_DIR] [SEEDS] [TRIALS]
-#   (default build, "1 2 3 4 5", "pig_walk cmu_85_02")
+#   (default build, "1 2 3 4 5", "pig_walk cmu_85_02"; also, from the dev set under
+#   $MC_DEVSET, with its links-only marker sets: qualisys_gait (cgm2_49.yaml: 14 of 49
+#   links-only), nick_squat (nick53.yaml: the forearms and hands links-only: the
+#   --points path refuses it), nick_squat_rough (nick53.yaml with rough offsets for
+#   those, the labeled calibration's rounded to 5 cm per axis: a user's rough guess))
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../../.." && pwd)
 bin=$(cd "${1:-$root/build}" && pwd)/bin
 seeds=${2:-"1 2 3 4 5"}
 trials=${3:-"pig_walk cmu_85_02"}
 data=${MC_SHARED_DATA:-$root/../shared/data}
+devset=${MC_DEVSET:-$root/../shared/data/devset}
+here=$root/tests/e2e/label_real
 models=$root/models
 work=$(mktemp -d "${TMPDIR:-/tmp}/from_points.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-import() { "$bin/mc-import" -q "$data/markers/$1" -o "$2" --strip-subject-prefix "${@:3}"; }
+import() {  # FILE (under markers/ of the shared data, or a path) OUT [mc-import options]
+  local file=$1; [[ "$file" == /* ]] || file=$data/markers/$file
+  "$bin/mc-import" -q "$file" -o "$2" --strip-subject-prefix "${file_up[@]}" "${@:3}"
+}
+file_up=()
 settings=(--max-frames 100 --max-iterations 20 --threads 1)
 TIMEFORMAT='%R %U'  # the calibration's wall and CPU seconds (bash's time)
 
@@ -47,12 +57,28 @@ print('%.1f mm (turned per link %.1f, same-link distances %.1f)' % (rms(raw), rm
 rate() { "$bin/mc-eval" --json "$1" 2>/dev/null | /usr/bin/python3 -c "
 import json, sys; j = json.load(sys.stdin); print('%.3f%% %d %d' % (100 * j['correct_rate'], j['wrong'], j['swap_max_frames']))"; }
 
-run() {  # name template markers c3d bvh_units
-  local name=$1 template=$2 markers=$3 c3d=$4
+run() {  # name template markers c3d [links given rough offsets]
+  local name=$1 template=$2 markers=$3 c3d=$4 rough=${5:-}
   [[ " $trials " == *" $name "* ]] || return 0
   import "$c3d" "$name.labels.h5"
   "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.labels.h5" \
     -o "$name.lab.yaml" --report-out "$name.lab.json" "${settings[@]}"
+  if [ -n "$rough" ]; then  # the links-only markers on these links given rough offsets:
+    # the labeled calibration's, rounded to 5 cm per axis (at most 2.5 cm off)
+    /usr/bin/python3 - "$markers" "$name.lab.json" "$rough" "$name.rough.yaml" <<'EOF'
+import json, re, sys
+src, lab, links, out = sys.argv[1:]
+off = {m['name']: m['offset_m'] for m in json.load(open(lab))['markers']}
+lines = []
+for line in open(src):
+    m = re.match(r"(\s*- \{name: (\S+), link: (\S+))\}", line)
+    if m and m.group(3) in links.split(','):
+        line = '%s, offset: [%s]}\n' % (m.group(1), ', '.join('%.2f' % (0.05 * round(v / 0.05)) for v in off[m.group(2)]))
+    lines.append(line)
+open(out, 'w').write(''.join(lines))
+EOF
+    markers=$name.rough.yaml
+  fi
   for seed in $seeds; do
     import "$c3d" "$name.m3d.h5" --as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03
     if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --points "$name.m3d.h5" --up z \
@@ -60,8 +86,10 @@ run() {  # name template markers c3d bvh_units
       "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
       # The labeled path's calibration on the labels the points path found: what
       # the points path's own solve adds, apart from the data (the damaged points).
+      # (Not where the points path left links-only markers unlabeled: under 70 % of the set.)
       "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.pts.labels.h5" \
-        -o "$name.ptl.yaml" --report-out "$name.ptl.json" "${settings[@]}"
+        -o "$name.ptl.yaml" --report-out "$name.ptl.json" "${settings[@]}" 2>/dev/null ||
+        cp "$name.pts.json" "$name.ptl.json"
       printf '%-9s %4s  points: %s  labels: %s  offsets %s; points vs --trial on its labels %s; that vs labels %s  rounds %s  windows kept %s  %s s wall, %s s CPU\n' "$name" "$seed" \
         "$(rate "$name.pts.labels.h5")" "$(rate "$name.lab.labels.h5")" \
         "$(offsets "$name.pts.json" "$name.lab.json")" \
@@ -70,11 +98,28 @@ run() {  # name template markers c3d bvh_units
         "$(/usr/bin/python3 -c "import json; r = json.load(open('$name.pts.json'))['from_points']['rounds']
 print(','.join('%d/%d' % (x['windows_kept'], x['windows']) for x in r if x.get('windows', 0) > 0) or '-')")" \
         $(cat seconds.txt)
+      # The links-only markers the points path found (name, spread, offset vs the labeled
+      # calibration's, mm) and those it left undetermined.
+      /usr/bin/python3 - "$name.pts.json" "$name.lab.json" <<'EOF'
+import json, math, sys
+p = json.load(open(sys.argv[1])); lab = {m['name']: m for m in json.load(open(sys.argv[2]))['markers']}
+lo = p['from_points'].get('links_only', [])
+if lo:
+    found = ['%s %.0f/%.1f' % (m['name'], 1e3 * m['spread_m'], 1e3 * math.dist(m['offset_m'], lab[m['name']]['offset_m'])) for m in lo if m['found']]
+    print('          links-only: %d of %d found (name spread/mm from labeled): %s; undetermined: %s' % (
+        len(found), len(lo), ' '.join(found) or '-', ' '.join(m['name'] for m in lo if not m['found']) or '-'))
+EOF
     else
-      printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 300 err.txt)"
+      printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 400 err.txt)"
     fi
   done
 }
 echo "trial     seed  points: correct wrong longest-swap  labels: (same)  offsets  rounds  seconds (the --points calibration)"
 run pig_walk "$models/human41.yaml" "$models/human41.plugin_gait.yaml" PiG_Motion-FlatFoot-Full.c3d
 run cmu_85_02 "$data/motion/cmu_131_01.bvh" "$models/cmu_bvh.markers41.yaml" cmu_85_02.c3d
+run qualisys_gait "$models/human41.yaml" "$here/devset_markers/cgm2_49.yaml" \
+  "$devset/qualisys/ClinicalGaitExample_Gait_-_CGM2_2.c3d"
+file_up=(--file-up y)
+run nick_squat "$models/human41.yaml" "$here/devset_markers/nick53.yaml" "$devset/nimblephysics/c3d_squat.c3d"
+run nick_squat_rough "$models/human41.yaml" "$here/devset_markers/nick53.yaml" \
+  "$devset/nimblephysics/c3d_squat.c3d" elbow_l,wrist_l,elbow_r,wrist_r

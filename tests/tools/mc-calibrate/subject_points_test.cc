@@ -19,6 +19,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/kinematics/kinematics.h"
@@ -255,6 +256,116 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   EXPECT_LE(accuracy.offset_rms_m, truth_accuracy.offset_rms_m + 0.0005);
   EXPECT_GE(score.Rate(), 0.999);
   EXPECT_LE(score.longest_wrong_run, 3);
+}
+
+// A links-only marker (offset left out) on a link the markers with offsets
+// place is found among the points no marker holds, then labeled and
+// calibrated like the rest; two on one link (LWRA, LWRB on the forearm)
+// cannot be told apart by their link alone and stay undetermined (weight 0).
+TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
+  test::TempDir dir;
+  const std::string points_path = dir.File("t.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") +
+          " -q --model human41 --rig studio10 --motion mix --duration " +
+          (kSanitized ? "2" : "4") + " --ghosts 0.03 --seed 5 --points " + points_path);
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  const SubjectTemplate far_off = Perturb(truth, 20);
+  SubjectTemplate links_only = far_off;
+  const std::vector<std::string> singles = {"RFHD", "RTHI", "LSHN"}, pair = {"LWRA", "LWRB"};
+  for (const std::vector<std::string>* names : {&singles, &pair}) {
+    for (const std::string& name : *names) {
+      const int m = truth.FindMarker(name);
+      ASSERT_GE(m, 0) << name;
+      links_only.offset_known[m] = 0;
+      links_only.model.mutable_marker(m).marker_in_link.setZero();
+    }
+  }
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  SubjectFromPointsOptions options = FastOptions();
+  if (kSanitized) {
+    options.start_windows = 2;
+    options.loose_accept_gate_m.resize(1);
+    options.loose_gate_m.resize(1);
+    options.loose_outlier_m.resize(1);
+    options.calibration.max_frames = 20;
+    options.calibration.bundle.max_iterations = 20;
+  }
+  const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
+      links_only, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
+  std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
+  EXPECT_TRUE(found.summary.converged);
+  ASSERT_EQ(found.summary.links_only.size(), singles.size() + pair.size());
+  EXPECT_GE(found.summary.links_only_rounds, 2);  // labeled with them, calibrated, labeled again
+
+  const Score score = ScoreLabels(found.labels[0], points, points_truth, found.model);
+  std::fprintf(stderr, "labels %.4f %% correct, %lld wrong, longest wrong run %d\n",
+               100 * score.Rate(), static_cast<long long>(score.wrong), score.longest_wrong_run);
+  // A found marker's distances to the other markers of its link against the
+  // truth's (free of the turns no data fix: the head's offsets turn with the
+  // neck's zero, 4-8 mm apart between two calibrations that label alike).
+  const auto link_distances_apart = [&](int m) {
+    double worst = 0;
+    for (int n = 0; n < truth.num_markers(); ++n) {
+      if (n == m || truth.marker(n).link != truth.marker(m).link || !links_only.offset_known[n])
+        continue;
+      const auto d = [&](const Model& model) {
+        return (model.marker(m).marker_in_link - model.marker(n).marker_in_link).norm();
+      };
+      worst = std::max(worst, std::abs(d(found.model) - d(truth)));
+    }
+    return worst;
+  };
+  // A marker's labels against the truth: frames it has a point, labeled
+  // with it, labeled with another.
+  const auto marker_score = [&](int m) {
+    int64_t with_point = 0, correct = 0, wrong = 0;
+    const int truth_m = static_cast<int>(
+        std::find(points_truth.marker_names.begin(), points_truth.marker_names.end(),
+                  truth.marker(m).name) -
+        points_truth.marker_names.begin());
+    for (int t = 0; t < found.labels[0].num_frames; ++t) {
+      const IndexRange range = points.Points(t);
+      int own = -1;
+      for (int64_t i = range.begin; i < range.end; ++i)
+        if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
+      const int32_t p =
+          found.labels[0].point_index[static_cast<int64_t>(t) * truth.num_markers() + m];
+      with_point += own >= 0;
+      correct += own >= 0 && p == own;
+      wrong += p >= 0 && p != own;
+    }
+    return std::tuple<int64_t, int64_t, int64_t>{with_point, correct, wrong};
+  };
+  for (int m = 0; m < truth.num_markers(); ++m) {
+    const auto [with_point, correct, wrong] = marker_score(m);
+    if (wrong > 0)
+      std::fprintf(stderr, "%s: %lld of %lld frames on a wrong point\n",
+                   truth.marker(m).name.c_str(), static_cast<long long>(wrong),
+                   static_cast<long long>(with_point));
+  }
+  for (const LinksOnlyMarkerResult& r : found.summary.links_only) {
+    SCOPED_TRACE(r.name);
+    const int m = truth.FindMarker(r.name);
+    const bool single = std::find(singles.begin(), singles.end(), r.name) != singles.end();
+    EXPECT_EQ(r.found, single) << r.reason;
+    if (!single) {
+      EXPECT_CONTAINS(r.reason, "which is which");
+      EXPECT_EQ(found.model.marker(m).weight, 0);
+      continue;
+    }
+    EXPECT_EQ(found.model.marker(m).weight, 1);
+    const double apart = link_distances_apart(m);
+    const auto [with_point, correct, wrong] = marker_score(m);
+    std::fprintf(stderr,
+                 "%s: distances to its link's other markers within %.3f mm of the truth's, "
+                 "labels %lld of %lld, %lld wrong\n",
+                 r.name.c_str(), 1e3 * apart, static_cast<long long>(correct),
+                 static_cast<long long>(with_point), static_cast<long long>(wrong));
+    EXPECT_LE(apart, kSanitized ? 0.005 : 0.002);  // the 2 mm
+    EXPECT_GE(correct, (kSanitized ? 0.95 : 0.99) * with_point);
+    EXPECT_EQ(wrong, 0);
+  }
 }
 
 // A labeled real trial imported as damaged points (labels stripped and
