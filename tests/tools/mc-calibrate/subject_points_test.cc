@@ -164,22 +164,21 @@ SubjectFromPointsOptions FastOptions() {
   return options;
 }
 
-TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
-  test::TempDir dir;
+// A synthetic human41/40 trial of unlabeled points: walking, turning, arms,
+// squats (mc-synth's mix), occlusion by the body, 3 % ghosts.
+std::string SynthesizeMix(const test::TempDir& dir, const std::string& duration_s) {
   const std::string points_path = dir.File("t.m3d.h5");
-  // Walking, turning, arms, squats; occlusion by the body, 3 % ghosts.
-  RunTool(test::ToolPath("mc-synth") +
-          " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "1" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
-  const Model truth = ReadModelFile(Models("human41.yaml"));
-  const SubjectTemplate far_off = Perturb(truth, 20);
-  const PointsData points = ReadPointsFile(points_path);
-  const TruthData points_truth = *ReadTruth(points_path);
+  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --motion mix --duration " +
+          duration_s + " --ghosts 0.03 --seed 5 --points " + points_path);
+  return points_path;
+}
+
+// The synthetic trials' settings, reduced under the sanitizers (168 s under
+// ASan in CI before): 2 windows, one loose round, short fits. The start
+// searches and the strict rounds' calibrations were most of the time.
+SubjectFromPointsOptions SyntheticOptions() {
   SubjectFromPointsOptions options = FastOptions();
   if (kSanitized) {
-    // Reduced (168 s under ASan in CI before): 30 frames, 2 windows, one
-    // loose round, short fits. The start searches and the strict rounds'
-    // calibrations were most of the time.
     options.start_windows = 2;
     options.loose_accept_gate_m.resize(1);
     options.loose_gate_m.resize(1);
@@ -187,6 +186,17 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
     options.calibration.max_frames = 20;
     options.calibration.bundle.max_iterations = 20;
   }
+  return options;
+}
+
+TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
+  test::TempDir dir;
+  const std::string points_path = SynthesizeMix(dir, kSanitized ? "1" : "10");
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  const SubjectTemplate far_off = Perturb(truth, 20);
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const SubjectFromPointsOptions options = SyntheticOptions();
   const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
       far_off, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
@@ -264,13 +274,9 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
 // cannot be told apart by their link alone and stay undetermined (weight 0).
 TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   test::TempDir dir;
-  const std::string points_path = dir.File("t.m3d.h5");
-  RunTool(test::ToolPath("mc-synth") +
-          " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "2" : "4") + " --ghosts 0.03 --seed 5 --points " + points_path);
+  const std::string points_path = SynthesizeMix(dir, kSanitized ? "2" : "4");
   const Model truth = ReadModelFile(Models("human41.yaml"));
-  const SubjectTemplate far_off = Perturb(truth, 20);
-  SubjectTemplate links_only = far_off;
+  SubjectTemplate links_only = Perturb(truth, 20);
   const std::vector<std::string> singles = {"RFHD", "RTHI", "LSHN"}, pair = {"LWRA", "LWRB"};
   for (const std::vector<std::string>* names : {&singles, &pair}) {
     for (const std::string& name : *names) {
@@ -282,15 +288,7 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   }
   const PointsData points = ReadPointsFile(points_path);
   const TruthData points_truth = *ReadTruth(points_path);
-  SubjectFromPointsOptions options = FastOptions();
-  if (kSanitized) {
-    options.start_windows = 2;
-    options.loose_accept_gate_m.resize(1);
-    options.loose_gate_m.resize(1);
-    options.loose_outlier_m.resize(1);
-    options.calibration.max_frames = 20;
-    options.calibration.bundle.max_iterations = 20;
-  }
+  const SubjectFromPointsOptions options = SyntheticOptions();
   const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
       links_only, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
