@@ -646,10 +646,9 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
       confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
                                            options.min_confidence, &count));
     }
-    summary.links_only =
-        FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
-                                  options.calibration.min_marker_fraction, options.links_only,
-                                  options.threads);
+    summary.links_only = FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
+                                                   options.calibration.min_marker_fraction,
+                                                   options.links_only, options.threads);
     SubjectTemplate with_found = known;
     Model start = model;
     int found = 0;
@@ -737,8 +736,9 @@ std::string SubjectFromPointsSummary::Report() const {
     out << "\n";
   }
   if (!links_only.empty()) {
-    const int found = static_cast<int>(std::count_if(
-        links_only.begin(), links_only.end(), [](const LinksOnlyMarkerResult& r) { return r.found; }));
+    const int found =
+        static_cast<int>(std::count_if(links_only.begin(), links_only.end(),
+                                       [](const LinksOnlyMarkerResult& r) { return r.found; }));
     std::snprintf(line, sizeof(line),
                   "  links-only markers (no offset in the marker set; left out of the start and "
                   "the first %zu labelings): %d of %zu found among the points no marker holds "

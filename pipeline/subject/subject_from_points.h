@@ -144,11 +144,11 @@ struct SubjectFromPointsSummary {
   double scale = 1;              // applied to the template first
   std::vector<CalibrationRound> rounds;
   bool converged = false;
-  std::vector<std::string> markers_not_found;    // never (or rarely) labeled
+  std::vector<std::string> markers_not_found;  // never (or rarely) labeled
   // The links-only markers, found or not (those not found are written with
   // weight 0: no offset to label them by).
   std::vector<LinksOnlyMarkerResult> links_only;
-  int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
+  int links_only_rounds = 0;                     // of `rounds`, the labelings after they were found
   int mirror_pairs = 0;                          // markers with a twin, in pairs
   std::vector<MirrorExchange> mirror_exchanges;  // tried by the mirror check, accepted or not
   std::vector<MirrorSkip> mirror_skipped;        // not recalibrated: refused before, same evidence
@@ -168,9 +168,9 @@ struct SubjectFromPointsResult {
 };
 
 // Throws InputError naming the marker set when too few of its markers give an
-// offset to start from (subject_links_only.h), naming the trial when its points are in the wrong unit
-// (the cloud is not 0.5-2 times the template's height), when no subject fits
-// (the labeler never starts), or when the calibration finds no usable frame.
+// offset to start from (subject_links_only.h), naming the trial when its points are in the wrong
+// unit (the cloud is not 0.5-2 times the template's height), when no subject fits (the labeler
+// never starts), or when the calibration finds no usable frame.
 SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subject_template,
                                                    const std::vector<TrialMarkers>& labeled_trials,
                                                    const std::vector<PointsTrial>& points_trials,

@@ -93,8 +93,7 @@ void LinksOnlyFindOptions::Validate() const {
           "cluster_radius_m", "must be > 0");
   Require(min_frame_fraction > 0 && min_frame_fraction <= 1, "LinksOnlyFindOptions",
           "min_frame_fraction", "must be in (0, 1]");
-  Require(std::isfinite(reach_m) && reach_m > 0, "LinksOnlyFindOptions", "reach_m",
-          "must be > 0");
+  Require(std::isfinite(reach_m) && reach_m > 0, "LinksOnlyFindOptions", "reach_m", "must be > 0");
 }
 
 namespace {
@@ -190,8 +189,8 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
   const size_t step = (frames.size() + options.max_frames - 1) / options.max_frames;
   std::vector<FrameCandidate> searched;
   for (size_t i = 0; i < frames.size(); i += step) searched.push_back(std::move(frames[i]));
-  const int min_frames = std::max(
-      2, static_cast<int>(std::ceil(options.min_frame_fraction * searched.size())));
+  const int min_frames =
+      std::max(2, static_cast<int>(std::ceil(options.min_frame_fraction * searched.size())));
   const int M = model.num_markers();
   KinematicsData data(model);
   std::map<int, std::vector<Eigen::Vector3d>> in_link;
@@ -244,8 +243,7 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
       std::snprintf(text, sizeof(text),
                     "%s%zu points move with %s for its %d links-only marker%s: the marker set "
                     "does not say which is which",
-                    static_cast<int>(clusters.size()) > k ? "at least " : "",
-                    clusters.size(),
+                    static_cast<int>(clusters.size()) > k ? "at least " : "", clusters.size(),
                     model.link(link).name.c_str(), k, k == 1 ? "" : "s");
     }
     for (int i : members) results[i].reason = text;

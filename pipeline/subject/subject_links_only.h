@@ -24,8 +24,8 @@ namespace mc {
 inline constexpr int kMinMarkersWithOffsets = 6;
 
 struct LinksOnlyMarkers {
-  std::vector<int> markers;         // links-only markers (weight > 0, no offset)
-  int markers_with_offsets = 0;     // weighted markers with an offset
+  std::vector<int> markers;      // links-only markers (weight > 0, no offset)
+  int markers_with_offsets = 0;  // weighted markers with an offset
   // Links carrying links-only markers that no marker with an offset places,
   // each with those markers' names.
   std::vector<std::pair<std::string, std::vector<std::string>>> unplaced_links;

@@ -168,8 +168,9 @@ SubjectFromPointsOptions FastOptions() {
 // squats (mc-synth's mix), occlusion by the body, 3 % ghosts.
 std::string SynthesizeMix(const test::TempDir& dir, const std::string& duration_s) {
   const std::string points_path = dir.File("t.m3d.h5");
-  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --motion mix --duration " +
-          duration_s + " --ghosts 0.03 --seed 5 --points " + points_path);
+  RunTool(test::ToolPath("mc-synth") +
+          " -q --model human41 --rig studio10 --motion mix --duration " + duration_s +
+          " --ghosts 0.03 --seed 5 --points " + points_path);
   return points_path;
 }
 
@@ -318,10 +319,10 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   // with it, labeled with another.
   const auto marker_score = [&](int m) {
     int64_t with_point = 0, correct = 0, wrong = 0;
-    const int truth_m = static_cast<int>(
-        std::find(points_truth.marker_names.begin(), points_truth.marker_names.end(),
-                  truth.marker(m).name) -
-        points_truth.marker_names.begin());
+    const int truth_m =
+        static_cast<int>(std::find(points_truth.marker_names.begin(),
+                                   points_truth.marker_names.end(), truth.marker(m).name) -
+                         points_truth.marker_names.begin());
     for (int t = 0; t < found.labels[0].num_frames; ++t) {
       const IndexRange range = points.Points(t);
       int own = -1;
@@ -505,8 +506,8 @@ std::string WithoutOffsets(const std::vector<std::string>& names) {
 TEST(SubjectFromPointsBadInput, TooFewMarkersWithOffsetsToStartAreNamed) {
   test::TempDir dir;
   const std::string points_path = dir.File("t.m3d.h5");
-  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --rig studio10 --duration 0.3 --points " +
-          points_path);
+  RunTool(test::ToolPath("mc-synth") +
+          " -q --model human41 --rig studio10 --duration 0.3 --points " + points_path);
   const Model human41 = ReadModelFile(Models("human41.yaml"));
   std::vector<std::string> all;
   for (const Marker& marker : human41.markers()) all.push_back(marker.name);
@@ -550,8 +551,9 @@ TEST(SubjectFromPointsBadInput, TooFewMarkersWithOffsetsToStartAreNamed) {
                         "chain.yaml", &placed);
   const InputError chain = test::ExpectInputError([&] { CheckLinksOnlyStart(placed); });
   EXPECT_EQ(chain.file(), "chain.yaml");
-  EXPECT_CONTAINS(chain.problem(), "clavicle_l (LSHO), shoulder_l (LUPA LELB), elbow_l (LFRM LWRA "
-                                   "LWRB), wrist_l (LFIN)");
+  EXPECT_CONTAINS(chain.problem(),
+                  "clavicle_l (LSHO), shoulder_l (LUPA LELB), elbow_l (LFRM LWRA "
+                  "LWRB), wrist_l (LFIN)");
 }
 
 // The window rule drops outliers only: a ratio under 1 (which would drop
