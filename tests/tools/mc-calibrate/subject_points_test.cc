@@ -19,6 +19,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/kinematics/kinematics.h"
@@ -27,6 +28,7 @@
 #include "formats/stage/truth.h"
 #include "formats/subject/model_file.h"
 #include "pipeline/labeling/label.h"
+#include "pipeline/subject/subject_links_only.h"
 #include "pipeline/subject/subject_mirror.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_support.h"
@@ -162,22 +164,22 @@ SubjectFromPointsOptions FastOptions() {
   return options;
 }
 
-TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
-  test::TempDir dir;
+// A synthetic human41/40 trial of unlabeled points: walking, turning, arms,
+// squats (mc-synth's mix), occlusion by the body, 3 % ghosts.
+std::string SynthesizeMix(const test::TempDir& dir, const std::string& duration_s) {
   const std::string points_path = dir.File("t.m3d.h5");
-  // Walking, turning, arms, squats; occlusion by the body, 3 % ghosts.
   RunTool(test::ToolPath("mc-synth") +
-          " -q --model human41 --rig studio10 --motion mix --duration " +
-          (kSanitized ? "1" : "10") + " --ghosts 0.03 --seed 5 --points " + points_path);
-  const Model truth = ReadModelFile(Models("human41.yaml"));
-  const SubjectTemplate far_off = Perturb(truth, 20);
-  const PointsData points = ReadPointsFile(points_path);
-  const TruthData points_truth = *ReadTruth(points_path);
+          " -q --model human41 --rig studio10 --motion mix --duration " + duration_s +
+          " --ghosts 0.03 --seed 5 --points " + points_path);
+  return points_path;
+}
+
+// The synthetic trials' settings, reduced under the sanitizers (168 s under
+// ASan in CI before): 2 windows, one loose round, short fits. The start
+// searches and the strict rounds' calibrations were most of the time.
+SubjectFromPointsOptions SyntheticOptions() {
   SubjectFromPointsOptions options = FastOptions();
   if (kSanitized) {
-    // Reduced (168 s under ASan in CI before): 30 frames, 2 windows, one
-    // loose round, short fits. The start searches and the strict rounds'
-    // calibrations were most of the time.
     options.start_windows = 2;
     options.loose_accept_gate_m.resize(1);
     options.loose_gate_m.resize(1);
@@ -185,6 +187,17 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
     options.calibration.max_frames = 20;
     options.calibration.bundle.max_iterations = 20;
   }
+  return options;
+}
+
+TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
+  test::TempDir dir;
+  const std::string points_path = SynthesizeMix(dir, kSanitized ? "1" : "10");
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  const SubjectTemplate far_off = Perturb(truth, 20);
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const SubjectFromPointsOptions options = SyntheticOptions();
   const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
       far_off, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
   std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
@@ -254,6 +267,104 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   EXPECT_LE(accuracy.offset_rms_m, truth_accuracy.offset_rms_m + 0.0005);
   EXPECT_GE(score.Rate(), 0.999);
   EXPECT_LE(score.longest_wrong_run, 3);
+}
+
+// A links-only marker (offset left out) on a link the markers with offsets
+// place is found among the points no marker holds, then labeled and
+// calibrated like the rest; two on one link (LWRA, LWRB on the forearm)
+// cannot be told apart by their link alone and stay undetermined (weight 0).
+TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
+  test::TempDir dir;
+  const std::string points_path = SynthesizeMix(dir, kSanitized ? "2" : "4");
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  SubjectTemplate links_only = Perturb(truth, 20);
+  const std::vector<std::string> singles = {"RFHD", "RTHI", "LSHN"}, pair = {"LWRA", "LWRB"};
+  for (const std::vector<std::string>* names : {&singles, &pair}) {
+    for (const std::string& name : *names) {
+      const int m = truth.FindMarker(name);
+      ASSERT_GE(m, 0) << name;
+      links_only.offset_known[m] = 0;
+      links_only.model.mutable_marker(m).marker_in_link.setZero();
+    }
+  }
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const SubjectFromPointsOptions options = SyntheticOptions();
+  const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
+      links_only, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}}, options);
+  std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
+  EXPECT_TRUE(found.summary.converged);
+  ASSERT_EQ(found.summary.links_only.size(), singles.size() + pair.size());
+  EXPECT_GE(found.summary.links_only_rounds, 2);  // labeled with them, calibrated, labeled again
+
+  const Score score = ScoreLabels(found.labels[0], points, points_truth, found.model);
+  std::fprintf(stderr, "labels %.4f %% correct, %lld wrong, longest wrong run %d\n",
+               100 * score.Rate(), static_cast<long long>(score.wrong), score.longest_wrong_run);
+  // A found marker's distances to the other markers of its link against the
+  // truth's (free of the turns no data fix: the head's offsets turn with the
+  // neck's zero, 4-8 mm apart between two calibrations that label alike).
+  const auto link_distances_apart = [&](int m) {
+    double worst = 0;
+    for (int n = 0; n < truth.num_markers(); ++n) {
+      if (n == m || truth.marker(n).link != truth.marker(m).link || !links_only.offset_known[n])
+        continue;
+      const auto d = [&](const Model& model) {
+        return (model.marker(m).marker_in_link - model.marker(n).marker_in_link).norm();
+      };
+      worst = std::max(worst, std::abs(d(found.model) - d(truth)));
+    }
+    return worst;
+  };
+  // A marker's labels against the truth: frames it has a point, labeled
+  // with it, labeled with another.
+  const auto marker_score = [&](int m) {
+    int64_t with_point = 0, correct = 0, wrong = 0;
+    const int truth_m =
+        static_cast<int>(std::find(points_truth.marker_names.begin(),
+                                   points_truth.marker_names.end(), truth.marker(m).name) -
+                         points_truth.marker_names.begin());
+    for (int t = 0; t < found.labels[0].num_frames; ++t) {
+      const IndexRange range = points.Points(t);
+      int own = -1;
+      for (int64_t i = range.begin; i < range.end; ++i)
+        if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
+      const int32_t p =
+          found.labels[0].point_index[static_cast<int64_t>(t) * truth.num_markers() + m];
+      with_point += own >= 0;
+      correct += own >= 0 && p == own;
+      wrong += p >= 0 && p != own;
+    }
+    return std::tuple<int64_t, int64_t, int64_t>{with_point, correct, wrong};
+  };
+  for (int m = 0; m < truth.num_markers(); ++m) {
+    const auto [with_point, correct, wrong] = marker_score(m);
+    if (wrong > 0)
+      std::fprintf(stderr, "%s: %lld of %lld frames on a wrong point\n",
+                   truth.marker(m).name.c_str(), static_cast<long long>(wrong),
+                   static_cast<long long>(with_point));
+  }
+  for (const LinksOnlyMarkerResult& r : found.summary.links_only) {
+    SCOPED_TRACE(r.name);
+    const int m = truth.FindMarker(r.name);
+    const bool single = std::find(singles.begin(), singles.end(), r.name) != singles.end();
+    EXPECT_EQ(r.found, single) << r.reason;
+    if (!single) {
+      EXPECT_CONTAINS(r.reason, "which is which");
+      EXPECT_EQ(found.model.marker(m).weight, 0);
+      continue;
+    }
+    EXPECT_EQ(found.model.marker(m).weight, 1);
+    const double apart = link_distances_apart(m);
+    const auto [with_point, correct, wrong] = marker_score(m);
+    std::fprintf(stderr,
+                 "%s: distances to its link's other markers within %.3f mm of the truth's, "
+                 "labels %lld of %lld, %lld wrong\n",
+                 r.name.c_str(), 1e3 * apart, static_cast<long long>(correct),
+                 static_cast<long long>(with_point), static_cast<long long>(wrong));
+    EXPECT_LE(apart, kSanitized ? 0.005 : 0.002);  // the 2 mm
+    EXPECT_GE(correct, (kSanitized ? 0.95 : 0.99) * with_point);
+    EXPECT_EQ(wrong, 0);
+  }
 }
 
 // A labeled real trial imported as damaged points (labels stripped and
@@ -374,6 +485,75 @@ TEST(SubjectFromPointsBadInput, PointsInMillimetresAndATrialNoSubjectFits) {
   });
   EXPECT_EQ(none.file(), points_path);
   EXPECT_CONTAINS(none.problem(), "no subject fits");
+}
+
+// A marker set that leaves offsets out (links only) where the markers with
+// offsets cannot start the labeler: all of them, or a link chain with none
+// (human41's left forearm and hand). A clear error naming the set, the links
+// and their markers, exit 1, nothing written; a links-only marker on a link
+// the others place (LUPA beside LELB) starts.
+std::string WithoutOffsets(const std::vector<std::string>& names) {
+  std::string set = test::ReadTextFile(Models("human41.markers40.yaml"));
+  for (const std::string& name : names) {
+    const size_t at = set.find("{name: " + name + ",");
+    EXPECT_NE(at, std::string::npos) << name;
+    const size_t offset = set.find(", offset:", at);
+    set.erase(offset, set.find('}', at) - offset);
+  }
+  return set;
+}
+
+TEST(SubjectFromPointsBadInput, TooFewMarkersWithOffsetsToStartAreNamed) {
+  test::TempDir dir;
+  const std::string points_path = dir.File("t.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") +
+          " -q --model human41 --rig studio10 --duration 0.3 --points " + points_path);
+  const Model human41 = ReadModelFile(Models("human41.yaml"));
+  std::vector<std::string> all;
+  for (const Marker& marker : human41.markers()) all.push_back(marker.name);
+  const std::string out = dir.File("subject.yaml"), labels = dir.File("t.labels.h5"),
+                    report = dir.File("r.json");
+  const auto calibrate = [&](const std::string& set) {
+    return test::RunCommand(test::ToolPath("mc-calibrate") + " subject " + Models("human41.yaml") +
+                            " --markers " + set + " --points " + points_path + " -o " + out +
+                            " --labels-out " + labels + " --report-out " + report);
+  };
+  test::WriteTextFile(dir.File("links_only.yaml"), WithoutOffsets(all));
+  test::CommandResult run = calibrate(dir.File("links_only.yaml"));
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_CONTAINS(run.err, "links_only.yaml");
+  EXPECT_CONTAINS(run.err, "40 of its 40 markers give only their link");
+  EXPECT_CONTAINS(run.err, "0 give an offset, at least 6 are needed");
+  EXPECT_CONTAINS(run.err, "pelvis (LFWT RFWT LBWT RBWT)");
+  EXPECT_CONTAINS(run.err, "--trial");
+  for (const std::string& path : {out, labels, report}) EXPECT_FALSE(std::filesystem::exists(path));
+
+  test::WriteTextFile(dir.File("arm.yaml"), WithoutOffsets({"LFRM", "LWRA", "LWRB", "LFIN"}));
+  run = calibrate(dir.File("arm.yaml"));
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_CONTAINS(run.err, "arm.yaml");
+  EXPECT_CONTAINS(run.err, "4 of its 40 markers give only their link");
+  EXPECT_CONTAINS(run.err, "elbow_l (LFRM LWRA LWRB), wrist_l (LFIN)");
+  EXPECT_CONTAINS(run.err, "give rough offsets");
+  EXPECT_EQ(run.err.find("at least 6"), std::string::npos) << run.err;
+  for (const std::string& path : {out, labels, report}) EXPECT_FALSE(std::filesystem::exists(path));
+
+  // The rule itself, in process: a links-only marker on a link that markers
+  // with offsets on it or below it place starts (the upper arm and the
+  // clavicle by the forearm's and hand's markers); the whole arm does not.
+  SubjectTemplate placed;
+  placed.model = human41;
+  ParseSubjectMarkerSet(WithoutOffsets({"LUPA", "LELB", "LSHO"}), "placed.yaml", &placed);
+  CheckLinksOnlyStart(placed);
+  EXPECT_EQ(FindLinksOnlyMarkers(placed).markers.size(), 3u);
+  EXPECT_TRUE(FindLinksOnlyMarkers(placed).unplaced_links.empty());
+  ParseSubjectMarkerSet(WithoutOffsets({"LSHO", "LUPA", "LELB", "LFRM", "LWRA", "LWRB", "LFIN"}),
+                        "chain.yaml", &placed);
+  const InputError chain = test::ExpectInputError([&] { CheckLinksOnlyStart(placed); });
+  EXPECT_EQ(chain.file(), "chain.yaml");
+  EXPECT_CONTAINS(chain.problem(),
+                  "clavicle_l (LSHO), shoulder_l (LUPA LELB), elbow_l (LFRM LWRA "
+                  "LWRB), wrist_l (LFIN)");
 }
 
 // The window rule drops outliers only: a ratio under 1 (which would drop
