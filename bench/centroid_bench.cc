@@ -39,9 +39,11 @@
 #include <vector>
 
 #include "core/util/log.h"
+#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/chunk_compression.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/hdf5/lz4_chunk.h"
+#include "formats/stage/centroids_file.h"
 #include "formats/stage/frames_file.h"
 #include "tools/mc-centroid/centroid.h"
 #include "tools/mc-centroid/detector.h"
@@ -282,6 +284,46 @@ void BM_EndToEnd(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(camera_frames), benchmark::Counter::kIsRate);
 }
 
+// The centroids file's write on the calling thread with its columns'
+// encoding queued (h5::DeferredBulkWrites), encoded on 1 or 2 threads: where
+// the second thread starts to pay decides kDeferredParallelMinBytes. The
+// data: the sparse file's centroids (12,000, 384 KB of values) tiled
+// `copies` times along the frames, so the values are real ones.
+// Args: encoding threads (1, 2), copies.
+void BM_WriteCentroidsQueued(benchmark::State& state) {
+  static const CentroidsData one = [] {
+    CentroidOptions options;
+    options.input_path = BenchFramesFile(true);
+    options.output_path = (Dir() / "write_bench_source.c2d.h5").string();
+    options.threads = 1;
+    RunCentroid(options);
+    return ReadCentroidsFile(options.output_path);
+  }();
+  const int copies = static_cast<int>(state.range(1));
+  CentroidsData data = one;
+  for (int k = 1; k < copies; ++k) {
+    const int64_t frames = one.num_frames();
+    for (int64_t t = 0; t < frames; ++t)
+      data.trial.frame_index.push_back(k * frames + one.trial.frame_index[t]);
+    const int64_t base = static_cast<int64_t>(data.centroids.size());
+    data.centroids.insert(data.centroids.end(), one.centroids.begin(), one.centroids.end());
+    for (size_t r = 1; r < one.offsets.size(); ++r) data.offsets.push_back(base + one.offsets[r]);
+    data.status.insert(data.status.end(), one.status.begin(), one.status.end());
+  }
+  const std::string path = (Dir() / "write_bench.c2d.h5").string();
+  const int threads = static_cast<int>(state.range(0));
+  Provenance provenance;
+  provenance.creator = "centroid_bench";
+  for (auto _ : state) {
+    h5::File file = h5::File::Create(path);
+    h5::DeferredBulkWrites deferred(threads, /*min_parallel_bytes=*/0);
+    WriteCentroids(file, data, provenance, nullptr);
+    deferred.Finish(file.name());
+    file.Close();
+  }
+  state.counters["centroids"] = static_cast<double>(data.centroids.size());
+}
+
 // The floor end to end is measured against: the same images' stored chunks
 // decoded from memory (DecodeChunk, what FramesReader runs on each chunk it
 // reads) and detected, one thread, no file. Args: sparse (0/1), encoding.
@@ -441,6 +483,11 @@ BENCHMARK(BM_EndToEnd)->ArgsProduct({{2}, {0, 1}, {0}})->MeasureProcessCPUTime()
 BENCHMARK(BM_LockedChunkWork)
     ->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})
     ->MeasureProcessCPUTime()
+    ->MinTime(0.5);
+BENCHMARK(BM_WriteCentroidsQueued)
+    ->ArgsProduct({{1, 2}, {1, 2, 4, 8}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond)
     ->MinTime(0.5);
 BENCHMARK(BM_EncodeChunk)->ArgsProduct({{0, 1}, {0, 1, 2, 3, 4}})->MinTime(0.5);
 BENCHMARK(BM_DecodeDetectFromMemory)

@@ -210,8 +210,10 @@ namespace {
 thread_local DeferredBulkWrites::Queue* deferred_queue = nullptr;
 }  // namespace
 
-DeferredBulkWrites::DeferredBulkWrites(int threads)
-    : threads_(std::max(1, threads)), queue_(std::make_unique<Queue>()) {
+DeferredBulkWrites::DeferredBulkWrites(int threads, size_t min_parallel_bytes)
+    : threads_(std::max(1, threads)),
+      min_parallel_bytes_(min_parallel_bytes),
+      queue_(std::make_unique<Queue>()) {
   MC_CHECK(deferred_queue == nullptr) << "DeferredBulkWrites nested on one thread";
   deferred_queue = queue_.get();
 }
@@ -224,12 +226,15 @@ DeferredBulkWrites::~DeferredBulkWrites() {
 void DeferredBulkWrites::Finish(const std::string& file_name) {
   deferred_queue = nullptr;                      // from here on writes go straight to the file
   std::vector<std::pair<size_t, size_t>> items;  // (write, chunk)
+  size_t bytes = 0;
   for (size_t w = 0; w < queue_->writes.size(); ++w) {
     PendingWrite& write = queue_->writes[w];
     write.chunks.resize(ChunkCount(write.layout));
     for (size_t c = 0; c < write.chunks.size(); ++c) items.emplace_back(w, c);
+    bytes += write.values.size();
   }
-  ParallelFor(0, static_cast<int64_t>(items.size()), threads_, [&](int64_t i, int) {
+  const int threads = bytes < min_parallel_bytes_ ? 1 : threads_;
+  ParallelFor(0, static_cast<int64_t>(items.size()), threads, [&](int64_t i, int) {
     PendingWrite& write = queue_->writes[items[i].first];
     EncodeChunk(write.layout, write.values.data(), items[i].second, write.deflate_below_ratio,
                 &write.chunks[items[i].second]);

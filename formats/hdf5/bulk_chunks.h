@@ -39,9 +39,16 @@ bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_
 // columns) no longer runs on one thread. Without Finish() (an error on the
 // way) the queue is dropped. Finish() throws InputError naming `file_name`
 // and the dataset when a chunk cannot be written.
+//
+// Below `min_parallel_bytes` of queued values in all, Finish() encodes on
+// the calling thread: a thread start and the wait for the last chunk cost
+// more than the deflate they split (kDeferredParallelMinBytes, measured in
+// tools/mc-centroid/README.md). The chunks and their order are the same
+// either way.
+inline constexpr size_t kDeferredParallelMinBytes = size_t{1} << 20;
 class DeferredBulkWrites {
  public:
-  explicit DeferredBulkWrites(int threads);
+  explicit DeferredBulkWrites(int threads, size_t min_parallel_bytes = kDeferredParallelMinBytes);
   ~DeferredBulkWrites();
   DeferredBulkWrites(const DeferredBulkWrites&) = delete;
   DeferredBulkWrites& operator=(const DeferredBulkWrites&) = delete;
@@ -51,6 +58,7 @@ class DeferredBulkWrites {
 
  private:
   int threads_;
+  size_t min_parallel_bytes_;
   std::unique_ptr<Queue> queue_;
 };
 

@@ -386,6 +386,7 @@ struct FramesReader::Impl {
   std::vector<int> sparse_threshold;
   int64_t frames = 0;
   bool complete = false;
+  bool timestamps = false;  // device_timestamp, host_timestamp read
 };
 
 FramesReader::FramesReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -393,10 +394,13 @@ FramesReader::FramesReader(FramesReader&&) noexcept = default;
 FramesReader& FramesReader::operator=(FramesReader&&) noexcept = default;
 FramesReader::~FramesReader() = default;
 
-FramesReader FramesReader::Open(const std::string& path) { return Open(h5::File::Open(path)); }
+FramesReader FramesReader::Open(const std::string& path, const FramesReadOptions& options) {
+  return Open(h5::File::Open(path), options);
+}
 
-FramesReader FramesReader::Open(h5::File file_to_read) {
+FramesReader FramesReader::Open(h5::File file_to_read, const FramesReadOptions& options) {
   auto impl = std::make_unique<Impl>();
+  impl->timestamps = options.timestamps;
   impl->file = std::move(file_to_read);
   const h5::File& file = impl->file;
   RequireKind(file, FileKind::kFrames);
@@ -413,6 +417,8 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
 
   // Every per-frame dataset must reach frames_written; an unfinished file may
   // hold more (written after its last flush), which is ignored.
+  // Per camera: images, status[, device and host time stamps].
+  const size_t per_camera = options.timestamps ? 4 : 2;
   std::vector<h5::Dataset> per_frame;
   per_frame.push_back(file.OpenDataset("/frame_index"));
   for (const std::string& id : ids) {
@@ -457,8 +463,10 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
     impl->cameras.push_back(camera);
     per_frame.push_back(std::move(images));
     per_frame.push_back(file.OpenDataset(group + "/status"));
-    per_frame.push_back(file.OpenDataset(group + "/device_timestamp_ns"));
-    per_frame.push_back(file.OpenDataset(group + "/host_timestamp_ns"));
+    if (options.timestamps) {
+      per_frame.push_back(file.OpenDataset(group + "/device_timestamp_ns"));
+      per_frame.push_back(file.OpenDataset(group + "/host_timestamp_ns"));
+    }
   }
   for (const h5::Dataset& dataset : per_frame) {
     h5::Dims dims = dataset.dims();
@@ -475,21 +483,23 @@ FramesReader FramesReader::Open(h5::File file_to_read) {
   int64_t frames = written;
   impl->frames = frames;
   for (size_t i = 0; i < per_frame.size(); ++i) {
-    if (i % 4 != 1) per_frame[i].CheckDims({h5::kAnyDim});  // all but the images are 1-D
+    if (i % per_camera != 1) per_frame[i].CheckDims({h5::kAnyDim});  // all but the images are 1-D
   }
   impl->trial.frame_index.resize(frames);
   per_frame[0].ReadRows<int64_t>(0, frames, impl->trial.frame_index.data());
   ThrowIfProblem(file, CheckTrial(impl->trial));
   for (size_t c = 0; c < ids.size(); ++c) {
-    impl->images.push_back(std::move(per_frame[1 + 4 * c]));
+    const size_t first = 1 + per_camera * c;
+    impl->images.push_back(std::move(per_frame[first]));
     std::vector<uint8_t> status(frames);
-    per_frame[2 + 4 * c].ReadRows<uint8_t>(0, frames, status.data());
+    per_frame[first + 1].ReadRows<uint8_t>(0, frames, status.data());
     ThrowIfProblem(file, CheckRange(CameraGroup(ids[c]) + "/status", status, 0, kMaxFrameStatus + 1,
                                     "a FrameStatus"));
-    std::vector<int64_t> device(frames), host(frames);
-    per_frame[3 + 4 * c].ReadRows<int64_t>(0, frames, device.data());
-    per_frame[4 + 4 * c].ReadRows<int64_t>(0, frames, host.data());
     impl->status.push_back(std::move(status));
+    if (!options.timestamps) continue;
+    std::vector<int64_t> device(frames), host(frames);
+    per_frame[first + 2].ReadRows<int64_t>(0, frames, device.data());
+    per_frame[first + 3].ReadRows<int64_t>(0, frames, host.data());
     impl->device_timestamp.push_back(std::move(device));
     impl->host_timestamp.push_back(std::move(host));
   }
@@ -511,11 +521,14 @@ FrameStatus FramesReader::status(int64_t frame, int camera) const {
   return static_cast<FrameStatus>(impl_->status[camera][frame]);
 }
 int64_t FramesReader::device_timestamp_ns(int64_t frame, int camera) const {
+  MC_CHECK(impl_->timestamps) << "time stamps of a frames file opened without them";
   return impl_->device_timestamp[camera][frame];
 }
 int64_t FramesReader::host_timestamp_ns(int64_t frame, int camera) const {
+  MC_CHECK(impl_->timestamps) << "time stamps of a frames file opened without them";
   return impl_->host_timestamp[camera][frame];
 }
+Provenance FramesReader::provenance() const { return ReadProvenance(impl_->file); }
 bool FramesReader::complete() const { return impl_->complete; }
 bool FramesReader::parallel_decode() const {
   return std::all_of(impl_->decode_here.begin(), impl_->decode_here.end(),

@@ -178,12 +178,23 @@ class ImageBuffer {
   bool onto_zeros_ = false;  // the last read decoded onto zeros
 };
 
+// What FramesReader::Open reads besides the images' layout and status.
+struct FramesReadOptions {
+  // The cameras' device and host time stamps (two datasets per camera).
+  // mc-centroid does not use them: skipping them is 20 of the 41 dataset
+  // opens of a 10-camera file, work on one thread under HDF5's lock before
+  // any image is read (tools/mc-centroid/README.md). When false, the time
+  // stamp datasets are neither read nor checked, and device_timestamp_ns /
+  // host_timestamp_ns must not be called.
+  bool timestamps = true;
+};
+
 class FramesReader {
  public:
   // Opens and validates a frames file (also an unfinished one, see above).
   // Throws InputError naming the file and dataset.
-  static FramesReader Open(const std::string& path);
-  static FramesReader Open(h5::File file);
+  static FramesReader Open(const std::string& path, const FramesReadOptions& options = {});
+  static FramesReader Open(h5::File file, const FramesReadOptions& options = {});
 
   FramesReader(FramesReader&&) noexcept;
   FramesReader& operator=(FramesReader&&) noexcept;
@@ -200,6 +211,8 @@ class FramesReader {
   FrameStatus status(int64_t frame, int camera) const;
   int64_t device_timestamp_ns(int64_t frame, int camera) const;
   int64_t host_timestamp_ns(int64_t frame, int camera) const;
+  // The file's provenance (root attributes), read from the open file.
+  Provenance provenance() const;
   // False for the leftover of a writer that never closed (read up to its last
   // flush) and for a file made from one by RecoverFramesFile.
   bool complete() const;

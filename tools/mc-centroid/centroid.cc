@@ -313,8 +313,10 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   // Serial reads hold a batch of images in memory: small batches. Parallel
   // reads hold one image per worker, and the workers start and meet once per
   // batch (a thread start and the slowest item each time): large batches, or
-  // sparse images (~0.15 ms each) lost ~10 % of the second thread to it.
-  const int64_t batch_items = (serial_reads ? 4 : 64) * workers;
+  // sparse images (~0.15 ms each) lost ~10 % of the second thread to it;
+  // at 64 items per worker the bench's 30-frame sparse file still took three
+  // batches (each a thread start and a wait for the last image, ~0.15 ms).
+  const int64_t batch_items = (serial_reads ? 4 : 256) * workers;
   const int64_t batch = std::max<int64_t>(1, (batch_items + C - 1) / C);
   struct Slot {
     int64_t first = 0, count = 0;
@@ -324,7 +326,12 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   };
   Slot slots[2];
   for (Slot& slot : slots) {
-    slot.buffers.assign(serial_reads ? batch * C : workers, ImageBuffer(max_bytes));
+    // Parallel reads: each worker's buffer is made (zeroed) on its own thread
+    // at its first image, not one after another here.
+    slot.buffers.resize(serial_reads ? batch * C : workers);
+    if (serial_reads) {
+      for (ImageBuffer& buffer : slot.buffers) buffer = ImageBuffer(max_bytes);
+    }
     slot.found.resize(batch * C);
     slot.status.resize(batch * C);
     slot.ready.resize(batch * C);
@@ -377,6 +384,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       std::vector<Centroid>& out = slot.found[item];
       out.clear();
       ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
+      if (buffer->size() < max_bytes) *buffer = ImageBuffer(max_bytes);
       if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
       const ImageView view = ViewOf(cameras[c], buffer->data());
       buffer->NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);

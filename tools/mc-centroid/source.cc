@@ -18,8 +18,12 @@ namespace {
 
 class FramesFileSource : public FrameSource {
  public:
+  // Without the time stamps (unused here), and the provenance from the same
+  // open file: the open runs on one thread before any image is read.
   explicit FramesFileSource(const std::string& path)
-      : path_(path), reader_(FramesReader::Open(path)), provenance_(ReadProvenance(path)) {}
+      : path_(path),
+        reader_(FramesReader::Open(path, {.timestamps = false})),
+        provenance_(reader_.provenance()) {}
 
   int64_t num_frames() const override { return reader_.num_frames(); }
   const std::vector<FrameCameraInfo>& cameras() const override { return reader_.cameras(); }

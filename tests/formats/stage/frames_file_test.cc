@@ -516,6 +516,47 @@ TEST(FramesFile, ReaderRefusesOtherKindsAndInconsistentFiles) {
   EXPECT_EQ(depth.place(), "attribute 'bit_depth' of /cameras/cam01");
 }
 
+// mc-centroid opens frames files without the time stamps (half the dataset
+// opens) and takes the provenance from the open file: the same images,
+// status and provenance, and a damaged time stamp dataset, which it never
+// reads, does not stop it.
+TEST(FramesFile, OpenedWithoutTimestampsReadsTheSameImagesAndProvenance) {
+  test::TempDir dir;
+  std::string path = dir.File("trial.frames.h5");
+  FramesWriter writer =
+      FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance("mc-record"));
+  WriteFrames(&writer, 0, 10);
+  writer.Close();
+  {
+    const FramesReader full = FramesReader::Open(path);
+    const FramesReader lean = FramesReader::Open(path, {.timestamps = false});
+    ASSERT_EQ(lean.num_frames(), 10);
+    EXPECT_EQ(lean.trial().frame_index, full.trial().frame_index);
+    for (int t = 0; t < 10; ++t) {
+      for (int c = 0; c < 2; ++c) {
+        EXPECT_EQ(lean.status(t, c), full.status(t, c));
+        std::vector<uint8_t> a(TwoCameras()[c].image_bytes()), b(a.size());
+        EXPECT_EQ(lean.ReadImage(t, c, a.data()), full.ReadImage(t, c, b.data()));
+        EXPECT_EQ(a, b) << "frame " << t << " camera " << c;
+      }
+    }
+    const Provenance expected = ReadProvenance(path);
+    const Provenance read = lean.provenance();
+    EXPECT_EQ(read.creator, "mc-record");
+    EXPECT_EQ(read.command_line, expected.command_line);
+    EXPECT_EQ(read.created_utc, expected.created_utc);
+    EXPECT_EQ(read.history, expected.history);
+  }
+  {
+    h5::File file = h5::File::Open(path, h5::File::Mode::kReadWrite);
+    file.OpenDataset("/cameras/cam02/host_timestamp_ns").Resize(2);
+    file.Close();
+  }
+  EXPECT_EQ(FramesReader::Open(path, {.timestamps = false}).num_frames(), 10);
+  EXPECT_EQ(ExpectInputError([&] { FramesReader::Open(path); }).place(),
+            "/cameras/cam02/host_timestamp_ns");
+}
+
 TEST(FramesFileDeathTest, WrongUseIsABug) {
   test::TempDir dir;
   EXPECT_DEATH(
@@ -526,6 +567,15 @@ TEST(FramesFileDeathTest, WrongUseIsABug) {
         WriteFrames(&writer, 1, 1);
       },
       "frame_index 101 after 101");
+  EXPECT_DEATH(
+      {
+        FramesWriter writer = FramesWriter::Create(dir.File("t.frames.h5"), TwoCameras(),
+                                                   FramesTrial(), test::SampleProvenance("x"));
+        WriteFrames(&writer, 0, 2);
+        writer.Close();
+        FramesReader::Open(dir.File("t.frames.h5"), {.timestamps = false}).host_timestamp_ns(0, 0);
+      },
+      "time stamps of a frames file opened without them");
   std::vector<FrameCameraInfo> bad = {{"cam/01", 4, 4, 8}};
   EXPECT_DEATH(FramesWriter::Create(dir.File("b.frames.h5"), bad, FramesTrial(),
                                     test::SampleProvenance("x")),

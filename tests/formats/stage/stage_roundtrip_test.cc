@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 
+#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/centroids_file.h"
 #include "formats/stage/labels_file.h"
@@ -39,18 +41,11 @@ TEST(StageRoundTrip, Centroids) {
             1);
 }
 
-// mc-centroid deflates the arrays on its threads (h5::DeferredBulkWrites):
-// the same values and the same stored chunks, byte for byte, as on one.
-TEST(StageRoundTrip, CentroidsWrittenOnSeveralThreadsStoreTheSameChunks) {
-  test::TempDir dir;
-  const CentroidsData data = test::SampleCentroids(400, 10);
-  const TruthData truth = test::SampleTruth(400, data.centroids.size(), 0, 10);
-  const std::string one = dir.File("one.c2d.h5"), three = dir.File("three.c2d.h5");
-  WriteCentroidsFile(one, data, test::SampleProvenance("mc-centroid"), &truth, 1);
-  WriteCentroidsFile(three, data, test::SampleProvenance("mc-centroid"), &truth, 3);
-  ExpectEqual(data, ReadCentroidsFile(three));
-  const h5::File a = h5::File::Open(one), b = h5::File::Open(three);
-  int compared = 0;
+// Every stored chunk of the centroid arrays of file `one` and `other`: the
+// same bytes and filter masks; *compared counts them.
+void ExpectSameCentroidChunks(const std::string& one, const std::string& other, int* compared) {
+  const h5::File a = h5::File::Open(one), b = h5::File::Open(other);
+  *compared = 0;
   for (const char* path :
        {"/centroids/offsets", "/centroids/x", "/centroids/y", "/centroids/radius",
         "/centroids/area", "/centroids/peak", "/centroids/sum_intensity", "/centroids/roundness",
@@ -66,10 +61,64 @@ TEST(StageRoundTrip, CentroidsWrittenOnSeveralThreadsStoreTheSameChunks) {
       ASSERT_TRUE(db.ReadChunk(offset, &bytes_b, &mask_b)) << path;
       EXPECT_EQ(bytes_a, bytes_b) << path << " row " << row;
       EXPECT_EQ(mask_a, mask_b) << path << " row " << row;
-      ++compared;
+      ++*compared;
     }
   }
+}
+
+// The values the centroid arrays queue (h5::DeferredBulkWrites), in bytes.
+size_t QueuedBytes(const CentroidsData& data) {
+  return data.centroids.size() * (7 * sizeof(float) + sizeof(uint32_t)) +
+         data.offsets.size() * sizeof(int64_t) + data.status.size();
+}
+
+// mc-centroid deflates the arrays on its threads (h5::DeferredBulkWrites):
+// the same values and the same stored chunks, byte for byte, as on one.
+TEST(StageRoundTrip, CentroidsWrittenOnSeveralThreadsStoreTheSameChunks) {
+  test::TempDir dir;
+  const CentroidsData data = test::SampleCentroids(400, 10);
+  const TruthData truth = test::SampleTruth(400, data.centroids.size(), 0, 10);
+  const std::string one = dir.File("one.c2d.h5"), three = dir.File("three.c2d.h5");
+  WriteCentroidsFile(one, data, test::SampleProvenance("mc-centroid"), &truth, 1);
+  WriteCentroidsFile(three, data, test::SampleProvenance("mc-centroid"), &truth, 3);
+  ExpectEqual(data, ReadCentroidsFile(three));
+  int compared = 0;
+  ExpectSameCentroidChunks(one, three, &compared);
   EXPECT_GE(compared, 10);
+}
+
+// Below kDeferredParallelMinBytes of queued values the chunks are encoded on
+// the calling thread, above it on `threads`: the same chunks either side,
+// and the same as written one by one (threads 1) or forced either way.
+TEST(StageRoundTrip, CentroidsStoreTheSameChunksEitherSideOfTheParallelEncodeThreshold) {
+  test::TempDir dir;
+  for (const int frames : {400, 3000}) {
+    SCOPED_TRACE(frames);
+    const CentroidsData data = test::SampleCentroids(frames, 10);
+    const bool above = QueuedBytes(data) > h5::kDeferredParallelMinBytes;
+    EXPECT_EQ(above, frames == 3000) << QueuedBytes(data) << " bytes queued";
+    const std::string one = dir.File("one.c2d.h5"), three = dir.File("three.c2d.h5");
+    WriteCentroidsFile(one, data, test::SampleProvenance("mc-centroid"), nullptr, 1);
+    WriteCentroidsFile(three, data, test::SampleProvenance("mc-centroid"), nullptr, 3);
+    ExpectEqual(data, ReadCentroidsFile(three));
+    int compared = 0;
+    ExpectSameCentroidChunks(one, three, &compared);
+    EXPECT_GE(compared, 10);
+    // Forced: on three threads whatever the size, and on the calling one.
+    for (const size_t min_parallel_bytes : {size_t{0}, SIZE_MAX}) {
+      const std::string forced = dir.File("forced.c2d.h5");
+      {
+        h5::File file = h5::File::Create(forced);
+        h5::DeferredBulkWrites deferred(3, min_parallel_bytes);
+        WriteCentroids(file, data, test::SampleProvenance("mc-centroid"), nullptr);
+        deferred.Finish(file.name());
+        file.Close();
+      }
+      ExpectEqual(data, ReadCentroidsFile(forced));
+      ExpectSameCentroidChunks(three, forced, &compared);
+      EXPECT_GE(compared, 10);
+    }
+  }
 }
 
 TEST(StageRoundTrip, CentroidsPositionAndRadiusOnly) {
