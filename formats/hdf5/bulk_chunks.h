@@ -41,11 +41,11 @@ bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_
 // and the dataset when a chunk cannot be written.
 //
 // Below `min_parallel_bytes` of queued values in all, Finish() encodes on
-// the calling thread: a thread start and the wait for the last chunk cost
-// more than the deflate they split (kDeferredParallelMinBytes, measured in
-// tools/mc-centroid/README.md). The chunks and their order are the same
-// either way.
-inline constexpr size_t kDeferredParallelMinBytes = size_t{1} << 20;
+// the calling thread: there a thread start and the wait for the last chunk
+// (~25 us + up to one chunk) cost more than half the deflate they spare it
+// (~2.3 ns per byte of values). The chunks and their order are the same
+// either way. Figures: tools/mc-centroid/README.md, "The output's encode".
+inline constexpr size_t kDeferredParallelMinBytes = size_t{64} << 10;
 class DeferredBulkWrites {
  public:
   explicit DeferredBulkWrites(int threads, size_t min_parallel_bytes = kDeferredParallelMinBytes);

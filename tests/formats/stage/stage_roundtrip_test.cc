@@ -92,11 +92,11 @@ TEST(StageRoundTrip, CentroidsWrittenOnSeveralThreadsStoreTheSameChunks) {
 // and the same as written one by one (threads 1) or forced either way.
 TEST(StageRoundTrip, CentroidsStoreTheSameChunksEitherSideOfTheParallelEncodeThreshold) {
   test::TempDir dir;
-  for (const int frames : {400, 3000}) {
+  for (const int frames : {50, 400}) {
     SCOPED_TRACE(frames);
     const CentroidsData data = test::SampleCentroids(frames, 10);
     const bool above = QueuedBytes(data) > h5::kDeferredParallelMinBytes;
-    EXPECT_EQ(above, frames == 3000) << QueuedBytes(data) << " bytes queued";
+    EXPECT_EQ(above, frames == 400) << QueuedBytes(data) << " bytes queued";
     const std::string one = dir.File("one.c2d.h5"), three = dir.File("three.c2d.h5");
     WriteCentroidsFile(one, data, test::SampleProvenance("mc-centroid"), nullptr, 1);
     WriteCentroidsFile(three, data, test::SampleProvenance("mc-centroid"), nullptr, 3);
