@@ -44,7 +44,7 @@ bool WriteBulkChunks(hid_t dataset, hid_t memory_type, const void* values, size_
 // the calling thread: there a thread start and the wait for the last chunk
 // (~25 us + up to one chunk) cost more than half the deflate they spare it
 // (~2.3 ns per byte of values). The chunks and their order are the same
-// either way. Figures: tools/mc-centroid/README.md, "The output's encode".
+// either way. Figures: tools/mc-centroid/README.md, "Issue 22, ninth round".
 inline constexpr size_t kDeferredParallelMinBytes = size_t{64} << 10;
 class DeferredBulkWrites {
  public:
