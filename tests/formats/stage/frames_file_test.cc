@@ -297,13 +297,19 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
   }
 }
 
+// trial.frames.h5 in `dir`: `frames` frames of TwoCameras(), closed.
+std::string WriteClosedFile(const test::TempDir& dir, int frames, const char* creator) {
+  const std::string path = dir.File("trial.frames.h5");
+  FramesWriter writer =
+      FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance(creator));
+  WriteFrames(&writer, 0, frames);
+  writer.Close();
+  return path;
+}
+
 TEST(FramesFile, ReadsFromMemory) {
   test::TempDir dir;
-  std::string path = dir.File("trial.frames.h5");
-  FramesWriter writer =
-      FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance("mc-synth"));
-  WriteFrames(&writer, 0, 7);
-  writer.Close();
+  const std::string path = WriteClosedFile(dir, 7, "mc-synth");
   std::ifstream in(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                              std::istreambuf_iterator<char>());
@@ -522,11 +528,7 @@ TEST(FramesFile, ReaderRefusesOtherKindsAndInconsistentFiles) {
 // reads, does not stop it.
 TEST(FramesFile, OpenedWithoutTimestampsReadsTheSameImagesAndProvenance) {
   test::TempDir dir;
-  std::string path = dir.File("trial.frames.h5");
-  FramesWriter writer =
-      FramesWriter::Create(path, TwoCameras(), FramesTrial(), test::SampleProvenance("mc-record"));
-  WriteFrames(&writer, 0, 10);
-  writer.Close();
+  const std::string path = WriteClosedFile(dir, 10, "mc-record");
   {
     const FramesReader full = FramesReader::Open(path);
     const FramesReader lean = FramesReader::Open(path, {.timestamps = false});
