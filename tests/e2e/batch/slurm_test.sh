@@ -28,6 +28,9 @@ cleanup() {
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM
+submitted_job() {  # submitted_job WHAT OUTPUT: the id submit printed for "...: WHAT..."
+  sed -n "s/^submitted job array \([0-9]*\): $1.*/\1/p" <<<"$2"
+}
 
 slurm_cluster_start "$work/cluster" || { echo "error: the test cluster did not start" >&2; exit 1; }
 cluster_pids=("${slurm_cluster_pids[@]}")
@@ -47,8 +50,8 @@ out=$("$src/scripts/slurm/submit" --split --wait "$work/by-slurm" 2>&1)
 status=$?
 echo "$out"
 check "submit --wait exits 1 when a trial failed" test "$status" -eq 1
-first=$(sed -n 's/^submitted job array \([0-9]*\): centroids and points.*/\1/p' <<<"$out")
-second=$(sed -n 's/^submitted job array \([0-9]*\): labels, pose and exports.*/\1/p' <<<"$out")
+first=$(submitted_job 'centroids and points' "$out")
+second=$(submitted_job 'labels, pose and exports' "$out")
 check "two job arrays were submitted" test -n "$first" -a -n "$second"
 check "submit says how to follow progress" contains "$out" "follow: +squeue -j $first,$second"
 check "the summary names the broken trial, its stage and log" \
@@ -94,8 +97,8 @@ out=$("$src/scripts/slurm/submit" --wait "$work/new-by-slurm" 2>&1)
 status=$?
 echo "$out"
 check "submit --wait exits 0 when the subject and every trial are made" test "$status" -eq 0
-subject_job=$(sed -n 's/^submitted job array \([0-9]*\): the subject model(s) of 1 calibration trial(s).*/\1/p' <<<"$out")
-trials_job=$(sed -n 's/^submitted job array \([0-9]*\): 2 trial(s).*/\1/p' <<<"$out")
+subject_job=$(submitted_job 'the subject model(s) of 1 calibration trial(s)' "$out")
+trials_job=$(submitted_job '2 trial(s)' "$out")
 check "the subject model's array was submitted before the trials'" test -n "$subject_job" -a -n "$trials_job"
 check "... its task made the model" grep -q "mc-calibrate subject template.yaml --points calib0.m3d.h5" \
   "$work/new-by-slurm/slurm/logs/mc-subject-${subject_job}_0.out"
