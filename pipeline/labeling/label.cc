@@ -74,8 +74,8 @@ std::string LabelSummary::Report() const {
       << track_check.removed << " in " << track_check.frames_changed << " frames; "
       << track_check.rigid_decided
       << " marker-frames several tracks wanted decided by the rigid geometry, "
-      << track_check.cluster_decided << " more with the other contested markers of their link ("
-      << track_check_seconds << " s)\n";
+      << track_check.cluster_decided << " more with the other contested markers of their link; "
+      << track_check.rounds << " rounds (" << track_check_seconds << " s)\n";
   out << "mc-label: starts " << starts << " of " << start_attempts << " searches";
   if (fallback_start_frame >= 0)
     out << " (none accepted: started at frame " << fallback_start_frame

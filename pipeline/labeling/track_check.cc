@@ -154,17 +154,24 @@ void TrackCheckOptions::Validate() const {
           "must be >= 1");
   Require(rigid_margin_m >= 0 && std::isfinite(rigid_margin_m), "TrackCheckOptions",
           "rigid_margin_m", "must be >= 0");
+  Require(max_rounds >= 1, "TrackCheckOptions", "max_rounds", "must be >= 1");
 }
 
-TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
-                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
-                                        TrialLabels* labels) {
-  TrackCheckSummary summary;
+namespace {
+
+// One round of the check: the tracks' votes on the labels as they are, and
+// the changes they ask for; frames changed are marked in `touched`. Returns
+// whether any label changed.
+bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOptions& options,
+                const MarkerIkOptions& ik, const std::vector<int32_t>& track_of_point,
+                int num_tracks, bool count_tracks, TrialLabels* labels,
+                std::vector<uint8_t>* touched_frames, TrackCheckSummary* summary_out) {
+  TrackCheckSummary& summary = *summary_out;
   const int64_t T = labels->num_frames();
   const int M = model.num_markers();
   const int64_t N = points.num_points();
-  int num_tracks = 0;
-  const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
+  std::vector<uint8_t>& touched = *touched_frames;
+  bool any_changed = false;
 
   // The marker holding each point, and each point's frame.
   std::vector<int32_t> marker_of_point(N, -1);
@@ -193,7 +200,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     const int64_t* begin = &members[first[k]];
     const int64_t length = first[k + 1] - first[k];
     if (length < 2) continue;
-    ++summary.tracks;
+    if (count_tracks) ++summary.tracks;
     votes.clear();
     int labeled = 0;
     for (int64_t i = 0; i < length; ++i) {
@@ -255,7 +262,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       i = j;
     }
   }
-  if (desires.empty()) return summary;
+  if (desires.empty()) return false;
   std::sort(desires.begin(), desires.end(), [](const Desire& x, const Desire& y) {
     return x.frame != y.frame ? x.frame < y.frame : x.marker < y.marker;
   });
@@ -472,7 +479,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   MarkerIkSummary solved;
   MarkerPositions targets(M, 3);
   Eigen::VectorXd q(labels->dof);
-  std::vector<uint8_t> desired(M, 0), touched(T, 0);
+  std::vector<uint8_t> desired(M, 0);
   std::vector<int32_t> tentative(M);
   for (size_t i = 0; i < desires.size();) {
     const int64_t t = desires[i].frame;
@@ -692,9 +699,34 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       std::copy_n(q.data(), labels->dof, &labels->q[t * labels->dof]);
       labels->rms_residual_m[t] = static_cast<float>(solved.rms_residual_m);
     }
-    if (changed) touched[t] = 1, ++summary.frames_changed;
+    if (changed) touched[t] = 1, any_changed = true;
     i = j;
   }
+  return any_changed;
+}
+
+}  // namespace
+
+TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
+                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
+                                        TrialLabels* labels) {
+  TrackCheckSummary summary;
+  int num_tracks = 0;
+  const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
+  // The votes are counted on the labels as the passes left them; a round's
+  // changes may undo what split a track's votes, so the rounds go on until
+  // one changes nothing (nick_squat seed 5: RFSH on RBSH's point in 198 of
+  // that track's 730 frames while RFSH's own point was free, too many for
+  // RBSH's 531 to be a majority; the first round gave RFSH back its own
+  // points, the second gives RBSH its track).
+  std::vector<uint8_t> touched(labels->num_frames(), 0);
+  for (int round = 0; round < options.max_rounds; ++round) {
+    ++summary.rounds;
+    if (!CheckRound(model, points, options, ik, track_of_point, num_tracks, round == 0, labels,
+                    &touched, &summary))
+      break;
+  }
+  summary.frames_changed = std::count(touched.begin(), touched.end(), 1);
   RecomputeReacquiredFlags(touched, labels);
   return summary;
 }

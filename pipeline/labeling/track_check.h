@@ -98,6 +98,10 @@ struct TrackCheckOptions {
   int rigid_min_frames = 3;
   double rigid_ratio = 2.0;
   double rigid_margin_m = 0.005;
+  // Rounds of votes and changes at most: each round counts the votes on the
+  // labels the one before left (a marker moved back to its own track no
+  // longer splits the votes of the track it held).
+  int max_rounds = 3;
 
   // Throws std::invalid_argument naming the field and the rule it breaks.
   void Validate() const;
@@ -113,6 +117,7 @@ struct TrackCheckSummary {
   // decided together by the link's rigid geometry.
   int64_t cluster_decided = 0;
   int64_t frames_changed = 0;
+  int rounds = 0;  // rounds of votes run (the last changed nothing, or max_rounds were run)
 };
 
 // Checks and relabels `labels` in place (frames not tracked stay so); ik:
