@@ -164,7 +164,8 @@ namespace {
 // whether any label changed.
 bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOptions& options,
                 const MarkerIkOptions& ik, const std::vector<int32_t>& track_of_point,
-                int num_tracks, bool count_tracks, TrialLabels* labels,
+                int num_tracks, bool count_tracks,
+                const std::vector<int32_t>& passes_point_of_marker, TrialLabels* labels,
                 std::vector<uint8_t>* touched_frames, TrackCheckSummary* summary_out) {
   TrackCheckSummary& summary = *summary_out;
   const int64_t T = labels->num_frames();
@@ -175,6 +176,10 @@ bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOp
 
   // The marker holding each point, and each point's frame.
   std::vector<int32_t> marker_of_point(N, -1);
+  // The votes: the labels the passes gave and the rounds before kept (a
+  // label a round gave is no vote: a track that filled its marker's frames
+  // would otherwise vote the more for it in the next round).
+  std::vector<int32_t> voter_of_point(N, -1);
   std::vector<int32_t> frame_of_point(N, 0);
   for (int64_t t = 0; t < T; ++t) {
     const IndexRange range = points.Points(t);
@@ -183,6 +188,7 @@ bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOp
     for (int m = 0; m < M; ++m) {
       const int32_t p = labels->point_of_marker[t * M + m];
       if (p >= 0) marker_of_point[range.begin + p] = m;
+      if (p >= 0 && passes_point_of_marker[t * M + m] == p) voter_of_point[range.begin + p] = m;
     }
   }
   // The points of each track in frame order (a counting sort).
@@ -204,7 +210,7 @@ bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOp
     votes.clear();
     int labeled = 0;
     for (int64_t i = 0; i < length; ++i) {
-      const int m = marker_of_point[begin[i]];
+      const int m = voter_of_point[begin[i]];
       if (m < 0) continue;
       ++labeled;
       auto v =
@@ -713,17 +719,18 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   TrackCheckSummary summary;
   int num_tracks = 0;
   const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
-  // The votes are counted on the labels as the passes left them; a round's
-  // changes may undo what split a track's votes, so the rounds go on until
-  // one changes nothing (nick_squat seed 5: RFSH on RBSH's point in 198 of
+  // A round's changes may undo what split a track's votes (a marker moved
+  // back to its own track), so the votes are counted again, on the passes'
+  // labels the rounds kept, until a round changes nothing (nick_squat seed 5: RFSH on RBSH's point in 198 of
   // that track's 730 frames while RFSH's own point was free, too many for
   // RBSH's 531 to be a majority; the first round gave RFSH back its own
   // points, the second gives RBSH its track).
   std::vector<uint8_t> touched(labels->num_frames(), 0);
+  const std::vector<int32_t> passes_point_of_marker = labels->point_of_marker;
   for (int round = 0; round < options.max_rounds; ++round) {
     ++summary.rounds;
-    if (!CheckRound(model, points, options, ik, track_of_point, num_tracks, round == 0, labels,
-                    &touched, &summary))
+    if (!CheckRound(model, points, options, ik, track_of_point, num_tracks, round == 0,
+                    passes_point_of_marker, labels, &touched, &summary))
       break;
   }
   summary.frames_changed = std::count(touched.begin(), touched.end(), 1);

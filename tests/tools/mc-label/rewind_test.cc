@@ -463,6 +463,42 @@ TEST(LabelTrackCheck, AMarkersOwnTrackFormsBesideATrackedForeignPoint) {
   EXPECT_EQ(summary.exchanged, 5);
 }
 
+// A marker put on another's point for a few frames while its own point was
+// free splits that point's track's votes: the track's own marker, dropped
+// there and in some more frames, holds it in 24 frames against the
+// intruder's 8, short of the majority (nick_squat seed 5: RFSH on RBSH's
+// point in 198 of that track's 730 frames, RBSH left unlabeled in 197).
+// The first round gives the intruder back its own points; the second,
+// counting the votes again, gives the track's marker its 16 frames. With
+// one round they stay unlabeled.
+TEST(LabelTrackCheck, ARoundAfterAMarkerWentBackToItsOwnTrackCountsTheVotesAgain) {
+  for (const int rounds : {1, 3}) {
+    TrackedWalk walk;
+    for (int64_t t = 5; t < 13; ++t) {
+      walk.Label(t, "LFWT") = walk.Truth(t, "RKNE");
+      walk.Label(t, "RKNE") = -1;
+    }
+    for (int64_t t = 20; t < 28; ++t) walk.Label(t, "RKNE") = -1;
+    TrackCheckOptions options;
+    options.max_rounds = rounds;
+    const TrackCheckSummary summary = CheckAlongPointTracks(
+        walk.model, walk.points, options, TrackerOptions::DefaultIkOptions(), &walk.labels);
+    for (int64_t t = 5; t < 13; ++t) {
+      EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT")) << "rounds " << rounds << " frame " << t;
+    }
+    int rkne_unlabeled = 0;
+    for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) rkne_unlabeled += walk.Label(t, "RKNE") < 0;
+    if (rounds == 1) {
+      EXPECT_EQ(rkne_unlabeled, 16);
+      EXPECT_EQ(summary.rounds, 1);
+    } else {
+      EXPECT_EQ(walk.labels.point_of_marker, walk.truth);
+      EXPECT_EQ(summary.added, 16);  // RKNE, in the second round
+      EXPECT_EQ(summary.rounds, 3);  // the third changed nothing
+    }
+  }
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
@@ -472,6 +508,15 @@ TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
     FAIL() << "link_ratio 0.5 accepted";
   } catch (const OptionsError& e) {
     EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.link_ratio"), std::string::npos)
+        << e.what();
+  }
+  options = TrackCheckOptions();
+  options.max_rounds = 0;
+  try {
+    options.Validate();
+    FAIL() << "max_rounds 0 accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.max_rounds"), std::string::npos)
         << e.what();
   }
 }
