@@ -664,10 +664,20 @@ bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOp
           targets.row(m).setConstant(std::numeric_limits<double>::quiet_NaN());
         }
       }
-      SolveMarkerIk(model, ik, targets, &q, &workspace, &solved);
-      solved_far = solved.IsSolutionUsable();
-      for (size_t d = i; d < j && solved_far; ++d) {
-        if (desires[d].far) solved_far = !far_from(workspace.kinematics(), desires[d]);
+      // From the frame's tracking pose, else from the frame before's (the
+      // frame's pose may have followed the wrong labels into a limb turned
+      // where the solve from it stays: nick_squat's left forearm, its
+      // labels a frame before right).
+      for (int start = 0; start < 2 && !solved_far; ++start) {
+        if (start == 1) {
+          if (t == 0 || !labels->tracked[t - 1]) break;
+          q = Eigen::Map<const Eigen::VectorXd>(&labels->q[(t - 1) * labels->dof], labels->dof);
+        }
+        SolveMarkerIk(model, ik, targets, &q, &workspace, &solved);
+        solved_far = solved.IsSolutionUsable();
+        for (size_t d = i; d < j && solved_far; ++d) {
+          if (desires[d].far) solved_far = !far_from(workspace.kinematics(), desires[d]);
+        }
       }
       if (!solved_far) {
         for (size_t d = i; d < j; ++d) {
