@@ -128,17 +128,22 @@ TEST(LabelRewind, EvaluationPrefersMoreLabelsThenAClearlyLowerResidual) {
   EXPECT_FALSE(Rewinder::FirstIsBetter(0, std::nan(""), 0, std::nan("")));
 }
 
+// Validate() throws, naming "Options.field".
+template <typename Options>
+void ExpectRejected(const Options& options, const std::string& field) {
+  try {
+    options.Validate();
+    FAIL() << field << " accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
 TEST(LabelRewind, OptionsNameTheBrokenField) {
   RewindOptions options;
   options.Validate();
   options.agree_frames = 0;
-  try {
-    options.Validate();
-    FAIL() << "agree_frames 0 accepted";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("RewindOptions.agree_frames"), std::string::npos)
-        << e.what();
-  }
+  ExpectRejected(options, "RewindOptions.agree_frames");
 }
 
 // A walk along x (2 cm a frame) on the 20-marker human41 set, the points of
@@ -503,22 +508,10 @@ TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
   options.link_ratio = 0.5;
-  try {
-    options.Validate();
-    FAIL() << "link_ratio 0.5 accepted";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.link_ratio"), std::string::npos)
-        << e.what();
-  }
+  ExpectRejected(options, "TrackCheckOptions.link_ratio");
   options = TrackCheckOptions();
   options.max_rounds = 0;
-  try {
-    options.Validate();
-    FAIL() << "max_rounds 0 accepted";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.max_rounds"), std::string::npos)
-        << e.what();
-  }
+  ExpectRejected(options, "TrackCheckOptions.max_rounds");
 }
 
 }  // namespace
