@@ -504,6 +504,29 @@ TEST(LabelTrackCheck, ARoundAfterAMarkerWentBackToItsOwnTrackCountsTheVotesAgain
   }
 }
 
+// A frame whose tracking pose followed wrong labels (here the body turned
+// half round) puts a marker's own point far from it; the pose solved on the
+// frame's labels from that pose stays turned (one iteration here; nick_squat
+// seed 1: a forearm turned at the trial's end), so the check solves again
+// from the frame before's pose, and the marker gets its point back there.
+TEST(LabelTrackCheck, ASolveFromTheFrameBeforesPoseGivesBackALabelFarFromATurnedPose) {
+  for (const bool turned : {false, true}) {
+    TrackedWalk walk;
+    const int dof = walk.model.num_dof();
+    walk.Label(20, "RKNE") = -1;
+    if (turned) walk.labels.q[20 * dof + 5] += 3.0;  // the root turned 172 deg
+    MarkerIkOptions ik = TrackerOptions::DefaultIkOptions();
+    ik.max_iterations = 1;
+    const TrackCheckSummary summary =
+        CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(), ik, &walk.labels);
+    EXPECT_EQ(walk.labels.point_of_marker, walk.truth) << "turned " << turned;
+    EXPECT_EQ(summary.added, 1);
+    if (turned) {  // the frame's tracking pose is the solved one now
+      EXPECT_LT(std::abs(walk.labels.q[20 * dof + 5] - walk.labels.q[19 * dof + 5]), 0.1);
+    }
+  }
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
