@@ -731,10 +731,9 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
   // A round's changes may undo what split a track's votes (a marker moved
   // back to its own track), so the votes are counted again, on the passes'
-  // labels the rounds kept, until a round changes nothing (nick_squat seed 5: RFSH on RBSH's point in 198 of
-  // that track's 730 frames while RFSH's own point was free, too many for
-  // RBSH's 531 to be a majority; the first round gave RFSH back its own
-  // points, the second gives RBSH its track).
+  // labels the rounds kept, until a round changes nothing (nick_squat seed 5: RFSH on RBSH's point
+  // in 198 of that track's 730 frames while RFSH's own point was free, too many for RBSH's 531 to
+  // be a majority; the first round gave RFSH back its own points, the second gives RBSH its track).
   std::vector<uint8_t> touched(labels->num_frames(), 0);
   const std::vector<int32_t> passes_point_of_marker = labels->point_of_marker;
   for (int round = 0; round < options.max_rounds; ++round) {

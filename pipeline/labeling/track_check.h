@@ -52,7 +52,17 @@
 // track instead of frame by frame. A label the check gives must lie within
 // model_gate_m of its marker at the frame's tracking pose, or at the pose
 // solved on the frame's labels with the changes (that pose is then the
-// frame's tracking pose); otherwise the pose is left as the passes solved it.
+// frame's tracking pose; the solve starts from the frame's tracking pose and,
+// where that leaves a new label far, from the frame before's: a pose that
+// followed wrong labels into a turned limb keeps a solve from it there);
+// otherwise the pose is left as the passes solved it.
+// The votes and the changes make one round; rounds go on until one changes
+// nothing (max_rounds), each counting the votes again on the passes' labels
+// the rounds before kept: a marker a round moved back to its own track no
+// longer splits the votes of the track it held (nick_squat seed 5: RFSH on
+// RBSH's point in 198 of 730 frames, RBSH's 531 short of a majority), and
+// the labels a round gave are no votes (a track would vote the more for the
+// marker it filled).
 
 #include <cstdint>
 

@@ -489,7 +489,8 @@ TEST(LabelTrackCheck, ARoundAfterAMarkerWentBackToItsOwnTrackCountsTheVotesAgain
     const TrackCheckSummary summary = CheckAlongPointTracks(
         walk.model, walk.points, options, TrackerOptions::DefaultIkOptions(), &walk.labels);
     for (int64_t t = 5; t < 13; ++t) {
-      EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT")) << "rounds " << rounds << " frame " << t;
+      EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT"))
+          << "rounds " << rounds << " frame " << t;
     }
     int rkne_unlabeled = 0;
     for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) rkne_unlabeled += walk.Label(t, "RKNE") < 0;
