@@ -154,20 +154,32 @@ void TrackCheckOptions::Validate() const {
           "must be >= 1");
   Require(rigid_margin_m >= 0 && std::isfinite(rigid_margin_m), "TrackCheckOptions",
           "rigid_margin_m", "must be >= 0");
+  Require(max_rounds >= 1, "TrackCheckOptions", "max_rounds", "must be >= 1");
 }
 
-TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
-                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
-                                        TrialLabels* labels) {
-  TrackCheckSummary summary;
+namespace {
+
+// One round of the check: the tracks' votes on the labels as they are, and
+// the changes they ask for; frames changed are marked in `touched`. Returns
+// whether any label changed.
+bool CheckRound(const Model& model, const PointsData& points, const TrackCheckOptions& options,
+                const MarkerIkOptions& ik, const std::vector<int32_t>& track_of_point,
+                int num_tracks, bool count_tracks,
+                const std::vector<int32_t>& passes_point_of_marker, TrialLabels* labels,
+                std::vector<uint8_t>* touched_frames, TrackCheckSummary* summary_out) {
+  TrackCheckSummary& summary = *summary_out;
   const int64_t T = labels->num_frames();
   const int M = model.num_markers();
   const int64_t N = points.num_points();
-  int num_tracks = 0;
-  const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
+  std::vector<uint8_t>& touched = *touched_frames;
+  bool any_changed = false;
 
   // The marker holding each point, and each point's frame.
   std::vector<int32_t> marker_of_point(N, -1);
+  // The votes: the labels the passes gave and the rounds before kept (a
+  // label a round gave is no vote: a track that filled its marker's frames
+  // would otherwise vote the more for it in the next round).
+  std::vector<int32_t> voter_of_point(N, -1);
   std::vector<int32_t> frame_of_point(N, 0);
   for (int64_t t = 0; t < T; ++t) {
     const IndexRange range = points.Points(t);
@@ -176,6 +188,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     for (int m = 0; m < M; ++m) {
       const int32_t p = labels->point_of_marker[t * M + m];
       if (p >= 0) marker_of_point[range.begin + p] = m;
+      if (p >= 0 && passes_point_of_marker[t * M + m] == p) voter_of_point[range.begin + p] = m;
     }
   }
   // The points of each track in frame order (a counting sort).
@@ -193,11 +206,11 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
     const int64_t* begin = &members[first[k]];
     const int64_t length = first[k + 1] - first[k];
     if (length < 2) continue;
-    ++summary.tracks;
+    if (count_tracks) ++summary.tracks;
     votes.clear();
     int labeled = 0;
     for (int64_t i = 0; i < length; ++i) {
-      const int m = marker_of_point[begin[i]];
+      const int m = voter_of_point[begin[i]];
       if (m < 0) continue;
       ++labeled;
       auto v =
@@ -255,7 +268,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       i = j;
     }
   }
-  if (desires.empty()) return summary;
+  if (desires.empty()) return false;
   std::sort(desires.begin(), desires.end(), [](const Desire& x, const Desire& y) {
     return x.frame != y.frame ? x.frame < y.frame : x.marker < y.marker;
   });
@@ -472,7 +485,7 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
   MarkerIkSummary solved;
   MarkerPositions targets(M, 3);
   Eigen::VectorXd q(labels->dof);
-  std::vector<uint8_t> desired(M, 0), touched(T, 0);
+  std::vector<uint8_t> desired(M, 0);
   std::vector<int32_t> tentative(M);
   for (size_t i = 0; i < desires.size();) {
     const int64_t t = desires[i].frame;
@@ -651,10 +664,20 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
           targets.row(m).setConstant(std::numeric_limits<double>::quiet_NaN());
         }
       }
-      SolveMarkerIk(model, ik, targets, &q, &workspace, &solved);
-      solved_far = solved.IsSolutionUsable();
-      for (size_t d = i; d < j && solved_far; ++d) {
-        if (desires[d].far) solved_far = !far_from(workspace.kinematics(), desires[d]);
+      // From the frame's tracking pose, else from the frame before's (the
+      // frame's pose may have followed the wrong labels into a limb turned
+      // where the solve from it stays: nick_squat's left forearm, its
+      // labels a frame before right).
+      for (int start = 0; start < 2 && !solved_far; ++start) {
+        if (start == 1) {
+          if (t == 0 || !labels->tracked[t - 1]) break;
+          q = Eigen::Map<const Eigen::VectorXd>(&labels->q[(t - 1) * labels->dof], labels->dof);
+        }
+        SolveMarkerIk(model, ik, targets, &q, &workspace, &solved);
+        solved_far = solved.IsSolutionUsable();
+        for (size_t d = i; d < j && solved_far; ++d) {
+          if (desires[d].far) solved_far = !far_from(workspace.kinematics(), desires[d]);
+        }
       }
       if (!solved_far) {
         for (size_t d = i; d < j; ++d) {
@@ -692,9 +715,34 @@ TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& po
       std::copy_n(q.data(), labels->dof, &labels->q[t * labels->dof]);
       labels->rms_residual_m[t] = static_cast<float>(solved.rms_residual_m);
     }
-    if (changed) touched[t] = 1, ++summary.frames_changed;
+    if (changed) touched[t] = 1, any_changed = true;
     i = j;
   }
+  return any_changed;
+}
+
+}  // namespace
+
+TrackCheckSummary CheckAlongPointTracks(const Model& model, const PointsData& points,
+                                        const TrackCheckOptions& options, const MarkerIkOptions& ik,
+                                        TrialLabels* labels) {
+  TrackCheckSummary summary;
+  int num_tracks = 0;
+  const std::vector<int32_t> track_of_point = LinkTracks(points, options, &num_tracks);
+  // A round's changes may undo what split a track's votes (a marker moved
+  // back to its own track), so the votes are counted again, on the passes'
+  // labels the rounds kept, until a round changes nothing (nick_squat seed 5: RFSH on RBSH's point
+  // in 198 of that track's 730 frames while RFSH's own point was free, too many for RBSH's 531 to
+  // be a majority; the first round gave RFSH back its own points, the second gives RBSH its track).
+  std::vector<uint8_t> touched(labels->num_frames(), 0);
+  const std::vector<int32_t> passes_point_of_marker = labels->point_of_marker;
+  for (int round = 0; round < options.max_rounds; ++round) {
+    ++summary.rounds;
+    if (!CheckRound(model, points, options, ik, track_of_point, num_tracks, round == 0,
+                    passes_point_of_marker, labels, &touched, &summary))
+      break;
+  }
+  summary.frames_changed = std::count(touched.begin(), touched.end(), 1);
   RecomputeReacquiredFlags(touched, labels);
   return summary;
 }

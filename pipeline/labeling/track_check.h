@@ -52,7 +52,17 @@
 // track instead of frame by frame. A label the check gives must lie within
 // model_gate_m of its marker at the frame's tracking pose, or at the pose
 // solved on the frame's labels with the changes (that pose is then the
-// frame's tracking pose); otherwise the pose is left as the passes solved it.
+// frame's tracking pose; the solve starts from the frame's tracking pose and,
+// where that leaves a new label far, from the frame before's: a pose that
+// followed wrong labels into a turned limb keeps a solve from it there);
+// otherwise the pose is left as the passes solved it.
+// The votes and the changes make one round; rounds go on until one changes
+// nothing (max_rounds), each counting the votes again on the passes' labels
+// the rounds before kept: a marker a round moved back to its own track no
+// longer splits the votes of the track it held (nick_squat seed 5: RFSH on
+// RBSH's point in 198 of 730 frames, RBSH's 531 short of a majority), and
+// the labels a round gave are no votes (a track would vote the more for the
+// marker it filled).
 
 #include <cstdint>
 
@@ -98,6 +108,10 @@ struct TrackCheckOptions {
   int rigid_min_frames = 3;
   double rigid_ratio = 2.0;
   double rigid_margin_m = 0.005;
+  // Rounds of votes and changes at most: each round counts the votes on the
+  // labels the one before left (a marker moved back to its own track no
+  // longer splits the votes of the track it held).
+  int max_rounds = 3;
 
   // Throws std::invalid_argument naming the field and the rule it breaks.
   void Validate() const;
@@ -113,6 +127,7 @@ struct TrackCheckSummary {
   // decided together by the link's rigid geometry.
   int64_t cluster_decided = 0;
   int64_t frames_changed = 0;
+  int rounds = 0;  // rounds of votes run (the last changed nothing, or max_rounds were run)
 };
 
 // Checks and relabels `labels` in place (frames not tracked stay so); ik:

@@ -128,17 +128,22 @@ TEST(LabelRewind, EvaluationPrefersMoreLabelsThenAClearlyLowerResidual) {
   EXPECT_FALSE(Rewinder::FirstIsBetter(0, std::nan(""), 0, std::nan("")));
 }
 
+// Validate() throws, naming "Options.field".
+template <typename Options>
+void ExpectRejected(const Options& options, const std::string& field) {
+  try {
+    options.Validate();
+    FAIL() << field << " accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
 TEST(LabelRewind, OptionsNameTheBrokenField) {
   RewindOptions options;
   options.Validate();
   options.agree_frames = 0;
-  try {
-    options.Validate();
-    FAIL() << "agree_frames 0 accepted";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("RewindOptions.agree_frames"), std::string::npos)
-        << e.what();
-  }
+  ExpectRejected(options, "RewindOptions.agree_frames");
 }
 
 // A walk along x (2 cm a frame) on the 20-marker human41 set, the points of
@@ -463,17 +468,74 @@ TEST(LabelTrackCheck, AMarkersOwnTrackFormsBesideATrackedForeignPoint) {
   EXPECT_EQ(summary.exchanged, 5);
 }
 
+// A marker put on another's point for a few frames while its own point was
+// free splits that point's track's votes: the track's own marker, dropped
+// there and in some more frames, holds it in 24 frames against the
+// intruder's 8, short of the majority (nick_squat seed 5: RFSH on RBSH's
+// point in 198 of that track's 730 frames, RBSH left unlabeled in 197).
+// The first round gives the intruder back its own points; the second,
+// counting the votes again, gives the track's marker its 16 frames. With
+// one round they stay unlabeled.
+TEST(LabelTrackCheck, ARoundAfterAMarkerWentBackToItsOwnTrackCountsTheVotesAgain) {
+  for (const int rounds : {1, 3}) {
+    TrackedWalk walk;
+    for (int64_t t = 5; t < 13; ++t) {
+      walk.Label(t, "LFWT") = walk.Truth(t, "RKNE");
+      walk.Label(t, "RKNE") = -1;
+    }
+    for (int64_t t = 20; t < 28; ++t) walk.Label(t, "RKNE") = -1;
+    TrackCheckOptions options;
+    options.max_rounds = rounds;
+    const TrackCheckSummary summary = CheckAlongPointTracks(
+        walk.model, walk.points, options, TrackerOptions::DefaultIkOptions(), &walk.labels);
+    for (int64_t t = 5; t < 13; ++t) {
+      EXPECT_EQ(walk.Label(t, "LFWT"), walk.Truth(t, "LFWT"))
+          << "rounds " << rounds << " frame " << t;
+    }
+    int rkne_unlabeled = 0;
+    for (int64_t t = 0; t < TrackedWalk::kFrames; ++t) rkne_unlabeled += walk.Label(t, "RKNE") < 0;
+    if (rounds == 1) {
+      EXPECT_EQ(rkne_unlabeled, 16);
+      EXPECT_EQ(summary.rounds, 1);
+    } else {
+      EXPECT_EQ(walk.labels.point_of_marker, walk.truth);
+      EXPECT_EQ(summary.added, 16);  // RKNE, in the second round
+      EXPECT_EQ(summary.rounds, 3);  // the third changed nothing
+    }
+  }
+}
+
+// A frame whose tracking pose followed wrong labels (here the body turned
+// half round) puts a marker's own point far from it; the pose solved on the
+// frame's labels from that pose stays turned (one iteration here; nick_squat
+// seed 1: a forearm turned at the trial's end), so the check solves again
+// from the frame before's pose, and the marker gets its point back there.
+TEST(LabelTrackCheck, ASolveFromTheFrameBeforesPoseGivesBackALabelFarFromATurnedPose) {
+  for (const bool turned : {false, true}) {
+    TrackedWalk walk;
+    const int dof = walk.model.num_dof();
+    walk.Label(20, "RKNE") = -1;
+    if (turned) walk.labels.q[20 * dof + 5] += 3.0;  // the root turned 172 deg
+    MarkerIkOptions ik = TrackerOptions::DefaultIkOptions();
+    ik.max_iterations = 1;
+    const TrackCheckSummary summary =
+        CheckAlongPointTracks(walk.model, walk.points, TrackCheckOptions(), ik, &walk.labels);
+    EXPECT_EQ(walk.labels.point_of_marker, walk.truth) << "turned " << turned;
+    EXPECT_EQ(summary.added, 1);
+    if (turned) {  // the frame's tracking pose is the solved one now
+      EXPECT_LT(std::abs(walk.labels.q[20 * dof + 5] - walk.labels.q[19 * dof + 5]), 0.1);
+    }
+  }
+}
+
 TEST(LabelTrackCheck, OptionsNameTheBrokenField) {
   TrackCheckOptions options;
   options.Validate();
   options.link_ratio = 0.5;
-  try {
-    options.Validate();
-    FAIL() << "link_ratio 0.5 accepted";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("TrackCheckOptions.link_ratio"), std::string::npos)
-        << e.what();
-  }
+  ExpectRejected(options, "TrackCheckOptions.link_ratio");
+  options = TrackCheckOptions();
+  options.max_rounds = 0;
+  ExpectRejected(options, "TrackCheckOptions.max_rounds");
 }
 
 }  // namespace
