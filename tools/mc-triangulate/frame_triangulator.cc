@@ -370,8 +370,11 @@ class FrameTriangulation {
         residual_limit_m_(params_.ResidualLimitM()) {}
 
   // `cached`: the frame's centroids undistorted beforehand (empty: here).
+  // `record` / `replay`: the frame's virtual markers written / taken
+  // (TriangulateFrame), or null.
   void Run(std::span<const std::span<const Centroid>> centroids,
-           std::span<const std::span<const UndistortedCentroid>> cached) {
+           std::span<const std::span<const UndistortedCentroid>> cached,
+           VirtualMarkerRecord* record, const VirtualMarkerRecord* replay) {
     cached_ = cached;
     out_.points.clear();
     out_.rays.clear();
@@ -379,7 +382,26 @@ class FrameTriangulation {
     out_.counts = FrameCounts();
     BuildRays(centroids, nullptr);
     out_.counts.rays = static_cast<int64_t>(ws_.rays.size());
+    const int num_rays = static_cast<int>(ws_.rays.size());
+    if (record != nullptr) {
+      record->Clear();
+      record->num_rays = num_rays;
+    }
+    MC_CHECK(replay == nullptr || replay->num_rays == num_rays)
+        << "a virtual-marker record of " << replay->num_rays << " rays replayed on a frame of "
+        << num_rays << " rays (not a record of this frame and rig)";
+    record_ = record;
+    replay_ = replay;
     SearchCandidates();
+    if (record_ != nullptr) {
+      std::sort(record_->entries.begin(), record_->entries.end(),
+                [](const VirtualMarkerRecord::Entry& a, const VirtualMarkerRecord::Entry& b) {
+                  return std::make_pair(a.ray_a, a.ray_b) < std::make_pair(b.ray_a, b.ray_b);
+                });
+    }
+    // The search farther out has other rays.
+    record_ = nullptr;
+    replay_ = nullptr;
     out_.counts.candidates = static_cast<int64_t>(ws_.candidates.size());
     Select();
     DropGhosts();
@@ -395,27 +417,33 @@ class FrameTriangulation {
   void BuildRays(std::span<const std::span<const Centroid>> centroids, const uint8_t* skip) {
     MC_CHECK(static_cast<int>(centroids.size()) == rig_.num_cameras())
         << "centroids of " << centroids.size() << " cameras for a rig of " << rig_.num_cameras();
-    ws_.rays.clear();
+    // Room for every centroid, trimmed to the rays made at the end: MakeRay
+    // sets every member, so the slots need no construction per ray (the
+    // elements trimmed off are trivially destroyed and rebuilt only when the
+    // next frame needs more).
+    size_t num_centroids = 0;
+    for (const std::span<const Centroid>& list : centroids) num_centroids += list.size();
+    ws_.rays.resize(num_centroids);
+    RayObservation* rays = ws_.rays.data();
+    int num_rays = 0;
     ws_.camera_begin.resize(rig_.num_cameras() + 1);
     for (int c = 0, index = 0; c < rig_.num_cameras(); ++c) {
-      ws_.camera_begin[c] = static_cast<int>(ws_.rays.size());
+      ws_.camera_begin[c] = num_rays;
       const std::span<const Centroid> list = centroids[c];
       MC_CHECK(cached_.empty() || cached_[c].size() == list.size())
           << "camera " << c << ": " << cached_[c].size() << " undistorted centroids for "
           << list.size() << " centroids";
       for (int k = 0; k < static_cast<int>(list.size()); ++k, ++index) {
         if (skip != nullptr && skip[index]) continue;
-        ws_.rays.emplace_back();
         const bool made = cached_.empty() ? rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k,
-                                                         &ws_.rays.back(), volume_)
+                                                         &rays[num_rays], volume_)
                                           : rig_.MakeRay(c, cached_[c][k], list[k].radius, k,
-                                                         &ws_.rays.back(), volume_);
-        if (!made) {
-          ws_.rays.pop_back();
-        }
+                                                         &rays[num_rays], volume_);
+        num_rays += made;
       }
     }
-    ws_.camera_begin[rig_.num_cameras()] = static_cast<int>(ws_.rays.size());
+    ws_.rays.resize(num_rays);
+    ws_.camera_begin[rig_.num_cameras()] = num_rays;
     ws_.directions.resize(ws_.rays.size());
     for (size_t r = 0; r < ws_.rays.size(); ++r) ws_.directions[r] = ws_.rays[r].direction;
   }
@@ -426,6 +454,8 @@ class FrameTriangulation {
     const int num_rays = static_cast<int>(ws_.rays.size());
     ws_.seeded.assign(num_rays, 0);
     ws_.candidate_of.assign(num_rays, -1);
+    if (ws_.wide.size() < ws_.rays.size()) ws_.wide.resize(ws_.rays.size());
+    ws_.wide_count = 0;
     ws_.candidates.clear();
     ws_.candidate_rays.clear();
     ws_.candidate_residuals.clear();
@@ -622,7 +652,9 @@ class FrameTriangulation {
   // The rays within twice the tolerance of `x` into ws_.wide, camera by
   // camera.
   void GatherWide(const Eigen::Vector3d& x) {
-    ws_.wide.clear();
+    // Sized to the frame's rays in SearchCandidates: a ray enters at most once.
+    TriangulationWorkspace::WideRay* wide = ws_.wide.data();
+    int count = 0;
     const double reach = 2 * tolerance_;
     const double reach2 = reach * reach;
     for (int c = 0; c < rig_.num_cameras(); ++c) {
@@ -637,22 +669,27 @@ class FrameTriangulation {
       // `reach` from x (Grid::stretch).
       const double radius = reach * ws_.grids[c].stretch * iz;
       ForEachRayNear(c, nx, ny, radius, [&](int r) {
-        if (offset.cross(ws_.directions[r]).squaredNorm() <= reach2) ws_.wide.push_back(r);
+        const double distance2 = offset.cross(ws_.directions[r]).squaredNorm();
+        if (distance2 <= reach2) wide[count++] = {r, c, distance2};
       });
     }
+    ws_.wide_count = count;
   }
 
   // Of ws_.wide, per camera the ray nearest to `x` within the tolerance into
   // ws_.gathered, the others within it into ws_.near (when `near` is set).
-  void PickFromWide(const Eigen::Vector3d& x, bool near) {
+  // `at_centre`: x is the point of the last GatherWide, whose distances are
+  // then taken as they are (the same expression, so the same bits).
+  void PickFromWide(const Eigen::Vector3d& x, bool near, bool at_centre = false) {
     ws_.gathered.clear();
     if (near) ws_.near.clear();
     const double tolerance2 = tolerance_ * tolerance_;
     int camera = -1, best = -1;
     double best_distance2 = kInfinity;
-    for (size_t k = 0; k <= ws_.wide.size(); ++k) {
-      const int r = k < ws_.wide.size() ? ws_.wide[k] : -1;
-      const int c = r >= 0 ? ws_.rays[r].camera : -1;
+    const int count = ws_.wide_count;
+    for (int k = 0; k <= count; ++k) {
+      const int r = k < count ? ws_.wide[k].ray : -1;
+      const int c = r >= 0 ? ws_.wide[k].camera : -1;
       if (c != camera) {
         if (best >= 0) ws_.gathered.push_back(best);
         camera = c;
@@ -661,7 +698,9 @@ class FrameTriangulation {
       }
       if (r < 0) break;
       if (std::find(ws_.dropped.begin(), ws_.dropped.end(), r) != ws_.dropped.end()) continue;
-      const double distance2 = (x - rig_.camera(c).center).cross(ws_.directions[r]).squaredNorm();
+      const double distance2 =
+          at_centre ? ws_.wide[k].distance2
+                    : (x - rig_.camera(c).center).cross(ws_.directions[r]).squaredNorm();
       if (!(distance2 <= tolerance2)) continue;
       if (distance2 < best_distance2) {
         if (near && best >= 0) ws_.near.push_back(best);
@@ -676,18 +715,21 @@ class FrameTriangulation {
   // A virtual marker at the meeting point of two rays: gathers the rays
   // passing near it, refines, takes the rays passing near the refined point,
   // drops outliers, and keeps the result as a candidate.
-  void EvaluateVirtualMarker(const Eigen::Vector3d& virtual_marker) {
+  // The pair (ray_a, ray_b) placed it (the key of its VirtualMarkerRecord).
+  void EvaluateVirtualMarker(const Eigen::Vector3d& virtual_marker, int ray_a, int ray_b) {
     Eigen::Vector3d centre = virtual_marker;  // of ws_.wide
-    GatherWide(centre);
+    Eigen::Vector3d x = virtual_marker;
     ws_.dropped.clear();
-    PickFromWide(centre, false);
+    // The first gather and refinement: no limit enters them yet.
+    if (!FirstRound(virtual_marker, ray_a, ray_b, &x)) return;
     // Refine, drop the worst ray when it breaks a limit, take the rays
     // nearest to the new point (never a dropped one), until the set holds.
-    Eigen::Vector3d x = virtual_marker;
     bool settled = false;
     for (int round = 0; round < kMaxRounds && !settled; ++round) {
-      if (static_cast<int>(ws_.gathered.size()) < params_.min_cameras) return;
-      if (!Refine(ws_.gathered, &x)) return;
+      if (round > 0) {
+        if (static_cast<int>(ws_.gathered.size()) < params_.min_cameras) return;
+        if (!Refine(ws_.gathered, &x)) return;
+      }
       const int worst = WorstRay(ws_.gathered);
       if (worst >= 0) ws_.dropped.push_back(ws_.gathered[worst]);
       // Rays within the tolerance of x are within twice of the centre as
@@ -724,6 +766,61 @@ class FrameTriangulation {
     }
   }
 
+  // EvaluateVirtualMarker's first round: the rays near the virtual marker
+  // (ws_.wide, ws_.gathered) and the point refined on them (*x, with
+  // ws_.residual_px / residual_m), from replay_ when it holds the pair, else
+  // computed (and written to record_). False when too few rays gathered or
+  // the refinement failed.
+  bool FirstRound(const Eigen::Vector3d& virtual_marker, int ray_a, int ray_b, Eigen::Vector3d* x) {
+    if (replay_ != nullptr) {
+      const auto& entries = replay_->entries;
+      const auto it = std::lower_bound(
+          entries.begin(), entries.end(), std::make_pair(ray_a, ray_b),
+          [](const VirtualMarkerRecord::Entry& e, const std::pair<int, int>& key) {
+            return std::make_pair(e.ray_a, e.ray_b) < key;
+          });
+      if (it != entries.end() && it->ray_a == ray_a && it->ray_b == ray_b) {
+        if (!it->refined) return false;
+        std::copy_n(replay_->wide.begin() + it->wide_begin, it->wide_count, ws_.wide.begin());
+        ws_.wide_count = it->wide_count;
+        const auto set = replay_->rays.begin() + it->set_begin;
+        ws_.gathered.assign(set, set + it->set_count);
+        const auto px = replay_->residual_px.begin() + it->set_begin;
+        ws_.residual_px.assign(px, px + it->set_count);
+        const auto m = replay_->residual_m.begin() + it->set_begin;
+        ws_.residual_m.assign(m, m + it->set_count);
+        *x = it->position;
+        return true;
+      }
+    }
+    GatherWide(virtual_marker);
+    PickFromWide(virtual_marker, false, true);
+    const bool refined = static_cast<int>(ws_.gathered.size()) >= params_.min_cameras &&
+                         Refine(ws_.gathered, x);
+    if (record_ != nullptr) {
+      VirtualMarkerRecord::Entry entry;
+      entry.ray_a = ray_a;
+      entry.ray_b = ray_b;
+      entry.refined = refined;
+      if (refined) {
+        entry.wide_begin = static_cast<int>(record_->wide.size());
+        entry.wide_count = ws_.wide_count;
+        record_->wide.insert(record_->wide.end(), ws_.wide.begin(),
+                             ws_.wide.begin() + ws_.wide_count);
+        entry.set_begin = static_cast<int>(record_->rays.size());
+        entry.set_count = static_cast<int>(ws_.gathered.size());
+        record_->rays.insert(record_->rays.end(), ws_.gathered.begin(), ws_.gathered.end());
+        record_->residual_px.insert(record_->residual_px.end(), ws_.residual_px.begin(),
+                                    ws_.residual_px.end());
+        record_->residual_m.insert(record_->residual_m.end(), ws_.residual_m.begin(),
+                                   ws_.residual_m.end());
+        entry.position = *x;
+      }
+      record_->entries.push_back(entry);
+    }
+    return refined;
+  }
+
   // The exact test of rays i (camera a) and j (camera b): their lines pass
   // within the tolerance, steeply enough, with the closest points inside the
   // (grown) volume in front of both cameras.
@@ -744,7 +841,7 @@ class FrameTriangulation {
     const Eigen::Vector3d pa = center_a + s * ri.direction;
     const Eigen::Vector3d pb = center_b + t * rj.direction;
     if (!((pa - pb).squaredNorm() <= tolerance_ * tolerance_)) return;
-    EvaluateVirtualMarker(0.5 * (pa + pb));
+    EvaluateVirtualMarker(0.5 * (pa + pb), i, j);
   }
 
   void SearchPairEpipolar(const TriangulationRig::PairData& pair) {
@@ -971,6 +1068,8 @@ class FrameTriangulation {
   bool volume_;  // the volume bounds the search (off while looking outside it)
   std::span<const std::span<const UndistortedCentroid>>
       cached_;  // the frame's, when undistorted beforehand
+  VirtualMarkerRecord* record_ = nullptr;        // the search's virtual markers go here
+  const VirtualMarkerRecord* replay_ = nullptr;  // or come from here
   const double tolerance_;
   const double residual_limit_m_;
   const double min_sin2_ = std::pow(std::sin(params_.min_ray_angle_rad), 2);
@@ -988,11 +1087,20 @@ void TriangulateFrame(const TriangulationRig& rig,
                       std::span<const std::span<const Centroid>> centroids,
                       std::span<const std::span<const UndistortedCentroid>> undistorted,
                       TriangulationWorkspace* workspace, FramePoints* out) {
+  TriangulateFrame(rig, centroids, undistorted, workspace, out, nullptr, nullptr);
+}
+
+void TriangulateFrame(const TriangulationRig& rig,
+                      std::span<const std::span<const Centroid>> centroids,
+                      std::span<const std::span<const UndistortedCentroid>> undistorted,
+                      TriangulationWorkspace* workspace, FramePoints* out,
+                      VirtualMarkerRecord* record, const VirtualMarkerRecord* replay) {
   MC_CHECK(workspace != nullptr && out != nullptr) << "TriangulateFrame needs a workspace";
   MC_CHECK(undistorted.empty() || undistorted.size() == centroids.size())
       << "undistorted centroids of " << undistorted.size() << " cameras for centroids of "
       << centroids.size() << " cameras";
-  FrameTriangulation(rig, workspace, out).Run(centroids, undistorted);
+  MC_CHECK(record == nullptr || record != replay) << "a record cannot replay itself";
+  FrameTriangulation(rig, workspace, out).Run(centroids, undistorted, record, replay);
 }
 
 }  // namespace mc

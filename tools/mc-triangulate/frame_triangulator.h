@@ -241,7 +241,16 @@ struct TriangulationWorkspace {
   std::vector<int> candidate_rays;
   std::vector<float> candidate_residuals;  // px, parallel to candidate_rays
   std::vector<int> near_rays;
-  std::vector<int> wide;  // rays within twice the tolerance of a virtual marker
+  // A ray within twice the tolerance of a virtual marker: its camera, and its
+  // squared distance to the point GatherWide was called at, which the first
+  // PickFromWide at that point reuses.
+  struct WideRay {
+    int ray = -1;
+    int camera = -1;
+    double distance2 = 0;
+  };
+  std::vector<WideRay> wide;  // GatherWide's rays, camera by camera
+  int wide_count = 0;         // used entries of wide (sized to the frame's rays)
   std::vector<int> gathered, near, dropped, kept;  // scratch sets of one candidate
   std::vector<double> marker_radius;               // scratch of the ghost test
   std::vector<const RayObservation*> ray_pointers;
@@ -250,6 +259,38 @@ struct TriangulationWorkspace {
   std::vector<int> accepted;        // candidate per accepted point
   std::vector<int> centroid_begin;  // C + 1 offsets into taken
   std::vector<uint8_t> taken;       // per centroid of the frame: a point holds it
+};
+
+// The first round of every virtual marker of one frame: the rays gathered
+// around it and the point refined on them, which no residual limit enters
+// (tools/mc-triangulate/README.md, "Rays"). A pass over the frame records it
+// (the noise estimate's), and a later pass over the same frame with the same
+// rays and tolerance but other limits (the one that writes) replays it
+// instead of gathering and refining again: the same bits. Keyed by the pair
+// of rays that placed the virtual marker. Written once per frame (it grows
+// as it is written); replaying allocates nothing.
+struct VirtualMarkerRecord {
+  struct Entry {
+    int ray_a = -1, ray_b = -1;           // the pair, indices into the frame's rays
+    int wide_begin = 0, wide_count = 0;   // into wide
+    int set_begin = 0, set_count = 0;     // into rays / residual_px / residual_m
+    bool refined = false;                 // enough rays, and the refinement succeeded
+    Eigen::Vector3d position = Eigen::Vector3d::Zero();  // refined
+  };
+  int num_rays = -1;  // the frame's rays when recorded (-1: nothing recorded)
+  std::vector<Entry> entries;  // sorted by (ray_a, ray_b) once the frame is done
+  std::vector<TriangulationWorkspace::WideRay> wide;
+  std::vector<int> rays;
+  std::vector<double> residual_px, residual_m;
+
+  void Clear() {
+    num_rays = -1;
+    entries.clear();
+    wide.clear();
+    rays.clear();
+    residual_px.clear();
+    residual_m.clear();
+  }
 };
 
 // Reconstructs the points of one frame. `centroids[c]` are camera c's
@@ -266,6 +307,15 @@ void TriangulateFrame(const TriangulationRig& rig,
                       std::span<const std::span<const Centroid>> centroids,
                       std::span<const std::span<const UndistortedCentroid>> undistorted,
                       TriangulationWorkspace* workspace, FramePoints* out);
+// The same, writing the frame's virtual markers into `record` (when not null)
+// or taking them from `replay` (when not null: a record of this frame from a
+// rig of the same cameras, tolerance and volume, whatever its residual
+// limits; the points are then the same bits).
+void TriangulateFrame(const TriangulationRig& rig,
+                      std::span<const std::span<const Centroid>> centroids,
+                      std::span<const std::span<const UndistortedCentroid>> undistorted,
+                      TriangulationWorkspace* workspace, FramePoints* out,
+                      VirtualMarkerRecord* record, const VirtualMarkerRecord* replay);
 
 // Least-squares refinement of a point on the reprojection errors (px) of
 // `count` rays, Gauss-Newton from `point`. The errors are linearized in the

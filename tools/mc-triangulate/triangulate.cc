@@ -261,11 +261,15 @@ namespace {
 // in frame order. Block buffers are reused, so frames allocate nothing once
 // the buffers have grown.
 // `undistorted`: all centroids undistorted beforehand (UndistortCentroids),
-// parallel to centroids.centroids, or empty.
+// parallel to centroids.centroids, or empty. `records`: empty, or one per
+// frame k of this pass to write its virtual markers into; `replays`: empty,
+// or per frame of `centroids` the record of it to replay (or null).
 template <typename FrameOf, typename Consume>
 void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids,
                   std::span<const UndistortedCentroid> undistorted, int64_t num_frames, int threads,
-                  const FrameOf& frame_of, const Consume& consume, Progress* progress) {
+                  const FrameOf& frame_of, const Consume& consume, Progress* progress,
+                  std::span<VirtualMarkerRecord> records = {},
+                  std::span<const VirtualMarkerRecord* const> replays = {}) {
   const int num_cameras = centroids.num_cameras();
   const int workers = std::max(1, threads);
   std::vector<TriangulationWorkspace> workspaces(workers);
@@ -298,7 +302,9 @@ void ForEachFrame(const TriangulationRig& rig, const CentroidsData& centroids,
                     : undistorted.subspan(frame_spans[c].data() - centroids.centroids.data(),
                                           frame_spans[c].size());
           }
-          TriangulateFrame(rig, frame_spans, frame_undistorted, &workspaces[worker], &results[k]);
+          TriangulateFrame(rig, frame_spans, frame_undistorted, &workspaces[worker], &results[k],
+                           records.empty() ? nullptr : &records[first + k],
+                           replays.empty() ? nullptr : replays[frame]);
           if (progress != nullptr) progress->Advance();
         },
         16);
@@ -336,15 +342,25 @@ std::vector<UndistortedCentroid> UndistortCentroids(const TriangulationRig& rig,
   return undistorted;
 }
 
+// The frames the noise estimate triangulates: up to max_frames spread over the
+// trial; frame k of them is centroids' frame NoiseFrame(k, ...).
+int64_t NoiseFrames(const CentroidsData& centroids, int64_t max_frames) {
+  return std::min(centroids.num_frames(), max_frames);
+}
+int64_t NoiseFrame(int64_t k, int64_t count, int64_t total) {
+  return count == total ? k : k * total / count;
+}
+
+// `records`: empty, or one per noise frame, to write its virtual markers.
 std::vector<double> EstimateNoise(const TriangulationRig& rig, const CentroidsData& centroids,
                                   std::span<const UndistortedCentroid> undistorted, int threads,
-                                  int64_t max_frames) {
+                                  int64_t max_frames, std::span<VirtualMarkerRecord> records = {}) {
   const int64_t total = centroids.num_frames();
-  const int64_t count = std::min(total, max_frames);
+  const int64_t count = NoiseFrames(centroids, max_frames);
   std::vector<std::vector<double>> squares(rig.num_cameras());
   ForEachFrame(
       rig, centroids, undistorted, count, threads,
-      [&](int64_t k) { return count == total ? k : k * total / count; },
+      [&](int64_t k) { return NoiseFrame(k, count, total); },
       [&](const FramePoints& frame) {
         for (const TriangulatedPoint& p : frame.points) {
           if (p.ray_count < kNoiseMinRays) continue;
@@ -357,7 +373,7 @@ std::vector<double> EstimateNoise(const TriangulationRig& rig, const CentroidsDa
           }
         }
       },
-      nullptr);
+      nullptr, records);
   std::vector<double> noise(rig.num_cameras(), std::nan(""));
   for (int c = 0; c < rig.num_cameras(); ++c) {
     std::vector<double>& v = squares[c];
@@ -393,6 +409,8 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
   }
   auto start = std::chrono::steady_clock::now();
   std::vector<UndistortedCentroid> undistorted;
+  std::vector<VirtualMarkerRecord> noise_records;
+  std::vector<const VirtualMarkerRecord*> replays;  // per frame, or empty
   summary->camera_noise_px.assign(num_cameras, std::nan(""));
   summary->camera_limit_px.assign(num_cameras, options.max_residual_px);
   if (options.outlier_sigma > 0) {
@@ -403,8 +421,16 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
     // The undistortion depends on the cameras only: the noise estimate's is
     // the writing pass's too.
     undistorted = UndistortCentroids(noise_rig, centroids, options.threads);
-    summary->camera_noise_px =
-        EstimateNoise(noise_rig, centroids, undistorted, options.threads, kNoiseMaxFrames);
+    // Its frames' virtual markers, which the writing pass replays
+    // (VirtualMarkerRecord: the rigs differ in the residual limits only).
+    noise_records.resize(NoiseFrames(centroids, kNoiseMaxFrames));
+    summary->camera_noise_px = EstimateNoise(noise_rig, centroids, undistorted, options.threads,
+                                             kNoiseMaxFrames, noise_records);
+    replays.assign(num_frames, nullptr);
+    for (int64_t k = 0; k < static_cast<int64_t>(noise_records.size()); ++k) {
+      replays[NoiseFrame(k, static_cast<int64_t>(noise_records.size()), num_frames)] =
+          &noise_records[k];
+    }
     for (int c = 0; c < num_cameras; ++c) {
       const double noise = summary->camera_noise_px[c];
       if (std::isnan(noise)) {
@@ -457,7 +483,7 @@ PointsData TriangulateCentroids(const CentroidsData& centroids, const Calibratio
           points.outside_volume.push_back(static_cast<int32_t>(frame.counts.outside_volume));
         }
       },
-      &progress);
+      &progress, {}, replays);
   summary->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string warning = summary->VolumeWarning();

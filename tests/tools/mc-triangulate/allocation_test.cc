@@ -44,6 +44,20 @@ TEST(TriangulateAllocation, FramesAllocateNothingOnceTheWorkspaceHasGrown) {
     EXPECT_EQ(count, 0) << "frame " << f;
     EXPECT_GT(out.points.size(), 0u);
   }
+  // Replaying a frame's virtual markers recorded by a pass under the loose
+  // limit (mc-triangulate's writing pass) allocates nothing either.
+  const TriangulationRig loose_rig(calibration.cameras, test::VolumeParams(calibration));
+  std::vector<VirtualMarkerRecord> records(frames.size());
+  for (size_t f = 0; f < frames.size(); ++f) {
+    TriangulateFrame(loose_rig, frames[f].spans, {}, &workspace, &out, &records[f], nullptr);
+  }
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const long count = test::CountAllocations([&] {
+      TriangulateFrame(rig, frames[f].spans, {}, &workspace, &out, nullptr, &records[f]);
+    });
+    EXPECT_EQ(count, 0) << "replayed frame " << f;
+    EXPECT_GT(records[f].entries.size(), 0u);
+  }
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // The per-frame core: exactness without noise, the refinement's optimum, one
 // use per centroid, minimum cameras, the volume, duplicate and merged blobs,
 // missing cameras, the two pair searches, the undistortion table, centroids
-// undistorted beforehand.
+// undistorted beforehand, virtual markers replayed from an earlier pass.
 
 #include "tools/mc-triangulate/frame_triangulator.h"
 
@@ -456,6 +456,56 @@ TEST_F(FrameTriangulatorTest, CentroidsUndistortedBeforehandGiveTheSameBits) {
   ASSERT_GE(made_here.points.size(), 40u);
   ASSERT_EQ(made_here.counts.outside_volume, 2);
   ExpectSameBits(made_here, beforehand);
+}
+
+TEST_F(FrameTriangulatorTest, VirtualMarkersReplayedUnderOtherLimitsGiveTheSameBits) {
+  // mc-triangulate's noise pass records each frame's virtual markers under
+  // the loose limit; the writing pass, with tight per-camera limits, replays
+  // them and must come out as if it had searched alone: the same points, rays
+  // and residuals, and the same points outside the volume.
+  const TriangulationParams loose = test::VolumeParams(calibration_);
+  TriangulationParams tight = loose;
+  tight.camera_max_residual_px.assign(calibration_.cameras.size(), 0.25);
+  tight.camera_max_residual_px[2] = 0.15;
+  const TriangulationRig loose_rig(calibration_.cameras, loose);
+  const TriangulationRig tight_rig(calibration_.cameras, tight);
+  int differs_from_loose = 0;
+  size_t recorded = 0;
+  for (uint64_t seed = 0; seed < 6; ++seed) {
+    std::vector<Eigen::Vector3d> points = RandomPoints(calibration_, 30 + 10 * seed, 30 + seed);
+    points.push_back({0.4, 0.1, 2.8});  // beyond the search box: the search farther out
+    points.push_back({-0.3, 0.2, 2.9});
+    SyntheticFrame frame = ProjectPoints(calibration_, points, 0.1, 40 + seed);
+    // Blobs displaced by 0.3-0.5 px, which the tight limits drop and the
+    // loose one keeps, a duplicate blob and a stray one.
+    for (int c = 0; c < 10; c += 3) {
+      Centroid& blob = frame.blobs[c][seed % frame.blobs[c].size()];
+      blob.x += 0.3f + 0.05f * c;
+      frame.AddBlob(c, Eigen::Vector2d(blob.x + 0.6, blob.y), 1.0, -1);
+    }
+    frame.AddBlob(5, Eigen::Vector2d(300, 400), 2.0, -1);
+    frame.Finish();
+    FramePoints alone, loose_points, replayed;
+    VirtualMarkerRecord record;
+    TriangulateFrame(tight_rig, frame.spans, &workspace_, &alone);
+    TriangulateFrame(loose_rig, frame.spans, {}, &workspace_, &loose_points, &record, nullptr);
+    TriangulateFrame(tight_rig, frame.spans, {}, &workspace_, &replayed, nullptr, &record);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ASSERT_GE(alone.points.size(), points.size() - 2);
+    EXPECT_EQ(alone.counts.outside_volume, 2);
+    ExpectSameBits(alone, replayed);
+    recorded += record.entries.size();
+    // The limits matter in these frames: replaying is not reusing the
+    // loose pass's points.
+    bool same = alone.rays.size() == loose_points.rays.size();
+    for (size_t r = 0; same && r < alone.rays.size(); ++r) {
+      same = alone.rays[r].centroid == loose_points.rays[r].centroid &&
+             alone.rays[r].residual_px == loose_points.rays[r].residual_px;
+    }
+    differs_from_loose += !same;
+  }
+  EXPECT_GE(recorded, 6u * 30);
+  EXPECT_GE(differs_from_loose, 3);
 }
 
 }  // namespace
