@@ -50,6 +50,9 @@ struct Scene {
   std::unique_ptr<TriangulationRig> rig;
   // The same with the search bounded by the volume itself (no margin).
   std::unique_ptr<TriangulationRig> rig_inside_only;
+  // The noise estimate's: the tool's limit for every camera, no search
+  // farther out (its virtual markers are what the writing pass replays).
+  std::unique_ptr<TriangulationRig> noise_rig;
   CentroidsData centroids;  // the frames, as a centroids file would hold them
   std::vector<std::vector<std::span<const Centroid>>> spans;  // per frame, per camera
 };
@@ -59,6 +62,9 @@ void FinishScene(const Calibration& calibration, PairSearch search, Scene* scene
   TriangulateOptions options;  // the tool's defaults
   options.pair_search = search;
   TriangulationParams params = options.Params(calibration);
+  TriangulationParams noise_params = params;
+  noise_params.count_farther_out = false;
+  scene->noise_rig = std::make_unique<TriangulationRig>(calibration.cameras, noise_params);
   const std::vector<double> noise_px =
       EstimateCameraNoise(TriangulationRig(calibration.cameras, params), scene->centroids, 1);
   for (size_t c = 0; c < calibration.cameras.size(); ++c) {
@@ -181,6 +187,32 @@ void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outsi
   state.counters["pair_tests"] = static_cast<double>(counts.pair_tests) / frame;
 }
 
+// mc-triangulate's writing pass: the frames with the per-camera limits,
+// replaying the virtual markers the noise estimate's pass recorded (compare
+// BM_Epipolar, the same frames and limits searched alone: the same points).
+void BM_EpipolarReplayed(benchmark::State& state) {
+  const Scene& scene = GetScene(static_cast<int>(state.range(0)), PairSearch::kEpipolar);
+  TriangulationWorkspace workspace;
+  FramePoints out;
+  FrameCounts counts;
+  std::vector<VirtualMarkerRecord> records(scene.spans.size());
+  for (size_t f = 0; f < scene.spans.size(); ++f) {
+    TriangulateFrame(*scene.noise_rig, scene.spans[f], {}, &workspace, &out, &records[f], nullptr);
+  }
+  const int64_t frames = static_cast<int64_t>(scene.spans.size());
+  int64_t frame = 0;
+  for (auto _ : state) {
+    const int64_t f = frame % frames;
+    TriangulateFrame(*scene.rig, scene.spans[f], {}, &workspace, &out, nullptr, &records[f]);
+    benchmark::DoNotOptimize(out.points.data());
+    counts.Add(out.counts);
+    ++frame;
+  }
+  state.counters["points"] = static_cast<double>(counts.points) / frame;
+  state.counters["rays"] = static_cast<double>(counts.rays) / frame;
+  state.counters["pair_tests"] = static_cast<double>(counts.pair_tests) / frame;
+}
+
 void BM_Epipolar(benchmark::State& state) { BM_Triangulate(state, PairSearch::kEpipolar); }
 void BM_BruteForce(benchmark::State& state) { BM_Triangulate(state, PairSearch::kBruteForce); }
 void BM_EpipolarInsideOnly(benchmark::State& state) {
@@ -196,6 +228,7 @@ void Sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Epipolar)->Apply(Sizes);
 BENCHMARK(BM_BruteForce)->Apply(Sizes);
 BENCHMARK(BM_EpipolarInsideOnly)->Apply(Sizes);
+BENCHMARK(BM_EpipolarReplayed)->Arg(0)->Arg(40)->Unit(benchmark::kMicrosecond);
 
 // Keeps each run's CPU time per frame (µs) and counters for the table.
 class Collector : public benchmark::ConsoleReporter {
@@ -294,6 +327,18 @@ void PrintTable(const Collector& collector) {
       if (!inside_only->second.count(markers)) continue;
       table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +
                Fixed(e.us / inside_only->second.at(markers).us, 3) + "×";
+    }
+    table += "\n";
+  }
+  const auto replayed = collector.results.find("BM_EpipolarReplayed");
+  if (replayed != collector.results.end()) {
+    table += "the writing pass replaying the noise pass's virtual markers (epipolar alone / "
+             "replayed, µs/frame):";
+    for (const auto& [markers, e] : epipolar->second) {
+      if (!replayed->second.count(markers)) continue;
+      const double us = replayed->second.at(markers).us;
+      table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +
+               Fixed(e.us, 1) + " / " + Fixed(us, 1) + " (" + Fixed(e.us / us, 2) + "×)";
     }
     table += "\n";
   }
