@@ -164,46 +164,31 @@ const Scene& GetScene(int markers, PairSearch search) {
   return it->second;
 }
 
-void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outside = true) {
+// `replay`: mc-triangulate's writing pass, replaying the virtual markers the
+// noise estimate's pass recorded on each frame (the same points).
+void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outside = true,
+                    bool replay = false) {
   const int markers = static_cast<int>(state.range(0));
   const Scene& scene = GetScene(markers, search);
   const TriangulationRig& rig = count_outside ? *scene.rig : *scene.rig_inside_only;
   TriangulationWorkspace workspace;
   FramePoints out;
   FrameCounts counts;
-  for (const auto& frame : scene.spans) {  // grow the workspace
-    TriangulateFrame(rig, frame, &workspace, &out);
-  }
-  const int64_t frames = static_cast<int64_t>(scene.spans.size());
-  int64_t frame = 0;
-  for (auto _ : state) {
-    TriangulateFrame(rig, scene.spans[frame % frames], &workspace, &out);
-    benchmark::DoNotOptimize(out.points.data());
-    counts.Add(out.counts);
-    ++frame;
-  }
-  state.counters["points"] = static_cast<double>(counts.points) / frame;
-  state.counters["rays"] = static_cast<double>(counts.rays) / frame;
-  state.counters["pair_tests"] = static_cast<double>(counts.pair_tests) / frame;
-}
-
-// mc-triangulate's writing pass: the frames with the per-camera limits,
-// replaying the virtual markers the noise estimate's pass recorded (compare
-// BM_Epipolar, the same frames and limits searched alone: the same points).
-void BM_EpipolarReplayed(benchmark::State& state) {
-  const Scene& scene = GetScene(static_cast<int>(state.range(0)), PairSearch::kEpipolar);
-  TriangulationWorkspace workspace;
-  FramePoints out;
-  FrameCounts counts;
-  std::vector<VirtualMarkerRecord> records(scene.spans.size());
-  for (size_t f = 0; f < scene.spans.size(); ++f) {
-    TriangulateFrame(*scene.noise_rig, scene.spans[f], {}, &workspace, &out, &records[f], nullptr);
+  std::vector<VirtualMarkerRecord> records(replay ? scene.spans.size() : 0);
+  for (size_t f = 0; f < scene.spans.size(); ++f) {  // grow the workspace (and record)
+    if (replay) {
+      TriangulateFrame(*scene.noise_rig, scene.spans[f], {}, &workspace, &out, &records[f],
+                       nullptr);
+    } else {
+      TriangulateFrame(rig, scene.spans[f], &workspace, &out);
+    }
   }
   const int64_t frames = static_cast<int64_t>(scene.spans.size());
   int64_t frame = 0;
   for (auto _ : state) {
     const int64_t f = frame % frames;
-    TriangulateFrame(*scene.rig, scene.spans[f], {}, &workspace, &out, nullptr, &records[f]);
+    TriangulateFrame(rig, scene.spans[f], {}, &workspace, &out, nullptr,
+                     replay ? &records[f] : nullptr);
     benchmark::DoNotOptimize(out.points.data());
     counts.Add(out.counts);
     ++frame;
@@ -217,6 +202,10 @@ void BM_Epipolar(benchmark::State& state) { BM_Triangulate(state, PairSearch::kE
 void BM_BruteForce(benchmark::State& state) { BM_Triangulate(state, PairSearch::kBruteForce); }
 void BM_EpipolarInsideOnly(benchmark::State& state) {
   BM_Triangulate(state, PairSearch::kEpipolar, false);
+}
+// Compare BM_Epipolar: the same frames and limits searched alone.
+void BM_EpipolarReplayed(benchmark::State& state) {
+  BM_Triangulate(state, PairSearch::kEpipolar, true, true);
 }
 
 // 0 stands for the virtual studio's trial (40 markers on a moving body).
