@@ -386,10 +386,21 @@ class FrameTriangulation {
     if (record != nullptr) {
       record->Clear();
       record->num_rays = num_rays;
+      record->ray_tolerance_m = params_.ray_tolerance_m;
+      record->min_cameras = params_.min_cameras;
+      record->has_volume = params_.has_volume;
+      record->search_min = rig_.search_min();
+      record->search_max = rig_.search_max();
     }
     MC_CHECK(replay == nullptr || replay->num_rays == num_rays)
         << "a virtual-marker record of " << replay->num_rays << " rays replayed on a frame of "
         << num_rays << " rays (not a record of this frame and rig)";
+    MC_CHECK(replay == nullptr ||
+             (replay->ray_tolerance_m == params_.ray_tolerance_m &&
+              replay->min_cameras == params_.min_cameras &&
+              replay->has_volume == params_.has_volume &&
+              replay->search_min == rig_.search_min() && replay->search_max == rig_.search_max()))
+        << "a virtual-marker record replayed on a rig of another tolerance, min_cameras or volume";
     record_ = record;
     replay_ = replay;
     SearchCandidates();

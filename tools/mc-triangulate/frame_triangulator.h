@@ -263,12 +263,14 @@ struct TriangulationWorkspace {
 
 // The first round of every virtual marker of one frame: the rays gathered
 // around it and the point refined on them, which no residual limit enters
-// (tools/mc-triangulate/README.md, "Rays"). A pass over the frame records it
-// (the noise estimate's), and a later pass over the same frame with the same
-// rays and tolerance but other limits (the one that writes) replays it
-// instead of gathering and refining again: the same bits. Keyed by the pair
-// of rays that placed the virtual marker. Written once per frame (it grows
-// as it is written); replaying allocates nothing.
+// (tools/mc-triangulate/README.md, "The writing pass replays the noise
+// pass's virtual markers"). A pass over the frame records it (the noise
+// estimate's), and a later pass over the same frame on a rig of the same
+// cameras, tolerance, min_cameras and search box but other residual limits
+// (the one that writes) replays it instead of gathering and refining again:
+// the same bits. Keyed by the pair of rays that placed the virtual marker.
+// Written once per frame (it grows as it is written); replaying allocates
+// nothing.
 struct VirtualMarkerRecord {
   struct Entry {
     int ray_a = -1, ray_b = -1;           // the pair, indices into the frame's rays
@@ -278,6 +280,12 @@ struct VirtualMarkerRecord {
     Eigen::Vector3d position = Eigen::Vector3d::Zero();  // refined
   };
   int num_rays = -1;  // the frame's rays when recorded (-1: nothing recorded)
+  // The recording rig's limits that the first round depends on (a replay
+  // checks them against its own).
+  double ray_tolerance_m = 0;
+  int min_cameras = 0;
+  bool has_volume = false;
+  Eigen::Vector3d search_min = Eigen::Vector3d::Zero(), search_max = Eigen::Vector3d::Zero();
   std::vector<Entry> entries;  // sorted by (ray_a, ray_b) once the frame is done
   std::vector<TriangulationWorkspace::WideRay> wide;
   std::vector<int> rays;
@@ -309,8 +317,8 @@ void TriangulateFrame(const TriangulationRig& rig,
                       TriangulationWorkspace* workspace, FramePoints* out);
 // The same, writing the frame's virtual markers into `record` (when not null)
 // or taking them from `replay` (when not null: a record of this frame from a
-// rig of the same cameras, tolerance and volume, whatever its residual
-// limits; the points are then the same bits).
+// rig of the same cameras, tolerance, min_cameras and volume, whatever its
+// residual limits; the points are then the same bits).
 void TriangulateFrame(const TriangulationRig& rig,
                       std::span<const std::span<const Centroid>> centroids,
                       std::span<const std::span<const UndistortedCentroid>> undistorted,
