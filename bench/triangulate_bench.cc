@@ -50,6 +50,9 @@ struct Scene {
   std::unique_ptr<TriangulationRig> rig;
   // The same with the search bounded by the volume itself (no margin).
   std::unique_ptr<TriangulationRig> rig_inside_only;
+  // The noise estimate's: the tool's limit for every camera, no search
+  // farther out (its virtual markers are what the writing pass replays).
+  std::unique_ptr<TriangulationRig> noise_rig;
   CentroidsData centroids;  // the frames, as a centroids file would hold them
   std::vector<std::vector<std::span<const Centroid>>> spans;  // per frame, per camera
 };
@@ -59,6 +62,9 @@ void FinishScene(const Calibration& calibration, PairSearch search, Scene* scene
   TriangulateOptions options;  // the tool's defaults
   options.pair_search = search;
   TriangulationParams params = options.Params(calibration);
+  TriangulationParams noise_params = params;
+  noise_params.count_farther_out = false;
+  scene->noise_rig = std::make_unique<TriangulationRig>(calibration.cameras, noise_params);
   const std::vector<double> noise_px =
       EstimateCameraNoise(TriangulationRig(calibration.cameras, params), scene->centroids, 1);
   for (size_t c = 0; c < calibration.cameras.size(); ++c) {
@@ -158,20 +164,31 @@ const Scene& GetScene(int markers, PairSearch search) {
   return it->second;
 }
 
-void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outside = true) {
+// `replay`: mc-triangulate's writing pass, replaying the virtual markers the
+// noise estimate's pass recorded on each frame (the same points).
+void BM_Triangulate(benchmark::State& state, PairSearch search, bool count_outside = true,
+                    bool replay = false) {
   const int markers = static_cast<int>(state.range(0));
   const Scene& scene = GetScene(markers, search);
   const TriangulationRig& rig = count_outside ? *scene.rig : *scene.rig_inside_only;
   TriangulationWorkspace workspace;
   FramePoints out;
   FrameCounts counts;
-  for (const auto& frame : scene.spans) {  // grow the workspace
-    TriangulateFrame(rig, frame, &workspace, &out);
+  std::vector<VirtualMarkerRecord> records(replay ? scene.spans.size() : 0);
+  for (size_t f = 0; f < scene.spans.size(); ++f) {  // grow the workspace (and record)
+    if (replay) {
+      TriangulateFrame(*scene.noise_rig, scene.spans[f], {}, &workspace, &out, &records[f],
+                       nullptr);
+    } else {
+      TriangulateFrame(rig, scene.spans[f], &workspace, &out);
+    }
   }
   const int64_t frames = static_cast<int64_t>(scene.spans.size());
   int64_t frame = 0;
   for (auto _ : state) {
-    TriangulateFrame(rig, scene.spans[frame % frames], &workspace, &out);
+    const int64_t f = frame % frames;
+    TriangulateFrame(rig, scene.spans[f], {}, &workspace, &out, nullptr,
+                     replay ? &records[f] : nullptr);
     benchmark::DoNotOptimize(out.points.data());
     counts.Add(out.counts);
     ++frame;
@@ -186,6 +203,10 @@ void BM_BruteForce(benchmark::State& state) { BM_Triangulate(state, PairSearch::
 void BM_EpipolarInsideOnly(benchmark::State& state) {
   BM_Triangulate(state, PairSearch::kEpipolar, false);
 }
+// Compare BM_Epipolar: the same frames and limits searched alone.
+void BM_EpipolarReplayed(benchmark::State& state) {
+  BM_Triangulate(state, PairSearch::kEpipolar, true, true);
+}
 
 // 0 stands for the virtual studio's trial (40 markers on a moving body).
 void Sizes(benchmark::internal::Benchmark* b) {
@@ -196,6 +217,7 @@ void Sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Epipolar)->Apply(Sizes);
 BENCHMARK(BM_BruteForce)->Apply(Sizes);
 BENCHMARK(BM_EpipolarInsideOnly)->Apply(Sizes);
+BENCHMARK(BM_EpipolarReplayed)->Arg(0)->Arg(40)->Unit(benchmark::kMicrosecond);
 
 // Keeps each run's CPU time per frame (µs) and counters for the table.
 class Collector : public benchmark::ConsoleReporter {
@@ -294,6 +316,18 @@ void PrintTable(const Collector& collector) {
       if (!inside_only->second.count(markers)) continue;
       table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +
                Fixed(e.us / inside_only->second.at(markers).us, 3) + "×";
+    }
+    table += "\n";
+  }
+  const auto replayed = collector.results.find("BM_EpipolarReplayed");
+  if (replayed != collector.results.end()) {
+    table += "the writing pass replaying the noise pass's virtual markers (epipolar alone / "
+             "replayed, µs/frame):";
+    for (const auto& [markers, e] : epipolar->second) {
+      if (!replayed->second.count(markers)) continue;
+      const double us = replayed->second.at(markers).us;
+      table += " " + (markers == 0 ? std::string("studio") : std::to_string(markers)) + " " +
+               Fixed(e.us, 1) + " / " + Fixed(us, 1) + " (" + Fixed(e.us / us, 2) + "×)";
     }
     table += "\n";
   }
