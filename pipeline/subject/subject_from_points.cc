@@ -582,24 +582,46 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
                                                    const SubjectFromPointsOptions& options) {
   options.Validate();
   if (points_trials.empty()) throw UsageError("give at least one --points trial");
-  // Links-only markers: the start needs enough markers with offsets.
-  CheckLinksOnlyStart(subject_template);
+  // Links-only markers: the start needs enough markers with offsets; those
+  // a labeled trial labels count (its labels place them).
+  const std::vector<char> labeled_links_only =
+      LinksOnlyLabeledIn(subject_template, labeled_trials, options.found_fraction);
+  CheckLinksOnlyStart(subject_template, labeled_links_only);
   const auto begin_time = std::chrono::steady_clock::now();
   SubjectFromPointsSummary summary;
   const Model& raw = subject_template.model;
 
   // Links-only markers are left out of the start search, the labeling and
   // the calibration until they are found (below).
-  const LinksOnlyMarkers links_only = FindLinksOnlyMarkers(subject_template);
-  const SubjectTemplate known =
-      links_only.markers.empty() ? subject_template : WithoutLinksOnlyMarkers(subject_template);
+  // Those the labeled trials label stay in, without an offset: every
+  // calibration places them from their labels (the --trial path's way).
+  const LinksOnlyMarkers links_only = FindLinksOnlyMarkers(subject_template, labeled_links_only);
+  const SubjectTemplate known = links_only.markers.empty()
+                                    ? subject_template
+                                    : WithoutLinksOnlyMarkers(subject_template, labeled_links_only);
+  for (int m = 0; m < raw.num_markers(); ++m)
+    if (!labeled_links_only.empty() && labeled_links_only[m])
+      summary.links_only_labeled.push_back(raw.marker(m).name);
   const Model& known_model = known.model;
   int weighted = 0;
   for (const Marker& marker : known_model.markers()) weighted += marker.weight > 0;
 
-  // 1. Scale first.
+  // 1. Scale first. Where labeled trials place links-only markers, the start
+  // is instead their calibration: the scaled template has no offset to label
+  // those markers by, the labeled trials' model has (and is the subject's
+  // size already: scale 1, the labeler's own gates from the first labeling).
   SubjectTemplate scaled = known;
-  summary.template_height_m = TemplateHeight(known_model);
+  SubjectFromPointsOptions alternation = options;
+  if (!summary.links_only_labeled.empty()) {
+    const SubjectCalibrationResult labeled =
+        CalibrateSubject(known, labeled_trials, options.calibration);
+    scaled.model = labeled.model;
+    summary.labeled_start_rms_m = labeled.summary.all_frames_rms_m;
+    alternation.loose_accept_gate_m.clear();
+    alternation.loose_gate_m.clear();
+    alternation.loose_outlier_m.clear();
+  }
+  summary.template_height_m = TemplateHeight(scaled.model);
   {
     std::vector<double> heights;
     for (const PointsTrial& trial : points_trials) {
@@ -622,15 +644,17 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
       heights.push_back(h);
     }
     summary.cloud_height_m = Median(heights, 0.0);
-    summary.scale = options.scale_first ? summary.cloud_height_m / summary.template_height_m : 1.0;
-    scaled.model = ScaledModel(known_model, summary.scale);
+    summary.scale = options.scale_first && summary.links_only_labeled.empty()
+                        ? summary.cloud_height_m / summary.template_height_m
+                        : 1.0;
+    scaled.model = ScaledModel(scaled.model, summary.scale);
   }
 
   // 2-4. Label, calibrate, label again.
   SubjectFromPointsResult result;
   Model model;
   std::vector<LabelsData> previous;
-  Alternate(known, scaled, labeled_trials, points_trials, options, &model, &previous, &summary);
+  Alternate(known, scaled, labeled_trials, points_trials, alternation, &model, &previous, &summary);
 
   // The links-only markers among the points no marker holds; those found
   // join the markers, and the alternation goes on with them (strict gates:
@@ -708,6 +732,14 @@ std::string SubjectFromPointsSummary::Report() const {
                 "first\n",
                 template_height_m, cloud_height_m, scale);
   out << line;
+  if (!links_only_labeled.empty()) {
+    out << "  started from the labeled trials' calibration (all frames RMS "
+        << Mm(labeled_start_rms_m) << " mm), not the scaled template: they label "
+        << links_only_labeled.size() << " links-only marker"
+        << (links_only_labeled.size() == 1 ? "" : "s") << ", which their labels place:";
+    for (const std::string& name : links_only_labeled) out << " " << name;
+    out << "\n";
+  }
   for (const CalibrationRound& r : rounds) {
     std::snprintf(
         line, sizeof(line),
@@ -828,6 +860,8 @@ std::string SubjectFromPointsSummary::Json() const {
   }
   from_points.AddJson("links_only", JsonArray(links_only_json));
   from_points.Add("links_only_rounds", links_only_rounds);
+  from_points.AddJson("links_only_labeled", JsonStringArray(links_only_labeled));
+  from_points.Add("labeled_start_rms_m", labeled_start_rms_m);
   from_points.AddJson("rounds", JsonArray(round_json));
   std::vector<std::string> exchange_json;
   for (const MirrorExchange& e : mirror_exchanges) {

@@ -11,7 +11,8 @@
 
 namespace mc {
 
-LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template) {
+LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template,
+                                      const std::vector<char>& labeled) {
   const Model& model = subject_template.model;
   LinksOnlyMarkers result;
   // A link is placed by the markers with offsets on it or below it (they move
@@ -21,7 +22,7 @@ LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template) {
   for (int m = 0; m < model.num_markers(); ++m) {
     const Marker& marker = model.marker(m);
     if (marker.weight <= 0) continue;
-    if (subject_template.offset_known[m]) {
+    if (subject_template.offset_known[m] || (!labeled.empty() && labeled[m])) {
       ++result.markers_with_offsets;
       for (int l = marker.link; l >= 0; l = model.link(l).parent) placed[l] = 1;
     } else {
@@ -41,21 +42,46 @@ LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template) {
   return result;
 }
 
-void CheckLinksOnlyStart(const SubjectTemplate& subject_template) {
-  const LinksOnlyMarkers found = FindLinksOnlyMarkers(subject_template);
+std::vector<char> LinksOnlyLabeledIn(const SubjectTemplate& subject_template,
+                                     const std::vector<TrialMarkers>& labeled_trials,
+                                     double min_fraction) {
+  if (labeled_trials.empty()) return {};
+  const Model& model = subject_template.model;
+  std::vector<char> labeled(model.num_markers(), 0);
+  for (int m = 0; m < model.num_markers(); ++m) {
+    if (subject_template.offset_known[m] || model.marker(m).weight <= 0) continue;
+    for (const TrialMarkers& trial : labeled_trials) {
+      int64_t count = 0;
+      for (int t = 0; t < trial.num_frames; ++t)
+        count += std::isfinite(trial.positions(static_cast<int64_t>(t) * trial.num_markers + m, 0));
+      labeled[m] = labeled[m] || (count > 0 && count >= min_fraction * trial.num_frames);
+    }
+  }
+  return labeled;
+}
+
+void CheckLinksOnlyStart(const SubjectTemplate& subject_template,
+                         const std::vector<char>& labeled) {
+  const LinksOnlyMarkers found = FindLinksOnlyMarkers(subject_template, labeled);
+  const bool with_trials = !labeled.empty();
   const bool too_few = found.markers_with_offsets < kMinMarkersWithOffsets;
   if (found.markers.empty() || (!too_few && found.unplaced_links.empty())) return;
   const int total = found.markers_with_offsets + static_cast<int>(found.markers.size());
   std::string problem = "a calibration from unlabeled points cannot start from this marker set: " +
                         std::to_string(found.markers.size()) + " of its " + std::to_string(total) +
-                        " markers give only their link (no offset), and the labeler's start " +
-                        "search places only markers with an offset";
+                        " markers give only their link (no offset)" +
+                        (with_trials ? " and are not labeled in the --trial labeled trials" : "") +
+                        ", and the labeler's start search places only markers with an offset" +
+                        (with_trials ? " or labeled in a --trial" : "");
   if (too_few) {
-    problem += "; " + std::to_string(found.markers_with_offsets) + " give an offset, at least " +
+    problem += "; " + std::to_string(found.markers_with_offsets) + " give an offset" +
+               (with_trials ? " or are labeled in a --trial" : "") + ", at least " +
                std::to_string(kMinMarkersWithOffsets) + " are needed";
   }
   if (!found.unplaced_links.empty()) {
-    problem += "; no marker with an offset on these links or below them places them: ";
+    problem += with_trials ? "; neither the labeled trials (--trial) nor a marker with an offset "
+                             "on these links or below them places them: "
+                           : "; no marker with an offset on these links or below them places them: ";
     for (size_t i = 0; i < found.unplaced_links.size(); ++i) {
       const auto& [link, names] = found.unplaced_links[i];
       problem += (i ? ", " : "") + link + " (";
@@ -74,13 +100,16 @@ void CheckLinksOnlyStart(const SubjectTemplate& subject_template) {
       "markers", problem,
       "give rough offsets (a few cm are enough: the calibration fits them) for the markers on " +
           std::string(found.unplaced_links.empty() ? "enough links" : "those links") +
-          " (offset: [x, y, z], metres in the link's frame), or calibrate from a labeled trial "
-          "with --trial, which places links-only markers from their labels");
+          " (offset: [x, y, z], metres in the link's frame), or " +
+          (with_trials ? "label those markers in a --trial (its labels place them)"
+                       : "calibrate from a labeled trial with --trial, which places links-only "
+                         "markers from their labels (and can be mixed with --points)"));
 }
 
-SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template) {
+SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template,
+                                        const std::vector<char>& labeled) {
   SubjectTemplate out = subject_template;
-  for (int m : FindLinksOnlyMarkers(subject_template).markers) {
+  for (int m : FindLinksOnlyMarkers(subject_template, labeled).markers) {
     out.model.mutable_marker(m).weight = 0;
     out.offset_known[m] = 1;
   }

@@ -31,17 +31,32 @@ struct LinksOnlyMarkers {
   std::vector<std::pair<std::string, std::vector<std::string>>> unplaced_links;
 };
 
-LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template);
+// `labeled` (empty, or one flag per model marker): links-only markers that
+// labeled trials place (their labels give the offsets a start needs); they
+// count as markers with offsets here.
+LinksOnlyMarkers FindLinksOnlyMarkers(const SubjectTemplate& subject_template,
+                                      const std::vector<char>& labeled = {});
+
+// Per model marker: a links-only marker labeled in at least min_fraction of
+// the frames of one of `labeled_trials` (which then places it). Empty when
+// no labeled trial is given.
+std::vector<char> LinksOnlyLabeledIn(const SubjectTemplate& subject_template,
+                                     const std::vector<TrialMarkers>& labeled_trials,
+                                     double min_fraction);
 
 // Throws InputError naming the marker-set file (or the template where the
 // set came with it), the links that lack offsets and what to do, when the
-// markers with offsets cannot start a calibration from unlabeled points.
-void CheckLinksOnlyStart(const SubjectTemplate& subject_template);
+// markers with offsets (and the links-only markers `labeled` trials place,
+// LinksOnlyLabeledIn) cannot start a calibration from unlabeled points.
+void CheckLinksOnlyStart(const SubjectTemplate& subject_template,
+                         const std::vector<char>& labeled = {});
 
-// The template with its links-only markers out of the labeling and the
-// calibration (weight 0; marked as known, so that the calibration treats the
-// rest as a set with every offset given).
-SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template);
+// The template with its links-only markers (but those `labeled` trials
+// place) out of the labeling and the calibration (weight 0; marked as
+// known, so that the calibration treats the rest as a set with every offset
+// given, and places the labeled ones from their labels).
+SubjectTemplate WithoutLinksOnlyMarkers(const SubjectTemplate& subject_template,
+                                        const std::vector<char>& labeled = {});
 
 // Finding a links-only marker among the unlabeled points once the others
 // are labeled and calibrated: its point moves rigidly with its link, so in

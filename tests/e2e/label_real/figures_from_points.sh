@@ -14,7 +14,9 @@
 #   $MC_DEVSET, with its links-only marker sets: qualisys_gait (cgm2_49.yaml: 14 of 49
 #   links-only), nick_squat (nick53.yaml: the forearms and hands links-only: the
 #   --points path refuses it), nick_squat_rough (nick53.yaml with rough offsets for
-#   those, the labeled calibration's rounded to 5 cm per axis: a user's rough guess))
+#   those, the labeled calibration's rounded to 5 cm per axis: a user's rough guess),
+#   qualisys_gait_mixed (its first 204 rows labeled, --trial, mixed with its last 204 as
+#   --points: against --trial alone, then mc-label on those points))
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../../.." && pwd)
 bin=$(cd "${1:-$root/build}" && pwd)/bin
@@ -114,11 +116,45 @@ EOF
     fi
   done
 }
+run_mixed() {  # name template markers c3d frames: --trial (the first FRAMES rows, labeled)
+  # mixed with --points (the rows after them, damaged) against --trial alone then mc-label
+  local name=$1 template=$2 markers=$3 c3d=$4 split=$5
+  [[ " $trials " == *" $name "* ]] || return 0
+  import "$c3d" "$name.full.labels.h5"
+  "$bin/mc-export" -q "$name.full.labels.h5" --frames ":$split" -o "$name.a.c3d"
+  "$bin/mc-export" -q "$name.full.labels.h5" --frames "$split:" -o "$name.b.c3d"
+  import "$PWD/$name.a.c3d" "$name.a.labels.h5"
+  { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.a.labels.h5" \
+    -o "$name.lab.yaml" --report-out "$name.lab.json" "${settings[@]}"; } 2>seconds_lab.txt
+  "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.full.labels.h5" \
+    -o "$name.full.yaml" --report-out "$name.full.json" "${settings[@]}"  # the reference
+  for seed in $seeds; do
+    import "$PWD/$name.b.c3d" "$name.m3d.h5" --as-points --shuffle --seed "$seed" --drop-fraction 0.05 --ghost-fraction 0.03
+    "$bin/mc-label" -q "$name.m3d.h5" --model "$name.lab.yaml" --up z -o "$name.lab.labels.h5"
+    if { time "$bin/mc-calibrate" -q subject "$template" --markers "$markers" --trial "$name.a.labels.h5" \
+      --points "$name.m3d.h5" --up z -o "$name.mix.yaml" --report-out "$name.mix.json" \
+      --labels-out "$name.mix.labels.h5" "${settings[@]}" 2>err.txt; } 2>seconds.txt; then
+      printf '%-9s %4s  --trial rows :%s + --points rows %s: %s  --trial alone, mc-label: %s  offsets: mixed vs --trial alone %s; vs --trial on all rows (true labels): mixed %s, --trial alone %s  labelings %s  links-only labeled %s  %s s wall, %s s CPU (--trial alone %s s CPU)\n' \
+        "$name" "$seed" "$split" "$split:" "$(rate "$name.mix.labels.h5")" "$(rate "$name.lab.labels.h5")" \
+        "$(offsets "$name.mix.json" "$name.lab.json")" "$(offsets "$name.mix.json" "$name.full.json")" \
+        "$(offsets "$name.lab.json" "$name.full.json")" \
+        "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.mix.json'))['from_points']['rounds']))")" \
+        "$(/usr/bin/python3 -c "import json; print(len(json.load(open('$name.mix.json'))['from_points'].get('links_only_labeled', [])))")" \
+        $(cat seconds.txt) "$(cut -d' ' -f2 seconds_lab.txt)"
+    else
+      printf '%-9s %4s  mixed: failed: %s\n' "$name" "$seed" "$(head -c 400 err.txt)"
+    fi
+  done
+}
 echo "trial     seed  points: correct wrong longest-swap  labels: (same)  offsets  rounds  seconds (the --points calibration)"
 run pig_walk "$models/human41.yaml" "$models/human41.plugin_gait.yaml" PiG_Motion-FlatFoot-Full.c3d
 run cmu_85_02 "$data/motion/cmu_131_01.bvh" "$models/cmu_bvh.markers41.yaml" cmu_85_02.c3d
 run qualisys_gait "$models/human41.yaml" "$here/devset_markers/cgm2_49.yaml" \
   "$devset/qualisys/ClinicalGaitExample_Gait_-_CGM2_2.c3d"
+# A links-only set with a labeled trial mixed in: the trial split, its first
+# half labeled (--trial), its second half damaged (--points).
+run_mixed qualisys_gait_mixed "$models/human41.yaml" "$here/devset_markers/cgm2_49.yaml" \
+  "$devset/qualisys/ClinicalGaitExample_Gait_-_CGM2_2.c3d" 204
 file_up=(--file-up y)
 run nick_squat "$models/human41.yaml" "$here/devset_markers/nick53.yaml" "$devset/nimblephysics/c3d_squat.c3d"
 run nick_squat_rough "$models/human41.yaml" "$here/devset_markers/nick53.yaml" \

@@ -367,6 +367,133 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   }
 }
 
+// A links-only set with a labeled trial alongside the points (issue 20:
+// --trial mixed with --points): the labeled trial's labels place the
+// links-only markers, including a chain the markers with offsets cannot
+// place (the left forearm and hand: refused from points alone) and a pair
+// on one link the finder cannot tell apart (LWRA, LWRB); the points of a
+// second trial of the same subject are then labeled with them, and they
+// join the calibration. A links-only marker the labeled trial does not
+// label and no offset places is refused, naming the --trial.
+TEST(SubjectFromPointsLinksOnly, ALabeledTrialPlacesThemForThePoints) {
+  test::TempDir dir;
+  const std::string duration = kSanitized ? "2" : "4";
+  const std::string points_path = SynthesizeMix(dir, duration);
+  const std::string labeled_path = dir.File("labeled.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") +
+          " -q --model human41 --rig studio10 --motion mix --duration " + duration +
+          " --seed 9 --points " + labeled_path);
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  SubjectTemplate links_only = Perturb(truth, 20);
+  const std::vector<std::string> names = {"RFHD", "RTHI", "LSHN", "LFRM", "LWRA", "LWRB", "LFIN"};
+  for (const std::string& name : names) {
+    const int m = truth.FindMarker(name);
+    ASSERT_GE(m, 0) << name;
+    links_only.offset_known[m] = 0;
+    links_only.model.mutable_marker(m).marker_in_link.setZero();
+  }
+  const TruthData labeled_truth = *ReadTruth(labeled_path);
+  const TrialMarkers labeled =
+      MatchTrialMarkers(links_only.model, labeled_truth.marker_names, labeled_truth.marker_position,
+                        labeled_truth.num_frames, labeled_path);
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const std::vector<PointsTrial> points_trials = {
+      PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}};
+  const SubjectFromPointsOptions options = SyntheticOptions();
+
+  // From the points alone the forearm and hand cannot start.
+  const InputError alone = test::ExpectInputError(
+      [&] { CalibrateSubjectFromPoints(links_only, {}, points_trials, options); });
+  EXPECT_CONTAINS(alone.problem(), "elbow_l (LFRM LWRA LWRB), wrist_l (LFIN)");
+  // With a labeled trial that lacks LFIN's labels: the hand is still unplaced.
+  TrialMarkers without_lfin = labeled;
+  for (int t = 0; t < without_lfin.num_frames; ++t)
+    without_lfin.positions.row(static_cast<int64_t>(t) * without_lfin.num_markers +
+                               truth.FindMarker("LFIN"))
+        .setConstant(NAN);
+  const InputError unlabeled = test::ExpectInputError(
+      [&] { CalibrateSubjectFromPoints(links_only, {without_lfin}, points_trials, options); });
+  EXPECT_CONTAINS(unlabeled.problem(), "1 of its 40 markers give only their link (no offset) and "
+                                       "are not labeled in the --trial labeled trials");
+  EXPECT_CONTAINS(unlabeled.problem(), "neither the labeled trials (--trial) nor a marker with");
+  EXPECT_CONTAINS(unlabeled.problem(), "wrist_l (LFIN)");
+  EXPECT_CONTAINS(unlabeled.remedy(), "label those markers in a --trial");
+
+  const SubjectFromPointsResult found =
+      CalibrateSubjectFromPoints(links_only, {labeled}, points_trials, options);
+  std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
+  EXPECT_TRUE(found.summary.converged);
+  EXPECT_EQ(found.summary.links_only_labeled.size(), names.size());
+  EXPECT_TRUE(found.summary.links_only.empty());  // none left for the finder
+  EXPECT_DOUBLE_EQ(found.summary.scale, 1.0);     // the labeled calibration started
+
+  const Score score = ScoreLabels(found.labels[0], points, points_truth, found.model);
+  std::fprintf(stderr, "points trial's labels %.4f %% correct, %lld wrong, longest wrong run %d\n",
+               100 * score.Rate(), static_cast<long long>(score.wrong), score.longest_wrong_run);
+  EXPECT_GE(score.Rate(), kSanitized ? 0.995 : 0.999);
+  EXPECT_LE(score.longest_wrong_run, 3);
+  // The links-only markers' labels in the points trial, and their offsets
+  // against the calibration from both trials' true labels.
+  const SubjectCalibrationResult from_truth =
+      CalibrateFromTruth(links_only, {labeled_path, points_path}, options.calibration);
+  std::vector<char> use(truth.num_markers(), 0);
+  for (const std::string& name : names) {
+    SCOPED_TRACE(name);
+    const int m = truth.FindMarker(name);
+    use[m] = 1;
+    EXPECT_EQ(found.model.marker(m).weight, 1);
+    const int truth_m =
+        static_cast<int>(std::find(points_truth.marker_names.begin(),
+                                   points_truth.marker_names.end(), name) -
+                         points_truth.marker_names.begin());
+    int64_t with_point = 0, correct = 0, wrong = 0;
+    for (int t = 0; t < found.labels[0].num_frames; ++t) {
+      const IndexRange range = points.Points(t);
+      int own = -1;
+      for (int64_t i = range.begin; i < range.end; ++i)
+        if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
+      const int32_t p =
+          found.labels[0].point_index[static_cast<int64_t>(t) * truth.num_markers() + m];
+      with_point += own >= 0;
+      correct += own >= 0 && p == own;
+      wrong += p >= 0 && p != own;
+    }
+    const double apart =
+        (found.model.marker(m).marker_in_link - from_truth.model.marker(m).marker_in_link).norm();
+    std::fprintf(stderr, "%s: labels %lld of %lld, %lld wrong; offset %.2f mm from the true "
+                 "labels' calibration\n",
+                 name.c_str(), static_cast<long long>(correct), static_cast<long long>(with_point),
+                 static_cast<long long>(wrong), 1e3 * apart);
+    EXPECT_GE(correct, (kSanitized ? 0.99 : 0.999) * with_point);
+    EXPECT_LE(wrong, kSanitized ? 2 : 0);
+    // Against the truth, free of the turns no data fix: its distances to
+    // the other markers of its link.
+    double worst_m = 0;
+    for (int n = 0; n < truth.num_markers(); ++n) {
+      if (n == m || truth.marker(n).link != truth.marker(m).link) continue;
+      const auto d = [&](const Model& model) {
+        return (model.marker(m).marker_in_link - model.marker(n).marker_in_link).norm();
+      };
+      worst_m = std::max(worst_m, std::abs(d(found.model) - d(truth)));
+    }
+    std::fprintf(stderr, "%s: distances to its link's markers within %.2f mm of the truth's\n",
+                 name.c_str(), 1e3 * worst_m);
+    EXPECT_LE(worst_m, kSanitized ? 0.005 : 0.002);  // the issue's 2 mm
+  }
+  double max_m = 0;
+  const double rms_m = OffsetRms(found.model, from_truth.model, use, &max_m);
+  std::vector<char> all(truth.num_markers(), 1);
+  double all_max_m = 0;
+  const double all_rms_m = OffsetRms(found.model, from_truth.model, all, &all_max_m);
+  std::fprintf(stderr,
+               "offsets vs the true labels' calibration: links-only %.2f mm RMS (max %.2f), all "
+               "%.2f mm RMS (max %.2f)\n",
+               1e3 * rms_m, 1e3 * max_m, 1e3 * all_rms_m, 1e3 * all_max_m);
+  EXPECT_LE(rms_m, kSanitized ? 0.005 : 0.002);
+  EXPECT_LE(all_rms_m, kSanitized ? 0.005 : 0.002);
+}
+
 // A labeled real trial imported as damaged points (labels stripped and
 // shuffled, 5 % dropped, 3 % ghosts).
 std::string ImportDamaged(const test::TempDir& dir, const std::filesystem::path& c3d, int seed) {
