@@ -269,6 +269,30 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
   EXPECT_LE(score.longest_wrong_run, 3);
 }
 
+// A marker's labels against the truth: frames it has a point, labeled with
+// it, labeled with another.
+std::tuple<int64_t, int64_t, int64_t> MarkerScore(const LabelsData& labels,
+                                                  const PointsData& points,
+                                                  const TruthData& points_truth,
+                                                  const Model& model, int m) {
+  int64_t with_point = 0, correct = 0, wrong = 0;
+  const int truth_m =
+      static_cast<int>(std::find(points_truth.marker_names.begin(),
+                                 points_truth.marker_names.end(), model.marker(m).name) -
+                       points_truth.marker_names.begin());
+  for (int t = 0; t < labels.num_frames; ++t) {
+    const IndexRange range = points.Points(t);
+    int own = -1;
+    for (int64_t i = range.begin; i < range.end; ++i)
+      if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
+    const int32_t p = labels.point_index[static_cast<int64_t>(t) * model.num_markers() + m];
+    with_point += own >= 0;
+    correct += own >= 0 && p == own;
+    wrong += p >= 0 && p != own;
+  }
+  return {with_point, correct, wrong};
+}
+
 // A links-only marker (offset left out) on a link the markers with offsets
 // place is found among the points no marker holds, then labeled and
 // calibrated like the rest; two on one link (LWRA, LWRB on the forearm)
@@ -315,26 +339,8 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
     }
     return worst;
   };
-  // A marker's labels against the truth: frames it has a point, labeled
-  // with it, labeled with another.
   const auto marker_score = [&](int m) {
-    int64_t with_point = 0, correct = 0, wrong = 0;
-    const int truth_m =
-        static_cast<int>(std::find(points_truth.marker_names.begin(),
-                                   points_truth.marker_names.end(), truth.marker(m).name) -
-                         points_truth.marker_names.begin());
-    for (int t = 0; t < found.labels[0].num_frames; ++t) {
-      const IndexRange range = points.Points(t);
-      int own = -1;
-      for (int64_t i = range.begin; i < range.end; ++i)
-        if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
-      const int32_t p =
-          found.labels[0].point_index[static_cast<int64_t>(t) * truth.num_markers() + m];
-      with_point += own >= 0;
-      correct += own >= 0 && p == own;
-      wrong += p >= 0 && p != own;
-    }
-    return std::tuple<int64_t, int64_t, int64_t>{with_point, correct, wrong};
+    return MarkerScore(found.labels[0], points, points_truth, truth, m);
   };
   for (int m = 0; m < truth.num_markers(); ++m) {
     const auto [with_point, correct, wrong] = marker_score(m);
@@ -443,22 +449,8 @@ TEST(SubjectFromPointsLinksOnly, ALabeledTrialPlacesThemForThePoints) {
     const int m = truth.FindMarker(name);
     use[m] = 1;
     EXPECT_EQ(found.model.marker(m).weight, 1);
-    const int truth_m =
-        static_cast<int>(std::find(points_truth.marker_names.begin(),
-                                   points_truth.marker_names.end(), name) -
-                         points_truth.marker_names.begin());
-    int64_t with_point = 0, correct = 0, wrong = 0;
-    for (int t = 0; t < found.labels[0].num_frames; ++t) {
-      const IndexRange range = points.Points(t);
-      int own = -1;
-      for (int64_t i = range.begin; i < range.end; ++i)
-        if (points_truth.point_marker[i] == truth_m) own = static_cast<int>(i - range.begin);
-      const int32_t p =
-          found.labels[0].point_index[static_cast<int64_t>(t) * truth.num_markers() + m];
-      with_point += own >= 0;
-      correct += own >= 0 && p == own;
-      wrong += p >= 0 && p != own;
-    }
+    const auto [with_point, correct, wrong] =
+        MarkerScore(found.labels[0], points, points_truth, truth, m);
     const double apart =
         (found.model.marker(m).marker_in_link - from_truth.model.marker(m).marker_in_link).norm();
     std::fprintf(stderr, "%s: labels %lld of %lld, %lld wrong; offset %.2f mm from the true "
