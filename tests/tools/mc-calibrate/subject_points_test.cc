@@ -215,7 +215,9 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
     // Only the first loose round ranks its windows by a fit of its own (the
     // scaled template cannot tell them apart); the later ones by the model
     // they labeled with: the core's fit and the kept windows' fit, no third.
-    if (round.round > 0) EXPECT_LE(round.fits, 2);
+    if (round.round > 0) {
+      EXPECT_LE(round.fits, 2);
+    }
     // A loose round's fit only seeds the next labeling: 50 frames of the
     // windows' 160-230 (100 before: the loose fits were most of the time).
     EXPECT_LE(round.frames_fitted, 50);
