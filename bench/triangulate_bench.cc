@@ -321,8 +321,9 @@ void PrintTable(const Collector& collector) {
   }
   const auto replayed = collector.results.find("BM_EpipolarReplayed");
   if (replayed != collector.results.end()) {
-    table += "the writing pass replaying the noise pass's virtual markers (epipolar alone / "
-             "replayed, µs/frame):";
+    table +=
+        "the writing pass replaying the noise pass's virtual markers (epipolar alone / "
+        "replayed, µs/frame):";
     for (const auto& [markers, e] : epipolar->second) {
       if (!replayed->second.count(markers)) continue;
       const double us = replayed->second.at(markers).us;

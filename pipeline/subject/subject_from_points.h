@@ -148,13 +148,13 @@ struct SubjectFromPointsSummary {
   // The links-only markers, found or not (those not found are written with
   // weight 0: no offset to label them by).
   std::vector<LinksOnlyMarkerResult> links_only;
-  int links_only_rounds = 0;                     // of `rounds`, the labelings after they were found
+  int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
   // Links-only markers the labeled trials (--trial) label: they place them,
   // and the alternation starts from the labeled trials' calibration (scale
   // 1, the labeler's own gates) instead of the scaled template. Empty: the
   // scaled template started.
   std::vector<std::string> links_only_labeled;
-  double labeled_start_rms_m = NAN;  // that calibration's residual, all frames
+  double labeled_start_rms_m = NAN;              // that calibration's residual, all frames
   int mirror_pairs = 0;                          // markers with a twin, in pairs
   std::vector<MirrorExchange> mirror_exchanges;  // tried by the mirror check, accepted or not
   std::vector<MirrorSkip> mirror_skipped;        // not recalibrated: refused before, same evidence
@@ -177,9 +177,9 @@ struct SubjectFromPointsResult {
 // the points' search then starts from the labeled trials' calibration, and
 // the points' labels of those markers join the later calibrations.
 // Throws InputError naming the marker set when too few of its markers give an
-// offset (or are labeled in `labeled_trials`) to start from (subject_links_only.h), naming the trial when its points are in the wrong
-// unit (the cloud is not 0.5-2 times the template's height), when no subject fits (the labeler
-// never starts), or when the calibration finds no usable frame.
+// offset (or are labeled in `labeled_trials`) to start from (subject_links_only.h), naming the
+// trial when its points are in the wrong unit (the cloud is not 0.5-2 times the template's height),
+// when no subject fits (the labeler never starts), or when the calibration finds no usable frame.
 SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subject_template,
                                                    const std::vector<TrialMarkers>& labeled_trials,
                                                    const std::vector<PointsTrial>& points_trials,

@@ -79,9 +79,10 @@ void CheckLinksOnlyStart(const SubjectTemplate& subject_template,
                std::to_string(kMinMarkersWithOffsets) + " are needed";
   }
   if (!found.unplaced_links.empty()) {
-    problem += with_trials ? "; neither the labeled trials (--trial) nor a marker with an offset "
-                             "on these links or below them places them: "
-                           : "; no marker with an offset on these links or below them places them: ";
+    problem += with_trials
+                   ? "; neither the labeled trials (--trial) nor a marker with an offset "
+                     "on these links or below them places them: "
+                   : "; no marker with an offset on these links or below them places them: ";
     for (size_t i = 0; i < found.unplaced_links.size(); ++i) {
       const auto& [link, names] = found.unplaced_links[i];
       problem += (i ? ", " : "") + link + " (";

@@ -398,8 +398,8 @@ class FrameTriangulation {
     MC_CHECK(replay == nullptr ||
              (replay->ray_tolerance_m == params_.ray_tolerance_m &&
               replay->min_cameras == params_.min_cameras &&
-              replay->has_volume == params_.has_volume &&
-              replay->search_min == rig_.search_min() && replay->search_max == rig_.search_max()))
+              replay->has_volume == params_.has_volume && replay->search_min == rig_.search_min() &&
+              replay->search_max == rig_.search_max()))
         << "a virtual-marker record replayed on a rig of another tolerance, min_cameras or volume";
     record_ = record;
     replay_ = replay;
@@ -446,10 +446,10 @@ class FrameTriangulation {
           << list.size() << " centroids";
       for (int k = 0; k < static_cast<int>(list.size()); ++k, ++index) {
         if (skip != nullptr && skip[index]) continue;
-        const bool made = cached_.empty() ? rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k,
-                                                         &rays[num_rays], volume_)
-                                          : rig_.MakeRay(c, cached_[c][k], list[k].radius, k,
-                                                         &rays[num_rays], volume_);
+        const bool made =
+            cached_.empty()
+                ? rig_.MakeRay(c, list[k].x, list[k].y, list[k].radius, k, &rays[num_rays], volume_)
+                : rig_.MakeRay(c, cached_[c][k], list[k].radius, k, &rays[num_rays], volume_);
         num_rays += made;
       }
     }
@@ -785,11 +785,11 @@ class FrameTriangulation {
   bool FirstRound(const Eigen::Vector3d& virtual_marker, int ray_a, int ray_b, Eigen::Vector3d* x) {
     if (replay_ != nullptr) {
       const auto& entries = replay_->entries;
-      const auto it = std::lower_bound(
-          entries.begin(), entries.end(), std::make_pair(ray_a, ray_b),
-          [](const VirtualMarkerRecord::Entry& e, const std::pair<int, int>& key) {
-            return std::make_pair(e.ray_a, e.ray_b) < key;
-          });
+      const auto it =
+          std::lower_bound(entries.begin(), entries.end(), std::make_pair(ray_a, ray_b),
+                           [](const VirtualMarkerRecord::Entry& e, const std::pair<int, int>& key) {
+                             return std::make_pair(e.ray_a, e.ray_b) < key;
+                           });
       if (it != entries.end() && it->ray_a == ray_a && it->ray_b == ray_b) {
         if (!it->refined) return false;
         std::copy_n(replay_->wide.begin() + it->wide_begin, it->wide_count, ws_.wide.begin());
@@ -806,8 +806,8 @@ class FrameTriangulation {
     }
     GatherWide(virtual_marker);
     PickFromWide(virtual_marker, false, true);
-    const bool refined = static_cast<int>(ws_.gathered.size()) >= params_.min_cameras &&
-                         Refine(ws_.gathered, x);
+    const bool refined =
+        static_cast<int>(ws_.gathered.size()) >= params_.min_cameras && Refine(ws_.gathered, x);
     if (record_ != nullptr) {
       VirtualMarkerRecord::Entry entry;
       entry.ray_a = ray_a;
@@ -1078,7 +1078,7 @@ class FrameTriangulation {
   FramePoints& out_;
   bool volume_;  // the volume bounds the search (off while looking outside it)
   std::span<const std::span<const UndistortedCentroid>>
-      cached_;  // the frame's, when undistorted beforehand
+      cached_;                                   // the frame's, when undistorted beforehand
   VirtualMarkerRecord* record_ = nullptr;        // the search's virtual markers go here
   const VirtualMarkerRecord* replay_ = nullptr;  // or come from here
   const double tolerance_;

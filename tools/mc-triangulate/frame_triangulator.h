@@ -273,10 +273,10 @@ struct TriangulationWorkspace {
 // nothing.
 struct VirtualMarkerRecord {
   struct Entry {
-    int ray_a = -1, ray_b = -1;           // the pair, indices into the frame's rays
-    int wide_begin = 0, wide_count = 0;   // into wide
-    int set_begin = 0, set_count = 0;     // into rays / residual_px / residual_m
-    bool refined = false;                 // enough rays, and the refinement succeeded
+    int ray_a = -1, ray_b = -1;          // the pair, indices into the frame's rays
+    int wide_begin = 0, wide_count = 0;  // into wide
+    int set_begin = 0, set_count = 0;    // into rays / residual_px / residual_m
+    bool refined = false;                // enough rays, and the refinement succeeded
     Eigen::Vector3d position = Eigen::Vector3d::Zero();  // refined
   };
   int num_rays = -1;  // the frame's rays when recorded (-1: nothing recorded)

@@ -275,12 +275,12 @@ TEST(SubjectFromPoints, Human41From40MarkersAndAFarOffTemplate) {
 // it, labeled with another.
 std::tuple<int64_t, int64_t, int64_t> MarkerScore(const LabelsData& labels,
                                                   const PointsData& points,
-                                                  const TruthData& points_truth,
-                                                  const Model& model, int m) {
+                                                  const TruthData& points_truth, const Model& model,
+                                                  int m) {
   int64_t with_point = 0, correct = 0, wrong = 0;
   const int truth_m =
-      static_cast<int>(std::find(points_truth.marker_names.begin(),
-                                 points_truth.marker_names.end(), model.marker(m).name) -
+      static_cast<int>(std::find(points_truth.marker_names.begin(), points_truth.marker_names.end(),
+                                 model.marker(m).name) -
                        points_truth.marker_names.begin());
   for (int t = 0; t < labels.num_frames; ++t) {
     const IndexRange range = points.Points(t);
@@ -417,13 +417,14 @@ TEST(SubjectFromPointsLinksOnly, ALabeledTrialPlacesThemForThePoints) {
   // With a labeled trial that lacks LFIN's labels: the hand is still unplaced.
   TrialMarkers without_lfin = labeled;
   for (int t = 0; t < without_lfin.num_frames; ++t)
-    without_lfin.positions.row(static_cast<int64_t>(t) * without_lfin.num_markers +
-                               truth.FindMarker("LFIN"))
+    without_lfin.positions
+        .row(static_cast<int64_t>(t) * without_lfin.num_markers + truth.FindMarker("LFIN"))
         .setConstant(NAN);
   const InputError unlabeled = test::ExpectInputError(
       [&] { CalibrateSubjectFromPoints(links_only, {without_lfin}, points_trials, options); });
-  EXPECT_CONTAINS(unlabeled.problem(), "1 of its 40 markers give only their link (no offset) and "
-                                       "are not labeled in the --trial labeled trials");
+  EXPECT_CONTAINS(unlabeled.problem(),
+                  "1 of its 40 markers give only their link (no offset) and "
+                  "are not labeled in the --trial labeled trials");
   EXPECT_CONTAINS(unlabeled.problem(), "neither the labeled trials (--trial) nor a marker with");
   EXPECT_CONTAINS(unlabeled.problem(), "wrist_l (LFIN)");
   EXPECT_CONTAINS(unlabeled.remedy(), "label those markers in a --trial");
@@ -455,7 +456,8 @@ TEST(SubjectFromPointsLinksOnly, ALabeledTrialPlacesThemForThePoints) {
         MarkerScore(found.labels[0], points, points_truth, truth, m);
     const double apart =
         (found.model.marker(m).marker_in_link - from_truth.model.marker(m).marker_in_link).norm();
-    std::fprintf(stderr, "%s: labels %lld of %lld, %lld wrong; offset %.2f mm from the true "
+    std::fprintf(stderr,
+                 "%s: labels %lld of %lld, %lld wrong; offset %.2f mm from the true "
                  "labels' calibration\n",
                  name.c_str(), static_cast<long long>(correct), static_cast<long long>(with_point),
                  static_cast<long long>(wrong), 1e3 * apart);
