@@ -53,8 +53,17 @@ Rewinder::Rewinder(const Model& model, const RewindOptions& options,
       trace_step_(model.num_markers()),
       run_(model, tracker) {}
 
-bool Rewinder::FirstIsBetter(int labeled_a, double rms_a, int labeled_b, double rms_b) {
-  if (labeled_a != labeled_b) return labeled_a > labeled_b;
+bool Rewinder::FirstIsBetter(int labeled_a, double rms_a, int labeled_b, double rms_b,
+                             double outlier_limit_m) {
+  if (labeled_a < labeled_b) return false;
+  if (labeled_a > labeled_b) {
+    // The labels it has more must not cost more residual than as many
+    // outliers would: a run that labels a ghost too (one spin of a two-marker
+    // foot fits it) bends the pose, its RMS three times the other's
+    // (pycgm_movement: the right heel on a point 6 cm off).
+    const double added_sse = labeled_a * rms_a * rms_a - labeled_b * rms_b * rms_b;
+    return !(added_sse >= (labeled_a - labeled_b) * outlier_limit_m * outlier_limit_m);
+  }
   if (labeled_a == 0) return false;
   return rms_a < kTieRmsFraction * rms_b;
 }
@@ -212,7 +221,7 @@ void Rewinder::RewindFrom(const PointsData& points, int64_t seed, int64_t first,
     if (!same) {
       changed = MergeAdditions(points, t, labels);
       if (!changed && FirstIsBetter(step.num_labeled, run_rms_, labels->Labeled(t),
-                                    labels->rms_residual_m[t])) {
+                                    labels->rms_residual_m[t], limit_m_)) {
         labels->Set(t, run, run_rms_);
         changed = true;
       }

@@ -84,8 +84,11 @@ class Rewinder {
                     TrialLabels* labels);
 
   // The tracker's evaluation of two labelings of one frame: more markers
-  // labeled, then a lower RMS residual.
-  static bool FirstIsBetter(int labeled_a, double rms_a, int labeled_b, double rms_b);
+  // labeled, unless the squared residual they add exceeds the outlier limit's
+  // square per added label (NaN RMS: more labels win); then a clearly lower
+  // RMS residual.
+  static bool FirstIsBetter(int labeled_a, double rms_a, int labeled_b, double rms_b,
+                            double outlier_limit_m);
 
  private:
   // Runs backwards from `seed` (a tracked frame after the window) and merges.

@@ -119,13 +119,20 @@ TEST(LabelRewind, LabelsTheFramesBeforeALateReacquisition) {
 
 // The evaluation value that merges two passes' labels of one frame.
 TEST(LabelRewind, EvaluationPrefersMoreLabelsThenAClearlyLowerResidual) {
-  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.002, 19, 0.0005));
-  EXPECT_FALSE(Rewinder::FirstIsBetter(19, 0.0005, 20, 0.002));
-  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.0004, 20, 0.0012));
+  constexpr double kLimit = 0.008;  // the trial's outlier limit
+  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.0015, 19, 0.0005, kLimit));
+  EXPECT_FALSE(Rewinder::FirstIsBetter(19, 0.0005, 20, 0.002, kLimit));
+  EXPECT_TRUE(Rewinder::FirstIsBetter(20, 0.0004, 20, 0.0012, kLimit));
   // Within a factor of two the labeling already kept stays (ambiguous
   // pairs on ball joints fit either way).
-  EXPECT_FALSE(Rewinder::FirstIsBetter(20, 0.0003, 20, 0.0004));
-  EXPECT_FALSE(Rewinder::FirstIsBetter(0, std::nan(""), 0, std::nan("")));
+  EXPECT_FALSE(Rewinder::FirstIsBetter(20, 0.0003, 20, 0.0004, kLimit));
+  EXPECT_FALSE(Rewinder::FirstIsBetter(0, std::nan(""), 0, std::nan(""), kLimit));
+  // One label more that costs more squared residual than an outlier would
+  // (pycgm_movement seed 3 frame 222, limit ~21 mm: 37 labels at 11.3 mm
+  // RMS, the heel on a ghost 58 mm off, against 36 at 3.7 mm) loses.
+  EXPECT_FALSE(Rewinder::FirstIsBetter(37, 0.0113, 36, 0.0037, 0.021));
+  EXPECT_TRUE(Rewinder::FirstIsBetter(37, 0.0040, 36, 0.0037, 0.021));
+  EXPECT_TRUE(Rewinder::FirstIsBetter(20, std::nan(""), 19, 0.0005, kLimit));
 }
 
 // Validate() throws, naming "Options.field".
