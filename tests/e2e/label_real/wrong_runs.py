@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 # Where a labeling went wrong, marker by marker: runs of frames in which a
-# marker holds another marker's point (WRONG, with whose) or is unlabeled
-# while its point is there (unlab). Needs the points file with /truth
+# marker holds another marker's point (WRONG, with whose, and how far the
+# held point lay from the marker's true one: a ghost a few mm off is a second
+# reconstruction of the marker, as pycgm_movement's right heel has) or is
+# unlabeled while its point is there (unlab). Needs the points file with /truth
 # (mc-synth, or mc-import --as-points); mc-eval gives the totals.
 #
 #   /usr/bin/python3 tests/e2e/label_real/wrong_runs.py t.labels.h5 t.m3d.h5
@@ -11,6 +13,7 @@ names = list(lab['labels/marker_names'].asstr()[:])
 tnames = list(pts['truth/marker_names'].asstr()[:])
 pi = lab['labels/point_index'][:]
 off = pts['points/offsets'][:]; pm = pts['truth/point_marker'][:]
+pos = pts['points/position'][:]; true_pos = pts['truth/marker_position'][:]
 T, M = pi.shape
 wrong = np.zeros((T, M), dtype=int)  # 0 ok, 1 wrong (holds another marker's point / ghost), 2 unlabeled but visible
 visible = np.zeros((T, M), bool)
@@ -35,4 +38,7 @@ for m in range(M):
         held = ''
         if k == 1:
             p = pi[s, m]; tm = pm[off[s] + p]; held = tnames[tm] if tm >= 0 else 'ghost'
+            d = [np.linalg.norm(pos[off[u] + pi[u, m]] - true_pos[u, tnames.index(names[m])]) * 1e3
+                 for u in range(s, t) if visible[u, m]]
+            held += ' %.0f-%.0f mm off' % (min(d), max(d)) if d else ' (own point dropped)'
         print('%-6s %s frames %d-%d (%d) %s' % (names[m], 'WRONG' if k == 1 else 'unlab', s, t - 1, t - s, held))
