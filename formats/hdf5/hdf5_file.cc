@@ -843,13 +843,23 @@ Dataset File::CreateDataset(const std::string& path, const NumberType& type, con
 }
 
 Dataset File::OpenDataset(const std::string& path) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  MC_CHECK(!path.empty() && path[0] == '/') << "HDF5 paths here are absolute: '" << path << "'";
+  // H5Dopen2 first: the checks that say what is wrong (an H5Lexists per path
+  // component, H5Oopen) cost ~2.4x the open itself (a frames file's open is
+  // ~20 of them, serial before mc-centroid's workers start), so they run
+  // only when it fails, and give the same errors as before.
+  DatasetHandle dataset(H5Dopen2(id(), path.c_str(), H5P_DEFAULT));
+  if (dataset) return Dataset(std::move(dataset), name_, path);
+  const std::string stack = TakeErrorStack();
   if (!Exists(path)) throw InputError(name_, path, "the dataset is missing", kRebuildRemedy);
   if (ObjectType(id(), path) != H5I_DATASET) {
     throw InputError(name_, path, "is not a dataset", kRebuildRemedy);
   }
-  DatasetHandle dataset(H5Dopen2(id(), path.c_str(), H5P_DEFAULT));
-  if (!dataset) ThrowWithStack(name_, path, "cannot open the dataset", kRebuildRemedy);
-  return Dataset(std::move(dataset), name_, path);
+  throw InputError(name_, path,
+                   stack.empty() ? std::string("cannot open the dataset")
+                                 : "cannot open the dataset (HDF5: " + stack + ")",
+                   kRebuildRemedy);
 }
 
 void File::WriteString(const std::string& path, std::string_view text) {

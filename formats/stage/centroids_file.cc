@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "core/util/error.h"
+#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/stage_internal.h"
 
@@ -26,9 +28,9 @@ constexpr FloatField kFloatFields[] = {
     {"/centroids/roundness", &Centroid::roundness, false},
 };
 
-MaybeProblem FindProblem(const CentroidsData& data) {
+// The rules of what CentroidsFileWriter writes first.
+MaybeProblem FindHeaderProblem(const CentroidsData& data) {
   MC_RETURN_IF_PROBLEM(CheckTrial(data.trial));
-  size_t frames = data.trial.frame_index.size();
   size_t cameras = data.camera_ids.size();
   MC_RETURN_IF_PROBLEM(CheckNames("/camera_ids", data.camera_ids));
   MC_RETURN_IF_PROBLEM(
@@ -40,6 +42,13 @@ MaybeProblem FindProblem(const CentroidsData& data) {
                                         std::to_string(data.image_sizes[c][1])};
     }
   }
+  return std::nullopt;
+}
+
+MaybeProblem FindProblem(const CentroidsData& data) {
+  MC_RETURN_IF_PROBLEM(FindHeaderProblem(data));
+  const size_t frames = data.trial.frame_index.size();
+  const size_t cameras = data.camera_ids.size();
   MC_RETURN_IF_PROBLEM(CheckOffsets("/centroids/offsets", data.offsets, frames * cameras,
                                     data.centroids.size(), "/centroids/x"));
   MC_RETURN_IF_PROBLEM(
@@ -49,21 +58,23 @@ MaybeProblem FindProblem(const CentroidsData& data) {
   return std::nullopt;
 }
 
-}  // namespace
-
-void WriteCentroids(h5::File& file, const CentroidsData& data, const Provenance& provenance,
-                    const TruthData* truth) {
-  CheckForWrite(FindProblem(data), "WriteCentroids");
+// Provenance, trial, camera ids and image sizes.
+void WriteCentroidsHeader(h5::File& file, const CentroidsData& data,
+                          const Provenance& provenance) {
   WriteHeader(file, FileKind::kCentroids, provenance, data.trial);
-  hsize_t cameras = data.camera_ids.size();
-  hsize_t count = data.centroids.size();
   file.WriteStringList("/camera_ids", data.camera_ids);
   std::vector<int32_t> sizes;
   for (const std::array<int, 2>& size : data.image_sizes) {
     sizes.push_back(size[0]);
     sizes.push_back(size[1]);
   }
-  WriteArray<int32_t>(file, "/image_size", sizes, {cameras, 2});
+  WriteArray<int32_t>(file, "/image_size", sizes, {data.camera_ids.size(), 2});
+}
+
+// The rest: offsets, the centroid columns, statuses, truth.
+void WriteCentroidsBody(h5::File& file, const CentroidsData& data, const TruthData* truth) {
+  hsize_t cameras = data.camera_ids.size();
+  hsize_t count = data.centroids.size();
   WriteArray<int64_t>(file, "/centroids/offsets", data.offsets, {data.offsets.size()});
   std::vector<float> values(count);
   for (const FloatField& field : kFloatFields) {
@@ -80,6 +91,15 @@ void WriteCentroids(h5::File& file, const CentroidsData& data, const Provenance&
         file, *truth,
         {static_cast<int64_t>(data.trial.frame_index.size()), data.centroids.size(), std::nullopt});
   }
+}
+
+}  // namespace
+
+void WriteCentroids(h5::File& file, const CentroidsData& data, const Provenance& provenance,
+                    const TruthData* truth) {
+  CheckForWrite(FindProblem(data), "WriteCentroids");
+  WriteCentroidsHeader(file, data, provenance);
+  WriteCentroidsBody(file, data, truth);
 }
 
 CentroidsData ReadCentroids(const h5::File& file, CentroidFields fields) {
@@ -117,6 +137,33 @@ void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
                         const Provenance& provenance, const TruthData* truth, int threads) {
   WriteAtomically(
       path, [&](h5::File& file) { WriteCentroids(file, data, provenance, truth); }, threads);
+}
+
+CentroidsFileWriter::CentroidsFileWriter(const std::string& path, const CentroidsData& header,
+                                         const Provenance& provenance)
+    : camera_ids_(header.camera_ids), frames_(header.num_frames()) {
+  CheckForWrite(FindHeaderProblem(header), "CentroidsFileWriter");
+  output_ = std::make_unique<AtomicStageFile>(path);
+  WriteCentroidsHeader(output_->file(), header, provenance);
+}
+
+CentroidsFileWriter::~CentroidsFileWriter() = default;
+
+void CentroidsFileWriter::Finish(const CentroidsData& data, int threads) {
+  MC_CHECK(output_ != nullptr) << "CentroidsFileWriter::Finish called twice";
+  MC_CHECK(data.camera_ids == camera_ids_ && data.num_frames() == frames_)
+      << "CentroidsFileWriter::Finish: the data's cameras or frames differ from the header's";
+  CheckForWrite(FindProblem(data), "CentroidsFileWriter");
+  h5::File& file = output_->file();
+  if (threads <= 1) {
+    WriteCentroidsBody(file, data, nullptr);
+  } else {
+    h5::DeferredBulkWrites deferred(threads);
+    WriteCentroidsBody(file, data, nullptr);
+    deferred.Finish(file.name());
+  }
+  output_->Commit();
+  output_.reset();
 }
 
 CentroidsData ReadCentroidsFile(const std::string& path, CentroidFields fields) {

@@ -158,31 +158,40 @@ h5::DatasetOptions BulkOptions() {
 
 void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write,
                      int threads) {
-  auto fill = [&](h5::File& file) {
-    if (threads <= 1) {
-      write(file);
-      return;
-    }
+  AtomicStageFile output(path);
+  if (threads <= 1) {
+    write(output.file());
+  } else {
     h5::DeferredBulkWrites deferred(threads);
-    write(file);
-    deferred.Finish(file.name());
-  };
+    write(output.file());
+    deferred.Finish(output.file().name());
+  }
+  output.Commit();
+}
+
+AtomicStageFile::AtomicStageFile(const std::string& path) {
   if (IsStdStreamPath(path)) {
     // Built in memory and written out whole when complete: a failure on the
     // way leaves stdout empty, and the next stage says so.
     RequireStdoutIsNotTerminal();
-    h5::File file = h5::File::CreateInMemory("stdout");
-    fill(file);
-    std::vector<uint8_t> image = file.ToBytes();
-    file.Close();
+    file_ = std::make_unique<h5::File>(h5::File::CreateInMemory("stdout"));
+    return;
+  }
+  output_ = std::make_unique<AtomicOutputFile>(path);
+  file_ = std::make_unique<h5::File>(h5::File::Create(output_->temp_path(), path));
+}
+
+AtomicStageFile::~AtomicStageFile() = default;
+
+void AtomicStageFile::Commit() {
+  if (output_ == nullptr) {
+    std::vector<uint8_t> image = file_->ToBytes();
+    file_->Close();
     WriteToStdout(image);
     return;
   }
-  AtomicOutputFile output(path);
-  h5::File file = h5::File::Create(output.temp_path(), path);
-  fill(file);
-  file.Close();
-  output.Commit();
+  file_->Close();
+  output_->Commit();
 }
 
 h5::File OpenForReading(const std::string& path) { return h5::File::Open(path); }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,10 @@
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/provenance.h"
 #include "formats/stage/trial_info.h"
+
+namespace mc {
+class AtomicOutputFile;
+}  // namespace mc
 
 namespace mc::stage_internal {
 
@@ -99,6 +104,26 @@ void WriteArray(h5::File& file, const std::string& path, const std::vector<T>& v
 // must then not read back what it wrote.
 void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write,
                      int threads = 1);
+
+// WriteAtomically in steps, for a writer that fills the file at two times
+// (mc-centroid writes the header while its workers search): the constructor
+// creates the file (the temporary of an AtomicOutputFile, or in memory for
+// stdout), file() is filled, Commit() closes it and renames it into place
+// (or writes stdout). Destroyed without Commit() (an error on the way):
+// nothing is left under `path`.
+class AtomicStageFile {
+ public:
+  explicit AtomicStageFile(const std::string& path);
+  ~AtomicStageFile();
+  AtomicStageFile(const AtomicStageFile&) = delete;
+  AtomicStageFile& operator=(const AtomicStageFile&) = delete;
+  h5::File& file() { return *file_; }
+  void Commit();
+
+ private:
+  std::unique_ptr<AtomicOutputFile> output_;  // null for stdout
+  std::unique_ptr<h5::File> file_;
+};
 
 // Opens a stage file for reading.
 h5::File OpenForReading(const std::string& path);

@@ -4,8 +4,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <iomanip>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <thread>
 
@@ -264,6 +266,34 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const int C = static_cast<int>(cameras.size());
   const int64_t T = source->num_frames();
 
+  // The output's header (provenance, trial, cameras) is known now: with more
+  // than one thread it is written on a thread of its own while the workers
+  // search (HDF5's file create and the header were about half of the ~4.5 ms
+  // a pass spent outside the workers on a 30-frame trial, README
+  // "Performance"). Its error, if any, is thrown where the write was: after
+  // the search's own.
+  CentroidsData header;
+  header.trial = source->trial();
+  for (const FrameCameraInfo& camera : cameras) {
+    header.camera_ids.push_back(camera.id);
+    header.image_sizes.push_back({camera.width, camera.height});
+  }
+  std::vector<std::string> inputs = source->inputs();
+  inputs.push_back(options.mask_path);
+  inputs.insert(inputs.end(), options.learn_mask_paths.begin(), options.learn_mask_paths.end());
+  // The source has read its own provenance (image sources have none).
+  Provenance provenance = StageProvenance("mc-centroid", options.command_line, inputs, {});
+  if (const std::optional<Provenance> input = source->provenance()) {
+    CarryHistory(*input, &provenance);
+  }
+  std::unique_ptr<CentroidsFileWriter> writer;
+  auto create_output = [&] {
+    writer = std::make_unique<CentroidsFileWriter>(options.output_path, header, provenance);
+  };
+  // Destroyed first on an error: joined before `writer` drops the file.
+  std::future<void> output_created;
+  if (options.threads > 1) output_created = std::async(std::launch::async, create_output);
+
   std::vector<CameraSetup> setup(C);
   for (int c = 0; c < C; ++c) setup[c].mask = PixelMask(cameras[c].width, cameras[c].height);
   SetThresholds(options, *source, &setup);
@@ -285,11 +315,9 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   summary.camera_frames = T * C;
 
   CentroidsData data;
-  data.trial = source->trial();
-  for (const FrameCameraInfo& camera : cameras) {
-    data.camera_ids.push_back(camera.id);
-    data.image_sizes.push_back({camera.width, camera.height});
-  }
+  data.trial = header.trial;
+  data.camera_ids = header.camera_ids;
+  data.image_sizes = header.image_sizes;
   data.offsets.reserve(static_cast<size_t>(T * C + 1));
   data.offsets.push_back(0);
   data.status.resize(static_cast<size_t>(T * C));
@@ -440,17 +468,14 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     MC_LOG(kWarning) << "skipped " << damaged.load() << " damaged camera-frames in all";
   }
 
-  std::vector<std::string> inputs = source->inputs();
-  inputs.push_back(options.mask_path);
-  inputs.insert(inputs.end(), options.learn_mask_paths.begin(), options.learn_mask_paths.end());
-  // The source has read its own provenance (image sources have none).
-  Provenance provenance = StageProvenance("mc-centroid", options.command_line, inputs, {});
-  if (const std::optional<Provenance> input = source->provenance()) {
-    CarryHistory(*input, &provenance);
+  if (output_created.valid()) {
+    output_created.get();
+  } else {
+    create_output();
   }
   // The output's deflate on every thread: on one it was the largest part of
   // the work outside the workers (~4 % of a run, tools/mc-centroid/README.md).
-  WriteCentroidsFile(options.output_path, data, provenance, nullptr, options.threads);
+  writer->Finish(data, options.threads);
 
   for (const DetectStats& s : stats) summary.detect.Add(s);
   summary.processed = processed;

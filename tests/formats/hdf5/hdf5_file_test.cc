@@ -145,6 +145,36 @@ TEST(Hdf5File, ReadChecksShapeAndTypeAndNamesFileAndDataset) {
   EXPECT_CONTAINS(not_text.problem(), "one text");
 }
 
+// OpenDataset tries H5Dopen2 first and says what is wrong only when it fails:
+// the same errors as checking first (a missing link at any depth, a group,
+// a dangling soft link), and a dataset opened after a failed open.
+TEST(Hdf5File, OpenDatasetNamesWhatIsMissingOrNotADataset) {
+  test::TempDir dir;
+  const std::string path = dir.File("open.h5");
+  {
+    File file = File::Create(path);
+    file.WriteDataset<float>("/grp/values", std::vector<float>(6, 1.f), {2, 3});
+    ASSERT_GE(H5Lcreate_soft("/grp/gone", file.id(), "/dangling", H5P_DEFAULT, H5P_DEFAULT), 0);
+    file.Close();
+  }
+  const File file = File::Open(path);
+  for (const char* missing : {"/nothing", "/nothing/values", "/grp/nothing", "/dangling"}) {
+    SCOPED_TRACE(missing);
+    const InputError error = ExpectInputError([&] { file.OpenDataset(missing); });
+    EXPECT_EQ(error.file(), path);
+    EXPECT_EQ(error.place(), missing);
+    EXPECT_EQ(error.problem(), "the dataset is missing");
+  }
+  for (const char* group : {"/", "/grp"}) {
+    const InputError error = ExpectInputError([&] { file.OpenDataset(group); });
+    EXPECT_EQ(error.place(), group);
+    EXPECT_EQ(error.problem(), "is not a dataset");
+  }
+  // A failed open leaves no HDF5 error behind for the next call.
+  EXPECT_EQ(file.OpenDataset("/grp/values").dims(), (Dims{2, 3}));
+  EXPECT_EQ(TakeErrorStack(), "");
+}
+
 TEST(Hdf5File, StringsAndAttributesRoundTrip) {
   File file = File::CreateInMemory("strings");
   std::string yaml = "format: mc.calibration\ncameras:\n  - id: cam01 # ü\n";

@@ -345,6 +345,40 @@ TEST(CentroidStage, BadInputsAreClearErrorsAndLeaveNoOutput) {
   expect_error(dir.File("absent.frames.h5"), dir.File("absent.frames.h5"));
 }
 
+// With more than one thread the output is created (and its header written)
+// while the images are searched: an error after that (a threshold no pixel
+// can pass, an output directory that does not exist) is the same as on one
+// thread and leaves nothing beside the input, not even a temporary.
+TEST(CentroidStage, ErrorsAfterTheOutputIsCreatedLeaveNothing) {
+  test::TempDir dir;
+  const std::string input = dir.File("good.frames.h5");
+  WriteKnownFrames(input, 4);
+  auto files = [&] {
+    return std::distance(std::filesystem::directory_iterator(dir.path()),
+                         std::filesystem::directory_iterator());
+  };
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    CentroidOptions options;
+    options.input_path = input;
+    options.output_path = dir.File("out.c2d.h5");
+    options.threads = threads;
+    options.auto_threshold = false;
+    options.threshold = 255;  // at the 8-bit maximum: nothing could be found
+    try {
+      RunCentroid(options);
+      ADD_FAILURE() << "no error for a threshold of 255";
+    } catch (const UsageError& error) {
+      EXPECT_CONTAINS(error.what(), "at or above its maximum pixel value");
+    }
+    EXPECT_EQ(files(), 1);
+    const std::string nowhere = dir.File("no-such-dir/out.c2d.h5");
+    const InputError error = test::ExpectInputError([&] { Centroid(input, nowhere, threads); });
+    EXPECT_CONTAINS(error.what(), nowhere);
+    EXPECT_EQ(files(), 1);
+  }
+}
+
 TEST(CentroidStage, OptionsAreCheckedBeforeAnythingIsRead) {
   CentroidOptions options;
   EXPECT_THROW(options.Validate(), UsageError);  // no input
