@@ -950,7 +950,9 @@ std::string File::AttributePlace(const std::string& object_path, const std::stri
 }
 
 bool File::HasAttribute(const std::string& object_path, const std::string& name) const {
-  if (!Exists(object_path)) return false;
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  // No Exists() first (an H5Lexists per path component): H5Aexists_by_name
+  // fails on a missing object, which is "no" as well.
   htri_t exists = H5Aexists_by_name(id(), object_path.c_str(), name.c_str(), H5P_DEFAULT);
   if (exists < 0) TakeErrorStack();
   return exists > 0;

@@ -154,6 +154,7 @@ TEST(Hdf5File, OpenDatasetNamesWhatIsMissingOrNotADataset) {
   {
     File file = File::Create(path);
     file.WriteDataset<float>("/grp/values", std::vector<float>(6, 1.f), {2, 3});
+    file.WriteStringAttribute("/grp", "unit", "px");
     ASSERT_GE(H5Lcreate_soft("/grp/gone", file.id(), "/dangling", H5P_DEFAULT, H5P_DEFAULT), 0);
     file.Close();
   }
@@ -170,6 +171,11 @@ TEST(Hdf5File, OpenDatasetNamesWhatIsMissingOrNotADataset) {
     EXPECT_EQ(error.place(), group);
     EXPECT_EQ(error.problem(), "is not a dataset");
   }
+  // HasAttribute asks H5Aexists_by_name alone: a missing object is "no".
+  for (const char* object : {"/nothing", "/nothing/values", "/dangling", "/grp/values"}) {
+    EXPECT_FALSE(file.HasAttribute(object, "unit")) << object;
+  }
+  EXPECT_TRUE(file.HasAttribute("/grp", "unit"));
   // A failed open leaves no HDF5 error behind for the next call.
   EXPECT_EQ(file.OpenDataset("/grp/values").dims(), (Dims{2, 3}));
   EXPECT_EQ(TakeErrorStack(), "");
