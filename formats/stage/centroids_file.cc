@@ -59,8 +59,7 @@ MaybeProblem FindProblem(const CentroidsData& data) {
 }
 
 // Provenance, trial, camera ids and image sizes.
-void WriteCentroidsHeader(h5::File& file, const CentroidsData& data,
-                          const Provenance& provenance) {
+void WriteCentroidsHeader(h5::File& file, const CentroidsData& data, const Provenance& provenance) {
   WriteHeader(file, FileKind::kCentroids, provenance, data.trial);
   file.WriteStringList("/camera_ids", data.camera_ids);
   std::vector<int32_t> sizes;

@@ -268,10 +268,10 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
 
   // The output's header (provenance, trial, cameras) is known now: with more
   // than one thread it is written on a thread of its own while the workers
-  // search (HDF5's file create and the header were about half of the ~4.5 ms
-  // a pass spent outside the workers on a 30-frame trial, README
-  // "Performance"). Its error, if any, is thrown where the write was: after
-  // the search's own.
+  // search (HDF5's file create and the header: ~2.7 M of the 18 M
+  // instructions the calling thread ran alone on the bench's 30-frame file,
+  // README "Performance", tenth round). Its error, if any, is thrown where
+  // the write was: after the search's own.
   CentroidsData header;
   header.trial = source->trial();
   for (const FrameCameraInfo& camera : cameras) {
