@@ -843,13 +843,23 @@ Dataset File::CreateDataset(const std::string& path, const NumberType& type, con
 }
 
 Dataset File::OpenDataset(const std::string& path) const {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  MC_CHECK(!path.empty() && path[0] == '/') << "HDF5 paths here are absolute: '" << path << "'";
+  // H5Dopen2 first: the checks that say what is wrong (an H5Lexists per path
+  // component, H5Oopen) cost ~2.4x the open itself (a frames file's open is
+  // ~20 of them, serial before mc-centroid's workers start), so they run
+  // only when it fails, and give the same errors as before.
+  DatasetHandle dataset(H5Dopen2(id(), path.c_str(), H5P_DEFAULT));
+  if (dataset) return Dataset(std::move(dataset), name_, path);
+  const std::string stack = TakeErrorStack();
   if (!Exists(path)) throw InputError(name_, path, "the dataset is missing", kRebuildRemedy);
   if (ObjectType(id(), path) != H5I_DATASET) {
     throw InputError(name_, path, "is not a dataset", kRebuildRemedy);
   }
-  DatasetHandle dataset(H5Dopen2(id(), path.c_str(), H5P_DEFAULT));
-  if (!dataset) ThrowWithStack(name_, path, "cannot open the dataset", kRebuildRemedy);
-  return Dataset(std::move(dataset), name_, path);
+  throw InputError(name_, path,
+                   stack.empty() ? std::string("cannot open the dataset")
+                                 : "cannot open the dataset (HDF5: " + stack + ")",
+                   kRebuildRemedy);
 }
 
 void File::WriteString(const std::string& path, std::string_view text) {
@@ -940,7 +950,9 @@ std::string File::AttributePlace(const std::string& object_path, const std::stri
 }
 
 bool File::HasAttribute(const std::string& object_path, const std::string& name) const {
-  if (!Exists(object_path)) return false;
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  // No Exists() first (an H5Lexists per path component): H5Aexists_by_name
+  // fails on a missing object, which is "no" as well.
   htri_t exists = H5Aexists_by_name(id(), object_path.c_str(), name.c_str(), H5P_DEFAULT);
   if (exists < 0) TakeErrorStack();
   return exists > 0;
