@@ -513,6 +513,8 @@ void SubjectFromPointsOptions::Validate() const {
           "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
   mirror.Validate();
   links_only.Validate();
+  Require(offset_marker_passes >= 0, "SubjectFromPointsOptions", "offset_marker_passes",
+          "must be >= 0");
   Require(window_rank_max_iterations >= 1, "SubjectFromPointsOptions", "window_rank_max_iterations",
           "must be >= 1");
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
@@ -661,14 +663,52 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
   // the others are calibrated).
   std::vector<char> links_only_marker(raw.num_markers(), 0);
   for (int m : links_only.markers) links_only_marker[m] = 1;
+  // A strict alternation (the labeler's own gates: the others are
+  // calibrated) from `start`, its rounds numbered on.
+  const auto alternate_on = [&](const SubjectTemplate& priors, Model start) {
+    SubjectFromPointsOptions strict = options;
+    strict.loose_accept_gate_m.clear();
+    strict.loose_gate_m.clear();
+    strict.loose_outlier_m.clear();
+    SubjectTemplate start_template = priors;
+    start_template.model = std::move(start);
+    const size_t before = summary.rounds.size();
+    Alternate(priors, start_template, labeled_trials, points_trials, strict, &model, &previous,
+              &summary);
+    for (size_t r = before; r < summary.rounds.size(); ++r)
+      summary.rounds[r].round += static_cast<int>(before);
+    return static_cast<int>(summary.rounds.size() - before);
+  };
   if (!links_only.markers.empty()) {
     std::vector<const PointsData*> points;
     std::vector<TrialMarkers> confident;
-    for (size_t i = 0; i < points_trials.size(); ++i) {
-      int64_t count = 0;
-      points.push_back(points_trials[i].points);
-      confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
-                                           options.min_confidence, &count));
+    const auto confident_labels = [&] {
+      points.clear();
+      confident.clear();
+      for (size_t i = 0; i < points_trials.size(); ++i) {
+        int64_t count = 0;
+        points.push_back(points_trials[i].points);
+        confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
+                                             options.min_confidence, &count));
+      }
+    };
+    // The markers with offsets around the links-only markers first: where
+    // one took a links-only marker's point, its own is left to the search.
+    // A move frees a point another marker took (LANK's, once LTOE left
+    // it): passes until none moves.
+    confident_labels();
+    for (int pass = 0; pass < options.offset_marker_passes; ++pass) {
+      const std::vector<OffsetMarkerMove> moves = MoveOffsetMarkersToTheirClusters(
+          model, scaled.model, links_only, points, previous, confident,
+          options.calibration.min_marker_fraction, options.links_only, options.threads);
+      if (moves.empty()) break;
+      Model start = model;
+      for (const OffsetMarkerMove& move : moves) {
+        start.mutable_marker(start.FindMarker(move.name)).marker_in_link = move.to;
+        summary.offset_markers_moved.push_back(move);
+      }
+      summary.offset_markers_moved_rounds += alternate_on(known, std::move(start));
+      confident_labels();
     }
     summary.links_only = FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
                                                    options.calibration.min_marker_fraction,
@@ -687,20 +727,7 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
       ++found;
     }
     MC_LOG(kDebug) << found << " of " << links_only.markers.size() << " links-only markers found";
-    if (found > 0) {
-      SubjectFromPointsOptions strict = options;
-      strict.loose_accept_gate_m.clear();
-      strict.loose_gate_m.clear();
-      strict.loose_outlier_m.clear();
-      SubjectTemplate start_template = with_found;
-      start_template.model = std::move(start);
-      const size_t before = summary.rounds.size();
-      Alternate(with_found, start_template, labeled_trials, points_trials, strict, &model,
-                &previous, &summary);
-      for (size_t r = before; r < summary.rounds.size(); ++r)
-        summary.rounds[r].round += static_cast<int>(before);
-      summary.links_only_rounds = static_cast<int>(summary.rounds.size() - before);
-    }
+    if (found > 0) summary.links_only_rounds = alternate_on(with_found, std::move(start));
   }
 
   // Markers the labeler (almost) never found: their offsets stay the template's.
@@ -765,6 +792,16 @@ std::string SubjectFromPointsSummary::Report() const {
   if (!markers_not_found.empty()) {
     out << "  markers never found (offsets held at the template's):";
     for (const std::string& name : markers_not_found) out << " " << name;
+    out << "\n";
+  }
+  if (!offset_markers_moved.empty()) {
+    out << "  markers with offsets moved to another point of their link, nearer their marker "
+           "set's offsets (they had taken a links-only marker's point; "
+        << offset_markers_moved_rounds << " labelings after):";
+    for (const OffsetMarkerMove& move : offset_markers_moved) {
+      out << " " << move.name << " (" << move.link << ", " << Mm(move.prior_from_m) << " -> "
+          << Mm(move.prior_to_m) << " mm from it)";
+    }
     out << "\n";
   }
   if (!links_only.empty()) {
@@ -860,6 +897,20 @@ std::string SubjectFromPointsSummary::Json() const {
   }
   from_points.AddJson("links_only", JsonArray(links_only_json));
   from_points.Add("links_only_rounds", links_only_rounds);
+  std::vector<std::string> moved_json;
+  for (const OffsetMarkerMove& move : offset_markers_moved) {
+    JsonObject marker;
+    marker.Add("name", move.name).Add("link", move.link);
+    marker.AddJson("from_m",
+                   JsonArray({JsonNumberExact(move.from.x()), JsonNumberExact(move.from.y()),
+                              JsonNumberExact(move.from.z())}));
+    marker.AddJson("to_m", JsonArray({JsonNumberExact(move.to.x()), JsonNumberExact(move.to.y()),
+                                      JsonNumberExact(move.to.z())}));
+    marker.Add("prior_from_m", move.prior_from_m).Add("prior_to_m", move.prior_to_m);
+    moved_json.push_back(marker.str());
+  }
+  from_points.AddJson("offset_markers_moved", JsonArray(moved_json));
+  from_points.Add("offset_markers_moved_rounds", offset_markers_moved_rounds);
   from_points.AddJson("links_only_labeled", JsonStringArray(links_only_labeled));
   from_points.Add("labeled_start_rms_m", labeled_start_rms_m);
   from_points.AddJson("rounds", JsonArray(round_json));

@@ -114,6 +114,11 @@ struct SubjectFromPointsOptions {
   // them; then each is searched among the points no marker holds, and where
   // some are found the alternation runs again with them (strict gates).
   LinksOnlyFindOptions links_only;
+  // Before that search, at most this many passes of moving the markers with
+  // offsets around them to the points of their links nearer their offsets
+  // (MoveOffsetMarkersToTheirClusters), each followed by the alternation
+  // (strict gates); 0: none.
+  int offset_marker_passes = 3;
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks
@@ -149,6 +154,12 @@ struct SubjectFromPointsSummary {
   // weight 0: no offset to label them by).
   std::vector<LinksOnlyMarkerResult> links_only;
   int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
+  // Markers with offsets around the links-only markers, moved to another
+  // point of their link before the search (subject_links_only.h: they had
+  // taken a links-only marker's point), over all passes, and the labelings
+  // after them.
+  std::vector<OffsetMarkerMove> offset_markers_moved;
+  int offset_markers_moved_rounds = 0;
   // Links-only markers the labeled trials (--trial) label: they place them,
   // and the alternation starts from the labeled trials' calibration (scale
   // 1, the labeler's own gates) instead of the scaled template. Empty: the

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
+#include <set>
 
 #include "core/kinematics/kinematics.h"
 #include "core/util/error.h"
+#include "core/util/log.h"
 #include "core/util/options_check.h"
 #include "core/util/statistics.h"
 
@@ -191,6 +194,69 @@ std::vector<Cluster> FindClusters(const std::vector<Eigen::Vector3d>& p,
   return clusters;
 }
 
+// The frames searched: the poses the confident labels give, spread evenly
+// over the frames solved.
+std::vector<FrameCandidate> SearchedFrames(const Model& model,
+                                           const std::vector<TrialMarkers>& confident,
+                                           double min_marker_fraction,
+                                           const LinksOnlyFindOptions& options, int threads) {
+  std::vector<FrameCandidate> frames =
+      SolveFramePoses(model, confident, FramePoseOptions{min_marker_fraction, ""}, threads);
+  std::vector<FrameCandidate> searched;
+  if (frames.empty()) return searched;
+  const size_t step = (frames.size() + options.max_frames - 1) / options.max_frames;
+  for (size_t i = 0; i < frames.size(); i += step) searched.push_back(std::move(frames[i]));
+  return searched;
+}
+
+int MinClusterFrames(const LinksOnlyFindOptions& options, size_t searched) {
+  return std::max(2, static_cast<int>(std::ceil(options.min_frame_fraction * searched)));
+}
+
+struct LinkPoints {
+  std::vector<Eigen::Vector3d> p;  // in the link's frame
+  std::vector<int> frame;          // of `searched`, ascending
+};
+
+// Per link of `links`: the points of the frames searched (within reach of its
+// joint) that no marker holds, and with `own_markers` also those the link's
+// own markers hold.
+std::map<int, LinkPoints> GatherLinkPoints(const Model& model, const std::set<int>& links,
+                                           const std::vector<FrameCandidate>& searched,
+                                           const std::vector<const PointsData*>& points,
+                                           const std::vector<LabelsData>& labels,
+                                           const LinksOnlyFindOptions& options, bool own_markers) {
+  const int M = model.num_markers();
+  KinematicsData data(model);
+  std::map<int, LinkPoints> out;
+  std::vector<int> holder;
+  for (size_t f = 0; f < searched.size(); ++f) {
+    const FrameCandidate& c = searched[f];
+    const PointsData& trial_points = *points[c.trial];
+    const LabelsData& trial_labels = labels[c.trial];
+    ForwardKinematics(model, c.q, &data);
+    const IndexRange r = trial_points.Points(c.frame);
+    holder.assign(r.size(), -1);
+    for (int m = 0; m < M; ++m) {
+      const int32_t i = trial_labels.point_index[static_cast<int64_t>(c.frame) * M + m];
+      if (i >= 0 && i < r.size()) holder[i] = m;
+    }
+    for (const int link : links) {
+      const Eigen::Matrix3d& R = data.world_from_link_rotation[link];
+      const Eigen::Vector3d& o = data.link_origin_in_world[link];
+      LinkPoints& in_link = out[link];
+      for (int64_t i = 0; i < r.size(); ++i) {
+        if (holder[i] >= 0 && !(own_markers && model.marker(holder[i]).link == link)) continue;
+        const Eigen::Vector3d p = R.transpose() * (trial_points.position[r.begin + i] - o);
+        if (p.norm() > options.reach_m) continue;
+        in_link.p.push_back(p);
+        in_link.frame.push_back(static_cast<int>(f));
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
@@ -201,59 +267,29 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
   options.Validate();
   std::vector<LinksOnlyMarkerResult> results;
   std::map<int, std::vector<int>> by_link;  // link -> its links-only markers' results
+  std::set<int> links;
   for (int m : links_only.markers) {
     LinksOnlyMarkerResult r;
     r.name = model.marker(m).name;
     r.link = model.link(model.marker(m).link).name;
     by_link[model.marker(m).link].push_back(static_cast<int>(results.size()));
+    links.insert(model.marker(m).link);
     results.push_back(r);
   }
   if (results.empty()) return results;
-  std::vector<FrameCandidate> frames =
-      SolveFramePoses(model, confident, FramePoseOptions{min_marker_fraction, ""}, threads);
-  if (frames.empty()) {
+  const std::vector<FrameCandidate> searched =
+      SearchedFrames(model, confident, min_marker_fraction, options, threads);
+  if (searched.empty()) {
     for (LinksOnlyMarkerResult& r : results) r.reason = "no frame's pose could be solved";
     return results;
   }
-  // Spread evenly over the frames solved.
-  const size_t step = (frames.size() + options.max_frames - 1) / options.max_frames;
-  std::vector<FrameCandidate> searched;
-  for (size_t i = 0; i < frames.size(); i += step) searched.push_back(std::move(frames[i]));
-  const int min_frames =
-      std::max(2, static_cast<int>(std::ceil(options.min_frame_fraction * searched.size())));
-  const int M = model.num_markers();
-  KinematicsData data(model);
-  std::map<int, std::vector<Eigen::Vector3d>> in_link;
-  std::map<int, std::vector<int>> frame_of;
-  std::vector<char> held;
-  for (size_t f = 0; f < searched.size(); ++f) {
-    const FrameCandidate& c = searched[f];
-    const PointsData& trial_points = *points[c.trial];
-    const LabelsData& trial_labels = labels[c.trial];
-    ForwardKinematics(model, c.q, &data);
-    const IndexRange r = trial_points.Points(c.frame);
-    held.assign(r.size(), 0);
-    for (int m = 0; m < M; ++m) {
-      const int32_t i = trial_labels.point_index[static_cast<int64_t>(c.frame) * M + m];
-      if (i >= 0 && i < r.size()) held[i] = 1;
-    }
-    for (const auto& entry : by_link) {
-      const int link = entry.first;
-      const Eigen::Matrix3d& R = data.world_from_link_rotation[link];
-      const Eigen::Vector3d& o = data.link_origin_in_world[link];
-      for (int64_t i = 0; i < r.size(); ++i) {
-        if (held[i]) continue;
-        const Eigen::Vector3d p = R.transpose() * (trial_points.position[r.begin + i] - o);
-        if (p.norm() > options.reach_m) continue;
-        in_link[link].push_back(p);
-        frame_of[link].push_back(static_cast<int>(f));
-      }
-    }
-  }
+  const int min_frames = MinClusterFrames(options, searched.size());
+  std::map<int, LinkPoints> gathered =
+      GatherLinkPoints(model, links, searched, points, labels, options, false);
   for (const auto& [link, members] : by_link) {
     const int k = static_cast<int>(members.size());
-    const std::vector<Cluster> clusters =
-        FindClusters(in_link[link], frame_of[link], options.cluster_radius_m, min_frames, k + 1);
+    const std::vector<Cluster> clusters = FindClusters(gathered[link].p, gathered[link].frame,
+                                                       options.cluster_radius_m, min_frames, k + 1);
     char text[300];
     if (k == 1 && clusters.size() == 1) {
       LinksOnlyMarkerResult& r = results[members[0]];
@@ -279,6 +315,104 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
     for (int i : members) results[i].reason = text;
   }
   return results;
+}
+
+std::vector<OffsetMarkerMove> MoveOffsetMarkersToTheirClusters(
+    const Model& model, const Model& prior, const LinksOnlyMarkers& links_only,
+    const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
+    const std::vector<TrialMarkers>& confident, double min_marker_fraction,
+    const LinksOnlyFindOptions& options, int threads) {
+  options.Validate();
+  std::map<int, int> links_only_on;  // link -> its links-only markers
+  for (int m : links_only.markers) ++links_only_on[model.marker(m).link];
+  std::vector<char> is_links_only(model.num_markers(), 0);
+  for (int m : links_only.markers) is_links_only[m] = 1;
+  // The links that carry links-only markers and those next to them (a hand
+  // marker takes a forearm marker's point as readily: synthetic human41,
+  // LFIN on LWRA's in every frame).
+  std::vector<char> audited(model.num_links(), 0);
+  for (const auto& entry : links_only_on) {
+    audited[entry.first] = 1;
+    if (model.link(entry.first).parent >= 0) audited[model.link(entry.first).parent] = 1;
+  }
+  for (int l = 0; l < model.num_links(); ++l)
+    if (model.link(l).parent >= 0 && links_only_on.count(model.link(l).parent)) audited[l] = 1;
+  std::map<int, std::vector<int>> with_offsets;  // link -> its weighted markers with offsets
+  std::set<int> links;
+  for (int m = 0; m < model.num_markers(); ++m) {
+    const int link = model.marker(m).link;
+    if (model.marker(m).weight <= 0 || is_links_only[m] || !audited[link]) continue;
+    with_offsets[link].push_back(m);
+    links.insert(link);
+  }
+  std::vector<OffsetMarkerMove> moves;
+  if (links.empty()) return moves;
+  const std::vector<FrameCandidate> searched =
+      SearchedFrames(model, confident, min_marker_fraction, options, threads);
+  if (searched.empty()) return moves;
+  const int min_frames = MinClusterFrames(options, searched.size());
+  std::map<int, LinkPoints> gathered =
+      GatherLinkPoints(model, links, searched, points, labels, options, true);
+  const double r2 = options.cluster_radius_m * options.cluster_radius_m;
+  for (const auto& [link, markers] : with_offsets) {
+    const int n = static_cast<int>(markers.size());
+    const std::vector<Cluster> clusters =
+        FindClusters(gathered[link].p, gathered[link].frame, options.cluster_radius_m, min_frames,
+                     n + (links_only_on.count(link) ? links_only_on.at(link) : 0) + 1);
+    const int C = static_cast<int>(clusters.size());
+    if (C == 0) continue;
+    // A marker's choices: cluster 0..C-1, or C: stay at its offset (which
+    // holds the cluster it sits on, if any).
+    std::vector<int> current(n, -1);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d& at = model.marker(markers[i]).marker_in_link;
+      for (int c = 0; c < C && current[i] < 0; ++c)
+        if ((clusters[c].centre - at).squaredNorm() <= r2) current[i] = c;
+    }
+    const auto place = [&](int i, int choice) -> const Eigen::Vector3d& {
+      return choice == C ? model.marker(markers[i]).marker_in_link : clusters[choice].centre;
+    };
+    const auto cost = [&](int i, int choice) {
+      return (place(i, choice) - prior.marker(markers[i]).marker_in_link).norm();
+    };
+    std::vector<int> choice(n, 0), best(n, C), held(C, 0);
+    double best_cost = 0;
+    for (int i = 0; i < n; ++i) best_cost += cost(i, C);  // all stay
+    const double stay_cost = best_cost;
+    // Every assignment (a link carries a few markers and clusters).
+    const std::function<void(int, double)> search = [&](int i, double sum) {
+      if (sum >= best_cost) return;
+      if (i == n) {
+        best_cost = sum, best = choice;
+        return;
+      }
+      for (int c = 0; c <= C; ++c) {
+        const int holds = c == C ? current[i] : c;
+        if (holds >= 0 && held[holds]) continue;
+        if (holds >= 0) held[holds] = 1;
+        choice[i] = c;
+        search(i + 1, sum + cost(i, c));
+        if (holds >= 0) held[holds] = 0;
+      }
+    };
+    search(0, 0);
+    MC_LOG(kDebug) << "offset markers on " << model.link(link).name << ": " << C << " clusters, "
+                   << n << " markers, " << 1e3 * stay_cost << " mm from their "
+                   << "offsets where they are, " << 1e3 * best_cost << " at best";
+    if (!(best_cost < stay_cost)) continue;
+    for (int i = 0; i < n; ++i) {
+      if (best[i] == C || best[i] == current[i]) continue;
+      OffsetMarkerMove move;
+      move.name = model.marker(markers[i]).name;
+      move.link = model.link(link).name;
+      move.from = model.marker(markers[i]).marker_in_link;
+      move.to = clusters[best[i]].centre;
+      move.prior_from_m = cost(i, C);
+      move.prior_to_m = cost(i, best[i]);
+      moves.push_back(move);
+    }
+  }
+  return moves;
 }
 
 }  // namespace mc

@@ -96,4 +96,34 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
     const std::vector<TrialMarkers>& confident, double min_marker_fraction,
     const LinksOnlyFindOptions& options, int threads);
 
+// A marker with an offset on a link that carries links-only markers, moved to
+// another point that moves with its link.
+struct OffsetMarkerMove {
+  std::string name, link;
+  Eigen::Vector3d from = Eigen::Vector3d::Constant(NAN);  // its offset in `model`
+  Eigen::Vector3d to = Eigen::Vector3d::Constant(NAN);    // the cluster it is moved to
+  double prior_from_m = NAN, prior_to_m = NAN;  // each one's distance from its `prior` offset
+};
+
+// The markers with offsets on the links that carry links-only markers and on
+// the links next to them, checked against the points that move with their
+// link. While the links-only
+// markers are left out of the labeling, their points are free to take: a
+// marker whose template offset is a few cm off takes the nearer of them, in
+// every frame alike, and the calibration fits it there (qualisys gait,
+// CGM2 set: LTIB on the tibia wand's distal point in 390 of 408 frames). So
+// on each such link the clusters of the points no marker holds and of those
+// its own markers hold (in the link's frame) are assigned to its markers
+// with offsets, at most one marker a cluster, a marker also free to stay
+// where `model` has it, so that the markers sit as near their `prior`
+// offsets (the marker set's, scaled) as they can; a marker is moved where
+// that assignment, nearer in sum than where they are, puts it on another
+// cluster. The data alone do not say which rigid point is which marker: the
+// marker set's offsets do.
+std::vector<OffsetMarkerMove> MoveOffsetMarkersToTheirClusters(
+    const Model& model, const Model& prior, const LinksOnlyMarkers& links_only,
+    const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
+    const std::vector<TrialMarkers>& confident, double min_marker_fraction,
+    const LinksOnlyFindOptions& options, int threads);
+
 }  // namespace mc

@@ -375,6 +375,71 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   }
 }
 
+// A marker with an offset that took a links-only marker's point in every
+// frame (and was calibrated there) is moved back to its own point, the one
+// nearer its marker set's offset (qualisys gait, CGM2 set: LTIB on the tibia
+// wand's distal point in 390 of 408 frames); the right labels move nothing.
+TEST(SubjectFromPointsLinksOnly, AMarkerOnALinksOnlyMarkersPointIsMovedToItsOwn) {
+  test::TempDir dir;
+  const std::string points_path = SynthesizeMix(dir, "2");
+  const Model truth = ReadModelFile(Models("human41.yaml"));
+  SubjectTemplate set = test::PerturbedTemplate(truth, 20, 0.05, 0.02);  // offsets 2 cm off
+  const int shin = truth.FindMarker("LSHN"), ankle = truth.FindMarker("LANK");
+  ASSERT_GE(shin, 0);
+  ASSERT_GE(ankle, 0);
+  set.offset_known[shin] = 0;
+  const LinksOnlyMarkers links_only = FindLinksOnlyMarkers(set);
+  ASSERT_EQ(links_only.markers, std::vector<int>{shin});
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const int M = truth.num_markers();
+  // The labels of the truth (LSHN left out), and the same with LANK on
+  // LSHN's point, with the model calibrated there.
+  const auto labels_with = [&](int ankle_on) {
+    LabelsData labels;
+    labels.num_frames = points_truth.num_frames;
+    labels.marker_names.resize(M);
+    for (int m = 0; m < M; ++m) labels.marker_names[m] = truth.marker(m).name;
+    labels.point_index.assign(static_cast<size_t>(labels.num_frames) * M, -1);
+    std::vector<double> position(static_cast<size_t>(labels.num_frames) * M * 3, NAN);
+    for (int t = 0; t < labels.num_frames; ++t) {
+      const IndexRange r = points.Points(t);
+      for (int64_t i = r.begin; i < r.end; ++i) {
+        const int truth_marker = points_truth.point_marker[i];
+        if (truth_marker < 0) continue;
+        const int m = truth.FindMarker(points_truth.marker_names[truth_marker]);
+        int as = m;  // the marker labeled on this point
+        if (m == shin || m == ankle) as = m == ankle_on ? ankle : -1;
+        if (as < 0) continue;
+        labels.point_index[static_cast<size_t>(t) * M + as] = static_cast<int32_t>(i - r.begin);
+        for (int k = 0; k < 3; ++k)
+          position[(static_cast<size_t>(t) * M + as) * 3 + k] = points.position[i][k];
+      }
+    }
+    TrialMarkers confident =
+        MatchTrialMarkers(truth, labels.marker_names, position, labels.num_frames, points_path);
+    return std::make_pair(labels, confident);
+  };
+  Model calibrated = truth;
+  calibrated.mutable_marker(shin).weight = 0;
+  const LinksOnlyFindOptions find;
+  {
+    const auto [labels, confident] = labels_with(ankle);
+    EXPECT_TRUE(MoveOffsetMarkersToTheirClusters(calibrated, set.model, links_only, {&points},
+                                                 {labels}, {confident}, 0.7, find, 1)
+                    .empty());
+  }
+  calibrated.mutable_marker(ankle).marker_in_link = truth.marker(shin).marker_in_link;
+  const auto [labels, confident] = labels_with(shin);
+  const std::vector<OffsetMarkerMove> moves = MoveOffsetMarkersToTheirClusters(
+      calibrated, set.model, links_only, {&points}, {labels}, {confident}, 0.7, find, 1);
+  ASSERT_EQ(moves.size(), 1u);
+  EXPECT_EQ(moves[0].name, "LANK");
+  EXPECT_EQ(moves[0].link, "knee_l");
+  EXPECT_LT((moves[0].to - truth.marker(ankle).marker_in_link).norm(), 0.005);
+  EXPECT_LT(moves[0].prior_to_m, moves[0].prior_from_m);
+}
+
 // A links-only set with a labeled trial alongside the points (issue 20:
 // --trial mixed with --points): the labeled trial's labels place the
 // links-only markers, including a chain the markers with offsets cannot
