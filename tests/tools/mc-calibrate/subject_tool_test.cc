@@ -163,6 +163,59 @@ TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+// A links-only set with a labeled trial mixed with unlabeled points
+// (--trial with --points): the labeled trial places the forearm pair the
+// set gives no offsets for, and the report says so; a links-only marker no
+// trial labels on a link nothing places is refused, naming the set and the
+// fix, with no output.
+TEST(SubjectTool, ALabeledTrialMixedWithPointsPlacesLinksOnlyMarkers) {
+  test::TempDir dir;
+  const std::string labels = dir.File("t.labels.h5"), points = dir.File("p.m3d.h5");
+  ASSERT_EQ(
+      test::RunCommand(test::ToolPath("mc-synth") +
+                       " -q --model human41 --motion mix --duration 2 --seed 9 --labels " + labels)
+          .exit_code,
+      0);
+  ASSERT_EQ(
+      test::RunCommand(test::ToolPath("mc-synth") +
+                       " -q --model human41 --rig studio10 --motion mix --duration " +
+                       (kSanitized ? "1" : "2") + " --ghosts 0.03 --seed 5 --points " + points)
+          .exit_code,
+      0);
+  std::string set = ReadText(Models("human41.markers40.yaml"));
+  const auto without_offset = [](std::string text, const std::string& name) {
+    const size_t at = text.find("{name: " + name + ",");
+    const size_t offset = text.find(", offset:", at);
+    return text.erase(offset, text.find('}', at) - offset);
+  };
+  set = without_offset(without_offset(set, "LWRA"), "LWRB");
+  test::WriteTextFile(dir.File("set.yaml"), set);
+  const std::string out = dir.File("subject.yaml"), report = dir.File("report.json");
+  const std::string settings = " --up z --max-frames 50 --max-iterations 20";
+  test::CommandResult run = Calibrate(Models("human41.yaml") + " --markers " +
+                                      dir.File("set.yaml") + " --trial " + labels + " --points " +
+                                      points + " -o " + out + " --report-out " + report + settings);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string json = ReadText(report);
+  EXPECT_CONTAINS(json, "\"links_only_labeled\": [\"LWRA\", \"LWRB\"]");
+  EXPECT_GT(JsonValue(json, "labeled_start_rms_m"), 0);
+  EXPECT_LT(JsonValue(json, "labeled_start_rms_m"), 0.01);
+  EXPECT_TRUE(std::filesystem::exists(out));
+  // LFIN renamed: no trial labels it, and nothing else places the hand.
+  const size_t lfin = set.find("{name: LFIN,");
+  ASSERT_NE(lfin, std::string::npos);
+  set.replace(lfin, set.find('}', lfin) - lfin + 1, "{name: LHAND, link: wrist_l}");
+  test::WriteTextFile(dir.File("hand.yaml"), set);
+  const std::string refused = dir.File("refused.yaml");
+  run = Calibrate(Models("human41.yaml") + " --markers " + dir.File("hand.yaml") + " --trial " +
+                  labels + " --points " + points + " -o " + refused + settings);
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_CONTAINS(run.err, "hand.yaml");
+  EXPECT_CONTAINS(run.err, "wrist_l (LHAND)");
+  EXPECT_CONTAINS(run.err, "label those markers in a --trial");
+  EXPECT_FALSE(std::filesystem::exists(refused));
+}
+
 // Every n-th frame of a labels file (the reduced form under the sanitizers:
 // the range of motion kept, the frame-to-frame IK passes 1/n as long).
 void KeepEveryNthFrame(const std::string& path, int n) {
