@@ -117,8 +117,11 @@ struct SubjectFromPointsOptions {
   // Before that search, at most this many passes of moving the markers with
   // offsets around them to the points of their links nearer their offsets
   // (MoveOffsetMarkersToTheirClusters), each followed by the alternation
-  // (strict gates); 0: none.
-  int offset_marker_passes = 3;
+  // (strict gates); 0: none. Off by default: 3 passes raised qualisys_gait
+  // (seeds 1-3) from 50.5-54.7 % to 58.7-62.8 % but lowered nick_squat with
+  // rough forearm offsets from 38.7 % to 31.8 % at 2.2x the CPU time; a guard
+  // that keeps the better labeling is not built.
+  int offset_marker_passes = 0;
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks
