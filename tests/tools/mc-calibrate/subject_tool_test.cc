@@ -124,7 +124,9 @@ TEST(SubjectTool, TheSameTrialGivesTheSameModelWhateverThePathsAndThreads) {
     models.push_back(ModelValues(out));
   }
   EXPECT_EQ(models[0], models[1]) << "the tool's path changed the model";
-  if (models.size() > 2) EXPECT_EQ(models[0], models[2]) << "the thread count changed the model";
+  if (models.size() > 2) {
+    EXPECT_EQ(models[0], models[2]) << "the thread count changed the model";
+  }
 }
 
 TEST(SubjectTool, BadInputExitsWithAClearErrorAndNoOutput) {
@@ -241,7 +243,7 @@ void KeepEveryNthFrame(const std::string& path, int n) {
     out.unlabeled_offsets.push_back(0);
   }
   out.num_frames = static_cast<int>(out.trial.frame_index.size());
-  WriteLabelsFile(path, out, Provenance{"subject_tool_test", "", "", {path}, {}});
+  WriteLabelsFile(path, out, Provenance{"subject_tool_test", "", "", {path}, {}, {}, ""});
 }
 
 // A real trial: imported (subject prefix stripped), calibrated, and the
