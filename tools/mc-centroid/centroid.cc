@@ -4,7 +4,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <future>
 #include <iomanip>
 #include <map>
 #include <memory>
@@ -266,12 +265,11 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const int C = static_cast<int>(cameras.size());
   const int64_t T = source->num_frames();
 
-  // The output's header (provenance, trial, cameras) is known now: with more
-  // than one thread it is written on a thread of its own while the workers
-  // search (HDF5's file create and the header: ~2.7 M of the 18 M
-  // instructions the calling thread ran alone on the bench's 30-frame file,
-  // README "Performance", tenth round). Its error, if any, is thrown where
-  // the write was: after the search's own.
+  // The output's header (provenance, trial, cameras) is known now, but it is
+  // written after the search: on a thread of its own beside the workers it
+  // was 3-4 % slower on two cores (six alternating rounds, README
+  // "Performance", tenth round): a third thread on two cores, holding HDF5's
+  // lock the workers' chunk lookups wait for.
   CentroidsData header;
   header.trial = source->trial();
   for (const FrameCameraInfo& camera : cameras) {
@@ -286,13 +284,6 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   if (const std::optional<Provenance> input = source->provenance()) {
     CarryHistory(*input, &provenance);
   }
-  std::unique_ptr<CentroidsFileWriter> writer;
-  auto create_output = [&] {
-    writer = std::make_unique<CentroidsFileWriter>(options.output_path, header, provenance);
-  };
-  // Destroyed first on an error: joined before `writer` drops the file.
-  std::future<void> output_created;
-  if (options.threads > 1) output_created = std::async(std::launch::async, create_output);
 
   std::vector<CameraSetup> setup(C);
   for (int c = 0; c < C; ++c) setup[c].mask = PixelMask(cameras[c].width, cameras[c].height);
@@ -468,14 +459,10 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     MC_LOG(kWarning) << "skipped " << damaged.load() << " damaged camera-frames in all";
   }
 
-  if (output_created.valid()) {
-    output_created.get();
-  } else {
-    create_output();
-  }
+  CentroidsFileWriter writer(options.output_path, header, provenance);
   // The output's deflate on every thread: on one it was the largest part of
   // the work outside the workers (~4 % of a run, tools/mc-centroid/README.md).
-  writer->Finish(data, options.threads);
+  writer.Finish(data, options.threads);
 
   for (const DetectStats& s : stats) summary.detect.Add(s);
   summary.processed = processed;
