@@ -104,6 +104,7 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       exchanged_before_swap_(model.num_markers(), 0),
       q_before_swap_(model.num_dof()),
       frames_unseen_(model.num_markers(), 0),
+      frames_unplaced_(model.num_markers(), 0),
       seen_ever_(model.num_markers(), 0),
       gate_(model.num_markers(), 0),
       predicted_(model.num_markers()),
@@ -117,6 +118,7 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
       subtree_labeled_(model.num_links(), 0),
       subtree_hidden_long_(model.num_links(), 0),
       subtree_markers_(model.num_links(), 0),
+      link_labeled_(model.num_links(), 0),
       taken_(std::max(1, max_points), 0),
       predicted_pose_(options.predictors.size(), Eigen::VectorXd::Zero(model.num_dof())),
       prior_(model.num_dof()),
@@ -143,6 +145,7 @@ void Tracker::Start(const std::vector<Eigen::VectorXd>& poses) {
   tracking_ = true;
   lost_count_ = 0;
   std::fill(frames_unseen_.begin(), frames_unseen_.end(), 0);
+  std::fill(frames_unplaced_.begin(), frames_unplaced_.end(), 0);
   recent_rms_.Clear();
   median_rms_ = 0;
 }
@@ -154,7 +157,7 @@ double Tracker::OutlierLimit() const {
 double Tracker::Gate(int m, double speed_m) const {
   if (!(model_.marker(m).weight > 0)) return 0.0;
   return std::min(options_.max_gate_m, options_.gate_m +
-                                           options_.gap_gate_growth_m * frames_unseen_[m] +
+                                           options_.gap_gate_growth_m * frames_unplaced_[m] +
                                            options_.speed_gate_fraction * speed_m);
 }
 
@@ -362,6 +365,8 @@ void Tracker::Output(double limit, const FrameLabelsView& out, TrackStep* step) 
   const std::vector<int>& labels = fit_.labels();
   const std::vector<double>& residual = fit_.residual();
   const double sigma = limit / 3;
+  std::fill(link_labeled_.begin(), link_labeled_.end(), 0);
+  for (int m = 0; m < M; ++m) link_labeled_[model_.marker(m).link] += labels[m] >= 0;
   for (int m = 0; m < M; ++m) {
     const int p = labels[m];
     out.point_of_marker[m] = p;
@@ -369,6 +374,8 @@ void Tracker::Output(double limit, const FrameLabelsView& out, TrackStep* step) 
       out.flags[m] = 0;
       out.confidence[m] = NAN;
       ++frames_unseen_[m];
+      const bool placed = link_labeled_[model_.marker(m).link] >= kPlacingMarkers;
+      frames_unplaced_[m] = placed ? 0 : frames_unplaced_[m] + 1;
       continue;
     }
     uint8_t flags = kLabelMeasured;
@@ -381,6 +388,7 @@ void Tracker::Output(double limit, const FrameLabelsView& out, TrackStep* step) 
     const double z = residual[m] / sigma;
     out.confidence[m] = static_cast<float>(std::exp(-0.5 * z * z));
     frames_unseen_[m] = 0;
+    frames_unplaced_[m] = 0;
     seen_ever_[m] = 1;
   }
   const Eigen::VectorXd& q = fit_.q();

@@ -236,6 +236,15 @@ class Tracker {
   int lost_count_ = 0;
   // Per marker.
   std::vector<int> frames_unseen_;
+  // Frames the marker's own position has been uncertain: unseen while its
+  // link was not placed by kPlacingMarkers other labeled markers (three
+  // points fix a rigid link; two leave a turn about their line, which the
+  // root's pelvis markers of a sparse set showed). The gap widens the gate
+  // by these only: a marker on a placed link is predicted as well as its
+  // labeled neighbours, and a widened gate let it take a close neighbour's
+  // point (nick_freeform's toe markers, 26 mm apart).
+  std::vector<int> frames_unplaced_;
+  static constexpr int kPlacingMarkers = 3;
   std::vector<char> seen_ever_;
   std::vector<double> gate_;
   std::vector<Eigen::Vector3d> predicted_;
@@ -246,6 +255,8 @@ class Tracker {
   std::vector<uint8_t> exchanged_, fixed_, new_label_;
   // Per link, over its subtree: labeled, long hidden and weighted markers.
   std::vector<int> subtree_labeled_, subtree_hidden_long_, subtree_markers_;
+  // Per link: its labeled markers this frame.
+  std::vector<int> link_labeled_;
   // Per point.
   std::vector<uint8_t> taken_;
   // Poses.
