@@ -697,6 +697,17 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
     // A move frees a point another marker took (LANK's, once LTOE left
     // it): passes until none moves.
     confident_labels();
+    // The state before the moves, kept unless the data say the moves
+    // explain the points better (OffsetMovesImproved).
+    const auto fit_now = [&] {
+      return LabelingFit{summary.rounds.back().labeled, summary.calibration.all_frames_rms_m};
+    };
+    const LabelingFit fit_before = fit_now();
+    const Model model_before = model;
+    const std::vector<LabelsData> labels_before = previous;
+    const SubjectCalibrationSummary calibration_before = summary.calibration;
+    const std::vector<LabelSummary> last_labeling_before = summary.last_labeling;
+    const bool converged_before = summary.converged;
     for (int pass = 0; pass < options.offset_marker_passes; ++pass) {
       const std::vector<OffsetMarkerMove> moves = MoveOffsetMarkersToTheirClusters(
           model, scaled.model, links_only, points, previous, confident,
@@ -709,6 +720,19 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
       }
       summary.offset_markers_moved_rounds += alternate_on(known, std::move(start));
       confident_labels();
+    }
+    if (!summary.offset_markers_moved.empty()) {
+      summary.offset_moves_before = fit_before;
+      summary.offset_moves_after = fit_now();
+      summary.offset_moves_kept = OffsetMovesImproved(fit_before, summary.offset_moves_after);
+      if (!summary.offset_moves_kept) {
+        model = model_before;
+        previous = labels_before;
+        summary.calibration = calibration_before;
+        summary.last_labeling = last_labeling_before;
+        summary.converged = converged_before;
+        confident_labels();
+      }
     }
     summary.links_only = FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
                                                    options.calibration.min_marker_fraction,
@@ -803,6 +827,17 @@ std::string SubjectFromPointsSummary::Report() const {
           << Mm(move.prior_to_m) << " mm from it)";
     }
     out << "\n";
+  }
+  if (!offset_markers_moved.empty()) {
+    std::snprintf(line, sizeof(line),
+                  "  after the moves %lld marker-frames labeled, residual %s mm (before: %lld, "
+                  "%s mm): %s\n",
+                  static_cast<long long>(offset_moves_after.labeled),
+                  Mm(offset_moves_after.all_frames_rms_m).c_str(),
+                  static_cast<long long>(offset_moves_before.labeled),
+                  Mm(offset_moves_before.all_frames_rms_m).c_str(),
+                  offset_moves_kept ? "kept" : "not better: the labeling before them is kept");
+    out << line;
   }
   if (!links_only.empty()) {
     const int found =
@@ -911,6 +946,13 @@ std::string SubjectFromPointsSummary::Json() const {
   }
   from_points.AddJson("offset_markers_moved", JsonArray(moved_json));
   from_points.Add("offset_markers_moved_rounds", offset_markers_moved_rounds);
+  from_points.AddBool("offset_moves_kept", offset_moves_kept);
+  for (const auto& [key, fit] :
+       {std::pair{"offset_moves_before", offset_moves_before}, {"offset_moves_after", offset_moves_after}}) {
+    JsonObject object;
+    object.Add("labeled", fit.labeled).Add("all_frames_rms_m", fit.all_frames_rms_m);
+    from_points.AddJson(key, offset_markers_moved.empty() ? "null" : object.str());
+  }
   from_points.AddJson("links_only_labeled", JsonStringArray(links_only_labeled));
   from_points.Add("labeled_start_rms_m", labeled_start_rms_m);
   from_points.AddJson("rounds", JsonArray(round_json));

@@ -121,7 +121,7 @@ struct SubjectFromPointsOptions {
   // (seeds 1-3) from 50.5-54.7 % to 58.7-62.8 % but lowered nick_squat with
   // rough forearm offsets from 38.7 % to 31.8 % at 2.2x the CPU time; a guard
   // that keeps the better labeling is not built.
-  int offset_marker_passes = 0;
+  int offset_marker_passes = 3;
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks
@@ -163,6 +163,11 @@ struct SubjectFromPointsSummary {
   // after them.
   std::vector<OffsetMarkerMove> offset_markers_moved;
   int offset_markers_moved_rounds = 0;
+  // Where some moved: the data's fit before and after them (subject_links_only.h,
+  // OffsetMovesImproved); not kept, the model and labels from before them are
+  // (the rounds after them stay in `rounds`).
+  LabelingFit offset_moves_before, offset_moves_after;
+  bool offset_moves_kept = false;
   // Links-only markers the labeled trials (--trial) label: they place them,
   // and the alternation starts from the labeled trials' calibration (scale
   // 1, the labeler's own gates) instead of the scaled template. Empty: the

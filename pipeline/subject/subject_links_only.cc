@@ -415,4 +415,8 @@ std::vector<OffsetMarkerMove> MoveOffsetMarkersToTheirClusters(
   return moves;
 }
 
+bool OffsetMovesImproved(const LabelingFit& before, const LabelingFit& after) {
+  return after.labeled >= before.labeled && after.all_frames_rms_m <= before.all_frames_rms_m;
+}
+
 }  // namespace mc

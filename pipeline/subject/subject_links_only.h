@@ -126,4 +126,21 @@ std::vector<OffsetMarkerMove> MoveOffsetMarkersToTheirClusters(
     const std::vector<TrialMarkers>& confident, double min_marker_fraction,
     const LinksOnlyFindOptions& options, int threads);
 
+// How well a labeling and its calibration explain the points, from the data
+// alone: the marker-frames the last labeling labeled (each within the
+// labeler's outlier limit of the calibrated model's prediction) and the
+// last calibration's residual over all usable frames.
+struct LabelingFit {
+  int64_t labeled = 0;
+  double all_frames_rms_m = NAN;
+};
+
+// The guard on MoveOffsetMarkersToTheirClusters: the moves (and the
+// alternation after them) stand only when the data say they explain the
+// points better: at least as many marker-frames labeled and a residual no
+// larger. A marker moved onto a point that is not its own either loses
+// labels (the point leaves the outlier limit in some frames) or is fitted
+// there at a larger residual; the truth labels never enter.
+bool OffsetMovesImproved(const LabelingFit& before, const LabelingFit& after);
+
 }  // namespace mc

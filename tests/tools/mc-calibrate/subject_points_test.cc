@@ -440,6 +440,19 @@ TEST(SubjectFromPointsLinksOnly, AMarkerOnALinksOnlyMarkersPointIsMovedToItsOwn)
   EXPECT_LT(moves[0].prior_to_m, moves[0].prior_from_m);
 }
 
+// The guard on the moves: they stand only where the data say the points are
+// explained better (nick_squat with rough forearm offsets: the moves took
+// labels to points that were not the markers' own, 38.7 -> 31.8 % right);
+// never by a trade of labels against residual.
+TEST(SubjectFromPointsLinksOnly, OffsetMovesStandOnlyWhereTheDataFitBetter) {
+  const LabelingFit before{10000, 0.004};
+  EXPECT_TRUE(OffsetMovesImproved(before, {10000, 0.004}));
+  EXPECT_TRUE(OffsetMovesImproved(before, {10100, 0.0039}));
+  EXPECT_FALSE(OffsetMovesImproved(before, {9999, 0.003}));   // fewer labels, even if tighter
+  EXPECT_FALSE(OffsetMovesImproved(before, {12000, 0.0041}));  // a larger residual
+  EXPECT_FALSE(OffsetMovesImproved(before, {10000, NAN}));     // no calibration after them
+}
+
 // A links-only set with a labeled trial alongside the points (issue 20:
 // --trial mixed with --points): the labeled trial's labels place the
 // links-only markers, including a chain the markers with offsets cannot
