@@ -513,8 +513,6 @@ void SubjectFromPointsOptions::Validate() const {
           "must be >= 1 (a window is dropped when it fits over this times worse than the core)");
   mirror.Validate();
   links_only.Validate();
-  Require(offset_marker_passes >= 0, "SubjectFromPointsOptions", "offset_marker_passes",
-          "must be >= 0");
   Require(window_rank_max_iterations >= 1, "SubjectFromPointsOptions", "window_rank_max_iterations",
           "must be >= 1");
   if (loose_max_iterations < 1 || loose_max_frames < 1) {
@@ -682,57 +680,11 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
   if (!links_only.markers.empty()) {
     std::vector<const PointsData*> points;
     std::vector<TrialMarkers> confident;
-    const auto confident_labels = [&] {
-      points.clear();
-      confident.clear();
-      for (size_t i = 0; i < points_trials.size(); ++i) {
-        int64_t count = 0;
-        points.push_back(points_trials[i].points);
-        confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
-                                             options.min_confidence, &count));
-      }
-    };
-    // The markers with offsets around the links-only markers first: where
-    // one took a links-only marker's point, its own is left to the search.
-    // A move frees a point another marker took (LANK's, once LTOE left
-    // it): passes until none moves.
-    confident_labels();
-    // The state before the moves, kept unless the data say the moves
-    // explain the points better (OffsetMovesImproved).
-    const auto fit_now = [&] {
-      return LabelingFit{summary.rounds.back().labeled, summary.calibration.all_frames_rms_m};
-    };
-    const LabelingFit fit_before = fit_now();
-    const Model model_before = model;
-    const std::vector<LabelsData> labels_before = previous;
-    const SubjectCalibrationSummary calibration_before = summary.calibration;
-    const std::vector<LabelSummary> last_labeling_before = summary.last_labeling;
-    const bool converged_before = summary.converged;
-    for (int pass = 0; pass < options.offset_marker_passes; ++pass) {
-      const std::vector<OffsetMarkerMove> moves = MoveOffsetMarkersToTheirClusters(
-          model, scaled.model, links_only, points, previous, confident,
-          options.calibration.min_marker_fraction, options.links_only, options.threads);
-      if (moves.empty()) break;
-      Model start = model;
-      for (const OffsetMarkerMove& move : moves) {
-        start.mutable_marker(start.FindMarker(move.name)).marker_in_link = move.to;
-        summary.offset_markers_moved.push_back(move);
-      }
-      summary.offset_markers_moved_rounds += alternate_on(known, std::move(start));
-      confident_labels();
-    }
-    if (!summary.offset_markers_moved.empty()) {
-      summary.offset_moves_before = fit_before;
-      summary.offset_moves_after = fit_now();
-      summary.offset_moves_kept = OffsetMovesImproved(fit_before, summary.offset_moves_after);
-      if (!summary.offset_moves_kept) {
-        model = model_before;
-        previous = labels_before;
-        summary.calibration = calibration_before;
-        summary.last_labeling = last_labeling_before;
-        summary.converged = converged_before;
-        confident_labels();
-      }
+    for (size_t i = 0; i < points_trials.size(); ++i) {
+      int64_t count = 0;
+      points.push_back(points_trials[i].points);
+      confident.push_back(ConfidentMarkers(previous[i], raw.num_markers(), points_trials[i].path,
+                                           options.min_confidence, &count));
     }
     summary.links_only = FindLinksOnlyMarkerPoints(model, links_only, points, previous, confident,
                                                    options.calibration.min_marker_fraction,
@@ -817,27 +769,6 @@ std::string SubjectFromPointsSummary::Report() const {
     out << "  markers never found (offsets held at the template's):";
     for (const std::string& name : markers_not_found) out << " " << name;
     out << "\n";
-  }
-  if (!offset_markers_moved.empty()) {
-    out << "  markers with offsets moved to another point of their link, nearer their marker "
-           "set's offsets (they had taken a links-only marker's point; "
-        << offset_markers_moved_rounds << " labelings after):";
-    for (const OffsetMarkerMove& move : offset_markers_moved) {
-      out << " " << move.name << " (" << move.link << ", " << Mm(move.prior_from_m) << " -> "
-          << Mm(move.prior_to_m) << " mm from it)";
-    }
-    out << "\n";
-  }
-  if (!offset_markers_moved.empty()) {
-    std::snprintf(line, sizeof(line),
-                  "  after the moves %lld marker-frames labeled, residual %s mm (before: %lld, "
-                  "%s mm): %s\n",
-                  static_cast<long long>(offset_moves_after.labeled),
-                  Mm(offset_moves_after.all_frames_rms_m).c_str(),
-                  static_cast<long long>(offset_moves_before.labeled),
-                  Mm(offset_moves_before.all_frames_rms_m).c_str(),
-                  offset_moves_kept ? "kept" : "not better: the labeling before them is kept");
-    out << line;
   }
   if (!links_only.empty()) {
     const int found =
@@ -932,27 +863,6 @@ std::string SubjectFromPointsSummary::Json() const {
   }
   from_points.AddJson("links_only", JsonArray(links_only_json));
   from_points.Add("links_only_rounds", links_only_rounds);
-  std::vector<std::string> moved_json;
-  for (const OffsetMarkerMove& move : offset_markers_moved) {
-    JsonObject marker;
-    marker.Add("name", move.name).Add("link", move.link);
-    marker.AddJson("from_m",
-                   JsonArray({JsonNumberExact(move.from.x()), JsonNumberExact(move.from.y()),
-                              JsonNumberExact(move.from.z())}));
-    marker.AddJson("to_m", JsonArray({JsonNumberExact(move.to.x()), JsonNumberExact(move.to.y()),
-                                      JsonNumberExact(move.to.z())}));
-    marker.Add("prior_from_m", move.prior_from_m).Add("prior_to_m", move.prior_to_m);
-    moved_json.push_back(marker.str());
-  }
-  from_points.AddJson("offset_markers_moved", JsonArray(moved_json));
-  from_points.Add("offset_markers_moved_rounds", offset_markers_moved_rounds);
-  from_points.AddBool("offset_moves_kept", offset_moves_kept);
-  for (const auto& [key, fit] :
-       {std::pair{"offset_moves_before", offset_moves_before}, {"offset_moves_after", offset_moves_after}}) {
-    JsonObject object;
-    object.Add("labeled", fit.labeled).Add("all_frames_rms_m", fit.all_frames_rms_m);
-    from_points.AddJson(key, offset_markers_moved.empty() ? "null" : object.str());
-  }
   from_points.AddJson("links_only_labeled", JsonStringArray(links_only_labeled));
   from_points.Add("labeled_start_rms_m", labeled_start_rms_m);
   from_points.AddJson("rounds", JsonArray(round_json));

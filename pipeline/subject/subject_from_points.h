@@ -114,14 +114,6 @@ struct SubjectFromPointsOptions {
   // them; then each is searched among the points no marker holds, and where
   // some are found the alternation runs again with them (strict gates).
   LinksOnlyFindOptions links_only;
-  // Before that search, at most this many passes of moving the markers with
-  // offsets around them to the points of their links nearer their offsets
-  // (MoveOffsetMarkersToTheirClusters), each followed by the alternation
-  // (strict gates); 0: none. Off by default: 3 passes raised qualisys_gait
-  // (seeds 1-3) from 50.5-54.7 % to 58.7-62.8 % but lowered nick_squat with
-  // rough forearm offsets from 38.7 % to 31.8 % at 2.2x the CPU time; a guard
-  // that keeps the better labeling is not built.
-  int offset_marker_passes = 3;
   int threads = 1;
 
   // Throws UsageError naming the option and the rule it breaks
@@ -157,17 +149,6 @@ struct SubjectFromPointsSummary {
   // weight 0: no offset to label them by).
   std::vector<LinksOnlyMarkerResult> links_only;
   int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
-  // Markers with offsets around the links-only markers, moved to another
-  // point of their link before the search (subject_links_only.h: they had
-  // taken a links-only marker's point), over all passes, and the labelings
-  // after them.
-  std::vector<OffsetMarkerMove> offset_markers_moved;
-  int offset_markers_moved_rounds = 0;
-  // Where some moved: the data's fit before and after them (subject_links_only.h,
-  // OffsetMovesImproved); not kept, the model and labels from before them are
-  // (the rounds after them stay in `rounds`).
-  LabelingFit offset_moves_before, offset_moves_after;
-  bool offset_moves_kept = false;
   // Links-only markers the labeled trials (--trial) label: they place them,
   // and the alternation starts from the labeled trials' calibration (scale
   // 1, the labeler's own gates) instead of the scaled template. Empty: the

@@ -219,13 +219,12 @@ struct LinkPoints {
 };
 
 // Per link of `links`: the points of the frames searched (within reach of its
-// joint) that no marker holds, and with `own_markers` also those the link's
-// own markers hold.
+// joint) that no marker holds.
 std::map<int, LinkPoints> GatherLinkPoints(const Model& model, const std::set<int>& links,
                                            const std::vector<FrameCandidate>& searched,
                                            const std::vector<const PointsData*>& points,
                                            const std::vector<LabelsData>& labels,
-                                           const LinksOnlyFindOptions& options, bool own_markers) {
+                                           const LinksOnlyFindOptions& options) {
   const int M = model.num_markers();
   KinematicsData data(model);
   std::map<int, LinkPoints> out;
@@ -246,7 +245,7 @@ std::map<int, LinkPoints> GatherLinkPoints(const Model& model, const std::set<in
       const Eigen::Vector3d& o = data.link_origin_in_world[link];
       LinkPoints& in_link = out[link];
       for (int64_t i = 0; i < r.size(); ++i) {
-        if (holder[i] >= 0 && !(own_markers && model.marker(holder[i]).link == link)) continue;
+        if (holder[i] >= 0) continue;
         const Eigen::Vector3d p = R.transpose() * (trial_points.position[r.begin + i] - o);
         if (p.norm() > options.reach_m) continue;
         in_link.p.push_back(p);
@@ -285,7 +284,7 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
   }
   const int min_frames = MinClusterFrames(options, searched.size());
   std::map<int, LinkPoints> gathered =
-      GatherLinkPoints(model, links, searched, points, labels, options, false);
+      GatherLinkPoints(model, links, searched, points, labels, options);
   for (const auto& [link, members] : by_link) {
     const int k = static_cast<int>(members.size());
     const std::vector<Cluster> clusters = FindClusters(gathered[link].p, gathered[link].frame,
@@ -315,108 +314,6 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
     for (int i : members) results[i].reason = text;
   }
   return results;
-}
-
-std::vector<OffsetMarkerMove> MoveOffsetMarkersToTheirClusters(
-    const Model& model, const Model& prior, const LinksOnlyMarkers& links_only,
-    const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
-    const std::vector<TrialMarkers>& confident, double min_marker_fraction,
-    const LinksOnlyFindOptions& options, int threads) {
-  options.Validate();
-  std::map<int, int> links_only_on;  // link -> its links-only markers
-  for (int m : links_only.markers) ++links_only_on[model.marker(m).link];
-  std::vector<char> is_links_only(model.num_markers(), 0);
-  for (int m : links_only.markers) is_links_only[m] = 1;
-  // The links that carry links-only markers and those next to them (a hand
-  // marker takes a forearm marker's point as readily: synthetic human41,
-  // LFIN on LWRA's in every frame).
-  std::vector<char> audited(model.num_links(), 0);
-  for (const auto& entry : links_only_on) {
-    audited[entry.first] = 1;
-    if (model.link(entry.first).parent >= 0) audited[model.link(entry.first).parent] = 1;
-  }
-  for (int l = 0; l < model.num_links(); ++l)
-    if (model.link(l).parent >= 0 && links_only_on.count(model.link(l).parent)) audited[l] = 1;
-  std::map<int, std::vector<int>> with_offsets;  // link -> its weighted markers with offsets
-  std::set<int> links;
-  for (int m = 0; m < model.num_markers(); ++m) {
-    const int link = model.marker(m).link;
-    if (model.marker(m).weight <= 0 || is_links_only[m] || !audited[link]) continue;
-    with_offsets[link].push_back(m);
-    links.insert(link);
-  }
-  std::vector<OffsetMarkerMove> moves;
-  if (links.empty()) return moves;
-  const std::vector<FrameCandidate> searched =
-      SearchedFrames(model, confident, min_marker_fraction, options, threads);
-  if (searched.empty()) return moves;
-  const int min_frames = MinClusterFrames(options, searched.size());
-  std::map<int, LinkPoints> gathered =
-      GatherLinkPoints(model, links, searched, points, labels, options, true);
-  const double r2 = options.cluster_radius_m * options.cluster_radius_m;
-  for (const auto& [link, markers] : with_offsets) {
-    const int n = static_cast<int>(markers.size());
-    const std::vector<Cluster> clusters =
-        FindClusters(gathered[link].p, gathered[link].frame, options.cluster_radius_m, min_frames,
-                     n + (links_only_on.count(link) ? links_only_on.at(link) : 0) + 1);
-    const int C = static_cast<int>(clusters.size());
-    if (C == 0) continue;
-    // A marker's choices: cluster 0..C-1, or C: stay at its offset (which
-    // holds the cluster it sits on, if any).
-    std::vector<int> current(n, -1);
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d& at = model.marker(markers[i]).marker_in_link;
-      for (int c = 0; c < C && current[i] < 0; ++c)
-        if ((clusters[c].centre - at).squaredNorm() <= r2) current[i] = c;
-    }
-    const auto place = [&](int i, int choice) -> const Eigen::Vector3d& {
-      return choice == C ? model.marker(markers[i]).marker_in_link : clusters[choice].centre;
-    };
-    const auto cost = [&](int i, int choice) {
-      return (place(i, choice) - prior.marker(markers[i]).marker_in_link).norm();
-    };
-    std::vector<int> choice(n, 0), best(n, C), held(C, 0);
-    double best_cost = 0;
-    for (int i = 0; i < n; ++i) best_cost += cost(i, C);  // all stay
-    const double stay_cost = best_cost;
-    // Every assignment (a link carries a few markers and clusters).
-    const std::function<void(int, double)> search = [&](int i, double sum) {
-      if (sum >= best_cost) return;
-      if (i == n) {
-        best_cost = sum, best = choice;
-        return;
-      }
-      for (int c = 0; c <= C; ++c) {
-        const int holds = c == C ? current[i] : c;
-        if (holds >= 0 && held[holds]) continue;
-        if (holds >= 0) held[holds] = 1;
-        choice[i] = c;
-        search(i + 1, sum + cost(i, c));
-        if (holds >= 0) held[holds] = 0;
-      }
-    };
-    search(0, 0);
-    MC_LOG(kDebug) << "offset markers on " << model.link(link).name << ": " << C << " clusters, "
-                   << n << " markers, " << 1e3 * stay_cost << " mm from their "
-                   << "offsets where they are, " << 1e3 * best_cost << " at best";
-    if (!(best_cost < stay_cost)) continue;
-    for (int i = 0; i < n; ++i) {
-      if (best[i] == C || best[i] == current[i]) continue;
-      OffsetMarkerMove move;
-      move.name = model.marker(markers[i]).name;
-      move.link = model.link(link).name;
-      move.from = model.marker(markers[i]).marker_in_link;
-      move.to = clusters[best[i]].centre;
-      move.prior_from_m = cost(i, C);
-      move.prior_to_m = cost(i, best[i]);
-      moves.push_back(move);
-    }
-  }
-  return moves;
-}
-
-bool OffsetMovesImproved(const LabelingFit& before, const LabelingFit& after) {
-  return after.labeled >= before.labeled && after.all_frames_rms_m <= before.all_frames_rms_m;
 }
 
 }  // namespace mc
