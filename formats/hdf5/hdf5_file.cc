@@ -322,13 +322,7 @@ DatatypeHandle Dataset::StoredType() const {
   return type;
 }
 
-Dims Dataset::ChunkDims() const {
-  PropertyListHandle dcpl(H5Dget_create_plist(id()));
-  if (!dcpl || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return {};
-  Dims chunk(dims().size());
-  H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
-  return chunk;
-}
+Dims Dataset::ChunkDims() const { return Layout().chunk; }
 
 void Dataset::CheckType(const NumberType& type) const {
   DatatypeHandle stored = StoredType();
@@ -476,19 +470,24 @@ bool Dataset::ReadChunk(const Dims& offset, std::vector<uint8_t>* bytes,
   return true;
 }
 
-std::vector<int> Dataset::FilterIds() const {
-  std::vector<int> ids;
-  const hid_t create = H5Dget_create_plist(id());
-  if (create < 0) return ids;
-  const int count = H5Pget_nfilters(create);
+std::vector<int> Dataset::FilterIds() const { return Layout().filter_ids; }
+
+Dataset::ChunkLayout Dataset::Layout() const {
+  ChunkLayout layout;
+  PropertyListHandle dcpl(H5Dget_create_plist(id()));
+  if (!dcpl) return layout;
+  if (H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    layout.chunk.resize(dims().size());
+    H5Pget_chunk(dcpl.get(), static_cast<int>(layout.chunk.size()), layout.chunk.data());
+  }
+  const int count = H5Pget_nfilters(dcpl.get());
   for (int i = 0; i < count; ++i) {
     unsigned flags = 0, config = 0;
     size_t values = 0;
-    ids.push_back(static_cast<int>(H5Pget_filter2(create, static_cast<unsigned>(i), &flags, &values,
-                                                  nullptr, 0, nullptr, &config)));
+    layout.filter_ids.push_back(static_cast<int>(H5Pget_filter2(
+        dcpl.get(), static_cast<unsigned>(i), &flags, &values, nullptr, 0, nullptr, &config)));
   }
-  H5Pclose(create);
-  return ids;
+  return layout;
 }
 
 // ---------------------------------------------------------------------------
@@ -968,13 +967,21 @@ namespace {
 
 AttributeHandle OpenAttribute(const File& file, const std::string& object_path,
                               const std::string& name, const std::string& place) {
+  SilenceErrorPrinting();  // per thread; the caller's thread may be new
+  // The open first, as in OpenDataset: asking H5Aexists_by_name before it
+  // walked the object's path twice (a frames file's open reads ~30
+  // attributes, serial before mc-centroid's workers start).
+  AttributeHandle attribute(
+      H5Aopen_by_name(file.id(), object_path.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT));
+  if (attribute) return attribute;
+  const std::string stack = TakeErrorStack();
   if (!file.HasAttribute(object_path, name)) {
     throw InputError(file.name(), place, "the attribute is missing", kRebuildRemedy);
   }
-  AttributeHandle attribute(
-      H5Aopen_by_name(file.id(), object_path.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT));
-  if (!attribute) ThrowWithStack(file.name(), place, "cannot open the attribute", kRebuildRemedy);
-  return attribute;
+  throw InputError(file.name(), place,
+                   stack.empty() ? std::string("cannot open the attribute")
+                                 : "cannot open the attribute (HDF5: " + stack + ")",
+                   kRebuildRemedy);
 }
 
 void CreateAttribute(File& file, const std::string& object_path, const std::string& name,

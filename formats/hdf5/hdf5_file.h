@@ -189,6 +189,13 @@ class Dataset {
   bool ReadChunk(const Dims& offset, std::vector<uint8_t>* bytes, uint32_t* filter_mask) const;
   // The ids of the dataset's filters, in pipeline order (empty: none).
   std::vector<int> FilterIds() const;
+  // ChunkDims() and FilterIds() from one copy of the creation properties
+  // (H5Dget_create_plist copies them: a frames file's open asks per camera).
+  struct ChunkLayout {
+    Dims chunk;                   // empty when not chunked
+    std::vector<int> filter_ids;  // pipeline order
+  };
+  ChunkLayout Layout() const;
 
   // Untyped forms of the above.
   void WriteRaw(const NumberType& type, const void* values, size_t count);

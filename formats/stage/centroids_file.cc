@@ -3,7 +3,6 @@
 #include <utility>
 
 #include "core/util/error.h"
-#include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_file.h"
 #include "formats/stage/stage_internal.h"
 
@@ -28,7 +27,7 @@ constexpr FloatField kFloatFields[] = {
     {"/centroids/roundness", &Centroid::roundness, false},
 };
 
-// The rules of what CentroidsFileWriter writes first.
+// The rules of the header: trial, cameras, image sizes.
 MaybeProblem FindHeaderProblem(const CentroidsData& data) {
   MC_RETURN_IF_PROBLEM(CheckTrial(data.trial));
   size_t cameras = data.camera_ids.size();
@@ -136,33 +135,6 @@ void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
                         const Provenance& provenance, const TruthData* truth, int threads) {
   WriteAtomically(
       path, [&](h5::File& file) { WriteCentroids(file, data, provenance, truth); }, threads);
-}
-
-CentroidsFileWriter::CentroidsFileWriter(const std::string& path, const CentroidsData& header,
-                                         const Provenance& provenance)
-    : camera_ids_(header.camera_ids), frames_(header.num_frames()) {
-  CheckForWrite(FindHeaderProblem(header), "CentroidsFileWriter");
-  output_ = std::make_unique<AtomicStageFile>(path);
-  WriteCentroidsHeader(output_->file(), header, provenance);
-}
-
-CentroidsFileWriter::~CentroidsFileWriter() = default;
-
-void CentroidsFileWriter::Finish(const CentroidsData& data, int threads) {
-  MC_CHECK(output_ != nullptr) << "CentroidsFileWriter::Finish called twice";
-  MC_CHECK(data.camera_ids == camera_ids_ && data.num_frames() == frames_)
-      << "CentroidsFileWriter::Finish: the data's cameras or frames differ from the header's";
-  CheckForWrite(FindProblem(data), "CentroidsFileWriter");
-  h5::File& file = output_->file();
-  if (threads <= 1) {
-    WriteCentroidsBody(file, data, nullptr);
-  } else {
-    h5::DeferredBulkWrites deferred(threads);
-    WriteCentroidsBody(file, data, nullptr);
-    deferred.Finish(file.name());
-  }
-  output_->Commit();
-  output_.reset();
 }
 
 CentroidsData ReadCentroidsFile(const std::string& path, CentroidFields fields) {

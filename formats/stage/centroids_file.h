@@ -19,9 +19,6 @@ namespace mc {
 namespace h5 {
 class File;
 }  // namespace h5
-namespace stage_internal {
-class AtomicStageFile;
-}  // namespace stage_internal
 
 inline constexpr uint32_t kCentroidSaturated = 1;  // some pixel at the sensor's maximum
 inline constexpr uint32_t kCentroidClipped = 2;    // the blob touches the image border
@@ -69,32 +66,6 @@ struct CentroidsData {
 void WriteCentroidsFile(const std::string& path, const CentroidsData& data,
                         const Provenance& provenance, const TruthData* truth = nullptr,
                         int threads = 1);
-
-// WriteCentroidsFile in two steps, for a writer that knows the header before
-// the centroids: the constructor creates the file and writes what does not
-// depend on them (provenance, trial, camera ids and image sizes: on a short
-// trial most of the write's time, HDF5's file create and the header's
-// attributes and strings), so mc-centroid runs it while its workers search;
-// Finish() writes the centroids and statuses, closes the file and renames it
-// into place. `data` given to Finish() must have the trial and cameras of
-// `header` (header's offsets, centroids and status are not used). Without
-// Finish() (an error on the way) nothing is left under `path`. The same
-// datasets and values as WriteCentroidsFile.
-class CentroidsFileWriter {
- public:
-  CentroidsFileWriter(const std::string& path, const CentroidsData& header,
-                      const Provenance& provenance);
-  ~CentroidsFileWriter();
-  CentroidsFileWriter(const CentroidsFileWriter&) = delete;
-  CentroidsFileWriter& operator=(const CentroidsFileWriter&) = delete;
-  // `threads` as for WriteCentroidsFile.
-  void Finish(const CentroidsData& data, int threads = 1);
-
- private:
-  std::unique_ptr<stage_internal::AtomicStageFile> output_;
-  std::vector<std::string> camera_ids_;
-  int64_t frames_ = 0;
-};
 
 // What a read fills in of each centroid.
 enum class CentroidFields {

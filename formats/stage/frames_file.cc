@@ -446,8 +446,9 @@ FramesReader FramesReader::Open(h5::File file_to_read, const FramesReadOptions& 
                        "bit depth " + std::to_string(camera.bit_depth) + " does not fit " +
                            std::to_string(8 * size) + "-bit images of " + h5::ShapeText(dims));
     }
-    std::vector<int> filters = images.FilterIds();
-    const h5::Dims chunk = images.ChunkDims();
+    h5::Dataset::ChunkLayout layout = images.Layout();
+    std::vector<int> filters = std::move(layout.filter_ids);
+    const h5::Dims& chunk = layout.chunk;
     const bool decode_here = h5::CanDecodeChunks(filters) && chunk.size() == 3 && chunk[0] == 1 &&
                              chunk[1] == dims[1] && chunk[2] == dims[2];
     // An LZ4 chunk decoded here needs no plugin; anything HDF5 decodes does.

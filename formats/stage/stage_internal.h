@@ -105,12 +105,9 @@ void WriteArray(h5::File& file, const std::string& path, const std::vector<T>& v
 void WriteAtomically(const std::string& path, const std::function<void(h5::File&)>& write,
                      int threads = 1);
 
-// WriteAtomically in steps, for a writer that fills the file at two times
-// (mc-centroid writes the header while its workers search): the constructor
-// creates the file (the temporary of an AtomicOutputFile, or in memory for
-// stdout), file() is filled, Commit() closes it and renames it into place
-// (or writes stdout). Destroyed without Commit() (an error on the way):
-// nothing is left under `path`.
+// WriteAtomically's steps: the constructor creates the file (the temporary of an AtomicOutputFile,
+// or in memory for stdout), file() is filled, Commit() closes it and renames it into place (or
+// writes stdout). Destroyed without Commit() (an error on the way): nothing is left under `path`.
 class AtomicStageFile {
  public:
   explicit AtomicStageFile(const std::string& path);

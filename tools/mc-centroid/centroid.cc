@@ -265,16 +265,17 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   const int C = static_cast<int>(cameras.size());
   const int64_t T = source->num_frames();
 
-  // The output's header (provenance, trial, cameras) is known now, but it is
-  // written after the search: on a thread of its own beside the workers it
-  // was 3-4 % slower on two cores (six alternating rounds, README
-  // "Performance", tenth round): a third thread on two cores, holding HDF5's
-  // lock the workers' chunk lookups wait for.
-  CentroidsData header;
-  header.trial = source->trial();
+  // The output is written in one go after the search. Its header is known
+  // now, but writing it earlier gains nothing: beside the workers it was
+  // 3-4 % slower on two cores (a third thread holding HDF5's lock, which the
+  // workers' chunk lookups wait for), and beside this open it would only
+  // take turns with it, since every HDF5 call holds the library's one lock
+  // (tools/mc-centroid/README.md, tenth and eleventh rounds).
+  CentroidsData data;
+  data.trial = source->trial();
   for (const FrameCameraInfo& camera : cameras) {
-    header.camera_ids.push_back(camera.id);
-    header.image_sizes.push_back({camera.width, camera.height});
+    data.camera_ids.push_back(camera.id);
+    data.image_sizes.push_back({camera.width, camera.height});
   }
   std::vector<std::string> inputs = source->inputs();
   inputs.push_back(options.mask_path);
@@ -305,10 +306,6 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   summary.cameras = C;
   summary.camera_frames = T * C;
 
-  CentroidsData data;
-  data.trial = header.trial;
-  data.camera_ids = header.camera_ids;
-  data.image_sizes = header.image_sizes;
   data.offsets.reserve(static_cast<size_t>(T * C + 1));
   data.offsets.push_back(0);
   data.status.resize(static_cast<size_t>(T * C));
@@ -459,10 +456,9 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     MC_LOG(kWarning) << "skipped " << damaged.load() << " damaged camera-frames in all";
   }
 
-  CentroidsFileWriter writer(options.output_path, header, provenance);
   // The output's deflate on every thread: on one it was the largest part of
   // the work outside the workers (~4 % of a run, tools/mc-centroid/README.md).
-  writer.Finish(data, options.threads);
+  WriteCentroidsFile(options.output_path, data, provenance, nullptr, options.threads);
 
   for (const DetectStats& s : stats) summary.detect.Add(s);
   summary.processed = processed;

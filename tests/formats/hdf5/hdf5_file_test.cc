@@ -181,6 +181,39 @@ TEST(Hdf5File, OpenDatasetNamesWhatIsMissingOrNotADataset) {
   EXPECT_EQ(TakeErrorStack(), "");
 }
 
+// Attributes are opened before anything asks whether they exist (one walk of
+// the object's path, not two); the checks that say what is wrong run only
+// when the open fails, with the same errors.
+TEST(Hdf5File, ReadAttributeNamesWhatIsMissing) {
+  test::TempDir dir;
+  const std::string path = dir.File("attributes.h5");
+  {
+    File file = File::Create(path);
+    file.WriteDataset<float>("/grp/values", std::vector<float>(6, 1.f), {2, 3});
+    file.WriteNumberAttribute<int32_t>("/grp/values", "bit_depth", 12);
+    file.WriteStringAttribute("/grp", "unit", "px");
+    file.Close();
+  }
+  const File file = File::Open(path);
+  EXPECT_EQ(file.ReadNumberAttribute<int32_t>("/grp/values", "bit_depth"), 12);
+  EXPECT_EQ(file.ReadStringAttribute("/grp", "unit"), "px");
+  const std::pair<const char*, const char*> missing[] = {
+      {"/grp/values", "unit"}, {"/grp", "bit_depth"}, {"/nothing", "bit_depth"}};
+  for (const auto& [object, name] : missing) {
+    SCOPED_TRACE(std::string(object) + " " + name);
+    const InputError number =
+        ExpectInputError([&] { file.ReadNumberAttribute<int32_t>(object, name); });
+    EXPECT_EQ(number.file(), path);
+    EXPECT_EQ(number.place(), "attribute '" + std::string(name) + "' of " + object);
+    EXPECT_EQ(number.problem(), "the attribute is missing");
+    const InputError text = ExpectInputError([&] { file.ReadStringAttribute(object, name); });
+    EXPECT_EQ(text.problem(), "the attribute is missing");
+  }
+  // A failed open leaves no HDF5 error behind for the next call.
+  EXPECT_EQ(TakeErrorStack(), "");
+  EXPECT_EQ(file.ReadNumberAttribute<int32_t>("/grp/values", "bit_depth"), 12);
+}
+
 TEST(Hdf5File, StringsAndAttributesRoundTrip) {
   File file = File::CreateInMemory("strings");
   std::string yaml = "format: mc.calibration\ncameras:\n  - id: cam01 # ü\n";

@@ -3,7 +3,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <thread>
 
 #include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/hdf5_file.h"
@@ -121,48 +120,6 @@ TEST(StageRoundTrip, CentroidsStoreTheSameChunksEitherSideOfTheParallelEncodeThr
       EXPECT_GE(compared, 10);
     }
   }
-}
-
-// mc-centroid writes the header while its workers search
-// (CentroidsFileWriter, on another thread) and the centroids after: the same
-// values and stored chunks as one WriteCentroidsFile; without Finish() no
-// file is left.
-TEST(StageRoundTrip, CentroidsWrittenInTwoStepsMatchOneWrite) {
-  test::TempDir dir;
-  const CentroidsData data = test::SampleCentroids(400, 10);
-  CentroidsData header;
-  header.trial = data.trial;
-  header.camera_ids = data.camera_ids;
-  header.image_sizes = data.image_sizes;
-  const Provenance provenance = test::SampleProvenance("mc-centroid");
-  const std::string whole = dir.File("whole.c2d.h5");
-  WriteCentroidsFile(whole, data, provenance, nullptr, 2);
-  for (const int threads : {1, 2}) {
-    SCOPED_TRACE(threads);
-    const std::string steps = dir.File("steps" + std::to_string(threads) + ".c2d.h5");
-    std::unique_ptr<CentroidsFileWriter> writer;
-    std::thread([&] {
-      writer = std::make_unique<CentroidsFileWriter>(steps, header, provenance);
-    }).join();
-    EXPECT_FALSE(std::filesystem::exists(steps));  // not before Finish()
-    writer->Finish(data, threads);
-    ExpectEqual(data, ReadCentroidsFile(steps));
-    const Provenance read = ReadProvenance(steps);
-    EXPECT_EQ(read.creator, provenance.creator);
-    EXPECT_EQ(read.inputs, provenance.inputs);
-    EXPECT_EQ(read.history, provenance.history);
-    int compared = 0;
-    ExpectSameCentroidChunks(whole, steps, &compared);
-    EXPECT_GE(compared, 10);
-  }
-  {
-    const std::string dropped = dir.File("dropped.c2d.h5");
-    CentroidsFileWriter writer(dropped, header, provenance);
-  }
-  // Only the three finished files: no temporary left by the dropped writer.
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()),
-                          std::filesystem::directory_iterator()),
-            3);
 }
 
 TEST(StageRoundTrip, CentroidsPositionAndRadiusOnly) {

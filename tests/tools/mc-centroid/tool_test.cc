@@ -345,10 +345,9 @@ TEST(CentroidStage, BadInputsAreClearErrorsAndLeaveNoOutput) {
   expect_error(dir.File("absent.frames.h5"), dir.File("absent.frames.h5"));
 }
 
-// With more than one thread the output is created (and its header written)
-// while the images are searched: an error after that (a threshold no pixel
-// can pass, an output directory that does not exist) is the same as on one
-// thread and leaves nothing beside the input, not even a temporary.
+// An error found after the images are read (a threshold no pixel can pass,
+// an output directory that does not exist) is the same on one thread and
+// two and leaves nothing beside the input, not even a temporary.
 TEST(CentroidStage, ErrorsAfterTheOutputIsCreatedLeaveNothing) {
   test::TempDir dir;
   const std::string input = dir.File("good.frames.h5");
