@@ -24,16 +24,29 @@
 #     the Plug-in Gait walk and CMU 85_02 with labels stripped, shuffled, 5 %
 #     dropped, 3 % ghosts, on the subject-calibrated models.
 # `compare` runs h5diff on every pair (all datasets and attributes exact,
-# the file's provenance attributes on / excepted) and exits 1 on a difference.
+# the file's provenance attributes on / excepted) and exits 1 on a difference;
+# beside that verdict it says per trial whether the labels alone are the same
+# (/labels/point_index and /labels/flags identical: a change that moves only
+# the tracker's pose or the confidences keeps every label).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 models=$root/models
 data=${MC_SHARED_DATA:-$root/../shared/data}
 
+# Whether two labels files give every marker the same point in every frame
+# with the same flags: the labels, beside the tracker's pose, the confidences
+# and the rest of the file, which a change may move while no label moves.
+same_labels() {  # a.labels.h5 b.labels.h5
+  local d
+  for d in /labels/point_index /labels/flags; do
+    h5diff -q "$1" "$2" "$d" "$d" >/dev/null 2>&1 || return 1
+  done
+}
+
 compare() {
-  local a=$1 b=$2 status=0 n=0
+  local a=$1 b=$2 status=0 n=0 identical=0 labels=0
   for fa in "$a"/*.labels.h5; do
-    local name fb
+    local name fb verdict
     name=$(basename "$fa")
     fb=$b/$name
     n=$((n + 1))
@@ -42,15 +55,22 @@ compare() {
       status=1
       continue
     fi
-    if h5diff -q --exclude-attribute / "$fa" "$fb" >/dev/null 2>&1; then
-      echo "same    $name"
+    if same_labels "$fa" "$fb"; then
+      verdict="labels: same"
+      labels=$((labels + 1))
     else
-      echo "DIFFERS $name"
+      verdict="labels: DIFFER"
+    fi
+    if h5diff -q --exclude-attribute / "$fa" "$fb" >/dev/null 2>&1; then
+      echo "same    $name  $verdict"
+      identical=$((identical + 1))
+    else
+      echo "DIFFERS $name  $verdict"
       (h5diff -r --exclude-attribute / "$fa" "$fb" 2>&1 || true) | grep -v '^ *\[' | head -8 | sed 's/^/    /' || true
       status=1
     fi
   done
-  echo "$n files compared"
+  echo "$n files compared: $identical identical, $labels with the same labels (/labels/point_index and /labels/flags)"
   return $status
 }
 
@@ -58,7 +78,7 @@ if [ "${1:-}" = compare ]; then
   compare "$2" "$3"
   exit $?
 fi
-[ "${1:-}" = run ] || { sed -n 2,22p "$0"; exit 2; }
+[ "${1:-}" = run ] || { sed -n 2,30p "$0"; exit 2; }
 bin=$(cd "$2" && pwd)/bin
 mkdir -p "$3"
 out=$(cd "$3" && pwd)
