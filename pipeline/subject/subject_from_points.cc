@@ -691,19 +691,45 @@ SubjectFromPointsResult CalibrateSubjectFromPoints(const SubjectTemplate& subjec
                                                    options.links_only, options.threads);
     SubjectTemplate with_found = known;
     Model start = model;
+    // The placeholders join like the found ones (labeled and calibrated, so
+    // that they hold their clusters' points), and leave again after.
     int found = 0;
+    std::vector<int> placeholders;
     for (size_t k = 0; k < links_only.markers.size(); ++k) {
       const LinksOnlyMarkerResult& r = summary.links_only[k];
-      if (!r.found) continue;
+      if (!r.found && !r.placeholder) continue;
       const int m = links_only.markers[k];
       for (Model* target : {&with_found.model, &start}) {
         target->mutable_marker(m).weight = raw.marker(m).weight;
         target->mutable_marker(m).marker_in_link = r.offset;
       }
-      ++found;
+      if (r.found)
+        ++found;
+      else
+        placeholders.push_back(m);
     }
-    MC_LOG(kDebug) << found << " of " << links_only.markers.size() << " links-only markers found";
-    if (found > 0) summary.links_only_rounds = alternate_on(with_found, std::move(start));
+    MC_LOG(kDebug) << found << " of " << links_only.markers.size() << " links-only markers found, "
+                   << placeholders.size() << " placeholders";
+    if (found + placeholders.size() > 0)
+      summary.links_only_rounds = alternate_on(with_found, std::move(start));
+    // Out again: the model, the last calibration's markers and the labels
+    // as for an undetermined marker (weight 0, no offset, no labels).
+    for (int m : placeholders) {
+      model.mutable_marker(m).weight = 0;
+      model.mutable_marker(m).marker_in_link = known_model.marker(m).marker_in_link;
+      MarkerResult& marker = summary.calibration.markers[m];
+      marker.offset = marker.template_offset = known_model.marker(m).marker_in_link;
+      marker.calibration_frames = marker.all_frames = 0;
+      marker.calibration_rms_m = marker.calibration_max_m = NAN;
+      marker.all_rms_m = marker.all_max_m = NAN;
+      const std::string entry = "offset of " + marker.name;
+      std::vector<std::string>& undetermined = summary.calibration.undetermined;
+      if (std::find(undetermined.begin(), undetermined.end(), entry) == undetermined.end())
+        undetermined.push_back(entry);
+      marker.determined = false;
+    }
+    for (size_t i = 0; i < points_trials.size(); ++i)
+      RemoveMarkerLabels(*points_trials[i].points, placeholders, &previous[i]);
   }
 
   // Markers the labeler (almost) never found: their offsets stay the template's.
@@ -790,8 +816,10 @@ std::string SubjectFromPointsSummary::Report() const {
                       Mm(r.offset.y()).c_str(), Mm(r.offset.z()).c_str(), 100 * r.frame_fraction,
                       Mm(r.spread_m).c_str());
       } else {
-        std::snprintf(line, sizeof(line), "    %s (%s): undetermined: %s\n", r.name.c_str(),
-                      r.link.c_str(), r.reason.c_str());
+        std::snprintf(
+            line, sizeof(line), "    %s (%s): undetermined: %s%s\n", r.name.c_str(), r.link.c_str(),
+            r.reason.c_str(),
+            r.placeholder ? "; held a cluster as a placeholder (labels not written)" : "");
       }
       out << line;
     }
@@ -853,10 +881,11 @@ std::string SubjectFromPointsSummary::Json() const {
   for (const LinksOnlyMarkerResult& r : links_only) {
     JsonObject marker;
     marker.Add("name", r.name).Add("link", r.link).AddBool("found", r.found);
-    marker.AddJson("offset_m", r.found ? JsonArray({JsonNumberExact(r.offset.x()),
-                                                    JsonNumberExact(r.offset.y()),
-                                                    JsonNumberExact(r.offset.z())})
-                                       : "null");
+    marker.AddBool("placeholder", r.placeholder);
+    marker.AddJson("offset_m", r.found || r.placeholder ? JsonArray({JsonNumberExact(r.offset.x()),
+                                                                     JsonNumberExact(r.offset.y()),
+                                                                     JsonNumberExact(r.offset.z())})
+                                                        : "null");
     marker.Add("frame_fraction", r.frame_fraction).Add("spread_m", r.spread_m);
     marker.Add("reason", r.reason);
     links_only_json.push_back(marker.str());

@@ -148,7 +148,7 @@ struct SubjectFromPointsSummary {
   // The links-only markers, found or not (those not found are written with
   // weight 0: no offset to label them by).
   std::vector<LinksOnlyMarkerResult> links_only;
-  int links_only_rounds = 0;  // of `rounds`, the labelings after they were found
+  int links_only_rounds = 0;  // of `rounds`, the labelings after they (or placeholders) joined
   // Links-only markers the labeled trials (--trial) label: they place them,
   // and the alternation starts from the labeled trials' calibration (scale
   // 1, the labeler's own gates) instead of the scaled template. Empty: the

@@ -69,6 +69,9 @@ struct LinksOnlyFindOptions {
   // searched (a marker seen half the time is found; a ghost is nowhere twice).
   double min_frame_fraction = 0.5;
   double reach_m = 0.6;  // points farther than this from the link's joint are not searched
+  // Undetermined markers whose link shows clusters hold them as placeholders
+  // in the labelings after the search (LinksOnlyMarkerResult::placeholder).
+  bool placeholders = true;
   // Throws OptionsError naming the field.
   void Validate() const;
 };
@@ -81,6 +84,13 @@ struct LinksOnlyMarkerResult {
   double frame_fraction = 0;  // of the frames searched: a point of its cluster in them
   double spread_m = NAN;      // RMS distance of the cluster's points from `offset`
   std::string reason;         // why it stays undetermined
+  // Undetermined, but its slot held one of its link's clusters (`offset`,
+  // `frame_fraction`, `spread_m` are that cluster's) in the labelings after
+  // the search: a point that moves with the link and no marker explains is
+  // otherwise taken by a marker with an offset near it. Which of the link's
+  // links-only markers the cluster is stays unknown, so its labels are not
+  // written under the marker's name.
+  bool placeholder = false;
 };
 
 // For every links-only marker of `links_only` (weight 0 in `model`, which
@@ -89,11 +99,17 @@ struct LinksOnlyMarkerResult {
 // marker is found when it is its link's only links-only marker and exactly
 // one cluster moves with the link; several links-only markers on one link
 // (or more clusters than such markers) stay undetermined: a link alone does
-// not say which cluster is which marker.
+// not say which cluster is which marker. Those hold their link's clusters as
+// placeholders (options.placeholders; densest cluster first, one per marker).
 std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
     const Model& model, const LinksOnlyMarkers& links_only,
     const std::vector<const PointsData*>& points, const std::vector<LabelsData>& labels,
     const std::vector<TrialMarkers>& confident, double min_marker_fraction,
     const LinksOnlyFindOptions& options, int threads);
+
+// `markers`' labels removed from `labels` (made on `points`): their points
+// join the unlabeled ones (the placeholders' labels, which name no marker).
+void RemoveMarkerLabels(const PointsData& points, const std::vector<int>& markers,
+                        LabelsData* labels);
 
 }  // namespace mc

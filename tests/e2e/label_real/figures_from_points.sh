@@ -101,15 +101,30 @@ EOF
 print(','.join('%d/%d' % (x['windows_kept'], x['windows']) for x in r if x.get('windows', 0) > 0) or '-')")" \
         $(cat seconds.txt)
       # The links-only markers the points path found (name, spread, offset vs the labeled
-      # calibration's, mm) and those it left undetermined.
-      /usr/bin/python3 - "$name.pts.json" "$name.lab.json" <<'EOF'
+      # calibration's, mm) and those it left undetermined (placeholders marked *); the
+      # labels of the markers with offsets alone, against the undamaged file's (within
+      # 15 mm as mc-eval: correct of the marker-frames in the file, wrong).
+      /usr/bin/python3 - "$name.pts.json" "$name.lab.json" "$name.pts.labels.h5" "$name.labels.h5" <<'EOF'
 import json, math, sys
+import h5py, numpy as np
 p = json.load(open(sys.argv[1])); lab = {m['name']: m for m in json.load(open(sys.argv[2]))['markers']}
 lo = p['from_points'].get('links_only', [])
 if lo:
     found = ['%s %.0f/%.1f' % (m['name'], 1e3 * m['spread_m'], 1e3 * math.dist(m['offset_m'], lab[m['name']]['offset_m'])) for m in lo if m['found']]
     print('          links-only: %d of %d found (name spread/mm from labeled): %s; undetermined: %s' % (
-        len(found), len(lo), ' '.join(found) or '-', ' '.join(m['name'] for m in lo if not m['found']) or '-'))
+        len(found), len(lo), ' '.join(found) or '-',
+        ' '.join(m['name'] + ('*' if m.get('placeholder') else '') for m in lo if not m['found']) or '-'))
+    skip = {m['name'] for m in lo}
+    out, truth = h5py.File(sys.argv[3], 'r')['labels'], h5py.File(sys.argv[4], 'r')['labels']
+    names, tnames = list(out['marker_names'].asstr()[:]), list(truth['marker_names'].asstr()[:])
+    keep = [n for n in names if n not in skip and n in tnames]
+    a = out['position'][:][:, [names.index(n) for n in keep]]
+    b = truth['position'][:][:a.shape[0], [tnames.index(n) for n in keep]]
+    there, labeled = ~np.isnan(b[..., 0]), ~np.isnan(a[..., 0])
+    near = labeled & there & (np.linalg.norm(np.nan_to_num(a - b, nan=1.0), axis=2) <= 0.015)
+    print('          the %d markers with offsets: %.3f %% correct, %d wrong (+%d labeled where the file has none)' % (
+        len(keep), 100.0 * near.sum() / max(1, there.sum()), (labeled & there & ~near).sum(),
+        (labeled & ~there).sum()))
 EOF
     else
       printf '%-9s %4s  points: failed: %s\n' "$name" "$seed" "$(head -c 400 err.txt)"

@@ -375,6 +375,101 @@ TEST(SubjectFromPointsLinksOnly, FindsAMarkerOnALinkTheOthersPlace) {
   }
 }
 
+// Links-only markers sharing a link beside markers with offsets (qualisys_gait's
+// cgm2_49: a tibia wand's two markers beside TIB and ANK): the finder cannot
+// name them. The clusters of points no marker holds that move with the shank
+// hold those points as placeholders in the labelings after the search (a
+// marker with an offset no longer takes them when its own is hidden); their
+// labels are not written and the model gives them weight 0. What stays wrong
+// (measured): LSHN, 29 mm from LTIP, takes LTIP's point from the first
+// labeling on in all 120 frames, and the calibration fits it there; its own
+// point is then one of the two clusters, which a placeholder holds.
+TEST(SubjectFromPointsLinksOnly, PlaceholdersKeepTheOthersOffTheirPoints) {
+  test::TempDir dir;
+  Model truth = ReadModelFile(Models("human41.yaml"));
+  const int shank = truth.marker(truth.FindMarker("LSHN")).link;
+  // 29 mm from LSHN and 25 mm from LANK, on the same link.
+  truth.AddMarker(Marker{"LTIP", shank, Eigen::Vector3d(0.05, 0.065, -0.215)});
+  truth.AddMarker(Marker{"LTID", shank, Eigen::Vector3d(0.015, 0.07, -0.4)});
+  std::string set = "format: mc.markerset\nformat_version: 1\nmarkers:\n";
+  for (const Marker& marker : truth.markers()) {
+    char line[200];
+    std::snprintf(line, sizeof(line), "  - {name: %s, link: %s, offset: [%.4f, %.4f, %.4f]}\n",
+                  marker.name.c_str(), truth.link(marker.link).name.c_str(),
+                  marker.marker_in_link.x(), marker.marker_in_link.y(), marker.marker_in_link.z());
+    set += line;
+  }
+  const std::string set_path = dir.File("set.yaml");
+  test::WriteTextFile(set_path, set);
+  const std::string points_path = dir.File("t.m3d.h5");
+  RunTool(test::ToolPath("mc-synth") + " -q --model human41 --markers " + set_path +
+          " --rig studio10 --motion mix --duration " + (kSanitized ? "2" : "4") +
+          " --ghosts 0.03 --dropout 0.05 --seed 5 --points " + points_path);
+  SubjectTemplate links_only = Perturb(truth, 20);
+  const std::vector<std::string> wand = {"LTIP", "LTID"};
+  for (const std::string& name : wand) {
+    const int m = truth.FindMarker(name);
+    links_only.offset_known[m] = 0;
+    links_only.model.mutable_marker(m).marker_in_link.setZero();
+  }
+  const PointsData points = ReadPointsFile(points_path);
+  const TruthData points_truth = *ReadTruth(points_path);
+  const SubjectFromPointsResult found = CalibrateSubjectFromPoints(
+      links_only, {}, {PointsTrial{points_path, &points, Eigen::Vector3d::UnitZ()}},
+      SyntheticOptions());
+  std::fprintf(stderr, "%s\n", found.summary.Report().c_str());
+  for (int m = 0; m < truth.num_markers(); ++m) {
+    const auto [with_point, correct, wrong] =
+        MarkerScore(found.labels[0], points, points_truth, truth, m);
+    if (wrong > 0)
+      std::fprintf(stderr, "%s: %lld of %lld frames on a wrong point\n",
+                   truth.marker(m).name.c_str(), static_cast<long long>(wrong),
+                   static_cast<long long>(with_point));
+  }
+  ASSERT_EQ(found.summary.links_only.size(), wand.size());
+  EXPECT_GE(found.summary.links_only_rounds, 2);  // labeled with them, calibrated, labeled again
+  const LabelsData& labels = found.labels[0];
+  const int M = truth.num_markers();
+  for (const LinksOnlyMarkerResult& r : found.summary.links_only) {
+    SCOPED_TRACE(r.name);
+    const int m = truth.FindMarker(r.name);
+    EXPECT_FALSE(r.found);
+    EXPECT_TRUE(r.placeholder);
+    EXPECT_CONTAINS(r.reason, "which is which");
+    EXPECT_GE(r.frame_fraction, 0.5);
+    EXPECT_LE(r.spread_m, 0.005);
+    // Out of what is written: weight 0, no offset, no label, and the report's
+    // calibration gives no offset either.
+    EXPECT_EQ(found.model.marker(m).weight, 0);
+    EXPECT_EQ(found.model.marker(m).marker_in_link, Eigen::Vector3d::Zero());
+    EXPECT_EQ(found.summary.calibration.markers[m].offset, Eigen::Vector3d::Zero());
+    EXPECT_FALSE(found.summary.calibration.markers[m].determined);
+    int64_t labeled = 0;
+    for (int t = 0; t < labels.num_frames; ++t) labeled += labels.point_index[t * M + m] >= 0;
+    EXPECT_EQ(labeled, 0);
+  }
+  // The points they held are back among the unlabeled ones.
+  for (int t = 0; t < labels.num_frames; ++t) {
+    int64_t held = 0;
+    for (int m = 0; m < M; ++m) held += labels.point_index[t * M + m] >= 0;
+    ASSERT_EQ(labels.Unlabeled(t).size(), points.Points(t).size() - held) << "frame " << t;
+  }
+  // The wand's points: a marker with an offset is on the one a placeholder
+  // held (LTID's) in no frame.
+  const int ltid = static_cast<int>(
+      std::find(points_truth.marker_names.begin(), points_truth.marker_names.end(), "LTID") -
+      points_truth.marker_names.begin());
+  int64_t on_ltid = 0;
+  for (int t = 0; t < labels.num_frames; ++t) {
+    const IndexRange range = points.Points(t);
+    for (int m = 0; m < M; ++m) {
+      const int32_t p = labels.point_index[t * M + m];
+      on_ltid += p >= 0 && points_truth.point_marker[range.begin + p] == ltid;
+    }
+  }
+  EXPECT_EQ(on_ltid, 0);
+}
+
 // A links-only set with a labeled trial alongside the points (issue 20:
 // --trial mixed with --points): the labeled trial's labels place the
 // links-only markers, including a chain the markers with offsets cannot
