@@ -77,12 +77,16 @@ ChunkDecode DecodeChunk(std::span<const int> filters, uint32_t filter_mask,
   return ok ? ChunkDecode::kOk : ChunkDecode::kDamaged;
 }
 
+bool DecodesOntoZeros(std::span<const int> filters, uint32_t filter_mask) {
+  return CanDecodeChunks(filters) && !filters.empty() && filters[0] == kLz4FilterId &&
+         !(filter_mask & 1u);
+}
+
 ChunkDecode DecodeChunkOntoZeros(std::span<const int> filters, uint32_t filter_mask,
                                  std::span<const uint8_t> chunk, std::span<uint8_t> out,
                                  std::vector<ByteRange>* written) {
   MC_CHECK(written != nullptr) << "DecodeChunkOntoZeros needs a range list";
-  if (CanDecodeChunks(filters) && !filters.empty() && filters[0] == kLz4FilterId &&
-      !(filter_mask & 1u)) {
+  if (DecodesOntoZeros(filters, filter_mask)) {
     return Lz4DecodeChunkOntoZeros(chunk, out, written) ? ChunkDecode::kOk : ChunkDecode::kDamaged;
   }
   written->assign(1, ByteRange{0, out.size()});

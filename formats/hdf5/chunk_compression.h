@@ -40,5 +40,9 @@ bool CanDecodeChunks(std::span<const int> filters);
 ChunkDecode DecodeChunkOntoZeros(std::span<const int> filters, uint32_t filter_mask,
                                  std::span<const uint8_t> chunk, std::span<uint8_t> out,
                                  std::vector<ByteRange>* written);
+// Whether DecodeChunkOntoZeros needs `out` zeroed for this chunk (an LZ4
+// chunk); every other pipeline writes each byte of `out`, so the caller can
+// skip making it zero first.
+bool DecodesOntoZeros(std::span<const int> filters, uint32_t filter_mask);
 
 }  // namespace mc::h5

@@ -662,9 +662,10 @@ ImageReadStatus FramesReader::Read(int64_t frame, int camera, void* pixels, Imag
     }
     const std::span<uint8_t> out(static_cast<uint8_t*>(pixels), info.image_bytes());
     h5::ChunkDecode decoded;
-    if (image != nullptr) {
+    if (image != nullptr && h5::DecodesOntoZeros(impl_->filters[camera], filter_mask)) {
       // Back to zeros (the bytes the last image wrote), then only the
-      // bright bytes of this one.
+      // bright bytes of this one. Other pipelines write every byte: zeroing
+      // first was ~6 % of a noisy deflated pass (callgrind).
       image->Clear();
       decoded = h5::DecodeChunkOntoZeros(impl_->filters[camera], filter_mask, chunk, out,
                                          &image->written_);

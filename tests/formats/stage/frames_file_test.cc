@@ -219,9 +219,10 @@ TEST(FramesFile, CallerDeflatedChunksAreStoredAsGiven) {
 }
 
 // Reading into one reused ImageBuffer (as mc-centroid does): LZ4 images
-// decoded onto zeros give the same pixels as a plain read, whatever was read
-// into the buffer before (raw noise, a missing image, deflate, another
-// camera's size), and NonZeroSpans holds every non-zero pixel.
+// decoded onto zeros, and deflated ones inflated over whatever the buffer
+// held, give the same pixels as a plain read, whatever was read into the
+// buffer before (raw noise, a missing image, another camera's size), and
+// NonZeroSpans holds every non-zero pixel.
 TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
   test::TempDir dir;
   const std::vector<FrameCameraInfo> cameras = TwoCameras();
@@ -288,11 +289,13 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
         }
       }
     }
-    EXPECT_GT(read, 0u) << "no image decoded onto zeros";
     if (compression == FrameCompression::kLz4) {
+      EXPECT_GT(read, 0u) << "no image decoded onto zeros";
       EXPECT_LT(written_lz4, read / 2) << "dark images written whole";
     } else {
-      EXPECT_EQ(written_lz4, read) << "a deflated image is written whole";
+      // Inflated straight over the last image, not onto zeros first (the
+      // zeroing was ~6 % of a noisy deflated pass): every byte written.
+      EXPECT_EQ(read, 0u) << "a deflated image was read onto zeros";
     }
   }
 }
