@@ -25,6 +25,17 @@ namespace mc {
 namespace {
 
 constexpr int kMaxDamagedLogged = 5;
+// The background's sample images kept for the search (so that they are not
+// decoded twice), all cameras together: 8 per camera of 1 MP 8-bit cameras
+// for 32 cameras; beyond it a sample is decoded again.
+constexpr size_t kMaxKeptSampleBytes = size_t{256} << 20;
+
+// One camera's sample images that SetThresholds decoded, kept until the
+// search reaches their frame (each is taken once, then freed).
+struct KeptImage {
+  int64_t frame = -1;
+  ImageBuffer image;
+};
 
 ImageView ViewOf(const FrameCameraInfo& camera, const void* pixels) {
   ImageView view;
@@ -61,9 +72,11 @@ struct CameraSetup {
   PixelMask mask;
 };
 
-// Background statistics and threshold of every camera.
+// Background statistics and threshold of every camera. With `kept`, the
+// sample images it decodes are kept per camera (up to kMaxKeptSampleBytes in
+// all) for the search.
 void SetThresholds(const CentroidOptions& options, const FrameSource& source,
-                   std::vector<CameraSetup>* setup) {
+                   std::vector<CameraSetup>* setup, std::vector<std::vector<KeptImage>>* kept) {
   const auto& cameras = source.cameras();
   const int C = static_cast<int>(cameras.size());
   std::map<std::string, int> fixed(options.camera_thresholds.begin(),
@@ -82,9 +95,17 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
     ImageBuffer buffer(camera.image_bytes());  // reused: sparse images decode onto zeros
+    size_t kept_bytes = 0;
     for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
-      if (source.ReadImage(t, static_cast<int>(c), &buffer, nullptr) == ImageReadStatus::kOk) {
-        estimator.Add(ViewOf(camera, buffer.data()));
+      const bool keep = kept != nullptr && (kept_bytes += camera.image_bytes()) <=
+                                               kMaxKeptSampleBytes / cameras.size();
+      ImageBuffer* image = &buffer;
+      if (keep)
+        image = &(*kept)[c].emplace_back(KeptImage{t, ImageBuffer(camera.image_bytes())}).image;
+      if (source.ReadImage(t, static_cast<int>(c), image, nullptr) == ImageReadStatus::kOk) {
+        estimator.Add(ViewOf(camera, image->data()));
+      } else if (keep) {
+        (*kept)[c].pop_back();  // the search reads it again, and reports it
       }
     }
     CameraSetup& s = (*setup)[c];
@@ -288,7 +309,12 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
 
   std::vector<CameraSetup> setup(C);
   for (int c = 0; c < C; ++c) setup[c].mask = PixelMask(cameras[c].width, cameras[c].height);
-  SetThresholds(options, *source, &setup);
+  // Parallel reads keep the background's samples for the search: on the
+  // bench's noisy 30-frame file they were 80 of 380 image decodes
+  // (tools/mc-centroid/README.md). One-thread sources read in batches: not there.
+  const bool serial_reads = !source->parallel_reads();
+  std::vector<std::vector<KeptImage>> kept(C);
+  SetThresholds(options, *source, &setup, serial_reads ? nullptr : &kept);
   if (!options.mask_path.empty()) LoadMaskFile(options, *source, &setup);
   LearnMasks(options, *source, &setup);
   if (!options.write_mask_path.empty()) {
@@ -317,7 +343,6 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   // calling thread reading one batch while the other workers search the
   // one before.
   const int workers = std::max(1, options.threads);
-  const bool serial_reads = !source->parallel_reads();
   const bool pipelined = serial_reads && workers > 1;
   const int searchers = pipelined ? workers - 1 : workers;
   MC_LOG(kDebug) << "mc-centroid: " << workers << " threads, "
@@ -359,9 +384,10 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
-  // Reads camera-frame `item` of the slot's batch into `buffer`; false when
-  // there is no usable image (counted, status set).
-  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer) {
+  // Reads camera-frame `item` of the slot's batch into `buffer`, or points
+  // *kept_image at its image kept from SetThresholds (then already read);
+  // false when there is no usable image (counted, status set).
+  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer, KeptImage** kept_image) {
     const int64_t t = slot.first + item / C;
     const int c = static_cast<int>(item % C);
     const FrameStatus status = source->status(t, c);
@@ -373,6 +399,15 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     if (status == FrameStatus::kIncomplete) {
       ++incomplete;
       return false;
+    }
+    if (kept_image != nullptr) {
+      for (KeptImage& k : kept[c]) {
+        if (k.frame == t) {  // each camera-frame is searched once, by one worker
+          *kept_image = &k;
+          ++processed;
+          return true;
+        }
+      }
     }
     std::string problem;
     if (source->ReadImage(t, c, buffer, &problem) != ImageReadStatus::kOk) {
@@ -391,7 +426,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     slot.first = first;
     slot.count = std::min(batch, T - first);
     for (int64_t item = 0; item < slot.count * C; ++item) {
-      slot.ready[item] = read(slot, item, &slot.buffers[item]);
+      slot.ready[item] = read(slot, item, &slot.buffers[item], nullptr);
     }
   };
   auto search = [&](Slot& slot) {
@@ -401,12 +436,15 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       out.clear();
       ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
       if (buffer->size() < max_bytes) *buffer = ImageBuffer(max_bytes);
-      if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer)) return;
-      const ImageView view = ViewOf(cameras[c], buffer->data());
-      buffer->NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
+      KeptImage* kept_image = nullptr;
+      if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer, &kept_image)) return;
+      const ImageBuffer& image = kept_image != nullptr ? kept_image->image : *buffer;
+      const ImageView view = ViewOf(cameras[c], image.data());
+      image.NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
       detectors[worker].Detect(view, setup[c].level,
                                setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
                                &stats[worker], &nonzero[worker]);
+      if (kept_image != nullptr) kept_image->image = ImageBuffer();  // freed once searched
     });
   };
 
