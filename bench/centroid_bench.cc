@@ -28,6 +28,8 @@
 #include <emmintrin.h>
 #endif
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -284,6 +286,67 @@ void BM_EndToEnd(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(camera_frames), benchmark::Counter::kIsRate);
 }
 
+// 1 -> 2 threads read in one process: `pairs` pairs of passes of the same
+// file, one with --threads 1 and one with --threads 2, in ABBA order (a
+// pair's first pass alternates) so that a drift of the machine's speed
+// falls on both alike. Separate runs of EndToEnd/1 and EndToEnd/2 moved
+// the one-thread pass 89-122 ms from round to round on the shared 2-core
+// machine, which the ratio of two such runs carries whole; a pair's two
+// passes lie ~0.1 s apart. Counters: the median of the per-pair ratios
+// t1 / t2 (pair_ratio, with its quartiles), the ratio of the median pass
+// times (median_ratio) and the median rates. Args: sparse (0/1), encoding
+// (kEncodingNames), pairs.
+void BM_ThreadScalingInterleaved(benchmark::State& state) {
+  const std::string& input = BenchFramesFile(state.range(0) != 0, static_cast<int>(state.range(1)));
+  const int pairs = static_cast<int>(state.range(2));
+  CentroidOptions options;
+  options.input_path = input;
+  options.output_path = (Dir() / "scaling.c2d.h5").string();
+  int64_t camera_frames = 0;
+  const auto pass = [&](int threads) {
+    options.threads = threads;
+    const auto start = std::chrono::steady_clock::now();
+    camera_frames = RunCentroid(options).processed;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  const auto quantile = [](std::vector<double> v, double q) {  // nearest rank
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+  };
+  std::vector<double> one, two, ratio;
+  for (auto _ : state) {
+    pass(1);  // warms the page cache and the allocator, not counted
+    one.clear();
+    two.clear();
+    ratio.clear();
+    for (int p = 0; p < pairs; ++p) {
+      double t1 = 0, t2 = 0;
+      if (p % 2 == 0) {
+        t1 = pass(1);
+        t2 = pass(2);
+      } else {
+        t2 = pass(2);
+        t1 = pass(1);
+      }
+      one.push_back(t1);
+      two.push_back(t2);
+      ratio.push_back(t1 / t2);
+    }
+  }
+  const double frames = static_cast<double>(camera_frames);
+  state.counters["pair_ratio"] = median(ratio);
+  state.counters["pair_ratio_q1"] = quantile(ratio, 0.25);
+  state.counters["pair_ratio_q3"] = quantile(ratio, 0.75);
+  state.counters["median_ratio"] = median(one) / median(two);
+  state.counters["t1_per_s"] = frames / median(one);
+  state.counters["t2_per_s"] = frames / median(two);
+}
+
 // The centroids file's write on the calling thread with its columns'
 // encoding queued (h5::DeferredBulkWrites), encoded on 1 or 2 threads: where
 // the second thread starts to pay decides kDeferredParallelMinBytes. The
@@ -480,6 +543,13 @@ BENCHMARK(BM_EndToEnd)
 // extra work (its waits cost no CPU); with LockedChunkWork the load-free view
 // of the 1 -> 2 thread scaling.
 BENCHMARK(BM_EndToEnd)->ArgsProduct({{2}, {0, 1}, {0}})->MeasureProcessCPUTime()->MinTime(1.0);
+// 40 pairs of the sparse file (~5 s on the idle machine), 12 of the noisy one (~10 s).
+BENCHMARK(BM_ThreadScalingInterleaved)
+    ->Args({1, 0, 40})
+    ->Args({0, 0, 12})
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);
 BENCHMARK(BM_LockedChunkWork)
     ->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})
     ->MeasureProcessCPUTime()
