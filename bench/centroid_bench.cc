@@ -40,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "core/util/allocator.h"
 #include "core/util/log.h"
 #include "formats/hdf5/bulk_chunks.h"
 #include "formats/hdf5/chunk_compression.h"
@@ -588,6 +589,9 @@ class SummaryReporter : public benchmark::ConsoleReporter {
 }  // namespace mc
 
 int main(int argc, char** argv) {
+  // As mc-centroid's main does: without it every pass page-faults its image
+  // buffers in again, which the tool does not.
+  mc::KeepFreedMemoryForReuse();
   mc::SetLogLevel(mc::LogLevel::kWarning);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
