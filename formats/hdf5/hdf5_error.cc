@@ -58,7 +58,12 @@ std::string TakeErrorStack() {
 
 void ThrowWithStack(const std::string& file, const std::string& place, const std::string& problem,
                     const std::string& remedy) {
-  std::string stack = TakeErrorStack();
+  ThrowWithTakenStack(file, place, problem, TakeErrorStack(), remedy);
+}
+
+void ThrowWithTakenStack(const std::string& file, const std::string& place,
+                         const std::string& problem, const std::string& stack,
+                         const std::string& remedy) {
   throw InputError(file, place, stack.empty() ? problem : problem + " (HDF5: " + stack + ")",
                    remedy);
 }

@@ -16,8 +16,14 @@ void SilenceErrorPrinting();
 // Empty when the stack is empty.
 std::string TakeErrorStack();
 
-// Throws mc::InputError(file, place, problem + ": " + the error stack, remedy).
+// Throws mc::InputError(file, place, problem + " (HDF5: " + the error stack + ")", remedy).
 [[noreturn]] void ThrowWithStack(const std::string& file, const std::string& place,
                                  const std::string& problem, const std::string& remedy = "");
+
+// The same with a stack the caller took earlier (TakeErrorStack), for callers
+// that must make other HDF5 calls, which clear the stack, before throwing.
+[[noreturn]] void ThrowWithTakenStack(const std::string& file, const std::string& place,
+                                      const std::string& problem, const std::string& stack,
+                                      const std::string& remedy = "");
 
 }  // namespace mc::h5

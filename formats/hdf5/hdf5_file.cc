@@ -44,8 +44,7 @@ bool HasSignature(uint64_t size, const std::function<bool(uint64_t, unsigned cha
                                  const std::string& problem) {
   const std::string stack = TakeErrorStack();  // before RequireFilters' calls clear it
   RequireFilters(dataset, file, path);
-  throw InputError(file, path, stack.empty() ? problem : problem + " (HDF5: " + stack + ")",
-                   kRebuildRemedy);
+  ThrowWithTakenStack(file, path, problem, stack, kRebuildRemedy);
 }
 
 PropertyListHandle MakeFileAccess() {
@@ -978,10 +977,7 @@ AttributeHandle OpenAttribute(const File& file, const std::string& object_path,
   if (!file.HasAttribute(object_path, name)) {
     throw InputError(file.name(), place, "the attribute is missing", kRebuildRemedy);
   }
-  throw InputError(file.name(), place,
-                   stack.empty() ? std::string("cannot open the attribute")
-                                 : "cannot open the attribute (HDF5: " + stack + ")",
-                   kRebuildRemedy);
+  ThrowWithTakenStack(file.name(), place, "cannot open the attribute", stack, kRebuildRemedy);
 }
 
 void CreateAttribute(File& file, const std::string& object_path, const std::string& name,
