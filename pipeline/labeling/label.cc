@@ -369,32 +369,43 @@ LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eig
   labels->confidence = arrays.confidence;
   labels->flags = arrays.flags;
   labels->point_index = arrays.point_of_marker;
-  labels->unlabeled_offsets.assign(1, 0);
-  labels->unlabeled_position.clear();
   labels->tracking_pose = arrays.q;
   labels->tracking_dof = D;
-  std::vector<uint8_t> used;
   for (int64_t t = 0; t < T; ++t) {
     const IndexRange range = points.Points(t);
-    used.assign(range.size(), 0);
     for (int m = 0; m < M; ++m) {
       const int32_t p = arrays.point_of_marker[t * M + m];
       if (p < 0) continue;
-      used[p] = 1;
       const Eigen::Vector3d& x = points.position[range.begin + p];
       double* out = &labels->position[3 * (t * M + m)];
       out[0] = x.x(), out[1] = x.y(), out[2] = x.z();
       ++summary.labeled_marker_frames;
+    }
+  }
+  CollectUnlabeledPoints(points, labels);
+  summary.tracked_frames = tracked;
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin_time).count();
+  return summary;
+}
+
+void CollectUnlabeledPoints(const PointsData& points, LabelsData* labels) {
+  const int M = labels->num_markers();
+  labels->unlabeled_offsets.assign(1, 0);
+  labels->unlabeled_position.clear();
+  std::vector<uint8_t> used;
+  for (int64_t t = 0; t < labels->num_frames; ++t) {
+    const IndexRange range = points.Points(t);
+    used.assign(range.size(), 0);
+    for (int m = 0; m < M; ++m) {
+      const int32_t p = labels->point_index[labels->Slot(t, m)];
+      if (p >= 0 && p < range.size()) used[p] = 1;
     }
     for (int64_t i = 0; i < range.size(); ++i) {
       if (!used[i]) labels->unlabeled_position.push_back(points.position[range.begin + i]);
     }
     labels->unlabeled_offsets.push_back(static_cast<int64_t>(labels->unlabeled_position.size()));
   }
-  summary.tracked_frames = tracked;
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin_time).count();
-  return summary;
 }
 
 }  // namespace mc

@@ -112,4 +112,8 @@ struct LabelSummary {
 LabelSummary LabelPoints(const Model& model, const PointsData& points, const Eigen::Vector3d& up,
                          const LabelOptions& options, LabelsData* labels);
 
+// `labels`' unlabeled points rebuilt from `points` (the points file it was
+// labeled from): per frame, every point no marker's point_index names.
+void CollectUnlabeledPoints(const PointsData& points, LabelsData* labels);
+
 }  // namespace mc

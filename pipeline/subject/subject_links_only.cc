@@ -11,6 +11,7 @@
 #include "core/util/log.h"
 #include "core/util/options_check.h"
 #include "core/util/statistics.h"
+#include "pipeline/labeling/label.h"
 
 namespace mc {
 
@@ -327,10 +328,6 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
 void RemoveMarkerLabels(const PointsData& points, const std::vector<int>& markers,
                         LabelsData* labels) {
   if (markers.empty()) return;
-  const int M = labels->num_markers();
-  std::vector<Eigen::Vector3d> unlabeled;
-  std::vector<int64_t> offsets(1, 0);
-  std::vector<char> used;
   for (int64_t t = 0; t < labels->num_frames; ++t) {
     for (int m : markers) {
       const int64_t slot = labels->Slot(t, m);
@@ -339,18 +336,8 @@ void RemoveMarkerLabels(const PointsData& points, const std::vector<int>& marker
       labels->flags[slot] = 0;
       for (int k = 0; k < 3; ++k) labels->position[3 * slot + k] = NAN;
     }
-    const IndexRange r = points.Points(t);
-    used.assign(r.size(), 0);
-    for (int m = 0; m < M; ++m) {
-      const int32_t i = labels->point_index[labels->Slot(t, m)];
-      if (i >= 0 && i < r.size()) used[i] = 1;
-    }
-    for (int64_t i = 0; i < r.size(); ++i)
-      if (!used[i]) unlabeled.push_back(points.position[r.begin + i]);
-    offsets.push_back(static_cast<int64_t>(unlabeled.size()));
   }
-  labels->unlabeled_position = std::move(unlabeled);
-  labels->unlabeled_offsets = std::move(offsets);
+  CollectUnlabeledPoints(points, labels);
 }
 
 }  // namespace mc
