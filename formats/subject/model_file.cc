@@ -18,7 +18,8 @@ constexpr double kDegPerRad = 180.0 / kPi;
 constexpr double kRadPerDeg = kPi / 180.0;
 
 const std::vector<std::string> kModelKeys = {"format",     "format_version", "name",
-                                             "angle_unit", "links",          "markers"};
+                                             "angle_unit", "links",          "markers",
+                                             "decoys"};
 const std::vector<std::string> kMarkerSetKeys = {"format", "format_version", "markers"};
 const std::vector<std::string> kMarkerKeys = {"name", "link", "offset", "weight"};
 const std::vector<std::string> kCapsuleKeys = {"start", "end", "radius"};
@@ -495,6 +496,7 @@ Model ParseModel(const std::string& text, const std::string& source) {
   if (top.Has("markers")) {
     for (Marker& marker : ReadMarkers(top.Get("markers"), model)) model.AddMarker(marker);
   }
+  if (top.Has("decoys")) ReadMarkers(top.Get("decoys"), model);  // checked here, read by ParseModelDecoys
   return model;
 }
 
@@ -527,6 +529,30 @@ Model ParseModelYaml(const std::string& text, const std::string& source_name) {
 
 Model ReadModelFile(const std::string& path) {
   return ParseModelYaml(yaml::ReadTextFile(path), path);
+}
+
+std::vector<Marker> ParseModelDecoys(const std::string& text, const std::string& source_name,
+                                     const Model& model) {
+  return Guarded(source_name, [&] {
+    const yaml::Node document = yaml::LoadDocument(text, source_name);
+    const yaml::Map top = yaml::DocumentValue(document, &source_name).AsMap(kModelKeys);
+    return top.Has("decoys") ? ReadMarkers(top.Get("decoys"), model) : std::vector<Marker>{};
+  });
+}
+
+std::vector<Marker> ReadModelDecoys(const std::string& path, const Model& model) {
+  return ParseModelDecoys(yaml::ReadTextFile(path), path, model);
+}
+
+std::string DecoysToYaml(const Model& model, const std::vector<Marker>& decoys) {
+  if (decoys.empty()) return "";
+  std::string out = "decoys:\n";
+  for (const Marker& decoy : decoys) {
+    out += "  - {name: " + yaml::FormatString(decoy.name) +
+           ", link: " + yaml::FormatString(model.link(decoy.link).name) +
+           ", offset: " + yaml::FormatVector3(decoy.marker_in_link) + "}\n";
+  }
+  return out;
 }
 
 std::string ModelToYaml(const Model& model) {

@@ -11,6 +11,7 @@
 // Writing is exact: ParseModelYaml(ModelToYaml(m)) reproduces m to ~1e-15.
 
 #include <string>
+#include <vector>
 
 #include "core/kinematics/model.h"
 
@@ -25,6 +26,18 @@ Model ParseModelYaml(const std::string& text, const std::string& source_name);
 std::string ModelToYaml(const Model& model);
 // Writes ModelToYaml(model) atomically.
 void WriteModelFile(const std::string& path, const Model& model);
+
+// Decoys (the model file's optional `decoys:` list, formats/SPEC.md): points
+// that move rigidly with a link but are no marker (a rigid body's extra
+// marker, a system's virtual point), found by mc-calibrate subject in a
+// labeled trial. The labeler gives each a slot of its own so that no marker
+// takes its point; they are never labeled, solved or exported. Checked by
+// ParseModelYaml, returned (as markers on `model`'s links) by these.
+std::vector<Marker> ReadModelDecoys(const std::string& path, const Model& model);
+std::vector<Marker> ParseModelDecoys(const std::string& text, const std::string& source_name,
+                                     const Model& model);
+// The `decoys:` list to append to ModelToYaml's text ("" when none).
+std::string DecoysToYaml(const Model& model, const std::vector<Marker>& decoys);
 
 // Replaces the model's markers with those of a marker set. On error the
 // model is left unchanged.

@@ -127,7 +127,20 @@ Tracker::Tracker(const Model& model, const TrackerOptions& options, int max_poin
   for (const PredictorSpec& s : options_.predictors) {
     weights_.push_back(PolynomialExtrapolationWeights(s.order, s.history));
   }
-  assigner_.Reserve(model.num_markers(), max_points);
+  const int slots = model.num_markers() + static_cast<int>(options_.decoys.size());
+  assigner_.Reserve(slots, max_points);
+  if (!options_.decoys.empty()) {
+    for (const Marker& decoy : options_.decoys) {
+      MC_CHECK(decoy.link >= 0 && decoy.link < model.num_links()) << "decoy on link " << decoy.link;
+    }
+    slot_predicted_.resize(slots);
+    slot_gate_.resize(slots);
+    slot_labels_.resize(slots);
+    slot_exchanged_.resize(slots);
+    slot_fixed_.resize(slots);
+    link_gate_.resize(model.num_links());
+    decoy_points_.assign(options_.decoys.size(), -1);
+  }
   for (int m = 0; m < model.num_markers(); ++m) {
     if (!(model.marker(m).weight > 0)) continue;
     for (int l = model.marker(m).link; l >= 0; l = model.link(l).parent) ++subtree_markers_[l];
@@ -161,19 +174,56 @@ double Tracker::Gate(int m, double speed_m) const {
                                            options_.speed_gate_fraction * speed_m);
 }
 
-AssignmentResult Tracker::Assign(const Eigen::Vector3d* points, int num_points, bool use_taken,
-                                 int* labels, uint8_t* exchanged) {
+AssignmentResult Tracker::Assign(const KinematicsData& pose, const Eigen::Vector3d* points,
+                                 int num_points, bool use_taken, int* labels, uint8_t* exchanged) {
+  const int M = model_.num_markers();
   AssignmentInput input;
   input.predicted = predicted_.data();
   input.gate_m = gate_.data();
-  input.num_markers = model_.num_markers();
+  input.num_markers = M;
   input.points = points;
   input.num_points = num_points;
   if (use_taken) {
     input.taken = taken_.data();
     input.fixed = fixed_.data();
   }
-  return assigner_.Assign(options_.assignment, input, labels, exchanged);
+  if (options_.decoys.empty()) return assigner_.Assign(options_.assignment, input, labels, exchanged);
+  // The decoys' slots after the markers': a decoy is predicted as well as
+  // its link's markers, so it gets their widest gate (the base gate on a
+  // link without markers).
+  std::fill(link_gate_.begin(), link_gate_.end(), options_.gate_m);
+  for (int m = 0; m < M; ++m) {
+    double& g = link_gate_[model_.marker(m).link];
+    g = std::max(g, gate_[m]);
+  }
+  std::copy(predicted_.begin(), predicted_.end(), slot_predicted_.begin());
+  std::copy(gate_.begin(), gate_.end(), slot_gate_.begin());
+  std::copy(labels, labels + M, slot_labels_.begin());
+  if (use_taken) std::copy(fixed_.begin(), fixed_.end(), slot_fixed_.begin());
+  for (size_t d = 0; d < options_.decoys.size(); ++d) {
+    const Marker& decoy = options_.decoys[d];
+    slot_predicted_[M + d] = pose.world_from_link_rotation[decoy.link] * decoy.marker_in_link +
+                             pose.link_origin_in_world[decoy.link];
+    slot_gate_[M + d] = link_gate_[decoy.link];
+    // Around a solved pose (use_taken) a decoy keeps the point it took
+    // there, as the labeled markers keep theirs.
+    slot_labels_[M + d] = use_taken ? decoy_points_[d] : -1;
+    slot_fixed_[M + d] = slot_labels_[M + d] >= 0 ? 1 : 0;
+  }
+  input.predicted = slot_predicted_.data();
+  input.gate_m = slot_gate_.data();
+  input.num_markers = static_cast<int>(slot_predicted_.size());
+  if (use_taken) input.fixed = slot_fixed_.data();
+  AssignmentResult result = assigner_.Assign(options_.assignment, input, slot_labels_.data(),
+                                             exchanged ? slot_exchanged_.data() : nullptr);
+  std::copy(slot_labels_.begin(), slot_labels_.begin() + M, labels);
+  if (exchanged) std::copy(slot_exchanged_.begin(), slot_exchanged_.begin() + M, exchanged);
+  for (size_t d = 0; d < decoy_points_.size(); ++d) {
+    const int p = slot_labels_[M + d];
+    if (!use_taken || decoy_points_[d] < 0) result.num_labeled -= p >= 0 ? 1 : 0;
+    decoy_points_[d] = p;
+  }
+  return result;
 }
 
 int Tracker::MarkTaken(int num_points) {
@@ -189,6 +239,10 @@ int Tracker::MarkTaken(int num_points) {
       unlabeled += fixed_[m] ? 0 : 1;
     }
   }
+  // The decoys' points are no marker's either (the relabeling's too).
+  for (const int p : decoy_points_) {
+    if (p >= 0 && p < num_points) taken_[p] = 1;
+  }
   return unlabeled;
 }
 
@@ -198,6 +252,7 @@ TrackStep Tracker::Step(const Eigen::Vector3d* points, int num_points, const Fra
       << num_points << " points, sized for " << taken_.size();
   TrackStep step;
   fit_.ResetIterations();
+  std::fill(decoy_points_.begin(), decoy_points_.end(), -1);  // last frame's indices
   using Clock = std::chrono::steady_clock;
   Clock::time_point last = Clock::now();
   auto lap = [&](double* seconds) {
@@ -239,7 +294,7 @@ int Tracker::PredictAndLabel(const Eigen::Vector3d* points, int num_points, Trac
       predicted_[m] = fk_.marker_in_world[m];
       gate_[m] = PredictionGate(m, predicted_[m]);
     }
-    return Assign(points, num_points, /*use_taken=*/false, candidate_labels_[p].data(),
+    return Assign(fk_, points, num_points, /*use_taken=*/false, candidate_labels_[p].data(),
                   candidate_exchanged_[p].data())
         .cost;
   };
@@ -291,7 +346,7 @@ void Tracker::SolveAndRefine(const Eigen::Vector3d* points, int num_points,
       gate_[m] = Gate(m, 0.0);
     }
     std::copy(labels.begin(), labels.end(), refined_.begin());
-    Assign(points, num_points, /*use_taken=*/false, refined_.data());
+    Assign(fk, points, num_points, /*use_taken=*/false, refined_.data());
     if (std::equal(refined_.begin(), refined_.end(), labels.begin())) break;
     std::copy(refined_.begin(), refined_.end(), labels.begin());
     fit_.SetTargets(points);
@@ -312,7 +367,7 @@ void Tracker::Extend(const Eigen::Vector3d* points, int num_points, double limit
     predicted_[m] = fk.marker_in_world[m];
     gate_[m] = Gate(m, 0.0);
   }
-  const AssignmentResult r = Assign(points, num_points, /*use_taken=*/true, labels.data());
+  const AssignmentResult r = Assign(fk, points, num_points, /*use_taken=*/true, labels.data());
   if (r.num_labeled > 0) {
     for (int m = 0; m < model_.num_markers(); ++m) new_label_[m] = !fixed_[m] && labels[m] >= 0;
     fit_.SetTargets(points);

@@ -92,6 +92,11 @@ struct TrackerOptions {
   double lost_fraction = 0.25;
   int lost_frames = 8;
   MarkerIkOptions ik = DefaultIkOptions();
+  // Decoys (formats/subject/model_file.h: points that move rigidly with a
+  // link but are no marker): each takes a slot of its own in every
+  // assignment, gated like its link's markers, so that no marker takes its
+  // point; their labels are dropped after each assignment.
+  std::vector<Marker> decoys;
 
   static MarkerIkOptions DefaultIkOptions() {
     MarkerIkOptions ik;
@@ -190,9 +195,10 @@ class Tracker {
 
   // Labels fit_'s markers not fixed_ (taken_ points excluded when
   // use_taken) around predicted_ within gate_; optionally the exchanged
-  // flags. The assignment input every phase shares.
-  AssignmentResult Assign(const Eigen::Vector3d* points, int num_points, bool use_taken,
-                          int* labels, uint8_t* exchanged = nullptr);
+  // flags. The assignment input every phase shares. `pose` (the pose of
+  // predicted_) places the decoys, whose slots join the markers' there.
+  AssignmentResult Assign(const KinematicsData& pose, const Eigen::Vector3d* points, int num_points,
+                          bool use_taken, int* labels, uint8_t* exchanged = nullptr);
   // Marks the points of labeled markers taken and the labeled or weightless
   // markers fixed; returns how many weighted markers are unlabeled.
   int MarkTaken(int num_points);
@@ -248,6 +254,14 @@ class Tracker {
   std::vector<char> seen_ever_;
   std::vector<double> gate_;
   std::vector<Eigen::Vector3d> predicted_;
+  // The assignment's slots with the decoys' after the markers' (empty
+  // without decoys), and the widest gate of each link's markers.
+  std::vector<Eigen::Vector3d> slot_predicted_;
+  std::vector<double> slot_gate_, link_gate_;
+  std::vector<int> slot_labels_;
+  std::vector<uint8_t> slot_exchanged_, slot_fixed_;
+  // Per decoy: the point it took in the last assignment (-1: none).
+  std::vector<int> decoy_points_;
   std::vector<Eigen::Vector3d> last_markers_;       // at the last pose
   std::vector<std::vector<int>> candidate_labels_;  // per predictor
   std::vector<std::vector<uint8_t>> candidate_exchanged_;

@@ -17,6 +17,7 @@
 //   motion presses against are widened (subject_limits.h).
 
 #include <Eigen/Core>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,14 @@ struct MarkerResult {
   double all_rms_m = 0, all_max_m = 0;
 };
 
+// A decoy found in the labeled trials (subject_links_only.h FindDecoys).
+struct DecoyResult {
+  Marker decoy;      // named decoy1, decoy2, ...; weight 0
+  std::string link;  // its link's name
+  double frame_fraction = 0;  // of the frames searched: a point of its cluster in them
+  double spread_m = NAN;      // RMS distance of the cluster's points from its offset
+};
+
 struct SubjectCalibrationSummary {
   std::string template_name;
   int num_trials = 0;
@@ -123,6 +132,7 @@ struct SubjectCalibrationSummary {
   std::vector<MarkerResult> markers;
   std::vector<std::string> undetermined;     // "length of head", "offset of LFHD", ...
   std::vector<WidenedLimit> widened_limits;  // written into the model
+  std::vector<DecoyResult> decoys;           // written into the model (its decoys: list)
   std::vector<std::string> warnings;
   double seconds = 0;
 

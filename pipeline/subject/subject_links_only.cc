@@ -130,6 +130,15 @@ void LinksOnlyFindOptions::Validate() const {
   Require(std::isfinite(reach_m) && reach_m > 0, "LinksOnlyFindOptions", "reach_m", "must be > 0");
 }
 
+void DecoyFindOptions::Validate() const {
+  search.Validate();
+  Require(min_frame_fraction > 0 && min_frame_fraction <= 1, "DecoyFindOptions",
+          "min_frame_fraction", "must be in (0, 1]");
+  Require(std::isfinite(max_spread_m) && max_spread_m > 0, "DecoyFindOptions", "max_spread_m",
+          "must be > 0");
+  Require(max_per_link >= 1, "DecoyFindOptions", "max_per_link", "must be >= 1");
+}
+
 namespace {
 
 struct Cluster {
@@ -338,6 +347,91 @@ void RemoveMarkerLabels(const PointsData& points, const std::vector<int>& marker
     }
   }
   CollectUnlabeledPoints(points, labels);
+}
+
+std::vector<DecoyResult> FindDecoys(const Model& model, const std::vector<TrialMarkers>& trials,
+                                    const std::vector<const LabelsData*>& labels,
+                                    double min_marker_fraction,
+                                    const DecoyFindOptions& decoy_options, int threads) {
+  decoy_options.Validate();
+  LinksOnlyFindOptions options = decoy_options.search;
+  options.min_frame_fraction = decoy_options.min_frame_fraction;
+  MC_CHECK(trials.size() == labels.size());
+  std::vector<DecoyResult> decoys;
+  const std::vector<FrameCandidate> searched =
+      SearchedFrames(model, trials, min_marker_fraction, options, threads);
+  if (searched.empty()) return decoys;
+  std::set<int> links;  // links with a weighted marker (their poses are known)
+  for (const Marker& marker : model.markers())
+    if (marker.weight > 0) links.insert(marker.link);
+  // A labeled trial's unlabeled points, in each link's frame.
+  KinematicsData data(model);
+  std::map<int, LinkPoints> gathered;
+  for (size_t f = 0; f < searched.size(); ++f) {
+    const FrameCandidate& c = searched[f];
+    const LabelsData& trial = *labels[c.trial];
+    ForwardKinematics(model, c.q, &data);
+    const IndexRange r = trial.Unlabeled(c.frame);
+    for (const int link : links) {
+      const Eigen::Matrix3d& R = data.world_from_link_rotation[link];
+      const Eigen::Vector3d& o = data.link_origin_in_world[link];
+      LinkPoints& in_link = gathered[link];
+      for (int64_t i = r.begin; i < r.end; ++i) {
+        const Eigen::Vector3d p = R.transpose() * (trial.unlabeled_position[i] - o);
+        if (p.norm() > options.reach_m) continue;
+        in_link.p.push_back(p);
+        in_link.frame.push_back(static_cast<int>(f));
+      }
+    }
+  }
+  const int min_frames = MinClusterFrames(options, searched.size());
+  for (const auto& [link, in_link] : gathered) {
+    int on_link = 0;
+    // Loose clusters (other links' points passing by) are searched too and
+    // skipped, so more than max_per_link.
+    for (const Cluster& cluster : FindClusters(in_link.p, in_link.frame, options.cluster_radius_m,
+                                               min_frames, 4 * decoy_options.max_per_link)) {
+      if (!(cluster.spread_m <= decoy_options.max_spread_m)) continue;
+      if (on_link == decoy_options.max_per_link) break;
+      // Near one of the link's markers, a cluster is a point of its own
+      // only where both are there at once; a marker's own point left
+      // unlabeled a while (a broken trajectory) is there when its label is
+      // not, and a decoy would take the marker's points.
+      bool own_point = false;
+      for (int m = 0; m < model.num_markers(); ++m) {
+        const Marker& marker = model.marker(m);
+        if (marker.link != link ||
+            (marker.marker_in_link - cluster.centre).norm() >= options.cluster_radius_m) {
+          continue;
+        }
+        std::vector<char> with_marker(searched.size(), 0), in_cluster(searched.size(), 0);
+        for (size_t i = 0; i < in_link.p.size(); ++i) {
+          if ((in_link.p[i] - cluster.centre).norm() <= options.cluster_radius_m)
+            in_cluster[in_link.frame[i]] = 1;
+        }
+        int together = 0, alone = 0;
+        for (size_t f = 0; f < searched.size(); ++f) {
+          if (!in_cluster[f]) continue;
+          const FrameCandidate& c = searched[f];
+          const bool labeled = trials[c.trial].Frame(c.frame).row(m).allFinite();
+          (labeled ? together : alone) += 1;
+        }
+        own_point |= together < alone;
+      }
+      if (own_point) continue;
+      DecoyResult decoy;
+      decoy.decoy.name = "decoy" + std::to_string(decoys.size() + 1);
+      decoy.decoy.link = link;
+      decoy.decoy.marker_in_link = cluster.centre;
+      decoy.decoy.weight = 0;
+      decoy.link = model.link(link).name;
+      decoy.frame_fraction = static_cast<double>(cluster.frames) / searched.size();
+      decoy.spread_m = cluster.spread_m;
+      decoys.push_back(decoy);
+      ++on_link;
+    }
+  }
+  return decoys;
 }
 
 }  // namespace mc

@@ -16,6 +16,7 @@
 
 #include "formats/stage/labels_file.h"
 #include "formats/stage/points_file.h"
+#include "pipeline/subject/subject_calibration.h"
 #include "pipeline/subject/subject_frames.h"
 #include "pipeline/subject/subject_template.h"
 
@@ -111,5 +112,31 @@ std::vector<LinksOnlyMarkerResult> FindLinksOnlyMarkerPoints(
 // join the unlabeled ones (the placeholders' labels, which name no marker).
 void RemoveMarkerLabels(const PointsData& points, const std::vector<int>& markers,
                         LabelsData* labels);
+
+// Decoys (formats/subject/model_file.h) in labeled trials: clusters of
+// unlabeled points that move with a link (as a links-only marker's do, the
+// same search), none within options.cluster_radius_m of one of the link's
+// markers (a marker's own point left unlabeled a while). `model` is
+// calibrated; `trials` are the labels' positions, `labels` the files (their
+// unlabeled points), trial by trial.
+struct DecoyFindOptions {
+  // The search (frames, cluster radius, reach); its min_frame_fraction is
+  // replaced by the one below.
+  LinksOnlyFindOptions search;
+  // A decoy is persistent (a point of its cluster in at least this fraction
+  // of the frames searched) and rigid with its link (its points' RMS
+  // distance from its offset at most max_spread_m): points of other links
+  // passing through a link's frame gather too, but loosely (10-17 mm on
+  // pycgm_movement, where the rigid ones spread 1-6 mm).
+  double min_frame_fraction = 0.8;
+  double max_spread_m = 0.008;
+  int max_per_link = 8;
+  // Throws OptionsError naming the field.
+  void Validate() const;
+};
+std::vector<DecoyResult> FindDecoys(const Model& model, const std::vector<TrialMarkers>& trials,
+                                    const std::vector<const LabelsData*>& labels,
+                                    double min_marker_fraction, const DecoyFindOptions& options,
+                                    int threads);
 
 }  // namespace mc

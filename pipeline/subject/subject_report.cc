@@ -93,6 +93,16 @@ std::string SubjectCalibrationSummary::Report() const {
                   Mm(w.rms_at_limit_m).c_str(), Mm(w.rms_widened_m).c_str());
     out << line;
   }
+  for (const DecoyResult& d : decoys) {
+    char line[200];
+    std::snprintf(line, sizeof(line),
+                  "  decoy %s on %s at [%.0f, %.0f, %.0f] mm: an unlabeled point moves with it in "
+                  "%.0f %% of the frames searched (spread %.1f mm)\n",
+                  d.decoy.name.c_str(), d.link.c_str(), 1e3 * d.decoy.marker_in_link.x(),
+                  1e3 * d.decoy.marker_in_link.y(), 1e3 * d.decoy.marker_in_link.z(),
+                  100 * d.frame_fraction, 1e3 * d.spread_m);
+    out << line;
+  }
   for (const std::string& w : warnings) out << "  warning: " << w << "\n";
   out << "  " << Format("%.2f", seconds) << " s";
   return out.str();
@@ -162,6 +172,17 @@ JsonObject SubjectCalibrationSummary::AsJsonObject() const {
                              .str());
   }
   json.AddJson("widened_limits", JsonArray(limit_json));
+  std::vector<std::string> decoy_json;
+  for (const DecoyResult& d : decoys) {
+    decoy_json.push_back(JsonObject()
+                             .Add("name", d.decoy.name)
+                             .Add("link", d.link)
+                             .AddJson("offset_m", JsonVector(d.decoy.marker_in_link))
+                             .Add("frame_fraction", d.frame_fraction)
+                             .Add("spread_m", d.spread_m)
+                             .str());
+  }
+  json.AddJson("decoys", JsonArray(decoy_json));
   json.AddJson("warnings", JsonStringArray(warnings));
   json.Add("seconds", seconds);
   return json;

@@ -12,6 +12,7 @@
 #include "formats/yaml/yaml_fields.h"
 #include "mocap/version.h"
 #include "pipeline/labeling/points_up.h"
+#include "pipeline/subject/subject_links_only.h"
 
 namespace mc {
 
@@ -46,8 +47,10 @@ SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& opt
   const SubjectTemplate subject_template =
       LoadSubjectTemplate(options.template_path, options.markers_path, options.bvh_meters_per_unit);
   std::vector<TrialMarkers> trials;
+  std::vector<LabelsData> trial_labels;
   for (const std::string& path : options.trial_paths) {
-    const LabelsData labels = ReadLabelsFile(path);
+    trial_labels.push_back(ReadLabelsFile(path));
+    const LabelsData& labels = trial_labels.back();
     trials.push_back(MatchTrialMarkers(subject_template.model, labels.marker_names, labels.position,
                                        labels.num_frames, path));
     MC_LOG(kDebug) << path << ": " << labels.num_frames << " frames, "
@@ -73,6 +76,13 @@ SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& opt
   SubjectFromPointsResult from;
   if (points_trials.empty()) {
     result = CalibrateSubject(subject_template, trials, options.calibration);
+    if (options.find_decoys) {
+      std::vector<const LabelsData*> labels;
+      for (const LabelsData& l : trial_labels) labels.push_back(&l);
+      result.summary.decoys =
+          FindDecoys(result.model, trials, labels, options.calibration.min_marker_fraction,
+                     DecoyFindOptions{}, options.threads);
+    }
   } else {
     from = CalibrateSubjectFromPoints(subject_template, trials, points_trials, from_points);
     result.model = from.model;
@@ -111,7 +121,10 @@ SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& opt
         options.labels_out_paths[i], labels,
         StageProvenance("mc-calibrate", options.command_line, sources, {options.points_paths[i]}));
   }
-  yaml::WriteTextFileAtomically(options.output_path, header + ModelToYaml(result.model));
+  std::vector<Marker> decoys;
+  for (const DecoyResult& d : result.summary.decoys) decoys.push_back(d.decoy);
+  yaml::WriteTextFileAtomically(options.output_path, header + ModelToYaml(result.model) +
+                                                         DecoysToYaml(result.model, decoys));
   if (!points_trials.empty()) {
     SubjectCalibrationSummary summary = result.summary;
     summary.seconds = from.summary.seconds;
@@ -199,6 +212,10 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
   app->add_option("--bvh-unit-m", o.bvh_meters_per_unit,
                   "Metres per unit of a BVH template (CMU's cgspeed files: 0.056444)")
       ->capture_default_str();
+  app->add_flag("!--no-decoys", o.find_decoys,
+                "Labeled trials: do not write the clusters of unlabeled points that move with a "
+                "link into the model as decoys (by default they are, and mc-label keeps its "
+                "markers off their points; the report lists them)");
   app->add_option("--name", o.model_name,
                   "Name of the calibrated model (default: <template>_calibrated)");
   command.run = [options, marker_sigma_mm, offset_prior_mm, context] {
@@ -206,6 +223,7 @@ Subcommand AddSubjectCommand(CLI::App& parent, const CalibrateContext* context) 
     options->calibration.offset_prior_sigma_m = *offset_prior_mm * 1e-3;
     options->calibration.bundle.threads = context->common->threads;
     options->from_points.threads = context->common->threads;
+    options->threads = context->common->threads;
     options->command_line = context->command_line;
     const SubjectCalibrationSummary summary = RunCalibrateSubject(*options);
     if (options->points_paths.empty()) {

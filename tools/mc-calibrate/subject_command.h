@@ -31,6 +31,10 @@ struct CalibrateSubjectOptions {
   std::string command_line;                   // for the output's header
   SubjectCalibrationOptions calibration;
   SubjectFromPointsOptions from_points;  // its .calibration is `calibration`
+  // Labeled trials only: write the clusters of unlabeled points that move
+  // with a link into the model as decoys (pipeline/subject FindDecoys).
+  bool find_decoys = true;
+  int threads = 0;  // for the decoy search; 0: all cores
 };
 
 // Reads the template and trials, calibrates (from points: labels too),

@@ -76,7 +76,16 @@ LabelSummary RunLabel(const LabelOptions& options, const AutoCalibrateOptions& a
               "\n# command: " + options.command_line + "\n" + ModelToYaml(model));
     }
   } else {
-    summary = LabelPoints(model, points, up, options, &labels);
+    // The model file's decoys (points that move with a link but are no
+    // marker) hold slots of their own; a marker set given with --markers
+    // replaces the markers, not the decoys.
+    LabelOptions with_decoys = options;
+    with_decoys.tracker.decoys = ReadModelDecoys(options.model_path, model);
+    if (!with_decoys.tracker.decoys.empty()) {
+      MC_LOG(kInfo) << options.model_path << ": " << with_decoys.tracker.decoys.size()
+                    << " decoy(s) hold slots of their own";
+    }
+    summary = LabelPoints(model, points, up, with_decoys, &labels);
   }
   labels.trial.model_yaml = ModelToYaml(model);
   labels.trial.calibration_yaml = calibration_yaml;

@@ -189,6 +189,26 @@ TEST(ModelFile, RoundTripIsExact) {
   ExpectSameModel(m, again, 1e-12);
 }
 
+TEST(ModelFile, DecoysAreReadWrittenAndCheckedButAreNoMarkers) {
+  const Model m = ParseModelYaml(kModel, kFile);
+  const std::string text = ModelToYaml(m) + DecoysToYaml(m, {Marker{"decoy1", m.FindLink("knee_l"),
+                                                                     {0.01, -0.02, 0.03}, 0}});
+  EXPECT_CONTAINS(text, "decoys:\n  - {name: decoy1, link: knee_l, offset: [0.01, -0.02, 0.03]}");
+  const Model back = ParseModelYaml(text, "with_decoys.yaml");
+  ExpectSameModel(m, back, 1e-12);  // the markers alone
+  const std::vector<Marker> decoys = ParseModelDecoys(text, "with_decoys.yaml", back);
+  ASSERT_EQ(decoys.size(), 1u);
+  EXPECT_EQ(decoys[0].name, "decoy1");
+  EXPECT_EQ(decoys[0].link, m.FindLink("knee_l"));
+  EXPECT_NEAR((decoys[0].marker_in_link - Eigen::Vector3d(0.01, -0.02, 0.03)).norm(), 0, 1e-15);
+  EXPECT_TRUE(ParseModelDecoys(kModel, kFile, m).empty());
+  EXPECT_EQ(DecoysToYaml(m, {}), "");
+  // A decoy on an unknown link is an error of the model file.
+  const std::string bad = ModelToYaml(m) + "decoys:\n  - {name: d, link: knee_r, offset: [0, 0, 0]}\n";
+  ExpectInputError([&] { ParseModelYaml(bad, kFile); }, kFile, LineOf(bad, "name: d,"),
+                   {"marker 'd' is on unknown link 'knee_r'", "did you mean 'knee_l'"});
+}
+
 TEST(ModelFile, RoundTripOfAnArbitraryModel) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);
