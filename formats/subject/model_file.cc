@@ -17,9 +17,8 @@ constexpr int kFormatMajor = 1;
 constexpr double kDegPerRad = 180.0 / kPi;
 constexpr double kRadPerDeg = kPi / 180.0;
 
-const std::vector<std::string> kModelKeys = {"format",     "format_version", "name",
-                                             "angle_unit", "links",          "markers",
-                                             "decoys"};
+const std::vector<std::string> kModelKeys = {"format", "format_version", "name",  "angle_unit",
+                                             "links",  "markers",        "decoys"};
 const std::vector<std::string> kMarkerSetKeys = {"format", "format_version", "markers"};
 const std::vector<std::string> kMarkerKeys = {"name", "link", "offset", "weight"};
 const std::vector<std::string> kCapsuleKeys = {"start", "end", "radius"};
@@ -496,7 +495,8 @@ Model ParseModel(const std::string& text, const std::string& source) {
   if (top.Has("markers")) {
     for (Marker& marker : ReadMarkers(top.Get("markers"), model)) model.AddMarker(marker);
   }
-  if (top.Has("decoys")) ReadMarkers(top.Get("decoys"), model);  // checked here, read by ParseModelDecoys
+  if (top.Has("decoys"))
+    ReadMarkers(top.Get("decoys"), model);  // checked here, read by ParseModelDecoys
   return model;
 }
 

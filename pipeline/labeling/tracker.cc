@@ -187,7 +187,8 @@ AssignmentResult Tracker::Assign(const KinematicsData& pose, const Eigen::Vector
     input.taken = taken_.data();
     input.fixed = fixed_.data();
   }
-  if (options_.decoys.empty()) return assigner_.Assign(options_.assignment, input, labels, exchanged);
+  if (options_.decoys.empty())
+    return assigner_.Assign(options_.assignment, input, labels, exchanged);
   // The decoys' slots after the markers': a decoy is predicted as well as
   // its link's markers, so it gets their widest gate (the base gate on a
   // link without markers).

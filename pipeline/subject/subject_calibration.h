@@ -99,8 +99,8 @@ struct MarkerResult {
 
 // A decoy found in the labeled trials (subject_links_only.h FindDecoys).
 struct DecoyResult {
-  Marker decoy;      // named decoy1, decoy2, ...; weight 0
-  std::string link;  // its link's name
+  Marker decoy;               // named decoy1, decoy2, ...; weight 0
+  std::string link;           // its link's name
   double frame_fraction = 0;  // of the frames searched: a point of its cluster in them
   double spread_m = NAN;      // RMS distance of the cluster's points from its offset
 };

@@ -123,8 +123,8 @@ SubjectCalibrationSummary RunCalibrateSubject(const CalibrateSubjectOptions& opt
   }
   std::vector<Marker> decoys;
   for (const DecoyResult& d : result.summary.decoys) decoys.push_back(d.decoy);
-  yaml::WriteTextFileAtomically(options.output_path, header + ModelToYaml(result.model) +
-                                                         DecoysToYaml(result.model, decoys));
+  yaml::WriteTextFileAtomically(
+      options.output_path, header + ModelToYaml(result.model) + DecoysToYaml(result.model, decoys));
   if (!points_trials.empty()) {
     SubjectCalibrationSummary summary = result.summary;
     summary.seconds = from.summary.seconds;

@@ -191,8 +191,9 @@ TEST(ModelFile, RoundTripIsExact) {
 
 TEST(ModelFile, DecoysAreReadWrittenAndCheckedButAreNoMarkers) {
   const Model m = ParseModelYaml(kModel, kFile);
-  const std::string text = ModelToYaml(m) + DecoysToYaml(m, {Marker{"decoy1", m.FindLink("knee_l"),
-                                                                     {0.01, -0.02, 0.03}, 0}});
+  const std::string text =
+      ModelToYaml(m) +
+      DecoysToYaml(m, {Marker{"decoy1", m.FindLink("knee_l"), {0.01, -0.02, 0.03}, 0}});
   EXPECT_CONTAINS(text, "decoys:\n  - {name: decoy1, link: knee_l, offset: [0.01, -0.02, 0.03]}");
   const Model back = ParseModelYaml(text, "with_decoys.yaml");
   ExpectSameModel(m, back, 1e-12);  // the markers alone
@@ -204,7 +205,8 @@ TEST(ModelFile, DecoysAreReadWrittenAndCheckedButAreNoMarkers) {
   EXPECT_TRUE(ParseModelDecoys(kModel, kFile, m).empty());
   EXPECT_EQ(DecoysToYaml(m, {}), "");
   // A decoy on an unknown link is an error of the model file.
-  const std::string bad = ModelToYaml(m) + "decoys:\n  - {name: d, link: knee_r, offset: [0, 0, 0]}\n";
+  const std::string bad =
+      ModelToYaml(m) + "decoys:\n  - {name: d, link: knee_r, offset: [0, 0, 0]}\n";
   ExpectInputError([&] { ParseModelYaml(bad, kFile); }, kFile, LineOf(bad, "name: d,"),
                    {"marker 'd' is on unknown link 'knee_r'", "did you mean 'knee_l'"});
 }

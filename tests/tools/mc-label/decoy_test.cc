@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <set>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formats/stage/labels_file.h"
@@ -61,7 +61,8 @@ void UnlabelMarkers(const std::string& path, const std::vector<std::string>& nam
       }
     }
     const IndexRange u = in.Unlabeled(t);
-    for (int64_t i = u.begin; i < u.end; ++i) out.unlabeled_position.push_back(in.unlabeled_position[i]);
+    for (int64_t i = u.begin; i < u.end; ++i)
+      out.unlabeled_position.push_back(in.unlabeled_position[i]);
     out.unlabeled_offsets.push_back(static_cast<int64_t>(out.unlabeled_position.size()));
   }
   WriteLabelsFile(path, out, Provenance{"decoy_test", "", "", {path}, {}, {}, ""});
@@ -89,10 +90,10 @@ TEST(LabelDecoys, ExtraPointsOnTheHeadAreFoundAndNeverTakenByItsMarkers) {
   RunSynth(synth);
   UnlabelMarkers(synth.labels_path, {"HX1", "HX2"});
   const std::string subject = dir.File("subject.yaml");
-  const test::CommandResult calibrated = test::RunCommand(
-      test::ToolPath("mc-calibrate") + " subject " + test::ModelPath("human41") + " --markers " +
-      markers40 + " --trial " + synth.labels_path + " -o " + subject +
-      " --max-frames 60 --max-iterations 20 --threads 2");
+  const test::CommandResult calibrated =
+      test::RunCommand(test::ToolPath("mc-calibrate") + " subject " + test::ModelPath("human41") +
+                       " --markers " + markers40 + " --trial " + synth.labels_path + " -o " +
+                       subject + " --max-frames 60 --max-iterations 20 --threads 2");
   ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
   EXPECT_CONTAINS(calibrated.err, "decoy decoy1 on head");
   const Model model = ReadModelFile(subject);
@@ -146,8 +147,8 @@ TEST(LabelDecoys, ExtraPointsOnTheHeadAreFoundAndNeverTakenByItsMarkers) {
   // marker-frames); with them in one frame (the track check, which knows no
   // decoys, links a hidden marker's track to an extra point's).
   ASSERT_FALSE(hidden.empty());
-  EXPECT_LE(on_extra, 0.05 * hidden.size()) << hidden.size() << " hidden; "
-                                             << test::Describe(trial.score);
+  EXPECT_LE(on_extra, 0.05 * hidden.size())
+      << hidden.size() << " hidden; " << test::Describe(trial.score);
   EXPECT_EQ(trial.labels.num_markers(), 40);
   // The score counts the extra points' frames as unlabeled marker-frames.
   EXPECT_EQ(trial.score.wrong, 0) << test::Describe(trial.score);
