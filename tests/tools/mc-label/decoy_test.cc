@@ -75,7 +75,9 @@ TEST(LabelDecoys, ExtraPointsOnTheHeadAreFoundAndNeverTakenByItsMarkers) {
   set += "  - {name: HX1, link: head, offset: [-0.08, -0.055, 0.07]}\n";
   set += "  - {name: HX2, link: head, offset: [0.095, 0.065, 0.105]}\n";
   test::WriteTextFile(dir.File("extra.yaml"), set);
-  const double seconds = test::kSanitized ? 1.5 : 4.0;
+  // 4 s under the sanitizers too: in 1.5 s of motion the head hardly turns
+  // against the neck and chest, and their frames hold the extras as well.
+  const double seconds = 4.0;
 
   // The calibration trial: labeled, the extra points unlabeled.
   SynthOptions synth;
