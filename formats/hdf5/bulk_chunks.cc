@@ -8,6 +8,10 @@
 #include <span>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "core/util/error.h"
 #include "core/util/parallel.h"
 #include "formats/hdf5/chunk_compression.h"
@@ -99,7 +103,71 @@ class Scratch {
 namespace {
 
 // Byte b of element i sits at i * element_size + b unshuffled and at
-// b * elements + i shuffled; `shuffle` picks the direction.
+// b * elements + i shuffled; `shuffle` picks the direction. Element by
+// element: the reference the vector blocks below are held to (and the tail
+// after the last whole block of 16 elements).
+void TransposeBytesScalar(const uint8_t* from, size_t elements, size_t first, size_t element_size,
+                          uint8_t* to, bool shuffle) {
+  for (size_t b = 0; b < element_size; ++b) {
+    for (size_t i = first; i < elements; ++i) {
+      if (shuffle) {
+        to[b * elements + i] = from[i * element_size + b];
+      } else {
+        to[i * element_size + b] = from[b * elements + i];
+      }
+    }
+  }
+}
+
+#if defined(__SSE2__)
+// Blocks of 16 elements of K = 2, 4 or 8 bytes held in K vectors. A byte's
+// place in the block is a (4 + log2 K)-bit number, element bits above byte
+// bits unshuffled, byte bits above element bits shuffled (vector k is then
+// plane k); one round of unpacking the bytes of vectors k and k + K / 2 into
+// vectors 2k and 2k + 1 rotates that number left by one bit. Shuffling is the
+// rotation by 4 (four rounds), unshuffling by log2 K: the bytes only move, so
+// the result is the scalar loop's bit for bit.
+template <size_t K>
+void UnpackRound(__m128i* v) {
+  constexpr size_t kHalf = K / 2;
+  __m128i next[K];
+  for (size_t k = 0; k < kHalf; ++k) {
+    next[2 * k] = _mm_unpacklo_epi8(v[k], v[k + kHalf]);
+    next[2 * k + 1] = _mm_unpackhi_epi8(v[k], v[k + kHalf]);
+  }
+  for (size_t k = 0; k < K; ++k) v[k] = next[k];
+}
+
+// Returns the elements done (a multiple of 16); the rest is the caller's.
+template <size_t K>
+size_t TransposeBlocks(const uint8_t* from, size_t elements, uint8_t* to, bool shuffle) {
+  constexpr int kLog2 = K == 2 ? 1 : K == 4 ? 2 : 3;
+  const size_t blocks = elements / 16;
+  __m128i v[K];
+  for (size_t block = 0; block < blocks; ++block) {
+    const size_t i = block * 16;
+    if (shuffle) {
+      for (size_t k = 0; k < K; ++k) {
+        v[k] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from + i * K + 16 * k));
+      }
+      for (int r = 0; r < 4; ++r) UnpackRound<K>(v);
+      for (size_t k = 0; k < K; ++k) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(to + k * elements + i), v[k]);
+      }
+    } else {
+      for (size_t k = 0; k < K; ++k) {
+        v[k] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(from + k * elements + i));
+      }
+      for (int r = 0; r < kLog2; ++r) UnpackRound<K>(v);
+      for (size_t k = 0; k < K; ++k) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(to + i * K + 16 * k), v[k]);
+      }
+    }
+  }
+  return blocks * 16;
+}
+#endif
+
 void TransposeBytes(const void* in, size_t size, size_t element_size, void* out, bool shuffle) {
   const auto* from = static_cast<const uint8_t*>(in);
   auto* to = static_cast<uint8_t*>(out);
@@ -108,13 +176,13 @@ void TransposeBytes(const void* in, size_t size, size_t element_size, void* out,
     std::memcpy(to, from, size);
     return;
   }
-  const size_t source_stride = shuffle ? element_size : 1;
-  const size_t target_stride = shuffle ? 1 : element_size;
-  for (size_t b = 0; b < element_size; ++b) {
-    const uint8_t* source = from + b * (shuffle ? 1 : elements);
-    uint8_t* target = to + b * (shuffle ? elements : 1);
-    for (size_t i = 0; i < elements; ++i) target[i * target_stride] = source[i * source_stride];
-  }
+  size_t done = 0;
+#if defined(__SSE2__)
+  if (element_size == 8) done = TransposeBlocks<8>(from, elements, to, shuffle);
+  if (element_size == 4) done = TransposeBlocks<4>(from, elements, to, shuffle);
+  if (element_size == 2) done = TransposeBlocks<2>(from, elements, to, shuffle);
+#endif
+  TransposeBytesScalar(from, elements, done, element_size, to, shuffle);
   const size_t tail = elements * element_size;
   std::memcpy(to + tail, from + tail, size - tail);
 }
