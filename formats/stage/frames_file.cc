@@ -539,6 +539,13 @@ int FramesReader::sparse_threshold(int camera) const { return impl_->sparse_thre
 
 ImageBuffer::ImageBuffer(size_t bytes) : bytes_(bytes, 0) {}
 
+ImageBuffer ImageBuffer::Uninitialized(size_t bytes) {
+  ImageBuffer buffer;
+  buffer.bytes_.resize(bytes);  // default-initialised: not set
+  buffer.all_written_ = true;   // so that Clear() zeroes every byte
+  return buffer;
+}
+
 void ImageBuffer::Clear() {
   if (all_written_) {
     if (!bytes_.empty()) std::memset(bytes_.data(), 0, bytes_.size());

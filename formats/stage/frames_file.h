@@ -20,6 +20,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formats/hdf5/lz4_chunk.h"
@@ -152,6 +153,13 @@ struct ImageSpan {
 class ImageBuffer {
  public:
   explicit ImageBuffer(size_t bytes = 0);  // all zero
+  // A buffer whose bytes are left as the allocator gives them (all_written():
+  // any may be non-zero), for images read into it: a read that decodes onto
+  // zeros (LZ4) zeroes it first, every other read writes each byte, so the
+  // zeroing is only skipped where it would be overwritten. mc-centroid's
+  // kept background samples: 80 MB zeroed a pass, 13 % of the bench's sparse
+  // pass (tools/mc-centroid/README.md, thirteenth round).
+  static ImageBuffer Uninitialized(size_t bytes);
 
   uint8_t* data() { return bytes_.data(); }
   const uint8_t* data() const { return bytes_.data(); }
@@ -172,7 +180,26 @@ class ImageBuffer {
 
  private:
   friend class FramesReader;
-  std::vector<uint8_t> bytes_;
+  // Constructs new bytes by default-initialisation: none is set unless asked.
+  template <typename T>
+  struct DefaultInitAllocator : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+      using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() = default;
+    template <typename U>
+    DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    template <typename U>
+    void construct(U* p) noexcept {
+      ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U* p, Args&&... args) {
+      ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+  };
+  std::vector<uint8_t, DefaultInitAllocator<uint8_t>> bytes_;
   std::vector<h5::ByteRange> written_;
   bool all_written_ = false;
   bool onto_zeros_ = false;  // the last read decoded onto zeros

@@ -94,14 +94,23 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
   ParallelFor(0, C, source.parallel_reads() ? options.threads : 1, [&](int64_t c, int) {
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
-    ImageBuffer buffer(camera.image_bytes());  // reused: sparse images decode onto zeros
+    // Reused for the samples not kept (sparse images decode onto zeros);
+    // made at the first of them: when every sample is kept it was 1 MB per
+    // camera zeroed for nothing. Images are read whole into the buffers, so
+    // they start uninitialised (ImageBuffer::Uninitialized).
+    ImageBuffer buffer;
     size_t kept_bytes = 0;
     for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
       const bool keep = kept != nullptr && (kept_bytes += camera.image_bytes()) <=
                                                kMaxKeptSampleBytes / cameras.size();
       ImageBuffer* image = &buffer;
-      if (keep)
-        image = &(*kept)[c].emplace_back(KeptImage{t, ImageBuffer(camera.image_bytes())}).image;
+      if (keep) {
+        image = &(*kept)[c]
+                     .emplace_back(KeptImage{t, ImageBuffer::Uninitialized(camera.image_bytes())})
+                     .image;
+      } else if (buffer.size() == 0) {
+        buffer = ImageBuffer::Uninitialized(camera.image_bytes());
+      }
       if (source.ReadImage(t, static_cast<int>(c), image, nullptr) == ImageReadStatus::kOk) {
         estimator.Add(ViewOf(camera, image->data()));
       } else if (keep) {
@@ -435,7 +444,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       std::vector<Centroid>& out = slot.found[item];
       out.clear();
       ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
-      if (buffer->size() < max_bytes) *buffer = ImageBuffer(max_bytes);
+      if (buffer->size() < max_bytes) *buffer = ImageBuffer::Uninitialized(max_bytes);
       KeptImage* kept_image = nullptr;
       if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer, &kept_image)) return;
       const ImageBuffer& image = kept_image != nullptr ? kept_image->image : *buffer;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -218,6 +219,37 @@ TEST(FramesFile, CallerDeflatedChunksAreStoredAsGiven) {
   EXPECT_GT(compared, 10);
 }
 
+// Ten frames of TwoCameras() (some missing) stored with `compression`; LZ4
+// images encoded by the writer's caller, as mc-record does.
+void WriteTwoCameraFrames(const std::string& path, FrameCompression compression) {
+  const std::vector<FrameCameraInfo> cameras = TwoCameras();
+  FramesWriterOptions options;
+  options.compression = compression;
+  FramesWriter writer = FramesWriter::Create(path, cameras, FramesTrial(),
+                                             test::SampleProvenance("mc-record"), options);
+  // One encoder per camera (each keeps its chunk until the next Encode).
+  std::vector<h5::Lz4ChunkEncoder> encoders;
+  for (const FrameCameraInfo& camera : cameras) encoders.emplace_back(camera.image_bytes());
+  for (int t = 0; t < 10; ++t) {
+    std::vector<std::vector<uint8_t>> images;
+    std::vector<CameraFrame> frames(2);
+    for (int c = 0; c < 2; ++c) {
+      images.push_back(MakeImage(cameras[c], t, c));
+      if (Missing(t, c)) {
+        frames[c].status = FrameStatus::kMissing;
+        continue;
+      }
+      frames[c].pixels = images[c].data();
+      if (compression == FrameCompression::kLz4) {
+        frames[c].chunk =
+            encoders[c].Encode(images[c].data(), images[c].size(), &frames[c].chunk_filter_mask);
+      }
+    }
+    writer.WriteFrame(FrameIndexOf(t), frames);
+  }
+  writer.Close();
+}
+
 // Reading into one reused ImageBuffer (as mc-centroid does): LZ4 images
 // decoded onto zeros, and deflated ones inflated over whatever the buffer
 // held, give the same pixels as a plain read, whatever was read into the
@@ -228,31 +260,7 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
   const std::vector<FrameCameraInfo> cameras = TwoCameras();
   for (FrameCompression compression : {FrameCompression::kLz4, FrameCompression::kDeflate}) {
     const std::string path = dir.File(compression == FrameCompression::kLz4 ? "lz4.h5" : "z.h5");
-    FramesWriterOptions options;
-    options.compression = compression;
-    FramesWriter writer = FramesWriter::Create(path, cameras, FramesTrial(),
-                                               test::SampleProvenance("mc-record"), options);
-    // One encoder per camera (each keeps its chunk until the next Encode).
-    std::vector<h5::Lz4ChunkEncoder> encoders;
-    for (const FrameCameraInfo& camera : cameras) encoders.emplace_back(camera.image_bytes());
-    for (int t = 0; t < 10; ++t) {
-      std::vector<std::vector<uint8_t>> images;
-      std::vector<CameraFrame> frames(2);
-      for (int c = 0; c < 2; ++c) {
-        images.push_back(MakeImage(cameras[c], t, c));
-        if (Missing(t, c)) {
-          frames[c].status = FrameStatus::kMissing;
-          continue;
-        }
-        frames[c].pixels = images[c].data();
-        if (compression == FrameCompression::kLz4) {
-          frames[c].chunk =
-              encoders[c].Encode(images[c].data(), images[c].size(), &frames[c].chunk_filter_mask);
-        }
-      }
-      writer.WriteFrame(FrameIndexOf(t), frames);
-    }
-    writer.Close();
+    WriteTwoCameraFrames(path, compression);
     const FramesReader reader = FramesReader::Open(path);
     ImageBuffer buffer(std::max(cameras[0].image_bytes(), cameras[1].image_bytes()));
     std::vector<ImageSpan> spans;
@@ -297,6 +305,37 @@ TEST(FramesFile, AReusedImageBufferReadsTheSamePixels) {
       // zeroing was ~6 % of a noisy deflated pass): every byte written.
       EXPECT_EQ(read, 0u) << "a deflated image was read onto zeros";
     }
+  }
+}
+
+// An uninitialised buffer (ImageBuffer::Uninitialized: mc-centroid's kept
+// background samples and workers' buffers, not zeroed) reads the same pixels
+// as a plain read whatever it held, also where LZ4 decodes onto zeros: it
+// counts as written whole, so the first such read zeroes it all.
+TEST(FramesFile, AnUninitialisedImageBufferReadsTheSamePixels) {
+  test::TempDir dir;
+  const std::vector<FrameCameraInfo> cameras = TwoCameras();
+  for (FrameCompression compression :
+       {FrameCompression::kLz4, FrameCompression::kDeflate, FrameCompression::kNone}) {
+    const std::string path = dir.File("u" + std::to_string(static_cast<int>(compression)) + ".h5");
+    WriteTwoCameraFrames(path, compression);
+    const FramesReader reader = FramesReader::Open(path);
+    int compared = 0;
+    for (int t = 0; t < 10; ++t) {
+      for (int c = 0; c < 2; ++c) {
+        const size_t bytes = cameras[c].image_bytes();
+        ImageBuffer buffer = ImageBuffer::Uninitialized(bytes);
+        EXPECT_TRUE(buffer.all_written());
+        std::memset(buffer.data(), 0xA5, bytes);  // what the allocator may hand out
+        std::vector<uint8_t> plain(bytes, 0xFF);
+        const ImageReadStatus expected = reader.ReadImage(t, c, plain.data());
+        ASSERT_EQ(reader.ReadImage(t, c, &buffer), expected);
+        ASSERT_TRUE(std::equal(plain.begin(), plain.end(), buffer.data()))
+            << "frame " << t << " camera " << c << " compression " << static_cast<int>(compression);
+        ++compared;
+      }
+    }
+    EXPECT_EQ(compared, 20);
   }
 }
 
