@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <iomanip>
 #include <map>
@@ -25,17 +26,14 @@ namespace mc {
 namespace {
 
 constexpr int kMaxDamagedLogged = 5;
-// The background's sample images kept for the search (so that they are not
-// decoded twice), all cameras together: 8 per camera of 1 MP 8-bit cameras
-// for 32 cameras; beyond it a sample is decoded again.
+// The background's sample images searched by SetThresholds (so that they
+// are not decoded twice), all cameras together: 8 per camera of 1 MP 8-bit
+// cameras for 32 cameras; beyond it a sample is decoded again by the search.
 constexpr size_t kMaxKeptSampleBytes = size_t{256} << 20;
 
-// One camera's sample images that SetThresholds decoded, kept until the
-// search reaches their frame (each is taken once, then freed).
-struct KeptImage {
-  int64_t frame = -1;
-  ImageBuffer image;
-};
+// Searches one camera's background sample (camera, frame, its image, the
+// worker), called by SetThresholds once the camera's threshold is set.
+using SampleSearch = std::function<void(int, int64_t, const ImageBuffer&, int)>;
 
 ImageView ViewOf(const FrameCameraInfo& camera, const void* pixels) {
   ImageView view;
@@ -72,11 +70,14 @@ struct CameraSetup {
   PixelMask mask;
 };
 
-// Background statistics and threshold of every camera. With `kept`, the
-// sample images it decodes are kept per camera (up to kMaxKeptSampleBytes in
-// all) for the search.
+// Background statistics and threshold of every camera. With `search_sample`,
+// each camera's sample images (up to kMaxKeptSampleBytes in all) are held
+// until its threshold is set and then searched, by the worker that decoded
+// them: one camera's samples (8 MB on 1 MP cameras) are still in cache then,
+// where the 80 MB kept for the search before went to memory and back
+// (tools/mc-centroid/README.md, thirteenth round).
 void SetThresholds(const CentroidOptions& options, const FrameSource& source,
-                   std::vector<CameraSetup>* setup, std::vector<std::vector<KeptImage>>* kept) {
+                   std::vector<CameraSetup>* setup, const SampleSearch* search_sample) {
   const auto& cameras = source.cameras();
   const int C = static_cast<int>(cameras.size());
   std::map<std::string, int> fixed(options.camera_thresholds.begin(),
@@ -91,31 +92,34 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
                        ": the input has no camera '" + id + "' (cameras: " + list + ")");
     }
   }
-  ParallelFor(0, C, source.parallel_reads() ? options.threads : 1, [&](int64_t c, int) {
+  const int threads = source.parallel_reads() ? options.threads : 1;
+  // Per worker, the buffers of the samples held (reused camera to camera).
+  // Images are read whole into them, so they start uninitialised
+  // (ImageBuffer::Uninitialized: zeroing them was 13 % of a sparse pass).
+  std::vector<std::vector<ImageBuffer>> held_buffers(threads);
+  ParallelFor(0, C, threads, [&](int64_t c, int worker) {
     const FrameCameraInfo& camera = cameras[c];
     BackgroundEstimator estimator(camera.bit_depth);
-    // Reused for the samples not kept (sparse images decode onto zeros);
-    // made at the first of them: when every sample is kept it was 1 MB per
-    // camera zeroed for nothing. Images are read whole into the buffers, so
-    // they start uninitialised (ImageBuffer::Uninitialized).
+    // For the samples not held (sparse images decode onto zeros), made at
+    // the first of them.
     ImageBuffer buffer;
+    std::vector<ImageBuffer>& held = held_buffers[worker];
+    std::vector<int64_t> held_frames;  // of held[0 .. size)
     size_t kept_bytes = 0;
     for (int64_t t : SampleFrames(source, static_cast<int>(c), options.background_frames)) {
-      const bool keep = kept != nullptr && (kept_bytes += camera.image_bytes()) <=
-                                               kMaxKeptSampleBytes / cameras.size();
+      const bool keep = search_sample != nullptr && (kept_bytes += camera.image_bytes()) <=
+                                                        kMaxKeptSampleBytes / cameras.size();
       ImageBuffer* image = &buffer;
       if (keep) {
-        image = &(*kept)[c]
-                     .emplace_back(KeptImage{t, ImageBuffer::Uninitialized(camera.image_bytes())})
-                     .image;
-      } else if (buffer.size() == 0) {
-        buffer = ImageBuffer::Uninitialized(camera.image_bytes());
+        if (held.size() <= held_frames.size()) held.emplace_back();
+        image = &held[held_frames.size()];
       }
+      if (image->size() < camera.image_bytes())
+        *image = ImageBuffer::Uninitialized(camera.image_bytes());
       if (source.ReadImage(t, static_cast<int>(c), image, nullptr) == ImageReadStatus::kOk) {
         estimator.Add(ViewOf(camera, image->data()));
-      } else if (keep) {
-        (*kept)[c].pop_back();  // the search reads it again, and reports it
-      }
+        if (keep) held_frames.push_back(t);
+      }  // else the search reads it again, and reports it
     }
     CameraSetup& s = (*setup)[c];
     estimator.Estimate(&s.level.background, &s.level.noise_sd);
@@ -130,6 +134,9 @@ void SetThresholds(const CentroidOptions& options, const FrameSource& source,
           AutoThreshold(s.level.background, s.level.noise_sd, options.threshold_sigmas,
                         options.min_contrast_dn * ContrastScale(camera.bit_depth), max_value);
     }
+    if (s.level.threshold >= max_value) return;  // an error below
+    for (size_t k = 0; k < held_frames.size(); ++k)
+      (*search_sample)(static_cast<int>(c), held_frames[k], held[k], worker);
   });
   for (int c = 0; c < C; ++c) {
     const int max_value = (1 << cameras[c].bit_depth) - 1;
@@ -318,13 +325,44 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
 
   std::vector<CameraSetup> setup(C);
   for (int c = 0; c < C; ++c) setup[c].mask = PixelMask(cameras[c].width, cameras[c].height);
-  // Parallel reads keep the background's samples for the search: on the
-  // bench's noisy 30-frame file they were 80 of 380 image decodes
-  // (tools/mc-centroid/README.md). One-thread sources read in batches: not there.
+  // Sources that decode in parallel (image files, most frames files): each
+  // worker reads and searches whole camera-frames with its own buffer and
+  // detector. Other frames files (HDF5 reads one image at a time): a
+  // pipeline of two slots, the calling thread reading one batch while the
+  // other workers search the one before.
   const bool serial_reads = !source->parallel_reads();
-  std::vector<std::vector<KeptImage>> kept(C);
-  SetThresholds(options, *source, &setup, serial_reads ? nullptr : &kept);
+  const int workers = std::max(1, options.threads);
+  const bool pipelined = serial_reads && workers > 1;
+  const int searchers = pipelined ? workers - 1 : workers;
+  std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
+  std::vector<DetectStats> stats(searchers);
+  std::vector<std::vector<ImageSpan>> nonzero(searchers);  // per searcher
+  auto detect = [&](int c, const ImageBuffer& image, int worker, std::vector<Centroid>* out) {
+    const ImageView view = ViewOf(cameras[c], image.data());
+    image.NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
+    detectors[worker].Detect(view, setup[c].level,
+                             setup[c].mask.empty() ? nullptr : &setup[c].mask, out,
+                             &stats[worker], &nonzero[worker]);
+  };
+  // Parallel reads search the background's samples as soon as their
+  // camera's threshold is set, instead of decoding them again: on the
+  // bench's noisy 30-frame file they were 80 of 380 image decodes
+  // (tools/mc-centroid/README.md). Not with learned masks (those need every
+  // threshold first), nor for one-thread sources (they read in batches).
+  struct SearchedSample {
+    int64_t frame = -1;
+    std::vector<Centroid> found;
+  };
+  std::vector<std::vector<SearchedSample>> searched(C);  // each camera's, by its worker
+  const SampleSearch search_sample = [&](int c, int64_t t, const ImageBuffer& image, int worker) {
+    SearchedSample& sample = searched[c].emplace_back();
+    sample.frame = t;
+    detect(c, image, worker, &sample.found);
+  };
+  const bool search_samples = !serial_reads && options.learn_mask_paths.empty();
+  // The mask file first: the samples are searched with it.
   if (!options.mask_path.empty()) LoadMaskFile(options, *source, &setup);
+  SetThresholds(options, *source, &setup, search_samples ? &search_sample : nullptr);
   LearnMasks(options, *source, &setup);
   if (!options.write_mask_path.empty()) {
     std::vector<std::string> ids;
@@ -346,14 +384,6 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   data.status.resize(static_cast<size_t>(T * C));
 
   // Work in batches of frames, each in a slot of buffers and results.
-  // Sources that decode in parallel (image files): each worker reads and
-  // searches whole camera-frames with its own buffer and detector. A frames
-  // file (HDF5 reads one image at a time): a pipeline of two slots, the
-  // calling thread reading one batch while the other workers search the
-  // one before.
-  const int workers = std::max(1, options.threads);
-  const bool pipelined = serial_reads && workers > 1;
-  const int searchers = pipelined ? workers - 1 : workers;
   MC_LOG(kDebug) << "mc-centroid: " << workers << " threads, "
                  << (serial_reads ? "images read by one thread (HDF5 decodes them)"
                                   : "images read and decoded by every thread");
@@ -387,16 +417,15 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     slot.ready.resize(batch * C);
     if (!pipelined) break;  // one slot is enough
   }
-  std::vector<BlobDetector> detectors(searchers, BlobDetector(options.detector));
-  std::vector<DetectStats> stats(searchers);
-  std::vector<std::vector<ImageSpan>> nonzero(searchers);  // per searcher
   std::atomic<int64_t> missing{0}, incomplete{0}, damaged{0}, processed{0};
   std::vector<int64_t> per_camera(C, 0);
 
-  // Reads camera-frame `item` of the slot's batch into `buffer`, or points
-  // *kept_image at its image kept from SetThresholds (then already read);
-  // false when there is no usable image (counted, status set).
-  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer, KeptImage** kept_image) {
+  // Reads camera-frame `item` of the slot's batch into `buffer`, or, with
+  // `found`, takes its centroids into *found when SetThresholds searched it
+  // (then *already = true); false when there is no usable image (counted,
+  // status set).
+  auto read = [&](Slot& slot, int64_t item, ImageBuffer* buffer, std::vector<Centroid>* found,
+                  bool* already) {
     const int64_t t = slot.first + item / C;
     const int c = static_cast<int>(item % C);
     const FrameStatus status = source->status(t, c);
@@ -409,10 +438,11 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       ++incomplete;
       return false;
     }
-    if (kept_image != nullptr) {
-      for (KeptImage& k : kept[c]) {
-        if (k.frame == t) {  // each camera-frame is searched once, by one worker
-          *kept_image = &k;
+    if (found != nullptr) {
+      for (SearchedSample& sample : searched[c]) {
+        if (sample.frame == t) {  // each camera-frame is taken once, by one worker
+          found->swap(sample.found);
+          *already = true;
           ++processed;
           return true;
         }
@@ -435,7 +465,7 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
     slot.first = first;
     slot.count = std::min(batch, T - first);
     for (int64_t item = 0; item < slot.count * C; ++item) {
-      slot.ready[item] = read(slot, item, &slot.buffers[item], nullptr);
+      slot.ready[item] = read(slot, item, &slot.buffers[item], nullptr, nullptr);
     }
   };
   auto search = [&](Slot& slot) {
@@ -445,15 +475,9 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
       out.clear();
       ImageBuffer* buffer = &slot.buffers[serial_reads ? item : worker];
       if (buffer->size() < max_bytes) *buffer = ImageBuffer::Uninitialized(max_bytes);
-      KeptImage* kept_image = nullptr;
-      if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer, &kept_image)) return;
-      const ImageBuffer& image = kept_image != nullptr ? kept_image->image : *buffer;
-      const ImageView view = ViewOf(cameras[c], image.data());
-      image.NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
-      detectors[worker].Detect(view, setup[c].level,
-                               setup[c].mask.empty() ? nullptr : &setup[c].mask, &out,
-                               &stats[worker], &nonzero[worker]);
-      if (kept_image != nullptr) kept_image->image = ImageBuffer();  // freed once searched
+      bool already = false;
+      if (serial_reads ? !slot.ready[item] : !read(slot, item, buffer, &out, &already)) return;
+      if (!already) detect(c, *buffer, worker, &out);
     });
   };
 
