@@ -473,6 +473,41 @@ TEST(CentroidStage, MasksFromAFileAndLearnedFromAnEmptyVolume) {
   EXPECT_CONTAINS(error.what(), "camera 'camX' is not in the input");
 }
 
+// The background's samples are searched as soon as their camera's threshold
+// is set (by the worker that decoded them); with learned masks they are
+// decoded again by the search instead. An empty volume with nothing bright
+// learns empty masks, so both ways must give the same centroids, on one
+// thread and two, for the 8 sample frames of 12 and the other 4.
+TEST(CentroidStage, SamplesSearchedWithTheThresholdsMatchTheSearchsOwn) {
+  test::TempDir dir;
+  WriteKnownFrames(dir.File("trial.frames.h5"), 12);
+  WriteKnownFrames(dir.File("empty.frames.h5"), 3, {}, {}, /*with_markers=*/false);
+  const auto run = [&](int threads, bool learn) {
+    CentroidOptions options;
+    options.input_path = dir.File("trial.frames.h5");
+    options.output_path = dir.File("out.c2d.h5");
+    options.threads = threads;
+    if (learn) options.learn_mask_paths = {dir.File("empty.frames.h5")};
+    const CentroidSummary summary = RunCentroid(options);
+    for (const CameraCentroidSummary& camera : summary.per_camera)
+      EXPECT_EQ(camera.masked_pixels, 0);
+    EXPECT_EQ(summary.processed, 24);
+    return std::make_pair(ReadCentroidsFile(options.output_path), summary.detect.centroids);
+  };
+  const auto [reference, count] = run(1, /*learn=*/true);
+  EXPECT_GT(count, 24);
+  for (int threads : {1, 2}) {
+    const auto [data, detected] = run(threads, /*learn=*/false);
+    EXPECT_EQ(detected, count) << threads << " threads";
+    EXPECT_EQ(data.offsets, reference.offsets) << threads << " threads";
+    ASSERT_EQ(data.centroids.size(), reference.centroids.size());
+    EXPECT_EQ(std::memcmp(data.centroids.data(), reference.centroids.data(),
+                          data.centroids.size() * sizeof(mc::Centroid)),
+              0)
+        << threads << " threads";
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Image sequences
 
