@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <memory>
@@ -340,9 +340,8 @@ CentroidSummary RunCentroid(const CentroidOptions& options) {
   auto detect = [&](int c, const ImageBuffer& image, int worker, std::vector<Centroid>* out) {
     const ImageView view = ViewOf(cameras[c], image.data());
     image.NonZeroSpans(view.width, view.height, view.bytes_per_pixel, &nonzero[worker]);
-    detectors[worker].Detect(view, setup[c].level,
-                             setup[c].mask.empty() ? nullptr : &setup[c].mask, out,
-                             &stats[worker], &nonzero[worker]);
+    detectors[worker].Detect(view, setup[c].level, setup[c].mask.empty() ? nullptr : &setup[c].mask,
+                             out, &stats[worker], &nonzero[worker]);
   };
   // Parallel reads search the background's samples as soon as their
   // camera's threshold is set, instead of decoding them again: on the
