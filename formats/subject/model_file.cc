@@ -307,7 +307,7 @@ void ReadLinkDetails(const LinkEntry& entry, int link_index, double angle_scale,
   }
 }
 
-Model ParseModel(const std::string& text, const std::string& source) {
+Model ParseModel(const std::string& text, const std::string& source, std::vector<Marker>* decoys) {
   const yaml::Node document = yaml::LoadDocument(text, source);
   const yaml::Map top = yaml::DocumentValue(document, &source).AsMap(kModelKeys);
   yaml::CheckFormatHeader(top, "mc.model", kFormatMajor, "a subject model");
@@ -495,8 +495,10 @@ Model ParseModel(const std::string& text, const std::string& source) {
   if (top.Has("markers")) {
     for (Marker& marker : ReadMarkers(top.Get("markers"), model)) model.AddMarker(marker);
   }
-  if (top.Has("decoys"))
-    ReadMarkers(top.Get("decoys"), model);  // checked here, read by ParseModelDecoys
+  if (top.Has("decoys")) {
+    std::vector<Marker> read = ReadMarkers(top.Get("decoys"), model);  // checked in any case
+    if (decoys) *decoys = std::move(read);
+  }
   return model;
 }
 
@@ -524,11 +526,17 @@ void AppendMarkers(const Model& model, std::string* out) {
 }  // namespace
 
 Model ParseModelYaml(const std::string& text, const std::string& source_name) {
-  return Guarded(source_name, [&] { return ParseModel(text, source_name); });
+  return Guarded(source_name, [&] { return ParseModel(text, source_name, nullptr); });
 }
 
 Model ReadModelFile(const std::string& path) {
   return ParseModelYaml(yaml::ReadTextFile(path), path);
+}
+
+Model ReadModelFile(const std::string& path, std::vector<Marker>* decoys) {
+  decoys->clear();
+  const std::string text = yaml::ReadTextFile(path);
+  return Guarded(path, [&] { return ParseModel(text, path, decoys); });
 }
 
 std::vector<Marker> ParseModelDecoys(const std::string& text, const std::string& source_name,

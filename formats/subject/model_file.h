@@ -19,6 +19,8 @@ namespace mc {
 
 // Reads a model file; `path` names the file in errors.
 Model ReadModelFile(const std::string& path);
+// The same, with the file's decoys (below) from the same parse.
+Model ReadModelFile(const std::string& path, std::vector<Marker>* decoys);
 // Parses model YAML text; `source_name` stands for the file in errors (stage
 // files embed the model text and re-parse it with their own name).
 Model ParseModelYaml(const std::string& text, const std::string& source_name);

@@ -25,13 +25,14 @@ LabelSummary RunLabel(const LabelOptions& options, const AutoCalibrateOptions& a
   }
 
   Model model;
+  std::vector<Marker> decoys;
   SubjectTemplate subject_template;
   if (auto_calibrate.enabled) {
     subject_template = LoadSubjectTemplate(options.model_path, options.markers_path,
                                            auto_calibrate.bvh_meters_per_unit);
     model = subject_template.model;
   } else {
-    model = ReadModelFile(options.model_path);
+    model = ReadModelFile(options.model_path, &decoys);
     if (!options.markers_path.empty()) ReadMarkerSetFile(options.markers_path, &model);
   }
   const std::string& marker_source =
@@ -80,7 +81,7 @@ LabelSummary RunLabel(const LabelOptions& options, const AutoCalibrateOptions& a
     // marker) hold slots of their own; a marker set given with --markers
     // replaces the markers, not the decoys.
     LabelOptions with_decoys = options;
-    with_decoys.tracker.decoys = ReadModelDecoys(options.model_path, model);
+    with_decoys.tracker.decoys = decoys;
     if (!with_decoys.tracker.decoys.empty()) {
       MC_LOG(kInfo) << options.model_path << ": " << with_decoys.tracker.decoys.size()
                     << " decoy(s) hold slots of their own";
